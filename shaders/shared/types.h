@@ -1,0 +1,109 @@
+// Data shared by the GLSL shaders and the C++ host, written once (nvpro's host_device.h
+// pattern). Under __cplusplus the GLSL names are aliased to GLM, so every struct and
+// binding number exists in one place. The engine mirrors the structs with #[repr(C)] and
+// compile-time size checks (engine/src/gpu_types.rs).
+//
+// Buffer structs hold vec4/uvec4 (or 4-byte scalars) only: a std430 vec3 is 16-byte
+// aligned while glm::vec3 is 12, so vec3 members would silently disagree.
+#ifndef VKPICK_SHARED_TYPES_H
+#define VKPICK_SHARED_TYPES_H
+
+#ifdef __cplusplus
+#include <cstdint>
+#include <glm/glm.hpp>
+namespace vkpick::gpu {
+using glm::ivec4;
+using glm::uvec2;
+using glm::uvec4;
+using glm::vec2;
+using glm::vec3;
+using glm::vec4;
+using uint = std::uint32_t;
+#define VKP_OUT(T) T&
+#define VKP_INOUT(T) T&
+#define VKP_CONST constexpr
+#define VKP_FN inline
+// GLSL's `precise` forbids fused multiply-add contraction; on the host the same effect
+// comes from compiling with -ffp-contract=off (see host/CMakeLists.txt).
+#define precise
+#else
+#define VKP_OUT(T) out T
+#define VKP_INOUT(T) inout T
+#define VKP_CONST const
+#define VKP_FN
+#endif
+
+// Descriptor bindings of the pick pipeline (set 0). The triangle binding is a window of
+// the scene's triangle buffer that starts at triangle tri_base (a storage binding is
+// limited to maxStorageBufferRange bytes, 128 MiB on lavapipe).
+VKP_CONST uint BINDING_VIEW = 0;       // uniform View
+VKP_CONST uint BINDING_TRIANGLES = 1;  // readonly Triangle[]
+VKP_CONST uint BINDING_PIXELS = 2;     // readonly uvec2[] (MODE_PIXELS)
+VKP_CONST uint BINDING_RAYS = 3;       // readonly Ray[] (MODE_RAYS)
+VKP_CONST uint BINDING_HITS = 4;       // Hit[], read-modify-write across triangle chunks
+
+// What one dispatch casts.
+VKP_CONST uint MODE_PIXELS = 0u;  // rays through the pixels listed in BINDING_PIXELS
+VKP_CONST uint MODE_FRAME = 1u;   // rays through row-major frame pixels first .. first+count-1
+VKP_CONST uint MODE_RAYS = 2u;    // arbitrary rays listed in BINDING_RAYS
+
+VKP_CONST uint WORKGROUP_SIZE = 64u;
+
+// The camera at one time, as the host computed it: the view frame and the frustum.
+struct View {
+  vec4 eye;      // xyz: eye position o_ec (world)
+  vec4 x;        // xyz: view frame x axis (world)
+  vec4 y;        // xyz: view frame y axis
+  vec4 z;        // xyz: view frame z axis; the camera looks along -z
+  vec4 frustum;  // l, r, b, t on the near plane
+  vec4 depth;    // n, f, 0, 0: eye depth range that can be picked
+  uvec4 size;    // viewport width w, height h, 0, 0
+};
+
+// One triangle; v0.w is 1 for a triangle that can be hit and 0 for a zero-area one
+// (decided once by the host with an exact float cross product), so every backend
+// skips the same triangles.
+struct Triangle {
+  vec4 v0;
+  vec4 v1;
+  vec4 v2;
+};
+
+// An arbitrary ray: a hit counts when tmin <= t <= tmax and t > 0, with t in units of
+// |direction|.
+struct Ray {
+  vec4 origin;     // xyz origin, w = tmin
+  vec4 direction;  // xyz direction (need not be unit), w = tmax
+};
+
+// The nearest hit of one ray: the layout of the NPY files too (t, prim, a, b).
+// A miss is t = +inf, prim = -1, a = b = 0.
+struct Hit {
+  float t;  // ray parameter of the hit
+  int prim; // original triangle index, -1 for a miss
+  float a;  // barycentrics: p - v0 = a (v1 - v0) + b (v2 - v0)
+  float b;
+};
+
+// Per-dispatch parameters (push constants).
+struct Dispatch {
+  uint mode;        // MODE_*
+  uint count;       // rays in this dispatch
+  uint first;       // MODE_FRAME: index of the first pixel, row-major
+  uint tri_begin;   // triangle range [tri_begin, tri_end) tested by this dispatch
+  uint tri_end;
+  uint init;        // 1: this is the first triangle chunk, start from a miss
+  uint tri_base;    // index of the first triangle in the bound triangle window
+  uint pad1;
+};
+
+#ifdef __cplusplus
+static_assert(sizeof(View) == 112);
+static_assert(sizeof(Triangle) == 48);
+static_assert(sizeof(Ray) == 32);
+static_assert(sizeof(Hit) == 16);
+static_assert(sizeof(Dispatch) == 32);
+}  // namespace vkpick::gpu
+#endif
+
+#endif  // VKPICK_SHARED_TYPES_H
