@@ -1,0 +1,41 @@
+# Builds the Rust engine (engine/) with cargo and exposes it as the imported static
+# library target vkpick::engine; registers `cargo test` with ctest (as rustls-ffi's
+# cmake/rust.cmake does). The engine embeds the SPIR-V compiled by shaders/.
+find_program(CARGO cargo HINTS "$ENV{HOME}/.cargo/bin" REQUIRED)
+
+set(VKPICK_ENGINE_DIR "${CMAKE_SOURCE_DIR}/engine")
+set(VKPICK_CARGO_TARGET_DIR "${CMAKE_BINARY_DIR}/cargo")
+# The engine is always built optimised: debug Rust is far too slow to drive the GPU.
+set(VKPICK_ENGINE_LIB "${VKPICK_CARGO_TARGET_DIR}/release/libvkpick_engine.a")
+
+file(GLOB_RECURSE engine_sources CONFIGURE_DEPENDS "${VKPICK_ENGINE_DIR}/src/*.rs")
+set(cargo_env ${CMAKE_COMMAND} -E env "VKPICK_SPIRV_DIR=${VKPICK_SPIRV_DIR}"
+    "CARGO_TARGET_DIR=${VKPICK_CARGO_TARGET_DIR}")
+
+add_custom_command(
+  OUTPUT "${VKPICK_ENGINE_LIB}"
+  COMMAND ${cargo_env} "${CARGO}" build --locked --release --quiet
+          --manifest-path "${VKPICK_ENGINE_DIR}/Cargo.toml"
+  DEPENDS ${engine_sources} ${VKPICK_SPIRV_FILES} "${VKPICK_ENGINE_DIR}/Cargo.toml"
+          "${VKPICK_ENGINE_DIR}/Cargo.lock" "${VKPICK_ENGINE_DIR}/build.rs"
+  COMMENT "cargo: vkpick engine"
+  USES_TERMINAL
+  VERBATIM)
+add_custom_target(vkpick_engine_build DEPENDS "${VKPICK_ENGINE_LIB}")
+add_dependencies(vkpick_engine_build vkpick_shaders)
+
+add_library(vkpick_engine STATIC IMPORTED GLOBAL)
+set_target_properties(vkpick_engine PROPERTIES
+  IMPORTED_LOCATION "${VKPICK_ENGINE_LIB}"
+  INTERFACE_INCLUDE_DIRECTORIES "${VKPICK_ENGINE_DIR}/include"
+  INTERFACE_LINK_LIBRARIES "Threads::Threads;${CMAKE_DL_LIBS};m")
+add_dependencies(vkpick_engine vkpick_engine_build)
+add_library(vkpick::engine ALIAS vkpick_engine)
+
+function(vkpick_add_engine_tests)
+  add_test(NAME engine.cargo_test
+           COMMAND ${cargo_env} "${CARGO}" test --locked --release
+                   --manifest-path "${VKPICK_ENGINE_DIR}/Cargo.toml")
+  set_tests_properties(engine.cargo_test PROPERTIES
+    ENVIRONMENT "VKPICK_VALIDATION=1" TIMEOUT 900)
+endfunction()

@@ -1,0 +1,25 @@
+# The C++ host: camera animation, meshes, the CPU reference, the backends and the CLI.
+configure_file(version.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/version.h" @ONLY)
+
+# Shared by the CLI and the tests. -ffp-contract=off: the CPU reference must round like
+# the shader's `precise` arithmetic (no fused multiply-add), so both see the same edges.
+set(VKPICK_HOST_FLAGS -Wall -Wextra -Wpedantic -Werror -ffp-contract=off)
+
+add_library(vkpick_host STATIC
+  camera.cpp
+  mesh.cpp
+  obj_reader.cpp
+  builtin_scenes.cpp
+  reference.cpp
+  engine_client.cpp
+  caster.cpp
+  pick_output.cpp)
+target_include_directories(vkpick_host PUBLIC
+  "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_SOURCE_DIR}/shaders"
+  "${CMAKE_CURRENT_BINARY_DIR}/generated")
+target_compile_options(vkpick_host PUBLIC ${VKPICK_HOST_FLAGS})
+target_link_libraries(vkpick_host PUBLIC glm::glm nlohmann_json::nlohmann_json
+                      vkpick::engine Threads::Threads)
+
+add_executable(vkpick main.cpp cli_pick.cpp cli_devices.cpp cli_common.cpp)
+target_link_libraries(vkpick PRIVATE vkpick_host CLI11::CLI11)

@@ -1,0 +1,15 @@
+// The vkpick subcommands; each registers itself on the application and sets the exit
+// code when it runs.
+#ifndef VKPICK_HOST_CLI_COMMANDS_H
+#define VKPICK_HOST_CLI_COMMANDS_H
+
+#include <CLI/CLI.hpp>
+
+namespace vkpick::cli {
+
+void add_pick_command(CLI::App& app, int& exit_code);
+void add_devices_command(CLI::App& app, int& exit_code);
+
+}  // namespace vkpick::cli
+
+#endif  // VKPICK_HOST_CLI_COMMANDS_H

@@ -1,0 +1,70 @@
+// RAII over the engine's C ABI (engine/include/vkpick_engine.h): status codes become
+// exceptions carrying the engine's message, handles are destroyed exactly once.
+#ifndef VKPICK_HOST_ENGINE_CLIENT_H
+#define VKPICK_HOST_ENGINE_CLIENT_H
+
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "shared/types.h"
+#include "vkpick_engine.h"
+
+namespace vkpick {
+
+// A failed engine call. The status tells the CLI which exit code and hint to give.
+struct EngineError : std::runtime_error {
+  EngineError(VkpStatus status, const std::string& what)
+      : std::runtime_error(what), status(status) {}
+  VkpStatus status;
+};
+
+struct DeviceChoice {
+  int index = -1;             // -1: automatic
+  std::string name;           // empty: automatic; else a case-insensitive substring
+  bool validation = false;    // Vulkan validation layers
+};
+
+// Reads --device / VKPICK_DEVICE and VKPICK_VALIDATION: an all-digit value is an index,
+// anything else a name.
+DeviceChoice device_choice_from(const std::string& device_option);
+
+std::vector<VkpDeviceInfo> enumerate_devices(const DeviceChoice& choice);
+std::string device_type_name(uint32_t vk_physical_device_type);
+
+class EngineScene;
+
+class EngineContext {
+ public:
+  explicit EngineContext(const DeviceChoice& choice);
+  VkpDeviceInfo device_info() const;
+  uint32_t validation_messages() const;
+  VkpContext* get() const { return ctx_.get(); }
+
+ private:
+  struct Destroy {
+    void operator()(VkpContext* c) const { vkp_context_destroy(c); }
+  };
+  std::unique_ptr<VkpContext, Destroy> ctx_;
+};
+
+class EngineScene {
+ public:
+  EngineScene(EngineContext& ctx, std::span<const gpu::Triangle> triangles);
+  void cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
+                   std::span<gpu::Hit> hits);
+  void cast_frame(const gpu::View& view, uint32_t first_pixel, std::span<gpu::Hit> hits);
+  void cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits);
+
+ private:
+  struct Destroy {
+    void operator()(VkpScene* s) const { vkp_scene_destroy(s); }
+  };
+  std::unique_ptr<VkpScene, Destroy> scene_;
+};
+
+}  // namespace vkpick
+
+#endif  // VKPICK_HOST_ENGINE_CLIENT_H

@@ -1,0 +1,23 @@
+# GLSL -> SPIR-V with glslangValidator at build time. Any warning fails the build.
+find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+
+set(VKPICK_SPIRV_DIR "${CMAKE_BINARY_DIR}/spirv" CACHE INTERNAL "Compiled SPIR-V")
+file(GLOB VKPICK_SHADER_HEADERS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/shared/*.h"
+     "${CMAKE_CURRENT_SOURCE_DIR}/*.glsl")
+set(VKPICK_SHADERS pick.comp)
+
+set(spirv_outputs "")
+foreach(shader IN LISTS VKPICK_SHADERS)
+  set(out "${VKPICK_SPIRV_DIR}/${shader}.spv")
+  add_custom_command(
+    OUTPUT "${out}"
+    COMMAND "${CMAKE_COMMAND}" -DGLSLANG=${GLSLANG_VALIDATOR}
+            -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/${shader} -DOUT=${out}
+            -P "${CMAKE_CURRENT_SOURCE_DIR}/compile_shader.cmake"
+    DEPENDS "${shader}" ${VKPICK_SHADER_HEADERS} compile_shader.cmake
+    COMMENT "glslang: ${shader}"
+    VERBATIM)
+  list(APPEND spirv_outputs "${out}")
+endforeach()
+add_custom_target(vkpick_shaders DEPENDS ${spirv_outputs})
+set(VKPICK_SPIRV_FILES ${spirv_outputs} CACHE INTERNAL "")

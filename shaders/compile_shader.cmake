@@ -1,0 +1,16 @@
+# Compiles one shader; fails on errors and on any warning glslang prints.
+# Arguments: -DGLSLANG=<glslangValidator> -DSRC=<shader> -DOUT=<spv>
+get_filename_component(out_dir "${OUT}" DIRECTORY)
+file(MAKE_DIRECTORY "${out_dir}")
+execute_process(
+  COMMAND "${GLSLANG}" --target-env vulkan1.2 -o "${OUT}" "${SRC}"
+  RESULT_VARIABLE rc
+  OUTPUT_VARIABLE out
+  ERROR_VARIABLE err)
+# glslang echoes the file name on success; anything else it prints is a diagnostic.
+string(REPLACE "${SRC}" "" rest "${out}${err}")
+string(STRIP "${rest}" rest)
+if(NOT rc EQUAL 0 OR rest MATCHES "WARNING|ERROR|warning|error")
+  file(REMOVE "${OUT}")
+  message(FATAL_ERROR "glslang failed on ${SRC}:\n${out}${err}")
+endif()

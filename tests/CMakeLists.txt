@@ -1,0 +1,31 @@
+# Everything ctest runs. Validation layers are on for every test that touches the device,
+# and a validation message fails the test.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+set(test_env "VKPICK_VALIDATION=1" "VKPICK_SHARED_MESHES=${VKPICK_SHARED_MESHES}")
+
+# C++ unit tests of the host (camera, rays, intersection, OBJ reader, scenes, reference).
+file(GLOB unit_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp")
+add_executable(vkpick_unit_tests ${unit_sources})
+target_link_libraries(vkpick_unit_tests PRIVATE vkpick_host GTest::gtest_main)
+gtest_discover_tests(vkpick_unit_tests TEST_PREFIX "unit." PROPERTIES ENVIRONMENT "${test_env}"
+                     DISCOVERY_TIMEOUT 60)
+
+# The Vulkan engine against the CPU reference, ray by ray.
+file(GLOB gpu_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/gpu/*_test.cpp")
+add_executable(vkpick_gpu_tests ${gpu_sources})
+target_link_libraries(vkpick_gpu_tests PRIVATE vkpick_host GTest::gtest_main)
+gtest_discover_tests(vkpick_gpu_tests TEST_PREFIX "gpu." PROPERTIES ENVIRONMENT "${test_env}"
+                     TIMEOUT 600 DISCOVERY_TIMEOUT 60)
+
+# The engine's own cargo tests.
+vkpick_add_engine_tests()
+
+# End-to-end tests of the vkpick binary (pytest).
+add_test(NAME e2e.cli
+         COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider
+                 "${CMAKE_CURRENT_SOURCE_DIR}/e2e")
+set_tests_properties(e2e.cli PROPERTIES TIMEOUT 900 ENVIRONMENT
+  "${test_env};VKPICK_BIN=$<TARGET_FILE:vkpick>;VKPICK_SOURCE_DIR=${CMAKE_SOURCE_DIR}")

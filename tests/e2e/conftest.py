@@ -1,0 +1,71 @@
+"""Shared fixtures of the end-to-end tests: the vkpick binary and small input files."""
+import json
+import os
+import pathlib
+import subprocess
+
+import pytest
+
+VKPICK = os.environ.get("VKPICK_BIN", str(pathlib.Path(__file__).resolve().parents[2] / "build/host/vkpick"))
+
+
+class Result:
+    def __init__(self, proc):
+        self.code = proc.returncode
+        self.out = proc.stdout
+        self.err = proc.stderr
+
+    def json_lines(self):
+        return [json.loads(line) for line in self.out.splitlines() if line.strip()]
+
+
+def run(*args, env=None, timeout=300, check_validation=True):
+    full_env = dict(os.environ)
+    if env:
+        full_env.update(env)
+    proc = subprocess.run([VKPICK, *map(str, args)], capture_output=True, text=True,
+                          env=full_env, timeout=timeout, stdin=subprocess.DEVNULL)
+    result = Result(proc)
+    if check_validation:
+        assert "validation:" not in result.err, result.err
+    return result
+
+
+@pytest.fixture
+def vk():
+    return run
+
+
+@pytest.fixture
+def write(tmp_path):
+    """write(name, text_or_json) -> path of a file in the test's temporary folder."""
+    def _write(name, content):
+        path = tmp_path / name
+        path.write_text(content if isinstance(content, str) else json.dumps(content))
+        return path
+    return _write
+
+
+# A unit square (two triangles) in the plane z = -5, facing a camera at the origin.
+SQUARE_OBJ = """# square
+o square
+v -1 -1 -5
+v 1 -1 -5
+v 1 1 -5
+v -1 1 -5
+f 1 2 3 4
+"""
+
+# A static camera at the origin looking down -z with a 90 degree square frustum.
+STATIC_CAMERA = {"eye": [0, 0, 0], "at": [0, 0, -1], "width": 100, "height": 100,
+                 "frustum": {"l": -1, "r": 1, "b": -1, "t": 1, "n": 1, "f": 100}}
+
+
+def shared_meshes():
+    env = os.environ.get("VKPICK_SHARED_MESHES")
+    candidates = [env] if env else []
+    candidates.append(str(pathlib.Path(__file__).resolve().parents[3] / "shared/meshes"))
+    for c in candidates:
+        if c and pathlib.Path(c).is_dir():
+            return pathlib.Path(c)
+    return None

@@ -1,0 +1,181 @@
+// The Vulkan compute shader against the CPU reference, every pixel, ray by ray.
+#include <algorithm>
+
+#include "builtin_scenes.h"
+#include "obj_reader.h"
+#include "test_support.h"
+
+namespace vkpick::test {
+namespace {
+
+class GpuVsReference : public ValidationCheck {};
+
+std::vector<gpu::Hit> gpu_frame(const std::vector<gpu::Triangle>& tris, const gpu::View& view) {
+  EngineScene scene(context(), tris);
+  std::vector<gpu::Hit> hits(size_t(view.size.x) * view.size.y);
+  scene.cast_frame(view, 0, hits);
+  return hits;
+}
+
+std::vector<gpu::Hit> reference_frame(const std::vector<gpu::Triangle>& tris, const gpu::View& view) {
+  std::vector<gpu::Hit> hits(size_t(view.size.x) * view.size.y);
+  reference_cast_frame(tris, view, hits);
+  return hits;
+}
+
+size_t compare_frame(const Mesh& mesh, const CameraSpec& cam, const std::string& what) {
+  const gpu::View view = make_gpu_view(view_frame_at(cam, 0.0), cam);
+  const auto tris = to_gpu_triangles(mesh);
+  return expect_same_hits(gpu_frame(tris, view), reference_frame(tris, view), what);
+}
+
+// Random triangles of many shapes: general, coincident pairs, overlapping, slivers,
+// axis-aligned in each plane, zero-area, at scales from 1e-3 to 1e3.
+Mesh random_soup(uint32_t seed, size_t count) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+  Mesh mesh;
+  mesh.object_names = {"default"};
+  auto add = [&](glm::vec3 a, glm::vec3 b, glm::vec3 c) {
+    const uint32_t base = uint32_t(mesh.vertices.size());
+    mesh.vertices.insert(mesh.vertices.end(), {a, b, c});
+    mesh.triangles.push_back({base, base + 1, base + 2});
+    mesh.triangle_object.push_back(0);
+  };
+  auto point = [&] { return glm::vec3(unit(rng), unit(rng), unit(rng)); };
+  while (mesh.triangles.size() < count) {
+    const float scale = std::pow(10.0f, float(int(rng() % 3)) - 1.0f);
+    const glm::vec3 c = point();
+    const glm::vec3 a = c + 0.3f * scale * point(), b = c + 0.3f * scale * point(),
+                    d = c + 0.3f * scale * point();
+    switch (rng() % 6) {
+      case 0: add(a, b, d); break;
+      case 1: add(a, b, d); add(a, b, d); break;                    // coincident
+      case 2: add(a, b, d); add(a + 0.01f * point(), b, d); break;  // overlapping
+      case 3: add(a, b, a + 1e-4f * (b - a) + glm::vec3(0, 1e-5f, 0)); break;  // sliver
+      case 4: {  // axis-aligned: constant x, y or z
+        const int axis = int(rng() % 3);
+        glm::vec3 p = a, q = b, r = d;
+        q[axis] = p[axis];
+        r[axis] = p[axis];
+        add(p, q, r);
+        break;
+      }
+      default: add(a, b, a + 0.5f * (b - a)); break;  // collinear: zero area
+    }
+  }
+  return mesh;
+}
+
+TEST_F(GpuVsReference, RandomSoups) {
+  for (uint32_t seed : {1u, 2u, 3u, 4u}) {
+    const Mesh mesh = random_soup(seed, 400);
+    const CameraSpec cam = look_at_camera({0.3f, 0.2f, 3.0f}, {0, 0, 0}, 48, 40, 0.5f, 10.0f, 0.4f);
+    const size_t hits = compare_frame(mesh, cam, "soup seed " + std::to_string(seed));
+    EXPECT_GT(hits, 100u) << "the camera should see the soup";
+  }
+}
+
+TEST_F(GpuVsReference, TinyAndHugeCoordinates) {
+  for (float scale : {1e-3f, 1e3f}) {
+    Mesh mesh = random_soup(7, 200);
+    for (auto& v : mesh.vertices) v *= scale;
+    const CameraSpec cam = look_at_camera(scale * glm::vec3(0.3f, 0.2f, 3.0f), {0, 0, 0}, 40, 30,
+                                          0.5f * scale, 10.0f * scale, 0.4f);
+    EXPECT_GT(compare_frame(mesh, cam, "scale " + std::to_string(scale)), 50u);
+  }
+}
+
+TEST_F(GpuVsReference, BuiltinScenes) {
+  for (const std::string name : {"room", "spheres?n=27", "tri"}) {
+    BuiltinScene scene = make_builtin(name);
+    CameraSpec cam = scene.camera;
+    // The builtin camera at a small viewport: same frustum, fewer pixels.
+    cam.width = 64;
+    cam.height = 48;
+    EXPECT_GT(compare_frame(scene.mesh, cam, "builtin:" + name), 20u) << name;
+  }
+}
+
+// More triangles than llvmpipe's 65,535 loop iterations: the nearest is the last one.
+TEST_F(GpuVsReference, NearestTriangleBeyondLoopLimit) {
+  Mesh mesh;
+  mesh.object_names = {"default"};
+  const uint32_t n = 70'000;
+  for (uint32_t i = 0; i < n; ++i) {
+    const float z = (i + 1 == n) ? -2.0f : -50.0f - 0.001f * float(i);
+    const uint32_t base = uint32_t(mesh.vertices.size());
+    mesh.vertices.insert(mesh.vertices.end(), {{-100, -100, z}, {100, -100, z}, {0, 100, z}});
+    mesh.triangles.push_back({base, base + 1, base + 2});
+    mesh.triangle_object.push_back(0);
+  }
+  const CameraSpec cam = look_at_camera({0, 0, 0}, {0, 0, -1}, 8, 8, 0.5f, 1000.0f);
+  const gpu::View view = make_gpu_view(view_frame_at(cam, 0.0), cam);
+  const auto hits = gpu_frame(to_gpu_triangles(mesh), view);
+  for (const auto& h : hits) {
+    EXPECT_EQ(h.prim, int(n - 1));
+    EXPECT_GE(h.t, 2.0f);
+    EXPECT_LT(h.t, 2.1f);
+  }
+}
+
+TEST_F(GpuVsReference, ArbitraryRays) {
+  const Mesh mesh = random_soup(11, 300);
+  const auto tris = to_gpu_triangles(mesh);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+  std::vector<gpu::Ray> rays(5000);
+  for (auto& r : rays) {
+    const glm::vec3 o(2.0f * unit(rng), 2.0f * unit(rng), 2.0f * unit(rng));
+    const glm::vec3 target(0.5f * unit(rng), 0.5f * unit(rng), 0.5f * unit(rng));
+    const float tmin = (rng() % 4 == 0) ? 0.5f : 0.0f;
+    const float tmax = (rng() % 4 == 0) ? 1.5f : INFINITY;
+    r.origin = glm::vec4(o, tmin);
+    r.direction = glm::vec4((target - o) * (0.5f + unit(rng) * 0.4f + 0.5f), tmax);  // not unit
+  }
+  EngineScene scene(context(), tris);
+  std::vector<gpu::Hit> gpu_hits(rays.size()), ref_hits(rays.size());
+  scene.cast_rays(rays, gpu_hits);
+  reference_cast_rays(tris, rays, ref_hits);
+  EXPECT_GT(expect_same_hits(gpu_hits, ref_hits, "rays"), 500u);
+}
+
+TEST_F(GpuVsReference, PixelListEqualsFrame) {
+  BuiltinScene scene = make_builtin("room");
+  CameraSpec cam = scene.camera;
+  cam.width = 40;
+  cam.height = 30;
+  const gpu::View view = make_gpu_view(view_frame_at(cam, 0.0), cam);
+  const auto tris = to_gpu_triangles(scene.mesh);
+  const auto frame = gpu_frame(tris, view);
+  std::vector<glm::uvec2> pixels;
+  for (uint32_t y = 0; y < cam.height; y += 3)
+    for (uint32_t x = 0; x < cam.width; x += 7) pixels.push_back({x, y});
+  EngineScene s(context(), tris);
+  std::vector<gpu::Hit> hits(pixels.size());
+  s.cast_pixels(view, pixels, hits);
+  for (size_t i = 0; i < pixels.size(); ++i) {
+    const gpu::Hit& f = frame[size_t(pixels[i].y) * cam.width + pixels[i].x];
+    EXPECT_EQ(hits[i].prim, f.prim);
+    EXPECT_EQ(hits[i].t, f.t);
+  }
+}
+
+// The real meshes of ../shared/meshes, when present.
+TEST_F(GpuVsReference, SharedMeshes) {
+  const auto dir = shared_meshes();
+  if (dir.empty()) GTEST_SKIP() << "../shared/meshes is absent: real-mesh comparison skipped";
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().extension() == ".obj") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_FALSE(files.empty());
+  for (const auto& f : files) {
+    const Mesh mesh = load_obj(f.string());
+    const CameraSpec cam = framing_camera(mesh, 48, 36);
+    EXPECT_GT(compare_frame(mesh, cam, f.filename().string()), 50u) << f;
+  }
+}
+
+}  // namespace
+}  // namespace vkpick::test
