@@ -13,7 +13,8 @@ add_library(vkpick_host STATIC
   reference.cpp
   engine_client.cpp
   caster.cpp
-  pick_output.cpp)
+  pick_output.cpp
+  npy.cpp)
 target_include_directories(vkpick_host PUBLIC
   "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_SOURCE_DIR}/shaders"
   "${CMAKE_CURRENT_BINARY_DIR}/generated")

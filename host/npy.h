@@ -1,0 +1,54 @@
+// NumPy .npy files (format version 1.0): the hit arrays vkpick writes, with the structured
+// little-endian dtype [('t','<f4'),('prim','<i4'),('a','<f4'),('b','<f4')] (the byte
+// layout of gpu::Hit), and the float32 ray arrays `vkpick cast` reads.
+#ifndef VKPICK_HOST_NPY_H
+#define VKPICK_HOST_NPY_H
+
+#include <cstdio>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "shared/types.h"
+
+namespace vkpick::npy {
+
+// The complete header (magic, version, length, dict, padding to a multiple of 64 bytes)
+// of a C-order hit array of the given shape.
+std::string hits_header(std::span<const size_t> shape);
+
+// Streams a hit array to `path` through a temporary file in the same folder: the file
+// appears complete (rename on commit) or not at all. Throws RuntimeFailure on I/O errors.
+class HitsWriter {
+ public:
+  HitsWriter(std::string path, std::vector<size_t> shape);
+  ~HitsWriter();  // removes the temporary file unless committed
+  HitsWriter(const HitsWriter&) = delete;
+  HitsWriter& operator=(const HitsWriter&) = delete;
+  void append(std::span<const gpu::Hit> hits);
+  void commit();  // checks the element count, flushes, fsyncs and renames into place
+
+ private:
+  std::string path_, tmp_;
+  std::vector<size_t> shape_;
+  size_t expected_ = 0, written_ = 0;
+  std::FILE* file_ = nullptr;
+};
+
+void write_hits(const std::string& path, std::vector<size_t> shape, std::span<const gpu::Hit> hits);
+
+// Whether `path` is a complete hit file of exactly this shape (header and size): what
+// --resume trusts.
+bool is_complete_hits_file(const std::string& path, std::span<const size_t> shape);
+
+struct FloatArray {
+  std::vector<size_t> shape;
+  std::vector<float> data;  // C order
+};
+// Reads a little-endian float32 ('<f4') C-order array; InputError naming the file on
+// anything else (other dtypes, Fortran order, truncated data, malformed header).
+FloatArray read_float32(const std::string& path);
+
+}  // namespace vkpick::npy
+
+#endif  // VKPICK_HOST_NPY_H
