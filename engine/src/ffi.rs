@@ -1,0 +1,573 @@
+//! The C ABI. Every exported body runs inside `catch_unwind`; failures return a status and
+//! leave a message for `vkp_last_error` on the calling thread. Null pointers are reported
+//! as VKP_INVALID_ARGUMENT, never dereferenced.
+
+use std::cell::RefCell;
+use std::ffi::{c_char, CStr, CString};
+use std::mem::{align_of, offset_of, size_of};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use crate::gpu_types::{Hit, Ray, Triangle, View};
+use crate::{Context, ContextDesc, DeviceInfo, DeviceOverride, Error, Result, Scene};
+
+/// Status of every fallible call. VKP_OK is success; anything else leaves a message for
+/// vkp_last_error().
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[allow(non_camel_case_types)]
+pub enum VkpStatus {
+    VKP_OK = 0,
+    VKP_INVALID_ARGUMENT = 1,
+    VKP_NO_DEVICE = 2,
+    VKP_OUT_OF_HOST_MEMORY = 3,
+    VKP_OUT_OF_DEVICE_MEMORY = 4,
+    VKP_DEVICE_LOST = 5,
+    VKP_TOO_LARGE = 6,
+    VKP_TIMEOUT = 7,
+    VKP_VULKAN_ERROR = 8,
+    VKP_PANIC = 9,
+}
+
+/// How to pick the device. A NULL desc means automatic choice without validation.
+#[repr(C)]
+pub struct VkpContextDesc {
+    /// Index in enumeration order, or -1 for automatic choice.
+    pub device_index: i32,
+    /// NULL, or a case-insensitive substring of the device name.
+    pub device_name: *const c_char,
+    /// Nonzero: enable the Khronos validation layer.
+    pub validation: u32,
+}
+
+/// One physical device. Strings are NUL-terminated UTF-8, truncated to fit.
+#[repr(C)]
+pub struct VkpDeviceInfo {
+    pub name: [c_char; 256],
+    pub driver_name: [c_char; 256],
+    pub driver_info: [c_char; 256],
+    /// A VkPhysicalDeviceType value.
+    pub device_type: u32,
+    pub api_version: u32,
+    pub vendor_id: u32,
+    pub device_id: u32,
+    pub max_storage_buffer_range: u64,
+    pub max_memory_allocation_size: u64,
+    pub device_local_heap_bytes: u64,
+    pub max_compute_workgroup_invocations: u32,
+    /// 1 for the device the selection picks.
+    pub chosen: u32,
+    /// 1 when the device meets the requirements (compute queue, Vulkan 1.2).
+    pub suitable: u32,
+    /// Why the device was not chosen; empty for the chosen one.
+    pub reject_reason: [c_char; 256],
+}
+
+/// The camera (same layout as View in shaders/shared/types.h).
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct VkpView {
+    /// xyz: eye position (world).
+    pub eye: [f32; 4],
+    /// xyz: view frame x axis.
+    pub x: [f32; 4],
+    /// xyz: view frame y axis.
+    pub y: [f32; 4],
+    /// xyz: view frame z axis; the camera looks along -z.
+    pub z: [f32; 4],
+    /// l, r, b, t on the near plane.
+    pub frustum: [f32; 4],
+    /// n, f: the eye depth range that can be picked.
+    pub depth: [f32; 4],
+    /// Viewport width, height, 0, 0.
+    pub size: [u32; 4],
+}
+
+/// A triangle (same layout as Triangle in types.h); v0[3] is 1 for a triangle that can be
+/// hit and 0 for a zero-area one.
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct VkpTriangle {
+    pub v0: [f32; 4],
+    pub v1: [f32; 4],
+    pub v2: [f32; 4],
+}
+
+/// An arbitrary ray: origin[3] = tmin, direction[3] = tmax; t is in units of |direction|.
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct VkpRay {
+    pub origin: [f32; 4],
+    pub direction: [f32; 4],
+}
+
+/// The nearest hit of one ray; a miss is t = +inf, prim = -1, a = b = 0.
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct VkpHit {
+    pub t: f32,
+    pub prim: i32,
+    pub a: f32,
+    pub b: f32,
+}
+
+/// A device with the pick pipeline (opaque).
+pub struct VkpContext {
+    inner: Context,
+}
+
+/// Triangles uploaded to a context's device (opaque).
+pub struct VkpScene {
+    inner: Scene,
+}
+
+// The C structs are reinterpreted as the engine's GPU structs: same size, alignment and
+// field offsets.
+macro_rules! same_layout {
+    ($c:ty, $rust:ty, $($field:ident),+) => {
+        const _: () = {
+            assert!(size_of::<$c>() == size_of::<$rust>());
+            assert!(align_of::<$c>() == align_of::<$rust>());
+            $(assert!(offset_of!($c, $field) == offset_of!($rust, $field));)+
+        };
+    };
+}
+same_layout!(VkpView, View, eye, x, y, z, frustum, depth, size);
+same_layout!(VkpTriangle, Triangle, v0, v1, v2);
+same_layout!(VkpRay, Ray, origin, direction);
+same_layout!(VkpHit, Hit, t, prim, a, b);
+
+thread_local! {
+    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+}
+
+fn set_last_error(message: String) {
+    let message = CString::new(message.replace('\0', " ")).unwrap_or_default();
+    // try_with: during thread teardown the message is simply lost.
+    let _ = LAST_ERROR.try_with(|e| *e.borrow_mut() = message);
+}
+
+fn status_of(error: &Error) -> VkpStatus {
+    match error {
+        Error::NoDevice(_) => VkpStatus::VKP_NO_DEVICE,
+        Error::ValidationUnavailable(_) | Error::Vulkan(_) => VkpStatus::VKP_VULKAN_ERROR,
+        Error::InvalidArgument(_) => VkpStatus::VKP_INVALID_ARGUMENT,
+        Error::TooLarge(_) => VkpStatus::VKP_TOO_LARGE,
+        Error::Timeout => VkpStatus::VKP_TIMEOUT,
+        Error::DeviceLost => VkpStatus::VKP_DEVICE_LOST,
+        Error::OutOfDeviceMemory => VkpStatus::VKP_OUT_OF_DEVICE_MEMORY,
+        Error::OutOfHostMemory => VkpStatus::VKP_OUT_OF_HOST_MEMORY,
+        Error::Panic(_) => VkpStatus::VKP_PANIC,
+    }
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic payload".to_owned())
+}
+
+/// Runs an exported body: panics become VKP_PANIC, errors their status, and both leave a
+/// message for vkp_last_error.
+fn guard(body: impl FnOnce() -> Result<()>) -> VkpStatus {
+    match catch_unwind(AssertUnwindSafe(body)) {
+        Ok(Ok(())) => VkpStatus::VKP_OK,
+        Ok(Err(error)) => {
+            set_last_error(error.to_string());
+            status_of(&error)
+        }
+        Err(payload) => {
+            set_last_error(format!("internal panic: {}", panic_message(&*payload)));
+            VkpStatus::VKP_PANIC
+        }
+    }
+}
+
+fn invalid(message: &str) -> Error {
+    Error::InvalidArgument(message.to_owned())
+}
+
+/// A shared reference from a C pointer: null and misaligned pointers are errors.
+///
+/// # Safety
+/// A non-null, aligned `ptr` must point to a valid T that outlives 'a and is not mutated
+/// through another pointer meanwhile.
+unsafe fn as_ref<'a, T>(ptr: *const T, name: &str) -> Result<&'a T> {
+    if !ptr.is_aligned() {
+        return Err(invalid(&format!("{name} is not aligned for its type")));
+    }
+    // SAFETY: the caller's contract above; as_ref checks null.
+    unsafe { ptr.as_ref() }.ok_or_else(|| invalid(&format!("{name} is NULL")))
+}
+
+/// A slice of `count` elements from a C pointer; NULL is allowed only when count is 0.
+///
+/// # Safety
+/// A non-null `ptr` must point to `count` valid elements that outlive 'a.
+unsafe fn as_slice<'a, T>(ptr: *const T, count: u32, name: &str) -> Result<&'a [T]> {
+    if count == 0 {
+        return Ok(&[]);
+    }
+    if ptr.is_null() {
+        return Err(invalid(&format!("{name} is NULL but count is {count}")));
+    }
+    if !ptr.is_aligned() {
+        return Err(invalid(&format!("{name} is not aligned for its type")));
+    }
+    // SAFETY: non-null and aligned; the caller guarantees count valid elements.
+    Ok(unsafe { std::slice::from_raw_parts(ptr, count as usize) })
+}
+
+/// The hit output slice; it must not overlap the input.
+///
+/// # Safety
+/// A non-null `ptr` must point to `count` writable elements that outlive 'a.
+unsafe fn hits_slice<'a>(
+    ptr: *mut VkpHit,
+    count: u32,
+    input: (*const u8, usize),
+) -> Result<&'a mut [Hit]> {
+    if count == 0 {
+        return Ok(&mut []);
+    }
+    if ptr.is_null() {
+        return Err(invalid(&format!("hits is NULL but count is {count}")));
+    }
+    if !ptr.is_aligned() {
+        return Err(invalid("hits is not aligned for VkpHit"));
+    }
+    let start = ptr as usize;
+    let end = start + count as usize * size_of::<VkpHit>();
+    let (in_start, in_len) = (input.0 as usize, input.1);
+    if in_len > 0 && start < in_start + in_len && in_start < end {
+        return Err(invalid("hits overlaps the input array"));
+    }
+    // SAFETY: non-null, aligned, not overlapping the input; VkpHit has Hit's layout
+    // (same_layout!); the caller guarantees count writable elements.
+    Ok(unsafe { std::slice::from_raw_parts_mut(ptr.cast::<Hit>(), count as usize) })
+}
+
+/// # Safety
+/// `desc` is NULL or points to a valid VkpContextDesc whose device_name is NULL or a
+/// NUL-terminated string.
+unsafe fn context_desc(desc: *const VkpContextDesc) -> Result<ContextDesc> {
+    // SAFETY: forwarded from the caller.
+    let Some(desc) = (unsafe { desc.as_ref() }) else {
+        return Ok(ContextDesc::default());
+    };
+    let name = if desc.device_name.is_null() {
+        None
+    } else {
+        // SAFETY: a non-null device_name is a NUL-terminated string (caller's contract).
+        let name = unsafe { CStr::from_ptr(desc.device_name) };
+        Some(
+            name.to_str()
+                .map_err(|_| invalid("device_name is not UTF-8"))?
+                .to_owned(),
+        )
+    };
+    let device = match (desc.device_index, name) {
+        (-1, None) => DeviceOverride::Automatic,
+        (-1, Some(name)) => DeviceOverride::Name(name),
+        (index, None) if index >= 0 => DeviceOverride::Index(index as u32),
+        (index, None) => {
+            return Err(invalid(&format!(
+                "device_index is {index}; use -1 (automatic) or a device index"
+            )))
+        }
+        (index, Some(_)) => {
+            return Err(invalid(&format!(
+                "device_index is {index} and device_name is set; give only one"
+            )))
+        }
+    };
+    Ok(ContextDesc {
+        device,
+        validation: desc.validation != 0,
+        ..ContextDesc::default()
+    })
+}
+
+fn copy_str(out: &mut [c_char; 256], s: &str) {
+    let mut end = s.len().min(out.len() - 1);
+    while !s.is_char_boundary(end) {
+        end -= 1;
+    }
+    out.fill(0);
+    for (o, &b) in out.iter_mut().zip(&s.as_bytes()[..end]) {
+        *o = b as c_char;
+    }
+}
+
+fn to_c_info(info: &DeviceInfo, out: &mut VkpDeviceInfo) {
+    copy_str(&mut out.name, &info.name);
+    copy_str(&mut out.driver_name, &info.driver_name);
+    copy_str(&mut out.driver_info, &info.driver_info);
+    out.device_type = info.device_type;
+    out.api_version = info.api_version;
+    out.vendor_id = info.vendor_id;
+    out.device_id = info.device_id;
+    out.max_storage_buffer_range = info.max_storage_buffer_range;
+    out.max_memory_allocation_size = info.max_memory_allocation_size;
+    out.device_local_heap_bytes = info.device_local_heap_bytes;
+    out.max_compute_workgroup_invocations = info.max_compute_workgroup_invocations;
+    out.chosen = u32::from(info.chosen);
+    out.suitable = u32::from(info.suitable);
+    copy_str(&mut out.reject_reason, &info.reject_reason);
+}
+
+fn view_of(view: &VkpView) -> View {
+    View {
+        eye: view.eye,
+        x: view.x,
+        y: view.y,
+        z: view.z,
+        frustum: view.frustum,
+        depth: view.depth,
+        size: view.size,
+    }
+}
+
+/// The engine version, a static NUL-terminated string.
+#[no_mangle]
+pub extern "C" fn vkp_version() -> *const c_char {
+    concat!(env!("CARGO_PKG_VERSION"), "\0").as_ptr().cast()
+}
+
+/// The message of the last failed call on this thread, or "" if none failed. Valid until
+/// the next failing call on this thread.
+#[no_mangle]
+pub extern "C" fn vkp_last_error() -> *const c_char {
+    catch_unwind(|| LAST_ERROR.try_with(|e| e.borrow().as_ptr()).ok())
+        .ok()
+        .flatten()
+        .unwrap_or(c"".as_ptr())
+}
+
+/// Lists the physical devices: *count receives how many there are, and the first
+/// min(count, capacity) are written to out (which may be NULL when capacity is 0).
+///
+/// # Safety
+/// desc as for vkp_context_create; out points to capacity writable VkpDeviceInfo;
+/// count points to a writable uint32_t.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_enumerate_devices(
+    desc: *const VkpContextDesc,
+    out: *mut VkpDeviceInfo,
+    capacity: u32,
+    count: *mut u32,
+) -> VkpStatus {
+    guard(|| {
+        if count.is_null() {
+            return Err(invalid("count is NULL"));
+        }
+        if out.is_null() && capacity > 0 {
+            return Err(invalid(&format!("out is NULL but capacity is {capacity}")));
+        }
+        // SAFETY: the caller's contract for desc.
+        let desc = unsafe { context_desc(desc) }?;
+        let devices = crate::enumerate_devices(&desc)?;
+        for (i, info) in devices.iter().take(capacity as usize).enumerate() {
+            // SAFETY: i < capacity, and out points to capacity elements.
+            to_c_info(info, unsafe { &mut *out.add(i) });
+        }
+        let n = u32::try_from(devices.len()).unwrap_or(u32::MAX);
+        // SAFETY: checked non-null above; the caller guarantees it is writable.
+        unsafe { count.write(n) };
+        Ok(())
+    })
+}
+
+/// Creates a context on the chosen device.
+///
+/// # Safety
+/// desc is NULL or a valid VkpContextDesc; out points to a writable VkpContext pointer.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_context_create(
+    desc: *const VkpContextDesc,
+    out: *mut *mut VkpContext,
+) -> VkpStatus {
+    guard(|| {
+        if out.is_null() {
+            return Err(invalid("out is NULL"));
+        }
+        // SAFETY: the caller's contract for desc.
+        let desc = unsafe { context_desc(desc) }?;
+        let context = Box::new(VkpContext {
+            inner: Context::new(&desc)?,
+        });
+        // SAFETY: checked non-null; the caller guarantees it is writable.
+        unsafe { out.write(Box::into_raw(context)) };
+        Ok(())
+    })
+}
+
+/// The chosen device's properties.
+///
+/// # Safety
+/// ctx is a live context; out points to a writable VkpDeviceInfo.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_context_device_info(
+    ctx: *const VkpContext,
+    out: *mut VkpDeviceInfo,
+) -> VkpStatus {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let ctx = unsafe { as_ref(ctx, "ctx") }?;
+        if out.is_null() {
+            return Err(invalid("out is NULL"));
+        }
+        // SAFETY: checked non-null; the caller guarantees a writable VkpDeviceInfo.
+        to_c_info(ctx.inner.device_info(), unsafe { &mut *out });
+        Ok(())
+    })
+}
+
+/// Validation warnings and errors seen so far (0 when validation is off or ctx is NULL).
+///
+/// # Safety
+/// ctx is NULL or a live context.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_context_validation_messages(ctx: *const VkpContext) -> u32 {
+    catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: the caller's contract.
+        unsafe { ctx.as_ref() }.map_or(0, |c| c.inner.validation_messages())
+    }))
+    .unwrap_or(0)
+}
+
+/// Destroys a context (NULL is fine). Scenes made from it stay usable.
+///
+/// # Safety
+/// ctx is NULL or a context from vkp_context_create, not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_context_destroy(ctx: *mut VkpContext) {
+    if ctx.is_null() {
+        return;
+    }
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: the pointer came from Box::into_raw in vkp_context_create.
+        drop(unsafe { Box::from_raw(ctx) });
+    }));
+}
+
+/// Uploads count triangles (count > 0); triangle i is reported as prim i.
+///
+/// # Safety
+/// ctx is a live context; triangles points to count VkpTriangle; out is writable.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_scene_create(
+    ctx: *mut VkpContext,
+    triangles: *const VkpTriangle,
+    count: u32,
+    out: *mut *mut VkpScene,
+) -> VkpStatus {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let ctx = unsafe { as_ref(ctx.cast_const(), "ctx") }?;
+        if out.is_null() {
+            return Err(invalid("out is NULL"));
+        }
+        if count == 0 {
+            return Err(invalid("count is 0; a scene needs at least one triangle"));
+        }
+        // SAFETY: the caller's contract; VkpTriangle has Triangle's layout (same_layout!).
+        let triangles = unsafe { as_slice(triangles.cast::<Triangle>(), count, "triangles") }?;
+        let scene = Box::new(VkpScene {
+            inner: ctx.inner.create_scene(triangles)?,
+        });
+        // SAFETY: checked non-null; the caller guarantees it is writable.
+        unsafe { out.write(Box::into_raw(scene)) };
+        Ok(())
+    })
+}
+
+/// Destroys a scene (NULL is fine).
+///
+/// # Safety
+/// scene is NULL or a scene from vkp_scene_create, not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_scene_destroy(scene: *mut VkpScene) {
+    if scene.is_null() {
+        return;
+    }
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: the pointer came from Box::into_raw in vkp_scene_create.
+        drop(unsafe { Box::from_raw(scene) });
+    }));
+}
+
+/// Casts the rays through the centres of count pixels, given as (x, y) pairs in
+/// pixels_xy ((0, 0) is the top-left pixel), into hits[0 .. count).
+///
+/// # Safety
+/// scene and view are valid; pixels_xy holds 2 * count uint32_t; hits holds count VkpHit.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_cast_pixels(
+    scene: *mut VkpScene,
+    view: *const VkpView,
+    pixels_xy: *const u32,
+    count: u32,
+    hits: *mut VkpHit,
+) -> VkpStatus {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let scene = unsafe { as_ref(scene.cast_const(), "scene") }?;
+        // SAFETY: the caller's contract.
+        let view = view_of(unsafe { as_ref(view, "view") }?);
+        // SAFETY: pixels_xy holds count (x, y) pairs; [u32; 2] has u32's alignment.
+        let pixels = unsafe { as_slice(pixels_xy.cast::<[u32; 2]>(), count, "pixels_xy") }?;
+        let input = (pixels.as_ptr().cast::<u8>(), size_of_val(pixels));
+        // SAFETY: the caller's contract.
+        let hits = unsafe { hits_slice(hits, count, input) }?;
+        scene.inner.cast_pixels(&view, pixels, hits)
+    })
+}
+
+/// Casts row-major frame pixels first_pixel .. first_pixel + count of the view into
+/// hits[0 .. count).
+///
+/// # Safety
+/// scene and view are valid; hits holds count VkpHit.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_cast_frame(
+    scene: *mut VkpScene,
+    view: *const VkpView,
+    first_pixel: u32,
+    count: u32,
+    hits: *mut VkpHit,
+) -> VkpStatus {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let scene = unsafe { as_ref(scene.cast_const(), "scene") }?;
+        // SAFETY: the caller's contract.
+        let view = view_of(unsafe { as_ref(view, "view") }?);
+        // SAFETY: the caller's contract.
+        let hits = unsafe { hits_slice(hits, count, (std::ptr::null(), 0)) }?;
+        scene.inner.cast_frame(&view, first_pixel, hits)
+    })
+}
+
+/// Casts count arbitrary rays into hits[0 .. count).
+///
+/// # Safety
+/// scene is valid; rays holds count VkpRay; hits holds count VkpHit.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_cast_rays(
+    scene: *mut VkpScene,
+    rays: *const VkpRay,
+    count: u32,
+    hits: *mut VkpHit,
+) -> VkpStatus {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let scene = unsafe { as_ref(scene.cast_const(), "scene") }?;
+        // SAFETY: the caller's contract; VkpRay has Ray's layout (same_layout!).
+        let rays = unsafe { as_slice(rays.cast::<Ray>(), count, "rays") }?;
+        let input = (rays.as_ptr().cast::<u8>(), size_of_val(rays));
+        // SAFETY: the caller's contract.
+        let hits = unsafe { hits_slice(hits, count, input) }?;
+        scene.inner.cast_rays(rays, hits)
+    })
+}

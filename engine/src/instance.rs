@@ -1,0 +1,190 @@
+//! The Vulkan loader and instance, with optional validation: VK_LAYER_KHRONOS_validation,
+//! a VK_EXT_debug_utils messenger that prints and counts warnings and errors, and
+//! synchronization validation through VK_EXT_validation_features when it is available.
+
+use std::ffi::{c_void, CStr};
+use std::io::Write;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::device_select::MIN_API_VERSION;
+use crate::error::{Error, Result};
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+pub struct Instance {
+    /// Keeps libvulkan loaded; dropped after the instance (fields drop after Drop::drop).
+    _entry: ash::Entry,
+    pub raw: ash::Instance,
+    messenger: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    /// Validation warnings and errors seen so far; the messenger's user data points here.
+    messages: Arc<AtomicU32>,
+}
+
+impl Instance {
+    pub fn new(validation: bool) -> Result<Arc<Instance>> {
+        // SAFETY: loading libvulkan runs its initialisers; the Vulkan loader is designed to
+        // be dlopened, and the Entry keeps the library loaded for as long as it lives.
+        let entry = unsafe { ash::Entry::load() }
+            .map_err(|e| Error::NoDevice(format!("Vulkan loader libvulkan.so.1 not found: {e}")))?;
+        // SAFETY: plain query through a loaded entry.
+        let loader_version =
+            unsafe { entry.try_enumerate_instance_version() }?.unwrap_or(vk::API_VERSION_1_0);
+        if loader_version < MIN_API_VERSION {
+            return Err(Error::NoDevice(format!(
+                "the Vulkan loader supports only Vulkan {}.{}, at least 1.2 is needed",
+                vk::api_version_major(loader_version),
+                vk::api_version_minor(loader_version)
+            )));
+        }
+
+        let messages = Arc::new(AtomicU32::new(0));
+        let mut layers: Vec<*const std::ffi::c_char> = Vec::new();
+        let mut extensions: Vec<*const std::ffi::c_char> = Vec::new();
+        let mut sync_validation = false;
+        if validation {
+            // SAFETY: plain query through a loaded entry.
+            let available = unsafe { entry.enumerate_instance_layer_properties() }?;
+            if !available
+                .iter()
+                .any(|l| l.layer_name_as_c_str() == Ok(VALIDATION_LAYER))
+            {
+                return Err(Error::ValidationUnavailable(
+                    "validation was requested but VK_LAYER_KHRONOS_validation is not \
+                     installed (Debian: apt install vulkan-validationlayers)"
+                        .to_owned(),
+                ));
+            }
+            layers.push(VALIDATION_LAYER.as_ptr());
+            let has = |name: &CStr| -> Result<bool> {
+                // SAFETY: plain queries through a loaded entry.
+                let global = unsafe { entry.enumerate_instance_extension_properties(None) }?;
+                let layer = unsafe {
+                    entry.enumerate_instance_extension_properties(Some(VALIDATION_LAYER))
+                }?;
+                Ok(global
+                    .iter()
+                    .chain(&layer)
+                    .any(|e| e.extension_name_as_c_str() == Ok(name)))
+            };
+            if !has(ash::ext::debug_utils::NAME)? {
+                return Err(Error::ValidationUnavailable(
+                    "validation was requested but VK_EXT_debug_utils is not available, so \
+                     its messages could not be reported"
+                        .to_owned(),
+                ));
+            }
+            extensions.push(ash::ext::debug_utils::NAME.as_ptr());
+            if has(ash::ext::validation_features::NAME)? {
+                extensions.push(ash::ext::validation_features::NAME.as_ptr());
+                sync_validation = true;
+            }
+        }
+
+        let app = vk::ApplicationInfo::default()
+            .application_name(c"vkpick")
+            .engine_name(c"vkpick-engine")
+            .api_version(MIN_API_VERSION);
+        let mut messenger_info = messenger_create_info(&messages);
+        let enabled_features = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut features =
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enabled_features);
+        let mut create_info = vk::InstanceCreateInfo::default()
+            .application_info(&app)
+            .enabled_layer_names(&layers)
+            .enabled_extension_names(&extensions);
+        if validation {
+            // Chained as well as created below, so instance creation and destruction are
+            // validated too.
+            create_info = create_info.push_next(&mut messenger_info);
+            if sync_validation {
+                create_info = create_info.push_next(&mut features);
+            }
+        }
+        // SAFETY: every pointer in create_info refers to locals that outlive this call;
+        // the messenger's user data is the AtomicU32 kept alive by `messages`.
+        let raw = unsafe { entry.create_instance(&create_info, None) }?;
+
+        let messenger = if validation {
+            let loader = ash::ext::debug_utils::Instance::new(&entry, &raw);
+            let info = messenger_create_info(&messages);
+            // SAFETY: the instance was created with VK_EXT_debug_utils enabled.
+            match unsafe { loader.create_debug_utils_messenger(&info, None) } {
+                Ok(m) => Some((loader, m)),
+                Err(e) => {
+                    // SAFETY: nothing else was created from this instance yet.
+                    unsafe { raw.destroy_instance(None) };
+                    return Err(e.into());
+                }
+            }
+        } else {
+            None
+        };
+        Ok(Arc::new(Instance {
+            _entry: entry,
+            raw,
+            messenger,
+            messages,
+        }))
+    }
+
+    /// Validation warnings and errors reported so far (0 without validation).
+    pub fn validation_messages(&self) -> u32 {
+        self.messages.load(Ordering::Relaxed)
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        // SAFETY: every child object holds an Arc to this instance, so none is left; the
+        // messenger goes before the instance that created it.
+        unsafe {
+            if let Some((loader, messenger)) = self.messenger.take() {
+                loader.destroy_debug_utils_messenger(messenger, None);
+            }
+            self.raw.destroy_instance(None);
+        }
+    }
+}
+
+fn messenger_create_info(
+    counter: &Arc<AtomicU32>,
+) -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
+    vk::DebugUtilsMessengerCreateInfoEXT::default()
+        .message_severity(
+            vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+        )
+        .message_type(
+            vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+        )
+        .pfn_user_callback(Some(on_message))
+        .user_data(Arc::as_ptr(counter) as *mut c_void)
+}
+
+/// Prints a validation message to stderr and counts it. Runs on whatever thread made the
+/// Vulkan call, so it only touches the atomic counter; it must not unwind into C.
+unsafe extern "system" fn on_message(
+    _severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    user_data: *mut c_void,
+) -> vk::Bool32 {
+    // SAFETY: user_data is the AtomicU32 that the Instance keeps alive for as long as the
+    // messenger exists (set in messenger_create_info).
+    if let Some(counter) = unsafe { (user_data as *const AtomicU32).as_ref() } {
+        counter.fetch_add(1, Ordering::Relaxed);
+    }
+    // SAFETY: the layer passes valid callback data with a NUL-terminated message (or null).
+    let message = unsafe { data.as_ref() }
+        .filter(|d| !d.p_message.is_null())
+        .map(|d| unsafe { CStr::from_ptr(d.p_message) }.to_string_lossy())
+        .unwrap_or_default();
+    // eprintln! would panic if stderr were closed; a lost message is better than an abort.
+    let _ = writeln!(std::io::stderr(), "vkpick: validation: {message}");
+    vk::FALSE
+}

@@ -1,0 +1,159 @@
+//! The pick compute pipeline (descriptor set layout, pipeline layout with the Dispatch push
+//! constants, pipeline from the embedded SPIR-V) and the descriptor pools scenes draw from.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::device::DeviceShared;
+use crate::error::{Error, Result};
+use crate::gpu_types::{
+    Dispatch, BINDING_HITS, BINDING_PIXELS, BINDING_RAYS, BINDING_TRIANGLES, BINDING_VIEW,
+};
+
+/// shaders/pick.comp, compiled by CMake (see build.rs). include_bytes! gives no alignment
+/// guarantee, so the words are copied out with read_spv.
+static PICK_SPIRV: &[u8] = include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick.comp.spv"));
+
+pub fn pick_spirv() -> Result<Vec<u32>> {
+    ash::util::read_spv(&mut std::io::Cursor::new(PICK_SPIRV))
+        .map_err(|e| Error::Panic(format!("the embedded pick.comp.spv is not SPIR-V: {e}")))
+}
+
+pub const PUSH_CONSTANT_BYTES: u32 = size_of::<Dispatch>() as u32;
+
+pub struct Pipeline {
+    device: Arc<DeviceShared>,
+    pub set_layout: vk::DescriptorSetLayout,
+    pub layout: vk::PipelineLayout,
+    pub raw: vk::Pipeline,
+}
+
+impl Pipeline {
+    pub fn new(device: &Arc<DeviceShared>) -> Result<Arc<Pipeline>> {
+        let code = pick_spirv()?;
+        let binding = |index: u32, ty: vk::DescriptorType| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(index)
+                .descriptor_type(ty)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::COMPUTE)
+        };
+        let bindings = [
+            binding(BINDING_VIEW, vk::DescriptorType::UNIFORM_BUFFER),
+            binding(BINDING_TRIANGLES, vk::DescriptorType::STORAGE_BUFFER),
+            binding(BINDING_PIXELS, vk::DescriptorType::STORAGE_BUFFER),
+            binding(BINDING_RAYS, vk::DescriptorType::STORAGE_BUFFER),
+            binding(BINDING_HITS, vk::DescriptorType::STORAGE_BUFFER),
+        ];
+        // Fill the struct one handle at a time so Drop cleans up whatever was made.
+        let mut pipeline = Pipeline {
+            device: device.clone(),
+            set_layout: vk::DescriptorSetLayout::null(),
+            layout: vk::PipelineLayout::null(),
+            raw: vk::Pipeline::null(),
+        };
+        let raw = &device.raw;
+        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+        // SAFETY: valid create info for a live device.
+        pipeline.set_layout = unsafe { raw.create_descriptor_set_layout(&info, None) }?;
+
+        let ranges = [vk::PushConstantRange::default()
+            .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            .offset(0)
+            .size(PUSH_CONSTANT_BYTES)];
+        let set_layouts = [pipeline.set_layout];
+        let info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&set_layouts)
+            .push_constant_ranges(&ranges);
+        // SAFETY: the set layout was just created.
+        pipeline.layout = unsafe { raw.create_pipeline_layout(&info, None) }?;
+
+        let info = vk::ShaderModuleCreateInfo::default().code(&code);
+        // SAFETY: code is aligned SPIR-V words checked by read_spv.
+        let module = unsafe { raw.create_shader_module(&info, None) }?;
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module)
+            .name(c"main");
+        let infos = [vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(pipeline.layout)];
+        // SAFETY: module and layout are live; the module may go once the pipeline exists.
+        let created = unsafe {
+            let created = raw.create_compute_pipelines(vk::PipelineCache::null(), &infos, None);
+            raw.destroy_shader_module(module, None);
+            created
+        };
+        pipeline.raw = created.map_err(|(_, e)| e)?[0];
+        Ok(Arc::new(pipeline))
+    }
+}
+
+impl Drop for Pipeline {
+    fn drop(&mut self) {
+        // SAFETY: scenes hold an Arc to the pipeline, so no command buffer that uses it is
+        // left; destroying null handles is a no-op.
+        unsafe {
+            self.device.raw.destroy_pipeline(self.raw, None);
+            self.device.raw.destroy_pipeline_layout(self.layout, None);
+            self.device
+                .raw
+                .destroy_descriptor_set_layout(self.set_layout, None);
+        }
+    }
+}
+
+/// A descriptor pool holding `count` sets of the pick layout.
+pub struct DescriptorPool {
+    device: Arc<DeviceShared>,
+    raw: vk::DescriptorPool,
+    pub sets: Vec<vk::DescriptorSet>,
+}
+
+impl DescriptorPool {
+    pub fn new(pipeline: &Pipeline, count: u32) -> Result<DescriptorPool> {
+        let device = &pipeline.device;
+        let sizes = [
+            vk::DescriptorPoolSize::default()
+                .ty(vk::DescriptorType::UNIFORM_BUFFER)
+                .descriptor_count(count),
+            vk::DescriptorPoolSize::default()
+                .ty(vk::DescriptorType::STORAGE_BUFFER)
+                .descriptor_count(4 * count),
+        ];
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(count)
+            .pool_sizes(&sizes);
+        // SAFETY: valid create info for a live device.
+        let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }?;
+        let mut pool = DescriptorPool {
+            device: device.clone(),
+            raw,
+            sets: Vec::new(),
+        };
+        let layouts = vec![pipeline.set_layout; count as usize];
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(raw)
+            .set_layouts(&layouts);
+        // SAFETY: the pool was sized for exactly these sets; on error Drop destroys it.
+        pool.sets = unsafe { device.raw.allocate_descriptor_sets(&alloc) }?;
+        Ok(pool)
+    }
+}
+
+impl Drop for DescriptorPool {
+    fn drop(&mut self) {
+        // SAFETY: owners wait for the GPU first; destroying the pool frees its sets.
+        unsafe { self.device.raw.destroy_descriptor_pool(self.raw, None) };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn embedded_spirv_loads() {
+        let words = super::pick_spirv().unwrap();
+        assert_eq!(words[0], 0x0723_0203);
+    }
+}
