@@ -1,0 +1,78 @@
+// The camera: its JSON file, the animated view frame at a time tau, and the gpu::View the
+// shaders and the CPU reference cast rays from.
+//
+// Animation (o0, o1 eye; a0, a1 look-at; duration s > 0; up u): at tau in [0, s],
+//   lam = tau / s, o_ec = (1 - lam) o0 + lam o1, a = (1 - lam) a0 + lam a1, n = o_ec - a,
+//   z = n / |n|, x = (u x n) / |u x n|, y = z x x,
+// and the view matrix has rows x, y, z and translation -(x.o_ec, y.o_ec, z.o_ec), which is
+// glm::lookAtRH(o_ec, a, u). The camera looks along -z.
+//
+// Camera file:
+//   {"o0":[x,y,z], "o1":[..], "a0":[..], "a1":[..], "duration":s, "up":[0,1,0],
+//    "width":W, "height":H,
+//    and either "frustum":{"l":..,"r":..,"b":..,"t":..,"n":..,"f":..}
+//    or "fovy_deg":D, "near":N, "far":F}
+// A static camera gives "eye" and "at" instead of o0/o1/a0/a1; its "duration" is
+// optional and every finite time is valid for it. Unknown keys are errors.
+#ifndef VKPICK_HOST_CAMERA_H
+#define VKPICK_HOST_CAMERA_H
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include <glm/glm.hpp>
+#include <nlohmann/json.hpp>
+
+#include "shared/types.h"
+
+namespace vkpick {
+
+// Largest viewport accepted: each side, and in total.
+inline constexpr std::uint32_t kMaxViewportSide = 32768;
+inline constexpr std::uint64_t kMaxViewportPixels = std::uint64_t{1} << 28;
+
+// The view volume as glFrustum takes it: l < r, b < t on the near plane, 0 < n < f.
+struct Frustum {
+  float l, r, b, t, n, f;
+};
+
+struct CameraSpec {
+  glm::vec3 o0{}, o1{}, a0{}, a1{}, up{0, 1, 0};
+  double duration = 0;     // s > 0; 0 for a static camera given without one
+  bool is_static = false;  // given as "eye" / "at": o0 == o1, a0 == a1
+  std::uint32_t width = 0, height = 0;
+  Frustum frustum{};       // always filled; computed from fovy_deg when that was given
+  std::optional<double> fovy_deg;
+  nlohmann::json source;   // the camera as given
+};
+
+// Validates a camera given as JSON. origin names it in error messages (a file name).
+// Throws InputError.
+CameraSpec parse_camera(const nlohmann::json& j, const std::string& origin);
+
+// Reads and parses a camera file; JSON syntax errors name the file too. Throws InputError.
+CameraSpec load_camera_file(const std::string& path);
+
+// The camera at one time, computed in float as the GPU sees it.
+struct ViewFrame {
+  double tau;
+  glm::vec3 eye, at, x, y, z;
+  glm::mat4 view;  // world -> eye, equal to glm::lookAtRH(eye, at, up)
+};
+
+// The frame at time tau. Throws InputError naming tau when tau is outside [0, duration]
+// (or not finite), when the eye meets the look-at point, or when up is parallel to the
+// view direction. A static camera accepts any finite tau.
+ViewFrame view_frame_at(const CameraSpec& camera, double tau);
+
+// The uniform the pick shader reads.
+gpu::View make_gpu_view(const ViewFrame& frame, const CameraSpec& camera);
+
+// The camera in the file schema (static cameras as eye/at, fovy cameras as fovy_deg/near/
+// far), for output files; parse_camera reads it back to the same CameraSpec values.
+nlohmann::json camera_to_json(const CameraSpec& camera);
+
+}  // namespace vkpick
+
+#endif  // VKPICK_HOST_CAMERA_H

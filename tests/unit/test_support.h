@@ -1,0 +1,99 @@
+// Helpers shared by the unit tests: where the real meshes are, temporary files, and
+// vector comparisons.
+#ifndef VKPICK_TESTS_UNIT_TEST_SUPPORT_H
+#define VKPICK_TESTS_UNIT_TEST_SUPPORT_H
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+#include <string>
+
+#include <glm/glm.hpp>
+
+namespace vkpick::test {
+
+// The shared test meshes live beside the checkout (../shared/meshes); the build passes
+// VKPICK_SHARED_MESHES to override that. Empty when neither folder exists.
+inline std::filesystem::path shared_meshes_dir() {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("VKPICK_SHARED_MESHES"); env && *env && fs::is_directory(env))
+    return fs::path(env);
+  // This file is <checkout>/tests/unit/test_support.h.
+  const fs::path checkout = fs::path(__FILE__).parent_path().parent_path().parent_path();
+  const fs::path dir = checkout.parent_path() / "shared" / "meshes";
+  return fs::is_directory(dir) ? dir : fs::path();
+}
+
+// The path of a shared mesh, or an empty path (the caller skips) when it is not there.
+inline std::filesystem::path shared_mesh(const std::string& file) {
+  const std::filesystem::path dir = shared_meshes_dir();
+  if (dir.empty() || !std::filesystem::is_regular_file(dir / file)) return {};
+  return dir / file;
+}
+
+#define VKPICK_REQUIRE_MESH(var, file)                                                     \
+  const std::filesystem::path var = ::vkpick::test::shared_mesh(file);                    \
+  if (var.empty()) GTEST_SKIP() << "shared mesh " file " not found (../shared/meshes next " \
+                                   "to the checkout, or VKPICK_SHARED_MESHES)"
+
+// A file in a fresh temporary folder, removed with the object.
+class TempFile {
+ public:
+  TempFile(const std::string& name, const std::string& content) {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("vkpick-unit-" + std::to_string(::getpid()) + "-" + std::to_string(counter()++));
+    std::filesystem::create_directories(dir_);
+    path_ = dir_ / name;
+    std::ofstream(path_, std::ios::binary) << content;
+  }
+  ~TempFile() {
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+  std::string path() const { return path_.string(); }
+  std::string dir() const { return dir_.string(); }
+
+ private:
+  static int& counter() {
+    static int n = 0;
+    return n;
+  }
+  std::filesystem::path dir_, path_;
+};
+
+inline ::testing::AssertionResult vec3_near(const glm::vec3& got, const glm::vec3& want,
+                                            float tol) {
+  for (int i = 0; i < 3; ++i)
+    if (!(std::abs(got[i] - want[i]) <= tol))
+      return ::testing::AssertionFailure()
+             << "got (" << got.x << ", " << got.y << ", " << got.z << "), want (" << want.x
+             << ", " << want.y << ", " << want.z << "), component " << i << " off by "
+             << std::abs(got[i] - want[i]) << " > " << tol;
+  return ::testing::AssertionSuccess();
+}
+
+#define EXPECT_VEC3_NEAR(got, want, tol) EXPECT_TRUE(::vkpick::test::vec3_near((got), (want), (tol)))
+
+// Runs f, expects it to throw E, and returns the message (for substring checks).
+template <class E, class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const E& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "threw the wrong exception type: " << e.what();
+    return {};
+  }
+  ADD_FAILURE() << "did not throw";
+  return {};
+}
+
+}  // namespace vkpick::test
+
+#endif  // VKPICK_TESTS_UNIT_TEST_SUPPORT_H
