@@ -61,6 +61,7 @@ impl Instance {
             let has = |name: &CStr| -> Result<bool> {
                 // SAFETY: plain queries through a loaded entry.
                 let global = unsafe { entry.enumerate_instance_extension_properties(None) }?;
+                // SAFETY: as above; the layer name is NUL-terminated.
                 let layer = unsafe {
                     entry.enumerate_instance_extension_properties(Some(VALIDATION_LAYER))
                 }?;
@@ -179,12 +180,44 @@ unsafe extern "system" fn on_message(
     if let Some(counter) = unsafe { (user_data as *const AtomicU32).as_ref() } {
         counter.fetch_add(1, Ordering::Relaxed);
     }
-    // SAFETY: the layer passes valid callback data with a NUL-terminated message (or null).
-    let message = unsafe { data.as_ref() }
+    // SAFETY: the layer passes valid callback data (or null) for the duration of the call.
+    let data = unsafe { data.as_ref() };
+    let message = data
         .filter(|d| !d.p_message.is_null())
+        // SAFETY: a non-null p_message is a NUL-terminated string owned by the caller.
         .map(|d| unsafe { CStr::from_ptr(d.p_message) }.to_string_lossy())
         .unwrap_or_default();
     // eprintln! would panic if stderr were closed; a lost message is better than an abort.
     let _ = writeln!(std::io::stderr(), "vkpick: validation: {message}");
     vk::FALSE
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messenger_counts_warnings_and_errors() {
+        let instance = Instance::new(true).unwrap();
+        let (loader, _) = instance.messenger.as_ref().unwrap();
+        let data = vk::DebugUtilsMessengerCallbackDataEXT::default()
+            .message(c"(expected: the engine's own test of its message counter)");
+        let general = vk::DebugUtilsMessageTypeFlagsEXT::GENERAL;
+        for severity in [
+            vk::DebugUtilsMessageSeverityFlagsEXT::INFO,
+            vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
+            vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+        ] {
+            // SAFETY: valid callback data for a live instance with debug utils enabled.
+            unsafe { loader.submit_debug_utils_message(severity, general, &data) };
+        }
+        assert_eq!(instance.validation_messages(), 2);
+    }
+
+    #[test]
+    fn no_messenger_without_validation() {
+        let instance = Instance::new(false).unwrap();
+        assert!(instance.messenger.is_none());
+        assert_eq!(instance.validation_messages(), 0);
+    }
 }

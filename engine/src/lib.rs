@@ -9,7 +9,7 @@ mod cast;
 mod device;
 pub mod device_select;
 mod error;
-mod ffi;
+pub mod ffi;
 pub mod gpu_types;
 mod instance;
 mod memory;

@@ -1,0 +1,327 @@
+//! The C ABI, called as C would call it.
+
+use std::ffi::CStr;
+use std::ptr::{null, null_mut};
+
+use vkpick_engine::ffi::*;
+
+fn last_error() -> String {
+    // SAFETY: vkp_last_error returns a NUL-terminated thread-local string.
+    unsafe { CStr::from_ptr(vkp_last_error()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn text(chars: &[std::ffi::c_char]) -> String {
+    // SAFETY: the engine NUL-terminates every string field.
+    unsafe { CStr::from_ptr(chars.as_ptr()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn desc(index: i32, name: Option<&CStr>) -> VkpContextDesc {
+    VkpContextDesc {
+        device_index: index,
+        device_name: name.map_or(null(), |n| n.as_ptr()),
+        validation: 1,
+    }
+}
+
+const TRIANGLE: VkpTriangle = VkpTriangle {
+    v0: [-1.0, -1.0, -5.0, 1.0],
+    v1: [1.0, -1.0, -5.0, 0.0],
+    v2: [0.0, 1.0, -5.0, 0.0],
+};
+
+const DOWN: VkpRay = VkpRay {
+    origin: [0.0, 0.0, 0.0, 0.0],
+    direction: [0.0, 0.0, -1.0, f32::INFINITY],
+};
+
+fn view(w: u32, h: u32) -> VkpView {
+    VkpView {
+        eye: [0.0; 4],
+        x: [1.0, 0.0, 0.0, 0.0],
+        y: [0.0, 1.0, 0.0, 0.0],
+        z: [0.0, 0.0, 1.0, 0.0],
+        frustum: [-1.0, 1.0, -1.0, 1.0],
+        depth: [1.0, 100.0, 0.0, 0.0],
+        size: [w, h, 0, 0],
+    }
+}
+
+const NO_HIT: VkpHit = VkpHit {
+    t: 0.0,
+    prim: -9,
+    a: 0.0,
+    b: 0.0,
+};
+
+#[test]
+fn version_and_empty_last_error() {
+    // SAFETY: a static NUL-terminated string.
+    let version = unsafe { CStr::from_ptr(vkp_version()) };
+    assert_eq!(version.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
+    // A fresh thread has no error yet.
+    std::thread::spawn(|| assert_eq!(last_error(), ""))
+        .join()
+        .unwrap();
+}
+
+#[test]
+fn enumerate_devices_marks_one_chosen() {
+    let d = desc(-1, None);
+    let mut count = 0u32;
+    // SAFETY: valid pointers throughout.
+    unsafe {
+        assert_eq!(
+            vkp_enumerate_devices(&d, null_mut(), 0, null_mut()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(last_error(), "invalid argument: count is NULL");
+        assert_eq!(
+            vkp_enumerate_devices(&d, null_mut(), 0, &mut count),
+            VkpStatus::VKP_OK
+        );
+        assert!(count >= 1);
+        assert_eq!(
+            vkp_enumerate_devices(&d, null_mut(), 1, &mut count),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        let mut infos: Vec<VkpDeviceInfo> = (0..count).map(|_| std::mem::zeroed()).collect();
+        assert_eq!(
+            vkp_enumerate_devices(&d, infos.as_mut_ptr(), count, &mut count),
+            VkpStatus::VKP_OK
+        );
+        assert_eq!(infos.iter().filter(|i| i.chosen == 1).count(), 1);
+        let chosen = infos.iter().find(|i| i.chosen == 1).unwrap();
+        assert_eq!(chosen.suitable, 1);
+        assert_eq!(text(&chosen.reject_reason), "");
+        assert!(!text(&chosen.name).is_empty());
+        assert!(chosen.api_version >= ash::vk::API_VERSION_1_2);
+        assert!(chosen.max_storage_buffer_range > 0);
+        // A name that matches nothing: listed, none chosen, each says why.
+        let bogus = desc(-1, Some(c"no such device 1234"));
+        assert_eq!(
+            vkp_enumerate_devices(&bogus, infos.as_mut_ptr(), count, &mut count),
+            VkpStatus::VKP_OK
+        );
+        assert!(infos.iter().all(|i| i.chosen == 0));
+        assert!(
+            text(&infos[0].reject_reason).contains("does not contain"),
+            "{}",
+            text(&infos[0].reject_reason)
+        );
+    }
+}
+
+#[test]
+fn device_overrides() {
+    let mut ctx: *mut VkpContext = null_mut();
+    // SAFETY: valid pointers throughout.
+    unsafe {
+        let bogus = desc(-1, Some(c"no such device 1234"));
+        assert_eq!(
+            vkp_context_create(&bogus, &mut ctx),
+            VkpStatus::VKP_NO_DEVICE
+        );
+        assert!(
+            last_error().contains("no device name contains \"no such device 1234\""),
+            "{}",
+            last_error()
+        );
+        assert!(ctx.is_null());
+        assert_eq!(
+            vkp_context_create(&desc(99, None), &mut ctx),
+            VkpStatus::VKP_NO_DEVICE
+        );
+        assert!(
+            last_error().contains("device index 99 is out of range"),
+            "{}",
+            last_error()
+        );
+        assert_eq!(
+            vkp_context_create(&desc(-5, None), &mut ctx),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(
+            vkp_context_create(&desc(0, Some(c"x")), &mut ctx),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(
+            vkp_context_create(&desc(-1, None), null_mut()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        // Index 0 works, and the device's own name (in any case) selects it.
+        assert_eq!(
+            vkp_context_create(&desc(0, None), &mut ctx),
+            VkpStatus::VKP_OK
+        );
+        let mut info: VkpDeviceInfo = std::mem::zeroed();
+        assert_eq!(vkp_context_device_info(ctx, &mut info), VkpStatus::VKP_OK);
+        assert_eq!(info.chosen, 1);
+        assert_eq!(vkp_context_validation_messages(ctx), 0);
+        vkp_context_destroy(ctx);
+        let name = std::ffi::CString::new(text(&info.name).to_uppercase()).unwrap();
+        let mut ctx2: *mut VkpContext = null_mut();
+        assert_eq!(
+            vkp_context_create(&desc(-1, Some(&name)), &mut ctx2),
+            VkpStatus::VKP_OK
+        );
+        assert_eq!(vkp_context_validation_messages(ctx2), 0);
+        vkp_context_destroy(ctx2);
+    }
+}
+
+#[test]
+fn scene_and_casts_through_the_c_abi() {
+    let mut ctx: *mut VkpContext = null_mut();
+    let mut scene: *mut VkpScene = null_mut();
+    let mut hits = [NO_HIT; 4];
+    let v = view(2, 2);
+    // SAFETY: valid pointers throughout, except where the test passes invalid ones on
+    // purpose (the engine must refuse them without touching them).
+    unsafe {
+        assert_eq!(
+            vkp_context_create(&desc(-1, None), &mut ctx),
+            VkpStatus::VKP_OK
+        );
+        assert_eq!(
+            vkp_scene_create(ctx, &TRIANGLE, 0, &mut scene),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert!(last_error().contains("count is 0"));
+        assert_eq!(
+            vkp_scene_create(ctx, null(), 1, &mut scene),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(
+            vkp_scene_create(null_mut(), &TRIANGLE, 1, &mut scene),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(last_error(), "invalid argument: ctx is NULL");
+        assert_eq!(
+            vkp_scene_create(ctx, &TRIANGLE, 1, &mut scene),
+            VkpStatus::VKP_OK
+        );
+
+        let rays = [
+            DOWN,
+            VkpRay {
+                origin: [5.0, 0.0, 0.0, 0.0],
+                ..DOWN
+            },
+        ];
+        assert_eq!(
+            vkp_cast_rays(scene, rays.as_ptr(), 2, hits.as_mut_ptr()),
+            VkpStatus::VKP_OK
+        );
+        assert_eq!(
+            (hits[0].t, hits[0].prim, hits[0].a, hits[0].b),
+            (5.0, 0, 0.25, 0.5)
+        );
+        assert_eq!(
+            (hits[1].t, hits[1].prim, hits[1].a, hits[1].b),
+            (f32::INFINITY, -1, 0.0, 0.0)
+        );
+
+        // Pixels and frame: the 2x2 view's four pixels, both ways.
+        let pixels: [u32; 8] = [0, 0, 1, 0, 0, 1, 1, 1];
+        assert_eq!(
+            vkp_cast_pixels(scene, &v, pixels.as_ptr(), 4, hits.as_mut_ptr()),
+            VkpStatus::VKP_OK
+        );
+        let mut frame = [NO_HIT; 4];
+        assert_eq!(
+            vkp_cast_frame(scene, &v, 0, 4, frame.as_mut_ptr()),
+            VkpStatus::VKP_OK
+        );
+        for (h, f) in hits.iter().zip(&frame) {
+            assert_eq!(
+                (h.t.to_bits(), h.prim, h.a.to_bits(), h.b.to_bits()),
+                (f.t.to_bits(), f.prim, f.a.to_bits(), f.b.to_bits())
+            );
+        }
+
+        // Refusals, each with a message naming the problem.
+        let outside: [u32; 2] = [2, 0];
+        assert_eq!(
+            vkp_cast_pixels(scene, &v, outside.as_ptr(), 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(
+            last_error(),
+            "invalid argument: pixel 0 is (2, 0), outside the 2x2 view"
+        );
+        assert_eq!(
+            vkp_cast_frame(scene, &v, 1, 4, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert!(last_error().contains("1..5"), "{}", last_error());
+        let empty = view(0, 2);
+        assert_eq!(
+            vkp_cast_frame(scene, &empty, 0, 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert!(last_error().contains("0x2"), "{}", last_error());
+        let mut nan = v;
+        nan.depth[1] = f32::NAN;
+        assert_eq!(
+            vkp_cast_frame(scene, &nan, 0, 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(last_error(), "invalid argument: view.depth[1] is NaN");
+        let nan_ray = [VkpRay {
+            direction: [0.0, f32::NAN, -1.0, 1.0],
+            ..DOWN
+        }];
+        assert_eq!(
+            vkp_cast_rays(scene, nan_ray.as_ptr(), 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(last_error(), "invalid argument: ray 0.direction[1] is NaN");
+        assert_eq!(
+            vkp_cast_rays(null_mut(), rays.as_ptr(), 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(last_error(), "invalid argument: scene is NULL");
+        assert_eq!(
+            vkp_cast_rays(scene, rays.as_ptr(), 1, null_mut()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(
+            vkp_cast_rays(scene, null(), 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(
+            vkp_cast_pixels(scene, null(), pixels.as_ptr(), 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        // Hits written over the rays they come from.
+        let mut both = [DOWN, DOWN];
+        let alias = both.as_mut_ptr().cast::<VkpHit>();
+        assert_eq!(
+            vkp_cast_rays(scene, both.as_ptr(), 2, alias),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert!(last_error().contains("overlaps"));
+        // Zero rays need no pointers.
+        assert_eq!(
+            vkp_cast_rays(scene, null(), 0, null_mut()),
+            VkpStatus::VKP_OK
+        );
+
+        assert_eq!(vkp_context_validation_messages(ctx), 0);
+        // The scene keeps the device alive after its context is gone.
+        vkp_context_destroy(ctx);
+        assert_eq!(
+            vkp_cast_rays(scene, rays.as_ptr(), 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_OK
+        );
+        assert_eq!(hits[0].prim, 0);
+        vkp_scene_destroy(scene);
+        vkp_scene_destroy(null_mut());
+        vkp_context_destroy(null_mut());
+        assert_eq!(vkp_context_validation_messages(null()), 0);
+    }
+}
