@@ -1,0 +1,41 @@
+// The CPU reference caster: the oracle the GPU results are checked against. It runs the
+// shader's arithmetic (shaders/shared/raytrace.h, compiled with -ffp-contract=off) in the
+// shader's order: every triangle in ascending index, zero-area ones (v0.w == 0) skipped,
+// the nearest accepted hit kept with hit_closer. Each ray is independent, so results do not
+// depend on the thread count.
+#ifndef VKPICK_HOST_REFERENCE_H
+#define VKPICK_HOST_REFERENCE_H
+
+#include <span>
+
+#include <glm/glm.hpp>
+
+#include "shared/types.h"
+
+namespace vkpick {
+
+// The nearest hit of the ray o + t d among tris whose t * depth_scale lies in [lo, hi];
+// a miss is t = +inf, prim = -1, a = b = 0.
+gpu::Hit reference_nearest(std::span<const gpu::Triangle> tris, glm::vec3 o, glm::vec3 d,
+                           float depth_scale, float lo, float hi);
+
+// threads: worker threads to use, 0 for std::thread::hardware_concurrency(). The output
+// span must have one element per ray (std::invalid_argument otherwise).
+
+// Rays through the centres of the given pixels (MODE_PIXELS), visible in eye depth
+// [view.depth.x, view.depth.y]. Pixels are not range-checked, as in the shader.
+void reference_cast_pixels(std::span<const gpu::Triangle> tris, const gpu::View& view,
+                           std::span<const glm::uvec2> pixels, std::span<gpu::Hit> out,
+                           unsigned threads = 0);
+
+// Every pixel of the viewport, row-major: out[y * w + x] (MODE_FRAME).
+void reference_cast_frame(std::span<const gpu::Triangle> tris, const gpu::View& view,
+                          std::span<gpu::Hit> out, unsigned threads = 0);
+
+// Arbitrary rays, each accepted in [origin.w, direction.w] (MODE_RAYS).
+void reference_cast_rays(std::span<const gpu::Triangle> tris, std::span<const gpu::Ray> rays,
+                         std::span<gpu::Hit> out, unsigned threads = 0);
+
+}  // namespace vkpick
+
+#endif  // VKPICK_HOST_REFERENCE_H
