@@ -78,6 +78,36 @@ pub fn plan_windows(
     Ok(windows)
 }
 
+/// Refuses a mesh of `count` triangles (plus `batch_bytes` of ray buffers) that cannot fit
+/// one allocation (`max_allocation`, 0 if unknown) or the memory heap (`heap_size`).
+pub fn check_scene_size(
+    count: u32,
+    batch_bytes: u64,
+    max_allocation: u64,
+    heap_size: Option<u64>,
+) -> Result<()> {
+    let triangle_bytes = u64::from(count) * TRIANGLE_BYTES;
+    if max_allocation != 0 && triangle_bytes > max_allocation {
+        return Err(Error::TooLarge(format!(
+            "mesh needs {:.1} MiB of device memory in one allocation ({count} triangles); \
+             the device allows {:.1} MiB per allocation (maxMemoryAllocationSize)",
+            triangle_bytes as f64 / MIB,
+            max_allocation as f64 / MIB
+        )));
+    }
+    let total = triangle_bytes + batch_bytes;
+    match heap_size {
+        Some(heap) if total > heap => Err(Error::TooLarge(format!(
+            "mesh needs {:.1} MiB of device memory ({count} triangles plus {:.1} MiB of ray \
+             buffers); the device allows {:.1} MiB (the size of its memory heap)",
+            total as f64 / MIB,
+            batch_bytes as f64 / MIB,
+            heap as f64 / MIB
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// Everything a scene owns on the device. Casting (cast.rs) borrows it mutably.
 pub struct SceneResources {
     pub windows: Vec<Window>,
@@ -145,32 +175,20 @@ impl SceneResources {
         // Refuse what cannot fit before allocating anything.
         let triangle_bytes = u64::from(count) * TRIANGLE_BYTES;
         let batch_bytes = u64::from(batch_capacity) * (PIXEL_BYTES + RAY_BYTES + HIT_BYTES);
-        let max_alloc = phys.max_memory_allocation_size;
-        if max_alloc != 0 && triangle_bytes > max_alloc {
-            return Err(Error::TooLarge(format!(
-                "mesh needs {:.1} MiB of device memory in one allocation ({count} triangles); \
-                 the device allows {:.1} MiB per allocation (maxMemoryAllocationSize)",
-                triangle_bytes as f64 / MIB,
-                max_alloc as f64 / MIB
-            )));
-        }
         let types = memory::type_flags(&phys.memory);
-        if let Some(t) =
-            memory::choose_memory_type(&types, u32::MAX, memory::PREFERRED, memory::REQUIRED)
-        {
-            let heap =
-                phys.memory.memory_heaps[phys.memory.memory_types[t as usize].heap_index as usize];
-            let total = triangle_bytes + batch_bytes;
-            if total > heap.size {
-                return Err(Error::TooLarge(format!(
-                    "mesh needs {:.1} MiB of device memory ({count} triangles plus {:.1} MiB of \
-                     ray buffers); the device allows {:.1} MiB (size of its memory heap)",
-                    total as f64 / MIB,
-                    batch_bytes as f64 / MIB,
-                    heap.size as f64 / MIB
-                )));
-            }
-        }
+        let heap_size =
+            memory::choose_memory_type(&types, u32::MAX, memory::PREFERRED, memory::REQUIRED).map(
+                |t| {
+                    let heap = phys.memory.memory_types[t as usize].heap_index;
+                    phys.memory.memory_heaps[heap as usize].size
+                },
+            );
+        check_scene_size(
+            count,
+            batch_bytes,
+            phys.max_memory_allocation_size,
+            heap_size,
+        )?;
 
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let mut triangle_buffer = Buffer::new(device, triangle_bytes, storage, "triangle buffer")?;
@@ -298,6 +316,30 @@ mod tests {
             }
             assert_eq!(next, count);
         }
+    }
+
+    #[test]
+    fn sizes_are_checked_against_allocation_and_heap() {
+        let gib = 1u64 << 30;
+        assert!(check_scene_size(1_000_000, 14 << 20, 2 * gib, Some(8 * gib)).is_ok());
+        // 50M triangles = 2288.8 MiB > 2048 MiB per allocation (lavapipe's limit).
+        let e = check_scene_size(50_000_000, 0, 2 * gib, Some(8 * gib)).unwrap_err();
+        assert_eq!(
+            e,
+            Error::TooLarge(
+                "mesh needs 2288.8 MiB of device memory in one allocation (50000000 \
+                 triangles); the device allows 2048.0 MiB per allocation \
+                 (maxMemoryAllocationSize)"
+                    .into()
+            )
+        );
+        let e = check_scene_size(40_000_000, 14 << 20, 0, Some(gib)).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("the device allows 1024.0 MiB (the size of its memory heap)"),
+            "{e}"
+        );
+        assert!(check_scene_size(40_000_000, 0, 0, None).is_ok());
     }
 
     #[test]

@@ -396,3 +396,21 @@ fn empty_casts_are_fine() {
     scene.cast_frame(&simple_view(2, 2), 4, &mut []).unwrap();
     assert_no_validation_messages(&ctx);
 }
+
+#[test]
+fn a_wait_that_runs_out_is_a_timeout_and_the_scene_still_drops_cleanly() {
+    // A zero fence timeout cannot be met by a second's worth of work.
+    let ctx = context_with(Limits {
+        fence_timeout: std::time::Duration::ZERO,
+        ..Limits::default()
+    });
+    let scene = ctx.create_scene(&last_triangle_scene()).unwrap();
+    let rays = grid_rays(2500);
+    let mut hits = vec![miss(); rays.len()];
+    assert_eq!(scene.cast_rays(&rays, &mut hits), Err(Error::Timeout));
+    // The submission is still in flight: the next call waits for it first (and times out
+    // again), and dropping the scene waits for the device before freeing its buffers.
+    assert_eq!(scene.cast_rays(&rays, &mut hits), Err(Error::Timeout));
+    drop(scene);
+    assert_no_validation_messages(&ctx);
+}
