@@ -1,0 +1,678 @@
+//! A binned SAH builder of a binary BVH (Wald 2007, "On fast Construction of SAH-based
+//! Bounding Volume Hierarchies"). It sees only primitive boxes (their centres decide the
+//! splits), as madmann91/bvh's builders do; the GPU node format is layout.rs's business.
+//!
+//! Both cores: large subtrees are built on scoped threads and the root's binning is split
+//! across them. The result does not depend on the thread count (every split is decided by
+//! the same arithmetic on the same primitives).
+//!
+//! Depth cap: with leaves of at most L primitives, n primitives need a depth of at least
+//! need(n) = ceil(log2(ceil(n / L))). The builder keeps need(n) <= cap - depth at every
+//! node: a SAH split that would break it is replaced by a median split, which halves the
+//! count and so always keeps it. The tree depth is therefore <= cap for any input, which is
+//! what lets the traversal use a fixed stack.
+
+use super::aabb::Aabb;
+
+/// Build quality and limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BuildConfig {
+    /// Most primitives per leaf (1..=4; the shader unrolls its leaf test for 4).
+    pub max_leaf: u32,
+    /// SAH bins per axis (2..=MAX_BINS); fewer is faster, more gives better trees.
+    pub bins: usize,
+    /// Deepest leaf allowed (root at 0).
+    pub max_depth: u32,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+}
+
+pub const MAX_BINS: usize = 16;
+
+impl Default for BuildConfig {
+    fn default() -> Self {
+        BuildConfig {
+            max_leaf: 4,
+            bins: 16,
+            max_depth: super::gpu::BVH_MAX_DEPTH2,
+            threads: 0,
+        }
+    }
+}
+
+const LEAF_BIT: u32 = 0x8000_0000;
+
+/// A binary node: internal with children `a`, `b`, or a leaf of primitives
+/// `prims[a .. a + count]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Node2 {
+    pub bounds: Aabb,
+    a: u32,
+    b: u32,
+}
+
+impl Node2 {
+    fn leaf(bounds: Aabb, first: u32, count: u32) -> Node2 {
+        Node2 {
+            bounds,
+            a: first,
+            b: LEAF_BIT | count,
+        }
+    }
+    pub fn is_leaf(&self) -> bool {
+        self.b & LEAF_BIT != 0
+    }
+    /// (first, count) of a leaf.
+    pub fn prims(&self) -> (u32, u32) {
+        (self.a, self.b & !LEAF_BIT)
+    }
+    /// (left, right) of an internal node.
+    pub fn children(&self) -> (u32, u32) {
+        (self.a, self.b)
+    }
+}
+
+/// A binary BVH: nodes (root at 0) and the primitive ids in leaf order.
+#[derive(Debug, Clone, Default)]
+pub struct Bvh2 {
+    pub nodes: Vec<Node2>,
+    pub prims: Vec<u32>,
+}
+
+impl Bvh2 {
+    /// Depth of the deepest leaf (root at 0).
+    pub fn depth(&self) -> u32 {
+        fn walk(nodes: &[Node2], i: u32, d: u32) -> u32 {
+            let n = &nodes[i as usize];
+            if n.is_leaf() {
+                return d;
+            }
+            let (l, r) = n.children();
+            walk(nodes, l, d + 1).max(walk(nodes, r, d + 1))
+        }
+        if self.nodes.is_empty() {
+            0
+        } else {
+            walk(&self.nodes, 0, 0)
+        }
+    }
+}
+
+/// The smallest depth a tree of `n` primitives with leaves of `max_leaf` can have.
+pub fn min_depth(n: usize, max_leaf: u32) -> u32 {
+    let leaves = n.div_ceil(max_leaf.max(1) as usize).max(1);
+    leaves.next_power_of_two().trailing_zeros()
+}
+
+/// A box as eight lanes (lo.x, lo.y, lo.z, -, -hi.x, -hi.y, -hi.z, -): growing it is one
+/// 8-lane minimum, which the compiler vectorises; binning spends most of the build there.
+#[derive(Clone, Copy)]
+#[repr(C, align(32))]
+struct Box8([f32; 8]);
+
+impl Box8 {
+    const EMPTY: Box8 = Box8([f32::INFINITY; 8]);
+
+    fn from_aabb(b: &Aabb, tag: u32) -> Box8 {
+        Box8([
+            b.lo[0],
+            b.lo[1],
+            b.lo[2],
+            f32::from_bits(tag),
+            -b.hi[0],
+            -b.hi[1],
+            -b.hi[2],
+            0.0,
+        ])
+    }
+
+    fn aabb(&self) -> Aabb {
+        let v = &self.0;
+        Aabb {
+            lo: [v[0], v[1], v[2]],
+            hi: [-v[4], -v[5], -v[6]],
+        }
+    }
+
+    #[inline]
+    fn grow(&mut self, b: &Box8) {
+        for k in 0..8 {
+            self.0[k] = if b.0[k] < self.0[k] {
+                b.0[k]
+            } else {
+                self.0[k]
+            };
+        }
+    }
+
+    #[inline]
+    fn centre2(&self, axis: usize) -> f32 {
+        self.0[axis] - self.0[axis + 4]
+    }
+
+    #[inline]
+    fn centres(&self) -> [f32; 3] {
+        [self.centre2(0), self.centre2(1), self.centre2(2)]
+    }
+
+    fn id(&self) -> u32 {
+        self.0[3].to_bits()
+    }
+}
+
+/// A primitive: its box, with its id in lane 3.
+type PrimRef = Box8;
+
+/// Per axis and bin: the box of the primitives whose centre falls there, and their count.
+struct Bins {
+    boxes: [[Box8; MAX_BINS]; 3],
+    counts: [[u32; MAX_BINS]; 3],
+}
+
+impl Bins {
+    fn new() -> Bins {
+        Bins {
+            boxes: [[Box8::EMPTY; MAX_BINS]; 3],
+            counts: [[0; MAX_BINS]; 3],
+        }
+    }
+}
+
+/// Builds a BVH over `boxes`; primitive `i` is reported as id `i`. Empty boxes are allowed
+/// (they end up in some leaf).
+///
+/// # Panics
+/// If `boxes.len() >= 2^31` or the config is out of range (callers check both).
+pub fn build(boxes: &[Aabb], cfg: &BuildConfig) -> Bvh2 {
+    assert!(boxes.len() < (1usize << 31), "too many primitives");
+    assert!((1..=4).contains(&cfg.max_leaf), "max_leaf must be 1..=4");
+    assert!(
+        (2..=MAX_BINS).contains(&cfg.bins),
+        "bins must be 2..={MAX_BINS}"
+    );
+    if boxes.is_empty() {
+        return Bvh2::default();
+    }
+    assert!(
+        min_depth(boxes.len(), cfg.max_leaf) <= cfg.max_depth,
+        "max_depth {} is below the {} levels {} primitives need",
+        cfg.max_depth,
+        min_depth(boxes.len(), cfg.max_leaf),
+        boxes.len()
+    );
+    let threads = if cfg.threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        cfg.threads
+    };
+    let mut refs: Vec<PrimRef> = boxes
+        .iter()
+        .enumerate()
+        .map(|(i, b)| Box8::from_aabb(b, i as u32))
+        .collect();
+    let (bounds, centres) = bounds_of(&refs);
+    let ctx = Ctx { cfg, threads };
+    let mut nodes = Vec::with_capacity(boxes.len() * 2 / cfg.max_leaf as usize + 1);
+    ctx.node(&mut refs, 0, bounds, centres, 0, &mut nodes);
+    Bvh2 {
+        nodes,
+        prims: refs.iter().map(|r| r.id()).collect(),
+    }
+}
+
+fn bounds_of(refs: &[PrimRef]) -> (Aabb, Aabb) {
+    let mut b = Box8::EMPTY;
+    let mut c = Aabb::EMPTY;
+    for r in refs {
+        b.grow(r);
+        c.grow_point(&r.centres());
+    }
+    (b.aabb(), c)
+}
+
+/// Below this many primitives a subtree is built on the current thread.
+const PARALLEL_SUBTREE: usize = 32 * 1024;
+/// Above this many primitives a node's binning is split across threads.
+const PARALLEL_BINNING: usize = 1 << 20;
+
+struct Ctx<'a> {
+    cfg: &'a BuildConfig,
+    threads: usize,
+}
+
+enum Split {
+    Leaf,
+    /// Primitives whose centre falls in a bin below `bin` on `axis` go left.
+    Binned {
+        axis: usize,
+        bin: usize,
+        left: Aabb,
+        right: Aabb,
+    },
+    /// Object median along the largest axis of the centres (or by position when all
+    /// centres coincide).
+    Median,
+}
+
+impl Ctx<'_> {
+    /// Builds the subtree of `refs` (which sit at `offset` in the global order) into
+    /// `nodes`, returning its root index.
+    fn node(
+        &self,
+        refs: &mut [PrimRef],
+        offset: u32,
+        bounds: Aabb,
+        centres: Aabb,
+        depth: u32,
+        nodes: &mut Vec<Node2>,
+    ) -> u32 {
+        let n = refs.len();
+        let index = nodes.len() as u32;
+        let split = self.choose_split(refs, &centres, depth);
+        let (mid, lb, lc, rb, rc) = match split {
+            Split::Leaf => {
+                nodes.push(Node2::leaf(bounds, offset, n as u32));
+                return index;
+            }
+            Split::Binned {
+                axis,
+                bin,
+                left,
+                right,
+            } => {
+                let (mid, lc, rc) = self.partition(refs, axis, bin, &centres);
+                (mid, left, lc, right, rc)
+            }
+            Split::Median => {
+                let mid = n / 2;
+                let axis = centres.largest_axis();
+                if centres.hi[axis] > centres.lo[axis] {
+                    refs.select_nth_unstable_by(mid, |x, y| {
+                        x.centre2(axis).total_cmp(&y.centre2(axis))
+                    });
+                }
+                let (l, r) = refs.split_at(mid);
+                let (lb, lc) = bounds_of(l);
+                let (rb, rc) = bounds_of(r);
+                (mid, lb, lc, rb, rc)
+            }
+        };
+        nodes.push(Node2 { bounds, a: 0, b: 0 });
+        let (left, right) = refs.split_at_mut(mid);
+        let right_offset = offset + mid as u32;
+        let (l, r) = if self.threads > 1 && left.len().min(right.len()) >= PARALLEL_SUBTREE {
+            // Each side into its own vector, then appended with their indices shifted.
+            let (ln, rn) = std::thread::scope(|s| {
+                let lt = s.spawn(|| self.subtree(left, offset, lb, lc, depth + 1));
+                let rn = self.subtree(right, right_offset, rb, rc, depth + 1);
+                (lt.join().expect("BVH build thread panicked"), rn)
+            });
+            let l = append_shifted(nodes, ln);
+            let r = append_shifted(nodes, rn);
+            (l, r)
+        } else {
+            let l = self.node(left, offset, lb, lc, depth + 1, nodes);
+            let r = self.node(right, right_offset, rb, rc, depth + 1, nodes);
+            (l, r)
+        };
+        nodes[index as usize].a = l;
+        nodes[index as usize].b = r;
+        index
+    }
+
+    fn subtree(
+        &self,
+        refs: &mut [PrimRef],
+        offset: u32,
+        b: Aabb,
+        c: Aabb,
+        depth: u32,
+    ) -> Vec<Node2> {
+        let mut nodes = Vec::with_capacity(refs.len() * 2 / self.cfg.max_leaf as usize + 1);
+        self.node(refs, offset, b, c, depth, &mut nodes);
+        nodes
+    }
+
+    fn choose_split(&self, refs: &[PrimRef], centres: &Aabb, depth: u32) -> Split {
+        let n = refs.len();
+        let max_leaf = self.cfg.max_leaf as usize;
+        // Up to max_leaf primitives always make a leaf: the shader tests a leaf's four
+        // triangles unrolled, so splitting them buys little, and it saves the two deepest
+        // levels of the build. (The depth invariant gives n <= max_leaf at max_depth.)
+        if n <= max_leaf || depth >= self.cfg.max_depth {
+            debug_assert!(n <= max_leaf);
+            return Split::Leaf;
+        }
+        // Each child may hold at most max_leaf * 2^(levels left below it) primitives.
+        let levels_below = self.cfg.max_depth - depth - 1;
+        let child_max = if levels_below >= 40 {
+            usize::MAX
+        } else {
+            max_leaf << levels_below
+        };
+        if (0..3).all(|k| centres.hi[k] <= centres.lo[k]) {
+            return Split::Median;
+        }
+        let bins_n = self.cfg.bins.min(n.max(4));
+        let mut bins = Bins::new();
+        if self.threads > 1 && n >= PARALLEL_BINNING {
+            let (a, b) = refs.split_at(n / 2);
+            let other = std::thread::scope(|s| {
+                let t = s.spawn(|| {
+                    let mut other = Box::new(Bins::new());
+                    bin(a, centres, bins_n, &mut other);
+                    other
+                });
+                bin(b, centres, bins_n, &mut bins);
+                t.join().expect("BVH binning thread panicked")
+            });
+            for k in 0..3 {
+                for i in 0..bins_n {
+                    bins.boxes[k][i].grow(&other.boxes[k][i]);
+                    bins.counts[k][i] += other.counts[k][i];
+                }
+            }
+        } else {
+            bin(refs, centres, bins_n, &mut bins);
+        }
+        // Sweep each axis: the cost of splitting below bin i is A_l N_l + A_r N_r.
+        let mut best: Option<(f32, usize, usize, Aabb, Aabb)> = None;
+        for k in 0..3 {
+            if centres.hi[k] <= centres.lo[k] {
+                continue;
+            }
+            let boxes = &bins.boxes[k][..bins_n];
+            let counts = &bins.counts[k][..bins_n];
+            let mut right_cost = [0f32; MAX_BINS];
+            let mut right_box = [Aabb::EMPTY; MAX_BINS];
+            let mut acc = Aabb::EMPTY;
+            let mut count = 0u32;
+            for i in (1..bins_n).rev() {
+                acc.grow(&boxes[i].aabb());
+                count += counts[i];
+                right_cost[i] = acc.half_area() * count as f32;
+                right_box[i] = acc;
+            }
+            let mut acc = Aabb::EMPTY;
+            let mut count = 0usize;
+            for i in 1..bins_n {
+                acc.grow(&boxes[i - 1].aabb());
+                count += counts[i - 1] as usize;
+                let right_count = n - count;
+                if count == 0 || right_count == 0 || count > child_max || right_count > child_max {
+                    continue;
+                }
+                let cost = acc.half_area() * count as f32 + right_cost[i];
+                if best.as_ref().map_or(true, |(c, ..)| cost < *c) {
+                    best = Some((cost, k, i, acc, right_box[i]));
+                }
+            }
+        }
+        match best {
+            Some((_, axis, bin, left, right)) => Split::Binned {
+                axis,
+                bin,
+                left,
+                right,
+            },
+            None => Split::Median,
+        }
+    }
+
+    /// Moves the primitives whose centre bins below `split` on `axis` to the front;
+    /// returns their count and the centre bounds of both sides.
+    fn partition(
+        &self,
+        refs: &mut [PrimRef],
+        axis: usize,
+        split: usize,
+        centres: &Aabb,
+    ) -> (usize, Aabb, Aabb) {
+        let bins_n = self.cfg.bins.min(refs.len().max(4));
+        let (lo, scale) = bin_scale(centres, axis, bins_n);
+        let goes_left = |r: &PrimRef| bin_index(r.centre2(axis), lo, scale, bins_n) < split;
+        let mut lc = Aabb::EMPTY;
+        let mut rc = Aabb::EMPTY;
+        // Hoare's scheme: only misplaced pairs are swapped.
+        let mut i = 0;
+        let mut j = refs.len();
+        loop {
+            while i < j && goes_left(&refs[i]) {
+                lc.grow_point(&refs[i].centres());
+                i += 1;
+            }
+            while i < j && !goes_left(&refs[j - 1]) {
+                rc.grow_point(&refs[j - 1].centres());
+                j -= 1;
+            }
+            if i >= j {
+                break;
+            }
+            refs.swap(i, j - 1);
+        }
+        (i, lc, rc)
+    }
+}
+
+fn append_shifted(nodes: &mut Vec<Node2>, sub: Vec<Node2>) -> u32 {
+    let base = nodes.len() as u32;
+    nodes.extend(sub.into_iter().map(|mut n| {
+        if !n.is_leaf() {
+            n.a += base;
+            n.b += base;
+        }
+        n
+    }));
+    base
+}
+
+fn bin_scale(centres: &Aabb, axis: usize, bins: usize) -> (f32, f32) {
+    let extent = centres.hi[axis] - centres.lo[axis];
+    let scale = if extent > 0.0 {
+        bins as f32 / extent
+    } else {
+        0.0
+    };
+    (centres.lo[axis], scale)
+}
+
+#[inline]
+fn bin_index(c: f32, lo: f32, scale: f32, bins: usize) -> usize {
+    // Truncation toward zero, clamped: the largest centre lands in the last bin. The
+    // partition uses this same function, so binning and partition always agree.
+    let f = (c - lo) * scale;
+    let last = (bins - 1) as f32;
+    (if f < last { f } else { last }) as u32 as usize
+}
+
+fn bin(refs: &[PrimRef], centres: &Aabb, bins_n: usize, bins: &mut Bins) {
+    let scales = [
+        bin_scale(centres, 0, bins_n),
+        bin_scale(centres, 1, bins_n),
+        bin_scale(centres, 2, bins_n),
+    ];
+    for r in refs {
+        for (k, &(lo, scale)) in scales.iter().enumerate() {
+            let i = bin_index(r.centre2(k), lo, scale, bins_n);
+            bins.boxes[k][i].grow(r);
+            bins.counts[k][i] += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// A fixed-seed xorshift, so failures reproduce.
+    pub struct Rng(u64);
+    impl Rng {
+        pub fn new(seed: u64) -> Rng {
+            Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+        }
+        pub fn next_f32(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    fn random_boxes(n: usize, seed: u64) -> Vec<Aabb> {
+        let mut rng = Rng::new(seed);
+        (0..n)
+            .map(|_| {
+                let c = [
+                    rng.next_f32() * 100.0,
+                    rng.next_f32() * 10.0,
+                    rng.next_f32(),
+                ];
+                let s = rng.next_f32() * 2.0;
+                Aabb::of_points(&[c, [c[0] + s, c[1] + s * rng.next_f32(), c[2]]])
+            })
+            .collect()
+    }
+
+    /// Every primitive in exactly one leaf, every child box inside its parent's, every leaf
+    /// box enclosing its primitives, leaves of at most max_leaf, depth within the cap.
+    pub fn check_invariants(bvh: &Bvh2, boxes: &[Aabb], cfg: &BuildConfig) {
+        let mut seen = vec![0u32; boxes.len()];
+        let mut stack = vec![(0u32, 0u32)];
+        let mut reached = 0;
+        while let Some((i, depth)) = stack.pop() {
+            reached += 1;
+            let node = &bvh.nodes[i as usize];
+            assert!(
+                depth <= cfg.max_depth,
+                "node {i} at depth {depth} > cap {}",
+                cfg.max_depth
+            );
+            if node.is_leaf() {
+                let (first, count) = node.prims();
+                assert!(
+                    count >= 1 && count <= cfg.max_leaf,
+                    "leaf {i} holds {count}"
+                );
+                for &p in &bvh.prims[first as usize..(first + count) as usize] {
+                    seen[p as usize] += 1;
+                    assert!(
+                        node.bounds.contains(&boxes[p as usize]),
+                        "leaf {i} misses prim {p}"
+                    );
+                }
+            } else {
+                let (l, r) = node.children();
+                for c in [l, r] {
+                    let child = &bvh.nodes[c as usize];
+                    assert!(
+                        node.bounds.contains(&child.bounds),
+                        "child {c} outside parent {i}"
+                    );
+                    stack.push((c, depth + 1));
+                }
+            }
+        }
+        assert_eq!(reached, bvh.nodes.len(), "every node reachable once");
+        for (p, &s) in seen.iter().enumerate() {
+            assert_eq!(s, 1, "primitive {p} is in {s} leaves");
+        }
+    }
+
+    #[test]
+    fn random_boxes_satisfy_the_invariants() {
+        for (n, seed) in [(1, 1), (2, 2), (5, 3), (1000, 4), (100_000, 5)] {
+            let boxes = random_boxes(n, seed);
+            let cfg = BuildConfig::default();
+            let bvh = build(&boxes, &cfg);
+            check_invariants(&bvh, &boxes, &cfg);
+            let all = boxes.iter().fold(Aabb::EMPTY, |mut a, b| {
+                a.grow(b);
+                a
+            });
+            assert_eq!(
+                bvh.nodes[0].bounds, all,
+                "the root box is the union of all boxes"
+            );
+        }
+    }
+
+    #[test]
+    fn coincident_and_empty_boxes_still_split() {
+        // All centres equal: no SAH split exists, the median split must take over.
+        let b = Aabb::of_points(&[[0.0; 3], [1.0; 3]]);
+        let mut boxes = vec![b; 1000];
+        boxes.push(Aabb::EMPTY);
+        let cfg = BuildConfig::default();
+        let bvh = build(&boxes, &cfg);
+        check_invariants(&bvh, &boxes, &cfg);
+    }
+
+    /// Exponentially spaced primitives: the SAH peels one off per level, a chain as deep
+    /// as the input is long, unless the cap stops it.
+    fn chain(n: usize) -> Vec<Aabb> {
+        (0..n)
+            .map(|i| {
+                let x = 1.5f32.powi(i as i32);
+                Aabb::of_points(&[[x, 0.0, 0.0], [x * 1.01, 1.0, 1.0]])
+            })
+            .collect()
+    }
+
+    #[test]
+    fn depth_cap_holds_on_a_chain() {
+        let boxes = chain(200);
+        // Two bins halve the centre range per level: about one level per factor 2.
+        let free = BuildConfig {
+            max_depth: 1000,
+            bins: 2,
+            ..BuildConfig::default()
+        };
+        let deep = build(&boxes, &free);
+        check_invariants(&deep, &boxes, &free);
+        assert!(
+            deep.depth() > 40,
+            "the chain should be deep without a cap: {}",
+            deep.depth()
+        );
+        for cap in [min_depth(200, 4), 8, 12, 40] {
+            let cfg = BuildConfig {
+                max_depth: cap,
+                ..free.clone()
+            };
+            let bvh = build(&boxes, &cfg);
+            check_invariants(&bvh, &boxes, &cfg);
+            assert!(bvh.depth() <= cap, "depth {} > cap {cap}", bvh.depth());
+        }
+    }
+
+    #[test]
+    fn result_does_not_depend_on_threads() {
+        let boxes = random_boxes(200_000, 9);
+        let one = build(
+            &boxes,
+            &BuildConfig {
+                threads: 1,
+                ..BuildConfig::default()
+            },
+        );
+        let two = build(
+            &boxes,
+            &BuildConfig {
+                threads: 2,
+                ..BuildConfig::default()
+            },
+        );
+        assert_eq!(one.prims, two.prims);
+        assert_eq!(one.nodes.len(), two.nodes.len());
+    }
+
+    #[test]
+    fn min_depth_counts_levels() {
+        assert_eq!(min_depth(1, 4), 0);
+        assert_eq!(min_depth(4, 4), 0);
+        assert_eq!(min_depth(5, 4), 1);
+        assert_eq!(min_depth(16, 4), 2);
+        assert_eq!(min_depth(17, 4), 3);
+        assert!(min_depth((1 << 31) - 1, 4) <= super::super::gpu::BVH_MAX_DEPTH2);
+    }
+}

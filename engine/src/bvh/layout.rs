@@ -1,0 +1,373 @@
+//! The GPU form of a BVH (format in shaders/shared/bvh.h): the binary tree collapsed into
+//! 4-wide nodes, each node's four child boxes side by side as vec4 planes, and the
+//! triangles in leaf order with their original indices. A separate step from the builder,
+//! so the builder never knows the node format (STYLE.md).
+//!
+//! Collapse: a 4-wide node takes the grandchildren of a binary node (a child that is a
+//! binary leaf stays a leaf). 4-wide internal nodes therefore sit at even binary depths,
+//! and a binary depth cap of D gives 4-wide internal depth <= (D - 1) / 2: the traversal
+//! stack bound in bvh.h.
+
+use super::builder::Bvh2;
+use super::gpu::{
+    BVH_EMPTY, BVH_LEAF_BIT, BVH_LEAF_COUNT_SHIFT, BVH_LEAF_FIRST_MASK, BVH_MAX_LEAF,
+    BVH_NODE_TEXELS, BVH_STACK_SIZE, BVH_TRI_TEXELS, BVH_WIDTH,
+};
+use super::Aabb;
+use crate::error::{Error, Result};
+use crate::gpu_types::Triangle;
+
+/// The texel arrays the shader reads, and what the traversal needs to know about them.
+#[derive(Debug, Clone, Default)]
+pub struct GpuBvh {
+    /// BVH_NODE_TEXELS texels per node; node 0 is the root.
+    pub nodes: Vec<[u32; 4]>,
+    /// BVH_TRI_TEXELS texels per triangle, in leaf order.
+    pub triangles: Vec<[u32; 4]>,
+    /// Deepest 4-wide internal node (root at 0).
+    pub max_internal_depth: u32,
+    /// The most stack entries a traversal can hold: 3 per internal level plus 3.
+    pub max_stack: u32,
+    /// Largest |coordinate| of any vertex in the BVH (the shader's box margin scale).
+    pub scene_extent: f32,
+}
+
+impl GpuBvh {
+    pub fn node_count(&self) -> usize {
+        self.nodes.len() / BVH_NODE_TEXELS as usize
+    }
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len() / BVH_TRI_TEXELS as usize
+    }
+    pub fn bytes(&self) -> u64 {
+        16 * (self.nodes.len() + self.triangles.len()) as u64
+    }
+}
+
+/// A decoded child reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Child {
+    Empty,
+    Node(u32),
+    Leaf { first: u32, count: u32 },
+}
+
+pub fn decode(r: u32) -> Child {
+    if r == BVH_EMPTY {
+        Child::Empty
+    } else if r & BVH_LEAF_BIT != 0 {
+        Child::Leaf {
+            first: r & BVH_LEAF_FIRST_MASK,
+            count: ((r & !BVH_LEAF_BIT) >> BVH_LEAF_COUNT_SHIFT) + 1,
+        }
+    } else {
+        Child::Node(r)
+    }
+}
+
+fn encode_leaf(first: u32, count: u32) -> u32 {
+    debug_assert!((1..=BVH_MAX_LEAF).contains(&count) && first < BVH_LEAF_FIRST_MASK);
+    BVH_LEAF_BIT | ((count - 1) << BVH_LEAF_COUNT_SHIFT) | first
+}
+
+/// The box of child slot `slot` of node `node`.
+pub fn child_box(nodes: &[[u32; 4]], node: u32, slot: usize) -> Aabb {
+    let base = (node * BVH_NODE_TEXELS) as usize;
+    let f = |t: usize| f32::from_bits(nodes[base + t][slot]);
+    Aabb {
+        lo: [f(0), f(2), f(4)],
+        hi: [f(1), f(3), f(5)],
+    }
+}
+
+pub fn child_refs(nodes: &[[u32; 4]], node: u32) -> [u32; 4] {
+    nodes[(node * BVH_NODE_TEXELS) as usize + 6]
+}
+
+/// Converts `bvh`, built over `triangles[ids[i]]` for build id i, to the GPU format.
+pub fn layout(bvh: &Bvh2, ids: &[u32], triangles: &[Triangle]) -> Result<GpuBvh> {
+    let count = bvh.prims.len();
+    // A leaf at first = BVH_LEAF_FIRST_MASK holding 4 would encode as BVH_EMPTY.
+    if count > BVH_LEAF_FIRST_MASK as usize {
+        return Err(Error::TooLarge(format!(
+            "{count} triangles with area; a BVH holds at most {}",
+            BVH_LEAF_FIRST_MASK
+        )));
+    }
+    let mut out = GpuBvh {
+        nodes: Vec::with_capacity(bvh.nodes.len() / 3 * BVH_NODE_TEXELS as usize + 8),
+        triangles: Vec::with_capacity(count * BVH_TRI_TEXELS as usize),
+        ..GpuBvh::default()
+    };
+    let mut extent = 0f32;
+    for &p in &bvh.prims {
+        let original = ids[p as usize];
+        let t = &triangles[original as usize];
+        for v in [&t.v0, &t.v1, &t.v2] {
+            extent = extent.max(v[0].abs()).max(v[1].abs()).max(v[2].abs());
+        }
+        out.triangles.push([
+            t.v0[0].to_bits(),
+            t.v0[1].to_bits(),
+            t.v0[2].to_bits(),
+            original,
+        ]);
+        out.triangles
+            .push([t.v1[0].to_bits(), t.v1[1].to_bits(), t.v1[2].to_bits(), 0]);
+        out.triangles
+            .push([t.v2[0].to_bits(), t.v2[1].to_bits(), t.v2[2].to_bits(), 0]);
+    }
+    out.scene_extent = extent;
+
+    if bvh.nodes.is_empty() {
+        // No triangle can be hit: a root without children.
+        push_node(&mut out.nodes, &[]);
+    } else if bvh.nodes[0].is_leaf() {
+        let (first, n) = bvh.nodes[0].prims();
+        push_node(
+            &mut out.nodes,
+            &[(bvh.nodes[0].bounds, encode_leaf(first, n))],
+        );
+    } else {
+        let mut max_depth = 0;
+        emit(bvh, 0, 0, &mut out.nodes, &mut max_depth)?;
+        out.max_internal_depth = max_depth;
+    }
+    out.max_stack = 3 * (out.max_internal_depth + 1);
+    if out.max_stack > BVH_STACK_SIZE {
+        // The builder's depth cap makes this unreachable; refuse rather than overflow.
+        return Err(Error::TooLarge(format!(
+            "the BVH needs a traversal stack of {} entries; the shader has {BVH_STACK_SIZE}",
+            out.max_stack
+        )));
+    }
+    Ok(out)
+}
+
+/// Writes the 4-wide node for binary internal node `n` (pre-order, so the root is 0);
+/// returns its index.
+fn emit(
+    bvh: &Bvh2,
+    n: u32,
+    depth: u32,
+    nodes: &mut Vec<[u32; 4]>,
+    max_depth: &mut u32,
+) -> Result<u32> {
+    *max_depth = (*max_depth).max(depth);
+    let index = (nodes.len() / BVH_NODE_TEXELS as usize) as u32;
+    if index >= BVH_LEAF_BIT {
+        return Err(Error::TooLarge("more than 2^31 BVH nodes".to_owned()));
+    }
+    let mut kids = [0u32; BVH_WIDTH];
+    let mut k = 0;
+    let (l, r) = bvh.nodes[n as usize].children();
+    for c in [l, r] {
+        let node = &bvh.nodes[c as usize];
+        if node.is_leaf() {
+            kids[k] = c;
+            k += 1;
+        } else {
+            let (a, b) = node.children();
+            kids[k] = a;
+            kids[k + 1] = b;
+            k += 2;
+        }
+    }
+    // Reserve the node, then fill its children (internal ones get their own indices).
+    nodes.extend(std::iter::repeat_n([0u32; 4], BVH_NODE_TEXELS as usize));
+    let mut slots = Vec::with_capacity(BVH_WIDTH);
+    for &c in &kids[..k] {
+        let node = &bvh.nodes[c as usize];
+        let r = if node.is_leaf() {
+            let (first, count) = node.prims();
+            encode_leaf(first, count)
+        } else {
+            emit(bvh, c, depth + 1, nodes, max_depth)?
+        };
+        slots.push((node.bounds, r));
+    }
+    write_node(nodes, index, &slots);
+    Ok(index)
+}
+
+fn push_node(nodes: &mut Vec<[u32; 4]>, slots: &[(Aabb, u32)]) {
+    let index = (nodes.len() / BVH_NODE_TEXELS as usize) as u32;
+    nodes.extend(std::iter::repeat_n([0u32; 4], BVH_NODE_TEXELS as usize));
+    write_node(nodes, index, slots);
+}
+
+fn write_node(nodes: &mut [[u32; 4]], index: u32, slots: &[(Aabb, u32)]) {
+    let base = (index * BVH_NODE_TEXELS) as usize;
+    for s in 0..BVH_WIDTH {
+        let (b, r) = slots.get(s).copied().unwrap_or((Aabb::EMPTY, BVH_EMPTY));
+        nodes[base][s] = b.lo[0].to_bits();
+        nodes[base + 1][s] = b.hi[0].to_bits();
+        nodes[base + 2][s] = b.lo[1].to_bits();
+        nodes[base + 3][s] = b.hi[1].to_bits();
+        nodes[base + 4][s] = b.lo[2].to_bits();
+        nodes[base + 5][s] = b.hi[2].to_bits();
+        nodes[base + 6][s] = r;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{build_bvh, triangle_box, BuildConfig};
+    use super::*;
+    use crate::bvh::builder::tests::Rng;
+
+    fn soup(n: usize, seed: u64) -> Vec<Triangle> {
+        let mut rng = Rng::new(seed);
+        (0..n)
+            .map(|i| {
+                let c = [
+                    rng.next_f32() * 10.0,
+                    rng.next_f32() * 10.0,
+                    rng.next_f32() * 10.0,
+                ];
+                let mut v = |k: f32| {
+                    [
+                        c[0] + rng.next_f32() * k,
+                        c[1] + rng.next_f32() * k,
+                        c[2] + rng.next_f32() * k,
+                        1.0,
+                    ]
+                };
+                let mut t = Triangle {
+                    v0: v(1.0),
+                    v1: v(1.0),
+                    v2: v(1.0),
+                };
+                if i % 17 == 0 {
+                    t.v0[3] = 0.0; // zero-area: left out of the BVH
+                }
+                t
+            })
+            .collect()
+    }
+
+    /// Walks the 4-wide tree: every hittable triangle in exactly one leaf, leaves name their
+    /// original triangle, child boxes inside the parent slot's box, leaf boxes enclosing
+    /// their triangles, the stack bound honest.
+    fn check(g: &GpuBvh, tris: &[Triangle]) {
+        let mut seen = vec![0u32; tris.len()];
+        let mut stack = vec![(
+            0u32,
+            Aabb {
+                lo: [f32::NEG_INFINITY; 3],
+                hi: [f32::INFINITY; 3],
+            },
+            0u32,
+        )];
+        let mut deepest = 0;
+        let mut visited = 0;
+        while let Some((n, parent, depth)) = stack.pop() {
+            visited += 1;
+            deepest = deepest.max(depth);
+            let refs = child_refs(&g.nodes, n);
+            for (s, &r) in refs.iter().enumerate() {
+                let b = child_box(&g.nodes, n, s);
+                match decode(r) {
+                    Child::Empty => assert!(b.is_empty()),
+                    Child::Node(c) => {
+                        assert!(parent.contains(&b), "node {c} outside its parent");
+                        stack.push((c, b, depth + 1));
+                    }
+                    Child::Leaf { first, count } => {
+                        assert!(parent.contains(&b));
+                        assert!((1..=BVH_MAX_LEAF).contains(&count));
+                        for j in first..first + count {
+                            let t = &g.triangles[(j * BVH_TRI_TEXELS) as usize..][..3];
+                            let original = t[0][3] as usize;
+                            seen[original] += 1;
+                            let src = &tris[original];
+                            assert_eq!(t[1][0], src.v1[0].to_bits());
+                            assert!(
+                                b.contains(&triangle_box(src)),
+                                "leaf box misses triangle {original}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(visited, g.node_count());
+        assert_eq!(deepest, g.max_internal_depth);
+        assert!(3 * (deepest + 1) <= BVH_STACK_SIZE);
+        for (i, t) in tris.iter().enumerate() {
+            assert_eq!(
+                seen[i],
+                u32::from(t.v0[3] != 0.0),
+                "triangle {i} in {} leaves",
+                seen[i]
+            );
+        }
+    }
+
+    #[test]
+    fn four_wide_layout_keeps_the_invariants() {
+        for (n, seed) in [
+            (1, 1),
+            (3, 2),
+            (4, 3),
+            (5, 4),
+            (17, 5),
+            (2000, 6),
+            (50_000, 7),
+        ] {
+            let tris = soup(n, seed);
+            let g = build_bvh(&tris, &BuildConfig::default()).unwrap();
+            check(&g, &tris);
+        }
+    }
+
+    #[test]
+    fn no_hittable_triangle_gives_an_empty_root() {
+        let mut tris = soup(3, 1);
+        for t in &mut tris {
+            t.v0[3] = 0.0;
+        }
+        let g = build_bvh(&tris, &BuildConfig::default()).unwrap();
+        assert_eq!(g.node_count(), 1);
+        assert_eq!(g.triangle_count(), 0);
+        assert!(child_refs(&g.nodes, 0).iter().all(|&r| r == BVH_EMPTY));
+    }
+
+    #[test]
+    fn deepest_tree_fits_the_stack() {
+        // A chain built with the full cap: the 4-wide depth and the stack stay in bounds.
+        let tris: Vec<Triangle> = (0..3000)
+            .map(|i| {
+                let x = 1.02f32.powi(i);
+                Triangle {
+                    v0: [x, 0.0, 0.0, 1.0],
+                    v1: [x * 1.001, 1.0, 0.0, 1.0],
+                    v2: [x, 0.0, 1.0, 1.0],
+                }
+            })
+            .collect();
+        let g = build_bvh(&tris, &BuildConfig::default()).unwrap();
+        check(&g, &tris);
+        assert!(g.max_stack <= BVH_STACK_SIZE);
+    }
+
+    #[test]
+    fn leaf_references_round_trip() {
+        assert_eq!(
+            decode(encode_leaf(12345, 3)),
+            Child::Leaf {
+                first: 12345,
+                count: 3
+            }
+        );
+        assert_eq!(
+            decode(encode_leaf(BVH_LEAF_FIRST_MASK - 1, 4)),
+            Child::Leaf {
+                first: BVH_LEAF_FIRST_MASK - 1,
+                count: 4
+            }
+        );
+        assert_eq!(decode(7), Child::Node(7));
+        assert_eq!(decode(BVH_EMPTY), Child::Empty);
+    }
+}

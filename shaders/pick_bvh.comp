@@ -1,0 +1,232 @@
+#version 460
+// Nearest hit through the BVH (format in shared/bvh.h): one invocation per ray, a
+// nearest-first traversal of the 4-wide tree with a short fixed stack, shrinking the
+// accepted distance as hits are found (Aila and Laine 2009, "Understanding the efficiency
+// of ray traversal on GPUs", for the while-while structure's cost model).
+//
+// The answer is brute force's (pick.comp) exactly: the same ray (pixel_ray), the same
+// triangle test on the same float vertices (intersect_triangle), the same depth clip
+// (in_range) and the same order (hit_closer: t, then the lowest original index). The BVH
+// only skips triangles that cannot win, and the skip is conservative:
+// - boxes are grown per ray by BVH_MARGIN * max(scene_extent, |o|) (see bvh.h), so a
+//   triangle the triangle test hits is never outside its grown box;
+// - a box is kept when its entry distance EQUALS the best t (<=), since an equal t with a
+//   lower index wins the tie;
+// - the accepted interval [lo, hi] is widened by 2^-20 before it is used to cull.
+// The leaf order of the triangles does not matter: hit_closer compares (t, prim).
+#extension GL_GOOGLE_include_directive : require
+
+#include "shared/types.h"
+#include "shared/raytrace.h"
+#include "shared/bvh.h"
+
+layout(local_size_x = BVH_TILE, local_size_y = BVH_TILE) in;
+
+layout(std140, set = 0, binding = BVH_BINDING_VIEW) uniform ViewBlock { View view; };
+layout(set = 0, binding = BVH_BINDING_NODES) uniform usamplerBuffer nodes;
+layout(set = 0, binding = BVH_BINDING_TRIANGLES) uniform usamplerBuffer tris;
+layout(std430, set = 0, binding = BVH_BINDING_PIXELS) readonly buffer Pixels { uvec2 pixels[]; };
+layout(std430, set = 0, binding = BVH_BINDING_RAYS) readonly buffer Rays { Ray rays[]; };
+layout(std430, set = 0, binding = BVH_BINDING_HITS) buffer Hits { Hit hits[]; };
+layout(push_constant) uniform Push { BvhDispatch pc; };
+
+Hit best;
+
+// Tests triangle j of the leaf order and keeps it when it is nearer.
+void test_triangle(uint j, vec3 o, vec3 d, float depth_scale, float lo, float hi) {
+  uint base = j * BVH_TRI_TEXELS;
+  uvec4 t0 = texelFetch(tris, int(base));
+  uvec4 t1 = texelFetch(tris, int(base + 1u));
+  uvec4 t2 = texelFetch(tris, int(base + 2u));
+  float t;
+  float a;
+  float b;
+  int prim = int(t0.w);
+  if (intersect_triangle(o, d, uintBitsToFloat(t0.xyz), uintBitsToFloat(t1.xyz),
+                         uintBitsToFloat(t2.xyz), t, a, b) &&
+      in_range(t, depth_scale, lo, hi) && hit_closer(t, prim, best.t, best.prim)) {
+    best.t = t;
+    best.prim = prim;
+    best.a = a;
+    best.b = b;
+  }
+}
+
+// Compare-and-swap of two (distance, child) pairs, nearer first.
+void order(inout float ta, inout uint ca, inout float tb, inout uint cb) {
+  if (tb < ta) {
+    float t = ta;
+    ta = tb;
+    tb = t;
+    uint c = ca;
+    ca = cb;
+    cb = c;
+  }
+}
+
+// Returns false when the traversal ran out of iterations (the ray must be cast again).
+bool traverse(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
+  // Direction components of (nearly) zero are replaced by a tiny one of the same sign so
+  // the reciprocal stays finite; over any distance inside the scene the ray moves by far
+  // less than the box margin.
+  float dmax = max(abs(d.x), max(abs(d.y), abs(d.z)));
+  float dmin = dmax * 9.094947e-13;  // 2^-40
+  vec3 dd = vec3(abs(d.x) < dmin ? (d.x < 0.0 ? -dmin : dmin) : d.x,
+                 abs(d.y) < dmin ? (d.y < 0.0 ? -dmin : dmin) : d.y,
+                 abs(d.z) < dmin ? (d.z < 0.0 ? -dmin : dmin) : d.z);
+  vec3 inv = 1.0 / dd;
+  // Per-ray box margin in world units, turned into a t offset per axis: the slab planes of
+  // a box grown by delta are the box's planes moved by delta * |inv| in t.
+  float extent = max(pc.scene_extent, max(abs(o.x), max(abs(o.y), abs(o.z))));
+  float delta = max(extent, 7.888609e-31) * BVH_MARGIN;  // floor 2^-100: never a denormal
+  vec3 grow_t = delta * abs(inv);
+  // Every plane is within extent of 0, so no slab value below overflows when this bound
+  // holds; a zero direction or extreme coordinates fail it (also when NaN) and the ray is
+  // cast again by brute force.
+  float reach = extent * max(abs(inv.x), max(abs(inv.y), abs(inv.z)));
+  if (!(reach < 1.2676506e30)) return false;  // 2^100
+  vec3 oi = o * inv;
+  vec3 near_off = oi + grow_t;  // t = plane * inv - near_off for the near plane
+  vec3 far_off = oi - grow_t;
+  // Texel of the near plane per axis (lo for a positive direction, hi for a negative one).
+  uint nx = dd.x >= 0.0 ? 0u : 1u;
+  uint ny = dd.y >= 0.0 ? 2u : 3u;
+  uint nz = dd.z >= 0.0 ? 4u : 5u;
+  // The interval a hit may lie in, widened so rounding in in_range never culls a hit.
+  float t_lo = lo > 0.0 ? (lo / depth_scale) * (1.0 - 9.536743e-7) : 0.0;  // 1 - 2^-20
+  float t_hi = (hi / depth_scale) * (1.0 + 9.536743e-7);
+
+  uint stack_node[BVH_STACK_SIZE];
+  float stack_t[BVH_STACK_SIZE];
+  uint sp = 0u;
+  uint cur = 0u;  // the root, an internal node
+  float cur_t = 0.0;
+  for (uint it = 0u; it < pc.max_iterations; ++it) {
+    if (cur == BVH_EMPTY) {
+      if (sp == 0u) return true;
+      --sp;
+      cur = stack_node[sp];
+      cur_t = stack_t[sp];
+    }
+    float limit = min(best.t, t_hi);
+    if (cur_t > limit) {  // entered after a hit nearer than this box was found
+      cur = BVH_EMPTY;
+      continue;
+    }
+    if ((cur & BVH_LEAF_BIT) != 0u) {
+      uint first = cur & BVH_LEAF_FIRST_MASK;
+      uint count = ((cur & ~BVH_LEAF_BIT) >> BVH_LEAF_COUNT_SHIFT) + 1u;
+      // Unrolled by hand: a loop here would count against llvmpipe's iteration limit.
+      test_triangle(first, o, d, depth_scale, lo, hi);
+      if (count > 1u) test_triangle(first + 1u, o, d, depth_scale, lo, hi);
+      if (count > 2u) test_triangle(first + 2u, o, d, depth_scale, lo, hi);
+      if (count > 3u) test_triangle(first + 3u, o, d, depth_scale, lo, hi);
+      cur = BVH_EMPTY;
+      continue;
+    }
+    int base = int(cur * BVH_NODE_TEXELS);
+    vec4 t_near_x = uintBitsToFloat(texelFetch(nodes, base + int(nx))) * inv.x - near_off.x;
+    vec4 t_far_x = uintBitsToFloat(texelFetch(nodes, base + int(nx ^ 1u))) * inv.x - far_off.x;
+    vec4 t_near_y = uintBitsToFloat(texelFetch(nodes, base + int(ny))) * inv.y - near_off.y;
+    vec4 t_far_y = uintBitsToFloat(texelFetch(nodes, base + int(ny ^ 1u))) * inv.y - far_off.y;
+    vec4 t_near_z = uintBitsToFloat(texelFetch(nodes, base + int(nz))) * inv.z - near_off.z;
+    vec4 t_far_z = uintBitsToFloat(texelFetch(nodes, base + int(nz ^ 1u))) * inv.z - far_off.z;
+    vec4 t_enter = max(max(t_near_x, t_near_y), max(t_near_z, vec4(t_lo)));
+    vec4 t_exit = min(min(t_far_x, t_far_y), min(t_far_z, vec4(limit)));
+    bvec4 hit = lessThanEqual(t_enter, t_exit);
+    uvec4 child = texelFetch(nodes, base + 6);
+    const float INF = uintBitsToFloat(0x7f800000u);
+    float t0 = hit.x ? t_enter.x : INF;
+    float t1 = hit.y ? t_enter.y : INF;
+    float t2 = hit.z ? t_enter.z : INF;
+    float t3 = hit.w ? t_enter.w : INF;
+    uint c0 = hit.x ? child.x : BVH_EMPTY;
+    uint c1 = hit.y ? child.y : BVH_EMPTY;
+    uint c2 = hit.z ? child.z : BVH_EMPTY;
+    uint c3 = hit.w ? child.w : BVH_EMPTY;
+    // Sorting network for four: nearest first.
+    order(t0, c0, t1, c1);
+    order(t2, c2, t3, c3);
+    order(t0, c0, t2, c2);
+    order(t1, c1, t3, c3);
+    order(t1, c1, t2, c2);
+    // Farther children wait on the stack, nearest on top; the nearest is visited next.
+    if (c3 != BVH_EMPTY) {
+      stack_node[sp] = c3;
+      stack_t[sp] = t3;
+      ++sp;
+    }
+    if (c2 != BVH_EMPTY) {
+      stack_node[sp] = c2;
+      stack_t[sp] = t2;
+      ++sp;
+    }
+    if (c1 != BVH_EMPTY) {
+      stack_node[sp] = c1;
+      stack_t[sp] = t1;
+      ++sp;
+    }
+    cur = c0;
+    cur_t = t0;
+  }
+  return cur == BVH_EMPTY && sp == 0u;
+}
+
+// Brute force over triangles tri_begin .. tri_end of the leaf order (for rays the
+// traversal gave up on); the best hit so far lives in the hit buffer between chunks.
+void brute(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
+  for (uint j = pc.tri_begin; j < pc.tri_end; ++j) test_triangle(j, o, d, depth_scale, lo, hi);
+}
+
+void main() {
+  uint i;
+  uvec2 p;
+  if (pc.mode == MODE_FRAME) {
+    // Workgroup (gx, gy) is a tile; pixels outside the frame range do nothing.
+    uvec2 q = gl_WorkGroupID.xy * BVH_TILE + gl_LocalInvocationID.xy;
+    p = uvec2(q.x, pc.first_row + q.y);
+    if (p.x >= view.size.x) return;
+    uint k = p.y * view.size.x + p.x;
+    if (k < pc.first || k - pc.first >= pc.count) return;
+    i = k - pc.first;
+  } else {
+    i = gl_WorkGroupID.x * (BVH_TILE * BVH_TILE) + gl_LocalInvocationIndex;
+    if (i >= pc.count) return;
+    if (pc.mode == MODE_PIXELS) p = pixels[i];
+  }
+
+  vec3 o;
+  vec3 d;
+  float depth_scale;
+  float lo;
+  float hi;
+  if (pc.mode == MODE_RAYS) {
+    o = rays[i].origin.xyz;
+    d = rays[i].direction.xyz;
+    depth_scale = 1.0;
+    lo = rays[i].origin.w;
+    hi = rays[i].direction.w;
+  } else {
+    pixel_ray(view, p.x, p.y, o, d, depth_scale);
+    lo = view.depth.x;
+    hi = view.depth.y;
+  }
+
+  if (pc.brute != 0u && pc.init == 0u) {
+    best = hits[i];
+  } else {
+    best.t = uintBitsToFloat(0x7f800000u);  // +inf
+    best.prim = -1;
+    best.a = 0.0;
+    best.b = 0.0;
+  }
+  if (pc.brute != 0u) {
+    brute(o, d, depth_scale, lo, hi);
+  } else if (!traverse(o, d, depth_scale, lo, hi)) {
+    best.t = uintBitsToFloat(0x7f800000u);
+    best.prim = HIT_RETRY;
+    best.a = 0.0;
+    best.b = 0.0;
+  }
+  hits[i] = best;
+}

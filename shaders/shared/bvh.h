@@ -1,0 +1,88 @@
+// The BVH the engine builds (engine/src/bvh/) and shaders/pick_bvh.comp traverses: the GPU
+// node format, the traversal's fixed sizes and the dispatch parameters, written once for
+// GLSL and C++ (the engine mirrors them in engine/src/bvh/gpu.rs with compile-time checks).
+//
+// A node is 4-wide with the four child boxes side by side, one coordinate plane per texel
+// (RGBA32UI, float bits), so one texel fetch gives the same plane of all four children and
+// the slab test runs on vec4s:
+//   texel 0: lo.x of children 0..3   texel 1: hi.x
+//   texel 2: lo.y                    texel 3: hi.y
+//   texel 4: lo.z                    texel 5: hi.z
+//   texel 6: the four child references
+// A child reference is BVH_EMPTY (no child; its box is empty, lo = +inf, hi = -inf), an
+// internal node index, or a leaf: BVH_LEAF_BIT | (count - 1) << BVH_LEAF_COUNT_SHIFT |
+// first, naming triangles first .. first + count - 1 of the leaf-ordered triangle buffer.
+// A triangle is three texels: v0.xyz with the ORIGINAL triangle index in w, v1.xyz, v2.xyz;
+// zero-area triangles are left out (they never hit).
+#ifndef VKPICK_SHARED_BVH_H
+#define VKPICK_SHARED_BVH_H
+
+#include "types.h"
+
+#ifdef __cplusplus
+namespace vkpick::gpu {
+#endif
+
+// Descriptor bindings of the BVH pick pipeline (set 0).
+VKP_CONST uint BVH_BINDING_VIEW = 0;       // uniform View
+VKP_CONST uint BVH_BINDING_NODES = 1;      // usamplerBuffer, RGBA32UI, BVH_NODE_TEXELS per node
+VKP_CONST uint BVH_BINDING_TRIANGLES = 2;  // usamplerBuffer, RGBA32UI, BVH_TRI_TEXELS per triangle
+VKP_CONST uint BVH_BINDING_PIXELS = 3;     // readonly uvec2[] (MODE_PIXELS)
+VKP_CONST uint BVH_BINDING_RAYS = 4;       // readonly Ray[] (MODE_RAYS)
+VKP_CONST uint BVH_BINDING_HITS = 5;       // Hit[]
+
+VKP_CONST uint BVH_NODE_TEXELS = 7u;
+VKP_CONST uint BVH_TRI_TEXELS = 3u;
+VKP_CONST uint BVH_WIDTH = 4u;
+VKP_CONST uint BVH_MAX_LEAF = 4u;  // triangles per leaf; the shader tests them unrolled
+VKP_CONST uint BVH_EMPTY = 0xffffffffu;
+VKP_CONST uint BVH_LEAF_BIT = 0x80000000u;
+VKP_CONST uint BVH_LEAF_COUNT_SHIFT = 29u;
+VKP_CONST uint BVH_LEAF_FIRST_MASK = 0x1fffffffu;
+
+// The builder caps the depth of its binary tree at BVH_MAX_DEPTH2 (root at depth 0). The
+// 4-wide tree takes grandchildren, so an internal node sits at 4-wide depth <= 19, and the
+// traversal stack holds at most 3 entries per level above it plus the 3 it pushes:
+// 3 * 20 = 60 <= BVH_STACK_SIZE. An overflow is impossible by construction (tested).
+VKP_CONST uint BVH_MAX_DEPTH2 = 40u;
+VKP_CONST uint BVH_STACK_SIZE = 60u;
+
+// llvmpipe ends a shader invocation's loops after 65,535 iterations in total. The traversal
+// is one loop (leaves are unrolled) that stops itself after max_iterations (at most this);
+// an unfinished ray reports prim = HIT_RETRY and the engine casts it again by brute force.
+VKP_CONST uint BVH_MAX_ITERATIONS = 60000u;
+VKP_CONST int HIT_RETRY = -2;
+
+// Pixels of MODE_FRAME go to workgroups in BVH_TILE x BVH_TILE tiles, so the rays of one
+// workgroup are neighbours and traverse the same nodes.
+VKP_CONST uint BVH_TILE = 8u;
+
+// Box tests are made conservative by growing every box, per ray, by
+// BVH_MARGIN * max(scene_extent, |origin|_inf) in each axis: far more than the rounding of
+// the slab test and of the watertight triangle test (a few ulps of the same magnitudes),
+// so a triangle the triangle test hits is never culled with its box.
+VKP_CONST float BVH_MARGIN = 1.52587890625e-05f;  // 2^-16
+
+// Per-dispatch parameters (push constants).
+struct BvhDispatch {
+  uint mode;            // MODE_*
+  uint count;           // rays in this dispatch
+  uint first;           // MODE_FRAME: index of the first pixel, row-major
+  uint first_row;       // MODE_FRAME: the row of tile row 0
+  uint tiles_x;         // MODE_FRAME: tiles per row, ceil(w / BVH_TILE)
+  uint brute;           // 1: test triangles tri_begin .. tri_end of the leaf order instead of
+                        // traversing (the re-cast of HIT_RETRY rays)
+  uint tri_begin;
+  uint tri_end;
+  uint init;            // brute: 1 for the first chunk (start from a miss)
+  uint max_iterations;  // traversal loop limit, <= BVH_MAX_ITERATIONS
+  float scene_extent;   // max |coordinate| of any triangle vertex in the BVH
+  uint pad;
+};
+
+#ifdef __cplusplus
+static_assert(sizeof(BvhDispatch) == 48);
+}  // namespace vkpick::gpu
+#endif
+
+#endif  // VKPICK_SHARED_BVH_H
