@@ -23,8 +23,14 @@ constexpr std::array<const char*, 14> kTopKeys = {
     "frustum", "fovy_deg", "near", "far"};
 constexpr std::array<const char*, 6> kFrustumKeys = {"l", "r", "b", "t", "n", "f"};
 
-// Shortest text that reads back as the same double ("0.1", not "0.10000000000000001").
+// Shortest text that reads back as the same value ("0.1", not "0.10000000000000001").
 std::string fmt(double v) {
+  char buf[64];
+  auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+std::string fmt(float v) {
   char buf[64];
   auto res = std::to_chars(buf, buf + sizeof buf, v);
   return std::string(buf, res.ptr);
