@@ -9,6 +9,7 @@ namespace vkpick::cli {
 
 void add_pick_command(CLI::App& app, int& exit_code);
 void add_devices_command(CLI::App& app, int& exit_code);
+void add_info_command(CLI::App& app, int& exit_code);
 
 }  // namespace vkpick::cli
 
