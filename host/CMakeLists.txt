@@ -3,7 +3,9 @@ configure_file(version.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/version.h" @O
 
 # Shared by the CLI and the tests. -ffp-contract=off: the CPU reference must round like
 # the shader's `precise` arithmetic (no fused multiply-add), so both see the same edges.
-set(VKPICK_HOST_FLAGS -Wall -Wextra -Wpedantic -Werror -ffp-contract=off)
+# -Wno-restrict: gcc 12 reports false -Wrestrict overlaps inside std::string at -O3
+# (GCC bug 105329).
+set(VKPICK_HOST_FLAGS -Wall -Wextra -Wpedantic -Werror -Wno-restrict -ffp-contract=off)
 
 add_library(vkpick_host STATIC
   camera.cpp
