@@ -85,7 +85,8 @@ class MeshBuilder {
     };
     for (int j = 0; j < seg; ++j) tri(top, ring(1, j), ring(1, j + 1));
     for (int k = 1; k + 1 < rings; ++k)
-      for (int j = 0; j < seg; ++j) quad(ring(k, j), ring(k + 1, j), ring(k + 1, j + 1), ring(k, j + 1));
+      for (int j = 0; j < seg; ++j)
+        quad(ring(k, j), ring(k + 1, j), ring(k + 1, j + 1), ring(k, j + 1));
     for (int j = 0; j < seg; ++j) tri(bottom, ring(rings - 1, j + 1), ring(rings - 1, j));
   }
 

@@ -1,6 +1,7 @@
 #include "camera.h"
 
 #include <array>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -165,7 +166,8 @@ CameraSpec parse_camera(const json& j, const std::string& origin) {
   const bool has_static = j.contains("eye") || j.contains("at");
   const bool has_anim =
       j.contains("o0") || j.contains("o1") || j.contains("a0") || j.contains("a1");
-  if (has_static && has_anim) rd.fail("mixes \"eye\"/\"at\" (static) with \"o0\"/\"o1\"/\"a0\"/\"a1\"");
+  if (has_static && has_anim)
+    rd.fail("mixes \"eye\"/\"at\" (static) with \"o0\"/\"o1\"/\"a0\"/\"a1\"");
   if (has_static) {
     c.is_static = true;
     c.o0 = c.o1 = rd.vec3(rd.require(j, "eye"), "eye");
@@ -223,7 +225,8 @@ CameraSpec parse_camera(const json& j, const std::string& origin) {
     fr.n = rd.single(rd.require(j, "near"), "near");
     fr.f = rd.single(rd.require(j, "far"), "far");
     if (!(fr.n > 0)) rd.fail("\"near\" must be > 0, got " + fmt(fr.n));
-    if (!(fr.f > fr.n)) rd.fail("\"far\" must be > near, got near = " + fmt(fr.n) + ", far = " + fmt(fr.f));
+    if (!(fr.f > fr.n))
+      rd.fail("\"far\" must be > near, got near = " + fmt(fr.n) + ", far = " + fmt(fr.f));
     c.fovy_deg = fovy;
     // glFrustum from gluPerspective: t = n tan(fovy / 2), r = t * aspect.
     const double half = fovy * (std::numbers::pi / 360.0);
@@ -259,7 +262,8 @@ CameraSpec load_camera_file(const std::string& path) {
     throw InputError(path + ": invalid JSON: " +
                      (pos == std::string::npos ? what : what.substr(pos + 2)));
   }
-  if (dup.duplicate()) throw InputError(path + ": camera: duplicate key \"" + *dup.duplicate() + "\"");
+  if (dup.duplicate())
+    throw InputError(path + ": camera: duplicate key \"" + *dup.duplicate() + "\"");
   return parse_camera(j, path);
 }
 
@@ -282,11 +286,13 @@ ViewFrame view_frame_at(const CameraSpec& c, double tau) {
   const glm::vec3 n = fr.eye - fr.at;
   const float n_len = std::sqrt(glm::dot(n, n));
   if (!(n_len > 0))
-    throw InputError("camera: at tau=" + fmt(tau) + " the view is degenerate: the eye coincides with the look-at point");
+    throw InputError("camera: at tau=" + fmt(tau) +
+                     " the view is degenerate: the eye coincides with the look-at point");
   const glm::vec3 un = glm::cross(c.up, n);
   const float un_len = std::sqrt(glm::dot(un, un));
   if (!(un_len > 0))
-    throw InputError("camera: at tau=" + fmt(tau) + " the view is degenerate: the up vector is parallel to the view direction");
+    throw InputError("camera: at tau=" + fmt(tau) +
+                     " the view is degenerate: the up vector is parallel to the view direction");
   if (!std::isfinite(n_len) || !std::isfinite(un_len))
     throw InputError("camera: at tau=" + fmt(tau) + " the view frame overflows float");
   fr.z = n / n_len;

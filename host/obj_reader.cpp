@@ -1,5 +1,6 @@
 #include "obj_reader.h"
 
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
