@@ -8,13 +8,16 @@
 // triangle test on the same float vertices (intersect_triangle), the same depth clip
 // (in_range) and the same order (hit_closer: t, then the lowest original index). The BVH
 // only skips triangles that cannot win, and the skip is conservative:
-// - boxes are grown per ray by BVH_MARGIN * max(scene_extent, |o|) (see bvh.h), so a
-//   triangle the triangle test hits is never outside its grown box;
+// - boxes are grown per ray by BVH_MARGIN * max(scene_extent, |o|) times the child's
+//   amplification (see bvh.h), so a triangle the triangle test hits is never outside its
+//   grown box;
 // - a box is kept when its entry distance EQUALS the best t (<=), since an equal t with a
 //   lower index wins the tie;
 // - the accepted interval [lo, hi] is widened by 2^-20 before it is used to cull.
 // The leaf order of the triangles does not matter: hit_closer compares (t, prim).
 #extension GL_GOOGLE_include_directive : require
+// texelFetch on a texture buffer without a sampler: a uniform texel buffer descriptor.
+#extension GL_EXT_samplerless_texture_functions : require
 
 #include "shared/types.h"
 #include "shared/raytrace.h"
@@ -23,8 +26,8 @@
 layout(local_size_x = BVH_TILE, local_size_y = BVH_TILE) in;
 
 layout(std140, set = 0, binding = BVH_BINDING_VIEW) uniform ViewBlock { View view; };
-layout(set = 0, binding = BVH_BINDING_NODES) uniform usamplerBuffer nodes;
-layout(set = 0, binding = BVH_BINDING_TRIANGLES) uniform usamplerBuffer tris;
+layout(set = 0, binding = BVH_BINDING_NODES) uniform utextureBuffer nodes;
+layout(set = 0, binding = BVH_BINDING_TRIANGLES) uniform utextureBuffer tris;
 layout(std430, set = 0, binding = BVH_BINDING_PIXELS) readonly buffer Pixels { uvec2 pixels[]; };
 layout(std430, set = 0, binding = BVH_BINDING_RAYS) readonly buffer Rays { Ray rays[]; };
 layout(std430, set = 0, binding = BVH_BINDING_HITS) buffer Hits { Hit hits[]; };
@@ -75,19 +78,17 @@ bool traverse(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
                  abs(d.y) < dmin ? (d.y < 0.0 ? -dmin : dmin) : d.y,
                  abs(d.z) < dmin ? (d.z < 0.0 ? -dmin : dmin) : d.z);
   vec3 inv = 1.0 / dd;
-  // Per-ray box margin in world units, turned into a t offset per axis: the slab planes of
-  // a box grown by delta are the box's planes moved by delta * |inv| in t.
+  // Per-ray box margin in world units (times each child's amplification), turned into a t
+  // offset per axis: the slab planes of a box grown by g are moved by g * |inv| in t.
   float extent = max(pc.scene_extent, max(abs(o.x), max(abs(o.y), abs(o.z))));
   float delta = max(extent, 7.888609e-31) * BVH_MARGIN;  // floor 2^-100: never a denormal
-  vec3 grow_t = delta * abs(inv);
+  vec3 ainv = abs(inv);
   // Every plane is within extent of 0, so no slab value below overflows when this bound
   // holds; a zero direction or extreme coordinates fail it (also when NaN) and the ray is
   // cast again by brute force.
-  float reach = extent * max(abs(inv.x), max(abs(inv.y), abs(inv.z)));
+  float reach = extent * max(ainv.x, max(ainv.y, ainv.z));
   if (!(reach < 1.2676506e30)) return false;  // 2^100
   vec3 oi = o * inv;
-  vec3 near_off = oi + grow_t;  // t = plane * inv - near_off for the near plane
-  vec3 far_off = oi - grow_t;
   // Texel of the near plane per axis (lo for a positive direction, hi for a negative one).
   uint nx = dd.x >= 0.0 ? 0u : 1u;
   uint ny = dd.y >= 0.0 ? 2u : 3u;
@@ -125,12 +126,13 @@ bool traverse(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
       continue;
     }
     int base = int(cur * BVH_NODE_TEXELS);
-    vec4 t_near_x = uintBitsToFloat(texelFetch(nodes, base + int(nx))) * inv.x - near_off.x;
-    vec4 t_far_x = uintBitsToFloat(texelFetch(nodes, base + int(nx ^ 1u))) * inv.x - far_off.x;
-    vec4 t_near_y = uintBitsToFloat(texelFetch(nodes, base + int(ny))) * inv.y - near_off.y;
-    vec4 t_far_y = uintBitsToFloat(texelFetch(nodes, base + int(ny ^ 1u))) * inv.y - far_off.y;
-    vec4 t_near_z = uintBitsToFloat(texelFetch(nodes, base + int(nz))) * inv.z - near_off.z;
-    vec4 t_far_z = uintBitsToFloat(texelFetch(nodes, base + int(nz ^ 1u))) * inv.z - far_off.z;
+    vec4 g = delta * uintBitsToFloat(texelFetch(nodes, base + 7));
+    vec4 t_near_x = uintBitsToFloat(texelFetch(nodes, base + int(nx))) * inv.x - (oi.x + g * ainv.x);
+    vec4 t_far_x = uintBitsToFloat(texelFetch(nodes, base + int(nx ^ 1u))) * inv.x - (oi.x - g * ainv.x);
+    vec4 t_near_y = uintBitsToFloat(texelFetch(nodes, base + int(ny))) * inv.y - (oi.y + g * ainv.y);
+    vec4 t_far_y = uintBitsToFloat(texelFetch(nodes, base + int(ny ^ 1u))) * inv.y - (oi.y - g * ainv.y);
+    vec4 t_near_z = uintBitsToFloat(texelFetch(nodes, base + int(nz))) * inv.z - (oi.z + g * ainv.z);
+    vec4 t_far_z = uintBitsToFloat(texelFetch(nodes, base + int(nz ^ 1u))) * inv.z - (oi.z - g * ainv.z);
     vec4 t_enter = max(max(t_near_x, t_near_y), max(t_near_z, vec4(t_lo)));
     vec4 t_exit = min(min(t_far_x, t_far_y), min(t_far_z, vec4(limit)));
     bvec4 hit = lessThanEqual(t_enter, t_exit);

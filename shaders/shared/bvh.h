@@ -9,6 +9,7 @@
 //   texel 2: lo.y                    texel 3: hi.y
 //   texel 4: lo.z                    texel 5: hi.z
 //   texel 6: the four child references
+//   texel 7: the four children's margin amplification (float; see BVH_MARGIN)
 // A child reference is BVH_EMPTY (no child; its box is empty, lo = +inf, hi = -inf), an
 // internal node index, or a leaf: BVH_LEAF_BIT | (count - 1) << BVH_LEAF_COUNT_SHIFT |
 // first, naming triangles first .. first + count - 1 of the leaf-ordered triangle buffer.
@@ -31,7 +32,7 @@ VKP_CONST uint BVH_BINDING_PIXELS = 3;     // readonly uvec2[] (MODE_PIXELS)
 VKP_CONST uint BVH_BINDING_RAYS = 4;       // readonly Ray[] (MODE_RAYS)
 VKP_CONST uint BVH_BINDING_HITS = 5;       // Hit[]
 
-VKP_CONST uint BVH_NODE_TEXELS = 7u;
+VKP_CONST uint BVH_NODE_TEXELS = 8u;
 VKP_CONST uint BVH_TRI_TEXELS = 3u;
 VKP_CONST uint BVH_WIDTH = 4u;
 VKP_CONST uint BVH_MAX_LEAF = 4u;  // triangles per leaf; the shader tests them unrolled
@@ -57,10 +58,14 @@ VKP_CONST int HIT_RETRY = -2;
 // workgroup are neighbours and traverse the same nodes.
 VKP_CONST uint BVH_TILE = 8u;
 
-// Box tests are made conservative by growing every box, per ray, by
-// BVH_MARGIN * max(scene_extent, |origin|_inf) in each axis: far more than the rounding of
-// the slab test and of the watertight triangle test (a few ulps of the same magnitudes),
-// so a triangle the triangle test hits is never culled with its box.
+// Box tests are made conservative by growing every child box, per ray, by
+// BVH_MARGIN * max(scene_extent, |origin|_inf) * amplification in each axis. The watertight
+// test reports a hit for a ray within a few ulps of those magnitudes of a triangle's edges,
+// but near an acute corner the moved edge lines meet far out: the displacement grows like
+// 1 / sin(smallest angle). A triangle's amplification is 2 / sin(its smallest angle)
+// (>= 2), a subtree's the largest of its triangles', so the margin covers the rounding of
+// the slab test and of the triangle test with room to spare, and a triangle the triangle
+// test hits is never culled with its box.
 VKP_CONST float BVH_MARGIN = 1.52587890625e-05f;  // 2^-16
 
 // Per-dispatch parameters (push constants).

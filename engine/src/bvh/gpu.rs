@@ -11,7 +11,7 @@ pub const BVH_BINDING_PIXELS: u32 = 3;
 pub const BVH_BINDING_RAYS: u32 = 4;
 pub const BVH_BINDING_HITS: u32 = 5;
 
-pub const BVH_NODE_TEXELS: u32 = 7;
+pub const BVH_NODE_TEXELS: u32 = 8;
 pub const BVH_TRI_TEXELS: u32 = 3;
 pub const BVH_WIDTH: usize = 4;
 pub const BVH_MAX_LEAF: u32 = 4;

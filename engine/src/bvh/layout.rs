@@ -85,7 +85,8 @@ pub fn child_refs(nodes: &[[u32; 4]], node: u32) -> [u32; 4] {
 }
 
 /// Converts `bvh`, built over `triangles[ids[i]]` for build id i, to the GPU format.
-pub fn layout(bvh: &Bvh2, ids: &[u32], triangles: &[Triangle]) -> Result<GpuBvh> {
+/// `amps[i]` is build id i's margin amplification; a child slot gets its subtree's largest.
+pub fn layout(bvh: &Bvh2, ids: &[u32], amps: &[f32], triangles: &[Triangle]) -> Result<GpuBvh> {
     let count = bvh.prims.len();
     // A leaf at first = BVH_LEAF_FIRST_MASK holding 4 would encode as BVH_EMPTY.
     if count > BVH_LEAF_FIRST_MASK as usize {
@@ -119,6 +120,7 @@ pub fn layout(bvh: &Bvh2, ids: &[u32], triangles: &[Triangle]) -> Result<GpuBvh>
     }
     out.scene_extent = extent;
 
+    let amp = subtree_amplification(bvh, amps);
     if bvh.nodes.is_empty() {
         // No triangle can be hit: a root without children.
         push_node(&mut out.nodes, &[]);
@@ -126,11 +128,11 @@ pub fn layout(bvh: &Bvh2, ids: &[u32], triangles: &[Triangle]) -> Result<GpuBvh>
         let (first, n) = bvh.nodes[0].prims();
         push_node(
             &mut out.nodes,
-            &[(bvh.nodes[0].bounds, encode_leaf(first, n))],
+            &[(bvh.nodes[0].bounds, encode_leaf(first, n), amp[0])],
         );
     } else {
         let mut max_depth = 0;
-        emit(bvh, 0, 0, &mut out.nodes, &mut max_depth)?;
+        emit(bvh, &amp, 0, 0, &mut out.nodes, &mut max_depth)?;
         out.max_internal_depth = max_depth;
     }
     out.max_stack = 3 * (out.max_internal_depth + 1);
@@ -144,10 +146,32 @@ pub fn layout(bvh: &Bvh2, ids: &[u32], triangles: &[Triangle]) -> Result<GpuBvh>
     Ok(out)
 }
 
+/// The largest amplification in each binary node's subtree.
+fn subtree_amplification(bvh: &Bvh2, amps: &[f32]) -> Vec<f32> {
+    let mut out = vec![0f32; bvh.nodes.len()];
+    // Children come after their parent in the node array (pre-order), so a reverse sweep
+    // sees every child first.
+    for i in (0..bvh.nodes.len()).rev() {
+        let n = &bvh.nodes[i];
+        out[i] = if n.is_leaf() {
+            let (first, count) = n.prims();
+            bvh.prims[first as usize..(first + count) as usize]
+                .iter()
+                .map(|&p| amps[p as usize])
+                .fold(0.0, f32::max)
+        } else {
+            let (l, r) = n.children();
+            out[l as usize].max(out[r as usize])
+        };
+    }
+    out
+}
+
 /// Writes the 4-wide node for binary internal node `n` (pre-order, so the root is 0);
 /// returns its index.
 fn emit(
     bvh: &Bvh2,
+    amp: &[f32],
     n: u32,
     depth: u32,
     nodes: &mut Vec<[u32; 4]>,
@@ -182,24 +206,27 @@ fn emit(
             let (first, count) = node.prims();
             encode_leaf(first, count)
         } else {
-            emit(bvh, c, depth + 1, nodes, max_depth)?
+            emit(bvh, amp, c, depth + 1, nodes, max_depth)?
         };
-        slots.push((node.bounds, r));
+        slots.push((node.bounds, r, amp[c as usize]));
     }
     write_node(nodes, index, &slots);
     Ok(index)
 }
 
-fn push_node(nodes: &mut Vec<[u32; 4]>, slots: &[(Aabb, u32)]) {
+fn push_node(nodes: &mut Vec<[u32; 4]>, slots: &[(Aabb, u32, f32)]) {
     let index = (nodes.len() / BVH_NODE_TEXELS as usize) as u32;
     nodes.extend(std::iter::repeat_n([0u32; 4], BVH_NODE_TEXELS as usize));
     write_node(nodes, index, slots);
 }
 
-fn write_node(nodes: &mut [[u32; 4]], index: u32, slots: &[(Aabb, u32)]) {
+fn write_node(nodes: &mut [[u32; 4]], index: u32, slots: &[(Aabb, u32, f32)]) {
     let base = (index * BVH_NODE_TEXELS) as usize;
     for s in 0..BVH_WIDTH {
-        let (b, r) = slots.get(s).copied().unwrap_or((Aabb::EMPTY, BVH_EMPTY));
+        let (b, r, a) = slots
+            .get(s)
+            .copied()
+            .unwrap_or((Aabb::EMPTY, BVH_EMPTY, 1.0));
         nodes[base][s] = b.lo[0].to_bits();
         nodes[base + 1][s] = b.hi[0].to_bits();
         nodes[base + 2][s] = b.lo[1].to_bits();
@@ -207,6 +234,7 @@ fn write_node(nodes: &mut [[u32; 4]], index: u32, slots: &[(Aabb, u32)]) {
         nodes[base + 4][s] = b.lo[2].to_bits();
         nodes[base + 5][s] = b.hi[2].to_bits();
         nodes[base + 6][s] = r;
+        nodes[base + 7][s] = a.to_bits();
     }
 }
 
@@ -271,6 +299,18 @@ mod tests {
                     Child::Empty => assert!(b.is_empty()),
                     Child::Node(c) => {
                         assert!(parent.contains(&b), "node {c} outside its parent");
+                        let a = f32::from_bits(g.nodes[(n * BVH_NODE_TEXELS) as usize + 7][s]);
+                        for (k, &child_amp) in g.nodes[(c * BVH_NODE_TEXELS) as usize + 7]
+                            .iter()
+                            .enumerate()
+                        {
+                            if child_refs(&g.nodes, c)[k] != BVH_EMPTY {
+                                assert!(
+                                    f32::from_bits(child_amp) <= a,
+                                    "amplification grows downwards"
+                                );
+                            }
+                        }
                         stack.push((c, b, depth + 1));
                     }
                     Child::Leaf { first, count } => {
@@ -285,6 +325,11 @@ mod tests {
                             assert!(
                                 b.contains(&triangle_box(src)),
                                 "leaf box misses triangle {original}"
+                            );
+                            let a = f32::from_bits(g.nodes[(n * BVH_NODE_TEXELS) as usize + 7][s]);
+                            assert!(
+                                a >= crate::bvh::amplification(src),
+                                "leaf amplification too small"
                             );
                         }
                     }

@@ -24,6 +24,30 @@ pub fn triangle_box(t: &Triangle) -> Aabb {
     ])
 }
 
+/// How much the watertight test's reach exceeds a triangle near its corners:
+/// 2 / sin(smallest angle), at least 2 (see BVH_MARGIN in shaders/shared/bvh.h). Computed
+/// in double precision; capped so the shader's products stay finite.
+pub fn amplification(t: &Triangle) -> f32 {
+    let p = [t.v0, t.v1, t.v2].map(|v| [f64::from(v[0]), f64::from(v[1]), f64::from(v[2])]);
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let mut min_sin = f64::INFINITY;
+    for k in 0..3 {
+        let (a, b) = (sub(p[(k + 1) % 3], p[k]), sub(p[(k + 2) % 3], p[k]));
+        let c = cross(a, b);
+        let s = dot(c, c).sqrt() / (dot(a, a).sqrt() * dot(b, b).sqrt());
+        min_sin = min_sin.min(if s.is_nan() { 0.0 } else { s });
+    }
+    (2.0 / min_sin).clamp(2.0, 1e30) as f32
+}
+
 /// Builds the GPU BVH of `triangles`. Zero-area triangles (v0.w == 0) are left out: they
 /// never hit. Leaves report the original triangle indices.
 pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
@@ -35,5 +59,9 @@ pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
         .map(|&i| triangle_box(&triangles[i as usize]))
         .collect();
     let bvh = build(&boxes, cfg);
-    layout::layout(&bvh, &ids, triangles)
+    let amps: Vec<f32> = ids
+        .iter()
+        .map(|&i| amplification(&triangles[i as usize]))
+        .collect();
+    layout::layout(&bvh, &ids, &amps, triangles)
 }
