@@ -1,0 +1,11 @@
+// libFuzzer target: the PLY reader on arbitrary bytes.
+#include "ply_reader.h"
+#include "fuzz_support.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  try {
+    vkpick::fuzz::check_mesh(vkpick::parse_ply(vkpick::fuzz::as_text(data, size), "fuzz.ply"));
+  } catch (const vkpick::InputError&) {
+  }
+  return 0;
+}

@@ -1,0 +1,11 @@
+// libFuzzer target: the STL reader on arbitrary bytes.
+#include "stl_reader.h"
+#include "fuzz_support.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  try {
+    vkpick::fuzz::check_mesh(vkpick::parse_stl(vkpick::fuzz::as_text(data, size), "fuzz.stl"));
+  } catch (const vkpick::InputError&) {
+  }
+  return 0;
+}
