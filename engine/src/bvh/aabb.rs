@@ -44,6 +44,7 @@ impl Aabb {
     }
 
     #[inline]
+    #[allow(clippy::needless_range_loop)] // k indexes three arrays in step
     pub fn grow_point(&mut self, p: &[f32; 3]) {
         for k in 0..3 {
             self.lo[k] = fmin(self.lo[k], p[k]);

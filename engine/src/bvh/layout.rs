@@ -198,7 +198,7 @@ fn emit(
         }
     }
     // Reserve the node, then fill its children (internal ones get their own indices).
-    nodes.extend(std::iter::repeat_n([0u32; 4], BVH_NODE_TEXELS as usize));
+    nodes.resize(nodes.len() + BVH_NODE_TEXELS as usize, [0u32; 4]);
     let mut slots = Vec::with_capacity(BVH_WIDTH);
     for &c in &kids[..k] {
         let node = &bvh.nodes[c as usize];
@@ -216,12 +216,13 @@ fn emit(
 
 fn push_node(nodes: &mut Vec<[u32; 4]>, slots: &[(Aabb, u32, f32)]) {
     let index = (nodes.len() / BVH_NODE_TEXELS as usize) as u32;
-    nodes.extend(std::iter::repeat_n([0u32; 4], BVH_NODE_TEXELS as usize));
+    nodes.resize(nodes.len() + BVH_NODE_TEXELS as usize, [0u32; 4]);
     write_node(nodes, index, slots);
 }
 
 fn write_node(nodes: &mut [[u32; 4]], index: u32, slots: &[(Aabb, u32, f32)]) {
     let base = (index * BVH_NODE_TEXELS) as usize;
+    #[allow(clippy::needless_range_loop)] // s indexes the lane of seven texels at once
     for s in 0..BVH_WIDTH {
         let (b, r, a) = slots
             .get(s)
