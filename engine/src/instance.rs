@@ -106,7 +106,18 @@ impl Instance {
         }
         // SAFETY: every pointer in create_info refers to locals that outlive this call;
         // the messenger's user data is the AtomicU32 kept alive by `messages`.
-        let raw = unsafe { entry.create_instance(&create_info, None) }?;
+        let raw = match unsafe { entry.create_instance(&create_info, None) } {
+            Ok(raw) => raw,
+            // The loader found no Vulkan driver (ICD) at all: there is no device to use.
+            Err(vk::Result::ERROR_INCOMPATIBLE_DRIVER) => {
+                return Err(Error::NoDevice(
+                    "the Vulkan loader found no driver (no ICD is installed or \
+                     VK_ICD_FILENAMES/VK_DRIVER_FILES point nowhere)"
+                        .into(),
+                ))
+            }
+            Err(e) => return Err(e.into()),
+        };
 
         let messenger = if validation {
             let loader = ash::ext::debug_utils::Instance::new(&entry, &raw);

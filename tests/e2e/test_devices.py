@@ -5,7 +5,7 @@ import json
 def test_devices_lists_lavapipe_or_gpu(vk):
     r = vk("devices")
     assert r.code == 0, r.err
-    assert r.out.count("* ") == 1
+    assert sum(line.startswith("* ") for line in r.out.splitlines()) == 1
 
 
 def test_devices_json_one_chosen(vk):

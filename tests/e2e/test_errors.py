@@ -4,8 +4,9 @@ import pytest
 from conftest import SQUARE_OBJ, STATIC_CAMERA
 
 
-def pick(vk, mesh, cam, *extra, env=None):
-    return vk("pick", "--mesh", mesh, "--camera", cam, "--pixel", "50,50", *extra, env=env)
+def pick(vk, mesh, cam, *extra, env=None, check_validation=True):
+    return vk("pick", "--mesh", mesh, "--camera", cam, "--pixel", "50,50", *extra, env=env,
+              check_validation=check_validation)
 
 
 def expect_input_error(r, *words):
@@ -147,8 +148,10 @@ def test_mesh_file_needs_camera(vk, square):
 
 def test_no_vulkan_device(vk, square, cam, tmp_path):
     env = {"VK_ICD_FILENAMES": str(tmp_path / "none.json"), "VK_DRIVER_FILES": str(tmp_path / "none.json")}
-    r = pick(vk, square, cam, env=env)
+    # The loader's own complaints reach the validation messenger here; they are expected.
+    r = pick(vk, square, cam, env=env, check_validation=False)
     assert r.code == 1, (r.code, r.err)
+    assert "no driver" in r.err
     assert "--backend cpu" in r.err
     # The CPU backend still answers.
     r = pick(vk, square, cam, "--backend", "cpu", env=env)

@@ -35,7 +35,8 @@ def test_centre_of_square_hand_computed(vk, write):
     d = [0.01, -0.01, -1.0]
     norm = math.sqrt(sum(c * c for c in d))
     assert p["ray"]["origin"] == [0, 0, 0]
-    assert p["ray"]["direction"] == pytest.approx([c / norm for c in d], rel=1e-6)
+    # xn = -1 + 2 * 0.505 cancels, so float32 rounding shows at ~1e-8 absolute.
+    assert p["ray"]["direction"] == pytest.approx([c / norm for c in d], abs=3e-8)
     assert p["t"] == pytest.approx(5 * norm, rel=1e-6)
     assert p["point"] == pytest.approx([0.05, -0.05, -5], abs=1e-6)
     assert p["normal"] == pytest.approx([0, 0, 1], abs=1e-7)

@@ -111,12 +111,14 @@ TEST_F(GpuVsReference, NearestTriangleBeyondLoopLimit) {
   }
   const CameraSpec cam = look_at_camera({0, 0, 0}, {0, 0, -1}, 8, 8, 0.5f, 1000.0f);
   const gpu::View view = make_gpu_view(view_frame_at(cam, 0.0), cam);
-  const auto hits = gpu_frame(to_gpu_triangles(mesh), view);
+  const auto tris = to_gpu_triangles(mesh);
+  const auto hits = gpu_frame(tris, view);
   for (const auto& h : hits) {
     EXPECT_EQ(h.prim, int(n - 1));
+    // The plane z = -2 is at eye depth 2: t = 2 / dot(d, -z) is at least 2.
     EXPECT_GE(h.t, 2.0f);
-    EXPECT_LT(h.t, 2.1f);
   }
+  expect_same_hits(hits, reference_frame(tris, view), "70,000 triangles");
 }
 
 TEST_F(GpuVsReference, ArbitraryRays) {
