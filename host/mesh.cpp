@@ -9,7 +9,10 @@
 
 #include "builtin_scenes.h"
 #include "errors.h"
+#include "gltf_reader.h"
 #include "obj_reader.h"
+#include "ply_reader.h"
+#include "stl_reader.h"
 
 namespace vkpick {
 namespace {
@@ -123,11 +126,17 @@ Mesh load_mesh(const std::string& spec) {
                    [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     if (ext == ".obj") {
       mesh = load_obj(spec);
+    } else if (ext == ".ply") {
+      mesh = load_ply(spec);
+    } else if (ext == ".stl") {
+      mesh = load_stl(spec);
+    } else if (ext == ".gltf" || ext == ".glb") {
+      mesh = load_gltf(spec);
     } else {
       throw InputError("'" + spec + "': " +
                        (ext.empty() ? std::string("no file extension")
                                     : "unsupported mesh format '" + ext + "'") +
-                       " (supported: .obj files, builtin:NAME)");
+                       " (supported: .obj, .ply, .stl, .gltf, .glb files, builtin:NAME)");
     }
   }
   validate_mesh(mesh);
