@@ -1,0 +1,306 @@
+#include "service/device_worker.h"
+
+#include <algorithm>
+#include <cstring>
+#include <iostream>
+#include <new>
+
+#include "engine_client.h"
+
+namespace vkpick::service {
+
+namespace {
+
+// Pixels per frame tile: 4 MiB of hits, small enough that picks queued behind a frame
+// wait for one tile, not the whole frame.
+constexpr std::uint64_t kFrameTile = 1u << 18;
+// A batch only waits for company when the previous one, this recent, had some.
+constexpr auto kCompanyMemory = std::chrono::milliseconds(20);
+
+std::int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+}
+
+bool same_view(const gpu::View& a, const gpu::View& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+}  // namespace
+
+DeviceWorker::DeviceWorker(std::unique_ptr<Caster> caster, const Limits& limits)
+    : caster_(std::move(caster)), limits_(limits), device_name_(caster_->describe()) {
+  thread_ = std::thread([this] { run(); });
+}
+
+DeviceWorker::~DeviceWorker() { stop(); }
+
+void DeviceWorker::stop() {
+  {
+    std::lock_guard lk(mu_);
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+std::future<DeviceResult> DeviceWorker::submit(DeviceJob job) {
+  std::future<DeviceResult> f = job.done.get_future();
+  {
+    std::lock_guard lk(mu_);
+    if (stopping_) {
+      fail(job, ErrorCode::shutting_down, "the service is shutting down");
+    } else if (lost_) {
+      fail(job, ErrorCode::device_lost, "the Vulkan device was lost: " + last_error_);
+    } else if (queue_.size() >= limits_.max_pending) {
+      fail(job, ErrorCode::too_many_requests,
+           std::to_string(queue_.size()) + " requests are already waiting for the device (--max-pending)");
+    } else {
+      queue_.push_back(std::make_unique<DeviceJob>(std::move(job)));
+      cv_.notify_one();
+      return f;
+    }
+  }
+  return f;
+}
+
+void DeviceWorker::fail(DeviceJob& job, ErrorCode code, const std::string& message) {
+  DeviceResult r;
+  r.error = ServiceError(code, message);
+  job.done.set_value(std::move(r));
+}
+
+DeviceStatus DeviceWorker::status() const {
+  DeviceStatus s;
+  {
+    std::lock_guard lk(mu_);
+    s.queued = queue_.size();
+    s.last_error = last_error_;
+  }
+  s.lost = lost_;
+  s.out_of_device_memory = oom_;
+  s.device_errors = device_errors_;
+  if (const std::int64_t since = busy_since_ns_; since != 0) s.busy_s = double(now_ns() - since) * 1e-9;
+  s.batches = batches_;
+  s.dispatches = dispatches_;
+  s.batched_jobs = batched_jobs_;
+  s.rays = rays_;
+  s.frames = frames_;
+  s.largest_batch = largest_batch_;
+  s.validation_messages = validation_seen_;
+  return s;
+}
+
+void DeviceWorker::take_small(std::vector<JobPtr>& batch, std::size_t& rays) {
+  for (auto it = queue_.begin(); it != queue_.end();) {
+    DeviceJob& job = **it;
+    if (job.kind == DeviceJob::Kind::frame) {
+      ++it;
+      continue;
+    }
+    if (!batch.empty() && rays + job.ray_count() > limits_.max_batch_rays) break;
+    rays += job.ray_count();
+    batch.push_back(std::move(*it));
+    it = queue_.erase(it);
+  }
+}
+
+void DeviceWorker::run() {
+  while (true) {
+    std::vector<JobPtr> batch;
+    JobPtr frame;
+    {
+      std::unique_lock lk(mu_);
+      cv_.wait(lk, [&] { return !queue_.empty() || stopping_; });
+      if (queue_.empty()) return;  // stopping, and everything is answered
+      if (queue_.front()->kind == DeviceJob::Kind::frame) {
+        frame = std::move(queue_.front());
+        queue_.pop_front();
+      } else {
+        std::size_t rays = 0;
+        take_small(batch, rays);
+        const bool company = last_batch_jobs_ > 1 && Clock::now() - last_batch_end_ < kCompanyMemory;
+        if (company && limits_.batch_window.count() > 0 && !stopping_) {
+          const auto until = Clock::now() + limits_.batch_window;
+          while (rays < limits_.max_batch_rays &&
+                 cv_.wait_until(lk, until, [&] { return stopping_ || queue_.size() > 0; })) {
+            const std::size_t before = batch.size();
+            take_small(batch, rays);
+            if (batch.size() == before || stopping_) break;  // only a frame is waiting, or stop
+          }
+        }
+      }
+    }
+    if (frame) {
+      run_frame(std::move(frame));
+    } else {
+      run_small(std::move(batch));
+    }
+  }
+}
+
+ErrorCode DeviceWorker::note_failure(const std::exception& e, std::string& message) {
+  message = e.what();
+  ErrorCode code = ErrorCode::device_error;
+  if (const auto* engine = dynamic_cast<const EngineError*>(&e)) {
+    switch (engine->status) {
+      case VKP_DEVICE_LOST: code = ErrorCode::device_lost; break;
+      case VKP_OUT_OF_DEVICE_MEMORY: code = ErrorCode::out_of_device_memory; break;
+      case VKP_TOO_LARGE: code = ErrorCode::too_large; break;
+      case VKP_TIMEOUT: code = ErrorCode::timeout; break;
+      default: code = ErrorCode::device_error; break;
+    }
+  } else if (dynamic_cast<const std::bad_alloc*>(&e)) {
+    code = ErrorCode::internal;
+    message = "out of host memory";
+  }
+  if (code == ErrorCode::device_lost) lost_ = true;
+  if (code == ErrorCode::out_of_device_memory) ++oom_;
+  if (code != ErrorCode::too_large) ++device_errors_;
+  {
+    std::lock_guard lk(mu_);
+    last_error_ = message;
+  }
+  std::cerr << "vkpick serve: device: " << code_name(code) << ": " << message << "\n";
+  return code;
+}
+
+void DeviceWorker::run_small(std::vector<JobPtr> batch) {
+  const auto now = Clock::now();
+  std::vector<JobPtr> live;
+  for (JobPtr& job : batch) {
+    if (now > job->deadline) {
+      fail(*job, ErrorCode::timeout, "waited for the device past the per-request time (--request-timeout-ms)");
+    } else {
+      live.push_back(std::move(job));
+    }
+  }
+  if (live.empty()) return;
+  ++batches_;
+  batched_jobs_ += live.size();
+  std::size_t largest = largest_batch_;
+  while (live.size() > largest && !largest_batch_.compare_exchange_weak(largest, live.size())) {
+  }
+  // One dispatch per distinct view (picks at one time of one camera), one for all rays.
+  std::vector<std::vector<JobPtr*>> groups;
+  for (JobPtr& job : live) {
+    auto it = std::find_if(groups.begin(), groups.end(), [&](const std::vector<JobPtr*>& g) {
+      const DeviceJob& first = **g.front();
+      return first.kind == job->kind &&
+             (job->kind == DeviceJob::Kind::rays || same_view(first.view, job->view));
+    });
+    if (it == groups.end()) {
+      groups.push_back({&job});
+    } else {
+      it->push_back(&job);
+    }
+  }
+  for (auto& group : groups) dispatch_group(group);
+  std::lock_guard lk(mu_);
+  last_batch_jobs_ = live.size();
+  last_batch_end_ = Clock::now();
+}
+
+void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
+  if (lost_) {
+    for (JobPtr* job : group) fail(**job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
+    return;
+  }
+  const bool rays = (*group.front())->kind == DeviceJob::Kind::rays;
+  std::size_t total = 0;
+  for (JobPtr* job : group) total += (*job)->ray_count();
+  try {
+    stage_hits_.resize(total);
+    if (rays) {
+      stage_rays_.clear();
+      for (JobPtr* job : group) stage_rays_.insert(stage_rays_.end(), (*job)->rays.begin(), (*job)->rays.end());
+    } else {
+      stage_pixels_.clear();
+      for (JobPtr* job : group)
+        stage_pixels_.insert(stage_pixels_.end(), (*job)->pixels.begin(), (*job)->pixels.end());
+    }
+    if (total > 0) {
+      busy_since_ns_ = now_ns();
+      ++dispatches_;
+      if (rays) {
+        caster_->cast_rays(stage_rays_, stage_hits_);
+      } else {
+        caster_->cast_pixels((*group.front())->view, stage_pixels_, stage_hits_);
+      }
+      busy_since_ns_ = 0;
+      rays_ += total;
+    }
+  } catch (const std::exception& e) {
+    busy_since_ns_ = 0;
+    std::string message;
+    const ErrorCode code = note_failure(e, message);
+    if (code == ErrorCode::out_of_device_memory && group.size() > 1) {
+      // Together they did not fit; alone most of them may.
+      for (JobPtr* job : group) {
+        std::vector<JobPtr*> alone{job};
+        dispatch_group(alone);
+      }
+      return;
+    }
+    for (JobPtr* job : group) fail(**job, code, message);
+    return;
+  }
+  if (const std::uint32_t v = caster_->validation_messages(); v != validation_seen_) {
+    std::cerr << "vkpick serve: Vulkan validation reported " << (v - validation_seen_) << " more message(s)\n";
+    validation_seen_ = v;
+  }
+  std::size_t offset = 0;
+  for (JobPtr* job : group) {
+    DeviceResult r;
+    const std::size_t n = (*job)->ray_count();
+    r.hits.assign(stage_hits_.begin() + static_cast<std::ptrdiff_t>(offset),
+                  stage_hits_.begin() + static_cast<std::ptrdiff_t>(offset + n));
+    offset += n;
+    (*job)->done.set_value(std::move(r));
+  }
+}
+
+void DeviceWorker::run_frame(JobPtr job) {
+  if (lost_) return fail(*job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
+  if (Clock::now() > job->deadline)
+    return fail(*job, ErrorCode::timeout, "waited for the device past the per-request time (--request-timeout-ms)");
+  const std::uint64_t total = std::uint64_t{job->view.size.x} * job->view.size.y;
+  std::vector<gpu::Hit> tile;
+  DeviceResult result;
+  try {
+    for (std::uint64_t first = 0; first < total; first += kFrameTile) {
+      const std::uint64_t n = std::min(kFrameTile, total - first);
+      tile.resize(n);
+      busy_since_ns_ = now_ns();
+      ++dispatches_;
+      caster_->cast_frame(job->view, static_cast<std::uint32_t>(first), tile);
+      busy_since_ns_ = 0;
+      rays_ += n;
+      for (const gpu::Hit& h : tile) result.hit_count += h.prim >= 0 ? 1 : 0;
+      job->consume(tile);
+      if (first + n < total) {
+        if (Clock::now() > job->deadline)
+          return fail(*job, ErrorCode::timeout, "the frame did not finish within the per-request time (--request-timeout-ms); nothing was written");
+        // Serve picks and casts that queued up behind the frame.
+        std::vector<JobPtr> waiting;
+        {
+          std::lock_guard lk(mu_);
+          std::size_t rays = 0;
+          take_small(waiting, rays);
+        }
+        if (!waiting.empty()) run_small(std::move(waiting));
+        if (lost_) return fail(*job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
+      }
+    }
+    job->commit();
+  } catch (const ServiceError& e) {
+    busy_since_ns_ = 0;
+    return fail(*job, e.code, e.what());
+  } catch (const std::exception& e) {
+    busy_since_ns_ = 0;
+    std::string message;
+    const ErrorCode code = note_failure(e, message);
+    return fail(*job, code, message);
+  }
+  ++frames_;
+  job->done.set_value(std::move(result));
+}
+
+}  // namespace vkpick::service

@@ -1,0 +1,80 @@
+#include "service/fault_injection.h"
+
+#include <charconv>
+#include <chrono>
+#include <thread>
+
+#include "engine_client.h"
+#include "errors.h"
+
+namespace vkpick::service {
+
+namespace {
+
+enum class Fault { device_lost, out_of_device_memory, slow };
+
+class FaultyCaster final : public Caster {
+ public:
+  FaultyCaster(std::unique_ptr<Caster> inner, Fault fault, unsigned long n)
+      : inner_(std::move(inner)), fault_(fault), n_(n) {}
+  void cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
+                   std::span<gpu::Hit> hits) override {
+    before();
+    inner_->cast_pixels(view, pixels, hits);
+  }
+  void cast_frame(const gpu::View& view, uint32_t first, std::span<gpu::Hit> hits) override {
+    before();
+    inner_->cast_frame(view, first, hits);
+  }
+  void cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) override {
+    before();
+    inner_->cast_rays(rays, hits);
+  }
+  std::string describe() const override { return inner_->describe(); }
+  uint32_t validation_messages() const override { return inner_->validation_messages(); }
+
+ private:
+  void before() {
+    ++count_;
+    switch (fault_) {
+      case Fault::slow: std::this_thread::sleep_for(std::chrono::milliseconds(n_)); break;
+      case Fault::device_lost:
+        if (count_ >= n_) throw EngineError(VKP_DEVICE_LOST, "injected fault (VKPICK_FAULT): device lost");
+        break;
+      case Fault::out_of_device_memory:
+        if (count_ == n_)
+          throw EngineError(VKP_OUT_OF_DEVICE_MEMORY, "injected fault (VKPICK_FAULT): out of device memory");
+        break;
+    }
+  }
+  std::unique_ptr<Caster> inner_;
+  Fault fault_;
+  unsigned long n_, count_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<Caster> with_faults(std::unique_ptr<Caster> caster, const std::string& spec) {
+  if (spec.empty()) return caster;
+  const auto at = spec.find('@');
+  const std::string kind = spec.substr(0, at);
+  unsigned long n = 0;
+  bool ok = at != std::string::npos;
+  if (ok) {
+    const char* b = spec.data() + at + 1;
+    const char* e = spec.data() + spec.size();
+    auto [p, ec] = std::from_chars(b, e, n);
+    ok = ec == std::errc() && p == e && b != e;
+  }
+  Fault fault{};
+  if (kind == "device_lost") fault = Fault::device_lost;
+  else if (kind == "out_of_device_memory") fault = Fault::out_of_device_memory;
+  else if (kind == "slow") fault = Fault::slow;
+  else ok = false;
+  if (!ok)
+    throw InputError("VKPICK_FAULT='" + spec +
+                     "': expected device_lost@N, out_of_device_memory@N or slow@MS");
+  return std::make_unique<FaultyCaster>(std::move(caster), fault, n);
+}
+
+}  // namespace vkpick::service

@@ -1,0 +1,370 @@
+#include "service/protocol.h"
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <set>
+
+#include "errors.h"
+#include "ray_input.h"
+
+namespace vkpick::service {
+
+using nlohmann::json;
+
+const char* code_name(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::parse_error: return "parse_error";
+    case ErrorCode::unknown_op: return "unknown_op";
+    case ErrorCode::bad_request: return "bad_request";
+    case ErrorCode::bad_path: return "bad_path";
+    case ErrorCode::out_of_viewport: return "out_of_viewport";
+    case ErrorCode::too_large: return "too_large";
+    case ErrorCode::unauthorized: return "unauthorized";
+    case ErrorCode::forbidden: return "forbidden";
+    case ErrorCode::not_found: return "not_found";
+    case ErrorCode::method_not_allowed: return "method_not_allowed";
+    case ErrorCode::exists: return "exists";
+    case ErrorCode::too_many_requests: return "too_many_requests";
+    case ErrorCode::overloaded: return "overloaded";
+    case ErrorCode::timeout: return "timeout";
+    case ErrorCode::shutting_down: return "shutting_down";
+    case ErrorCode::device_lost: return "device_lost";
+    case ErrorCode::out_of_device_memory: return "out_of_device_memory";
+    case ErrorCode::device_error: return "device_error";
+    case ErrorCode::io_error: return "io_error";
+    case ErrorCode::internal: return "internal";
+  }
+  return "internal";
+}
+
+int http_status(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::parse_error:
+    case ErrorCode::unknown_op:
+    case ErrorCode::bad_request:
+    case ErrorCode::bad_path:
+    case ErrorCode::out_of_viewport: return 400;
+    case ErrorCode::unauthorized: return 401;
+    case ErrorCode::forbidden: return 403;
+    case ErrorCode::not_found: return 404;
+    case ErrorCode::method_not_allowed: return 405;
+    case ErrorCode::exists: return 409;
+    case ErrorCode::too_large: return 413;
+    case ErrorCode::too_many_requests: return 429;
+    case ErrorCode::overloaded:
+    case ErrorCode::timeout:
+    case ErrorCode::shutting_down:
+    case ErrorCode::device_lost:
+    case ErrorCode::out_of_device_memory: return 503;
+    case ErrorCode::device_error:
+    case ErrorCode::io_error:
+    case ErrorCode::internal: return 500;
+  }
+  return 500;
+}
+
+const char* op_name(Op op) {
+  switch (op) {
+    case Op::pick: return "pick";
+    case Op::cast: return "cast";
+    case Op::camera: return "camera";
+    case Op::frame: return "frame";
+    case Op::info: return "info";
+    case Op::health: return "health";
+    case Op::shutdown: return "shutdown";
+  }
+  return "?";
+}
+
+std::optional<Op> op_from_name(std::string_view name) {
+  for (Op op : {Op::pick, Op::cast, Op::camera, Op::frame, Op::info, Op::health, Op::shutdown})
+    if (name == op_name(op)) return op;
+  return std::nullopt;
+}
+
+json error_response(const json& id, ErrorCode code, const std::string& message) {
+  return {{"id", id}, {"error", {{"code", code_name(code)}, {"message", message}}}};
+}
+
+std::string dump(const json& response) {
+  return response.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+std::size_t json_nesting(std::string_view text) {
+  std::size_t depth = 0, deepest = 0;
+  bool in_string = false, escaped = false;
+  for (char c : text) {
+    if (in_string) {
+      if (escaped) escaped = false;
+      else if (c == '\\') escaped = true;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
+namespace {
+
+// Field readers. Each throws ServiceError(bad_request) naming the field.
+[[noreturn]] void bad(const std::string& what) { throw ServiceError(ErrorCode::bad_request, what); }
+
+std::string type_of(const json& j) { return j.type_name(); }
+
+double number(const json& j, const std::string& name) {
+  if (!j.is_number()) bad(name + " must be a number, not " + type_of(j));
+  const double v = j.get<double>();
+  if (!std::isfinite(v)) bad(name + " must be finite");
+  return v;
+}
+
+// A float32 value; `allow_infinite` for tmin/tmax, where +-inf is meaningful.
+float to_float(const json& j, const std::string& name, bool allow_infinite) {
+  if (!j.is_number()) bad(name + " must be a number, not " + type_of(j));
+  const double v = j.get<double>();
+  const float f = static_cast<float>(v);
+  if (!allow_infinite && !std::isfinite(f))
+    bad(name + " must be finite (and within float32 range)");
+  return f;
+}
+
+glm::vec3 vec3(const json& j, const std::string& name) {
+  if (!j.is_array() || j.size() != 3) bad(name + " must be an array of 3 numbers");
+  return {to_float(j[0], name + "[0]", false), to_float(j[1], name + "[1]", false),
+          to_float(j[2], name + "[2]", false)};
+}
+
+// The object's keys must all be known: a typo must not pass silently.
+void only_keys(const json& j, std::initializer_list<const char*> keys, const std::string& what) {
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    bool known = false;
+    for (const char* k : keys) known = known || it.key() == k;
+    if (!known) bad("unknown key '" + it.key() + "' in " + what);
+  }
+}
+
+const json* find(const json& j, const char* key) {
+  auto it = j.find(key);
+  return it == j.end() ? nullptr : &*it;
+}
+
+const json& require(const json& j, const char* key, const std::string& what) {
+  const json* v = find(j, key);
+  if (!v) bad(what + " needs \"" + key + "\"");
+  return *v;
+}
+
+void check_count(std::size_t n, const char* what, const Limits& limits) {
+  if (n > limits.max_rays)
+    throw ServiceError(ErrorCode::too_large, std::to_string(n) + " " + what + " in one request; the limit is " +
+                                                 std::to_string(limits.max_rays) + " (--max-rays)");
+}
+
+glm::uvec2 pixel(const json& p, std::size_t i) {
+  const std::string name = "pixels[" + std::to_string(i) + "]";
+  if (!p.is_array() || p.size() != 2) bad(name + " must be [x, y]");
+  std::int64_t xy[2];
+  for (int k = 0; k < 2; ++k) {
+    const json& c = p[static_cast<std::size_t>(k)];
+    if (c.is_number_unsigned()) {
+      const auto u = c.get<std::uint64_t>();
+      xy[k] = u > UINT32_MAX ? std::int64_t{UINT32_MAX} + 1 : static_cast<std::int64_t>(u);
+    } else if (c.is_number_integer()) {
+      xy[k] = c.get<std::int64_t>();
+    } else {
+      bad(name + " must hold integers, not " + type_of(c));
+    }
+  }
+  if (xy[0] < 0 || xy[1] < 0 || xy[0] > UINT32_MAX || xy[1] > UINT32_MAX)
+    throw ServiceError(ErrorCode::out_of_viewport,
+                       name + " (" + p[0].dump() + ", " + p[1].dump() + ") is outside the viewport");
+  return {static_cast<std::uint32_t>(xy[0]), static_cast<std::uint32_t>(xy[1])};
+}
+
+PickRequest pick_body(const json& j, const Limits& limits) {
+  only_keys(j, {"id", "op", "time", "pixels"}, "a pick request");
+  PickRequest r;
+  if (const json* t = find(j, "time")) r.time = number(*t, "time");
+  const json& pixels = require(j, "pixels", "a pick request");
+  if (!pixels.is_array()) bad("pixels must be an array of [x, y]");
+  check_count(pixels.size(), "pixels", limits);
+  r.pixels.reserve(pixels.size());
+  for (std::size_t i = 0; i < pixels.size(); ++i) r.pixels.push_back(pixel(pixels[i], i));
+  return r;
+}
+
+gpu::Ray ray(const json& r, std::size_t i) {
+  const std::string name = "rays[" + std::to_string(i) + "]";
+  glm::vec3 o, d;
+  float tmin = kDefaultTmin, tmax = kDefaultTmax;
+  if (r.is_array()) {
+    // Open3D's layout: [ox, oy, oz, dx, dy, dz] or with tmin, tmax.
+    if (r.size() != 6 && r.size() != 8) bad(name + " as an array must hold 6 or 8 numbers");
+    for (int k = 0; k < 3; ++k) {
+      o[k] = to_float(r[static_cast<std::size_t>(k)], name, false);
+      d[k] = to_float(r[static_cast<std::size_t>(k + 3)], name, false);
+    }
+    if (r.size() == 8) {
+      tmin = to_float(r[6], name + " tmin", true);
+      tmax = to_float(r[7], name + " tmax", true);
+    }
+  } else if (r.is_object()) {
+    only_keys(r, {"origin", "direction", "tmin", "tmax"}, name);
+    o = vec3(require(r, "origin", name), name + ".origin");
+    d = vec3(require(r, "direction", name), name + ".direction");
+    // null stands for the default: JSON has no infinity.
+    if (const json* v = find(r, "tmin"); v && !v->is_null()) tmin = to_float(*v, name + ".tmin", true);
+    if (const json* v = find(r, "tmax"); v && !v->is_null()) tmax = to_float(*v, name + ".tmax", true);
+  } else {
+    bad(name + " must be an object {origin, direction, tmin, tmax} or an array of 6 or 8 numbers");
+  }
+  try {
+    return make_ray(o, d, tmin, tmax, i);
+  } catch (const InputError& e) {
+    bad(std::string("rays: ") + e.what());
+  }
+}
+
+CastRequest cast_body(const json& j, const Limits& limits) {
+  only_keys(j, {"id", "op", "rays"}, "a cast request");
+  const json& rays = require(j, "rays", "a cast request");
+  if (!rays.is_array()) bad("rays must be an array");
+  check_count(rays.size(), "rays", limits);
+  CastRequest r;
+  r.rays.reserve(rays.size());
+  for (std::size_t i = 0; i < rays.size(); ++i) r.rays.push_back(ray(rays[i], i));
+  return r;
+}
+
+CameraRequest camera_body(const json& j, bool bare_allowed) {
+  const json* cam = find(j, "camera");
+  if (!cam && bare_allowed) {
+    // PUT /v1/camera with the camera file itself as the body (a camera has no "camera" key).
+    cam = &j;
+  } else {
+    only_keys(j, {"id", "op", "camera"}, "a camera request");
+    if (!cam) bad("a camera request needs \"camera\" (the camera file's object)");
+  }
+  if (!cam->is_object()) bad("camera must be an object");
+  try {
+    return {parse_camera(*cam, "camera")};
+  } catch (const InputError& e) {
+    bad(e.what());
+  }
+}
+
+FrameRequest frame_body(const json& j) {
+  only_keys(j, {"id", "op", "time", "path", "overwrite"}, "a frame request");
+  FrameRequest r;
+  if (const json* t = find(j, "time")) r.time = number(*t, "time");
+  const json& path = require(j, "path", "a frame request");
+  if (!path.is_string()) bad("path must be a string");
+  r.path = path.get<std::string>();
+  if (const json* o = find(j, "overwrite")) {
+    if (!o->is_boolean()) bad("overwrite must be true or false");
+    r.overwrite = o->get<bool>();
+  }
+  return r;
+}
+
+Request body_for(Op op, const json& j, const Limits& limits, bool http) {
+  Request r;
+  r.op = op;
+  switch (op) {
+    case Op::pick: r.body = pick_body(j, limits); break;
+    case Op::cast: r.body = cast_body(j, limits); break;
+    case Op::camera: r.body = camera_body(j, http); break;
+    case Op::frame: r.body = frame_body(j); break;
+    case Op::info:
+    case Op::health:
+    case Op::shutdown: only_keys(j, {"id", "op"}, std::string("a ") + op_name(op) + " request"); break;
+  }
+  return r;
+}
+
+// Parses text into a JSON object, reading the id as early as it can.
+json parse_object(std::string_view text, const Limits& limits, bool empty_is_object) {
+  if (text.size() > limits.max_request_bytes)
+    throw ServiceError(ErrorCode::too_large, "request of " + std::to_string(text.size()) +
+                                                 " bytes; the limit is " +
+                                                 std::to_string(limits.max_request_bytes) +
+                                                 " (--max-request-bytes)");
+  if (empty_is_object && text.find_first_not_of(" \t\r\n") == std::string_view::npos) return json::object();
+  if (json_nesting(text) > kMaxNesting)
+    throw ServiceError(ErrorCode::parse_error,
+                       "JSON nested deeper than " + std::to_string(kMaxNesting) + " levels");
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    std::string msg = e.what();
+    // "[json.exception.parse_error.101] parse error at ..." -> "parse error at ..."
+    if (auto p = msg.find("] "); p != std::string::npos) msg = msg.substr(p + 2);
+    throw ServiceError(ErrorCode::parse_error, "not JSON (NaN and Infinity are not JSON either): " + msg);
+  }
+  if (!j.is_object()) throw ServiceError(ErrorCode::bad_request, "a request must be a JSON object, not " + type_of(j));
+  return j;
+}
+
+// The id may be a string, a number or null; anything else is refused (and not echoed).
+json read_id(const json& j) {
+  const json* id = find(j, "id");
+  if (!id) return nullptr;
+  if (id->is_string() || id->is_number() || id->is_null()) return *id;
+  bad("id must be a string, a number or null");
+}
+
+template <class Body>
+Parsed parse_with(std::string_view text, const Limits& limits, bool empty_is_object, Body&& body) {
+  Parsed out;
+  json j;
+  try {
+    j = parse_object(text, limits, empty_is_object);
+    out.id = read_id(j);
+    out.request = body(j);
+    out.request->id = out.id;
+  } catch (const ServiceError& e) {
+    out.request.reset();
+    out.error = e;
+  } catch (const std::exception& e) {
+    // nlohmann type errors and the like: a bug of ours, but still the client's answer.
+    out.request.reset();
+    out.error = ServiceError(ErrorCode::bad_request, e.what());
+  }
+  return out;
+}
+
+}  // namespace
+
+Parsed parse_line(std::string_view line, const Limits& limits) {
+  return parse_with(line, limits, false, [&](const json& j) {
+    const json& op = require(j, "op", "a request");
+    if (!op.is_string()) bad("op must be a string");
+    const auto parsed = op_from_name(op.get<std::string>());
+    if (!parsed) {
+      std::string name = op.get<std::string>();
+      if (name.size() > 64) name = name.substr(0, 64) + "...";
+      throw ServiceError(ErrorCode::unknown_op,
+                         "unknown op '" + name + "' (pick, cast, camera, frame, info, health, shutdown)");
+    }
+    return body_for(*parsed, j, limits, false);
+  });
+}
+
+Parsed parse_body(Op op, std::string_view body, const Limits& limits) {
+  return parse_with(body, limits, true, [&](const json& j) {
+    if (const json* given = find(j, "op")) {
+      if (!given->is_string() || given->get<std::string>() != op_name(op))
+        bad(std::string("\"op\" in the body must be \"") + op_name(op) + "\" on this route");
+    }
+    return body_for(op, j, limits, true);
+  });
+}
+
+}  // namespace vkpick::service

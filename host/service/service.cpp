@@ -1,0 +1,297 @@
+#include "service/service.h"
+
+#include <cmath>
+#include <iostream>
+
+#include "errors.h"
+#include "npy.h"
+#include "pick_output.h"
+#include "version.h"
+
+namespace vkpick::service {
+
+using nlohmann::json;
+
+namespace {
+
+// A pick hit object without the pixel-only fields: what a cast ray answers. It comes from
+// the same code as `vkpick pick`'s lines, so the two never disagree on a field.
+json ray_hit_json(const Mesh& mesh, const gpu::Hit& hit) {
+  PickRecord rec{};
+  rec.hit = hit;
+  json j = pick_to_json(mesh, rec);
+  j.erase("pixel");
+  j.erase("time");
+  j.erase("ray");
+  return j;
+}
+
+std::string viewport_text(const CameraSpec& c) {
+  return std::to_string(c.width) + "x" + std::to_string(c.height);
+}
+
+}  // namespace
+
+Service::Service(Mesh mesh, CameraSpec camera, std::unique_ptr<Caster> caster, ServiceOptions options)
+    : mesh_(std::move(mesh)),
+      mesh_hash_(mesh_hash(mesh_)),
+      options_(std::move(options)),
+      out_root_(options_.out_root.empty() ? nullptr : std::make_unique<OutRoot>(options_.out_root)),
+      worker_(std::move(caster), options_.limits),
+      started_(Clock::now()),
+      camera_(std::make_shared<const CameraSpec>(std::move(camera))) {}
+
+Service::~Service() {
+  begin_shutdown();
+  drain();
+}
+
+void Service::begin_shutdown() { shutting_down_ = true; }
+
+void Service::drain() { worker_.stop(); }
+
+std::shared_ptr<const CameraSpec> Service::camera() const {
+  std::lock_guard lk(camera_mu_);
+  return camera_;
+}
+
+void Service::count_error(ErrorCode code) { ++by_error_[static_cast<std::size_t>(code)]; }
+
+Response Service::error(const json& id, ErrorCode code, const std::string& message) {
+  count_error(code);
+  return {error_response(id, code, message), http_status(code)};
+}
+
+Response Service::ok(json body) { return {std::move(body), 200}; }
+
+// Takes p by reference: the response is built from p's id before p moves.
+Pending Service::ready(Pending& p, Response r) {
+  p.ready_ = std::move(r);
+  return std::move(p);
+}
+
+Pending Service::submit(Parsed parsed) {
+  ++requests_;
+  Pending p;
+  p.service_ = this;
+  p.id_ = parsed.id;
+  p.deadline_ = Clock::now() + options_.limits.request_timeout;
+  if (parsed.error) return ready(p, error(parsed.id, parsed.error->code, parsed.error->what()));
+  Request& req = *parsed.request;
+  p.op_ = req.op;
+  ++by_op_[static_cast<std::size_t>(req.op)];
+  // Liveness and introspection stay answerable during shutdown and when the device hangs.
+  if (req.op == Op::health) {
+    json body = health_json();
+    body["id"] = req.id;
+    return ready(p, {std::move(body), healthy() ? 200 : 503});
+  }
+  if (req.op == Op::info) {
+    json body = info_json();
+    body["id"] = req.id;
+    return ready(p, ok(std::move(body)));
+  }
+  if (shutting_down_) return ready(p, error(req.id, ErrorCode::shutting_down, "the service is shutting down"));
+  switch (req.op) {
+    case Op::pick: return submit_pick(std::move(p), std::get<PickRequest>(req.body));
+    case Op::cast: return submit_cast(std::move(p), std::get<CastRequest>(req.body));
+    case Op::frame: return submit_frame(std::move(p), std::get<FrameRequest>(req.body));
+    case Op::camera: {
+      auto spec = std::make_shared<const CameraSpec>(std::move(std::get<CameraRequest>(req.body).camera));
+      // A static camera that is degenerate (eye at the look-at point, up along the view)
+      // is so at every time: refuse it now rather than on every pick.
+      if (spec->is_static) {
+        try {
+          view_frame_at(*spec, 0.0);
+        } catch (const InputError& e) {
+          return ready(p, error(req.id, ErrorCode::bad_request, e.what()));
+        }
+      }
+      {
+        std::lock_guard lk(camera_mu_);
+        camera_ = spec;
+      }
+      std::cerr << "vkpick serve: camera replaced (" << viewport_text(*spec) << ")\n";
+      return ready(p, ok({{"id", req.id}, {"camera", camera_to_json(*spec)}}));
+    }
+    case Op::shutdown: {
+      std::cerr << "vkpick serve: shutdown requested\n";
+      begin_shutdown();
+      if (options_.on_shutdown) options_.on_shutdown();
+      return ready(p, ok({{"id", req.id}, {"shutting_down", true}}));
+    }
+    default: break;
+  }
+  return ready(p, error(req.id, ErrorCode::internal, "unhandled op"));
+}
+
+Pending Service::submit_pick(Pending p, PickRequest& req) {
+  const auto cam = camera();
+  ViewFrame frame;
+  try {
+    frame = view_frame_at(*cam, req.time);
+  } catch (const InputError& e) {
+    return ready(p, error(p.id_, ErrorCode::bad_request, e.what()));
+  }
+  for (std::size_t i = 0; i < req.pixels.size(); ++i) {
+    const glm::uvec2 px = req.pixels[i];
+    if (px.x >= cam->width || px.y >= cam->height)
+      return ready(p, error(p.id_, ErrorCode::out_of_viewport,
+                                       "pixels[" + std::to_string(i) + "] (" + std::to_string(px.x) + ", " +
+                                           std::to_string(px.y) + ") is outside the " + viewport_text(*cam) +
+                                           " viewport"));
+  }
+  p.view_ = make_gpu_view(frame, *cam);
+  p.time_ = req.time;
+  DeviceJob job;
+  job.kind = DeviceJob::Kind::pixels;
+  job.view = p.view_;
+  job.pixels = req.pixels;
+  job.deadline = p.deadline_;
+  p.pixels_ = std::move(req.pixels);
+  p.future_ = worker_.submit(std::move(job));
+  return p;
+}
+
+Pending Service::submit_cast(Pending p, CastRequest& req) {
+  DeviceJob job;
+  job.kind = DeviceJob::Kind::rays;
+  job.rays = std::move(req.rays);
+  job.deadline = p.deadline_;
+  p.future_ = worker_.submit(std::move(job));
+  return p;
+}
+
+Pending Service::submit_frame(Pending p, FrameRequest& req) {
+  if (!out_root_)
+    return ready(p, error(p.id_, ErrorCode::forbidden,
+                                     "frame writing is off: start vkpick serve with --out-root DIR"));
+  const auto cam = camera();
+  ViewFrame frame;
+  try {
+    frame = view_frame_at(*cam, req.time);
+  } catch (const InputError& e) {
+    return ready(p, error(p.id_, ErrorCode::bad_request, e.what()));
+  }
+  std::shared_ptr<OutRoot::File> file;
+  try {
+    file = std::make_shared<OutRoot::File>(out_root_->create(req.path, req.overwrite));
+    const std::vector<std::size_t> shape{cam->height, cam->width};
+    const std::string header = npy::hits_header(shape);
+    file->write(header.data(), header.size());
+  } catch (const ServiceError& e) {
+    return ready(p, error(p.id_, e.code, e.what()));
+  }
+  p.view_ = make_gpu_view(frame, *cam);
+  p.time_ = req.time;
+  p.path_ = req.path;
+  p.size_ = {cam->width, cam->height};
+  DeviceJob job;
+  job.kind = DeviceJob::Kind::frame;
+  job.view = p.view_;
+  job.deadline = p.deadline_;
+  job.consume = [file](std::span<const gpu::Hit> hits) { file->write(hits.data(), hits.size_bytes()); };
+  job.commit = [file, overwrite = req.overwrite] { file->commit(overwrite); };
+  p.future_ = worker_.submit(std::move(job));
+  return p;
+}
+
+Response Pending::wait() { return service_->finish(*this); }
+
+Response Service::finish(Pending& p) {
+  if (p.ready_) {
+    ++responses_;
+    return std::move(*p.ready_);
+  }
+  ++responses_;
+  // The worker answers expired jobs itself; this bound is for a dispatch that never returns.
+  if (p.future_.wait_until(p.deadline_ + std::chrono::milliseconds(100)) != std::future_status::ready)
+    return error(p.id_, ErrorCode::timeout,
+                 "no answer from the device within the per-request time (--request-timeout-ms)");
+  DeviceResult r = p.future_.get();
+  if (r.error) return error(p.id_, r.error->code, r.error->what());
+  json hits = json::array();
+  switch (p.op_) {
+    case Op::pick:
+      for (std::size_t i = 0; i < p.pixels_.size(); ++i)
+        hits.push_back(pick_to_json(mesh_, make_pick_record(p.view_, p.pixels_[i], p.time_, r.hits[i])));
+      return ok({{"id", p.id_}, {"hits", std::move(hits)}});
+    case Op::cast:
+      for (const gpu::Hit& h : r.hits) hits.push_back(ray_hit_json(mesh_, h));
+      return ok({{"id", p.id_}, {"hits", std::move(hits)}});
+    case Op::frame:
+      return ok({{"id", p.id_},
+                 {"path", p.path_},
+                 {"time", p.time_},
+                 {"shape", {p.size_.y, p.size_.x}},
+                 {"pixels", std::uint64_t{p.size_.x} * p.size_.y},
+                 {"hits", r.hit_count}});
+    default:
+      return error(p.id_, ErrorCode::internal, "unhandled op");
+  }
+}
+
+bool Service::healthy() const {
+  const DeviceStatus d = worker_.status();
+  return !d.lost && d.busy_s * 1000.0 < double(options_.limits.request_timeout.count()) && !shutting_down_;
+}
+
+json Service::health_json() const {
+  const DeviceStatus d = worker_.status();
+  const bool stalled = d.busy_s * 1000.0 >= double(options_.limits.request_timeout.count());
+  const char* status = d.lost ? "device_lost" : stalled ? "stalled" : shutting_down_ ? "shutting_down" : "ok";
+  return {{"status", status},
+          {"uptime_s", std::chrono::duration<double>(Clock::now() - started_).count()},
+          {"queued", d.queued},
+          {"device",
+           {{"name", worker_.device_name()},
+            {"lost", d.lost},
+            {"busy_s", d.busy_s},
+            {"out_of_device_memory", d.out_of_device_memory},
+            {"errors", d.device_errors},
+            {"last_error", d.last_error.empty() ? json(nullptr) : json(d.last_error)}}}};
+}
+
+json Service::info_json() const {
+  const DeviceStatus d = worker_.status();
+  const Limits& l = options_.limits;
+  json requests = json::object();
+  for (Op op : {Op::pick, Op::cast, Op::camera, Op::frame, Op::info, Op::health, Op::shutdown})
+    requests[op_name(op)] = by_op_[static_cast<std::size_t>(op)].load();
+  json errors = json::object();
+  for (std::size_t c = 0; c < kErrorCodes; ++c)
+    if (const auto n = by_error_[c].load(); n > 0) errors[code_name(static_cast<ErrorCode>(c))] = n;
+  std::size_t objects = mesh_.object_names.size();
+  return {{"version", VKPICK_VERSION},
+          {"device", {{"name", worker_.device_name()}, {"backend", options_.backend}, {"lost", d.lost}}},
+          {"mesh",
+           {{"source", mesh_.source},
+            {"triangles", mesh_.triangles.size()},
+            {"objects", objects},
+            {"hash", mesh_hash_}}},
+          {"camera", camera_to_json(*camera())},
+          {"out_root", options_.out_root.empty() ? json(nullptr) : json(options_.out_root)},
+          {"limits",
+           {{"max_request_bytes", l.max_request_bytes},
+            {"max_rays", l.max_rays},
+            {"max_connections", l.max_connections},
+            {"max_pending", l.max_pending},
+            {"request_timeout_ms", l.request_timeout.count()},
+            {"batch_window_us", l.batch_window.count()},
+            {"max_batch_rays", l.max_batch_rays}}},
+          {"uptime_s", std::chrono::duration<double>(Clock::now() - started_).count()},
+          {"counters",
+           {{"requests", requests_.load()},
+            {"responses", responses_.load()},
+            {"by_op", requests},
+            {"errors", errors},
+            {"batches", d.batches},
+            {"batched_requests", d.batched_jobs},
+            {"largest_batch", d.largest_batch},
+            {"dispatches", d.dispatches},
+            {"rays", d.rays},
+            {"frames", d.frames},
+            {"queued", d.queued}}}};
+}
+
+}  // namespace vkpick::service

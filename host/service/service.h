@@ -1,0 +1,121 @@
+// The service core behind both transports: the mesh, the current camera, the device
+// worker, counters and uptime. A transport turns bytes into a Parsed request, submits it
+// and writes the Response it waits for.
+//
+// Ordering: a request takes its camera when it is submitted, so over stdio a pick after a
+// camera line sees the new camera even though the pick is batched with others later.
+#ifndef VKPICK_SERVICE_SERVICE_H
+#define VKPICK_SERVICE_SERVICE_H
+
+#include <array>
+#include <atomic>
+#include <functional>
+#include <future>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "camera.h"
+#include "caster.h"
+#include "mesh.h"
+#include "service/device_worker.h"
+#include "service/limits.h"
+#include "service/out_root.h"
+#include "service/protocol.h"
+
+namespace vkpick::service {
+
+struct ServiceOptions {
+  Limits limits;
+  std::string out_root;                  // empty: the frame op is refused
+  std::string backend = "vulkan";        // for info
+  std::function<void()> on_shutdown;     // called when a shutdown request is answered
+};
+
+struct Response {
+  nlohmann::json body;
+  int http_status = 200;
+};
+
+class Service;
+
+// A submitted request: ready at once, or waiting for the device.
+class Pending {
+ public:
+  // The response; waits at most until the request's deadline, then answers timeout.
+  Response wait();
+
+ private:
+  friend class Service;
+  Service* service_ = nullptr;
+  Op op_ = Op::health;
+  nlohmann::json id_;
+  std::optional<Response> ready_;
+  std::future<DeviceResult> future_;
+  Clock::time_point deadline_{};
+  // What formatting the device's hits needs.
+  gpu::View view_{};
+  double time_ = 0;
+  std::vector<glm::uvec2> pixels_;
+  std::string path_;
+  glm::uvec2 size_{};
+};
+
+class Service {
+ public:
+  Service(Mesh mesh, CameraSpec camera, std::unique_ptr<Caster> caster, ServiceOptions options);
+  ~Service();
+
+  Pending submit(Parsed parsed);
+  Response handle(Parsed parsed) { return submit(std::move(parsed)).wait(); }
+
+  // From now on requests are answered shutting_down; work already queued is finished.
+  void begin_shutdown();
+  bool shutting_down() const { return shutting_down_; }
+  // Finishes the device's queue and stops its thread (after begin_shutdown).
+  void drain();
+
+  std::uint32_t validation_messages() const { return worker_.status().validation_messages; }
+
+  nlohmann::json health_json() const;
+  bool healthy() const;
+  nlohmann::json info_json() const;
+  const Limits& limits() const { return options_.limits; }
+
+  // Errors a transport answers by itself (HTTP: unknown route, bad token, too many
+  // connections), so info counts them too.
+  void count_error(ErrorCode code);
+
+ private:
+  friend class Pending;
+  Response finish(Pending& p);
+  Response error(const nlohmann::json& id, ErrorCode code, const std::string& message);
+  Response ok(nlohmann::json body);
+  Pending ready(Pending& p, Response r);
+  Pending submit_pick(Pending p, PickRequest& req);
+  Pending submit_cast(Pending p, CastRequest& req);
+  Pending submit_frame(Pending p, FrameRequest& req);
+  std::shared_ptr<const CameraSpec> camera() const;
+
+  const Mesh mesh_;
+  const std::string mesh_hash_;
+  ServiceOptions options_;
+  std::unique_ptr<OutRoot> out_root_;
+  DeviceWorker worker_;
+  const Clock::time_point started_;
+
+  mutable std::mutex camera_mu_;
+  std::shared_ptr<const CameraSpec> camera_;
+
+  std::atomic<bool> shutting_down_{false};
+  std::array<std::atomic<std::uint64_t>, 7> by_op_{};
+  std::array<std::atomic<std::uint64_t>, kErrorCodes> by_error_{};
+  std::atomic<std::uint64_t> requests_{0}, responses_{0};
+};
+
+}  // namespace vkpick::service
+
+#endif  // VKPICK_SERVICE_SERVICE_H
