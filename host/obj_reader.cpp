@@ -1,17 +1,14 @@
 #include "obj_reader.h"
 
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <optional>
 #include <unordered_map>
 #include <vector>
 
 #include "errors.h"
+#include "mesh_io.h"
 
 namespace vkpick {
 namespace {
@@ -192,23 +189,9 @@ Mesh parse_obj(std::string_view text, const std::string& name) {
 }
 
 Mesh load_obj(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec))
-    throw InputError("cannot open mesh '" + path + "': no such file");
-  if (std::filesystem::is_directory(path, ec))
-    throw InputError("cannot open mesh '" + path + "': it is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError("cannot open mesh '" + path + "': " + std::strerror(errno));
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  in.seekg(0, std::ios::beg);
-  std::string text;
-  if (size > 0) {
-    text.resize(static_cast<std::size_t>(size));
-    in.read(text.data(), size);
-  }
-  if (!in) throw InputError("cannot read mesh '" + path + "'");
-  return parse_obj(text, path);
+  Mesh mesh = parse_obj(read_mesh_file(path), path);
+  check_host_memory(path, mesh.vertices.size(), mesh.triangles.size());
+  return mesh;
 }
 
 }  // namespace vkpick

@@ -25,7 +25,8 @@ namespace vkpick {
 // triangles is an InputError.
 Mesh parse_obj(std::string_view text, const std::string& name);
 
-// Reads and parses an OBJ file. Throws InputError when it is missing or unreadable.
+// Reads and parses an OBJ file. Throws InputError when it is missing, unreadable, or
+// larger than the host-memory budget (mesh_io.h).
 Mesh load_obj(const std::string& path);
 
 }  // namespace vkpick

@@ -129,13 +129,35 @@ TEST(MeshLoad, DispatchesByNameAndExtension) {
   EXPECT_EQ(load_mesh("builtin:tri").triangles.size(), 1u);
   std::string msg = error_of<InputError>([] { load_mesh("scene.xyz"); });
   EXPECT_NE(msg.find("scene.xyz"), std::string::npos) << msg;
-  EXPECT_NE(msg.find(".obj"), std::string::npos) << msg;
+  for (const char* ext : {".obj", ".ply", ".stl", ".gltf", ".glb", "builtin:"})
+    EXPECT_NE(msg.find(ext), std::string::npos) << msg;
   msg = error_of<InputError>([] { load_mesh("no_extension"); });
   EXPECT_NE(msg.find(".obj"), std::string::npos) << msg;
   msg = error_of<InputError>([] { load_mesh("builtin:nosuch"); });
   EXPECT_NE(msg.find("nosuch"), std::string::npos) << msg;
   msg = error_of<InputError>([] { load_mesh("/nonexistent/m.obj"); });
   EXPECT_NE(msg.find("/nonexistent/m.obj"), std::string::npos) << msg;
+}
+
+TEST(MeshLoad, OtherFormatsByExtension) {
+  // One triangle each; the readers' own tests cover the formats, this only the dispatch.
+  test::TempFile ply("t.Ply",
+                     "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                     "property float y\nproperty float z\nelement face 1\n"
+                     "property list uchar int vertex_indices\nend_header\n"
+                     "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  test::TempFile stl("t.stl",
+                     "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+                     "vertex 0 1 0\nendloop\nendfacet\nendsolid t\n");
+  for (const std::string& path : {ply.path(), stl.path()}) {
+    const Mesh m = load_mesh(path);
+    ASSERT_EQ(m.triangles.size(), 1u) << path;
+    EXPECT_EQ(m.vertices[m.triangles[0].y], glm::vec3(1, 0, 0)) << path;
+  }
+  // A .gltf that is not JSON reaches the glTF reader, which names the file.
+  test::TempFile gltf("t.gltf", "not json");
+  EXPECT_NE(error_of<InputError>([&] { load_mesh(gltf.path()); }).find(gltf.path()),
+            std::string::npos);
 }
 
 }  // namespace
