@@ -26,5 +26,9 @@ target_link_libraries(vkpick_host PUBLIC glm::glm nlohmann_json::nlohmann_json
 
 add_executable(vkpick main.cpp cli_pick.cpp cli_devices.cpp cli_common.cpp)
 target_link_libraries(vkpick PRIVATE vkpick_host CLI11::CLI11)
+target_sources(vkpick_host PRIVATE ray_input.cpp)  # arbitrary rays as users give them
+add_subdirectory(service)  # `vkpick serve`: the picking service (docs/service.md)
+target_sources(vkpick PRIVATE cli_serve.cpp cli_cast.cpp)
+target_link_libraries(vkpick PRIVATE vkpick_service)
 target_sources(vkpick_host PRIVATE mesh_io.cpp ply_reader.cpp stl_reader.cpp gltf_reader.cpp)  # PLY, STL, glTF input (tinygltf)
 target_sources(vkpick PRIVATE cli_info.cpp)  # `vkpick info`

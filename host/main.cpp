@@ -16,6 +16,8 @@ int main(int argc, char** argv) {
   int exit_code = vkpick::cli::kExitOk;
   vkpick::cli::add_pick_command(app, exit_code);
   vkpick::cli::add_devices_command(app, exit_code);
+  vkpick::cli::add_serve_command(app, exit_code);
+  vkpick::cli::add_cast_command(app, exit_code);
   vkpick::cli::add_info_command(app, exit_code);
   try {
     app.parse(argc, argv);
