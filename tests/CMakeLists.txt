@@ -2,6 +2,11 @@
 # and a validation message fails the test.
 find_package(GTest REQUIRED)
 include(GoogleTest)
+# Debian's python3, where scripts/setup installs pytest and numpy (a python3 earlier on
+# PATH, e.g. from pyenv, may lack them).
+if(EXISTS /usr/bin/python3 AND NOT Python3_EXECUTABLE)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
 set(test_env "VKPICK_VALIDATION=1" "VKPICK_SHARED_MESHES=${VKPICK_SHARED_MESHES}")

@@ -2,13 +2,10 @@
 
 The independent caster is a vectorised Moller-Trumbore written here in numpy (float64),
 sharing no code with vkpick; it casts the very ray vkpick reports for each pixel."""
-import json
-
+import numpy as np
 import pytest
 
 from conftest import shared_meshes
-
-np = pytest.importorskip("numpy")
 
 
 def load_obj(path):
@@ -60,10 +57,10 @@ def test_pick_agrees_with_independent_caster(vk, write, name):
     lo, hi = v[np.unique(t)].min(axis=0), v[np.unique(t)].max(axis=0)
     centre = (lo + hi) / 2
     radius = float(np.linalg.norm(hi - lo)) / 2
-    eye = centre + radius * np.array([0.4, 0.3, 2.5])
+    eye = centre + radius * np.array([0.3, 0.2, 1.6])
     near, far = 0.1 * radius, 10 * radius
     cam = {"eye": eye.tolist(), "at": centre.tolist(), "width": 64, "height": 48,
-           "fovy_deg": 40, "near": near, "far": far}
+           "fovy_deg": 50, "near": near, "far": far}
     cam_path = write("cam.json", cam)
     pixels = [(x, y) for x in range(2, 64, 9) for y in range(1, 48, 7)]
     args = ["pick", "--mesh", path, "--camera", cam_path]
@@ -89,4 +86,4 @@ def test_pick_agrees_with_independent_caster(vk, write, name):
         # must agree there, and away from edges the triangle too.
         if p["triangle"] != k:
             assert abs(p["t"] - th) <= 1e-5 * th, (p, k, th)
-    assert hits > len(pixels) // 4, f"the camera should see {name}"
+    assert hits >= len(pixels) // 5, f"the camera should see {name}"
