@@ -34,6 +34,26 @@ typedef uint32_t VkpStatus;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
+// How a scene finds the nearest triangle. Both answer exactly the same (the conventions'
+// nearest hit and tie rule).
+enum VkpAccel
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // A BVH built on the host and traversed in the shader (the default).
+  VKP_ACCEL_BVH = 0,
+  // Every ray against every triangle: the oracle.
+  VKP_ACCEL_BRUTE = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum VkpAccel VkpAccel;
+#else
+typedef uint32_t VkpAccel;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
 // A device with the pick pipeline (opaque).
 typedef struct VkpContext VkpContext;
 
@@ -79,6 +99,37 @@ typedef struct VkpTriangle {
   float v1[4];
   float v2[4];
 } VkpTriangle;
+
+// How to create a scene. A NULL desc (or a zeroed one) means the defaults.
+typedef struct VkpSceneDesc {
+  // A VkpAccel value.
+  uint32_t accel;
+} VkpSceneDesc;
+
+// What a scene holds on the device, and what building it took.
+typedef struct VkpSceneStats {
+  // The scene's VkpAccel value.
+  uint32_t accel;
+  // 1 when the data went through a staging buffer (a discrete GPU), else 0.
+  uint32_t staged;
+  // Triangles given to the scene.
+  uint64_t triangles;
+  // Triangles in the BVH (zero-area ones are left out); 0 for brute force.
+  uint64_t bvh_triangles;
+  // BVH nodes; 0 for brute force.
+  uint64_t nodes;
+  // Device bytes of the geometry: BVH nodes and leaf-ordered triangles, or the triangles.
+  uint64_t device_bytes;
+  // device_bytes / triangles.
+  double bytes_per_triangle;
+  // Milliseconds the BVH build took on the host (0 for brute force).
+  double build_ms;
+  // The deepest traversal stack the BVH can need (0 for brute force).
+  uint32_t max_stack;
+  uint32_t reserved;
+  // Rays whose traversal ran out of iterations and were cast again by brute force.
+  uint64_t retried_rays;
+} VkpSceneStats;
 
 // The camera (same layout as View in shaders/shared/types.h).
 typedef struct VkpView {
@@ -152,13 +203,21 @@ VkpStatus vkp_context_device_info(const struct VkpContext *ctx, struct VkpDevice
 // ctx is NULL or a live context.
 uint32_t vkp_context_validation_messages(const struct VkpContext *ctx);
 
+// 1 when the context's pipelines came from the saved pipeline cache (no shader compile),
+// else 0 (also when ctx is NULL).
+//
+// # Safety
+// ctx is NULL or a live context.
+uint32_t vkp_context_pipeline_cache_warm(const struct VkpContext *ctx);
+
 // Destroys a context (NULL is fine). Scenes made from it stay usable.
 //
 // # Safety
 // ctx is NULL or a context from vkp_context_create, not used afterwards.
 void vkp_context_destroy(struct VkpContext *ctx);
 
-// Uploads count triangles (count > 0); triangle i is reported as prim i.
+// Uploads count triangles (count > 0) with the default acceleration (a BVH); triangle i
+// is reported as prim i.
 //
 // # Safety
 // ctx is a live context; triangles points to count VkpTriangle; out is writable.
@@ -166,6 +225,24 @@ VkpStatus vkp_scene_create(struct VkpContext *ctx,
                            const struct VkpTriangle *triangles,
                            uint32_t count,
                            struct VkpScene **out);
+
+// Uploads count triangles (count > 0) as desc says (NULL: the defaults); triangle i is
+// reported as prim i.
+//
+// # Safety
+// ctx is a live context; desc is NULL or a valid VkpSceneDesc; triangles points to count
+// VkpTriangle; out is writable.
+VkpStatus vkp_scene_create_ex(struct VkpContext *ctx,
+                              const struct VkpSceneDesc *desc,
+                              const struct VkpTriangle *triangles,
+                              uint32_t count,
+                              struct VkpScene **out);
+
+// The scene's figures (memory, BVH build) into *out.
+//
+// # Safety
+// scene is a live scene; out points to a writable VkpSceneStats.
+VkpStatus vkp_scene_stats(const struct VkpScene *scene, struct VkpSceneStats *out);
 
 // Destroys a scene (NULL is fine).
 //

@@ -8,7 +8,7 @@ use std::mem::{align_of, offset_of, size_of};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::gpu_types::{Hit, Ray, Triangle, View};
-use crate::{Context, ContextDesc, DeviceInfo, DeviceOverride, Error, Result, Scene};
+use crate::{Accel, Context, ContextDesc, DeviceInfo, DeviceOverride, Error, Result, Scene};
 
 /// Status of every fallible call. VKP_OK is success; anything else leaves a message for
 /// vkp_last_error().
@@ -108,6 +108,53 @@ pub struct VkpHit {
     pub prim: i32,
     pub a: f32,
     pub b: f32,
+}
+
+/// How a scene finds the nearest triangle. Both answer exactly the same (the conventions'
+/// nearest hit and tie rule).
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[allow(non_camel_case_types)]
+pub enum VkpAccel {
+    /// A BVH built on the host and traversed in the shader (the default).
+    VKP_ACCEL_BVH = 0,
+    /// Every ray against every triangle: the oracle.
+    VKP_ACCEL_BRUTE = 1,
+}
+
+/// How to create a scene. A NULL desc (or a zeroed one) means the defaults.
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct VkpSceneDesc {
+    /// A VkpAccel value.
+    pub accel: u32,
+}
+
+/// What a scene holds on the device, and what building it took.
+#[repr(C)]
+#[derive(Clone, Copy, Default)]
+pub struct VkpSceneStats {
+    /// The scene's VkpAccel value.
+    pub accel: u32,
+    /// 1 when the data went through a staging buffer (a discrete GPU), else 0.
+    pub staged: u32,
+    /// Triangles given to the scene.
+    pub triangles: u64,
+    /// Triangles in the BVH (zero-area ones are left out); 0 for brute force.
+    pub bvh_triangles: u64,
+    /// BVH nodes; 0 for brute force.
+    pub nodes: u64,
+    /// Device bytes of the geometry: BVH nodes and leaf-ordered triangles, or the triangles.
+    pub device_bytes: u64,
+    /// device_bytes / triangles.
+    pub bytes_per_triangle: f64,
+    /// Milliseconds the BVH build took on the host (0 for brute force).
+    pub build_ms: f64,
+    /// The deepest traversal stack the BVH can need (0 for brute force).
+    pub max_stack: u32,
+    pub reserved: u32,
+    /// Rays whose traversal ran out of iterations and were cast again by brute force.
+    pub retried_rays: u64,
 }
 
 /// A device with the pick pipeline (opaque).
@@ -437,6 +484,20 @@ pub unsafe extern "C" fn vkp_context_validation_messages(ctx: *const VkpContext)
     .unwrap_or(0)
 }
 
+/// 1 when the context's pipelines came from the saved pipeline cache (no shader compile),
+/// else 0 (also when ctx is NULL).
+///
+/// # Safety
+/// ctx is NULL or a live context.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_context_pipeline_cache_warm(ctx: *const VkpContext) -> u32 {
+    catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: the caller's contract.
+        unsafe { ctx.as_ref() }.map_or(0, |c| u32::from(c.inner.pipeline_cache_warm()))
+    }))
+    .unwrap_or(0)
+}
+
 /// Destroys a context (NULL is fine). Scenes made from it stay usable.
 ///
 /// # Safety
@@ -452,7 +513,8 @@ pub unsafe extern "C" fn vkp_context_destroy(ctx: *mut VkpContext) {
     }));
 }
 
-/// Uploads count triangles (count > 0); triangle i is reported as prim i.
+/// Uploads count triangles (count > 0) with the default acceleration (a BVH); triangle i
+/// is reported as prim i.
 ///
 /// # Safety
 /// ctx is a live context; triangles points to count VkpTriangle; out is writable.
@@ -463,9 +525,43 @@ pub unsafe extern "C" fn vkp_scene_create(
     count: u32,
     out: *mut *mut VkpScene,
 ) -> VkpStatus {
+    // SAFETY: forwarded from the caller; a NULL desc means the defaults.
+    unsafe { vkp_scene_create_ex(ctx, std::ptr::null(), triangles, count, out) }
+}
+
+fn accel_of(value: u32) -> Result<Accel> {
+    match value {
+        v if v == VkpAccel::VKP_ACCEL_BVH as u32 => Ok(Accel::Bvh),
+        v if v == VkpAccel::VKP_ACCEL_BRUTE as u32 => Ok(Accel::Brute),
+        v => Err(invalid(&format!(
+            "desc.accel is {v}; use VKP_ACCEL_BVH (0) or VKP_ACCEL_BRUTE (1)"
+        ))),
+    }
+}
+
+/// Uploads count triangles (count > 0) as desc says (NULL: the defaults); triangle i is
+/// reported as prim i.
+///
+/// # Safety
+/// ctx is a live context; desc is NULL or a valid VkpSceneDesc; triangles points to count
+/// VkpTriangle; out is writable.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_scene_create_ex(
+    ctx: *mut VkpContext,
+    desc: *const VkpSceneDesc,
+    triangles: *const VkpTriangle,
+    count: u32,
+    out: *mut *mut VkpScene,
+) -> VkpStatus {
     guard(|| {
         // SAFETY: the caller's contract.
         let ctx = unsafe { as_ref(ctx.cast_const(), "ctx") }?;
+        let accel = if desc.is_null() {
+            Accel::default()
+        } else {
+            // SAFETY: the caller's contract; non-null here.
+            accel_of(unsafe { as_ref(desc, "desc") }?.accel)?
+        };
         if out.is_null() {
             return Err(invalid("out is NULL"));
         }
@@ -475,10 +571,49 @@ pub unsafe extern "C" fn vkp_scene_create(
         // SAFETY: the caller's contract; VkpTriangle has Triangle's layout (same_layout!).
         let triangles = unsafe { as_slice(triangles.cast::<Triangle>(), count, "triangles") }?;
         let scene = Box::new(VkpScene {
-            inner: ctx.inner.create_scene(triangles)?,
+            inner: ctx.inner.create_scene_with(triangles, accel)?,
         });
         // SAFETY: checked non-null; the caller guarantees it is writable.
         unsafe { out.write(Box::into_raw(scene)) };
+        Ok(())
+    })
+}
+
+/// The scene's figures (memory, BVH build) into *out.
+///
+/// # Safety
+/// scene is a live scene; out points to a writable VkpSceneStats.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_scene_stats(
+    scene: *const VkpScene,
+    out: *mut VkpSceneStats,
+) -> VkpStatus {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let scene = unsafe { as_ref(scene, "scene") }?;
+        if out.is_null() {
+            return Err(invalid("out is NULL"));
+        }
+        let s = scene.inner.stats()?;
+        let bvh = s.bvh.unwrap_or_default();
+        let stats = VkpSceneStats {
+            accel: match s.accel {
+                Accel::Bvh => VkpAccel::VKP_ACCEL_BVH,
+                Accel::Brute => VkpAccel::VKP_ACCEL_BRUTE,
+            } as u32,
+            staged: u32::from(bvh.staged),
+            triangles: s.triangles,
+            bvh_triangles: bvh.triangles,
+            nodes: bvh.nodes,
+            device_bytes: s.device_bytes,
+            bytes_per_triangle: s.device_bytes as f64 / s.triangles.max(1) as f64,
+            build_ms: bvh.build_seconds * 1e3,
+            max_stack: bvh.max_stack,
+            reserved: 0,
+            retried_rays: s.retried_rays,
+        };
+        // SAFETY: checked non-null; the caller guarantees a writable VkpSceneStats.
+        unsafe { out.write(stats) };
         Ok(())
     })
 }

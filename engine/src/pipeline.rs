@@ -1,5 +1,6 @@
-//! The pick compute pipeline (descriptor set layout, pipeline layout with the Dispatch push
-//! constants, pipeline from the embedded SPIR-V) and the descriptor pools scenes draw from.
+//! The brute-force pick compute pipeline (descriptor set layout, pipeline layout with the
+//! Dispatch push constants, pipeline from the embedded SPIR-V through the persistent
+//! pipeline cache) and the descriptor pools scenes draw from.
 
 use std::sync::Arc;
 
@@ -10,6 +11,7 @@ use crate::error::{Error, Result};
 use crate::gpu_types::{
     Dispatch, BINDING_HITS, BINDING_PIXELS, BINDING_RAYS, BINDING_TRIANGLES, BINDING_VIEW,
 };
+use crate::pipeline_cache::PipelineCache;
 
 /// shaders/pick.comp, compiled by CMake (see build.rs). include_bytes! gives no alignment
 /// guarantee, so the words are copied out with read_spv.
@@ -30,7 +32,7 @@ pub struct Pipeline {
 }
 
 impl Pipeline {
-    pub fn new(device: &Arc<DeviceShared>) -> Result<Arc<Pipeline>> {
+    pub fn new(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result<Arc<Pipeline>> {
         let code = pick_spirv()?;
         let binding = |index: u32, ty: vk::DescriptorType| {
             vk::DescriptorSetLayoutBinding::default()
@@ -79,9 +81,10 @@ impl Pipeline {
         let infos = [vk::ComputePipelineCreateInfo::default()
             .stage(stage)
             .layout(pipeline.layout)];
-        // SAFETY: module and layout are live; the module may go once the pipeline exists.
+        // SAFETY: module, layout and cache are live; the module may go once the pipeline
+        // exists.
         let created = unsafe {
-            let created = raw.create_compute_pipelines(vk::PipelineCache::null(), &infos, None);
+            let created = raw.create_compute_pipelines(cache.raw, &infos, None);
             raw.destroy_shader_module(module, None);
             created
         };

@@ -3,7 +3,7 @@
 mod common;
 
 use common::*;
-use vkpick_engine::{Error, Hit, Limits, Triangle};
+use vkpick_engine::{Accel, Error, Hit, Limits, Triangle};
 
 #[test]
 fn single_triangle_hit_and_misses() {
@@ -206,22 +206,24 @@ fn frame_mode_equals_pixel_mode() {
         tri([-10.0, -10.0, -5.0], [10.0, -10.0, -5.0], [0.0, 10.0, -5.0]),
         tri([-0.3, -2.0, -3.0], [0.8, -1.0, -3.0], [0.1, 3.0, -4.0]),
     ];
-    let scene = ctx.create_scene(&tris).unwrap();
-    let view = simple_view(7, 5);
-    let (first, count) = (3u32, 30usize);
-    let mut frame = vec![miss(); count];
-    scene.cast_frame(&view, first, &mut frame).unwrap();
-    let pixels: Vec<[u32; 2]> = (first..first + count as u32)
-        .map(|k| [k % 7, k / 7])
-        .collect();
-    let mut by_pixel = vec![miss(); count];
-    scene.cast_pixels(&view, &pixels, &mut by_pixel).unwrap();
-    assert_eq!(frame, by_pixel);
-    assert!(frame.iter().any(|h| h.prim == 1) && frame.iter().any(|h| h.prim == 0));
-    // The whole frame at once too.
-    let mut all = vec![miss(); 35];
-    scene.cast_frame(&view, 0, &mut all).unwrap();
-    assert_eq!(&all[3..33], &frame[..]);
+    for accel in [Accel::Bvh, Accel::Brute] {
+        let scene = ctx.create_scene_with(&tris, accel).unwrap();
+        let view = simple_view(7, 5);
+        let (first, count) = (3u32, 30usize);
+        let mut frame = vec![miss(); count];
+        scene.cast_frame(&view, first, &mut frame).unwrap();
+        let pixels: Vec<[u32; 2]> = (first..first + count as u32)
+            .map(|k| [k % 7, k / 7])
+            .collect();
+        let mut by_pixel = vec![miss(); count];
+        scene.cast_pixels(&view, &pixels, &mut by_pixel).unwrap();
+        assert_eq!(frame, by_pixel, "{accel:?}");
+        assert!(frame.iter().any(|h| h.prim == 1) && frame.iter().any(|h| h.prim == 0));
+        // The whole frame at once too.
+        let mut all = vec![miss(); 35];
+        scene.cast_frame(&view, 0, &mut all).unwrap();
+        assert_eq!(&all[3..33], &frame[..], "{accel:?}");
+    }
     assert_no_validation_messages(&ctx);
 }
 
@@ -267,29 +269,34 @@ fn check_last_triangle_hits(rays: &[vkpick_engine::Ray], hits: &[Hit], prim: i32
 #[test]
 fn only_the_last_of_70001_triangles_is_hit() {
     let ctx = context();
-    let scene = ctx.create_scene(&last_triangle_scene()).unwrap();
-    let rays = grid_rays(64);
-    check_last_triangle_hits(&rays, &cast_rays(&scene, &rays), 70_000);
+    for accel in [Accel::Bvh, Accel::Brute] {
+        let scene = ctx
+            .create_scene_with(&last_triangle_scene(), accel)
+            .unwrap();
+        let rays = grid_rays(64);
+        check_last_triangle_hits(&rays, &cast_rays(&scene, &rays), 70_000);
+    }
     assert_no_validation_messages(&ctx);
 }
 
 #[test]
 fn last_triangle_with_more_rays_than_a_batch_and_several_windows() {
-    // 2,500 rays in batches of 1,000; the triangles in windows of 30,000 (the shader then
-    // indexes tris[k - tri_base] with tri_base = 60,000 for the last one).
+    // Brute force's plan: 2,500 rays in batches of 1,000; the triangles in windows of
+    // 30,000 (the shader then indexes tris[k - tri_base] with tri_base = 60,000 for the
+    // last one).
     let ctx = context_with(Limits {
         batch_rays: 1000,
         window_triangles: 30_000,
         ..Limits::default()
     });
     let mut tris = last_triangle_scene();
-    let scene = ctx.create_scene(&tris).unwrap();
+    let scene = ctx.create_scene_with(&tris, Accel::Brute).unwrap();
     let rays = grid_rays(2500);
     check_last_triangle_hits(&rays, &cast_rays(&scene, &rays), 70_000);
     // A copy of the hit triangle in the second window wins the tie: prim is the global
     // index, not the index within its window.
     tris[45_000] = unit_tri();
-    let scene = ctx.create_scene(&tris).unwrap();
+    let scene = ctx.create_scene_with(&tris, Accel::Brute).unwrap();
     let rays = grid_rays(100);
     check_last_triangle_hits(&rays, &cast_rays(&scene, &rays), 45_000);
     assert_no_validation_messages(&ctx);
@@ -404,7 +411,10 @@ fn a_wait_that_runs_out_is_a_timeout_and_the_scene_still_drops_cleanly() {
         fence_timeout: std::time::Duration::ZERO,
         ..Limits::default()
     });
-    let scene = ctx.create_scene(&last_triangle_scene()).unwrap();
+    // Brute force: its 70,001 x 2,500 tests surely outlast a zero wait.
+    let scene = ctx
+        .create_scene_with(&last_triangle_scene(), Accel::Brute)
+        .unwrap();
     let rays = grid_rays(2500);
     let mut hits = vec![miss(); rays.len()];
     assert_eq!(scene.cast_rays(&rays, &mut hits), Err(Error::Timeout));

@@ -325,3 +325,66 @@ fn scene_and_casts_through_the_c_abi() {
         assert_eq!(vkp_context_validation_messages(null()), 0);
     }
 }
+
+#[test]
+fn scene_description_chooses_the_acceleration_and_stats_report_it() {
+    let mut ctx: *mut VkpContext = null_mut();
+    // SAFETY: valid pointers throughout, except where the test passes invalid ones on
+    // purpose.
+    unsafe {
+        assert_eq!(
+            vkp_context_create(&desc(-1, None), &mut ctx),
+            VkpStatus::VKP_OK
+        );
+        let mut stats = VkpSceneStats::default();
+        let mut hits = [NO_HIT; 1];
+        for (accel, nodes) in [(VkpAccel::VKP_ACCEL_BVH, 1), (VkpAccel::VKP_ACCEL_BRUTE, 0)] {
+            let mut scene: *mut VkpScene = null_mut();
+            let d = VkpSceneDesc {
+                accel: accel as u32,
+            };
+            assert_eq!(
+                vkp_scene_create_ex(ctx, &d, &TRIANGLE, 1, &mut scene),
+                VkpStatus::VKP_OK
+            );
+            assert_eq!(
+                vkp_cast_rays(scene, &DOWN, 1, hits.as_mut_ptr()),
+                VkpStatus::VKP_OK
+            );
+            assert_eq!((hits[0].t, hits[0].prim), (5.0, 0));
+            assert_eq!(vkp_scene_stats(scene, &mut stats), VkpStatus::VKP_OK);
+            assert_eq!(stats.accel, accel as u32);
+            assert_eq!(stats.triangles, 1);
+            assert_eq!(stats.nodes, nodes);
+            assert!(stats.device_bytes >= 48);
+            assert_eq!(stats.bytes_per_triangle, stats.device_bytes as f64);
+            assert_eq!(
+                vkp_scene_stats(scene, null_mut()),
+                VkpStatus::VKP_INVALID_ARGUMENT
+            );
+            vkp_scene_destroy(scene);
+        }
+        let mut scene: *mut VkpScene = null_mut();
+        let bad = VkpSceneDesc { accel: 7 };
+        assert_eq!(
+            vkp_scene_create_ex(ctx, &bad, &TRIANGLE, 1, &mut scene),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert!(last_error().contains("desc.accel is 7"), "{}", last_error());
+        assert!(scene.is_null(), "no scene on failure");
+        // A NULL desc is the default: a BVH.
+        assert_eq!(
+            vkp_scene_create_ex(ctx, null(), &TRIANGLE, 1, &mut scene),
+            VkpStatus::VKP_OK
+        );
+        assert_eq!(vkp_scene_stats(scene, &mut stats), VkpStatus::VKP_OK);
+        assert_eq!(stats.accel, VkpAccel::VKP_ACCEL_BVH as u32);
+        assert_eq!(
+            vkp_scene_stats(null(), &mut stats),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        vkp_scene_destroy(scene);
+        assert_eq!(vkp_context_validation_messages(ctx), 0);
+        vkp_context_destroy(ctx);
+    }
+}

@@ -1,0 +1,399 @@
+//! The BVH path against brute force (the oracle), hit for hit: same triangle, same t, same
+//! barycentrics, bit for bit. Soups with the hard cases (coincident, overlapping, slivers,
+//! axis-aligned, tiny and huge coordinates), whole frames through pixels and arbitrary
+//! rays, the brute-force re-cast of rays whose traversal runs out of iterations, and a mesh
+//! past the 128 MiB storage-binding limit.
+
+mod common;
+
+use common::*;
+use vkpick_engine::{Accel, Context, Hit, Ray, Triangle, View};
+
+/// Fixed-seed xorshift: a failure reproduces.
+struct Rng(u64);
+impl Rng {
+    fn new(seed: u64) -> Rng {
+        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+    fn u(&mut self) -> f32 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.u()
+    }
+}
+
+fn flagged(mut t: Triangle) -> Triangle {
+    // The host's zero-area rule: an exactly zero float cross product never hits.
+    let e1 = [t.v1[0] - t.v0[0], t.v1[1] - t.v0[1], t.v1[2] - t.v0[2]];
+    let e2 = [t.v2[0] - t.v0[0], t.v2[1] - t.v0[1], t.v2[2] - t.v0[2]];
+    let c = [
+        e1[1] * e2[2] - e1[2] * e2[1],
+        e1[2] * e2[0] - e1[0] * e2[2],
+        e1[0] * e2[1] - e1[1] * e2[0],
+    ];
+    t.v0[3] = if c == [0.0; 3] { 0.0 } else { 1.0 };
+    t
+}
+
+/// A soup of `n` triangles around the origin at scale `s`, mixing the hard cases.
+fn soup(n: usize, s: f32, seed: u64) -> Vec<Triangle> {
+    let mut r = Rng::new(seed);
+    let mut out: Vec<Triangle> = Vec::with_capacity(n);
+    while out.len() < n {
+        let c = [r.range(-s, s), r.range(-s, s), r.range(-s, s)];
+        let k = s * 0.2 * r.u();
+        let v = |r: &mut Rng| {
+            [
+                c[0] + r.range(-k, k),
+                c[1] + r.range(-k, k),
+                c[2] + r.range(-k, k),
+            ]
+        };
+        let t = match out.len() % 7 {
+            // Axis-aligned (all z equal) and axis-aligned in x.
+            1 => {
+                let (a, b, d) = (v(&mut r), v(&mut r), v(&mut r));
+                tri(a, [b[0], b[1], a[2]], [d[0], d[1], a[2]])
+            }
+            2 => {
+                let (a, b, d) = (v(&mut r), v(&mut r), v(&mut r));
+                tri(a, [a[0], b[1], b[2]], [a[0], d[1], d[2]])
+            }
+            // A sliver: the third vertex nearly on the first edge.
+            3 => {
+                let (a, b) = (v(&mut r), v(&mut r));
+                let m = [
+                    (a[0] + b[0]) * 0.5,
+                    (a[1] + b[1]) * 0.5 + k * 1e-4,
+                    (a[2] + b[2]) * 0.5,
+                ];
+                tri(a, b, m)
+            }
+            // Coincident with the previous triangle (ties: the lower index must win).
+            4 if !out.is_empty() => *out.last().unwrap(),
+            // The previous one reversed (same plane, overlapping, other winding).
+            5 if !out.is_empty() => {
+                let p = *out.last().unwrap();
+                Triangle {
+                    v0: p.v2,
+                    v1: p.v1,
+                    v2: p.v0,
+                }
+            }
+            // A degenerate one (zero area).
+            6 => {
+                let a = v(&mut r);
+                tri(a, a, v(&mut r))
+            }
+            _ => tri(v(&mut r), v(&mut r), v(&mut r)),
+        };
+        out.push(flagged(t));
+    }
+    out
+}
+
+/// A view from outside a cube of half-size `s`, looking at its centre.
+fn view_of(s: f32, w: u32, h: u32, seed: u64) -> View {
+    let mut r = Rng::new(seed);
+    let eye = [
+        r.range(-1.0, 1.0) * s * 3.0,
+        r.range(-1.0, 1.0) * s * 3.0,
+        s * 3.5,
+    ];
+    let at = [r.range(-0.2, 0.2) * s, r.range(-0.2, 0.2) * s, 0.0];
+    let n = [eye[0] - at[0], eye[1] - at[1], eye[2] - at[2]];
+    let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    let z = [n[0] / len, n[1] / len, n[2] / len];
+    // x = up x z with up = (0, 1, 0); y = z x x.
+    let xl = (z[2] * z[2] + z[0] * z[0]).sqrt();
+    let x = [z[2] / xl, 0.0, -z[0] / xl];
+    let y = [
+        z[1] * x[2] - z[2] * x[1],
+        z[2] * x[0] - z[0] * x[2],
+        z[0] * x[1] - z[1] * x[0],
+    ];
+    let near = s * 0.5;
+    View {
+        eye: [eye[0], eye[1], eye[2], 0.0],
+        x: [x[0], x[1], x[2], 0.0],
+        y: [y[0], y[1], y[2], 0.0],
+        z: [z[0], z[1], z[2], 0.0],
+        frustum: [-near * 0.6, near * 0.6, -near * 0.45, near * 0.45],
+        // The far plane cuts through the soup: depth clipping is compared too.
+        depth: [near, s * 4.0, 0.0, 0.0],
+        size: [w, h, 0, 0],
+    }
+}
+
+fn frame(scene: &vkpick_engine::Scene, view: &View) -> Vec<Hit> {
+    let n = (view.size[0] * view.size[1]) as usize;
+    let mut hits = vec![
+        Hit {
+            t: -1.0,
+            prim: -7,
+            a: -1.0,
+            b: -1.0
+        };
+        n
+    ];
+    scene.cast_frame(view, 0, &mut hits).unwrap();
+    hits
+}
+
+fn assert_same(bvh: &[Hit], brute: &[Hit], what: &str) {
+    assert_eq!(bvh.len(), brute.len());
+    let mut hit_count = 0;
+    for (i, (a, b)) in bvh.iter().zip(brute).enumerate() {
+        assert!(
+            a.prim == b.prim
+                && a.t.to_bits() == b.t.to_bits()
+                && a.a.to_bits() == b.a.to_bits()
+                && a.b.to_bits() == b.b.to_bits(),
+            "{what}: ray {i}: bvh {a:?} brute {b:?}"
+        );
+        hit_count += usize::from(a.prim >= 0);
+    }
+    assert!(
+        hit_count > 0,
+        "{what}: nothing was hit; the comparison proves little"
+    );
+}
+
+fn both(ctx: &Context, tris: &[Triangle]) -> (vkpick_engine::Scene, vkpick_engine::Scene) {
+    let bvh = ctx.create_scene_with(tris, Accel::Bvh).unwrap();
+    let brute = ctx.create_scene_with(tris, Accel::Brute).unwrap();
+    assert_eq!(bvh.accel(), Accel::Bvh);
+    (bvh, brute)
+}
+
+#[test]
+fn soups_over_many_magnitudes_agree_pixel_for_pixel() {
+    let ctx = context();
+    for (i, &scale) in [1e-6f32, 1e-2, 1.0, 1e3, 1e7].iter().enumerate() {
+        let tris = soup(3000, scale, 100 + i as u64);
+        let (bvh, brute) = both(&ctx, &tris);
+        let view = view_of(scale, 64, 48, 7 + i as u64);
+        assert_same(
+            &frame(&bvh, &view),
+            &frame(&brute, &view),
+            &format!("scale {scale}"),
+        );
+    }
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn arbitrary_rays_agree_including_axis_parallel_ones() {
+    let ctx = context();
+    let tris = soup(5000, 10.0, 3);
+    let (bvh, brute) = both(&ctx, &tris);
+    let mut r = Rng::new(11);
+    let mut rays = Vec::new();
+    for i in 0..20_000 {
+        let o = [
+            r.range(-30.0, 30.0),
+            r.range(-30.0, 30.0),
+            r.range(-30.0, 30.0),
+        ];
+        let a = [r.range(-8.0, 8.0), r.range(-8.0, 8.0), r.range(-8.0, 8.0)];
+        let mut d = [a[0] - o[0], a[1] - o[1], a[2] - o[2]];
+        // Every third ray parallel to an axis plane, some along an axis.
+        if i % 3 == 0 {
+            d[i % 9 / 3] = 0.0;
+        }
+        if i % 11 == 0 {
+            d = [0.0, 0.0, if i % 2 == 0 { 1.0 } else { -1.0 }];
+        }
+        let (tmin, tmax) = if i % 5 == 0 {
+            (0.3, 0.9)
+        } else {
+            (0.0, f32::INFINITY)
+        };
+        rays.push(ray(o, d, tmin, tmax));
+    }
+    // Rays from exactly on triangle planes and vertices.
+    for t in tris.iter().take(500) {
+        rays.push(ray(
+            [t.v0[0], t.v0[1], t.v0[2]],
+            [0.3, -0.2, 1.0],
+            0.0,
+            f32::INFINITY,
+        ));
+        let target = [t.v1[0], t.v1[1], t.v1[2]];
+        rays.push(ray(
+            [target[0] + 5.0, target[1], target[2]],
+            [-1.0, 0.0, 0.0],
+            0.0,
+            f32::INFINITY,
+        ));
+    }
+    assert_same(&cast_rays(&bvh, &rays), &cast_rays(&brute, &rays), "rays");
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn grid_of_shared_edges_agrees() {
+    // An axis-aligned grid of quads: pixel rays run exactly along shared edges and box faces.
+    let ctx = context();
+    let mut tris = Vec::new();
+    for i in 0..40 {
+        for j in 0..40 {
+            let (x, y) = (i as f32 - 20.0, j as f32 - 20.0);
+            tris.push(tri(
+                [x, y, -10.0],
+                [x + 1.0, y, -10.0],
+                [x + 1.0, y + 1.0, -10.0],
+            ));
+            tris.push(tri(
+                [x, y, -10.0],
+                [x + 1.0, y + 1.0, -10.0],
+                [x, y + 1.0, -10.0],
+            ));
+        }
+    }
+    let (bvh, brute) = both(&ctx, &tris);
+    let mut view = simple_view(80, 80);
+    view.frustum = [-2.0, 2.0, -2.0, 2.0];
+    assert_same(&frame(&bvh, &view), &frame(&brute, &view), "grid");
+    let pixels: Vec<[u32; 2]> = (0..80)
+        .flat_map(|y| (0..80).map(move |x| [x, y]))
+        .step_by(3)
+        .collect();
+    let mut a = vec![Hit::MISS; pixels.len()];
+    let mut b = vec![Hit::MISS; pixels.len()];
+    bvh.cast_pixels(&view, &pixels, &mut a).unwrap();
+    brute.cast_pixels(&view, &pixels, &mut b).unwrap();
+    assert_same(&a, &b, "grid pixels");
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn rays_out_of_iterations_are_recast_by_brute_force() {
+    let ctx = context();
+    let tris = soup(4000, 1.0, 5);
+    let (bvh, brute) = both(&ctx, &tris);
+    bvh.set_max_iterations(3).unwrap();
+    let view = view_of(1.0, 40, 30, 9);
+    assert_same(&frame(&bvh, &view), &frame(&brute, &view), "retry");
+    let retried = bvh.stats().unwrap().retried_rays;
+    assert!(
+        retried > 100,
+        "a 3-iteration cap should send many rays to brute force: {retried}"
+    );
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn frame_ranges_that_start_mid_row_and_span_batches() {
+    let ctx = context_with(vkpick_engine::Limits {
+        batch_rays: 1000,
+        ..Default::default()
+    });
+    let tris = soup(2000, 1.0, 8);
+    let (bvh, brute) = both(&ctx, &tris);
+    let view = view_of(1.0, 77, 53, 4);
+    let full = frame(&brute, &view);
+    let (first, count) = (123u32, 77 * 53 - 123 - 45);
+    let mut part = vec![Hit::MISS; count];
+    bvh.cast_frame(&view, first, &mut part).unwrap();
+    assert_same(
+        &part,
+        &full[first as usize..first as usize + count],
+        "partial frame",
+    );
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn stats_report_memory_per_triangle() {
+    let ctx = context();
+    let tris = soup(10_000, 1.0, 2);
+    let scene = ctx.create_scene(&tris).unwrap();
+    let stats = scene.stats().unwrap();
+    let bvh = stats.bvh.expect("BVH stats");
+    let per_tri = stats.device_bytes as f64 / tris.len() as f64;
+    assert!(
+        per_tri > 48.0 && per_tri < 120.0,
+        "{per_tri} bytes per triangle"
+    );
+    assert!(
+        bvh.triangles < tris.len() as u64,
+        "zero-area triangles are left out"
+    );
+    assert!(!bvh.staged, "lavapipe's memory is unified: no staging copy");
+    assert!(bvh.max_stack <= 60);
+}
+
+/// 3M triangles = 144 MiB of leaf-ordered triangles: past lavapipe's 128 MiB storage
+/// binding (maxStorageBufferRange), in one uniform texel buffer binding.
+#[test]
+fn mesh_past_128_mib_agrees_on_sampled_rays() {
+    let ctx = context();
+    let n = 3_000_000;
+    let mut r = Rng::new(77);
+    let tris: Vec<Triangle> = (0..n)
+        .map(|_| {
+            let c = [
+                r.range(-100.0, 100.0),
+                r.range(-100.0, 100.0),
+                r.range(-100.0, 100.0),
+            ];
+            let mut v = || {
+                [
+                    c[0] + r.range(-1.0, 1.0),
+                    c[1] + r.range(-1.0, 1.0),
+                    c[2] + r.range(-1.0, 1.0),
+                ]
+            };
+            tri(v(), v(), v())
+        })
+        .collect();
+    let (bvh, brute) = both(&ctx, &tris);
+    let stats = bvh.stats().unwrap();
+    assert!(stats.bvh.unwrap().triangles * 48 > 128 << 20);
+    let mut rays: Vec<Ray> = Vec::new();
+    for _ in 0..400 {
+        let o = [r.range(-150.0, 150.0), r.range(-150.0, 150.0), 300.0];
+        let a = [
+            r.range(-100.0, 100.0),
+            r.range(-100.0, 100.0),
+            r.range(-100.0, 100.0),
+        ];
+        rays.push(ray(
+            o,
+            [a[0] - o[0], a[1] - o[1], a[2] - o[2]],
+            0.0,
+            f32::INFINITY,
+        ));
+    }
+    let hits = cast_rays(&bvh, &rays);
+    assert_same(&hits, &cast_rays(&brute, &rays), "3M triangles");
+    // Triangles from the last 16 MiB must be reachable too.
+    assert!(
+        hits.iter().any(|h| h.prim as usize > n - n / 9),
+        "no hit in the tail of the mesh"
+    );
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn a_scene_of_only_zero_area_triangles_is_empty_and_misses() {
+    let ctx = context();
+    let flat = tri([0.0, 0.0, -5.0], [1.0, 1.0, -5.0], [2.0, 2.0, -5.0]);
+    let zero = Triangle {
+        v0: [flat.v0[0], flat.v0[1], flat.v0[2], 0.0],
+        ..flat
+    };
+    let scene = ctx.create_scene(&[zero, zero]).unwrap();
+    assert_eq!(scene.stats().unwrap().bvh.unwrap().triangles, 0);
+    let hits = cast_rays(
+        &scene,
+        &[ray([1.0, 1.0, 0.0], [0.0, 0.0, -1.0], 0.0, f32::INFINITY)],
+    );
+    assert_eq!(hits[0], Hit::MISS);
+    assert_no_validation_messages(&ctx);
+}
