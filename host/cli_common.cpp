@@ -16,7 +16,8 @@ void add_device_option(CLI::App& cmd, std::string& device) {
 }
 
 void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) {
-  cmd.add_option("--mesh", opts.mesh, "Mesh file (.obj) or builtin:NAME (" +
+  cmd.add_option("--mesh", opts.mesh,
+                 "Mesh file (.obj, .ply, .stl, .gltf, .glb) or builtin:NAME (" +
                  [] {
                    std::string names;
                    for (const auto& n : builtin_names()) names += (names.empty() ? "" : ", ") + n;
