@@ -200,11 +200,7 @@ pub fn build(boxes: &[Aabb], cfg: &BuildConfig) -> Bvh2 {
         min_depth(boxes.len(), cfg.max_leaf),
         boxes.len()
     );
-    let threads = if cfg.threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        cfg.threads
-    };
+    let threads = threads(cfg);
     let mut refs: Vec<PrimRef> = boxes
         .iter()
         .enumerate()
@@ -220,6 +216,15 @@ pub fn build(boxes: &[Aabb], cfg: &BuildConfig) -> Bvh2 {
     }
 }
 
+/// The worker threads `cfg` asks for (0: all cores).
+pub fn threads(cfg: &BuildConfig) -> usize {
+    if cfg.threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        cfg.threads
+    }
+}
+
 fn bounds_of(refs: &[PrimRef]) -> (Aabb, Aabb) {
     let mut b = Box8::EMPTY;
     let mut c = Aabb::EMPTY;
@@ -232,8 +237,9 @@ fn bounds_of(refs: &[PrimRef]) -> (Aabb, Aabb) {
 
 /// Below this many primitives a subtree is built on the current thread.
 const PARALLEL_SUBTREE: usize = 32 * 1024;
-/// Above this many primitives a node's binning is split across threads.
-const PARALLEL_BINNING: usize = 1 << 20;
+/// Above this many primitives a node's binning is split across threads (the root's, at
+/// least, runs while the other core would otherwise idle).
+const PARALLEL_BINNING: usize = 1 << 18;
 
 struct Ctx<'a> {
     cfg: &'a BuildConfig,

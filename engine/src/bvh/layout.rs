@@ -86,7 +86,14 @@ pub fn child_refs(nodes: &[[u32; 4]], node: u32) -> [u32; 4] {
 
 /// Converts `bvh`, built over `triangles[ids[i]]` for build id i, to the GPU format.
 /// `amps[i]` is build id i's margin amplification; a child slot gets its subtree's largest.
-pub fn layout(bvh: &Bvh2, ids: &[u32], amps: &[f32], triangles: &[Triangle]) -> Result<GpuBvh> {
+/// `parallel`: write the triangles on another thread while the nodes are made.
+pub fn layout(
+    bvh: &Bvh2,
+    ids: &[u32],
+    amps: &[f32],
+    triangles: &[Triangle],
+    parallel: bool,
+) -> Result<GpuBvh> {
     let count = bvh.prims.len();
     // A leaf at first = BVH_LEAF_FIRST_MASK holding 4 would encode as BVH_EMPTY.
     if count > BVH_LEAF_FIRST_MASK as usize {
@@ -95,47 +102,21 @@ pub fn layout(bvh: &Bvh2, ids: &[u32], amps: &[f32], triangles: &[Triangle]) -> 
             BVH_LEAF_FIRST_MASK
         )));
     }
-    let mut out = GpuBvh {
-        nodes: Vec::with_capacity(bvh.nodes.len() / 3 * BVH_NODE_TEXELS as usize + 8),
-        triangles: Vec::with_capacity(count * BVH_TRI_TEXELS as usize),
-        ..GpuBvh::default()
-    };
-    let mut extent = 0f32;
-    for &p in &bvh.prims {
-        let original = ids[p as usize];
-        let t = &triangles[original as usize];
-        for v in [&t.v0, &t.v1, &t.v2] {
-            extent = extent.max(v[0].abs()).max(v[1].abs()).max(v[2].abs());
-        }
-        out.triangles.push([
-            t.v0[0].to_bits(),
-            t.v0[1].to_bits(),
-            t.v0[2].to_bits(),
-            original,
-        ]);
-        out.triangles
-            .push([t.v1[0].to_bits(), t.v1[1].to_bits(), t.v1[2].to_bits(), 0]);
-        out.triangles
-            .push([t.v2[0].to_bits(), t.v2[1].to_bits(), t.v2[2].to_bits(), 0]);
-    }
-    out.scene_extent = extent;
-
-    let amp = subtree_amplification(bvh, amps);
-    if bvh.nodes.is_empty() {
-        // No triangle can be hit: a root without children.
-        push_node(&mut out.nodes, &[]);
-    } else if bvh.nodes[0].is_leaf() {
-        let (first, n) = bvh.nodes[0].prims();
-        push_node(
-            &mut out.nodes,
-            &[(bvh.nodes[0].bounds, encode_leaf(first, n), amp[0])],
-        );
+    let mut out = GpuBvh::default();
+    let (tris, extent, nodes) = if parallel {
+        std::thread::scope(|s| {
+            let t = s.spawn(|| leaf_ordered_triangles(bvh, ids, triangles));
+            let nodes = make_nodes(bvh, amps, &mut out);
+            let (tris, extent) = t.join().expect("BVH layout thread panicked");
+            (tris, extent, nodes)
+        })
     } else {
-        let mut max_depth = 0;
-        emit(bvh, &amp, 0, 0, &mut out.nodes, &mut max_depth)?;
-        out.max_internal_depth = max_depth;
-    }
-    out.max_stack = 3 * (out.max_internal_depth + 1);
+        let (tris, extent) = leaf_ordered_triangles(bvh, ids, triangles);
+        (tris, extent, make_nodes(bvh, amps, &mut out))
+    };
+    out.triangles = tris;
+    out.scene_extent = extent;
+    out.nodes = nodes?;
     if out.max_stack > BVH_STACK_SIZE {
         // The builder's depth cap makes this unreachable; refuse rather than overflow.
         return Err(Error::TooLarge(format!(
@@ -144,6 +125,50 @@ pub fn layout(bvh: &Bvh2, ids: &[u32], amps: &[f32], triangles: &[Triangle]) -> 
         )));
     }
     Ok(out)
+}
+
+/// The triangles as texels in leaf order, and the largest |coordinate| among them.
+fn leaf_ordered_triangles(bvh: &Bvh2, ids: &[u32], triangles: &[Triangle]) -> (Vec<[u32; 4]>, f32) {
+    let mut out = Vec::with_capacity(bvh.prims.len() * BVH_TRI_TEXELS as usize);
+    let mut extent = 0f32;
+    for &p in &bvh.prims {
+        let original = ids[p as usize];
+        let t = &triangles[original as usize];
+        for v in [&t.v0, &t.v1, &t.v2] {
+            extent = extent.max(v[0].abs()).max(v[1].abs()).max(v[2].abs());
+        }
+        out.push([
+            t.v0[0].to_bits(),
+            t.v0[1].to_bits(),
+            t.v0[2].to_bits(),
+            original,
+        ]);
+        out.push([t.v1[0].to_bits(), t.v1[1].to_bits(), t.v1[2].to_bits(), 0]);
+        out.push([t.v2[0].to_bits(), t.v2[1].to_bits(), t.v2[2].to_bits(), 0]);
+    }
+    (out, extent)
+}
+
+/// The 4-wide nodes; sets `out`'s depth and stack figures.
+fn make_nodes(bvh: &Bvh2, amps: &[f32], out: &mut GpuBvh) -> Result<Vec<[u32; 4]>> {
+    let mut nodes = Vec::with_capacity(bvh.nodes.len() / 3 * BVH_NODE_TEXELS as usize + 8);
+    let amp = subtree_amplification(bvh, amps);
+    if bvh.nodes.is_empty() {
+        // No triangle can be hit: a root without children.
+        push_node(&mut nodes, &[]);
+    } else if bvh.nodes[0].is_leaf() {
+        let (first, n) = bvh.nodes[0].prims();
+        push_node(
+            &mut nodes,
+            &[(bvh.nodes[0].bounds, encode_leaf(first, n), amp[0])],
+        );
+    } else {
+        let mut max_depth = 0;
+        emit(bvh, &amp, 0, 0, &mut nodes, &mut max_depth)?;
+        out.max_internal_depth = max_depth;
+    }
+    out.max_stack = 3 * (out.max_internal_depth + 1);
+    Ok(nodes)
 }
 
 /// The largest amplification in each binary node's subtree.
@@ -199,8 +224,8 @@ fn emit(
     }
     // Reserve the node, then fill its children (internal ones get their own indices).
     nodes.resize(nodes.len() + BVH_NODE_TEXELS as usize, [0u32; 4]);
-    let mut slots = Vec::with_capacity(BVH_WIDTH);
-    for &c in &kids[..k] {
+    let mut slots = [(Aabb::EMPTY, BVH_EMPTY, 1.0f32); BVH_WIDTH];
+    for (slot, &c) in slots.iter_mut().zip(&kids[..k]) {
         let node = &bvh.nodes[c as usize];
         let r = if node.is_leaf() {
             let (first, count) = node.prims();
@@ -208,9 +233,9 @@ fn emit(
         } else {
             emit(bvh, amp, c, depth + 1, nodes, max_depth)?
         };
-        slots.push((node.bounds, r, amp[c as usize]));
+        *slot = (node.bounds, r, amp[c as usize]);
     }
-    write_node(nodes, index, &slots);
+    write_node(nodes, index, &slots[..k]);
     Ok(index)
 }
 

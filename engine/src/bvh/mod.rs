@@ -54,14 +54,38 @@ pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
     let ids: Vec<u32> = (0..triangles.len() as u32)
         .filter(|&i| triangles[i as usize].v0[3] != 0.0)
         .collect();
-    let boxes: Vec<Aabb> = ids
-        .iter()
-        .map(|&i| triangle_box(&triangles[i as usize]))
-        .collect();
-    let bvh = build(&boxes, cfg);
-    let amps: Vec<f32> = ids
-        .iter()
-        .map(|&i| amplification(&triangles[i as usize]))
-        .collect();
-    layout::layout(&bvh, &ids, &amps, triangles)
+    let parallel = builder::threads(cfg) > 1 && ids.len() >= PARALLEL_PREP;
+    // The boxes feed the build; the amplifications are only needed by the layout, so they
+    // are computed on another core while the build runs.
+    let boxes = |ids: &[u32]| -> Vec<Aabb> {
+        ids.iter()
+            .map(|&i| triangle_box(&triangles[i as usize]))
+            .collect()
+    };
+    let amps = |ids: &[u32]| -> Vec<f32> {
+        ids.iter()
+            .map(|&i| amplification(&triangles[i as usize]))
+            .collect()
+    };
+    let (bvh, amps) = if parallel {
+        let (a, b) = ids.split_at(ids.len() / 2);
+        let mut all = std::thread::scope(|s| {
+            let t = s.spawn(|| boxes(b));
+            let mut all = boxes(a);
+            all.extend(t.join().expect("BVH prep thread panicked"));
+            all
+        });
+        std::thread::scope(|s| {
+            let t = s.spawn(|| amps(&ids));
+            let bvh = build(&all, cfg);
+            all = Vec::new(); // the boxes are not needed past the build
+            (bvh, t.join().expect("BVH prep thread panicked"))
+        })
+    } else {
+        (build(&boxes(&ids), cfg), amps(&ids))
+    };
+    layout::layout(&bvh, &ids, &amps, triangles, parallel)
 }
+
+/// Below this many triangles the build's side work stays on one thread.
+const PARALLEL_PREP: usize = 64 * 1024;
