@@ -32,3 +32,7 @@ target_sources(vkpick PRIVATE cli_serve.cpp cli_cast.cpp)
 target_link_libraries(vkpick PRIVATE vkpick_service)
 target_sources(vkpick_host PRIVATE mesh_io.cpp ply_reader.cpp stl_reader.cpp gltf_reader.cpp)  # PLY, STL, glTF input (tinygltf)
 target_sources(vkpick PRIVATE cli_info.cpp)  # `vkpick info`
+target_sources(vkpick_host PRIVATE atomic_file.cpp png_writer.cpp false_color.cpp frame_images.cpp frame_schedule.cpp frames_manifest.cpp frames.cpp progress.cpp signals.cpp)  # `vkpick frames` (docs/frames.md)
+find_package(ZLIB REQUIRED)  # deflate for the PNG pictures of `vkpick frames`
+target_link_libraries(vkpick_host PUBLIC ZLIB::ZLIB)
+target_sources(vkpick PRIVATE cli_frames.cpp cli_merge_manifests.cpp)  # `vkpick frames`, `vkpick merge-manifests`

@@ -11,6 +11,8 @@ void add_pick_command(CLI::App& app, int& exit_code);
 void add_devices_command(CLI::App& app, int& exit_code);
 void add_serve_command(CLI::App& app, int& exit_code);
 void add_cast_command(CLI::App& app, int& exit_code);
+void add_frames_command(CLI::App& app, int& exit_code);
+void add_merge_manifests_command(CLI::App& app, int& exit_code);
 void add_info_command(CLI::App& app, int& exit_code);
 
 }  // namespace vkpick::cli

@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
   vkpick::cli::add_devices_command(app, exit_code);
   vkpick::cli::add_serve_command(app, exit_code);
   vkpick::cli::add_cast_command(app, exit_code);
+  vkpick::cli::add_frames_command(app, exit_code);
+  vkpick::cli::add_merge_manifests_command(app, exit_code);
   vkpick::cli::add_info_command(app, exit_code);
   try {
     app.parse(argc, argv);
