@@ -11,12 +11,19 @@ Backend parse_backend(const std::string& name) {
   throw InputError("unknown backend '" + name + "' (use vulkan or cpu)");
 }
 
+Accel parse_accel(const std::string& name) {
+  if (name == "bvh") return Accel::bvh;
+  if (name == "brute") return Accel::brute;
+  throw InputError("unknown acceleration '" + name + "' (use bvh or brute)");
+}
+
 namespace {
 
 class VulkanCaster final : public Caster {
  public:
-  VulkanCaster(const DeviceChoice& device, std::span<const gpu::Triangle> triangles)
-      : ctx_(device), scene_(ctx_, triangles), name_(ctx_.device_info().name) {}
+  VulkanCaster(const DeviceChoice& device, std::span<const gpu::Triangle> triangles,
+               Accel accel)
+      : ctx_(device), scene_(ctx_, triangles, accel), name_(ctx_.device_info().name) {}
   void cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
                    std::span<gpu::Hit> hits) override {
     scene_.cast_pixels(view, pixels, hits);
@@ -63,9 +70,9 @@ class CpuCaster final : public Caster {
 }  // namespace
 
 std::unique_ptr<Caster> make_caster(Backend backend, const DeviceChoice& device,
-                                    std::vector<gpu::Triangle> triangles) {
+                                    std::vector<gpu::Triangle> triangles, Accel accel) {
   if (backend == Backend::cpu) return std::make_unique<CpuCaster>(std::move(triangles));
-  return std::make_unique<VulkanCaster>(device, triangles);
+  return std::make_unique<VulkanCaster>(device, triangles, accel);
 }
 
 }  // namespace vkpick

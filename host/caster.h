@@ -15,6 +15,7 @@ namespace vkpick {
 
 enum class Backend { vulkan, cpu };
 Backend parse_backend(const std::string& name);  // InputError on anything else
+Accel parse_accel(const std::string& name);      // "bvh" or "brute"; InputError otherwise
 
 class Caster {
  public:
@@ -30,9 +31,11 @@ class Caster {
   virtual uint32_t validation_messages() const { return 0; }
 };
 
-// Uploads the triangles once; the caster owns its copy.
+// Uploads the triangles once; the caster owns its copy. `accel` chooses the Vulkan
+// backend's search (the CPU reference is always brute force).
 std::unique_ptr<Caster> make_caster(Backend backend, const DeviceChoice& device,
-                                    std::vector<gpu::Triangle> triangles);
+                                    std::vector<gpu::Triangle> triangles,
+                                    Accel accel = Accel::bvh);
 
 }  // namespace vkpick
 

@@ -30,6 +30,10 @@ void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) 
   if (camera_required) cam->required();
   cmd.add_option("--backend", opts.backend, "vulkan (default) or cpu (the reference caster)")
       ->check(CLI::IsMember({"vulkan", "cpu"}));
+  cmd.add_option("--accel", opts.accel,
+                 "bvh (default) or brute: how the Vulkan backend finds the nearest triangle; "
+                 "both give the same answer (brute force is the oracle)")
+      ->check(CLI::IsMember({"bvh", "brute"}));
   add_device_option(cmd, opts.device);
 }
 
@@ -52,7 +56,7 @@ Scene load_scene(const SceneOptions& opts) {
 
 std::unique_ptr<Caster> start_caster(const SceneOptions& opts, const Mesh& mesh) {
   return make_caster(parse_backend(opts.backend), device_choice_from(opts.device),
-                     to_gpu_triangles(mesh));
+                     to_gpu_triangles(mesh), parse_accel(opts.accel));
 }
 
 void check_validation(const Caster& caster) {

@@ -22,6 +22,7 @@ struct SceneOptions {
   std::string mesh;     // FILE or builtin:NAME
   std::string camera;   // CAM.json; optional for builtin scenes (their default camera)
   std::string backend = "vulkan";
+  std::string accel = "bvh";  // --accel bvh|brute: the Vulkan backend's search
   std::string device;   // --device INDEX|NAME (else VKPICK_DEVICE)
 };
 

@@ -95,12 +95,26 @@ uint32_t EngineContext::validation_messages() const {
   return vkp_context_validation_messages(ctx_.get());
 }
 
-EngineScene::EngineScene(EngineContext& ctx, std::span<const gpu::Triangle> triangles) {
+bool EngineContext::pipeline_cache_warm() const {
+  return vkp_context_pipeline_cache_warm(ctx_.get()) != 0;
+}
+
+EngineScene::EngineScene(EngineContext& ctx, std::span<const gpu::Triangle> triangles,
+                         Accel accel) {
+  VkpSceneDesc desc{};
+  desc.accel = accel == Accel::brute ? VKP_ACCEL_BRUTE : VKP_ACCEL_BVH;
   VkpScene* scene = nullptr;
-  check(vkp_scene_create(ctx.get(), reinterpret_cast<const VkpTriangle*>(triangles.data()),
-                         checked_count(triangles.size()), &scene),
+  check(vkp_scene_create_ex(ctx.get(), &desc,
+                            reinterpret_cast<const VkpTriangle*>(triangles.data()),
+                            checked_count(triangles.size()), &scene),
         "uploading the mesh");
   scene_.reset(scene);
+}
+
+VkpSceneStats EngineScene::stats() const {
+  VkpSceneStats stats{};
+  check(vkp_scene_stats(scene_.get(), &stats), "reading the scene's figures");
+  return stats;
 }
 
 void EngineScene::cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,

@@ -34,6 +34,9 @@ DeviceChoice device_choice_from(const std::string& device_option);
 std::vector<VkpDeviceInfo> enumerate_devices(const DeviceChoice& choice);
 std::string device_type_name(uint32_t vk_physical_device_type);
 
+// How a scene finds the nearest triangle (VkpAccel); both answer exactly the same.
+enum class Accel { bvh, brute };
+
 class EngineScene;
 
 class EngineContext {
@@ -41,6 +44,8 @@ class EngineContext {
   explicit EngineContext(const DeviceChoice& choice);
   VkpDeviceInfo device_info() const;
   uint32_t validation_messages() const;
+  // Whether the pipelines came from the saved pipeline cache (no shader compile).
+  bool pipeline_cache_warm() const;
   VkpContext* get() const { return ctx_.get(); }
 
  private:
@@ -52,7 +57,10 @@ class EngineContext {
 
 class EngineScene {
  public:
-  EngineScene(EngineContext& ctx, std::span<const gpu::Triangle> triangles);
+  EngineScene(EngineContext& ctx, std::span<const gpu::Triangle> triangles,
+              Accel accel = Accel::bvh);
+  // Memory, BVH build time and nodes (VkpSceneStats).
+  VkpSceneStats stats() const;
   void cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
                    std::span<gpu::Hit> hits);
   void cast_frame(const gpu::View& view, uint32_t first_pixel, std::span<gpu::Hit> hits);
