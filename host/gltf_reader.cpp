@@ -118,6 +118,10 @@ class SceneReader {
   }
 
   Mesh run() {
+    // A required extension changes what the data means (Draco compression, quantized
+    // positions...); reading the file without it would give wrong triangles.
+    for (const std::string& ext : m_.extensionsRequired)
+      fail("requires the glTF extension " + ext + ", which vkpick does not support");
     collect_instances();
     // Instancing lets a small file name a huge scene: count before allocating.
     std::uint64_t vertices = 0, triangles = 0;

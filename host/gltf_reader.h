@@ -15,10 +15,11 @@
 // Objects: each node with a mesh is an object named by the node's name, else its mesh's
 // name, else "node N" (a repeated name reuses its id).
 //
-// Refused (InputError naming the file): what tinygltf rejects, JSON nested deeper than 64
-// levels, nodes reached twice (cycles, or a node with two parents), out-of-range indices
-// of any kind, accessors reaching past their buffer view or buffer, and scenes whose
-// instanced triangle total exceeds the host-memory budget (counted before allocating).
+// Refused (InputError naming the file): what tinygltf rejects, any extensionsRequired,
+// JSON nested deeper than 64 levels, nodes reached twice (cycles, or a node with two
+// parents), out-of-range indices of any kind, accessors reaching past their buffer view
+// or buffer, and scenes whose instanced triangle total exceeds the host-memory budget
+// (counted before allocating).
 #ifndef VKPICK_HOST_GLTF_READER_H
 #define VKPICK_HOST_GLTF_READER_H
 

@@ -232,6 +232,12 @@ TEST(GltfFormat, Refusals) {
   }
   {
     Written w = write_scene();
+    w.gltf["extensionsUsed"] = {"KHR_draco_mesh_compression"};
+    w.gltf["extensionsRequired"] = {"KHR_draco_mesh_compression"};
+    expect_refused(w, "requires the glTF extension KHR_draco_mesh_compression");
+  }
+  {
+    Written w = write_scene();
     w.gltf["meshes"][0]["primitives"][0]["mode"] = 5;
     expect_refused(w, "mode 5 is not supported");
   }
