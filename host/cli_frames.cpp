@@ -166,11 +166,11 @@ void run_frames(const FramesOptions& opts) {
   manifest.set_run({{"frames_rendered", totals.frames},
                     {"frames_skipped", skipped},
                     {"rays", totals.rays},
-                    {"wall_ms", totals.wall_s * 1000},
-                    {"cast_ms", totals.cast_s * 1000},
-                    {"npy_ms", totals.npy_s * 1000},
-                    {"png_ms", totals.png_s * 1000},
-                    {"wait_ms", totals.wait_s * 1000},
+                    {"wall_ms", round_ms(totals.wall_s * 1000)},
+                    {"cast_ms", round_ms(totals.cast_s * 1000)},
+                    {"npy_ms", round_ms(totals.npy_s * 1000)},
+                    {"png_ms", round_ms(totals.png_s * 1000)},
+                    {"wait_ms", round_ms(totals.wait_s * 1000)},
                     {"device", caster->describe()},
                     {"tile_pixels", opts.tile_pixels}});
   manifest.write(manifest_path);

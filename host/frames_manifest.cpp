@@ -1,5 +1,6 @@
 #include "frames_manifest.h"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +15,9 @@ namespace vkpick {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+
+// Timings to the microsecond: more digits are noise.
+double round_ms(double ms) { return std::round(ms * 1000.0) / 1000.0; }
 
 FrameFiles frame_files(std::uint64_t k, std::span<const ImageKind> kinds) {
   char base[32];
@@ -60,8 +64,9 @@ json frame_entry(std::uint64_t k, const ViewFrame& fr, std::uint64_t hits, const
     for (const auto& [kind, name] : files.images) images[image_kind_name(kind)] = name;
     e["images"] = images;
   }
-  e["ms"] = timing.ms;
-  e["ms_parts"] = {{"cast", timing.cast_ms}, {"npy", timing.npy_ms}, {"png", timing.png_ms}};
+  e["ms"] = round_ms(timing.ms);
+  e["ms_parts"] = {{"cast", round_ms(timing.cast_ms)}, {"npy", round_ms(timing.npy_ms)},
+                   {"png", round_ms(timing.png_ms)}};
   return e;
 }
 

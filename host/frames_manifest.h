@@ -41,6 +41,9 @@ struct FrameTiming {
 nlohmann::json manifest_header(const std::string& mesh_path, const Mesh& mesh,
                                const CameraSpec& camera, double fps);
 
+// Milliseconds rounded to the microsecond, as the manifest records timings.
+double round_ms(double ms);
+
 nlohmann::json frame_entry(std::uint64_t k, const ViewFrame& frame, std::uint64_t hits,
                            const FrameFiles& files, const FrameTiming& timing);
 
