@@ -87,6 +87,10 @@ void add_cast_command(CLI::App& app, int& exit_code) {
       ->required();
   cmd->add_option("--backend", opts->scene.backend, "vulkan (default) or cpu (the reference caster)")
       ->check(CLI::IsMember({"vulkan", "cpu"}));
+  cmd->add_option("--accel", opts->scene.accel,
+                  "bvh (default) or brute: how the Vulkan backend finds the nearest triangle; "
+                  "both give the same answer")
+      ->check(CLI::IsMember({"bvh", "brute"}));
   add_device_option(*cmd, opts->scene.device);
   cmd->add_flag("--quiet", opts->quiet, "No summary line on stderr");
   cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_cast(*opts); }); });

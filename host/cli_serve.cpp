@@ -91,6 +91,7 @@ void run_serve(ServeOptions& opts) {
   so.limits = opts.limits;
   so.out_root = opts.out_root;
   so.backend = opts.scene.backend;
+  so.accel = opts.scene.accel;
   so.on_shutdown = [&shutdown] { shutdown.request("shutdown request"); };
   service::Service svc(std::move(scene.mesh), std::move(scene.camera), std::move(caster), so);
 

@@ -263,7 +263,11 @@ json Service::info_json() const {
     if (const auto n = by_error_[c].load(); n > 0) errors[code_name(static_cast<ErrorCode>(c))] = n;
   std::size_t objects = mesh_.object_names.size();
   return {{"version", VKPICK_VERSION},
-          {"device", {{"name", worker_.device_name()}, {"backend", options_.backend}, {"lost", d.lost}}},
+          {"device",
+           {{"name", worker_.device_name()},
+            {"backend", options_.backend},
+            {"accel", options_.accel},
+            {"lost", d.lost}}},
           {"mesh",
            {{"source", mesh_.source},
             {"triangles", mesh_.triangles.size()},

@@ -85,6 +85,9 @@ def test_gpu_equals_cpu_and_service(vk, tmp_path):
     r, out_cpu = cast(vk, "builtin:room", rays, tmp_path, "--backend", "cpu", name="rays_cpu.npy")
     assert r.code == 0, r.err
     cpu = hits_of(out_cpu, n)
+    r, out_brute = cast(vk, "builtin:room", rays, tmp_path, "--accel", "brute", name="rays_brute.npy")
+    assert r.code == 0, r.err
+    assert [h[1] for h in hits_of(out_brute, n)] == [g[1] for g in gpu]
     assert sum(g[1] >= 0 for g in gpu) > n // 2
     for g, c in zip(gpu, cpu):
         assert g[1] == c[1]

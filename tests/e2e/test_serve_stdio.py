@@ -218,7 +218,7 @@ def test_info_and_health(square):
         assert info["id"] == "i"
         assert info["mesh"]["triangles"] == 2 and info["mesh"]["objects"] == 1
         assert len(info["mesh"]["hash"]) == 16
-        assert info["device"]["name"] and info["device"]["backend"] == "vulkan"
+        assert info["device"]["name"] and info["device"]["backend"] == "vulkan" and info["device"]["accel"] == "bvh"
         assert info["camera"]["eye"] == [0, 0, 0] and info["camera"]["width"] == 100
         assert info["limits"]["max_rays"] == 1000
         assert info["uptime_s"] > 0
