@@ -393,3 +393,27 @@ def test_8k_frame_in_bounded_memory(tmp_path, write):
     cols = np.nonzero(a[2160]["prim"] >= 0)[0]
     assert abs(cols[0] - 7680 * (0.12 / 0.64)) <= 1 and abs(cols[-1] + 1 - 7680 * (0.52 / 0.64)) <= 1
     assert check_png_stream(out / "frame_00000.ids.png") == (7680, 4320)
+
+
+def test_progress_bar_on_a_terminal(room_cam, tmp_path):
+    import pty
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([VKPICK, "frames", "--mesh", "builtin:room", "--camera", str(room_cam), "--fps", str(FPS),
+                             "--out", str(tmp_path / "out"), "--backend", "cpu"], stdin=subprocess.DEVNULL,
+                            stdout=subprocess.DEVNULL, stderr=slave)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            data = os.read(master, 4096)
+        except OSError:  # the child closed the terminal
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(master)
+    assert proc.wait(timeout=60) == 0
+    text = b"".join(chunks).decode()
+    assert "\r[" in text and "9/9 frames" in text and "frames/s" in text and "ETA" in text, text
+    assert "frame 0 done" not in text  # the bar, not the plain lines
+    assert "Mrays/s" in text
