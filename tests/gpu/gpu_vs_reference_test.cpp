@@ -29,44 +29,6 @@ size_t compare_frame(const Mesh& mesh, const CameraSpec& cam, const std::string&
   return expect_same_hits(gpu_frame(tris, view), reference_frame(tris, view), what);
 }
 
-// Random triangles of many shapes: general, coincident pairs, overlapping, slivers,
-// axis-aligned in each plane, zero-area, at scales from 1e-3 to 1e3.
-Mesh random_soup(uint32_t seed, size_t count) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
-  Mesh mesh;
-  mesh.object_names = {"default"};
-  auto add = [&](glm::vec3 a, glm::vec3 b, glm::vec3 c) {
-    const uint32_t base = uint32_t(mesh.vertices.size());
-    mesh.vertices.insert(mesh.vertices.end(), {a, b, c});
-    mesh.triangles.push_back({base, base + 1, base + 2});
-    mesh.triangle_object.push_back(0);
-  };
-  auto point = [&] { return glm::vec3(unit(rng), unit(rng), unit(rng)); };
-  while (mesh.triangles.size() < count) {
-    const float scale = std::pow(10.0f, float(int(rng() % 3)) - 1.0f);
-    const glm::vec3 c = point();
-    const glm::vec3 a = c + 0.3f * scale * point(), b = c + 0.3f * scale * point(),
-                    d = c + 0.3f * scale * point();
-    switch (rng() % 6) {
-      case 0: add(a, b, d); break;
-      case 1: add(a, b, d); add(a, b, d); break;                    // coincident
-      case 2: add(a, b, d); add(a + 0.01f * point(), b, d); break;  // overlapping
-      case 3: add(a, b, a + 1e-4f * (b - a) + glm::vec3(0, 1e-5f, 0)); break;  // sliver
-      case 4: {  // axis-aligned: constant x, y or z
-        const int axis = int(rng() % 3);
-        glm::vec3 p = a, q = b, r = d;
-        q[axis] = p[axis];
-        r[axis] = p[axis];
-        add(p, q, r);
-        break;
-      }
-      default: add(a, b, a + 0.5f * (b - a)); break;  // collinear: zero area
-    }
-  }
-  return mesh;
-}
-
 TEST_F(GpuVsReference, RandomSoups) {
   for (uint32_t seed : {1u, 2u, 3u, 4u}) {
     const Mesh mesh = random_soup(seed, 400);
