@@ -23,6 +23,8 @@ find_package(CLI11 REQUIRED)
 add_subdirectory(shaders)
 include(cmake/engine.cmake)
 add_subdirectory(host)
+# scripts/bench's driver (vkpick against Embree): built only on request, only with Embree.
+add_subdirectory(scripts/bench_src)
 
 include(CTest)
 if(BUILD_TESTING)
