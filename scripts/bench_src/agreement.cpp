@@ -14,9 +14,19 @@ constexpr float kRel = 1e-4f;
 bool close(float a, float b) { return std::abs(a - b) <= kRel * std::max(std::abs(a), std::abs(b)); }
 
 // Whether a hit sits where another tracer may round it into a miss.
-bool borderline(const gpu::View& view, uint32_t pixel, const gpu::Hit& h) {
+bool borderline(const gpu::View& view, std::span<const gpu::Triangle> tris, uint32_t pixel,
+                const gpu::Hit& h) {
   const float c = 1.0f - h.a - h.b;
   if (std::min({h.a, h.b, c}) <= kRel) return true;
+  // Distance to the border in world units: barycentric lambda_i times the triangle's
+  // height over the edge opposite vertex i (2 area / |edge|).
+  const gpu::Triangle& tri = tris[size_t(h.prim)];
+  const glm::vec3 v0(tri.v0), v1(tri.v1), v2(tri.v2);
+  const float area2 = glm::length(glm::cross(v1 - v0, v2 - v0));
+  const float lambda[3] = {c, h.a, h.b};  // weights of v0, v1, v2
+  const glm::vec3 opposite[3] = {v2 - v1, v2 - v0, v1 - v0};
+  for (int i = 0; i < 3; ++i)
+    if (lambda[i] * area2 / glm::length(opposite[i]) <= kRel * h.t) return true;
   glm::vec3 o, d;
   float depth_scale;
   gpu::pixel_ray(view, pixel % view.size.x, pixel / view.size.x, o, d, depth_scale);
@@ -38,7 +48,8 @@ nlohmann::json Agreement::to_json() const {
           {"bad", bad},   {"ok", ok()},   {"examples", examples}};
 }
 
-Agreement compare_hits(const gpu::View& view, std::span<const gpu::Hit> ours,
+Agreement compare_hits(const gpu::View& view, std::span<const gpu::Triangle> tris,
+                       std::span<const gpu::Hit> ours,
                        std::span<const gpu::Hit> theirs, std::span<const uint32_t> pixel) {
   Agreement g;
   for (size_t i = 0; i < theirs.size(); ++i) {
@@ -51,10 +62,15 @@ Agreement compare_hits(const gpu::View& view, std::span<const gpu::Hit> ours,
     if (!ha && !hb) {
       ++g.same;
     } else if (ha && hb) {
-      if (!close(a.t, b.t)) bad = true;
-      else if (a.prim == b.prim) ++g.same;
-      else ++g.ties;
-    } else if (borderline(view, p, ha ? a : b)) {
+      if (close(a.t, b.t)) {
+        if (a.prim == b.prim) ++g.same;
+        else ++g.ties;
+      } else if (borderline(view, tris, p, a.t < b.t ? a : b)) {
+        ++g.edges;
+      } else {
+        bad = true;
+      }
+    } else if (borderline(view, tris, p, ha ? a : b)) {
       ++g.edges;
     } else {
       bad = true;

@@ -16,9 +16,11 @@ namespace vkpick::bench {
 // Hits of primary rays compared one by one. Same triangle and t within 1e-4 relative is
 // `same`. A different triangle at the same t (1e-4 relative) is a `tie`: coincident
 // triangles or a shared edge or vertex, where each tracer may pick either. A hit against
-// a miss is an `edge` when the hit lies within 1e-4 (barycentric) of its triangle's
-// border or (relative) of the near/far clip: there the two intersection tests may round
-// either way. Anything else is `bad`.
+// a miss, or against a farther hit, is an `edge` when that (nearer) hit lies at its
+// triangle's border (within 1e-4 in barycentrics, or within 1e-4 t in world units) or
+// at the near/far clip (1e-4 relative): there the two intersection tests may round either
+// way, and a test that is not watertight lets the ray slip through the crack between
+// two triangles to a farther surface. Anything else is `bad`.
 struct Agreement {
   uint64_t rays = 0, same = 0, ties = 0, edges = 0, bad = 0;
   std::vector<std::string> examples;  // the first few bad rays
@@ -27,7 +29,8 @@ struct Agreement {
 };
 
 // ours[pixel[i]] against theirs[i] (pixel empty: ours[i] against theirs[i]).
-Agreement compare_hits(const gpu::View& view, std::span<const gpu::Hit> ours,
+Agreement compare_hits(const gpu::View& view, std::span<const gpu::Triangle> tris,
+                       std::span<const gpu::Hit> ours,
                        std::span<const gpu::Hit> theirs, std::span<const uint32_t> pixel = {});
 
 }  // namespace vkpick::bench

@@ -210,7 +210,7 @@ json run(const Options& o) {
       const double ms = timed(0, 1, [&] { brute->cast_pixels(view, xy, hits); });
       r["vk_brute_rays"] = xy.size();
       r["vk_brute_mrays"] = mrays(xy.size(), ms);
-      agree["vk_brute"] = compare_hits(view, frame, hits, idx).to_json();
+      agree["vk_brute"] = compare_hits(view, tris, frame, hits, idx).to_json();
       agree["vk_brute"]["bit_mismatches"] = bit_mismatches(frame, hits, idx);
       agree["vk_brute"]["ok"] = bit_mismatches(frame, hits, idx) == 0;
     }
@@ -222,7 +222,7 @@ json run(const Options& o) {
           timed(0, 1, [&] { reference_cast_pixels(tris, view, xy, hits, o.threads); });
       r["cpu_reference_rays"] = xy.size();
       r["cpu_reference_mrays"] = mrays(xy.size(), ms);
-      agree["cpu_reference"] = compare_hits(view, frame, hits, idx).to_json();
+      agree["cpu_reference"] = compare_hits(view, tris, frame, hits, idx).to_json();
     }
     if (embree) {
       std::vector<gpu::Hit> e1, e8;
@@ -232,8 +232,8 @@ json run(const Options& o) {
       r["embree8_mrays"] = mrays(pixels, ms8);
       r["ratio_vs_embree1"] = ms1 > 0 ? ms1 / vk_ms : 0;
       r["ratio_vs_embree8"] = ms8 > 0 ? ms8 / vk_ms : 0;
-      agree["embree1"] = compare_hits(view, frame, e1).to_json();
-      agree["embree8"] = compare_hits(view, frame, e8).to_json();
+      agree["embree1"] = compare_hits(view, tris, frame, e1).to_json();
+      agree["embree8"] = compare_hits(view, tris, frame, e8).to_json();
     }
     bool ok = true;
     for (auto& [k, v] : agree.items()) ok = ok && v["ok"].get<bool>();
