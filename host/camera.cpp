@@ -255,7 +255,7 @@ CameraSpec load_camera_file(const std::string& path) {
   json j;
   try {
     j = json::parse(text, std::ref(dup));
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     // e.what() is "[json.exception.parse_error.101] parse error at line L, column C: ...".
     std::string what = e.what();
     auto pos = what.find("] ");

@@ -135,6 +135,10 @@ write("camera", "static.json", json.dumps({"eye": [0, 0, 0], "at": [0, 0, -1], "
 write("camera", "animated.json", json.dumps({"o0": [0, 1, 5], "o1": [5, 1, 0], "a0": [0, 0, 0], "a1": [0, 0.5, 0],
                                              "duration": 2.5, "up": [0, 1, 0], "width": 640, "height": 480,
                                              "fovy_deg": 60, "near": 0.1, "far": 100}))
+# Found by fuzz_camera: a number past double range is nlohmann's out_of_range, not a
+# parse_error, and once escaped load_camera_file.
+write("camera", "number_out_of_range.json", '{"eye": [0, 0, 0], "at": [0, 0, 4e631], "width": 1, "height": 1, '
+                                            '"fovy_deg": 45, "near": 1, "far": 2}')
 write("camera", "bad_key.json", '{"eye": [0,0,0], "at": [0,0,-1], "width": 1, "height": 1, "fovy_deg": 45, '
                                 '"near": 1, "far": 2, "fov": 3}')
 
