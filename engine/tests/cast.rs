@@ -65,29 +65,34 @@ fn zero_area_triangles_are_never_hit_and_ties_go_to_the_lowest_index() {
     let ctx = context();
     let mut zero_area = tri([-1.0, -1.0, -3.0], [1.0, -1.0, -3.0], [0.0, 1.0, -3.0]);
     zero_area.v0[3] = 0.0; // flagged zero-area by the host: skipped even though it is in front
-    let scene = ctx
-        .create_scene(&[zero_area, unit_tri(), unit_tri(), zero_area])
-        .unwrap();
-    let hits = cast_rays(&scene, &[down_z(0.0, 0.0), down_z(0.5, -0.5)]);
-    assert_eq!(
-        hits[0],
-        Hit {
-            t: 5.0,
-            prim: 1,
-            a: 0.25,
-            b: 0.5
-        }
-    );
-    // (1.5, 0.5) = a (2, 0) + b (1, 2): b = 0.25, a = 0.625.
-    assert_eq!(
-        hits[1],
-        Hit {
-            t: 5.0,
-            prim: 1,
-            a: 0.625,
-            b: 0.25
-        }
-    );
+                           // Both searches: the BVH's leaf order must not change the tie winner.
+    for accel in [Accel::Bvh, Accel::Brute] {
+        let scene = ctx
+            .create_scene_with(&[zero_area, unit_tri(), unit_tri(), zero_area], accel)
+            .unwrap();
+        let hits = cast_rays(&scene, &[down_z(0.0, 0.0), down_z(0.5, -0.5)]);
+        assert_eq!(
+            hits[0],
+            Hit {
+                t: 5.0,
+                prim: 1,
+                a: 0.25,
+                b: 0.5
+            },
+            "{accel:?}"
+        );
+        // (1.5, 0.5) = a (2, 0) + b (1, 2): b = 0.25, a = 0.625.
+        assert_eq!(
+            hits[1],
+            Hit {
+                t: 5.0,
+                prim: 1,
+                a: 0.625,
+                b: 0.25
+            },
+            "{accel:?}"
+        );
+    }
     assert_no_validation_messages(&ctx);
 }
 
@@ -96,17 +101,22 @@ fn nearest_of_several() {
     let ctx = context();
     let far = tri([-1.0, -1.0, -9.0], [1.0, -1.0, -9.0], [0.0, 1.0, -9.0]);
     let near = tri([-1.0, -1.0, -2.0], [1.0, -1.0, -2.0], [0.0, 1.0, -2.0]);
-    let scene = ctx.create_scene(&[far, unit_tri(), near]).unwrap();
-    let hits = cast_rays(&scene, &[down_z(0.0, 0.0)]);
-    assert_eq!(
-        hits[0],
-        Hit {
-            t: 2.0,
-            prim: 2,
-            a: 0.25,
-            b: 0.5
-        }
-    );
+    for accel in [Accel::Bvh, Accel::Brute] {
+        let scene = ctx
+            .create_scene_with(&[far, unit_tri(), near], accel)
+            .unwrap();
+        let hits = cast_rays(&scene, &[down_z(0.0, 0.0)]);
+        assert_eq!(
+            hits[0],
+            Hit {
+                t: 2.0,
+                prim: 2,
+                a: 0.25,
+                b: 0.5
+            },
+            "{accel:?}"
+        );
+    }
     assert_no_validation_messages(&ctx);
 }
 
