@@ -4,7 +4,9 @@
 find_program(CARGO cargo HINTS "$ENV{HOME}/.cargo/bin" REQUIRED)
 
 set(VKPICK_ENGINE_DIR "${CMAKE_SOURCE_DIR}/engine")
-set(VKPICK_CARGO_TARGET_DIR "${CMAKE_BINARY_DIR}/cargo")
+# A second build tree (e.g. the sanitizer build) may point this at the first one's, so the
+# engine (built the same way in both) is compiled once.
+set(VKPICK_CARGO_TARGET_DIR "${CMAKE_BINARY_DIR}/cargo" CACHE PATH "cargo's target folder")
 # The engine is always built optimised: debug Rust is far too slow to drive the GPU.
 set(VKPICK_ENGINE_LIB "${VKPICK_CARGO_TARGET_DIR}/release/libvkpick_engine.a")
 
