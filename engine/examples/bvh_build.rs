@@ -1,5 +1,8 @@
-//! Times the BVH build phase by phase on a generated soup of N triangles (default 1M), on
-//! one thread and on all cores: `cargo run --release --example bvh_build [N]`. CPU time
+//! Times the BVH build phase by phase on a generated soup of N triangles (default 1M), or
+//! on the triangles of an OBJ file, on one thread and on all cores:
+//! `cargo run --release --example bvh_build [N | mesh.obj]`. It also prints the binary
+//! tree's SAH cost (internal nodes cost 1, each triangle 1, areas relative to the root's)
+//! and a hash of the tree, so a change to the builder can show it builds the same tree. CPU time
 //! per thread comes from /proc/thread-self/schedstat, so a loaded machine distorts it
 //! less than wall time.
 
@@ -36,12 +39,84 @@ fn soup(n: usize) -> Vec<Triangle> {
         .collect()
 }
 
+/// The triangles of an OBJ file (`v` and `f` lines; polygons fanned).
+fn obj(path: &str) -> Vec<Triangle> {
+    let text = std::fs::read_to_string(path).expect("read the OBJ file");
+    let mut v: Vec<[f32; 3]> = Vec::new();
+    let mut tris = Vec::new();
+    for line in text.lines() {
+        let mut w = line.split_whitespace();
+        match w.next() {
+            Some("v") => {
+                let c: Vec<f32> = w.take(3).map(|x| x.parse().expect("vertex")).collect();
+                v.push([c[0], c[1], c[2]]);
+            }
+            Some("f") => {
+                let idx: Vec<usize> = w
+                    .map(|x| {
+                        let i: i64 = x.split('/').next().unwrap().parse().expect("face");
+                        if i < 0 {
+                            (v.len() as i64 + i) as usize
+                        } else {
+                            i as usize - 1
+                        }
+                    })
+                    .collect();
+                for k in 1..idx.len().saturating_sub(1) {
+                    let p = |i: usize, w: f32| [v[i][0], v[i][1], v[i][2], w];
+                    tris.push(Triangle {
+                        v0: p(idx[0], 1.0),
+                        v1: p(idx[k], 0.0),
+                        v2: p(idx[k + 1], 0.0),
+                    });
+                }
+            }
+            _ => {}
+        }
+    }
+    tris
+}
+
+/// SAH cost of the binary tree, and an FNV-1a hash of its nodes and primitive order.
+fn sah_and_hash(b: &bvh::Bvh2) -> (f64, u64) {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    let mut eat = |x: u32| {
+        h ^= u64::from(x);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    };
+    let root = f64::from(b.nodes[0].bounds.half_area());
+    let mut cost = 0.0;
+    for n in &b.nodes {
+        for k in 0..3 {
+            eat(n.bounds.lo[k].to_bits());
+            eat(n.bounds.hi[k].to_bits());
+        }
+        let a = f64::from(n.bounds.half_area()) / root;
+        if n.is_leaf() {
+            let (first, count) = n.prims();
+            eat(first);
+            eat(count);
+            cost += a * f64::from(count);
+        } else {
+            let (l, r) = n.children();
+            eat(l);
+            eat(r);
+            cost += a;
+        }
+    }
+    for &p in &b.prims {
+        eat(p);
+    }
+    (cost, h)
+}
+
 fn main() {
-    let n: usize = std::env::args()
-        .nth(1)
-        .and_then(|a| a.parse().ok())
-        .unwrap_or(1_000_000);
-    let tris = soup(n);
+    let arg = std::env::args().nth(1);
+    let tris = match arg.as_deref() {
+        Some(a) if a.ends_with(".obj") => obj(a),
+        a => soup(a.and_then(|a| a.parse().ok()).unwrap_or(1_000_000)),
+    };
+    let n = tris.len();
     for threads in [1, 0] {
         let cfg = BuildConfig {
             threads,
@@ -54,6 +129,8 @@ fn main() {
         let (w, c) = (Instant::now(), cpu_ns());
         let b2 = bvh::build(&boxes, &cfg);
         let t_build = (w.elapsed().as_secs_f64(), (cpu_ns() - c) as f64 * 1e-9);
+        let (sah, hash) = sah_and_hash(&b2);
+        println!("{n} triangles: SAH cost {sah:.3}, tree hash {hash:016x}");
         let ids: Vec<u32> = (0..n as u32).collect();
         let (w, c) = (Instant::now(), cpu_ns());
         let g = bvh::layout::layout(&b2, &ids, &amps, &tris, threads != 1).expect("layout");

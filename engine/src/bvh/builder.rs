@@ -145,6 +145,17 @@ impl Box8 {
         }
     }
 
+    /// Aabb::half_area of this box: hi - lo is -v[k + 4] - v[k], the same rounding.
+    #[inline]
+    fn half_area8(&self) -> f32 {
+        let v = &self.0;
+        if v[0] > -v[4] || v[1] > -v[5] || v[2] > -v[6] {
+            return 0.0;
+        }
+        let d = [-v[4] - v[0], -v[5] - v[1], -v[6] - v[2]];
+        d[0] * d[1] + d[1] * d[2] + d[2] * d[0]
+    }
+
     #[inline]
     fn centre2(&self, axis: usize) -> f32 {
         self.0[axis] - self.0[axis + 4]
@@ -175,6 +186,41 @@ impl Bins {
             boxes: [[Box8::EMPTY; MAX_BINS]; 3],
             counts: [[0; MAX_BINS]; 3],
         }
+    }
+
+    /// Empties the first `bins_n` bins of each axis (the only ones a node uses).
+    fn clear(&mut self, bins_n: usize) {
+        for k in 0..3 {
+            self.boxes[k][..bins_n].fill(Box8::EMPTY);
+            self.counts[k][..bins_n].fill(0);
+        }
+    }
+
+    /// Adds `other`'s first `bins_n` bins to these.
+    fn merge(&mut self, other: &Bins, bins_n: usize) {
+        for k in 0..3 {
+            for i in 0..bins_n {
+                self.boxes[k][i].grow(&other.boxes[k][i]);
+                self.counts[k][i] += other.counts[k][i];
+            }
+        }
+    }
+}
+
+/// A thread's reusable binning space: two banks, so that consecutive primitives landing
+/// in the same bin do not wait on each other's stores (min and + are exact, so the merged
+/// bins equal one bank's).
+struct Scratch {
+    a: Bins,
+    b: Bins,
+}
+
+impl Scratch {
+    fn new() -> Box<Scratch> {
+        Box::new(Scratch {
+            a: Bins::new(),
+            b: Bins::new(),
+        })
     }
 }
 
@@ -209,7 +255,15 @@ pub fn build(boxes: &[Aabb], cfg: &BuildConfig) -> Bvh2 {
     let (bounds, centres) = bounds_of(&refs);
     let ctx = Ctx { cfg, threads };
     let mut nodes = Vec::with_capacity(boxes.len() * 2 / cfg.max_leaf as usize + 1);
-    ctx.node(&mut refs, 0, bounds, centres, 0, &mut nodes);
+    ctx.node(
+        &mut refs,
+        0,
+        bounds,
+        centres,
+        0,
+        &mut nodes,
+        &mut Scratch::new(),
+    );
     Bvh2 {
         nodes,
         prims: refs.iter().map(|r| r.id()).collect(),
@@ -263,6 +317,7 @@ enum Split {
 impl Ctx<'_> {
     /// Builds the subtree of `refs` (which sit at `offset` in the global order) into
     /// `nodes`, returning its root index.
+    #[allow(clippy::too_many_arguments)]
     fn node(
         &self,
         refs: &mut [PrimRef],
@@ -271,10 +326,11 @@ impl Ctx<'_> {
         centres: Aabb,
         depth: u32,
         nodes: &mut Vec<Node2>,
+        scratch: &mut Scratch,
     ) -> u32 {
         let n = refs.len();
         let index = nodes.len() as u32;
-        let split = self.choose_split(refs, &centres, depth);
+        let split = self.choose_split(refs, &centres, depth, scratch);
         let (mid, lb, lc, rb, rc) = match split {
             Split::Leaf => {
                 nodes.push(Node2::leaf(bounds, offset, n as u32));
@@ -317,8 +373,8 @@ impl Ctx<'_> {
             let r = append_shifted(nodes, rn);
             (l, r)
         } else {
-            let l = self.node(left, offset, lb, lc, depth + 1, nodes);
-            let r = self.node(right, right_offset, rb, rc, depth + 1, nodes);
+            let l = self.node(left, offset, lb, lc, depth + 1, nodes, scratch);
+            let r = self.node(right, right_offset, rb, rc, depth + 1, nodes, scratch);
             (l, r)
         };
         nodes[index as usize].a = l;
@@ -335,11 +391,17 @@ impl Ctx<'_> {
         depth: u32,
     ) -> Vec<Node2> {
         let mut nodes = Vec::with_capacity(refs.len() * 2 / self.cfg.max_leaf as usize + 1);
-        self.node(refs, offset, b, c, depth, &mut nodes);
+        self.node(refs, offset, b, c, depth, &mut nodes, &mut Scratch::new());
         nodes
     }
 
-    fn choose_split(&self, refs: &[PrimRef], centres: &Aabb, depth: u32) -> Split {
+    fn choose_split(
+        &self,
+        refs: &[PrimRef],
+        centres: &Aabb,
+        depth: u32,
+        scratch: &mut Scratch,
+    ) -> Split {
         let n = refs.len();
         let max_leaf = self.cfg.max_leaf as usize;
         // Up to max_leaf primitives always make a leaf: the shader tests a leaf's four
@@ -360,55 +422,52 @@ impl Ctx<'_> {
             return Split::Median;
         }
         let bins_n = self.cfg.bins.min(n.max(4));
-        let mut bins = Bins::new();
         if self.threads > 1 && n >= PARALLEL_BINNING {
             let (a, b) = refs.split_at(n / 2);
             let other = std::thread::scope(|s| {
                 let t = s.spawn(|| {
-                    let mut other = Box::new(Bins::new());
+                    let mut other = Scratch::new();
                     bin(a, centres, bins_n, &mut other);
                     other
                 });
-                bin(b, centres, bins_n, &mut bins);
+                bin(b, centres, bins_n, scratch);
                 t.join().expect("BVH binning thread panicked")
             });
-            for k in 0..3 {
-                for i in 0..bins_n {
-                    bins.boxes[k][i].grow(&other.boxes[k][i]);
-                    bins.counts[k][i] += other.counts[k][i];
-                }
-            }
+            scratch.a.merge(&other.a, bins_n);
         } else {
-            bin(refs, centres, bins_n, &mut bins);
+            bin(refs, centres, bins_n, scratch);
         }
+        let bins = &scratch.a;
         // Sweep each axis: the cost of splitting below bin i is A_l N_l + A_r N_r.
-        let mut best: Option<(f32, usize, usize, Aabb, Aabb)> = None;
+        // The sweep stays in Box8 form (union = one 8-lane min); half_area8 is the same
+        // arithmetic as Aabb::half_area, so the costs are those of the Aabb form.
+        let mut best: Option<(f32, usize, usize, Box8, Box8)> = None;
+        let mut right_cost = [0f32; MAX_BINS];
+        let mut right_box = [Box8::EMPTY; MAX_BINS];
         for k in 0..3 {
             if centres.hi[k] <= centres.lo[k] {
                 continue;
             }
             let boxes = &bins.boxes[k][..bins_n];
             let counts = &bins.counts[k][..bins_n];
-            let mut right_cost = [0f32; MAX_BINS];
-            let mut right_box = [Aabb::EMPTY; MAX_BINS];
-            let mut acc = Aabb::EMPTY;
+            let mut acc = Box8::EMPTY;
             let mut count = 0u32;
             for i in (1..bins_n).rev() {
-                acc.grow(&boxes[i].aabb());
+                acc.grow(&boxes[i]);
                 count += counts[i];
-                right_cost[i] = acc.half_area() * count as f32;
+                right_cost[i] = acc.half_area8() * count as f32;
                 right_box[i] = acc;
             }
-            let mut acc = Aabb::EMPTY;
+            let mut acc = Box8::EMPTY;
             let mut count = 0usize;
             for i in 1..bins_n {
-                acc.grow(&boxes[i - 1].aabb());
+                acc.grow(&boxes[i - 1]);
                 count += counts[i - 1] as usize;
                 let right_count = n - count;
                 if count == 0 || right_count == 0 || count > child_max || right_count > child_max {
                     continue;
                 }
-                let cost = acc.half_area() * count as f32 + right_cost[i];
+                let cost = acc.half_area8() * count as f32 + right_cost[i];
                 if best.as_ref().map_or(true, |(c, ..)| cost < *c) {
                     best = Some((cost, k, i, acc, right_box[i]));
                 }
@@ -418,8 +477,8 @@ impl Ctx<'_> {
             Some((_, axis, bin, left, right)) => Split::Binned {
                 axis,
                 bin,
-                left,
-                right,
+                left: left.aabb(),
+                right: right.aabb(),
             },
             None => Split::Median,
         }
@@ -436,7 +495,11 @@ impl Ctx<'_> {
     ) -> (usize, Aabb, Aabb) {
         let bins_n = self.cfg.bins.min(refs.len().max(4));
         let (lo, scale) = bin_scale(centres, axis, bins_n);
-        let goes_left = |r: &PrimRef| bin_index(r.centre2(axis), lo, scale, bins_n) < split;
+        // bin_index(c) < split exactly when (c - lo) * scale < split: bin_index truncates a
+        // value >= 0 clamped to bins_n - 1 >= split (a NaN centre clamps, and compares
+        // false). One compare instead of a clamp and a conversion.
+        let split_f = split as f32;
+        let goes_left = |r: &PrimRef| (r.centre2(axis) - lo) * scale < split_f;
         let mut lc = Aabb::EMPTY;
         let mut rc = Aabb::EMPTY;
         // Hoare's scheme: only misplaced pairs are swapped.
@@ -491,20 +554,44 @@ fn bin_index(c: f32, lo: f32, scale: f32, bins: usize) -> usize {
     (if f < last { f } else { last }) as u32 as usize
 }
 
-fn bin(refs: &[PrimRef], centres: &Aabb, bins_n: usize, bins: &mut Bins) {
+/// Bins `refs` into `scratch.a` (its first `bins_n` bins per axis; the rest are left as
+/// they are).
+fn bin(refs: &[PrimRef], centres: &Aabb, bins_n: usize, scratch: &mut Scratch) {
     let scales = [
         bin_scale(centres, 0, bins_n),
         bin_scale(centres, 1, bins_n),
         bin_scale(centres, 2, bins_n),
     ];
-    for r in refs {
+    #[inline(always)]
+    fn one(r: &PrimRef, bins: &mut Bins, scales: &[(f32, f32); 3], bins_n: usize) {
         for (k, &(lo, scale)) in scales.iter().enumerate() {
             let i = bin_index(r.centre2(k), lo, scale, bins_n);
             bins.boxes[k][i].grow(r);
             bins.counts[k][i] += 1;
         }
     }
+    scratch.a.clear(bins_n);
+    if refs.len() < TWO_BANKS {
+        for r in refs {
+            one(r, &mut scratch.a, &scales, bins_n);
+        }
+        return;
+    }
+    scratch.b.clear(bins_n);
+    let mut pairs = refs.chunks_exact(2);
+    for p in &mut pairs {
+        one(&p[0], &mut scratch.a, &scales, bins_n);
+        one(&p[1], &mut scratch.b, &scales, bins_n);
+    }
+    for r in pairs.remainder() {
+        one(r, &mut scratch.a, &scales, bins_n);
+    }
+    let Scratch { a, b } = scratch;
+    a.merge(b, bins_n);
 }
+
+/// From this many primitives on, binning alternates between two banks.
+const TWO_BANKS: usize = 64;
 
 #[cfg(test)]
 pub(crate) mod tests {

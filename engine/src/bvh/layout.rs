@@ -127,16 +127,18 @@ pub fn layout(
     Ok(out)
 }
 
-/// The triangles as texels in leaf order, and the largest |coordinate| among them.
+/// The triangles as texels in leaf order, and the largest |coordinate| among them (read
+/// off the root box, which is the exact union of the triangles' boxes).
 fn leaf_ordered_triangles(bvh: &Bvh2, ids: &[u32], triangles: &[Triangle]) -> (Vec<[u32; 4]>, f32) {
     let mut out = Vec::with_capacity(bvh.prims.len() * BVH_TRI_TEXELS as usize);
-    let mut extent = 0f32;
+    let extent = bvh.nodes.first().map_or(0.0, |root| {
+        (0..3).fold(0f32, |e, k| {
+            e.max(root.bounds.lo[k].abs()).max(root.bounds.hi[k].abs())
+        })
+    });
     for &p in &bvh.prims {
         let original = ids[p as usize];
         let t = &triangles[original as usize];
-        for v in [&t.v0, &t.v1, &t.v2] {
-            extent = extent.max(v[0].abs()).max(v[1].abs()).max(v[2].abs());
-        }
         out.push([
             t.v0[0].to_bits(),
             t.v0[1].to_bits(),
