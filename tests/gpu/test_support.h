@@ -17,6 +17,7 @@
 #include "engine_client.h"
 #include "mesh.h"
 #include "reference.h"
+#include "../unit/test_support.h"
 
 namespace vkpick::test {
 
@@ -137,12 +138,9 @@ inline Mesh random_soup(uint32_t seed, size_t count) {
   return mesh;
 }
 
-// The shared test meshes beside the checkout, or empty when they are absent.
-inline std::filesystem::path shared_meshes() {
-  const char* env = std::getenv("VKPICK_SHARED_MESHES");
-  if (env && std::filesystem::is_directory(env)) return env;
-  return {};
-}
+// The shared test meshes beside the checkout, or empty when they are absent (found as the
+// unit tests find them).
+inline std::filesystem::path shared_meshes() { return shared_meshes_dir(); }
 
 }  // namespace vkpick::test
 

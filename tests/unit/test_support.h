@@ -22,7 +22,9 @@ inline std::filesystem::path shared_meshes_dir() {
   if (const char* env = std::getenv("VKPICK_SHARED_MESHES"); env && *env && fs::is_directory(env))
     return fs::path(env);
   // This file is <checkout>/tests/unit/test_support.h.
-  const fs::path checkout = fs::path(__FILE__).parent_path().parent_path().parent_path();
+  // Canonical first: included from tests/gpu/ as "../unit/test_support.h", __FILE__ holds "..".
+  const fs::path checkout =
+      fs::weakly_canonical(fs::path(__FILE__)).parent_path().parent_path().parent_path();
   const fs::path dir = checkout.parent_path() / "shared" / "meshes";
   return fs::is_directory(dir) ? dir : fs::path();
 }
