@@ -24,6 +24,7 @@ use crate::device::{CommandPool, DeviceShared, Fence};
 use crate::device_buffer::{DeviceBuffer, TexelView, Upload};
 use crate::error::{Error, Result};
 use crate::gpu_types::{Hit, Pod, Ray, Triangle, View, MODE_FRAME, MODE_PIXELS, MODE_RAYS};
+use crate::pipeline::Pipeline;
 use crate::pipeline_cache::PipelineCache;
 use crate::scene::Window;
 
@@ -41,86 +42,27 @@ pub fn pick_bvh_spirv() -> Result<Vec<u32>> {
 
 const GROUP: u32 = BVH_TILE * BVH_TILE;
 
-pub struct BvhPipeline {
-    device: Arc<DeviceShared>,
-    pub set_layout: vk::DescriptorSetLayout,
-    pub layout: vk::PipelineLayout,
-    pub raw: vk::Pipeline,
-}
+/// The BVH pick pipeline of shaders/pick_bvh.comp: nodes and triangles are read through
+/// uniform texel buffers.
+pub type BvhPipeline = Pipeline;
 
-impl BvhPipeline {
-    pub fn new(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result<Arc<BvhPipeline>> {
-        let code = pick_bvh_spirv()?;
-        let binding = |index: u32, ty: vk::DescriptorType| {
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(index)
-                .descriptor_type(ty)
-                .descriptor_count(1)
-                .stage_flags(vk::ShaderStageFlags::COMPUTE)
-        };
-        let storage = vk::DescriptorType::STORAGE_BUFFER;
-        let texel = vk::DescriptorType::UNIFORM_TEXEL_BUFFER;
-        let bindings = [
-            binding(BVH_BINDING_VIEW, vk::DescriptorType::UNIFORM_BUFFER),
-            binding(BVH_BINDING_NODES, texel),
-            binding(BVH_BINDING_TRIANGLES, texel),
-            binding(BVH_BINDING_PIXELS, storage),
-            binding(BVH_BINDING_RAYS, storage),
-            binding(BVH_BINDING_HITS, storage),
-        ];
-        let mut p = BvhPipeline {
-            device: device.clone(),
-            set_layout: vk::DescriptorSetLayout::null(),
-            layout: vk::PipelineLayout::null(),
-            raw: vk::Pipeline::null(),
-        };
-        let raw = &device.raw;
-        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
-        // SAFETY: valid create info for a live device.
-        p.set_layout = unsafe { raw.create_descriptor_set_layout(&info, None) }?;
-        let ranges = [vk::PushConstantRange::default()
-            .stage_flags(vk::ShaderStageFlags::COMPUTE)
-            .offset(0)
-            .size(size_of::<BvhDispatch>() as u32)];
-        let set_layouts = [p.set_layout];
-        let info = vk::PipelineLayoutCreateInfo::default()
-            .set_layouts(&set_layouts)
-            .push_constant_ranges(&ranges);
-        // SAFETY: the set layout was just created.
-        p.layout = unsafe { raw.create_pipeline_layout(&info, None) }?;
-        let info = vk::ShaderModuleCreateInfo::default().code(&code);
-        // SAFETY: code is aligned SPIR-V words checked by read_spv.
-        let module = unsafe { raw.create_shader_module(&info, None) }?;
-        let stage = vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::COMPUTE)
-            .module(module)
-            .name(c"main");
-        let infos = [vk::ComputePipelineCreateInfo::default()
-            .stage(stage)
-            .layout(p.layout)];
-        // SAFETY: module, layout and cache are live; the module may go once the pipeline
-        // exists.
-        let created = unsafe {
-            let created = raw.create_compute_pipelines(cache.raw, &infos, None);
-            raw.destroy_shader_module(module, None);
-            created
-        };
-        p.raw = created.map_err(|(_, e)| e)?[0];
-        Ok(Arc::new(p))
-    }
-}
-
-impl Drop for BvhPipeline {
-    fn drop(&mut self) {
-        // SAFETY: scenes hold an Arc to the pipeline, so nothing recorded with it is left.
-        unsafe {
-            self.device.raw.destroy_pipeline(self.raw, None);
-            self.device.raw.destroy_pipeline_layout(self.layout, None);
-            self.device
-                .raw
-                .destroy_descriptor_set_layout(self.set_layout, None);
-        }
-    }
+pub fn bvh_pipeline(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result<Arc<Pipeline>> {
+    let storage = vk::DescriptorType::STORAGE_BUFFER;
+    let texel = vk::DescriptorType::UNIFORM_TEXEL_BUFFER;
+    Pipeline::compute(
+        device,
+        cache,
+        &pick_bvh_spirv()?,
+        &[
+            (BVH_BINDING_VIEW, vk::DescriptorType::UNIFORM_BUFFER),
+            (BVH_BINDING_NODES, texel),
+            (BVH_BINDING_TRIANGLES, texel),
+            (BVH_BINDING_PIXELS, storage),
+            (BVH_BINDING_RAYS, storage),
+            (BVH_BINDING_HITS, storage),
+        ],
+        size_of::<BvhDispatch>() as u32,
+    )
 }
 
 struct DescriptorSet {

@@ -80,7 +80,7 @@ impl Context {
         let device = DeviceShared::new(instance, physical)?;
         let cache = PipelineCache::open(&device, shader_hash()?)?;
         let pipeline = Pipeline::new(&device, &cache)?;
-        let bvh_pipeline = BvhPipeline::new(&device, &cache)?;
+        let bvh_pipeline = bvh_scene::bvh_pipeline(&device, &cache)?;
         cache.save();
         Ok(Context {
             pipeline,

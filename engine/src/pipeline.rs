@@ -25,29 +25,50 @@ pub fn pick_spirv() -> Result<Vec<u32>> {
 pub const PUSH_CONSTANT_BYTES: u32 = size_of::<Dispatch>() as u32;
 
 pub struct Pipeline {
-    device: Arc<DeviceShared>,
+    pub device: Arc<DeviceShared>,
     pub set_layout: vk::DescriptorSetLayout,
     pub layout: vk::PipelineLayout,
     pub raw: vk::Pipeline,
 }
 
 impl Pipeline {
+    /// The brute-force pick pipeline of shaders/pick.comp.
     pub fn new(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result<Arc<Pipeline>> {
-        let code = pick_spirv()?;
-        let binding = |index: u32, ty: vk::DescriptorType| {
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(index)
-                .descriptor_type(ty)
-                .descriptor_count(1)
-                .stage_flags(vk::ShaderStageFlags::COMPUTE)
-        };
-        let bindings = [
-            binding(BINDING_VIEW, vk::DescriptorType::UNIFORM_BUFFER),
-            binding(BINDING_TRIANGLES, vk::DescriptorType::STORAGE_BUFFER),
-            binding(BINDING_PIXELS, vk::DescriptorType::STORAGE_BUFFER),
-            binding(BINDING_RAYS, vk::DescriptorType::STORAGE_BUFFER),
-            binding(BINDING_HITS, vk::DescriptorType::STORAGE_BUFFER),
-        ];
+        let storage = vk::DescriptorType::STORAGE_BUFFER;
+        Pipeline::compute(
+            device,
+            cache,
+            &pick_spirv()?,
+            &[
+                (BINDING_VIEW, vk::DescriptorType::UNIFORM_BUFFER),
+                (BINDING_TRIANGLES, storage),
+                (BINDING_PIXELS, storage),
+                (BINDING_RAYS, storage),
+                (BINDING_HITS, storage),
+            ],
+            PUSH_CONSTANT_BYTES,
+        )
+    }
+
+    /// A compute pipeline over one descriptor set of the given (binding, type) pairs and a
+    /// push-constant block of `push_bytes`, through the persistent pipeline cache.
+    pub fn compute(
+        device: &Arc<DeviceShared>,
+        cache: &PipelineCache,
+        code: &[u32],
+        bindings: &[(u32, vk::DescriptorType)],
+        push_bytes: u32,
+    ) -> Result<Arc<Pipeline>> {
+        let bindings: Vec<_> = bindings
+            .iter()
+            .map(|&(index, ty)| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(index)
+                    .descriptor_type(ty)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            })
+            .collect();
         // Fill the struct one handle at a time so Drop cleans up whatever was made.
         let mut pipeline = Pipeline {
             device: device.clone(),
@@ -63,7 +84,7 @@ impl Pipeline {
         let ranges = [vk::PushConstantRange::default()
             .stage_flags(vk::ShaderStageFlags::COMPUTE)
             .offset(0)
-            .size(PUSH_CONSTANT_BYTES)];
+            .size(push_bytes)];
         let set_layouts = [pipeline.set_layout];
         let info = vk::PipelineLayoutCreateInfo::default()
             .set_layouts(&set_layouts)
@@ -71,7 +92,7 @@ impl Pipeline {
         // SAFETY: the set layout was just created.
         pipeline.layout = unsafe { raw.create_pipeline_layout(&info, None) }?;
 
-        let info = vk::ShaderModuleCreateInfo::default().code(&code);
+        let info = vk::ShaderModuleCreateInfo::default().code(code);
         // SAFETY: code is aligned SPIR-V words checked by read_spv.
         let module = unsafe { raw.create_shader_module(&info, None) }?;
         let stage = vk::PipelineShaderStageCreateInfo::default()
