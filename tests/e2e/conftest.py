@@ -6,6 +6,10 @@ import subprocess
 
 import pytest
 
+# Set by scripts/sanitize: ASan's shadow memory and quarantine inflate the resident set, so
+# the memory-bound assertions hold only for the normal build (the main ctest run checks them).
+SANITIZED = os.environ.get("VKPICK_SANITIZED") == "1"
+
 VKPICK = os.environ.get("VKPICK_BIN", str(pathlib.Path(__file__).resolve().parents[2] / "build/host/vkpick"))
 
 

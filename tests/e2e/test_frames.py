@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import SQUARE_OBJ, STATIC_CAMERA, VKPICK
+from conftest import SANITIZED, SQUARE_OBJ, STATIC_CAMERA, VKPICK
 from frames_support import HIT_DTYPE, ROOM_CAMERA, check_png_stream, f32, read_png, view_frame
 
 FPS = 4  # duration 2 s: frames 0 .. 8
@@ -385,7 +385,8 @@ def test_8k_frame_in_bounded_memory(tmp_path, write):
     assert proc.returncode == 0, err
     assert "validation:" not in err
     peak_mb = usage.ru_maxrss / 1024
-    assert peak_mb < 200, f"peak RSS {peak_mb:.0f} MB"
+    if not SANITIZED:
+        assert peak_mb < 200, f"peak RSS {peak_mb:.0f} MB"
     a = np.load(out / "frame_00000.npy", mmap_mode="r")
     assert a.dtype == HIT_DTYPE and a.shape == (4320, 7680)
     # The square spans |x|, |y| <= 1 at depth 5: x_n in [-0.2, 0.2] of [-0.32, 0.32].

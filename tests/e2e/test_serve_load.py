@@ -6,7 +6,7 @@ import random
 import threading
 import time
 
-from conftest import SQUARE_OBJ, STATIC_CAMERA
+from conftest import SANITIZED, SQUARE_OBJ, STATIC_CAMERA
 from serve_support import HttpServer
 from test_serve_stdio import pick_lines
 
@@ -87,8 +87,9 @@ def test_load(vk, write):
         assert counts["ok"] + counts["error"] == CLIENTS * REQUESTS  # none lost
         rss1, hwm1 = s.rss_kib()
         # Memory stays bounded: the load adds little to the resident set and its peak.
-        assert peak[0] - rss0 < 150 * MIB, (rss0, peak[0])
-        assert hwm1 - hwm0 < 150 * MIB, (hwm0, hwm1)
+        if not SANITIZED:
+            assert peak[0] - rss0 < 150 * MIB, (rss0, peak[0])
+            assert hwm1 - hwm0 < 150 * MIB, (hwm0, hwm1)
 
         status, h, _ = s.call("GET", "/v1/health")
         assert status == 200 and h["status"] == "ok"
