@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 namespace vkpick {
 
@@ -25,6 +26,20 @@ void check_host_memory(const std::string& name, std::uint64_t vertices, std::uin
 // Reads a whole mesh file. Throws InputError when it is missing, a directory,
 // unreadable, or larger than the host-memory budget (checked before reading).
 std::string read_mesh_file(const std::string& path);
+
+// Blanks of the text formats (OBJ, ASCII PLY): white space other than a newline.
+inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+
+// Splits off the next blank-separated token of a line; empty at the end of the line.
+inline std::string_view next_token(std::string_view& rest) {
+  std::size_t i = 0;
+  while (i < rest.size() && is_blank(rest[i])) ++i;
+  std::size_t j = i;
+  while (j < rest.size() && !is_blank(rest[j])) ++j;
+  std::string_view tok = rest.substr(i, j - i);
+  rest.remove_prefix(j);
+  return tok;
+}
 
 // "12.3 MiB"-style size for messages.
 std::string format_bytes(std::uint64_t bytes);

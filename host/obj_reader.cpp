@@ -13,19 +13,6 @@
 namespace vkpick {
 namespace {
 
-bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
-
-// Splits off the next whitespace-separated token; empty at the end of the line.
-std::string_view next_token(std::string_view& rest) {
-  std::size_t i = 0;
-  while (i < rest.size() && is_blank(rest[i])) ++i;
-  std::size_t j = i;
-  while (j < rest.size() && !is_blank(rest[j])) ++j;
-  std::string_view tok = rest.substr(i, j - i);
-  rest.remove_prefix(j);
-  return tok;
-}
-
 std::string quoted(std::string_view s) {
   if (s.size() > 40) return "'" + std::string(s.substr(0, 37)) + "...'";
   return "'" + std::string(s) + "'";

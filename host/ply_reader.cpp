@@ -72,18 +72,6 @@ struct Value {
   double as_double() const { return integer ? static_cast<double>(i) : d; }
 };
 
-bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
-
-std::string_view next_token(std::string_view& rest) {
-  std::size_t i = 0;
-  while (i < rest.size() && is_blank(rest[i])) ++i;
-  std::size_t j = i;
-  while (j < rest.size() && !is_blank(rest[j])) ++j;
-  std::string_view tok = rest.substr(i, j - i);
-  rest.remove_prefix(j);
-  return tok;
-}
-
 std::string quoted(std::string_view s) {
   std::string out = "'";
   for (char c : s.substr(0, 40)) out += (c >= 32 && c < 127) ? c : '?';
