@@ -158,19 +158,7 @@ impl BvhResources {
         triangles: &[Triangle],
         limits: &Limits,
     ) -> Result<BvhResources> {
-        if triangles.is_empty() {
-            return Err(Error::InvalidArgument(
-                "a scene needs at least one triangle (count is 0)".to_owned(),
-            ));
-        }
-        // prim is a signed 32-bit index in the shader.
-        if triangles.len() > i32::MAX as usize {
-            return Err(Error::TooLarge(format!(
-                "the mesh has {} triangles; at most {} fit (prim is a 32-bit signed index)",
-                triangles.len(),
-                i32::MAX
-            )));
-        }
+        crate::scene::triangle_count(triangles.len())?;
         let start = Instant::now();
         let bvh: GpuBvh = build_bvh(triangles, &BuildConfig::default())?;
         let build_seconds = start.elapsed().as_secs_f64();

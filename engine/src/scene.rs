@@ -128,6 +128,25 @@ pub struct SceneResources {
     pub device: Arc<DeviceShared>,
 }
 
+/// The triangle count of a new scene (either search): at least one, and at most
+/// i32::MAX, since prim is a signed 32-bit index in the shaders.
+pub fn triangle_count(len: usize) -> Result<u32> {
+    if len == 0 {
+        return Err(Error::InvalidArgument(
+            "a scene needs at least one triangle (count is 0)".to_owned(),
+        ));
+    }
+    u32::try_from(len)
+        .ok()
+        .filter(|&c| c <= i32::MAX as u32)
+        .ok_or_else(|| {
+            Error::TooLarge(format!(
+                "the mesh has {len} triangles; at most {} fit (prim is a 32-bit signed index)",
+                i32::MAX
+            ))
+        })
+}
+
 impl SceneResources {
     pub fn new(
         device: &Arc<DeviceShared>,
@@ -135,22 +154,7 @@ impl SceneResources {
         triangles: &[Triangle],
         limits: &Limits,
     ) -> Result<SceneResources> {
-        if triangles.is_empty() {
-            return Err(Error::InvalidArgument(
-                "a scene needs at least one triangle (count is 0)".to_owned(),
-            ));
-        }
-        // prim is a signed 32-bit index in the shader.
-        let count = u32::try_from(triangles.len())
-            .ok()
-            .filter(|&c| c <= i32::MAX as u32)
-            .ok_or_else(|| {
-                Error::TooLarge(format!(
-                    "the mesh has {} triangles; at most {} fit (prim is a 32-bit signed index)",
-                    triangles.len(),
-                    i32::MAX
-                ))
-            })?;
+        let count = triangle_count(triangles.len())?;
         let phys = &device.physical;
         let lim = &phys.limits;
         let max_range = u64::from(lim.max_storage_buffer_range);
