@@ -166,6 +166,13 @@ impl Box8 {
         [self.centre2(0), self.centre2(1), self.centre2(2)]
     }
 
+    /// The three doubled centres and, in lane 3, a value of no meaning.
+    #[inline]
+    fn centre4(&self) -> [f32; 4] {
+        let v = &self.0;
+        [v[0] - v[4], v[1] - v[5], v[2] - v[6], v[3] - v[7]]
+    }
+
     fn id(&self) -> u32 {
         self.0[3].to_bits()
     }
@@ -499,27 +506,93 @@ impl Ctx<'_> {
         // value >= 0 clamped to bins_n - 1 >= split (a NaN centre clamps, and compares
         // false). One compare instead of a clamp and a conversion.
         let split_f = split as f32;
-        let goes_left = |r: &PrimRef| (r.centre2(axis) - lo) * scale < split_f;
-        let mut lc = Aabb::EMPTY;
-        let mut rc = Aabb::EMPTY;
-        // Hoare's scheme: only misplaced pairs are swapped.
-        let mut i = 0;
-        let mut j = refs.len();
-        loop {
-            while i < j && goes_left(&refs[i]) {
-                lc.grow_point(&refs[i].centres());
-                i += 1;
+        let mid = partition_in_place(refs, |r| (r.centre2(axis) - lo) * scale < split_f);
+        let (l, r) = refs.split_at(mid);
+        (mid, centre_bounds(l), centre_bounds(r))
+    }
+}
+
+/// Elements per block of the block partition.
+const BLOCK: usize = 64;
+
+/// Moves the elements for which `goes_left` holds to the front and returns their count.
+///
+/// A block partition (Edelkamp and Weiss 2016, "BlockQuicksort"): blocks of BLOCK
+/// elements from each end are classified without branches, recording the offsets of the
+/// misplaced ones, and then those are swapped in pairs. The classification's outcome is
+/// as good as random for a BVH split, so a branch per element would mispredict half the
+/// time. What is left between the last blocks goes through Hoare's loop.
+fn partition_in_place(refs: &mut [PrimRef], goes_left: impl Fn(&PrimRef) -> bool) -> usize {
+    let mut l = 0;
+    let mut r = refs.len();
+    let mut off_l = [0u8; BLOCK];
+    let mut off_r = [0u8; BLOCK];
+    let (mut start_l, mut num_l) = (0, 0);
+    let (mut start_r, mut num_r) = (0, 0);
+    while r - l >= 2 * BLOCK {
+        if num_l == 0 {
+            start_l = 0;
+            for i in 0..BLOCK {
+                off_l[num_l] = i as u8;
+                num_l += usize::from(!goes_left(&refs[l + i]));
             }
-            while i < j && !goes_left(&refs[j - 1]) {
-                rc.grow_point(&refs[j - 1].centres());
-                j -= 1;
-            }
-            if i >= j {
-                break;
-            }
-            refs.swap(i, j - 1);
         }
-        (i, lc, rc)
+        if num_r == 0 {
+            start_r = 0;
+            for i in 0..BLOCK {
+                off_r[num_r] = i as u8;
+                num_r += usize::from(goes_left(&refs[r - 1 - i]));
+            }
+        }
+        let m = num_l.min(num_r);
+        for k in 0..m {
+            refs.swap(
+                l + off_l[start_l + k] as usize,
+                r - 1 - off_r[start_r + k] as usize,
+            );
+        }
+        num_l -= m;
+        num_r -= m;
+        start_l += m;
+        start_r += m;
+        if num_l == 0 {
+            l += BLOCK;
+        }
+        if num_r == 0 {
+            r -= BLOCK;
+        }
+    }
+    // Everything below l goes left, everything from r on goes right; the rest (at most
+    // three blocks, some of it already swapped into place) is classified again.
+    let (mut i, mut j) = (l, r);
+    loop {
+        while i < j && goes_left(&refs[i]) {
+            i += 1;
+        }
+        while i < j && !goes_left(&refs[j - 1]) {
+            j -= 1;
+        }
+        if i >= j {
+            return i;
+        }
+        refs.swap(i, j - 1);
+    }
+}
+
+/// The bounds of the (doubled) centres of `refs`, four lanes at a time.
+fn centre_bounds(refs: &[PrimRef]) -> Aabb {
+    let mut lo = [f32::INFINITY; 4];
+    let mut hi = [f32::NEG_INFINITY; 4];
+    for r in refs {
+        let c = r.centre4();
+        for k in 0..4 {
+            lo[k] = if c[k] < lo[k] { c[k] } else { lo[k] };
+            hi[k] = if c[k] > hi[k] { c[k] } else { hi[k] };
+        }
+    }
+    Aabb {
+        lo: [lo[0], lo[1], lo[2]],
+        hi: [hi[0], hi[1], hi[2]],
     }
 }
 
