@@ -445,25 +445,24 @@ impl Ctx<'_> {
             bin(refs, centres, bins_n, scratch);
         }
         let bins = &scratch.a;
-        // Sweep each axis: the cost of splitting below bin i is A_l N_l + A_r N_r.
-        // The sweep stays in Box8 form (union = one 8-lane min); half_area8 is the same
-        // arithmetic as Aabb::half_area, so the costs are those of the Aabb form.
-        let mut best: Option<(f32, usize, usize, Box8, Box8)> = None;
-        let mut right_cost = [0f32; MAX_BINS];
-        let mut right_box = [Box8::EMPTY; MAX_BINS];
+        // Sweep each axis: the cost of splitting below bin i is A_l N_l + A_r N_r. The
+        // sweep stays in Box8 form (union = one 8-lane min); half_area8 is the same
+        // arithmetic as Aabb::half_area, so the costs are those of the Aabb form. Only the
+        // winner's boxes are formed, after the sweep.
+        let mut best: Option<(f32, usize, usize)> = None;
         for k in 0..3 {
             if centres.hi[k] <= centres.lo[k] {
                 continue;
             }
             let boxes = &bins.boxes[k][..bins_n];
             let counts = &bins.counts[k][..bins_n];
+            let mut right_cost = [0f32; MAX_BINS];
             let mut acc = Box8::EMPTY;
             let mut count = 0u32;
             for i in (1..bins_n).rev() {
                 acc.grow(&boxes[i]);
                 count += counts[i];
                 right_cost[i] = acc.half_area8() * count as f32;
-                right_box[i] = acc;
             }
             let mut acc = Box8::EMPTY;
             let mut count = 0usize;
@@ -471,22 +470,30 @@ impl Ctx<'_> {
                 acc.grow(&boxes[i - 1]);
                 count += counts[i - 1] as usize;
                 let right_count = n - count;
-                if count == 0 || right_count == 0 || count > child_max || right_count > child_max {
-                    continue;
-                }
                 let cost = acc.half_area8() * count as f32 + right_cost[i];
-                if best.as_ref().map_or(true, |(c, ..)| cost < *c) {
-                    best = Some((cost, k, i, acc, right_box[i]));
+                let feasible =
+                    count != 0 && right_count != 0 && count <= child_max && right_count <= child_max;
+                if feasible && best.map_or(true, |(c, ..)| cost < c) {
+                    best = Some((cost, k, i));
                 }
             }
         }
         match best {
-            Some((_, axis, bin, left, right)) => Split::Binned {
-                axis,
-                bin,
-                left: left.aabb(),
-                right: right.aabb(),
-            },
+            Some((_, axis, bin)) => {
+                let union = |b: &[Box8]| {
+                    b.iter().fold(Box8::EMPTY, |mut acc, x| {
+                        acc.grow(x);
+                        acc
+                    })
+                };
+                let boxes = &bins.boxes[axis][..bins_n];
+                Split::Binned {
+                    axis,
+                    bin,
+                    left: union(&boxes[..bin]).aabb(),
+                    right: union(&boxes[bin..]).aabb(),
+                }
+            }
             None => Split::Median,
         }
     }
