@@ -97,6 +97,27 @@ bool traverse(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
   float t_lo = lo > 0.0 ? (lo / depth_scale) * (1.0 - 9.536743e-7) : 0.0;  // 1 - 2^-20
   float t_hi = (hi / depth_scale) * (1.0 + 9.536743e-7);
 
+  // The scene box with the root children's arithmetic: a child's box lies inside it and
+  // its margin is no larger, and every operation is monotonic, so a ray that misses it
+  // misses every child of the root. The margin is doubled: the added g * |inv| is at least
+  // 2^8 ulps of any slab value, so the implication survives a compiler fusing multiplies and
+  // adds differently here and in the node test. Most rays of a frame around one object
+  // miss this box, and leave before any texel fetch.
+  {
+    float g = 2.0 * delta * pc.root_amp;
+    vec3 lo_plane = vec3(pc.scene_lo_x, pc.scene_lo_y, pc.scene_lo_z);
+    vec3 hi_plane = vec3(pc.scene_hi_x, pc.scene_hi_y, pc.scene_hi_z);
+    vec3 near_plane = vec3(nx == 0u ? lo_plane.x : hi_plane.x, ny == 2u ? lo_plane.y : hi_plane.y,
+                           nz == 4u ? lo_plane.z : hi_plane.z);
+    vec3 far_plane = vec3(nx == 0u ? hi_plane.x : lo_plane.x, ny == 2u ? hi_plane.y : lo_plane.y,
+                          nz == 4u ? hi_plane.z : lo_plane.z);
+    vec3 t_near = near_plane * inv - (oi + g * ainv);
+    vec3 t_far = far_plane * inv - (oi - g * ainv);
+    float enter = max(max(t_near.x, t_near.y), max(t_near.z, t_lo));
+    float exit = min(min(t_far.x, t_far.y), min(t_far.z, min(best.t, t_hi)));
+    if (!(enter <= exit)) return true;
+  }
+
   uint stack_node[BVH_STACK_SIZE];
   float stack_t[BVH_STACK_SIZE];
   uint sp = 0u;
@@ -184,8 +205,12 @@ void main() {
   uint i;
   uvec2 p;
   if (pc.mode == MODE_FRAME) {
-    // Workgroup (gx, gy) is a tile; pixels outside the frame range do nothing.
-    uvec2 q = gl_WorkGroupID.xy * BVH_TILE + gl_LocalInvocationID.xy;
+    // Workgroup (gx, gy) is a tile; pixels outside the frame range do nothing. Within the
+    // tile, each run of 8 invocations (one SIMD batch on llvmpipe's 256-bit lanes) takes a
+    // 4x2 block rather than a row of 8: squarer bundles of rays visit the same nodes.
+    uint li = gl_LocalInvocationIndex;
+    uvec2 lq = uvec2((li & 3u) | ((li >> 3u) & 1u) << 2u, ((li >> 2u) & 1u) | (li >> 4u) << 1u);
+    uvec2 q = gl_WorkGroupID.xy * BVH_TILE + lq;
     p = uvec2(q.x, pc.first_row + q.y);
     if (p.x >= view.size.x) return;
     uint k = p.y * view.size.x + p.x;

@@ -123,7 +123,8 @@ pub struct BvhStats {
 
 pub struct BvhResources {
     pub stats: BvhStats,
-    scene_extent: f32,
+    /// The scene fields of every dispatch's push constants.
+    scene: BvhDispatch,
     tri_count: u32,
     batch_capacity: u32,
     pub limits: Limits,
@@ -231,7 +232,13 @@ impl BvhResources {
         };
         Ok(BvhResources {
             stats,
-            scene_extent: bvh.scene_extent,
+            scene: BvhDispatch {
+                scene_extent: bvh.scene_extent,
+                root_amp: bvh.root_amp,
+                scene_lo: bvh.scene_box.lo,
+                scene_hi: bvh.scene_box.hi,
+                ..BvhDispatch::default()
+            },
             tri_count: bvh.triangle_count() as u32,
             batch_capacity,
             limits: limits.clone(),
@@ -324,8 +331,7 @@ impl BvhResources {
             let base = BvhDispatch {
                 count: n as u32,
                 max_iterations: self.max_iterations,
-                scene_extent: self.scene_extent,
-                ..BvhDispatch::default()
+                ..self.scene
             };
             let (push, groups) = match source {
                 Source::Pixels(pixels) => {
@@ -446,8 +452,7 @@ impl BvhResources {
                         tri_end: p.tri_end,
                         init: u32::from(p.init),
                         max_iterations: self.max_iterations,
-                        scene_extent: self.scene_extent,
-                        ..BvhDispatch::default()
+                        ..self.scene
                     })
                     .collect();
                 let chunk_barrier = [vk::MemoryBarrier::default()

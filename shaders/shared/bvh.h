@@ -82,11 +82,19 @@ struct BvhDispatch {
   uint init;            // brute: 1 for the first chunk (start from a miss)
   uint max_iterations;  // traversal loop limit, <= BVH_MAX_ITERATIONS
   float scene_extent;   // max |coordinate| of any triangle vertex in the BVH
-  uint pad;
+  float root_amp;       // the largest amplification of any triangle in the BVH
+  float scene_lo_x;     // the box of every triangle in the BVH (floats, not vec3s,
+  float scene_lo_y;     // so the layout is the same for GLSL and C++)
+  float scene_lo_z;
+  float scene_hi_x;
+  float scene_hi_y;
+  float scene_hi_z;
+  uint pad0;
+  uint pad1;
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(BvhDispatch) == 48);
+static_assert(sizeof(BvhDispatch) == 80);
 }  // namespace vkpick::gpu
 #endif
 

@@ -28,6 +28,12 @@ pub struct Aabb {
     pub hi: [f32; 3],
 }
 
+impl Default for Aabb {
+    fn default() -> Aabb {
+        Aabb::EMPTY
+    }
+}
+
 impl Aabb {
     pub const EMPTY: Aabb = Aabb {
         lo: [f32::INFINITY; 3],

@@ -41,11 +41,14 @@ pub struct BvhDispatch {
     pub init: u32,
     pub max_iterations: u32,
     pub scene_extent: f32,
-    pub pad: u32,
+    pub root_amp: f32,
+    pub scene_lo: [f32; 3],
+    pub scene_hi: [f32; 3],
+    pub pad: [u32; 2],
 }
 
 impl BvhDispatch {
-    pub fn to_bytes(&self) -> [u8; 48] {
+    pub fn to_bytes(&self) -> [u8; 80] {
         let words = [
             self.mode,
             self.count,
@@ -58,9 +61,17 @@ impl BvhDispatch {
             self.init,
             self.max_iterations,
             self.scene_extent.to_bits(),
-            self.pad,
+            self.root_amp.to_bits(),
+            self.scene_lo[0].to_bits(),
+            self.scene_lo[1].to_bits(),
+            self.scene_lo[2].to_bits(),
+            self.scene_hi[0].to_bits(),
+            self.scene_hi[1].to_bits(),
+            self.scene_hi[2].to_bits(),
+            self.pad[0],
+            self.pad[1],
         ];
-        let mut bytes = [0u8; 48];
+        let mut bytes = [0u8; 80];
         for (chunk, w) in bytes.chunks_exact_mut(4).zip(words) {
             chunk.copy_from_slice(&w.to_ne_bytes());
         }
@@ -69,11 +80,14 @@ impl BvhDispatch {
 }
 
 const _: () = {
-    assert!(size_of::<BvhDispatch>() == 48);
+    assert!(size_of::<BvhDispatch>() == 80);
     assert!(offset_of!(BvhDispatch, tiles_x) == 16);
     assert!(offset_of!(BvhDispatch, brute) == 20);
     assert!(offset_of!(BvhDispatch, max_iterations) == 36);
     assert!(offset_of!(BvhDispatch, scene_extent) == 40);
+    assert!(offset_of!(BvhDispatch, root_amp) == 44);
+    assert!(offset_of!(BvhDispatch, scene_lo) == 48);
+    assert!(offset_of!(BvhDispatch, scene_hi) == 60);
     // The stack bound of bvh.h: internal nodes at 4-wide depth <= (cap - 1) / 2, each level
     // leaving at most 3 entries.
     assert!(3 * ((BVH_MAX_DEPTH2 - 1) / 2 + 1) <= BVH_STACK_SIZE);

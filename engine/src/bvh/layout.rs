@@ -30,6 +30,10 @@ pub struct GpuBvh {
     pub max_stack: u32,
     /// Largest |coordinate| of any vertex in the BVH (the shader's box margin scale).
     pub scene_extent: f32,
+    /// The box of every triangle in the BVH (empty when it holds none) and their largest
+    /// amplification: the shader's scene-box test, which every root child's test implies.
+    pub scene_box: Aabb,
+    pub root_amp: f32,
 }
 
 impl GpuBvh {
@@ -155,6 +159,8 @@ fn leaf_ordered_triangles(bvh: &Bvh2, ids: &[u32], triangles: &[Triangle]) -> (V
 fn make_nodes(bvh: &Bvh2, amps: &[f32], out: &mut GpuBvh) -> Result<Vec<[u32; 4]>> {
     let mut nodes = Vec::with_capacity(bvh.nodes.len() / 3 * BVH_NODE_TEXELS as usize + 8);
     let amp = subtree_amplification(bvh, amps);
+    out.scene_box = bvh.nodes.first().map_or(Aabb::EMPTY, |root| root.bounds);
+    out.root_amp = amp.first().copied().unwrap_or(1.0);
     if bvh.nodes.is_empty() {
         // No triangle can be hit: a root without children.
         push_node(&mut nodes, &[]);
