@@ -236,6 +236,55 @@ fn arbitrary_rays_agree_including_axis_parallel_ones() {
 }
 
 #[test]
+fn rays_grazing_the_scene_box_agree() {
+    // The shader's scene-box test runs before the root: rays at the vertices that span the
+    // box, and rays lying in its faces, must be kept exactly as the root's test keeps them.
+    let ctx = context();
+    let tris = soup(3000, 50.0, 21);
+    let (bvh, brute) = both(&ctx, &tris);
+    let hittable = tris.iter().filter(|t| t.v0[3] != 0.0);
+    let mut extremes: Vec<[f32; 3]> = Vec::new();
+    for k in 0..3 {
+        for pick_max in [false, true] {
+            let key = |v: &[f32; 4]| if pick_max { v[k] } else { -v[k] };
+            let v = hittable
+                .clone()
+                .flat_map(|t| [t.v0, t.v1, t.v2])
+                .max_by(|a, b| key(a).total_cmp(&key(b)))
+                .unwrap();
+            extremes.push([v[0], v[1], v[2]]);
+        }
+    }
+    let mut rays = Vec::new();
+    let mut r = Rng::new(5);
+    for p in &extremes {
+        for _ in 0..200 {
+            // From far outside, straight at the extreme vertex.
+            let d = [r.range(-1.0, 1.0), r.range(-1.0, 1.0), r.range(-1.0, 1.0)];
+            let o = [p[0] - 400.0 * d[0], p[1] - 400.0 * d[1], p[2] - 400.0 * d[2]];
+            rays.push(ray(o, d, 0.0, f32::INFINITY));
+        }
+        for k in 0..3 {
+            // In the box face through the vertex, along each other axis, both ways.
+            for s in [-1.0f32, 1.0] {
+                let mut d = [0.0f32; 3];
+                d[(k + 1) % 3] = s;
+                let mut o = *p;
+                o[(k + 1) % 3] -= 400.0 * s;
+                rays.push(ray(o, d, 0.0, f32::INFINITY));
+            }
+        }
+    }
+    let bvh_hits = cast_rays(&bvh, &rays);
+    assert!(
+        bvh_hits.iter().any(|h| h.prim >= 0),
+        "some rays at the extreme vertices must hit"
+    );
+    assert_same(&bvh_hits, &cast_rays(&brute, &rays), "grazing rays");
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
 fn grid_of_shared_edges_agrees() {
     // An axis-aligned grid of quads: pixel rays run exactly along shared edges and box faces.
     let ctx = context();
