@@ -13,6 +13,7 @@
 //! what lets the traversal use a fixed stack.
 
 use super::aabb::Aabb;
+use super::parallel::{join, with_pool};
 
 /// Build quality and limits.
 #[derive(Debug, Clone, PartialEq)]
@@ -166,13 +167,6 @@ impl Box8 {
         [self.centre2(0), self.centre2(1), self.centre2(2)]
     }
 
-    /// The three doubled centres and, in lane 3, a value of no meaning.
-    #[inline]
-    fn centre4(&self) -> [f32; 4] {
-        let v = &self.0;
-        [v[0] - v[4], v[1] - v[5], v[2] - v[6], v[3] - v[7]]
-    }
-
     fn id(&self) -> u32 {
         self.0[3].to_bits()
     }
@@ -253,28 +247,29 @@ pub fn build(boxes: &[Aabb], cfg: &BuildConfig) -> Bvh2 {
         min_depth(boxes.len(), cfg.max_leaf),
         boxes.len()
     );
-    let threads = threads(cfg);
-    let mut refs: Vec<PrimRef> = boxes
-        .iter()
-        .enumerate()
-        .map(|(i, b)| Box8::from_aabb(b, i as u32))
-        .collect();
-    let (bounds, centres) = bounds_of(&refs);
-    let ctx = Ctx { cfg, threads };
-    let mut nodes = Vec::with_capacity(boxes.len() * 2 / cfg.max_leaf as usize + 1);
-    ctx.node(
-        &mut refs,
-        0,
-        bounds,
-        centres,
-        0,
-        &mut nodes,
-        &mut Scratch::new(),
-    );
-    Bvh2 {
-        nodes,
-        prims: refs.iter().map(|r| r.id()).collect(),
-    }
+    with_pool(threads(cfg), |par| {
+        let mut refs: Vec<PrimRef> = boxes
+            .iter()
+            .enumerate()
+            .map(|(i, b)| Box8::from_aabb(b, i as u32))
+            .collect();
+        let (bounds, centres) = bounds_of(&refs);
+        let ctx = Ctx { cfg, par };
+        let mut nodes = Vec::with_capacity(boxes.len() * 2 / cfg.max_leaf as usize + 1);
+        ctx.node(
+            &mut refs,
+            0,
+            bounds,
+            centres,
+            0,
+            &mut nodes,
+            &mut Scratch::new(),
+        );
+        Bvh2 {
+            nodes,
+            prims: refs.iter().map(|r| r.id()).collect(),
+        }
+    })
 }
 
 /// The worker threads `cfg` asks for (0: all cores).
@@ -296,15 +291,16 @@ fn bounds_of(refs: &[PrimRef]) -> (Aabb, Aabb) {
     (b.aabb(), c)
 }
 
-/// Below this many primitives a subtree is built on the current thread.
-const PARALLEL_SUBTREE: usize = 32 * 1024;
+/// Below this many primitives a subtree is not offered to the other workers.
+const PARALLEL_SUBTREE: usize = 4 * 1024;
 /// Above this many primitives a node's binning is split across threads (the root's, at
 /// least, runs while the other core would otherwise idle).
 const PARALLEL_BINNING: usize = 1 << 18;
 
 struct Ctx<'a> {
     cfg: &'a BuildConfig,
-    threads: usize,
+    /// Inside a pool of workers (parallel::with_pool).
+    par: bool,
 }
 
 enum Split {
@@ -323,7 +319,8 @@ enum Split {
 
 impl Ctx<'_> {
     /// Builds the subtree of `refs` (which sit at `offset` in the global order) into
-    /// `nodes`, returning its root index.
+    /// `nodes`, returning its root index. `centres` holds the primitives' doubled centres
+    /// (their exact bounds, or twice the node's box: see `doubled`); the bins span it.
     #[allow(clippy::too_many_arguments)]
     fn node(
         &self,
@@ -349,8 +346,8 @@ impl Ctx<'_> {
                 left,
                 right,
             } => {
-                let (mid, lc, rc) = self.partition(refs, axis, bin, &centres);
-                (mid, left, lc, right, rc)
+                let mid = self.partition(refs, axis, bin, &centres);
+                (mid, left, doubled(&left), right, doubled(&right))
             }
             Split::Median => {
                 let mid = n / 2;
@@ -369,13 +366,13 @@ impl Ctx<'_> {
         nodes.push(Node2 { bounds, a: 0, b: 0 });
         let (left, right) = refs.split_at_mut(mid);
         let right_offset = offset + mid as u32;
-        let (l, r) = if self.threads > 1 && left.len().min(right.len()) >= PARALLEL_SUBTREE {
+        let (l, r) = if self.par && left.len().min(right.len()) >= PARALLEL_SUBTREE {
             // Each side into its own vector, then appended with their indices shifted.
-            let (ln, rn) = std::thread::scope(|s| {
-                let lt = s.spawn(|| self.subtree(left, offset, lb, lc, depth + 1));
-                let rn = self.subtree(right, right_offset, rb, rc, depth + 1);
-                (lt.join().expect("BVH build thread panicked"), rn)
-            });
+            let (ln, rn) = join(
+                true,
+                || self.subtree(left, offset, lb, lc, depth + 1),
+                || self.subtree(right, right_offset, rb, rc, depth + 1),
+            );
             let l = append_shifted(nodes, ln);
             let r = append_shifted(nodes, rn);
             (l, r)
@@ -429,17 +426,17 @@ impl Ctx<'_> {
             return Split::Median;
         }
         let bins_n = self.cfg.bins.min(n.max(4));
-        if self.threads > 1 && n >= PARALLEL_BINNING {
+        if self.par && n >= PARALLEL_BINNING {
             let (a, b) = refs.split_at(n / 2);
-            let other = std::thread::scope(|s| {
-                let t = s.spawn(|| {
+            let (other, ()) = join(
+                true,
+                || {
                     let mut other = Scratch::new();
                     bin(a, centres, bins_n, &mut other);
                     other
-                });
-                bin(b, centres, bins_n, scratch);
-                t.join().expect("BVH binning thread panicked")
-            });
+                },
+                || bin(b, centres, bins_n, scratch),
+            );
             scratch.a.merge(&other.a, bins_n);
         } else {
             bin(refs, centres, bins_n, scratch);
@@ -499,23 +496,15 @@ impl Ctx<'_> {
     }
 
     /// Moves the primitives whose centre bins below `split` on `axis` to the front;
-    /// returns their count and the centre bounds of both sides.
-    fn partition(
-        &self,
-        refs: &mut [PrimRef],
-        axis: usize,
-        split: usize,
-        centres: &Aabb,
-    ) -> (usize, Aabb, Aabb) {
+    /// returns their count.
+    fn partition(&self, refs: &mut [PrimRef], axis: usize, split: usize, centres: &Aabb) -> usize {
         let bins_n = self.cfg.bins.min(refs.len().max(4));
         let (lo, scale) = bin_scale(centres, axis, bins_n);
         // bin_index(c) < split exactly when (c - lo) * scale < split: bin_index truncates a
         // value >= 0 clamped to bins_n - 1 >= split (a NaN centre clamps, and compares
         // false). One compare instead of a clamp and a conversion.
         let split_f = split as f32;
-        let mid = partition_in_place(refs, |r| (r.centre2(axis) - lo) * scale < split_f);
-        let (l, r) = refs.split_at(mid);
-        (mid, centre_bounds(l), centre_bounds(r))
+        partition_in_place(refs, |r| (r.centre2(axis) - lo) * scale < split_f)
     }
 }
 
@@ -586,20 +575,14 @@ fn partition_in_place(refs: &mut [PrimRef], goes_left: impl Fn(&PrimRef) -> bool
     }
 }
 
-/// The bounds of the (doubled) centres of `refs`, four lanes at a time.
-fn centre_bounds(refs: &[PrimRef]) -> Aabb {
-    let mut lo = [f32::INFINITY; 4];
-    let mut hi = [f32::NEG_INFINITY; 4];
-    for r in refs {
-        let c = r.centre4();
-        for k in 0..4 {
-            lo[k] = if c[k] < lo[k] { c[k] } else { lo[k] };
-            hi[k] = if c[k] > hi[k] { c[k] } else { hi[k] };
-        }
-    }
+/// Twice `b`: the range a child's doubled centres (lo + hi) are binned over after a binned
+/// split. It holds them, and it comes from the sweep for free, where the centres' exact
+/// bounds would cost a pass over the primitives; the tree's SAH cost changes by under 0.1%
+/// (engine/examples/bvh_build.rs prints it). Doubling is exact.
+fn doubled(b: &Aabb) -> Aabb {
     Aabb {
-        lo: [lo[0], lo[1], lo[2]],
-        hi: [hi[0], hi[1], hi[2]],
+        lo: b.lo.map(|x| x * 2.0),
+        hi: b.hi.map(|x| x * 2.0),
     }
 }
 

@@ -9,6 +9,7 @@
 //! stack bound in bvh.h.
 
 use super::builder::Bvh2;
+use super::parallel::join;
 use super::gpu::{
     BVH_EMPTY, BVH_LEAF_BIT, BVH_LEAF_COUNT_SHIFT, BVH_LEAF_FIRST_MASK, BVH_MAX_LEAF,
     BVH_NODE_TEXELS, BVH_STACK_SIZE, BVH_TRI_TEXELS, BVH_WIDTH,
@@ -90,7 +91,8 @@ pub fn child_refs(nodes: &[[u32; 4]], node: u32) -> [u32; 4] {
 
 /// Converts `bvh`, built over `triangles[ids[i]]` for build id i, to the GPU format.
 /// `amps[i]` is build id i's margin amplification; a child slot gets its subtree's largest.
-/// `parallel`: write the triangles on another thread while the nodes are made.
+/// `parallel` (inside parallel::with_pool): write the triangles on the workers while the
+/// nodes are made.
 pub fn layout(
     bvh: &Bvh2,
     ids: &[u32],
@@ -107,17 +109,11 @@ pub fn layout(
         )));
     }
     let mut out = GpuBvh::default();
-    let (tris, extent, nodes) = if parallel {
-        std::thread::scope(|s| {
-            let t = s.spawn(|| leaf_ordered_triangles(bvh, ids, triangles));
-            let nodes = make_nodes(bvh, amps, &mut out);
-            let (tris, extent) = t.join().expect("BVH layout thread panicked");
-            (tris, extent, nodes)
-        })
-    } else {
-        let (tris, extent) = leaf_ordered_triangles(bvh, ids, triangles);
-        (tris, extent, make_nodes(bvh, amps, &mut out))
-    };
+    let ((tris, extent), nodes) = join(
+        parallel,
+        || leaf_ordered_triangles(bvh, ids, triangles, parallel),
+        || make_nodes(bvh, amps, &mut out),
+    );
     out.triangles = tris;
     out.scene_extent = extent;
     out.nodes = nodes?;
@@ -133,24 +129,40 @@ pub fn layout(
 
 /// The triangles as texels in leaf order, and the largest |coordinate| among them (read
 /// off the root box, which is the exact union of the triangles' boxes).
-fn leaf_ordered_triangles(bvh: &Bvh2, ids: &[u32], triangles: &[Triangle]) -> (Vec<[u32; 4]>, f32) {
-    let mut out = Vec::with_capacity(bvh.prims.len() * BVH_TRI_TEXELS as usize);
+fn leaf_ordered_triangles(
+    bvh: &Bvh2,
+    ids: &[u32],
+    triangles: &[Triangle],
+    parallel: bool,
+) -> (Vec<[u32; 4]>, f32) {
     let extent = bvh.nodes.first().map_or(0.0, |root| {
         (0..3).fold(0f32, |e, k| {
             e.max(root.bounds.lo[k].abs()).max(root.bounds.hi[k].abs())
         })
     });
-    for &p in &bvh.prims {
+    let texels = |&p: &u32| -> [[u32; 4]; 3] {
         let original = ids[p as usize];
         let t = &triangles[original as usize];
-        out.push([
-            t.v0[0].to_bits(),
-            t.v0[1].to_bits(),
-            t.v0[2].to_bits(),
-            original,
-        ]);
-        out.push([t.v1[0].to_bits(), t.v1[1].to_bits(), t.v1[2].to_bits(), 0]);
-        out.push([t.v2[0].to_bits(), t.v2[1].to_bits(), t.v2[2].to_bits(), 0]);
+        [
+            [
+                t.v0[0].to_bits(),
+                t.v0[1].to_bits(),
+                t.v0[2].to_bits(),
+                original,
+            ],
+            [t.v1[0].to_bits(), t.v1[1].to_bits(), t.v1[2].to_bits(), 0],
+            [t.v2[0].to_bits(), t.v2[1].to_bits(), t.v2[2].to_bits(), 0],
+        ]
+    };
+    let mut out = vec![[0u32; 4]; bvh.prims.len() * BVH_TRI_TEXELS as usize];
+    let write = |(dst, p): (&mut [[u32; 4]], &u32)| dst.copy_from_slice(&texels(p));
+    if parallel {
+        use rayon::prelude::*;
+        let dst = out.par_chunks_exact_mut(BVH_TRI_TEXELS as usize);
+        dst.zip(bvh.prims.par_iter()).for_each(write);
+    } else {
+        let dst = out.chunks_exact_mut(BVH_TRI_TEXELS as usize);
+        dst.zip(bvh.prims.iter()).for_each(write);
     }
     (out, extent)
 }

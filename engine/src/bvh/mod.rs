@@ -7,6 +7,7 @@ mod aabb;
 pub mod builder;
 pub mod gpu;
 pub mod layout;
+mod parallel;
 
 pub use aabb::Aabb;
 pub use builder::{build, BuildConfig, Bvh2};
@@ -54,37 +55,19 @@ pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
     let ids: Vec<u32> = (0..triangles.len() as u32)
         .filter(|&i| triangles[i as usize].v0[3] != 0.0)
         .collect();
-    let parallel = builder::threads(cfg) > 1 && ids.len() >= PARALLEL_PREP;
-    // The boxes feed the build; the amplifications are only needed by the layout, so they
-    // are computed on another core while the build runs.
-    let boxes = |ids: &[u32]| -> Vec<Aabb> {
-        ids.iter()
-            .map(|&i| triangle_box(&triangles[i as usize]))
-            .collect()
-    };
-    let amps = |ids: &[u32]| -> Vec<f32> {
-        ids.iter()
-            .map(|&i| amplification(&triangles[i as usize]))
-            .collect()
-    };
-    let (bvh, amps) = if parallel {
-        let (a, b) = ids.split_at(ids.len() / 2);
-        let mut all = std::thread::scope(|s| {
-            let t = s.spawn(|| boxes(b));
-            let mut all = boxes(a);
-            all.extend(t.join().expect("BVH prep thread panicked"));
-            all
-        });
-        std::thread::scope(|s| {
-            let t = s.spawn(|| amps(&ids));
-            let bvh = build(&all, cfg);
-            all = Vec::new(); // the boxes are not needed past the build
-            (bvh, t.join().expect("BVH prep thread panicked"))
-        })
-    } else {
-        (build(&boxes(&ids), cfg), amps(&ids))
-    };
-    layout::layout(&bvh, &ids, &amps, triangles, parallel)
+    parallel::with_pool(builder::threads(cfg), |par| {
+        let par = par && ids.len() >= PARALLEL_PREP;
+        let boxes: Vec<Aabb> = parallel::map(par, &ids, |&i| triangle_box(&triangles[i as usize]));
+        // The boxes feed the build; the amplifications are only needed by the layout, so
+        // they are computed beside the build (a worker takes them while the other builds).
+        let (bvh, amps) = parallel::join(
+            par,
+            || build(&boxes, cfg),
+            || parallel::map(par, &ids, |&i| amplification(&triangles[i as usize])),
+        );
+        drop(boxes);
+        layout::layout(&bvh, &ids, &amps, triangles, par)
+    })
 }
 
 /// Below this many triangles the build's side work stays on one thread.

@@ -1,0 +1,46 @@
+//! The build's threads: a rayon pool of the configured size, and fork-join inside it.
+//! Work stealing keeps both cores busy on uneven subtrees without oversubscribing them.
+
+/// Runs `f` in a pool of `threads` workers (`f(true)`), or on this thread when `threads`
+/// is 1 or no pool can be made (`f(false)`). Inside a pool of that size already, `f` runs
+/// there.
+pub fn with_pool<R: Send>(threads: usize, f: impl FnOnce(bool) -> R + Send) -> R {
+    if threads <= 1 {
+        return f(false);
+    }
+    if rayon::current_thread_index().is_some() && rayon::current_num_threads() == threads {
+        return f(true);
+    }
+    match rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("vkpick-bvh-{i}"))
+        .build()
+    {
+        Ok(pool) => pool.install(|| f(true)),
+        // No threads to be had (a resource limit): the same result, on one core.
+        Err(_) => f(false),
+    }
+}
+
+/// Both closures, in parallel when `par` (inside `with_pool`).
+pub fn join<A: Send, B: Send>(
+    par: bool,
+    a: impl FnOnce() -> A + Send,
+    b: impl FnOnce() -> B + Send,
+) -> (A, B) {
+    if par {
+        rayon::join(a, b)
+    } else {
+        (a(), b())
+    }
+}
+
+/// `f` of every item, in order; split across the workers when `par`.
+pub fn map<T: Sync, U: Send>(par: bool, items: &[T], f: impl Fn(&T) -> U + Sync) -> Vec<U> {
+    use rayon::prelude::*;
+    if par {
+        items.par_iter().map(&f).collect()
+    } else {
+        items.iter().map(f).collect()
+    }
+}
