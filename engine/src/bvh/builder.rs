@@ -247,7 +247,7 @@ pub fn build(boxes: &[Aabb], cfg: &BuildConfig) -> Bvh2 {
         min_depth(boxes.len(), cfg.max_leaf),
         boxes.len()
     );
-    with_pool(threads(cfg), |par| {
+    with_pool(threads(cfg), boxes.len(), |par| {
         let mut refs: Vec<PrimRef> = boxes
             .iter()
             .enumerate()

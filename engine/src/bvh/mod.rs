@@ -55,8 +55,7 @@ pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
     let ids: Vec<u32> = (0..triangles.len() as u32)
         .filter(|&i| triangles[i as usize].v0[3] != 0.0)
         .collect();
-    parallel::with_pool(builder::threads(cfg), |par| {
-        let par = par && ids.len() >= PARALLEL_PREP;
+    parallel::with_pool(builder::threads(cfg), ids.len(), |par| {
         let boxes: Vec<Aabb> = parallel::map(par, &ids, |&i| triangle_box(&triangles[i as usize]));
         // The boxes feed the build; the amplifications are only needed by the layout, so
         // they are computed beside the build (a worker takes them while the other builds).
@@ -69,6 +68,3 @@ pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
         layout::layout(&bvh, &ids, &amps, triangles, par)
     })
 }
-
-/// Below this many triangles the build's side work stays on one thread.
-const PARALLEL_PREP: usize = 64 * 1024;

@@ -1,11 +1,15 @@
 //! The build's threads: a rayon pool of the configured size, and fork-join inside it.
 //! Work stealing keeps both cores busy on uneven subtrees without oversubscribing them.
 
+/// Below this many primitives a build stays on the calling thread: starting the workers
+/// would cost more than they save.
+pub const PARALLEL_MIN: usize = 16 * 1024;
+
 /// Runs `f` in a pool of `threads` workers (`f(true)`), or on this thread when `threads`
-/// is 1 or no pool can be made (`f(false)`). Inside a pool of that size already, `f` runs
-/// there.
-pub fn with_pool<R: Send>(threads: usize, f: impl FnOnce(bool) -> R + Send) -> R {
-    if threads <= 1 {
+/// is 1, the work is `items` < PARALLEL_MIN primitives, or no pool can be made
+/// (`f(false)`). Inside a pool of that size already, `f` runs there.
+pub fn with_pool<R: Send>(threads: usize, items: usize, f: impl FnOnce(bool) -> R + Send) -> R {
+    if threads <= 1 || items < PARALLEL_MIN {
         return f(false);
     }
     if rayon::current_thread_index().is_some() && rayon::current_num_threads() == threads {
