@@ -261,7 +261,11 @@ fn rays_grazing_the_scene_box_agree() {
         for _ in 0..200 {
             // From far outside, straight at the extreme vertex.
             let d = [r.range(-1.0, 1.0), r.range(-1.0, 1.0), r.range(-1.0, 1.0)];
-            let o = [p[0] - 400.0 * d[0], p[1] - 400.0 * d[1], p[2] - 400.0 * d[2]];
+            let o = [
+                p[0] - 400.0 * d[0],
+                p[1] - 400.0 * d[1],
+                p[2] - 400.0 * d[2],
+            ];
             rays.push(ray(o, d, 0.0, f32::INFINITY));
         }
         for k in 0..3 {

@@ -468,8 +468,10 @@ impl Ctx<'_> {
                 count += counts[i - 1] as usize;
                 let right_count = n - count;
                 let cost = acc.half_area8() * count as f32 + right_cost[i];
-                let feasible =
-                    count != 0 && right_count != 0 && count <= child_max && right_count <= child_max;
+                let feasible = count != 0
+                    && right_count != 0
+                    && count <= child_max
+                    && right_count <= child_max;
                 if feasible && best.map_or(true, |(c, ..)| cost < c) {
                     best = Some((cost, k, i));
                 }

@@ -9,11 +9,11 @@
 //! stack bound in bvh.h.
 
 use super::builder::Bvh2;
-use super::parallel::join;
 use super::gpu::{
     BVH_EMPTY, BVH_LEAF_BIT, BVH_LEAF_COUNT_SHIFT, BVH_LEAF_FIRST_MASK, BVH_MAX_LEAF,
     BVH_NODE_TEXELS, BVH_STACK_SIZE, BVH_TRI_TEXELS, BVH_WIDTH,
 };
+use super::parallel::join;
 use super::Aabb;
 use crate::error::{Error, Result};
 use crate::gpu_types::Triangle;
