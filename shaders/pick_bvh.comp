@@ -255,5 +255,11 @@ void main() {
     best.a = 0.0;
     best.b = 0.0;
   }
-  hits[i] = best;
+  // A miss of the traversal writes only prim = -1 (bvh.h): one store instead of four,
+  // which on llvmpipe is a per-lane scatter, for what is most rays of most frames.
+  if (pc.brute == 0u && best.prim == -1) {
+    hits[i].prim = -1;
+  } else {
+    hits[i] = best;
+  }
 }

@@ -159,6 +159,29 @@ impl Buffer {
         Ok(())
     }
 
+    /// Like `read`, passing each element through `f` on the way (one pass over the data).
+    pub fn read_map<T: Pod>(&self, out: &mut [T], f: impl Fn(T) -> T) -> Result<()> {
+        let bytes = std::mem::size_of_val(out);
+        assert!(bytes as u64 <= self.size, "buffer read out of bounds");
+        assert!(
+            self.mapped.as_ptr().align_offset(std::mem::align_of::<T>()) == 0,
+            "mapped memory is aligned to at least minMemoryMapAlignment"
+        );
+        if !self.coherent {
+            let range = self.whole_range();
+            // SAFETY: as in read.
+            unsafe { self.device.raw.invalidate_mapped_memory_ranges(&[range]) }?;
+        }
+        // SAFETY: the range and the alignment were checked; every bit pattern is a valid T
+        // (Pod); the GPU is done with the buffer (the caller waited on its fence).
+        let src =
+            unsafe { std::slice::from_raw_parts(self.mapped.as_ptr().cast::<T>(), out.len()) };
+        for (o, &s) in out.iter_mut().zip(src) {
+            *o = f(s);
+        }
+        Ok(())
+    }
+
     fn whole_range(&self) -> vk::MappedMemoryRange<'static> {
         vk::MappedMemoryRange::default()
             .memory(self.memory)

@@ -382,7 +382,15 @@ impl BvhResources {
                 unsafe { d.cmd_dispatch(cb, groups[0], groups[1], 1) };
             })?;
             let out = &mut hits[start..start + n];
-            self.hits.read(out)?;
+            // A traversal miss writes only its prim (bvh.h); the rest of the record is the
+            // engine's to fill in.
+            self.hits.read_map(out, |h| {
+                if h.prim == Hit::MISS.prim {
+                    Hit::MISS
+                } else {
+                    h
+                }
+            })?;
             self.retry(view, source, start, out)?;
             start += n;
         }

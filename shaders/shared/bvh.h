@@ -68,6 +68,10 @@ VKP_CONST uint BVH_TILE = 8u;
 // test hits is never culled with its box.
 VKP_CONST float BVH_MARGIN = 1.52587890625e-05f;  // 2^-16
 
+// A traversal dispatch (brute == 0) that misses writes only the prim of its Hit (-1); the
+// engine fills in the rest of the miss record (t = +inf, a = b = 0) as it reads the hits
+// back. A brute-force dispatch writes whole records (the chunks read them back).
+
 // Per-dispatch parameters (push constants).
 struct BvhDispatch {
   uint mode;            // MODE_*
