@@ -13,7 +13,7 @@
 //! what lets the traversal use a fixed stack.
 
 use super::aabb::Aabb;
-use super::parallel::{join, with_pool};
+use super::parallel::{join, map, with_pool};
 
 /// Build quality and limits.
 #[derive(Debug, Clone, PartialEq)]
@@ -231,31 +231,37 @@ impl Scratch {
 /// # Panics
 /// If `boxes.len() >= 2^31` or the config is out of range (callers check both).
 pub fn build(boxes: &[Aabb], cfg: &BuildConfig) -> Bvh2 {
-    assert!(boxes.len() < (1usize << 31), "too many primitives");
+    build_with(boxes.len(), cfg, |i| boxes[i])
+}
+
+/// Builds a BVH over `n` primitives whose boxes `box_of(0 .. n)` gives (computed on the
+/// workers, so the caller needs no array of boxes); otherwise as `build`.
+///
+/// # Panics
+/// As `build`.
+pub fn build_with(n: usize, cfg: &BuildConfig, box_of: impl Fn(usize) -> Aabb + Sync) -> Bvh2 {
+    assert!(n < (1usize << 31), "too many primitives");
     assert!((1..=4).contains(&cfg.max_leaf), "max_leaf must be 1..=4");
     assert!(
         (2..=MAX_BINS).contains(&cfg.bins),
         "bins must be 2..={MAX_BINS}"
     );
-    if boxes.is_empty() {
+    if n == 0 {
         return Bvh2::default();
     }
     assert!(
-        min_depth(boxes.len(), cfg.max_leaf) <= cfg.max_depth,
-        "max_depth {} is below the {} levels {} primitives need",
+        min_depth(n, cfg.max_leaf) <= cfg.max_depth,
+        "max_depth {} is below the {} levels {n} primitives need",
         cfg.max_depth,
-        min_depth(boxes.len(), cfg.max_leaf),
-        boxes.len()
+        min_depth(n, cfg.max_leaf),
     );
-    with_pool(threads(cfg), boxes.len(), |par| {
-        let mut refs: Vec<PrimRef> = boxes
-            .iter()
-            .enumerate()
-            .map(|(i, b)| Box8::from_aabb(b, i as u32))
-            .collect();
+    with_pool(threads(cfg), n, |par| {
+        let ids: Vec<u32> = (0..n as u32).collect();
+        let mut refs: Vec<PrimRef> = map(par, &ids, |&i| Box8::from_aabb(&box_of(i as usize), i));
+        drop(ids);
         let (bounds, centres) = bounds_of(&refs);
         let ctx = Ctx { cfg, par };
-        let mut nodes = Vec::with_capacity(boxes.len() * 2 / cfg.max_leaf as usize + 1);
+        let mut nodes = Vec::with_capacity(n * 2 / cfg.max_leaf as usize + 1);
         ctx.node(
             &mut refs,
             0,

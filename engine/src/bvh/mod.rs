@@ -26,27 +26,31 @@ pub fn triangle_box(t: &Triangle) -> Aabb {
 }
 
 /// How much the watertight test's reach exceeds a triangle near its corners:
-/// 2 / sin(smallest angle), at least 2 (see BVH_MARGIN in shaders/shared/bvh.h). Computed
-/// in double precision; capped so the shader's products stay finite.
+/// 2 / sin(smallest angle), at least 2 (see BVH_MARGIN in shaders/shared/bvh.h). The sine
+/// at a corner is |e x f| / (|e| |f|) for the two edges e, f that meet there, and |e x f|
+/// is twice the area at every corner, so the smallest sine is at the corner between the
+/// two longest edges: 2 / sin = 2 |e| |f| / |e x f|, one square root. Computed in double
+/// precision; capped so the shader's products stay finite (a triangle without area, or
+/// with a non-finite vertex, gets the cap).
 pub fn amplification(t: &Triangle) -> f32 {
     let p = [t.v0, t.v1, t.v2].map(|v| [f64::from(v[0]), f64::from(v[1]), f64::from(v[2])]);
     let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let cross = |a: [f64; 3], b: [f64; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
-    let mut min_sin = f64::INFINITY;
-    for k in 0..3 {
-        let (a, b) = (sub(p[(k + 1) % 3], p[k]), sub(p[(k + 2) % 3], p[k]));
-        let c = cross(a, b);
-        let s = dot(c, c).sqrt() / (dot(a, a).sqrt() * dot(b, b).sqrt());
-        min_sin = min_sin.min(if s.is_nan() { 0.0 } else { s });
+    let dot = |a: [f64; 3]| a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+    let e = [sub(p[1], p[0]), sub(p[2], p[1]), sub(p[0], p[2])];
+    let c = [
+        e[0][1] * e[2][2] - e[0][2] * e[2][1],
+        e[0][2] * e[2][0] - e[0][0] * e[2][2],
+        e[0][0] * e[2][1] - e[0][1] * e[2][0],
+    ];
+    let [l0, l1, l2] = e.map(dot);
+    // The product of the two largest squared lengths.
+    let longest2 = (l0 * l1).max(l1 * l2).max(l2 * l0);
+    let r = 2.0 * (longest2 / dot(c)).sqrt();
+    if r.is_nan() {
+        1e30
+    } else {
+        r.clamp(2.0, 1e30) as f32
     }
-    (2.0 / min_sin).clamp(2.0, 1e30) as f32
 }
 
 /// Builds the GPU BVH of `triangles`. Zero-area triangles (v0.w == 0) are left out: they
@@ -56,15 +60,83 @@ pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
         .filter(|&i| triangles[i as usize].v0[3] != 0.0)
         .collect();
     parallel::with_pool(builder::threads(cfg), ids.len(), |par| {
-        let boxes: Vec<Aabb> = parallel::map(par, &ids, |&i| triangle_box(&triangles[i as usize]));
-        // The boxes feed the build; the amplifications are only needed by the layout, so
-        // they are computed beside the build (a worker takes them while the other builds).
+        // The amplifications are only needed by the layout, so they are computed beside the
+        // build (a worker takes them while the other builds).
+        let box_of = |k: usize| triangle_box(&triangles[ids[k] as usize]);
         let (bvh, amps) = parallel::join(
             par,
-            || build(&boxes, cfg),
+            || builder::build_with(ids.len(), cfg, box_of),
             || parallel::map(par, &ids, |&i| amplification(&triangles[i as usize])),
         );
-        drop(boxes);
         layout::layout(&bvh, &ids, &amps, triangles, par)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tri(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> Triangle {
+        let w = |v: [f32; 3]| [v[0], v[1], v[2], 1.0];
+        Triangle {
+            v0: w(a),
+            v1: w(b),
+            v2: w(c),
+        }
+    }
+
+    /// 2 / sin of the smallest angle, corner by corner: sin = |e x f| / (|e| |f|) of the
+    /// two edges at each corner, each from its own cross product.
+    fn per_corner(t: &Triangle) -> f64 {
+        let p = [t.v0, t.v1, t.v2].map(|v| [f64::from(v[0]), f64::from(v[1]), f64::from(v[2])]);
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        let cross = |a: [f64; 3], b: [f64; 3]| {
+            [
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]
+        };
+        (0..3)
+            .map(|k| {
+                let (e, f) = (sub(p[(k + 1) % 3], p[k]), sub(p[(k + 2) % 3], p[k]));
+                2.0 / (norm(cross(e, f)) / (norm(e) * norm(f)))
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn amplification_is_two_over_the_sine_of_the_smallest_angle() {
+        let cases = [
+            tri([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 0.75f32.sqrt(), 0.0]), // equilateral
+            tri([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]),            // right isosceles
+            tri([3.0, -1.0, 2.0], [4.0, 5.0, -2.0], [-1.0, 0.5, 7.0]),
+            tri([0.0, 0.0, 0.0], [100.0, 0.0, 0.0], [50.0, 0.01, 0.0]), // needle
+            tri([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1000.0, 0.001, 0.0]), // obtuse sliver
+        ];
+        for t in &cases {
+            let want = per_corner(t);
+            let got = f64::from(amplification(t));
+            assert!(
+                (got - want).abs() <= 1e-4 * want,
+                "{t:?}: {got} against {want}"
+            );
+        }
+        assert!(
+            (f64::from(amplification(&cases[0])) - 2.0 / 60f64.to_radians().sin()).abs() < 1e-6
+        );
+    }
+
+    #[test]
+    fn amplification_caps_degenerate_and_non_finite_triangles() {
+        let flat = tri([0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0]);
+        assert_eq!(amplification(&flat), 1e30);
+        let point = tri([1.0; 3], [1.0; 3], [1.0; 3]);
+        assert_eq!(amplification(&point), 1e30);
+        let inf = tri([0.0; 3], [f32::INFINITY, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        assert_eq!(amplification(&inf), 1e30);
+        let nan = tri([0.0; 3], [f32::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        assert_eq!(amplification(&nan), 1e30);
+    }
 }
