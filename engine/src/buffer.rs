@@ -140,28 +140,24 @@ impl Buffer {
 
     /// Copies the first `out.len()` elements of the buffer into `out`.
     pub fn read<T: Pod>(&self, out: &mut [T]) -> Result<()> {
-        let bytes = std::mem::size_of_val(out);
-        assert!(bytes as u64 <= self.size, "buffer read out of bounds");
-        if !self.coherent {
-            let range = self.whole_range();
-            // SAFETY: the memory is mapped; the whole-size range from 0 is always valid.
-            unsafe { self.device.raw.invalidate_mapped_memory_ranges(&[range]) }?;
-        }
-        // SAFETY: the range was checked; every bit pattern is a valid T (Pod); the GPU is
-        // done with the buffer (the caller waited on its fence).
-        unsafe {
-            std::ptr::copy_nonoverlapping(
-                self.mapped.as_ptr(),
-                out.as_mut_ptr().cast::<u8>(),
-                bytes,
-            );
-        }
+        out.copy_from_slice(self.host_view(out.len())?);
         Ok(())
     }
 
     /// Like `read`, passing each element through `f` on the way (one pass over the data).
     pub fn read_map<T: Pod>(&self, out: &mut [T], f: impl Fn(T) -> T) -> Result<()> {
-        let bytes = std::mem::size_of_val(out);
+        let src = self.host_view::<T>(out.len())?;
+        for (o, &s) in out.iter_mut().zip(src) {
+            *o = f(s);
+        }
+        Ok(())
+    }
+
+    /// The first `len` elements as the host sees them, made visible first when the memory
+    /// is not coherent. The GPU must be done with the buffer (the caller waited on its
+    /// fence).
+    fn host_view<T: Pod>(&self, len: usize) -> Result<&[T]> {
+        let bytes = len * std::mem::size_of::<T>();
         assert!(bytes as u64 <= self.size, "buffer read out of bounds");
         assert!(
             self.mapped.as_ptr().align_offset(std::mem::align_of::<T>()) == 0,
@@ -169,17 +165,13 @@ impl Buffer {
         );
         if !self.coherent {
             let range = self.whole_range();
-            // SAFETY: as in read.
+            // SAFETY: the memory is mapped; the whole-size range from 0 is always valid.
             unsafe { self.device.raw.invalidate_mapped_memory_ranges(&[range]) }?;
         }
         // SAFETY: the range and the alignment were checked; every bit pattern is a valid T
-        // (Pod); the GPU is done with the buffer (the caller waited on its fence).
-        let src =
-            unsafe { std::slice::from_raw_parts(self.mapped.as_ptr().cast::<T>(), out.len()) };
-        for (o, &s) in out.iter_mut().zip(src) {
-            *o = f(s);
-        }
-        Ok(())
+        // (Pod); the GPU no longer writes the memory, and `&self` keeps it mapped for the
+        // borrow.
+        Ok(unsafe { std::slice::from_raw_parts(self.mapped.as_ptr().cast::<T>(), len) })
     }
 
     fn whole_range(&self) -> vk::MappedMemoryRange<'static> {
