@@ -268,16 +268,10 @@ impl BvhResources {
     fn submit(&mut self, record: impl FnOnce(&ash::Device, vk::CommandBuffer)) -> Result<()> {
         let d = &self.device.raw;
         let cb = self.commands.buffer;
-        let host_barrier = [vk::MemoryBarrier::default()
-            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
-            .dst_access_mask(vk::AccessFlags::HOST_READ)];
         // SAFETY: the command buffer is idle (every submission's fence is waited for); the
         // handles recorded belong to this scene's device and are alive.
         unsafe {
-            d.reset_command_buffer(cb, vk::CommandBufferResetFlags::empty())?;
-            let begin = vk::CommandBufferBeginInfo::default()
-                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-            d.begin_command_buffer(cb, &begin)?;
+            self.commands.begin()?;
             d.cmd_bind_pipeline(cb, vk::PipelineBindPoint::COMPUTE, self.pipeline.raw);
             d.cmd_bind_descriptor_sets(
                 cb,
@@ -288,16 +282,7 @@ impl BvhResources {
                 &[],
             );
             record(d, cb);
-            d.cmd_pipeline_barrier(
-                cb,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::PipelineStageFlags::HOST,
-                vk::DependencyFlags::empty(),
-                &host_barrier,
-                &[],
-                &[],
-            );
-            d.end_command_buffer(cb)?;
+            self.commands.end(true)?;
         }
         self.device.submit(cb, self.fence.raw)?;
         self.pending = true;

@@ -284,16 +284,10 @@ fn record(
     let chunk_barrier = [vk::MemoryBarrier::default()
         .src_access_mask(vk::AccessFlags::SHADER_WRITE)
         .dst_access_mask(vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE)];
-    let host_barrier = [vk::MemoryBarrier::default()
-        .src_access_mask(vk::AccessFlags::SHADER_WRITE)
-        .dst_access_mask(vk::AccessFlags::HOST_READ)];
     // SAFETY: the command buffer is not in use (its last submission's fence was waited
     // for), and every handle recorded belongs to this scene's device and is alive.
     unsafe {
-        d.reset_command_buffer(cb, vk::CommandBufferResetFlags::empty())?;
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        d.begin_command_buffer(cb, &begin)?;
+        res.commands.begin()?;
         d.cmd_bind_pipeline(cb, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
         let mut bound = None;
         for plan in dispatches {
@@ -338,18 +332,7 @@ fn record(
             );
             d.cmd_dispatch(cb, groups, 1, 1);
         }
-        if last {
-            d.cmd_pipeline_barrier(
-                cb,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::PipelineStageFlags::HOST,
-                vk::DependencyFlags::empty(),
-                &host_barrier,
-                &[],
-                &[],
-            );
-        }
-        d.end_command_buffer(cb)?;
+        res.commands.end(last)?;
     }
     Ok(())
 }

@@ -116,6 +116,44 @@ impl CommandPool {
         pool.buffer = unsafe { device.raw.allocate_command_buffers(&alloc) }?[0];
         Ok(pool)
     }
+
+    /// Resets the command buffer and begins a one-time recording.
+    ///
+    /// # Safety
+    /// The buffer must be idle: its last submission's fence waited for.
+    pub unsafe fn begin(&self) -> Result<()> {
+        let d = &self.device.raw;
+        d.reset_command_buffer(self.buffer, vk::CommandBufferResetFlags::empty())?;
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        d.begin_command_buffer(self.buffer, &begin)?;
+        Ok(())
+    }
+
+    /// Ends the recording begun by `begin`; with `host_read`, after a barrier that makes the
+    /// compute shaders' writes visible to the host's reads once the fence signals.
+    ///
+    /// # Safety
+    /// The buffer must be recording (`begin`).
+    pub unsafe fn end(&self, host_read: bool) -> Result<()> {
+        let d = &self.device.raw;
+        if host_read {
+            let host_barrier = [vk::MemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+                .dst_access_mask(vk::AccessFlags::HOST_READ)];
+            d.cmd_pipeline_barrier(
+                self.buffer,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &host_barrier,
+                &[],
+                &[],
+            );
+        }
+        d.end_command_buffer(self.buffer)?;
+        Ok(())
+    }
 }
 
 impl Drop for CommandPool {
