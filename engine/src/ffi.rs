@@ -504,13 +504,8 @@ pub unsafe extern "C" fn vkp_context_pipeline_cache_warm(ctx: *const VkpContext)
 /// ctx is NULL or a context from vkp_context_create, not used afterwards.
 #[no_mangle]
 pub unsafe extern "C" fn vkp_context_destroy(ctx: *mut VkpContext) {
-    if ctx.is_null() {
-        return;
-    }
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: the pointer came from Box::into_raw in vkp_context_create.
-        drop(unsafe { Box::from_raw(ctx) });
-    }));
+    // SAFETY: the pointer came from Box::into_raw in vkp_context_create (or is NULL).
+    unsafe { destroy_boxed(ctx) }
 }
 
 /// Uploads count triangles (count > 0) with the default acceleration (a BVH); triangle i
@@ -624,12 +619,21 @@ pub unsafe extern "C" fn vkp_scene_stats(
 /// scene is NULL or a scene from vkp_scene_create, not used afterwards.
 #[no_mangle]
 pub unsafe extern "C" fn vkp_scene_destroy(scene: *mut VkpScene) {
-    if scene.is_null() {
+    // SAFETY: the pointer came from Box::into_raw in vkp_scene_create_ex (or is NULL).
+    unsafe { destroy_boxed(scene) }
+}
+
+/// Drops what `Box::into_raw` made (NULL is fine); a panic in the drop stays here.
+///
+/// # Safety
+/// p is NULL or from Box::into_raw of a Box<T>, not used afterwards.
+unsafe fn destroy_boxed<T>(p: *mut T) {
+    if p.is_null() {
         return;
     }
     let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: the pointer came from Box::into_raw in vkp_scene_create.
-        drop(unsafe { Box::from_raw(scene) });
+        // SAFETY: the caller's contract.
+        drop(unsafe { Box::from_raw(p) });
     }));
 }
 
