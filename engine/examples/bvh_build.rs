@@ -131,17 +131,19 @@ fn main() {
         let t_build = (w.elapsed().as_secs_f64(), (cpu_ns() - c) as f64 * 1e-9);
         let (sah, hash) = sah_and_hash(&b2);
         println!("{n} triangles: SAH cost {sah:.3}, tree hash {hash:016x}");
-        let ids: Vec<u32> = (0..n as u32).collect();
+        let groups: Vec<[u32; 2]> = (0..n as u32)
+            .map(|i| [i, bvh::layout::NO_TRIANGLE])
+            .collect();
         let (w, c) = (Instant::now(), cpu_ns());
-        let g = bvh::layout::layout(&b2, &ids, &amps, &tris, threads != 1).expect("layout");
+        let g = bvh::layout::layout(&b2, &groups, &amps, &tris, threads != 1).expect("layout");
         let t_layout = (w.elapsed().as_secs_f64(), (cpu_ns() - c) as f64 * 1e-9);
         let w = Instant::now();
         let g2 = bvh::build_bvh(&tris, &cfg).expect("build");
         let total = w.elapsed().as_secs_f64();
-        assert_eq!(g2.nodes.len(), g.nodes.len());
+        assert_eq!(g2.triangle_count(), g.triangle_count());
         println!(
             "threads {}: prep {:.0} ms (cpu {:.0}), build {:.0} ms (main-thread cpu {:.0}), \
-             layout {:.0} ms (cpu {:.0}); build_bvh {:.0} ms = {:.2} Mtris/s",
+             layout {:.0} ms (cpu {:.0}); build_bvh {:.0} ms = {:.2} Mtris/s, {} nodes ({} from singles)",
             if threads == 0 {
                 "all".into()
             } else {
@@ -154,7 +156,9 @@ fn main() {
             t_layout.0 * 1e3,
             t_layout.1 * 1e3,
             total * 1e3,
-            n as f64 / total / 1e6
+            n as f64 / total / 1e6,
+            g2.node_count(),
+            g.node_count()
         );
     }
 }

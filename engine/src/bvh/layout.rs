@@ -89,30 +89,42 @@ pub fn child_refs(nodes: &[[u32; 4]], node: u32) -> [u32; 4] {
     nodes[(node * BVH_NODE_TEXELS) as usize + 6]
 }
 
-/// Converts `bvh`, built over `triangles[ids[i]]` for build id i, to the GPU format.
-/// `amps[i]` is build id i's margin amplification; a child slot gets its subtree's largest.
-/// `parallel` (inside parallel::with_pool): write the triangles on the workers while the
-/// nodes are made.
+/// The second triangle of a build primitive that has only one.
+pub const NO_TRIANGLE: u32 = u32::MAX;
+
+/// Converts `bvh`, built over primitives of one or two triangles (build id i stands for
+/// `triangles[groups[i][0]]` and, unless it is NO_TRIANGLE, `triangles[groups[i][1]]`), to
+/// the GPU format. `amps[i]` is build id i's margin amplification; a child slot gets its
+/// subtree's largest. `parallel` (inside parallel::with_pool): write the triangles on the
+/// workers while the nodes are made.
 pub fn layout(
     bvh: &Bvh2,
-    ids: &[u32],
+    groups: &[[u32; 2]],
     amps: &[f32],
     triangles: &[Triangle],
     parallel: bool,
 ) -> Result<GpuBvh> {
-    let count = bvh.prims.len();
+    let size = |p: &u32| 1 + u32::from(groups[*p as usize][1] != NO_TRIANGLE);
+    // starts[k]: where the triangles of the k-th primitive in leaf order begin.
+    let mut starts = Vec::with_capacity(bvh.prims.len() + 1);
+    let mut count = 0u64;
+    for p in &bvh.prims {
+        starts.push(count as u32);
+        count += u64::from(size(p));
+    }
     // A leaf at first = BVH_LEAF_FIRST_MASK holding 4 would encode as BVH_EMPTY.
-    if count > BVH_LEAF_FIRST_MASK as usize {
+    if count > u64::from(BVH_LEAF_FIRST_MASK) {
         return Err(Error::TooLarge(format!(
             "{count} triangles with area; a BVH holds at most {}",
             BVH_LEAF_FIRST_MASK
         )));
     }
+    starts.push(count as u32);
     let mut out = GpuBvh::default();
     let ((tris, extent), nodes) = join(
         parallel,
-        || leaf_ordered_triangles(bvh, ids, triangles, parallel),
-        || make_nodes(bvh, amps, &mut out),
+        || leaf_ordered_triangles(bvh, groups, &starts, triangles, parallel),
+        || make_nodes(bvh, &starts, amps, &mut out),
     );
     out.triangles = tris;
     out.scene_extent = extent;
@@ -131,7 +143,8 @@ pub fn layout(
 /// off the root box, which is the exact union of the triangles' boxes).
 fn leaf_ordered_triangles(
     bvh: &Bvh2,
-    ids: &[u32],
+    groups: &[[u32; 2]],
+    starts: &[u32],
     triangles: &[Triangle],
     parallel: bool,
 ) -> (Vec<[u32; 4]>, f32) {
@@ -140,8 +153,7 @@ fn leaf_ordered_triangles(
             e.max(root.bounds.lo[k].abs()).max(root.bounds.hi[k].abs())
         })
     });
-    let texels = |&p: &u32| -> [[u32; 4]; 3] {
-        let original = ids[p as usize];
+    let texels = |original: u32| -> [[u32; 4]; 3] {
         let t = &triangles[original as usize];
         [
             [
@@ -154,21 +166,48 @@ fn leaf_ordered_triangles(
             [t.v2[0].to_bits(), t.v2[1].to_bits(), t.v2[2].to_bits(), 0],
         ]
     };
-    let mut out = vec![[0u32; 4]; bvh.prims.len() * BVH_TRI_TEXELS as usize];
-    let write = |(dst, p): (&mut [[u32; 4]], &u32)| dst.copy_from_slice(&texels(p));
+    // Writes the texels of the primitives prims[k0 ..] (their triangles, in order) to dst.
+    let fill = |k0: usize, dst: &mut [[u32; 4]]| {
+        let mut at = 0;
+        for &p in &bvh.prims[k0..] {
+            if at == dst.len() {
+                break;
+            }
+            for t in groups[p as usize] {
+                if t != NO_TRIANGLE {
+                    dst[at..at + 3].copy_from_slice(&texels(t));
+                    at += 3;
+                }
+            }
+        }
+    };
+    let total = *starts.last().unwrap_or(&0) as usize;
+    let mut out = vec![[0u32; 4]; total * BVH_TRI_TEXELS as usize];
     if parallel {
+        // Chunks of primitives write disjoint, contiguous ranges: starts gives each's.
         use rayon::prelude::*;
-        let dst = out.par_chunks_exact_mut(BVH_TRI_TEXELS as usize);
-        dst.zip(bvh.prims.par_iter()).for_each(write);
+        const CHUNK: usize = 1 << 14;
+        let mut parts = Vec::new();
+        let mut rest = out.as_mut_slice();
+        for k0 in (0..bvh.prims.len()).step_by(CHUNK) {
+            let k1 = (k0 + CHUNK).min(bvh.prims.len());
+            let len = (starts[k1] - starts[k0]) as usize * BVH_TRI_TEXELS as usize;
+            let (head, tail) = rest.split_at_mut(len);
+            parts.push((k0, head));
+            rest = tail;
+        }
+        parts.into_par_iter().for_each(|(k0, dst)| fill(k0, dst));
     } else {
-        let dst = out.chunks_exact_mut(BVH_TRI_TEXELS as usize);
-        dst.zip(bvh.prims.iter()).for_each(write);
+        fill(0, &mut out);
     }
     (out, extent)
 }
 
 /// The 4-wide nodes; sets `out`'s depth and stack figures.
-fn make_nodes(bvh: &Bvh2, amps: &[f32], out: &mut GpuBvh) -> Result<Vec<[u32; 4]>> {
+/// `starts[k]` is where the triangles of the k-th primitive in leaf order begin (one past
+/// the last primitive: the triangle count), which turns the builder's leaves into ranges
+/// of triangles.
+fn make_nodes(bvh: &Bvh2, starts: &[u32], amps: &[f32], out: &mut GpuBvh) -> Result<Vec<[u32; 4]>> {
     let mut nodes = Vec::with_capacity(bvh.nodes.len() / 3 * BVH_NODE_TEXELS as usize + 8);
     let amp = subtree_amplification(bvh, amps);
     out.scene_box = bvh.nodes.first().map_or(Aabb::EMPTY, |root| root.bounds);
@@ -180,11 +219,11 @@ fn make_nodes(bvh: &Bvh2, amps: &[f32], out: &mut GpuBvh) -> Result<Vec<[u32; 4]
         let (first, n) = bvh.nodes[0].prims();
         push_node(
             &mut nodes,
-            &[(bvh.nodes[0].bounds, encode_leaf(first, n), amp[0])],
+            &[(bvh.nodes[0].bounds, leaf_ref(starts, first, n), amp[0])],
         );
     } else {
         let mut max_depth = 0;
-        emit(bvh, &amp, 0, 0, &mut nodes, &mut max_depth)?;
+        emit(bvh, starts, &amp, 0, 0, &mut nodes, &mut max_depth)?;
         out.max_internal_depth = max_depth;
     }
     out.max_stack = 3 * (out.max_internal_depth + 1);
@@ -216,6 +255,7 @@ fn subtree_amplification(bvh: &Bvh2, amps: &[f32]) -> Vec<f32> {
 /// returns its index.
 fn emit(
     bvh: &Bvh2,
+    starts: &[u32],
     amp: &[f32],
     n: u32,
     depth: u32,
@@ -249,14 +289,21 @@ fn emit(
         let node = &bvh.nodes[c as usize];
         let r = if node.is_leaf() {
             let (first, count) = node.prims();
-            encode_leaf(first, count)
+            leaf_ref(starts, first, count)
         } else {
-            emit(bvh, amp, c, depth + 1, nodes, max_depth)?
+            emit(bvh, starts, amp, c, depth + 1, nodes, max_depth)?
         };
         *slot = (node.bounds, r, amp[c as usize]);
     }
     write_node(nodes, index, &slots[..k]);
     Ok(index)
+}
+
+/// The reference to the triangles of the builder's leaf of primitives first .. first +
+/// count (`starts` as in make_nodes).
+fn leaf_ref(starts: &[u32], first: u32, count: u32) -> u32 {
+    let (a, b) = (starts[first as usize], starts[(first + count) as usize]);
+    encode_leaf(a, b - a)
 }
 
 fn push_node(nodes: &mut Vec<[u32; 4]>, slots: &[(Aabb, u32, f32)]) {
@@ -410,6 +457,104 @@ mod tests {
             let g = build_bvh(&tris, &BuildConfig::default()).unwrap();
             check(&g, &tris);
         }
+    }
+
+    /// A w x h grid of unit quads, each as two triangles next to each other in the order
+    /// (the order meshes from modelling tools have), some of them zero-area.
+    pub(crate) fn quad_grid(w: usize, h: usize) -> Vec<Triangle> {
+        let mut out = Vec::with_capacity(2 * w * h);
+        for j in 0..h {
+            for i in 0..w {
+                let p = |x: usize, y: usize| [x as f32, y as f32, (x * y % 7) as f32 * 0.1, 1.0];
+                let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
+                out.push(Triangle {
+                    v0: a,
+                    v1: b,
+                    v2: c,
+                });
+                let mut t = Triangle {
+                    v0: a,
+                    v1: c,
+                    v2: d,
+                };
+                if (i + j) % 29 == 0 {
+                    t.v2 = t.v1; // zero-area, left out: its neighbour stays alone
+                    t.v0[3] = 0.0;
+                }
+                out.push(t);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn paired_triangles_keep_the_invariants() {
+        // Neighbouring quad halves pair up: the builder sees about half as many primitives
+        // and leaves of up to two pairs, and the 4-wide tree must still hold every
+        // triangle once with at most 4 per leaf.
+        for (w, h) in [(1, 1), (3, 2), (40, 30), (300, 200)] {
+            let tris = quad_grid(w, h);
+            let g = build_bvh(&tris, &BuildConfig::default()).unwrap();
+            check(&g, &tris);
+            let singles = BuildConfig {
+                max_leaf: 1,
+                ..BuildConfig::default()
+            };
+            let one = build_bvh(&tris, &singles).unwrap();
+            check(&one, &tris);
+            assert_eq!(one.triangle_count(), g.triangle_count());
+        }
+        // Pairing happened: nearly every triangle has its partner, and each pair sits side
+        // by side in one leaf.
+        let tris = quad_grid(300, 200);
+        let ids: Vec<u32> = (0..tris.len() as u32)
+            .filter(|&i| tris[i as usize].v0[3] != 0.0)
+            .collect();
+        let groups = crate::bvh::pair_up(&tris, &ids, false);
+        assert!(
+            groups.len() * 10 < ids.len() * 6,
+            "{} groups of {} triangles",
+            groups.len(),
+            ids.len()
+        );
+        let g = build_bvh(&tris, &BuildConfig::default()).unwrap();
+        // leaf_of[j]: the leaf (first triangle) triangle j of the leaf order belongs to.
+        let mut leaf_of = vec![u32::MAX; g.triangle_count()];
+        let mut stack = vec![0u32];
+        while let Some(n) = stack.pop() {
+            for r in child_refs(&g.nodes, n) {
+                match decode(r) {
+                    Child::Node(c) => stack.push(c),
+                    Child::Leaf { first, count } => {
+                        leaf_of[first as usize..(first + count) as usize].fill(first)
+                    }
+                    Child::Empty => {}
+                }
+            }
+        }
+        let mut pos = vec![usize::MAX; tris.len()];
+        for j in 0..g.triangle_count() {
+            pos[g.triangles[j * BVH_TRI_TEXELS as usize][3] as usize] = j;
+        }
+        for &[a, b] in groups.iter().filter(|g| g[1] != NO_TRIANGLE) {
+            let (pa, pb) = (pos[a as usize], pos[b as usize]);
+            assert_eq!(pb, pa + 1, "pair {a}, {b} not side by side");
+            assert_eq!(
+                leaf_of[pa], leaf_of[pb],
+                "pair {a}, {b} split across leaves"
+            );
+        }
+    }
+
+    #[test]
+    fn far_apart_neighbours_stay_alone() {
+        // A soup's consecutive triangles are far apart: no pairs, so no grouped build.
+        let tris = soup(2000, 8);
+        let ids: Vec<u32> = (0..tris.len() as u32).collect();
+        let groups = crate::bvh::pair_up(&tris, &ids, false);
+        assert!(groups.len() * 4 > ids.len() * 3, "{} groups", groups.len());
+        // Chunks in parallel give the same pairs as one pass (chunks of 2^16 here: one).
+        assert_eq!(groups, crate::bvh::pair_up(&tris, &ids, true));
     }
 
     #[test]
