@@ -1,6 +1,7 @@
-//! Times the BVH build phase by phase on a generated soup of N triangles (default 1M), or
-//! on the triangles of an OBJ file, on one thread and on all cores:
-//! `cargo run --release --example bvh_build [N | mesh.obj]`. It also prints the binary
+//! Times the BVH build phase by phase on a generated soup of N triangles (default 1M), a
+//! 1M-triangle grid of quads (`grid`, which the build pairs up) or the triangles of an OBJ
+//! file, on one thread and on all cores:
+//! `cargo run --release --example bvh_build [N | grid | mesh.obj]`. It also prints the binary
 //! tree's SAH cost (internal nodes cost 1, each triangle 1, areas relative to the root's)
 //! and a hash of the tree, so a change to the builder can show it builds the same tree. CPU time
 //! per thread comes from /proc/thread-self/schedstat, so a loaded machine distorts it
@@ -37,6 +38,32 @@ fn soup(n: usize) -> Vec<Triangle> {
             }
         })
         .collect()
+}
+
+/// A w x h grid of quads on a wavy surface, each quad's two triangles next to each other
+/// (the order meshes from modelling tools have): the input the build pairs up.
+fn grid(w: usize, h: usize) -> Vec<Triangle> {
+    let p = |x: usize, y: usize| {
+        let (fx, fy) = (x as f32 * 0.01, y as f32 * 0.01);
+        [fx, fy, (fx * 7.0).sin() * (fy * 5.0).cos() * 0.2, 1.0]
+    };
+    let mut out = Vec::with_capacity(2 * w * h);
+    for j in 0..h {
+        for i in 0..w {
+            let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
+            out.push(Triangle {
+                v0: a,
+                v1: b,
+                v2: c,
+            });
+            out.push(Triangle {
+                v0: a,
+                v1: c,
+                v2: d,
+            });
+        }
+    }
+    out
 }
 
 /// The triangles of an OBJ file (`v` and `f` lines; polygons fanned).
@@ -114,6 +141,7 @@ fn main() {
     let arg = std::env::args().nth(1);
     let tris = match arg.as_deref() {
         Some(a) if a.ends_with(".obj") => obj(a),
+        Some("grid") => grid(1000, 500),
         a => soup(a.and_then(|a| a.parse().ok()).unwrap_or(1_000_000)),
     };
     let n = tris.len();

@@ -298,7 +298,7 @@ fn bounds_of(refs: &[PrimRef]) -> (Aabb, Aabb) {
 }
 
 /// Below this many primitives a subtree is not offered to the other workers.
-const PARALLEL_SUBTREE: usize = 4 * 1024;
+const PARALLEL_SUBTREE: usize = 16 * 1024;
 /// Above this many primitives a node's binning is split across threads (the root's, at
 /// least, runs while the other core would otherwise idle).
 const PARALLEL_BINNING: usize = 1 << 18;

@@ -332,7 +332,7 @@ fn write_node(nodes: &mut [[u32; 4]], index: u32, slots: &[(Aabb, u32, f32)]) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::super::{build_bvh, triangle_box, BuildConfig};
     use super::*;
     use crate::bvh::builder::tests::Rng;
@@ -510,7 +510,7 @@ mod tests {
         let ids: Vec<u32> = (0..tris.len() as u32)
             .filter(|&i| tris[i as usize].v0[3] != 0.0)
             .collect();
-        let groups = crate::bvh::pair_up(&tris, &ids, false);
+        let (groups, _) = crate::bvh::pair_up(&tris, false);
         assert!(
             groups.len() * 10 < ids.len() * 6,
             "{} groups of {} triangles",
@@ -550,11 +550,9 @@ mod tests {
     fn far_apart_neighbours_stay_alone() {
         // A soup's consecutive triangles are far apart: no pairs, so no grouped build.
         let tris = soup(2000, 8);
-        let ids: Vec<u32> = (0..tris.len() as u32).collect();
-        let groups = crate::bvh::pair_up(&tris, &ids, false);
-        assert!(groups.len() * 4 > ids.len() * 3, "{} groups", groups.len());
-        // Chunks in parallel give the same pairs as one pass (chunks of 2^16 here: one).
-        assert_eq!(groups, crate::bvh::pair_up(&tris, &ids, true));
+        let (groups, _) = crate::bvh::pair_up(&tris, false);
+        let hittable = tris.iter().filter(|t| t.v0[3] != 0.0).count();
+        assert!(groups.len() * 4 > hittable * 3, "{} groups", groups.len());
     }
 
     #[test]

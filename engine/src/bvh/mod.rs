@@ -63,34 +63,27 @@ pub fn amplification(t: &Triangle) -> f32 {
 /// pair never straddles two leaves. Measured on a generated 1M-triangle scene of such
 /// quads: the build 1.45x faster, the traversal within 1%.
 pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
-    let ids: Vec<u32> = (0..triangles.len() as u32)
-        .filter(|&i| triangles[i as usize].v0[3] != 0.0)
-        .collect();
-    parallel::with_pool(builder::threads(cfg), ids.len(), |par| {
-        // Pairs where at least half the triangles found a partner, else every one alone.
-        let paired = pair_up(triangles, &ids, par);
-        let (groups, group_cfg) = if cfg.max_leaf >= 2 && 4 * paired.len() <= 3 * ids.len() {
-            let half = BuildConfig {
-                max_leaf: cfg.max_leaf / 2,
-                ..cfg.clone()
-            };
-            (paired, half)
+    // Below PARALLEL_MIN triangles the pool is not started (with_pool).
+    parallel::with_pool(builder::threads(cfg), triangles.len(), |par| {
+        let (mut groups, mut boxes) = pair_up(triangles, par);
+        let pairs = groups
+            .iter()
+            .filter(|g| g[1] != layout::NO_TRIANGLE)
+            .count();
+        let mut group_cfg = cfg.clone();
+        if cfg.max_leaf >= 2 && 2 * (2 * pairs) >= groups.len() + pairs {
+            // At least half the triangles are in pairs: build over the groups.
+            group_cfg.max_leaf = cfg.max_leaf / 2;
         } else {
-            (
-                ids.iter().map(|&i| [i, layout::NO_TRIANGLE]).collect(),
-                cfg.clone(),
-            )
-        };
-        drop(ids);
-        let tri_box = |i: u32| triangle_box(&triangles[i as usize]);
-        let box_of = |g: usize| {
-            let [a, b] = groups[g];
-            let mut bx = tri_box(a);
-            if b != layout::NO_TRIANGLE {
-                bx.grow(&tri_box(b));
-            }
-            bx
-        };
+            // Every triangle alone, in the same order.
+            groups = groups
+                .iter()
+                .flat_map(|&[a, b]| [a, b])
+                .filter(|&t| t != layout::NO_TRIANGLE)
+                .map(|t| [t, layout::NO_TRIANGLE])
+                .collect();
+            boxes = parallel::map(par, &groups, |g| triangle_box(&triangles[g[0] as usize]));
+        }
         let amp_of = |&[a, b]: &[u32; 2]| {
             let amp = |i: u32| amplification(&triangles[i as usize]);
             if b == layout::NO_TRIANGLE {
@@ -103,48 +96,63 @@ pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
         // build (a worker takes them while the other builds).
         let (bvh, amps) = parallel::join(
             par,
-            || builder::build_with(groups.len(), &group_cfg, box_of),
+            || builder::build_with(groups.len(), &group_cfg, |g| boxes[g]),
             || parallel::map(par, &groups, amp_of),
         );
+        drop(boxes);
         layout::layout(&bvh, &groups, &amps, triangles, par)
     })
 }
 
-/// Groups `ids` (in order) into neighbouring pairs where the two triangles' boxes fit
-/// together: the half area of their union is at most the sum of theirs (two triangles
-/// sharing an edge nearly always pass; two from different parts of the mesh do not).
-/// The rest stay alone, as [id, NO_TRIANGLE]. Runs on chunks in parallel when `par`;
-/// pairs never cross a chunk boundary, so the result depends on the chunk size only.
-pub(crate) fn pair_up(triangles: &[Triangle], ids: &[u32], par: bool) -> Vec<[u32; 2]> {
-    const CHUNK: usize = 1 << 16;
-    let chunk = |ids: &[u32]| -> Vec<[u32; 2]> {
-        let mut out = Vec::with_capacity(ids.len() / 2 + 1);
-        let mut i = 0;
-        while i < ids.len() {
-            let a = ids[i];
-            if let Some(&b) = ids.get(i + 1) {
-                let (ba, bb) = (
-                    triangle_box(&triangles[a as usize]),
-                    triangle_box(&triangles[b as usize]),
-                );
-                let mut u = ba;
-                u.grow(&bb);
-                if u.half_area() <= ba.half_area() + bb.half_area() {
-                    out.push([a, b]);
-                    i += 2;
-                    continue;
+/// The triangles with area (v0.w != 0), in order, grouped into neighbouring pairs where
+/// the two boxes fit together: the half area of their union is at most the sum of theirs
+/// (two triangles sharing an edge nearly always pass; two from different parts of a mesh
+/// do not). The rest stay alone, as [id, NO_TRIANGLE]. Returns the groups and their boxes.
+/// Runs on chunks of the triangles in parallel when `par`; pairs never cross a chunk
+/// boundary, so the result depends on the chunk size only.
+pub(crate) fn pair_up(triangles: &[Triangle], par: bool) -> (Vec<[u32; 2]>, Vec<Aabb>) {
+    const CHUNK: u32 = 1 << 16;
+    let chunk = |&start: &u32| -> (Vec<[u32; 2]>, Vec<Aabb>) {
+        let end = (start + CHUNK).min(triangles.len() as u32);
+        let mut groups = Vec::with_capacity((end - start) as usize / 2 + 1);
+        let mut boxes = Vec::with_capacity((end - start) as usize / 2 + 1);
+        let mut out = |g: [u32; 2], b: Aabb| {
+            groups.push(g);
+            boxes.push(b);
+        };
+        let mut pending: Option<(u32, Aabb)> = None;
+        for i in start..end {
+            let t = &triangles[i as usize];
+            if t.v0[3] == 0.0 {
+                continue;
+            }
+            let b = triangle_box(t);
+            match pending.take() {
+                None => pending = Some((i, b)),
+                Some((a, ba)) => {
+                    let mut u = ba;
+                    u.grow(&b);
+                    if u.half_area() <= ba.half_area() + b.half_area() {
+                        out([a, i], u);
+                    } else {
+                        out([a, layout::NO_TRIANGLE], ba);
+                        pending = Some((i, b));
+                    }
                 }
             }
-            out.push([a, layout::NO_TRIANGLE]);
-            i += 1;
         }
-        out
+        if let Some((a, ba)) = pending {
+            out([a, layout::NO_TRIANGLE], ba);
+        }
+        (groups, boxes)
     };
-    let parts: Vec<&[u32]> = ids.chunks(CHUNK).collect();
-    parallel::map(par, &parts, |part| chunk(part))
-        .into_iter()
-        .flatten()
-        .collect()
+    let starts: Vec<u32> = (0..triangles.len() as u32)
+        .step_by(CHUNK as usize)
+        .collect();
+    let parts = parallel::map(par, &starts, chunk);
+    let groups: Vec<&[[u32; 2]]> = parts.iter().map(|p| p.0.as_slice()).collect();
+    let boxes: Vec<&[Aabb]> = parts.iter().map(|p| p.1.as_slice()).collect();
+    (groups.concat(), boxes.concat())
 }
 
 #[cfg(test)]
@@ -201,6 +209,32 @@ mod tests {
         assert!(
             (f64::from(amplification(&cases[0])) - 2.0 / 60f64.to_radians().sin()).abs() < 1e-6
         );
+    }
+
+    #[test]
+    fn pairs_cover_every_triangle_with_area_once_in_order() {
+        // More than two chunks of a quad grid, with zero-area triangles among them.
+        let tris = crate::bvh::layout::tests::quad_grid(400, 200);
+        let (groups, boxes) = pair_up(&tris, false);
+        let flat: Vec<u32> = groups
+            .iter()
+            .flat_map(|&[a, b]| [a, b])
+            .filter(|&t| t != layout::NO_TRIANGLE)
+            .collect();
+        let hittable: Vec<u32> = (0..tris.len() as u32)
+            .filter(|&i| tris[i as usize].v0[3] != 0.0)
+            .collect();
+        assert_eq!(flat, hittable);
+        for (g, b) in groups.iter().zip(&boxes) {
+            let mut want = triangle_box(&tris[g[0] as usize]);
+            if g[1] != layout::NO_TRIANGLE {
+                want.grow(&triangle_box(&tris[g[1] as usize]));
+            }
+            assert_eq!(*b, want);
+        }
+        let (pg, pb) = pair_up(&tris, true);
+        assert_eq!(pg, groups, "the same pairs on the workers");
+        assert_eq!(pb, boxes);
     }
 
     #[test]
