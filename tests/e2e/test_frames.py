@@ -240,7 +240,13 @@ def test_resume_after_an_interrupted_run(vk, big_cam, uninterrupted, tmp_path, s
     assert not list(out.glob("*.tmp.*"))
     m, ref = manifest(out), manifest(uninterrupted)
     assert without_timings(m["frames"]) == without_timings(ref["frames"])
-    assert m["run"]["frames_skipped"] >= 10
+    # Frames in the manifest with a complete NPY are skipped. A graceful stop writes the
+    # manifest last; SIGKILL can land between a frame's NPY and the manifest's rewrite, and
+    # that one frame is then rendered again (docs/frames.md).
+    if sig == signal.SIGKILL:
+        assert len(done) - 1 <= m["run"]["frames_skipped"] <= len(done)
+    else:
+        assert m["run"]["frames_skipped"] == len(done)
 
 
 def test_resume_of_another_animation_is_refused(vk, room_cam, write, tmp_path):
