@@ -159,9 +159,9 @@ fn main() {
         let t_build = (w.elapsed().as_secs_f64(), (cpu_ns() - c) as f64 * 1e-9);
         let (sah, hash) = sah_and_hash(&b2);
         println!("{n} triangles: SAH cost {sah:.3}, tree hash {hash:016x}");
-        let groups: Vec<[u32; 2]> = (0..n as u32)
-            .map(|i| [i, bvh::layout::NO_TRIANGLE])
-            .collect();
+        let none = bvh::layout::NO_TRIANGLE;
+        let groups: Vec<bvh::layout::Group> =
+            (0..n as u32).map(|i| [i, none, none, none]).collect();
         let (w, c) = (Instant::now(), cpu_ns());
         let g = bvh::layout::layout(&b2, &groups, &amps, &tris, threads != 1).expect("layout");
         let t_layout = (w.elapsed().as_secs_f64(), (cpu_ns() - c) as f64 * 1e-9);

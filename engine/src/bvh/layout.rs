@@ -89,22 +89,30 @@ pub fn child_refs(nodes: &[[u32; 4]], node: u32) -> [u32; 4] {
     nodes[(node * BVH_NODE_TEXELS) as usize + 6]
 }
 
-/// The second triangle of a build primitive that has only one.
+/// A build primitive: one to four triangles (their indices first, the unused entries
+/// NO_TRIANGLE).
+pub type Group = [u32; 4];
+
+/// An unused entry of a Group.
 pub const NO_TRIANGLE: u32 = u32::MAX;
 
-/// Converts `bvh`, built over primitives of one or two triangles (build id i stands for
-/// `triangles[groups[i][0]]` and, unless it is NO_TRIANGLE, `triangles[groups[i][1]]`), to
-/// the GPU format. `amps[i]` is build id i's margin amplification; a child slot gets its
+/// The triangles in a group.
+pub fn group_size(g: &Group) -> usize {
+    g.iter().filter(|&&t| t != NO_TRIANGLE).count()
+}
+
+/// Converts `bvh`, built over groups of triangles (build id i stands for the triangles of
+/// `groups[i]`, which a leaf keeps together, in order), to the GPU format. `amps[i]` is build id i's margin amplification; a child slot gets its
 /// subtree's largest. `parallel` (inside parallel::with_pool): write the triangles on the
 /// workers while the nodes are made.
 pub fn layout(
     bvh: &Bvh2,
-    groups: &[[u32; 2]],
+    groups: &[Group],
     amps: &[f32],
     triangles: &[Triangle],
     parallel: bool,
 ) -> Result<GpuBvh> {
-    let size = |p: &u32| 1 + u32::from(groups[*p as usize][1] != NO_TRIANGLE);
+    let size = |p: &u32| group_size(&groups[*p as usize]) as u32;
     // starts[k]: where the triangles of the k-th primitive in leaf order begin.
     let mut starts = Vec::with_capacity(bvh.prims.len() + 1);
     let mut count = 0u64;
@@ -143,7 +151,7 @@ pub fn layout(
 /// off the root box, which is the exact union of the triangles' boxes).
 fn leaf_ordered_triangles(
     bvh: &Bvh2,
-    groups: &[[u32; 2]],
+    groups: &[Group],
     starts: &[u32],
     triangles: &[Triangle],
     parallel: bool,
@@ -488,10 +496,10 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn paired_triangles_keep_the_invariants() {
-        // Neighbouring quad halves pair up: the builder sees about half as many primitives
-        // and leaves of up to two pairs, and the 4-wide tree must still hold every
-        // triangle once with at most 4 per leaf.
+    fn grouped_triangles_keep_the_invariants() {
+        // Neighbouring quad halves pair up and neighbouring pairs make groups of four: the
+        // builder sees about a quarter of the primitives, and the 4-wide tree must still
+        // hold every triangle once with at most 4 per leaf.
         for (w, h) in [(1, 1), (3, 2), (40, 30), (300, 200)] {
             let tris = quad_grid(w, h);
             let g = build_bvh(&tris, &BuildConfig::default()).unwrap();
@@ -504,20 +512,22 @@ pub(crate) mod tests {
             check(&one, &tris);
             assert_eq!(one.triangle_count(), g.triangle_count());
         }
-        // Pairing happened: nearly every triangle has its partner, and each pair sits side
-        // by side in one leaf.
+        // Grouping happened (most triangles in groups of four), and each group sits in one
+        // leaf, in order.
         let tris = quad_grid(300, 200);
         let ids: Vec<u32> = (0..tris.len() as u32)
             .filter(|&i| tris[i as usize].v0[3] != 0.0)
             .collect();
-        let (groups, _) = crate::bvh::pair_up(&tris, false);
+        let (groups, _) = crate::bvh::group_up(&tris, false);
+        let grouped = groups.iter().filter(|g| group_size(g) > 1).count();
         assert!(
-            groups.len() * 10 < ids.len() * 6,
+            groups.len() * 10 < ids.len() * 4,
             "{} groups of {} triangles",
             groups.len(),
             ids.len()
         );
         let g = build_bvh(&tris, &BuildConfig::default()).unwrap();
+        check(&g, &tris);
         // leaf_of[j]: the leaf (first triangle) triangle j of the leaf order belongs to.
         let mut leaf_of = vec![u32::MAX; g.triangle_count()];
         let mut stack = vec![0u32];
@@ -536,21 +546,30 @@ pub(crate) mod tests {
         for j in 0..g.triangle_count() {
             pos[g.triangles[j * BVH_TRI_TEXELS as usize][3] as usize] = j;
         }
-        for &[a, b] in groups.iter().filter(|g| g[1] != NO_TRIANGLE) {
-            let (pa, pb) = (pos[a as usize], pos[b as usize]);
-            assert_eq!(pb, pa + 1, "pair {a}, {b} not side by side");
+        // Every group is one run of one leaf, in order.
+        for q in groups.iter().filter(|g| group_size(g) > 1) {
+            let p: Vec<usize> = q[..group_size(q)]
+                .iter()
+                .map(|&t| pos[t as usize])
+                .collect();
             assert_eq!(
-                leaf_of[pa], leaf_of[pb],
-                "pair {a}, {b} split across leaves"
+                p,
+                (p[0]..p[0] + p.len()).collect::<Vec<_>>(),
+                "{q:?} not in order"
+            );
+            assert!(
+                p.iter().all(|&j| leaf_of[j] == leaf_of[p[0]]),
+                "{q:?} split"
             );
         }
+        assert!(grouped > 0);
     }
 
     #[test]
     fn far_apart_neighbours_stay_alone() {
         // A soup's consecutive triangles are far apart: no pairs, so no grouped build.
         let tris = soup(2000, 8);
-        let (groups, _) = crate::bvh::pair_up(&tris, false);
+        let (groups, _) = crate::bvh::group_up(&tris, false);
         let hittable = tris.iter().filter(|t| t.v0[3] != 0.0).count();
         assert!(groups.len() * 4 > hittable * 3, "{} groups", groups.len());
     }

@@ -56,41 +56,59 @@ pub fn amplification(t: &Triangle) -> f32 {
 /// Builds the GPU BVH of `triangles`. Zero-area triangles (v0.w == 0) are left out: they
 /// never hit. Leaves report the original triangle indices.
 ///
-/// When at least half the triangles pair up with a neighbour in the order (`pair_up`: mesh
-/// triangles that share an edge often stand next to each other, as the two halves of a
-/// quad do), the builder works on the groups, about half as many primitives, with leaves
-/// of half as many groups, so a leaf still holds at most `cfg.max_leaf` triangles and a
-/// pair never straddles two leaves. Measured on a generated 1M-triangle scene of such
-/// quads: the build 1.45x faster, the traversal within 1%.
+/// Mesh triangles that share an edge often stand next to each other in the order, as the
+/// two halves of a quad and neighbouring quads of a strip do. When at least half the
+/// triangles pair up with their neighbour, the builder works on groups (`group_up`): pairs,
+/// or where at least half the triangles are also in pairs of pairs, groups of up to four, with leaves of as many groups as keep a leaf within `cfg.max_leaf`
+/// triangles. A group never straddles two leaves; the builder sees a half or a quarter of
+/// the primitives.
 pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
+    use layout::{group_size, Group, NO_TRIANGLE as NO};
     // Below PARALLEL_MIN triangles the pool is not started (with_pool).
     parallel::with_pool(builder::threads(cfg), triangles.len(), |par| {
-        let (mut groups, mut boxes) = pair_up(triangles, par);
-        let pairs = groups
-            .iter()
-            .filter(|g| g[1] != layout::NO_TRIANGLE)
-            .count();
+        let (quads, quad_boxes) = group_up(triangles, par);
+        let total: usize = quads.iter().map(group_size).sum();
+        // How many triangles are in groups of exactly k.
+        let in_size = |k: usize| k * quads.iter().filter(|g| group_size(g) == k).count();
+        let tri_box = |t: u32| triangle_box(&triangles[t as usize]);
         let mut group_cfg = cfg.clone();
-        if cfg.max_leaf >= 2 && 2 * (2 * pairs) >= groups.len() + pairs {
-            // At least half the triangles are in pairs: build over the groups.
+        let (groups, boxes) = if cfg.max_leaf >= 4 && 2 * in_size(4) >= total {
+            group_cfg.max_leaf = cfg.max_leaf / 4;
+            (quads, quad_boxes)
+        } else if cfg.max_leaf >= 2 && 2 * (in_size(4) + in_size(2)) >= total {
+            // Pairs: the groups of four split in two.
             group_cfg.max_leaf = cfg.max_leaf / 2;
+            let pairs: Vec<Group> = quads
+                .iter()
+                .flat_map(|g| match group_size(g) {
+                    4 => vec![[g[0], g[1], NO, NO], [g[2], g[3], NO, NO]],
+                    _ => vec![*g],
+                })
+                .collect();
+            let boxes = parallel::map(par, &pairs, |g| {
+                let mut b = tri_box(g[0]);
+                if g[1] != NO {
+                    b.grow(&tri_box(g[1]));
+                }
+                b
+            });
+            (pairs, boxes)
         } else {
             // Every triangle alone, in the same order.
-            groups = groups
+            let singles: Vec<Group> = quads
                 .iter()
-                .flat_map(|&[a, b]| [a, b])
-                .filter(|&t| t != layout::NO_TRIANGLE)
-                .map(|t| [t, layout::NO_TRIANGLE])
+                .flatten()
+                .filter(|&&t| t != NO)
+                .map(|&t| [t, NO, NO, NO])
                 .collect();
-            boxes = parallel::map(par, &groups, |g| triangle_box(&triangles[g[0] as usize]));
-        }
-        let amp_of = |&[a, b]: &[u32; 2]| {
-            let amp = |i: u32| amplification(&triangles[i as usize]);
-            if b == layout::NO_TRIANGLE {
-                amp(a)
-            } else {
-                amp(a).max(amp(b))
-            }
+            let boxes = parallel::map(par, &singles, |g| tri_box(g[0]));
+            (singles, boxes)
+        };
+        let amp_of = |g: &Group| {
+            g.iter()
+                .filter(|&&t| t != NO)
+                .map(|&t| amplification(&triangles[t as usize]))
+                .fold(0.0, f32::max)
         };
         // The amplifications are only needed by the layout, so they are computed beside the
         // build (a worker takes them while the other builds).
@@ -104,53 +122,76 @@ pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
     })
 }
 
-/// The triangles with area (v0.w != 0), in order, grouped into neighbouring pairs where
-/// the two boxes fit together: the half area of their union is at most the sum of theirs
-/// (two triangles sharing an edge nearly always pass; two from different parts of a mesh
-/// do not). The rest stay alone, as [id, NO_TRIANGLE]. Returns the groups and their boxes.
-/// Runs on chunks of the triangles in parallel when `par`; pairs never cross a chunk
-/// boundary, so the result depends on the chunk size only.
-pub(crate) fn pair_up(triangles: &[Triangle], par: bool) -> (Vec<[u32; 2]>, Vec<Aabb>) {
-    const CHUNK: u32 = 1 << 16;
-    let chunk = |&start: &u32| -> (Vec<[u32; 2]>, Vec<Aabb>) {
-        let end = (start + CHUNK).min(triangles.len() as u32);
-        let mut groups = Vec::with_capacity((end - start) as usize / 2 + 1);
-        let mut boxes = Vec::with_capacity((end - start) as usize / 2 + 1);
-        let mut out = |g: [u32; 2], b: Aabb| {
+/// Whether two neighbouring boxes fit together: the half area of their union is at most
+/// the sum of theirs (two triangles sharing an edge nearly always pass; two from different
+/// parts of a mesh do not). Returns the union when they do.
+fn fits(a: &Aabb, b: &Aabb) -> Option<Aabb> {
+    let mut u = *a;
+    u.grow(b);
+    (u.half_area() <= a.half_area() + b.half_area()).then_some(u)
+}
+
+/// The triangles with area (v0.w != 0), in order, in groups: neighbouring triangles whose
+/// boxes fit together (`fits`) make a pair, and neighbouring pairs whose boxes fit
+/// together a group of four; the rest stay in pairs or alone. Returns the groups (entries
+/// first, NO_TRIANGLE after) and their boxes, in the order of the triangles. Runs on
+/// chunks of the triangles in parallel when `par`; groups never cross a chunk, so the
+/// result depends on the chunk size only.
+pub(crate) fn group_up(triangles: &[Triangle], par: bool) -> (Vec<layout::Group>, Vec<Aabb>) {
+    use layout::NO_TRIANGLE as NO;
+    const CHUNK: usize = 1 << 16;
+    let n = triangles.len();
+    let chunk = |&start: &usize| -> (Vec<layout::Group>, Vec<Aabb>) {
+        let mut groups = Vec::with_capacity(CHUNK / 4 + 2);
+        let mut boxes = Vec::with_capacity(CHUNK / 4 + 2);
+        let mut emit = |g: layout::Group, b: Aabb| {
             groups.push(g);
             boxes.push(b);
         };
-        let mut pending: Option<(u32, Aabb)> = None;
-        for i in start..end {
-            let t = &triangles[i as usize];
+        // A pair waiting for a second pair, and a triangle waiting for a partner; when both
+        // wait, the pair's triangles come first.
+        let mut pair: Option<([u32; 2], Aabb)> = None;
+        let mut single: Option<(u32, Aabb)> = None;
+        let end = (start + CHUNK).min(n);
+        for (i, t) in (start as u32..).zip(&triangles[start..end]) {
             if t.v0[3] == 0.0 {
                 continue;
             }
-            let b = triangle_box(t);
-            match pending.take() {
-                None => pending = Some((i, b)),
-                Some((a, ba)) => {
-                    let mut u = ba;
-                    u.grow(&b);
-                    if u.half_area() <= ba.half_area() + b.half_area() {
-                        out([a, i], u);
-                    } else {
-                        out([a, layout::NO_TRIANGLE], ba);
-                        pending = Some((i, b));
-                    }
+            let bt = triangle_box(t);
+            let Some((a, ba)) = single.take() else {
+                single = Some((i, bt));
+                continue;
+            };
+            if let Some(u) = fits(&ba, &bt) {
+                match pair.take() {
+                    Some((p, bp)) => match fits(&bp, &u) {
+                        Some(q) => emit([p[0], p[1], a, i], q),
+                        None => {
+                            emit([p[0], p[1], NO, NO], bp);
+                            pair = Some(([a, i], u));
+                        }
+                    },
+                    None => pair = Some(([a, i], u)),
                 }
+            } else {
+                if let Some((p, bp)) = pair.take() {
+                    emit([p[0], p[1], NO, NO], bp);
+                }
+                emit([a, NO, NO, NO], ba);
+                single = Some((i, bt));
             }
         }
-        if let Some((a, ba)) = pending {
-            out([a, layout::NO_TRIANGLE], ba);
+        if let Some((p, bp)) = pair {
+            emit([p[0], p[1], NO, NO], bp);
+        }
+        if let Some((a, ba)) = single {
+            emit([a, NO, NO, NO], ba);
         }
         (groups, boxes)
     };
-    let starts: Vec<u32> = (0..triangles.len() as u32)
-        .step_by(CHUNK as usize)
-        .collect();
+    let starts: Vec<usize> = (0..n).step_by(CHUNK).collect();
     let parts = parallel::map(par, &starts, chunk);
-    let groups: Vec<&[[u32; 2]]> = parts.iter().map(|p| p.0.as_slice()).collect();
+    let groups: Vec<&[layout::Group]> = parts.iter().map(|p| p.0.as_slice()).collect();
     let boxes: Vec<&[Aabb]> = parts.iter().map(|p| p.1.as_slice()).collect();
     (groups.concat(), boxes.concat())
 }
@@ -212,29 +253,44 @@ mod tests {
     }
 
     #[test]
-    fn pairs_cover_every_triangle_with_area_once_in_order() {
+    fn groups_cover_every_triangle_with_area_once_in_order() {
         // More than two chunks of a quad grid, with zero-area triangles among them.
         let tris = crate::bvh::layout::tests::quad_grid(400, 200);
-        let (groups, boxes) = pair_up(&tris, false);
+        let (groups, boxes) = group_up(&tris, false);
         let flat: Vec<u32> = groups
             .iter()
-            .flat_map(|&[a, b]| [a, b])
+            .flatten()
+            .copied()
             .filter(|&t| t != layout::NO_TRIANGLE)
             .collect();
         let hittable: Vec<u32> = (0..tris.len() as u32)
             .filter(|&i| tris[i as usize].v0[3] != 0.0)
             .collect();
-        assert_eq!(flat, hittable);
+        assert_eq!(flat, hittable, "every triangle with area once, in order");
         for (g, b) in groups.iter().zip(&boxes) {
-            let mut want = triangle_box(&tris[g[0] as usize]);
-            if g[1] != layout::NO_TRIANGLE {
-                want.grow(&triangle_box(&tris[g[1] as usize]));
+            let n = layout::group_size(g);
+            assert!([1, 2, 4].contains(&n), "{g:?}");
+            assert!(
+                g[..n].iter().all(|&t| t != layout::NO_TRIANGLE),
+                "entries first"
+            );
+            let mut want = Aabb::EMPTY;
+            for &t in &g[..n] {
+                want.grow(&triangle_box(&tris[t as usize]));
             }
             assert_eq!(*b, want);
         }
-        let (pg, pb) = pair_up(&tris, true);
-        assert_eq!(pg, groups, "the same pairs on the workers");
-        assert_eq!(pb, boxes);
+        let fours = groups.iter().filter(|g| layout::group_size(g) == 4).count();
+        assert!(
+            10 * 4 * fours > 7 * flat.len(),
+            "{fours} groups of four of {} triangles",
+            flat.len()
+        );
+        assert_eq!(
+            group_up(&tris, true),
+            (groups, boxes),
+            "the same on the workers"
+        );
     }
 
     #[test]
