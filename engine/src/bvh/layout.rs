@@ -512,22 +512,34 @@ pub(crate) mod tests {
             check(&one, &tris);
             assert_eq!(one.triangle_count(), g.triangle_count());
         }
-        // Grouping happened (most triangles in groups of four), and each group sits in one
-        // leaf, in order.
-        let tris = quad_grid(300, 200);
-        let ids: Vec<u32> = (0..tris.len() as u32)
-            .filter(|&i| tris[i as usize].v0[3] != 0.0)
+        // Below QUADS_MIN triangles the build is over pairs: every pair (and each half of a
+        // group of four) one run of one leaf. From QUADS_MIN on it is over groups of four.
+        let small = quad_grid(300, 200);
+        let (groups, _) = crate::bvh::group_up(&small, false);
+        let pairs: Vec<Group> = groups
+            .iter()
+            .flat_map(|g| match group_size(g) {
+                4 => vec![
+                    [g[0], g[1], NO_TRIANGLE, NO_TRIANGLE],
+                    [g[2], g[3], NO_TRIANGLE, NO_TRIANGLE],
+                ],
+                _ => vec![*g],
+            })
             .collect();
-        let (groups, _) = crate::bvh::group_up(&tris, false);
-        let grouped = groups.iter().filter(|g| group_size(g) > 1).count();
-        assert!(
-            groups.len() * 10 < ids.len() * 4,
-            "{} groups of {} triangles",
-            groups.len(),
-            ids.len()
-        );
-        let g = build_bvh(&tris, &BuildConfig::default()).unwrap();
-        check(&g, &tris);
+        assert!(small.len() < crate::bvh::QUADS_MIN);
+        assert_groups_stay_together(&small, &pairs);
+        let big = quad_grid(640, 420);
+        assert!(big.len() >= crate::bvh::QUADS_MIN);
+        let (groups, _) = crate::bvh::group_up(&big, false);
+        let fours = groups.iter().filter(|g| group_size(g) == 4).count();
+        assert!(fours * 4 * 2 > big.len(), "{fours} groups of four");
+        assert_groups_stay_together(&big, &groups);
+    }
+
+    /// Builds `tris` and checks that each of `groups` is one run of one leaf, in order.
+    fn assert_groups_stay_together(tris: &[Triangle], groups: &[Group]) {
+        let g = build_bvh(tris, &BuildConfig::default()).unwrap();
+        check(&g, tris);
         // leaf_of[j]: the leaf (first triangle) triangle j of the leaf order belongs to.
         let mut leaf_of = vec![u32::MAX; g.triangle_count()];
         let mut stack = vec![0u32];
@@ -546,7 +558,7 @@ pub(crate) mod tests {
         for j in 0..g.triangle_count() {
             pos[g.triangles[j * BVH_TRI_TEXELS as usize][3] as usize] = j;
         }
-        // Every group is one run of one leaf, in order.
+        let mut together = 0;
         for q in groups.iter().filter(|g| group_size(g) > 1) {
             let p: Vec<usize> = q[..group_size(q)]
                 .iter()
@@ -561,8 +573,13 @@ pub(crate) mod tests {
                 p.iter().all(|&j| leaf_of[j] == leaf_of[p[0]]),
                 "{q:?} split"
             );
+            together += 1;
         }
-        assert!(grouped > 0);
+        assert!(
+            together * 4 > groups.len(),
+            "{together} groups of {}",
+            groups.len()
+        );
     }
 
     #[test]

@@ -59,7 +59,8 @@ pub fn amplification(t: &Triangle) -> f32 {
 /// Mesh triangles that share an edge often stand next to each other in the order, as the
 /// two halves of a quad and neighbouring quads of a strip do. When at least half the
 /// triangles pair up with their neighbour, the builder works on groups (`group_up`): pairs,
-/// or where at least half the triangles are also in pairs of pairs, groups of up to four, with leaves of as many groups as keep a leaf within `cfg.max_leaf`
+/// or, from QUADS_MIN triangles on and where at least half the triangles are also in pairs
+/// of pairs, groups of up to four, with leaves of as many groups as keep a leaf within `cfg.max_leaf`
 /// triangles. A group never straddles two leaves; the builder sees a half or a quarter of
 /// the primitives.
 pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
@@ -72,7 +73,8 @@ pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
         let in_size = |k: usize| k * quads.iter().filter(|g| group_size(g) == k).count();
         let tri_box = |t: u32| triangle_box(&triangles[t as usize]);
         let mut group_cfg = cfg.clone();
-        let (groups, boxes) = if cfg.max_leaf >= 4 && 2 * in_size(4) >= total {
+        let (groups, boxes) = if cfg.max_leaf >= 4 && total >= QUADS_MIN && 2 * in_size(4) >= total
+        {
             group_cfg.max_leaf = cfg.max_leaf / 4;
             (quads, quad_boxes)
         } else if cfg.max_leaf >= 2 && 2 * (in_size(4) + in_size(2)) >= total {
@@ -121,6 +123,11 @@ pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
         layout::layout(&bvh, &groups, &amps, triangles, par)
     })
 }
+
+/// From this many triangles on the build may work on groups of four: it is where build
+/// time counts most, and leaves of two neighbouring quads cost the traversal 3-5% on the
+/// generated scenes and 17% on the room of large quads (builtin:room), against pairs.
+pub(crate) const QUADS_MIN: usize = 1 << 19;
 
 /// Whether two neighbouring boxes fit together: the half area of their union is at most
 /// the sum of theirs (two triangles sharing an edge nearly always pass; two from different
