@@ -58,11 +58,11 @@ pub fn amplification(t: &Triangle) -> f32 {
 ///
 /// Mesh triangles that share an edge often stand next to each other in the order, as the
 /// two halves of a quad and neighbouring quads of a strip do. When at least half the
-/// triangles pair up with their neighbour, the builder works on groups (`group_up`): pairs,
-/// or, from QUADS_MIN triangles on and where at least half the triangles are also in pairs
-/// of pairs, groups of up to four, with leaves of as many groups as keep a leaf within `cfg.max_leaf`
-/// triangles. A group never straddles two leaves; the builder sees a half or a quarter of
-/// the primitives.
+/// triangles pair up with their neighbour, the builder works on groups (`group_up`):
+/// pairs, or, from QUADS_MIN triangles on and where at least half the triangles are also
+/// in pairs of pairs, groups of up to four, with leaves of as many groups as keep a leaf
+/// within `cfg.max_leaf` triangles. A group never straddles two leaves; the builder sees a
+/// half or a quarter of the primitives.
 pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
     use layout::{group_size, Group, NO_TRIANGLE as NO};
     // Below PARALLEL_MIN triangles the pool is not started (with_pool).
