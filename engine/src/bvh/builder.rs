@@ -13,7 +13,7 @@
 //! what lets the traversal use a fixed stack.
 
 use super::aabb::Aabb;
-use super::parallel::{join, map, with_pool};
+use super::parallel::{join, map_indices, with_pool};
 
 /// Build quality and limits.
 #[derive(Debug, Clone, PartialEq)]
@@ -256,9 +256,7 @@ pub fn build_with(n: usize, cfg: &BuildConfig, box_of: impl Fn(usize) -> Aabb + 
         min_depth(n, cfg.max_leaf),
     );
     with_pool(threads(cfg), n, |par| {
-        let ids: Vec<u32> = (0..n as u32).collect();
-        let mut refs: Vec<PrimRef> = map(par, &ids, |&i| Box8::from_aabb(&box_of(i as usize), i));
-        drop(ids);
+        let mut refs: Vec<PrimRef> = map_indices(par, n, |i| Box8::from_aabb(&box_of(i), i as u32));
         let (bounds, centres) = bounds_of(&refs);
         let ctx = Ctx { cfg, par };
         let mut nodes = Vec::with_capacity(n * 2 / cfg.max_leaf as usize + 1);
@@ -324,6 +322,11 @@ enum Split {
 }
 
 impl Ctx<'_> {
+    /// The bins a node of `n` primitives uses per axis: binning and partition must agree.
+    fn bins_for(&self, n: usize) -> usize {
+        self.cfg.bins.min(n.max(4))
+    }
+
     /// Builds the subtree of `refs` (which sit at `offset` in the global order) into
     /// `nodes`, returning its root index. `centres` holds the primitives' doubled centres
     /// (their exact bounds, or twice the node's box: see `doubled`); the bins span it.
@@ -431,7 +434,7 @@ impl Ctx<'_> {
         if (0..3).all(|k| centres.hi[k] <= centres.lo[k]) {
             return Split::Median;
         }
-        let bins_n = self.cfg.bins.min(n.max(4));
+        let bins_n = self.bins_for(n);
         if self.par && n >= PARALLEL_BINNING {
             let (a, b) = refs.split_at(n / 2);
             let (other, ()) = join(
@@ -506,7 +509,7 @@ impl Ctx<'_> {
     /// Moves the primitives whose centre bins below `split` on `axis` to the front;
     /// returns their count.
     fn partition(&self, refs: &mut [PrimRef], axis: usize, split: usize, centres: &Aabb) -> usize {
-        let bins_n = self.cfg.bins.min(refs.len().max(4));
+        let bins_n = self.bins_for(refs.len());
         let (lo, scale) = bin_scale(centres, axis, bins_n);
         // bin_index(c) < split exactly when (c - lo) * scale < split: bin_index truncates a
         // value >= 0 clamped to bins_n - 1 >= split (a NaN centre clamps, and compares

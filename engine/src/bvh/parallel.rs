@@ -39,6 +39,16 @@ pub fn join<A: Send, B: Send>(
     }
 }
 
+/// `f(i)` for i in 0 .. n, in order; split across the workers when `par`.
+pub fn map_indices<U: Send>(par: bool, n: usize, f: impl Fn(usize) -> U + Sync) -> Vec<U> {
+    use rayon::prelude::*;
+    if par {
+        (0..n).into_par_iter().map(&f).collect()
+    } else {
+        (0..n).map(f).collect()
+    }
+}
+
 /// `f` of every item, in order; split across the workers when `par`.
 pub fn map<T: Sync, U: Send>(par: bool, items: &[T], f: impl Fn(&T) -> U + Sync) -> Vec<U> {
     use rayon::prelude::*;
