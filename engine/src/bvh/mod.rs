@@ -71,40 +71,16 @@ pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
         let total: usize = quads.iter().map(group_size).sum();
         // How many triangles are in groups of exactly k.
         let in_size = |k: usize| k * quads.iter().filter(|g| group_size(g) == k).count();
-        let tri_box = |t: u32| triangle_box(&triangles[t as usize]);
         let mut group_cfg = cfg.clone();
         let (groups, boxes) = if cfg.max_leaf >= 4 && total >= QUADS_MIN && 2 * in_size(4) >= total
         {
             group_cfg.max_leaf = cfg.max_leaf / 4;
             (quads, quad_boxes)
         } else if cfg.max_leaf >= 2 && 2 * (in_size(4) + in_size(2)) >= total {
-            // Pairs: the groups of four split in two.
             group_cfg.max_leaf = cfg.max_leaf / 2;
-            let pairs: Vec<Group> = quads
-                .iter()
-                .flat_map(|g| match group_size(g) {
-                    4 => vec![[g[0], g[1], NO, NO], [g[2], g[3], NO, NO]],
-                    _ => vec![*g],
-                })
-                .collect();
-            let boxes = parallel::map(par, &pairs, |g| {
-                let mut b = tri_box(g[0]);
-                if g[1] != NO {
-                    b.grow(&tri_box(g[1]));
-                }
-                b
-            });
-            (pairs, boxes)
+            split_groups(&quads, &quad_boxes, 2, triangles, par)
         } else {
-            // Every triangle alone, in the same order.
-            let singles: Vec<Group> = quads
-                .iter()
-                .flatten()
-                .filter(|&&t| t != NO)
-                .map(|&t| [t, NO, NO, NO])
-                .collect();
-            let boxes = parallel::map(par, &singles, |g| tri_box(g[0]));
-            (singles, boxes)
+            split_groups(&quads, &quad_boxes, 1, triangles, par)
         };
         let amp_of = |g: &Group| {
             g.iter()
@@ -122,6 +98,43 @@ pub fn build_bvh(triangles: &[Triangle], cfg: &BuildConfig) -> Result<GpuBvh> {
         drop(boxes);
         layout::layout(&bvh, &groups, &amps, triangles, par)
     })
+}
+
+/// `groups` (boxes `boxes`) with every group of more than `k` triangles split into groups
+/// of `k` (k = 1 or 2), in the same order; the boxes of the groups left whole are kept, the
+/// others' made from their triangles.
+fn split_groups(
+    groups: &[layout::Group],
+    boxes: &[Aabb],
+    k: usize,
+    triangles: &[Triangle],
+    par: bool,
+) -> (Vec<layout::Group>, Vec<Aabb>) {
+    use layout::{group_size, NO_TRIANGLE as NO};
+    // (group, its box when it stays whole)
+    let mut parts: Vec<(layout::Group, Option<Aabb>)> = Vec::with_capacity(groups.len());
+    for (g, b) in groups.iter().zip(boxes) {
+        let n = group_size(g);
+        if n <= k {
+            parts.push((*g, Some(*b)));
+            continue;
+        }
+        for piece in g[..n].chunks(k) {
+            let mut part = [NO; 4];
+            part[..piece.len()].copy_from_slice(piece);
+            parts.push((part, None));
+        }
+    }
+    let boxes = parallel::map(par, &parts, |(g, b)| {
+        b.unwrap_or_else(|| {
+            let mut bx = Aabb::EMPTY;
+            for &t in g.iter().filter(|&&t| t != NO) {
+                bx.grow(&triangle_box(&triangles[t as usize]));
+            }
+            bx
+        })
+    });
+    (parts.into_iter().map(|(g, _)| g).collect(), boxes)
 }
 
 /// From this many triangles on the build may work on groups of four: it is where build
