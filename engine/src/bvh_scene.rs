@@ -24,7 +24,7 @@ use crate::device::{CommandPool, DeviceShared, Fence};
 use crate::device_buffer::{DeviceBuffer, TexelView, Upload};
 use crate::error::{Error, Result};
 use crate::gpu_types::{Hit, Pod, Ray, Triangle, View, MODE_FRAME, MODE_PIXELS, MODE_RAYS};
-use crate::pipeline::Pipeline;
+use crate::pipeline::{DescriptorPool, Pipeline};
 use crate::pipeline_cache::PipelineCache;
 use crate::scene::Window;
 
@@ -65,48 +65,6 @@ pub fn bvh_pipeline(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result
     )
 }
 
-struct DescriptorSet {
-    device: Arc<DeviceShared>,
-    pool: vk::DescriptorPool,
-    set: vk::DescriptorSet,
-}
-
-impl DescriptorSet {
-    fn new(pipeline: &BvhPipeline) -> Result<DescriptorSet> {
-        let device = &pipeline.device;
-        let size = |ty, n| vk::DescriptorPoolSize::default().ty(ty).descriptor_count(n);
-        let sizes = [
-            size(vk::DescriptorType::UNIFORM_BUFFER, 1),
-            size(vk::DescriptorType::UNIFORM_TEXEL_BUFFER, 2),
-            size(vk::DescriptorType::STORAGE_BUFFER, 3),
-        ];
-        let info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(1)
-            .pool_sizes(&sizes);
-        // SAFETY: valid create info for a live device.
-        let pool = unsafe { device.raw.create_descriptor_pool(&info, None) }?;
-        let mut out = DescriptorSet {
-            device: device.clone(),
-            pool,
-            set: vk::DescriptorSet::null(),
-        };
-        let layouts = [pipeline.set_layout];
-        let alloc = vk::DescriptorSetAllocateInfo::default()
-            .descriptor_pool(pool)
-            .set_layouts(&layouts);
-        // SAFETY: the pool was sized for this one set; on error Drop destroys the pool.
-        out.set = unsafe { device.raw.allocate_descriptor_sets(&alloc) }?[0];
-        Ok(out)
-    }
-}
-
-impl Drop for DescriptorSet {
-    fn drop(&mut self) {
-        // SAFETY: owners wait for the GPU first; destroying the pool frees the set.
-        unsafe { self.device.raw.destroy_descriptor_pool(self.pool, None) };
-    }
-}
-
 /// What building and uploading a BVH scene took.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct BvhStats {
@@ -133,7 +91,7 @@ pub struct BvhResources {
     pub retried: u64,
     pending: bool,
     // Field order is drop order: the set and views go before the buffers they name.
-    descriptors: DescriptorSet,
+    descriptors: DescriptorPool,
     commands: CommandPool,
     fence: Fence,
     _node_view: TexelView,
@@ -190,7 +148,7 @@ impl BvhResources {
         let pixels = Buffer::new(device, cap * PIXEL_BYTES, storage, "pixel buffer")?;
         let rays = Buffer::new(device, cap * RAY_BYTES, storage, "ray buffer")?;
         let hits = Buffer::new(device, cap * HIT_BYTES, storage, "hit buffer")?;
-        let descriptors = DescriptorSet::new(pipeline)?;
+        let descriptors = DescriptorPool::new(pipeline, 1)?;
         let buf = |b: &Buffer| {
             [vk::DescriptorBufferInfo::default()
                 .buffer(b.raw)
@@ -200,7 +158,7 @@ impl BvhResources {
         let (vi, pi, ri, hi) = (buf(&view), buf(&pixels), buf(&rays), buf(&hits));
         let nv = [node_view.raw];
         let tv = [tri_view.raw];
-        let set = descriptors.set;
+        let set = descriptors.sets[0];
         let w = |binding: u32, ty: vk::DescriptorType| {
             vk::WriteDescriptorSet::default()
                 .dst_set(set)
@@ -278,7 +236,7 @@ impl BvhResources {
                 vk::PipelineBindPoint::COMPUTE,
                 self.pipeline.layout,
                 0,
-                &[self.descriptors.set],
+                &[self.descriptors.sets[0]],
                 &[],
             );
             record(d, cb);

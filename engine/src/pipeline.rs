@@ -29,6 +29,8 @@ pub struct Pipeline {
     pub set_layout: vk::DescriptorSetLayout,
     pub layout: vk::PipelineLayout,
     pub raw: vk::Pipeline,
+    /// The descriptor type of each binding of the set layout (what a pool must hold).
+    pub binding_types: Vec<vk::DescriptorType>,
 }
 
 impl Pipeline {
@@ -75,6 +77,7 @@ impl Pipeline {
             set_layout: vk::DescriptorSetLayout::null(),
             layout: vk::PipelineLayout::null(),
             raw: vk::Pipeline::null(),
+            binding_types: bindings.iter().map(|b| b.descriptor_type).collect(),
         };
         let raw = &device.raw;
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
@@ -128,7 +131,7 @@ impl Drop for Pipeline {
     }
 }
 
-/// A descriptor pool holding `count` sets of the pick layout.
+/// A descriptor pool holding `count` sets of a pipeline's set layout.
 pub struct DescriptorPool {
     device: Arc<DeviceShared>,
     raw: vk::DescriptorPool,
@@ -138,14 +141,18 @@ pub struct DescriptorPool {
 impl DescriptorPool {
     pub fn new(pipeline: &Pipeline, count: u32) -> Result<DescriptorPool> {
         let device = &pipeline.device;
-        let sizes = [
-            vk::DescriptorPoolSize::default()
-                .ty(vk::DescriptorType::UNIFORM_BUFFER)
-                .descriptor_count(count),
-            vk::DescriptorPoolSize::default()
-                .ty(vk::DescriptorType::STORAGE_BUFFER)
-                .descriptor_count(4 * count),
-        ];
+        // One descriptor per binding per set, pooled by type.
+        let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
+        for &ty in &pipeline.binding_types {
+            match sizes.iter_mut().find(|s| s.ty == ty) {
+                Some(s) => s.descriptor_count += count,
+                None => sizes.push(
+                    vk::DescriptorPoolSize::default()
+                        .ty(ty)
+                        .descriptor_count(count),
+                ),
+            }
+        }
         let info = vk::DescriptorPoolCreateInfo::default()
             .max_sets(count)
             .pool_sizes(&sizes);
