@@ -128,7 +128,7 @@ pub struct SceneResources {
     pub device: Arc<DeviceShared>,
 }
 
-/// The triangle count of a new scene (either search): at least one, and at most
+/// The triangle count of a new scene (brute-force or BVH): at least one, and at most
 /// i32::MAX, since prim is a signed 32-bit index in the shaders.
 pub fn triangle_count(len: usize) -> Result<u32> {
     if len == 0 {

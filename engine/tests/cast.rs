@@ -65,7 +65,8 @@ fn zero_area_triangles_are_never_hit_and_ties_go_to_the_lowest_index() {
     let ctx = context();
     let mut zero_area = tri([-1.0, -1.0, -3.0], [1.0, -1.0, -3.0], [0.0, 1.0, -3.0]);
     zero_area.v0[3] = 0.0; // flagged zero-area by the host: skipped even though it is in front
-                           // Both searches: the BVH's leaf order must not change the tie winner.
+
+    // Both searches: the BVH's leaf order must not change the tie winner.
     for accel in [Accel::Bvh, Accel::Brute] {
         let scene = ctx
             .create_scene_with(&[zero_area, unit_tri(), unit_tri(), zero_area], accel)

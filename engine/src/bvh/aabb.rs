@@ -84,16 +84,6 @@ impl Aabb {
         d[0] * d[1] + d[1] * d[2] + d[2] * d[0]
     }
 
-    /// `lo + hi`: twice the centre, which orders centres the same without a rounding step.
-    #[inline]
-    pub fn centre2(&self) -> [f32; 3] {
-        [
-            self.lo[0] + self.hi[0],
-            self.lo[1] + self.hi[1],
-            self.lo[2] + self.hi[2],
-        ]
-    }
-
     pub fn contains(&self, b: &Aabb) -> bool {
         b.is_empty() || (0..3).all(|k| self.lo[k] <= b.lo[k] && b.hi[k] <= self.hi[k])
     }

@@ -102,9 +102,10 @@ pub fn group_size(g: &Group) -> usize {
 }
 
 /// Converts `bvh`, built over groups of triangles (build id i stands for the triangles of
-/// `groups[i]`, which a leaf keeps together, in order), to the GPU format. `amps[i]` is build id i's margin amplification; a child slot gets its
-/// subtree's largest. `parallel` (inside parallel::with_pool): write the triangles on the
-/// workers while the nodes are made.
+/// `groups[i]`, which a leaf keeps together, in order), to the GPU format. `amps[i]` is
+/// build id i's margin amplification; a child slot gets its subtree's largest.
+/// `parallel` (inside parallel::with_pool): write the triangles on the workers while the
+/// nodes are made.
 pub fn layout(
     bvh: &Bvh2,
     groups: &[Group],
