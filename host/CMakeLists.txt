@@ -1,5 +1,12 @@
-# The C++ host: camera animation, meshes, the CPU reference, the backends and the CLI.
-configure_file(version.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/version.h" @ONLY)
+# The C++ host, one folder a concern (docs/architecture.md, "Who owns what"):
+#   core/     camera animation, meshes and built-in scenes, the casters (engine, CPU reference),
+#             pixel and ray checks, hit records
+#   io/       mesh readers, NPY and PNG writers, atomic files
+#   frames/   `vkpick frames`: schedule, tiles, pictures, manifest, progress, signals
+#   service/  `vkpick serve`: protocol, device worker, transports (its own CMakeLists.txt)
+#   cli/      the `vkpick` command: one file a subcommand
+# Includes name the folder: #include "core/camera.h".
+configure_file(cli/version.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/version.h" @ONLY)
 
 # Shared by the CLI and the tests. -ffp-contract=off: the CPU reference must round like
 # the shader's `precise` arithmetic (no fused multiply-add), so both see the same edges.
@@ -7,32 +14,49 @@ configure_file(version.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/version.h" @O
 # (GCC bug 105329).
 set(VKPICK_HOST_FLAGS -Wall -Wextra -Wpedantic -Werror -Wno-restrict -ffp-contract=off)
 
+find_package(ZLIB REQUIRED)  # deflate for the PNG pictures of `vkpick frames`
+
 add_library(vkpick_host STATIC
-  camera.cpp
-  mesh.cpp
-  obj_reader.cpp
-  builtin_scenes.cpp
-  reference.cpp
-  engine_client.cpp
-  caster.cpp
-  pick_output.cpp
-  npy.cpp)
+  core/camera.cpp
+  core/mesh.cpp
+  core/builtin_scenes.cpp
+  core/reference.cpp
+  core/engine_client.cpp
+  core/caster.cpp
+  core/pick_output.cpp
+  core/ray_input.cpp
+  io/mesh_io.cpp
+  io/obj_reader.cpp
+  io/ply_reader.cpp
+  io/stl_reader.cpp
+  io/gltf_reader.cpp  # tinygltf
+  io/npy.cpp
+  io/png_writer.cpp
+  io/atomic_file.cpp
+  frames/false_color.cpp
+  frames/frame_images.cpp
+  frames/frame_schedule.cpp
+  frames/frames_manifest.cpp
+  frames/frames.cpp
+  frames/progress.cpp
+  frames/signals.cpp)
 target_include_directories(vkpick_host PUBLIC
   "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_SOURCE_DIR}/shaders"
   "${CMAKE_CURRENT_BINARY_DIR}/generated")
 target_compile_options(vkpick_host PUBLIC ${VKPICK_HOST_FLAGS})
 target_link_libraries(vkpick_host PUBLIC glm::glm nlohmann_json::nlohmann_json
-                      vkpick::engine Threads::Threads)
+                      vkpick::engine Threads::Threads ZLIB::ZLIB)
 
-add_executable(vkpick main.cpp cli_pick.cpp cli_devices.cpp cli_common.cpp)
-target_link_libraries(vkpick PRIVATE vkpick_host CLI11::CLI11)
-target_sources(vkpick_host PRIVATE ray_input.cpp)  # arbitrary rays as users give them
 add_subdirectory(service)  # `vkpick serve`: the picking service (docs/service.md)
-target_sources(vkpick PRIVATE cli_serve.cpp cli_cast.cpp)
-target_link_libraries(vkpick PRIVATE vkpick_service)
-target_sources(vkpick_host PRIVATE mesh_io.cpp ply_reader.cpp stl_reader.cpp gltf_reader.cpp)  # PLY, STL, glTF input (tinygltf)
-target_sources(vkpick PRIVATE cli_info.cpp)  # `vkpick info`
-target_sources(vkpick_host PRIVATE atomic_file.cpp png_writer.cpp false_color.cpp frame_images.cpp frame_schedule.cpp frames_manifest.cpp frames.cpp progress.cpp signals.cpp)  # `vkpick frames` (docs/frames.md)
-find_package(ZLIB REQUIRED)  # deflate for the PNG pictures of `vkpick frames`
-target_link_libraries(vkpick_host PUBLIC ZLIB::ZLIB)
-target_sources(vkpick PRIVATE cli_frames.cpp cli_merge_manifests.cpp)  # `vkpick frames`, `vkpick merge-manifests`
+
+add_executable(vkpick
+  cli/main.cpp
+  cli/cli_common.cpp
+  cli/cli_pick.cpp
+  cli/cli_devices.cpp
+  cli/cli_serve.cpp
+  cli/cli_cast.cpp
+  cli/cli_info.cpp
+  cli/cli_frames.cpp
+  cli/cli_merge_manifests.cpp)
+target_link_libraries(vkpick PRIVATE vkpick_host vkpick_service CLI11::CLI11)

@@ -5,7 +5,7 @@
 #include <charconv>
 #include <cstring>
 
-#include "errors.h"
+#include "core/errors.h"
 
 namespace vkpick::service {
 

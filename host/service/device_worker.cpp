@@ -5,7 +5,7 @@
 #include <iostream>
 #include <new>
 
-#include "engine_client.h"
+#include "core/engine_client.h"
 
 namespace vkpick::service {
 

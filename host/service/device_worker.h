@@ -29,7 +29,7 @@
 #include <thread>
 #include <vector>
 
-#include "caster.h"
+#include "core/caster.h"
 #include "service/limits.h"
 #include "service/protocol.h"
 

@@ -4,8 +4,8 @@
 #include <chrono>
 #include <thread>
 
-#include "engine_client.h"
-#include "errors.h"
+#include "core/engine_client.h"
+#include "core/errors.h"
 
 namespace vkpick::service {
 

@@ -11,7 +11,7 @@
 #include <memory>
 #include <string>
 
-#include "caster.h"
+#include "core/caster.h"
 
 namespace vkpick::service {
 

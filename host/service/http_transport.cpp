@@ -3,7 +3,7 @@
 #include <iostream>
 #include <thread>
 
-#include "errors.h"
+#include "core/errors.h"
 #include "service/connection_pool.h"
 #include "service/httplib_system.h"
 

@@ -8,7 +8,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "errors.h"
+#include "core/errors.h"
 #include "service/protocol.h"
 
 namespace vkpick::service {

@@ -5,8 +5,8 @@
 #include <limits>
 #include <set>
 
-#include "errors.h"
-#include "ray_input.h"
+#include "core/errors.h"
+#include "core/ray_input.h"
 
 namespace vkpick::service {
 

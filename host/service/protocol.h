@@ -19,7 +19,7 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
-#include "camera.h"
+#include "core/camera.h"
 #include "service/limits.h"
 #include "shared/types.h"
 

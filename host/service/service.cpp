@@ -3,9 +3,9 @@
 #include <cmath>
 #include <iostream>
 
-#include "errors.h"
-#include "npy.h"
-#include "pick_output.h"
+#include "core/errors.h"
+#include "io/npy.h"
+#include "core/pick_output.h"
 #include "version.h"
 
 namespace vkpick::service {

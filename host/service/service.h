@@ -18,9 +18,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "camera.h"
-#include "caster.h"
-#include "mesh.h"
+#include "core/camera.h"
+#include "core/caster.h"
+#include "core/mesh.h"
 #include "service/device_worker.h"
 #include "service/limits.h"
 #include "service/out_root.h"

@@ -10,7 +10,7 @@
 #include <ctime>
 #include <iostream>
 
-#include "errors.h"
+#include "core/errors.h"
 
 namespace vkpick::service {
 

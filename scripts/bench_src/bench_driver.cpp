@@ -23,12 +23,12 @@
 #include <nlohmann/json.hpp>
 
 #include "agreement.h"
-#include "builtin_scenes.h"
-#include "camera.h"
+#include "core/builtin_scenes.h"
+#include "core/camera.h"
 #include "embree_caster.h"
-#include "engine_client.h"
-#include "mesh.h"
-#include "reference.h"
+#include "core/engine_client.h"
+#include "core/mesh.h"
+#include "core/reference.h"
 
 namespace vkpick::bench {
 namespace {

@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "mesh.h"
+#include "core/mesh.h"
 #include "shared/types.h"
 
 namespace vkpick::bench {

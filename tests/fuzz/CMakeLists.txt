@@ -21,11 +21,11 @@ set(sanitize -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 
 # The readers and what they need, once, without libFuzzer's main.
 add_library(fuzz_host STATIC
-  "${host}/mesh.cpp" "${host}/mesh_io.cpp" "${host}/obj_reader.cpp" "${host}/ply_reader.cpp"
-  "${host}/stl_reader.cpp" "${host}/gltf_reader.cpp" "${host}/builtin_scenes.cpp"
-  "${host}/camera.cpp")
+  "${host}/core/mesh.cpp" "${host}/io/mesh_io.cpp" "${host}/io/obj_reader.cpp" "${host}/io/ply_reader.cpp"
+  "${host}/io/stl_reader.cpp" "${host}/io/gltf_reader.cpp" "${host}/core/builtin_scenes.cpp"
+  "${host}/core/camera.cpp")
 if(EXISTS "${host}/service/protocol.cpp")
-  target_sources(fuzz_host PRIVATE "${host}/service/protocol.cpp" "${host}/ray_input.cpp")
+  target_sources(fuzz_host PRIVATE "${host}/service/protocol.cpp" "${host}/core/ray_input.cpp")
 endif()
 target_include_directories(fuzz_host PUBLIC "${host}" "${root}/shaders")
 target_compile_options(fuzz_host PUBLIC -fsanitize=fuzzer-no-link,address,undefined

@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "camera.h"
+#include "core/camera.h"
 #include "fuzz_support.h"
 
 namespace {

@@ -9,8 +9,8 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "errors.h"
-#include "mesh.h"
+#include "core/errors.h"
+#include "core/mesh.h"
 
 namespace vkpick::fuzz {
 

@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <cstring>
 
-#include "builtin_scenes.h"
-#include "obj_reader.h"
+#include "core/builtin_scenes.h"
+#include "io/obj_reader.h"
 #include "test_support.h"
 
 namespace vkpick::test {

@@ -1,8 +1,8 @@
 // The Vulkan compute shader against the CPU reference, every pixel, ray by ray.
 #include <algorithm>
 
-#include "builtin_scenes.h"
-#include "obj_reader.h"
+#include "core/builtin_scenes.h"
+#include "io/obj_reader.h"
 #include "test_support.h"
 
 namespace vkpick::test {

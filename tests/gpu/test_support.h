@@ -13,10 +13,10 @@
 #include <string>
 #include <vector>
 
-#include "camera.h"
-#include "engine_client.h"
-#include "mesh.h"
-#include "reference.h"
+#include "core/camera.h"
+#include "core/engine_client.h"
+#include "core/mesh.h"
+#include "core/reference.h"
 #include "../unit/test_support.h"
 
 namespace vkpick::test {

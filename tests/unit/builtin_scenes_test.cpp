@@ -1,12 +1,12 @@
-#include "builtin_scenes.h"
+#include "core/builtin_scenes.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <set>
 
-#include "errors.h"
-#include "reference.h"
+#include "core/errors.h"
+#include "core/reference.h"
 #include "test_support.h"
 
 namespace vkpick {

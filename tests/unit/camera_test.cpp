@@ -1,4 +1,4 @@
-#include "camera.h"
+#include "core/camera.h"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
-#include "errors.h"
+#include "core/errors.h"
 #include "test_support.h"
 
 namespace vkpick {

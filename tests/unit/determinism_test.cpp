@@ -6,13 +6,13 @@
 #include <cstring>
 #include <sstream>
 
-#include "builtin_scenes.h"
-#include "camera.h"
+#include "core/builtin_scenes.h"
+#include "core/camera.h"
 #include "format_test_support.h"
-#include "obj_reader.h"
-#include "ply_reader.h"
-#include "reference.h"
-#include "stl_reader.h"
+#include "io/obj_reader.h"
+#include "io/ply_reader.h"
+#include "core/reference.h"
+#include "io/stl_reader.h"
 
 namespace vkpick::test {
 namespace {

@@ -15,7 +15,7 @@
 
 #include <glm/glm.hpp>
 
-#include "mesh.h"
+#include "core/mesh.h"
 
 namespace vkpick::test {
 

@@ -5,8 +5,8 @@
 #include <limits>
 #include <set>
 
-#include "errors.h"
-#include "frame_schedule.h"
+#include "core/errors.h"
+#include "frames/frame_schedule.h"
 
 namespace vkpick {
 namespace {

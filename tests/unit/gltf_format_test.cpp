@@ -11,9 +11,9 @@
 #include <glm/gtc/quaternion.hpp>
 #include <nlohmann/json.hpp>
 
-#include "errors.h"
+#include "core/errors.h"
 #include "format_test_support.h"
-#include "gltf_reader.h"
+#include "io/gltf_reader.h"
 #include "test_support.h"
 
 namespace vkpick::test {

@@ -5,8 +5,8 @@
 #include <limits>
 #include <vector>
 
-#include "mesh.h"
-#include "reference.h"
+#include "core/mesh.h"
+#include "core/reference.h"
 #include "shared/raytrace.h"
 #include "test_support.h"
 

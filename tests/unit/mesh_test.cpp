@@ -1,11 +1,11 @@
-#include "mesh.h"
+#include "core/mesh.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 
-#include "errors.h"
+#include "core/errors.h"
 #include "test_support.h"
 
 namespace vkpick {

@@ -1,11 +1,11 @@
-#include "obj_reader.h"
+#include "io/obj_reader.h"
 
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cmath>
 
-#include "errors.h"
+#include "core/errors.h"
 #include "test_support.h"
 
 namespace vkpick {

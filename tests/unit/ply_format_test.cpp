@@ -4,10 +4,10 @@
 
 #include <sstream>
 
-#include "errors.h"
+#include "core/errors.h"
 #include "format_test_support.h"
-#include "mesh_io.h"
-#include "ply_reader.h"
+#include "io/mesh_io.h"
+#include "io/ply_reader.h"
 #include "test_support.h"
 
 namespace vkpick::test {

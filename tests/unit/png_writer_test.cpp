@@ -9,9 +9,9 @@
 #include <iterator>
 #include <set>
 
-#include "atomic_file.h"
-#include "false_color.h"
-#include "png_writer.h"
+#include "io/atomic_file.h"
+#include "frames/false_color.h"
+#include "io/png_writer.h"
 
 namespace vkpick {
 namespace {

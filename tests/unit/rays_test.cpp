@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "camera.h"
+#include "core/camera.h"
 #include "shared/raytrace.h"
 #include "test_support.h"
 

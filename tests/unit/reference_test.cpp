@@ -1,4 +1,4 @@
-#include "reference.h"
+#include "core/reference.h"
 
 #include <gtest/gtest.h>
 
@@ -9,9 +9,9 @@
 #include <utility>
 #include <vector>
 
-#include "builtin_scenes.h"
-#include "camera.h"
-#include "obj_reader.h"
+#include "core/builtin_scenes.h"
+#include "core/camera.h"
+#include "io/obj_reader.h"
 #include "shared/raytrace.h"
 #include "test_support.h"
 

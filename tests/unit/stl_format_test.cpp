@@ -4,9 +4,9 @@
 
 #include <sstream>
 
-#include "errors.h"
+#include "core/errors.h"
 #include "format_test_support.h"
-#include "stl_reader.h"
+#include "io/stl_reader.h"
 #include "test_support.h"
 
 namespace vkpick::test {

@@ -16,7 +16,7 @@
 
 #include <glm/glm.hpp>
 
-#include "mesh.h"
+#include "core/mesh.h"
 #include "shared/types.h"
 
 namespace vkpick::test {

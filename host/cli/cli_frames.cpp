@@ -1,0 +1,221 @@
+// `vkpick frames`: the nearest hit under every pixel of every frame of the camera
+// animation, as NPY files, a frames.json manifest and optional PNG pictures (docs/frames.md).
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "io/atomic_file.h"
+#include "cli/cli_commands.h"
+#include "cli/cli_common.h"
+#include "core/errors.h"
+#include "frames/frame_schedule.h"
+#include "frames/frames.h"
+#include "frames/frames_manifest.h"
+#include "io/npy.h"
+#include "frames/progress.h"
+#include "frames/signals.h"
+
+namespace vkpick::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct FramesOptions {
+  SceneOptions scene;
+  double fps = 0;
+  std::string out;
+  std::string frames;
+  std::string shard = "0/1";
+  std::string images;
+  bool resume = false;
+  bool quiet = false;
+  std::uint64_t tile_pixels = kDefaultTilePixels;
+};
+
+// A large manifest is rewritten at most this often (and always at the end), so long runs
+// do not spend their time rewriting it; a frame whose entry was not yet written is
+// rendered again by --resume.
+constexpr std::size_t kManifestEveryFrameUpTo = 1000;
+constexpr double kManifestMinInterval_s = 1.0;
+
+// Creates DIR, or accepts an existing one when it is empty or --resume is given. Bad
+// input (exit 2) when it cannot be used.
+void prepare_out_dir(const fs::path& dir, bool resume) {
+  std::error_code ec;
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec)) throw InputError("--out " + dir.string() + " exists and is not a folder");
+    if (!resume && !fs::is_empty(dir, ec))
+      throw InputError("--out " + dir.string() + " is not empty (pass --resume to finish an earlier "
+                       "run there, or choose another folder)");
+  } else if (!fs::create_directories(dir, ec)) {
+    throw InputError("cannot create --out " + dir.string() + ": " + ec.message());
+  }
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    throw InputError("--out " + dir.string() + " is not writable");
+}
+
+// Temporary files a killed run left behind (frame_*.tmp.PID, frames.json.tmp.PID) whose
+// process is gone.
+void remove_stale_temporaries(const fs::path& dir) {
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    long pid = 0;
+    if (!is_temporary_name(name, &pid)) continue;
+    if (name.rfind("frame_", 0) != 0 && name.rfind("frames.json", 0) != 0) continue;
+    if (pid != ::getpid() && ::kill(static_cast<pid_t>(pid), 0) == 0) continue;  // still running
+    fs::remove(entry.path(), ec);
+  }
+}
+
+bool frame_is_complete(const fs::path& dir, const json& entry, std::span<const std::size_t> shape,
+                       std::span<const ImageKind> kinds) {
+  if (!npy::is_complete_hits_file((dir / entry["npy"].get<std::string>()).string(), shape)) return false;
+  for (ImageKind kind : kinds) {
+    const std::string name = image_kind_name(kind);
+    if (!entry.contains("images") || !entry["images"].contains(name)) return false;
+    std::error_code ec;
+    if (!fs::is_regular_file(dir / entry["images"][name].get<std::string>(), ec)) return false;
+  }
+  return true;
+}
+
+std::string fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+void run_frames(const FramesOptions& opts) {
+  Scene scene = load_scene(opts.scene);
+  const CameraSpec& camera = scene.camera;
+  const std::uint64_t count = animation_frame_count(camera, opts.fps);
+  const FrameRange range = opts.frames.empty() ? FrameRange{0, count} : parse_frame_range(opts.frames, count);
+  const Shard shard = parse_shard(opts.shard);
+  const std::vector<ImageKind> kinds = parse_image_kinds(opts.images);
+  if (opts.tile_pixels == 0) throw InputError("--tile-pixels must be at least 1");
+  const std::vector<std::uint64_t> selected = select_frames(range, shard);
+  // Every frame's camera is checked before anything is written: a degenerate frame
+  // (eye on the look-at point, up along the view) is bad input, not a failure halfway.
+  for (const std::uint64_t k : selected) view_frame_at(camera, frame_time(k, opts.fps));
+
+  const fs::path dir(opts.out);
+  prepare_out_dir(dir, opts.resume);
+  const std::string manifest_path = (dir / "frames.json").string();
+  const std::vector<std::size_t> shape{camera.height, camera.width};
+
+  json header = manifest_header(opts.scene.mesh, scene.mesh, camera, opts.fps);
+  header["selection"] = {{"frames", json::array({range.begin, range.end})},
+                         {"shard", json::array({shard.index, shard.count})}};
+  FramesManifest manifest(header);
+  std::vector<std::uint64_t> todo;
+  std::uint64_t skipped = 0;
+  if (opts.resume) {
+    remove_stale_temporaries(dir);
+    std::error_code ec;
+    if (fs::exists(manifest_path, ec)) {
+      FramesManifest earlier = FramesManifest::read(manifest_path);
+      if (std::string why = header_mismatch(header, earlier.header()); !why.empty())
+        throw InputError("--resume: " + manifest_path + " is from another animation: " + why);
+      // Entries whose files are intact stay (also frames outside this selection).
+      for (const auto& [k, entry] : earlier.frames())
+        if (frame_is_complete(dir, entry, shape, {})) manifest.set_frame(entry);
+    }
+    for (const std::uint64_t k : selected) {
+      const json* entry = manifest.frame(k);
+      if (entry && frame_is_complete(dir, *entry, shape, kinds)) {
+        ++skipped;
+      } else {
+        todo.push_back(k);
+      }
+    }
+  } else {
+    todo = selected;
+  }
+  try {
+    manifest.write(manifest_path);
+  } catch (const RuntimeFailure& e) {
+    throw InputError(std::string("--out ") + opts.out + " is not writable: " + e.what());
+  }
+
+  auto caster = start_caster(opts.scene, scene.mesh);
+  Progress progress(Progress::mode_for_stderr(opts.quiet), todo.size());
+  auto last_manifest = std::chrono::steady_clock::now();
+  StopSignals signals;
+  FrameRenderer renderer(*caster, scene.mesh, camera, opts.fps, FramesConfig{dir, kinds, opts.tile_pixels});
+  const RunTotals totals = renderer.render(
+      todo,
+      [&](const RenderedFrame& f) {
+        manifest.set_frame(frame_entry(f.k, f.frame, f.hits, f.files, f.timing));
+        const auto now = std::chrono::steady_clock::now();
+        if (manifest.frames().size() <= kManifestEveryFrameUpTo ||
+            std::chrono::duration<double>(now - last_manifest).count() >= kManifestMinInterval_s) {
+          manifest.write(manifest_path);
+          last_manifest = now;
+        }
+        progress.frame_done(f.k);
+      },
+      [&] { return signals.requested(); });
+  progress.finish();
+  manifest.set_run({{"frames_rendered", totals.frames},
+                    {"frames_skipped", skipped},
+                    {"rays", totals.rays},
+                    {"wall_ms", round_ms(totals.wall_s * 1000)},
+                    {"cast_ms", round_ms(totals.cast_s * 1000)},
+                    {"npy_ms", round_ms(totals.npy_s * 1000)},
+                    {"png_ms", round_ms(totals.png_s * 1000)},
+                    {"wait_ms", round_ms(totals.wait_s * 1000)},
+                    {"device", caster->describe()},
+                    {"tile_pixels", opts.tile_pixels}});
+  manifest.write(manifest_path);
+  check_validation(*caster);
+
+  if (!opts.quiet) {
+    const double mrays = totals.wall_s > 0 ? double(totals.rays) / totals.wall_s / 1e6 : 0.0;
+    const double fps = totals.wall_s > 0 ? double(totals.frames) / totals.wall_s : 0.0;
+    std::cerr << "vkpick: " << totals.frames << " frames of " << camera.width << "x" << camera.height
+              << (skipped ? " (" + std::to_string(skipped) + " already done)" : std::string())
+              << ", " << totals.rays << " rays in " << format_duration(totals.wall_s) << ": "
+              << fixed(mrays, 2) << " Mrays/s, " << fixed(fps, 2) << " frames/s on "
+              << caster->describe() << "\n"
+              << "vkpick: device " << fixed(totals.cast_s, 2) << " s; host " << fixed(totals.npy_s + totals.png_s, 2)
+              << " s (npy " << fixed(totals.npy_s, 2) << " s, png " << fixed(totals.png_s, 2)
+              << " s), overlapped with the device but for " << fixed(totals.wait_s, 2) << " s\n";
+  }
+  if (signals.requested()) {
+    throw RuntimeFailure(std::string("interrupted by ") + signal_name(signals.signal()) + ": " +
+                         std::to_string(skipped + totals.frames) + " of " +
+                         std::to_string(selected.size()) + " frames are in " + opts.out +
+                         "; run again with --resume to finish");
+  }
+}
+
+}  // namespace
+
+void add_frames_command(CLI::App& app, int& exit_code) {
+  auto opts = std::make_shared<FramesOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "frames", "Nearest hit under every pixel of every frame: NPY files, frames.json, PNG pictures");
+  add_scene_options(*cmd, opts->scene, false);
+  cmd->add_option("--fps", opts->fps, "Frames per second: frame k is at tau = k / fps, "
+                  "k = 0 .. floor(duration * fps); a static camera has one frame")->required();
+  cmd->add_option("--out", opts->out, "Output folder (created; must be empty unless --resume)")->required();
+  cmd->add_option("--frames", opts->frames, "Only frames A .. B-1 (A:B; A or B may be left out)");
+  cmd->add_option("--shard", opts->shard, "Only frames k with k mod N == K (K/N, 0 <= K < N)");
+  cmd->add_option("--images", opts->images, "PNG pictures per frame: a comma-separated list of "
+                  "ids, objects, depth, shaded, or all");
+  cmd->add_flag("--resume", opts->resume, "Keep the frames already complete in --out and render the rest");
+  cmd->add_flag("--quiet", opts->quiet, "No progress and no summary on stderr");
+  cmd->add_option("--tile-pixels", opts->tile_pixels,
+                  "Rays per device call, rounded to whole rows (default 1048576)")
+      ->group("Advanced");
+  cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_frames(*opts); }); });
+}
+
+}  // namespace vkpick::cli

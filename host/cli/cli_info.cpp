@@ -1,0 +1,96 @@
+// `vkpick info`: what vkpick reads from a mesh: counts, objects, bounds, zero-area
+// triangles and the content hash (mesh.h), without touching the device.
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/cli_commands.h"
+#include "cli/cli_common.h"
+#include "core/mesh.h"
+
+namespace vkpick::cli {
+
+namespace {
+
+struct InfoOptions {
+  std::string mesh;
+  std::string format = "json";
+};
+
+struct MeshInfo {
+  glm::vec3 lo{std::numeric_limits<float>::infinity()};
+  glm::vec3 hi{-std::numeric_limits<float>::infinity()};
+  std::size_t zero_area = 0;
+  std::vector<std::size_t> object_triangles;
+};
+
+MeshInfo summarize(const Mesh& mesh) {
+  MeshInfo info;
+  info.object_triangles.assign(mesh.object_names.size(), 0);
+  const std::vector<gpu::Triangle> tris = to_gpu_triangles(mesh);  // decides zero area once
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec3& p = mesh.vertices[mesh.triangles[i][k]];
+      info.lo = glm::min(info.lo, p);
+      info.hi = glm::max(info.hi, p);
+    }
+    if (tris[i].v0.w == 0.0f) ++info.zero_area;
+    ++info.object_triangles[mesh.triangle_object[i]];
+  }
+  return info;
+}
+
+void run_info(const InfoOptions& opts) {
+  const Mesh mesh = load_mesh(opts.mesh);
+  const MeshInfo info = summarize(mesh);
+  const std::string hash = mesh_hash(mesh);
+  if (opts.format == "text") {
+    std::ostringstream out;
+    out << "mesh: " << mesh.source << "\n"
+        << "triangles: " << mesh.triangles.size() << "\n"
+        << "vertices: " << mesh.vertices.size() << "\n"
+        << "zero-area triangles: " << info.zero_area << "\n"
+        << "bounds: (" << info.lo.x << ", " << info.lo.y << ", " << info.lo.z << ") .. ("
+        << info.hi.x << ", " << info.hi.y << ", " << info.hi.z << ")\n"
+        << "hash: " << hash << "\n"
+        << "objects: " << mesh.object_names.size() << "\n";
+    for (std::size_t i = 0; i < mesh.object_names.size(); ++i)
+      out << "  " << i << " " << mesh.object_names[i] << ": " << info.object_triangles[i]
+          << " triangles\n";
+    std::cout << out.str();
+    return;
+  }
+  nlohmann::json objects = nlohmann::json::array();
+  for (std::size_t i = 0; i < mesh.object_names.size(); ++i)
+    objects.push_back({{"id", i}, {"name", mesh.object_names[i]},
+                       {"triangles", info.object_triangles[i]}});
+  const nlohmann::json j = {
+      {"mesh", mesh.source},
+      {"triangles", mesh.triangles.size()},
+      {"vertices", mesh.vertices.size()},
+      {"objects", objects},
+      {"bounds", {{"min", {info.lo.x, info.lo.y, info.lo.z}}, {"max", {info.hi.x, info.hi.y, info.hi.z}}}},
+      {"zero_area_triangles", info.zero_area},
+      {"hash", hash},
+  };
+  std::cout << j.dump() << "\n";
+}
+
+}  // namespace
+
+void add_info_command(CLI::App& app, int& exit_code) {
+  auto opts = std::make_shared<InfoOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "info", "What vkpick reads from a mesh: triangles, vertices, objects, bounds, "
+              "zero-area (degenerate) triangles and the content hash");
+  cmd->add_option("--mesh", opts->mesh, "Mesh file (.obj, .ply, .stl, .gltf, .glb) or builtin:NAME")
+      ->required();
+  cmd->add_option("--format", opts->format, "json (default) or text")
+      ->check(CLI::IsMember({"json", "text"}));
+  cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_info(*opts); }); });
+}
+
+}  // namespace vkpick::cli

@@ -1,0 +1,140 @@
+// `vkpick serve`: loads the scene once, keeps it on the device and answers pick, cast,
+// camera, frame, info, health and shutdown requests over stdio (JSON Lines, the default)
+// or HTTP on loopback (--listen). Protocol, limits and security: docs/service.md.
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "cli/cli_commands.h"
+#include "cli/cli_common.h"
+#include "core/errors.h"
+#include "service/fault_injection.h"
+#include "service/http_transport.h"
+#include "service/service.h"
+#include "service/shutdown.h"
+#include "service/stdio_transport.h"
+
+namespace vkpick::cli {
+
+namespace {
+
+struct ServeOptions {
+  SceneOptions scene;
+  std::string listen;
+  bool allow_remote = false;
+  std::string token, token_file;
+  std::string out_root;
+  service::Limits limits;
+  long long request_timeout_ms = 30000;
+  long long batch_window_us = 1000;
+};
+
+constexpr std::size_t kMinTokenLength = 16;
+
+std::string read_token_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError("cannot read --token-file " + path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string t = ss.str();
+  while (!t.empty() && (t.back() == '\n' || t.back() == '\r' || t.back() == ' ')) t.pop_back();
+  return t;
+}
+
+void run_serve(ServeOptions& opts) {
+  // Before any thread starts, so that every thread inherits the blocked signals.
+  service::Shutdown shutdown;
+  service::SignalWatcher signals(shutdown);
+
+  std::string token = opts.token;
+  if (!opts.token_file.empty()) {
+    if (!token.empty()) throw InputError("give --token or --token-file, not both");
+    token = read_token_file(opts.token_file);
+  }
+  service::HttpOptions http;
+  if (!opts.listen.empty()) {
+    http.listen = service::parse_listen(opts.listen);
+    if (!http.listen.loopback && !opts.allow_remote)
+      throw InputError("--listen " + opts.listen +
+                       " is not a loopback address; binding it needs --allow-remote (and --token)");
+    if (!http.listen.loopback && token.empty())
+      throw InputError("--allow-remote needs --token or --token-file: a service reachable from other machines must check a token");
+  } else if (opts.allow_remote || !token.empty()) {
+    throw InputError("--allow-remote, --token and --token-file apply to --listen (HTTP)");
+  }
+  if (!token.empty() && token.size() < kMinTokenLength)
+    throw InputError("the token must have at least " + std::to_string(kMinTokenLength) + " characters");
+  http.token = token;
+  if (opts.limits.max_connections < 1 || opts.limits.max_connections > 1024)
+    throw InputError("--max-connections must be in 1..1024");
+  if (opts.limits.max_rays < 1 || opts.limits.max_pending < 1 || opts.limits.max_request_bytes < 64)
+    throw InputError("--max-rays and --max-pending must be at least 1, --max-request-bytes at least 64");
+  if (opts.request_timeout_ms < 1 || opts.batch_window_us < 0)
+    throw InputError("--request-timeout-ms must be positive and --batch-window-us not negative");
+  opts.limits.request_timeout = std::chrono::milliseconds(opts.request_timeout_ms);
+  opts.limits.batch_window = std::chrono::microseconds(opts.batch_window_us);
+  opts.limits.max_batch_rays = std::max(opts.limits.max_batch_rays, opts.limits.max_rays);
+
+  // Before the slow device start-up: a typo in a folder name should fail at once.
+  if (!opts.out_root.empty() && !std::filesystem::is_directory(opts.out_root))
+    throw InputError("--out-root " + opts.out_root + " is not an existing folder");
+  Scene scene = load_scene(opts.scene);
+  const char* fault = std::getenv("VKPICK_FAULT");
+  auto caster = service::with_faults(start_caster(opts.scene, scene.mesh), fault ? fault : "");
+  if (fault && *fault) std::cerr << "vkpick serve: VKPICK_FAULT=" << fault << ": injecting device faults\n";
+  std::cerr << "vkpick serve: " << scene.mesh.source << " (" << scene.mesh.triangles.size() << " triangles) on "
+            << caster->describe() << "\n";
+
+  service::ServiceOptions so;
+  so.limits = opts.limits;
+  so.out_root = opts.out_root;
+  so.backend = opts.scene.backend;
+  so.accel = opts.scene.accel;
+  so.on_shutdown = [&shutdown] { shutdown.request("shutdown request"); };
+  service::Service svc(std::move(scene.mesh), std::move(scene.camera), std::move(caster), so);
+
+  if (opts.listen.empty()) {
+    std::cerr << "vkpick serve: ready: JSON Lines on stdin/stdout" << std::endl;
+    service::run_stdio(svc, shutdown);
+  } else {
+    service::run_http(svc, http, shutdown);
+  }
+  svc.begin_shutdown();
+  svc.drain();
+  if (const std::uint32_t v = svc.validation_messages(); v > 0)
+    throw RuntimeFailure("Vulkan validation reported " + std::to_string(v) + " message(s)");
+  std::cerr << "vkpick serve: stopped" << std::endl;
+}
+
+}  // namespace
+
+void add_serve_command(CLI::App& app, int& exit_code) {
+  auto opts = std::make_shared<ServeOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "serve", "Keep the scene on the device and answer requests (JSON Lines on stdio, or HTTP with --listen)");
+  cmd->footer("Protocol, limits and security: docs/service.md");
+  add_scene_options(*cmd, opts->scene, false);
+  cmd->add_option("--listen", opts->listen, "Serve HTTP on HOST:PORT (loopback; port 0 picks a free one) instead of stdio");
+  cmd->add_flag("--allow-remote", opts->allow_remote, "Allow a non-loopback --listen address (needs --token)");
+  cmd->add_option("--token", opts->token, "Bearer token every HTTP request must carry (at least 16 characters)");
+  cmd->add_option("--token-file", opts->token_file, "Read the bearer token from a file (keeps it out of ps)");
+  cmd->add_option("--out-root", opts->out_root, "The only folder frame requests may write into (off when not given)");
+  auto& l = opts->limits;
+  cmd->add_option("--max-request-bytes", l.max_request_bytes, "Bytes of one request line or body")->capture_default_str();
+  cmd->add_option("--max-rays", l.max_rays, "Pixels of one pick, rays of one cast")->capture_default_str();
+  cmd->add_option("--max-connections", l.max_connections, "HTTP connections served at once (1..1024)")
+      ->capture_default_str();
+  cmd->add_option("--max-pending", l.max_pending, "Requests waiting for the device at once")->capture_default_str();
+  cmd->add_option("--request-timeout-ms", opts->request_timeout_ms, "Time from receiving a request to its answer")
+      ->capture_default_str();
+  cmd->add_option("--batch-window-us", opts->batch_window_us,
+                  "Longest wait of a batch for company while requests arrive together (0: never wait)")
+      ->capture_default_str();
+  cmd->add_option("--max-batch-rays", l.max_batch_rays, "Rays of several requests in one dispatch")
+      ->capture_default_str();
+  cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_serve(*opts); }); });
+}
+
+}  // namespace vkpick::cli

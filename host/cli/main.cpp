@@ -1,0 +1,31 @@
+// vkpick: what is under this pixel, at this time of the camera animation?
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "cli/cli_commands.h"
+#include "cli/cli_common.h"
+#include "version.h"
+#include "vkpick_engine.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"vkpick: headless GPU picking. The nearest triangle under each pixel of a "
+               "moving camera, cast by a Vulkan compute shader.\nConventions: docs/conventions.md"};
+  app.set_version_flag("--version", std::string("vkpick ") + VKPICK_VERSION +
+                                        " (engine " + vkp_version() + ")");
+  app.require_subcommand(1);
+  int exit_code = vkpick::cli::kExitOk;
+  vkpick::cli::add_pick_command(app, exit_code);
+  vkpick::cli::add_devices_command(app, exit_code);
+  vkpick::cli::add_serve_command(app, exit_code);
+  vkpick::cli::add_cast_command(app, exit_code);
+  vkpick::cli::add_frames_command(app, exit_code);
+  vkpick::cli::add_merge_manifests_command(app, exit_code);
+  vkpick::cli::add_info_command(app, exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);  // prints help, version or the parse error
+    return rc == 0 ? vkpick::cli::kExitOk : vkpick::cli::kExitInput;
+  }
+  return exit_code;
+}

@@ -1,0 +1,35 @@
+// Scenes the project generates itself, each with a default camera, for demos, tests and
+// benchmarks without data files:
+//   room           a furnished room (floor, ceiling, four walls, table, box, sphere),
+//                  about 1,300 triangles; an animated camera panning across it, 640x480
+//   spheres?n=N    N UV spheres (shared vertices, 224 triangles each) on a square grid in
+//                  the y = 0 plane, each its own object "sphere_<i>"; n = 1..100000,
+//                  default 1000 (224,000 triangles); a static camera over the grid
+//   tri            one triangle (-1,-1,0), (1,-1,0), (0,1,0) seen from (0,0,3), 160x120
+// Every scene is deterministic: the same name gives the same bytes.
+#ifndef VKPICK_HOST_BUILTIN_SCENES_H
+#define VKPICK_HOST_BUILTIN_SCENES_H
+
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/mesh.h"
+
+namespace vkpick {
+
+struct BuiltinScene {
+  Mesh mesh;
+  CameraSpec camera;
+};
+
+// name is "room", "tri" or "spheres[?n=N]" (a leading "builtin:" is accepted too).
+// Unknown names or bad parameters throw InputError listing the valid ones.
+BuiltinScene make_builtin(const std::string& name);
+
+// The scene names, without parameters: "room", "spheres", "tri".
+std::vector<std::string> builtin_names();
+
+}  // namespace vkpick
+
+#endif  // VKPICK_HOST_BUILTIN_SCENES_H

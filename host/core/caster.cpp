@@ -1,0 +1,78 @@
+#include "core/caster.h"
+
+#include "core/errors.h"
+#include "core/reference.h"
+
+namespace vkpick {
+
+Backend parse_backend(const std::string& name) {
+  if (name == "vulkan") return Backend::vulkan;
+  if (name == "cpu") return Backend::cpu;
+  throw InputError("unknown backend '" + name + "' (use vulkan or cpu)");
+}
+
+Accel parse_accel(const std::string& name) {
+  if (name == "bvh") return Accel::bvh;
+  if (name == "brute") return Accel::brute;
+  throw InputError("unknown acceleration '" + name + "' (use bvh or brute)");
+}
+
+namespace {
+
+class VulkanCaster final : public Caster {
+ public:
+  VulkanCaster(const DeviceChoice& device, std::span<const gpu::Triangle> triangles,
+               Accel accel)
+      : ctx_(device), scene_(ctx_, triangles, accel), name_(ctx_.device_info().name) {}
+  void cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
+                   std::span<gpu::Hit> hits) override {
+    scene_.cast_pixels(view, pixels, hits);
+  }
+  void cast_frame(const gpu::View& view, uint32_t first, std::span<gpu::Hit> hits) override {
+    scene_.cast_frame(view, first, hits);
+  }
+  void cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) override {
+    scene_.cast_rays(rays, hits);
+  }
+  std::string describe() const override { return name_; }
+  uint32_t validation_messages() const override { return ctx_.validation_messages(); }
+
+ private:
+  EngineContext ctx_;
+  EngineScene scene_;
+  std::string name_;
+};
+
+class CpuCaster final : public Caster {
+ public:
+  explicit CpuCaster(std::vector<gpu::Triangle> triangles) : tris_(std::move(triangles)) {}
+  void cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
+                   std::span<gpu::Hit> hits) override {
+    reference_cast_pixels(tris_, view, pixels, hits.first(pixels.size()));
+  }
+  void cast_frame(const gpu::View& view, uint32_t first, std::span<gpu::Hit> hits) override {
+    std::vector<glm::uvec2> pixels(hits.size());
+    for (size_t i = 0; i < pixels.size(); ++i) {
+      uint64_t k = first + i;
+      pixels[i] = glm::uvec2(k % view.size.x, k / view.size.x);
+    }
+    reference_cast_pixels(tris_, view, pixels, hits);
+  }
+  void cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) override {
+    reference_cast_rays(tris_, rays, hits.first(rays.size()));
+  }
+  std::string describe() const override { return "cpu reference"; }
+
+ private:
+  std::vector<gpu::Triangle> tris_;
+};
+
+}  // namespace
+
+std::unique_ptr<Caster> make_caster(Backend backend, const DeviceChoice& device,
+                                    std::vector<gpu::Triangle> triangles, Accel accel) {
+  if (backend == Backend::cpu) return std::make_unique<CpuCaster>(std::move(triangles));
+  return std::make_unique<VulkanCaster>(device, triangles, accel);
+}
+
+}  // namespace vkpick

@@ -1,0 +1,42 @@
+// The two backends behind one interface: the Vulkan engine (the product) and the CPU
+// reference (the oracle). Both answer the same contract (docs/conventions.md).
+#ifndef VKPICK_HOST_CASTER_H
+#define VKPICK_HOST_CASTER_H
+
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/engine_client.h"
+#include "shared/types.h"
+
+namespace vkpick {
+
+enum class Backend { vulkan, cpu };
+Backend parse_backend(const std::string& name);  // InputError on anything else
+Accel parse_accel(const std::string& name);      // "bvh" or "brute"; InputError otherwise
+
+class Caster {
+ public:
+  virtual ~Caster() = default;
+  virtual void cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
+                           std::span<gpu::Hit> hits) = 0;
+  // Row-major frame pixels first .. first + hits.size() - 1.
+  virtual void cast_frame(const gpu::View& view, uint32_t first_pixel, std::span<gpu::Hit> hits) = 0;
+  virtual void cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) = 0;
+  // What answers: the device name, or "cpu reference".
+  virtual std::string describe() const = 0;
+  // Validation messages seen so far (the CLI fails when any were seen).
+  virtual uint32_t validation_messages() const { return 0; }
+};
+
+// Uploads the triangles once; the caster owns its copy. `accel` chooses the Vulkan
+// backend's search (the CPU reference is always brute force).
+std::unique_ptr<Caster> make_caster(Backend backend, const DeviceChoice& device,
+                                    std::vector<gpu::Triangle> triangles,
+                                    Accel accel = Accel::bvh);
+
+}  // namespace vkpick
+
+#endif  // VKPICK_HOST_CASTER_H

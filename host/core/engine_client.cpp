@@ -1,0 +1,147 @@
+#include "core/engine_client.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+
+namespace vkpick {
+
+// The C ABI structs must be the shared GPU structs byte for byte: the host passes its
+// gpu:: values straight through.
+static_assert(sizeof(VkpView) == sizeof(gpu::View));
+static_assert(sizeof(VkpHit) == sizeof(gpu::Hit));
+static_assert(sizeof(VkpRay) == sizeof(gpu::Ray));
+static_assert(sizeof(VkpTriangle) == sizeof(gpu::Triangle));
+static_assert(offsetof(VkpView, size) == offsetof(gpu::View, size));
+static_assert(offsetof(VkpHit, prim) == offsetof(gpu::Hit, prim));
+
+namespace {
+
+void check(VkpStatus status, const char* what) {
+  if (status == VKP_OK) return;
+  std::string msg = vkp_last_error();
+  if (msg.empty()) msg = "status " + std::to_string(static_cast<int>(status));
+  throw EngineError(status, std::string(what) + ": " + msg);
+}
+
+VkpContextDesc to_desc(const DeviceChoice& choice) {
+  VkpContextDesc desc{};
+  desc.device_index = choice.index;
+  desc.device_name = choice.name.empty() ? nullptr : choice.name.c_str();
+  desc.validation = choice.validation ? 1u : 0u;
+  return desc;
+}
+
+uint32_t checked_count(size_t n) {
+  if (n > UINT32_MAX) throw EngineError(VKP_TOO_LARGE, "too many rays in one call");
+  return static_cast<uint32_t>(n);
+}
+
+}  // namespace
+
+DeviceChoice device_choice_from(const std::string& device_option) {
+  DeviceChoice choice;
+  std::string value = device_option;
+  if (value.empty()) {
+    if (const char* env = std::getenv("VKPICK_DEVICE")) value = env;
+  }
+  if (!value.empty()) {
+    bool digits = std::all_of(value.begin(), value.end(), [](char c) { return c >= '0' && c <= '9'; });
+    if (digits && value.size() < 9) {
+      choice.index = std::stoi(value);
+    } else {
+      choice.name = value;
+    }
+  }
+  const char* validation = std::getenv("VKPICK_VALIDATION");
+  choice.validation = validation && std::strcmp(validation, "") != 0 && std::strcmp(validation, "0") != 0;
+  return choice;
+}
+
+std::vector<VkpDeviceInfo> enumerate_devices(const DeviceChoice& choice) {
+  VkpContextDesc desc = to_desc(choice);
+  uint32_t count = 0;
+  check(vkp_enumerate_devices(&desc, nullptr, 0, &count), "listing Vulkan devices");
+  std::vector<VkpDeviceInfo> devices(count);
+  check(vkp_enumerate_devices(&desc, devices.data(), count, &count), "listing Vulkan devices");
+  devices.resize(std::min<size_t>(count, devices.size()));
+  return devices;
+}
+
+std::string device_type_name(uint32_t type) {
+  switch (type) {
+    case 1: return "integrated";
+    case 2: return "discrete";
+    case 3: return "virtual";
+    case 4: return "cpu";
+    default: return "other";
+  }
+}
+
+EngineContext::EngineContext(const DeviceChoice& choice) {
+  VkpContextDesc desc = to_desc(choice);
+  VkpContext* ctx = nullptr;
+  check(vkp_context_create(&desc, &ctx), "starting Vulkan");
+  ctx_.reset(ctx);
+}
+
+VkpDeviceInfo EngineContext::device_info() const {
+  VkpDeviceInfo info{};
+  check(vkp_context_device_info(ctx_.get(), &info), "reading the device");
+  return info;
+}
+
+uint32_t EngineContext::validation_messages() const {
+  return vkp_context_validation_messages(ctx_.get());
+}
+
+bool EngineContext::pipeline_cache_warm() const {
+  return vkp_context_pipeline_cache_warm(ctx_.get()) != 0;
+}
+
+EngineScene::EngineScene(EngineContext& ctx, std::span<const gpu::Triangle> triangles,
+                         Accel accel) {
+  VkpSceneDesc desc{};
+  desc.accel = accel == Accel::brute ? VKP_ACCEL_BRUTE : VKP_ACCEL_BVH;
+  VkpScene* scene = nullptr;
+  check(vkp_scene_create_ex(ctx.get(), &desc,
+                            reinterpret_cast<const VkpTriangle*>(triangles.data()),
+                            checked_count(triangles.size()), &scene),
+        "uploading the mesh");
+  scene_.reset(scene);
+}
+
+VkpSceneStats EngineScene::stats() const {
+  VkpSceneStats stats{};
+  check(vkp_scene_stats(scene_.get(), &stats), "reading the scene's figures");
+  return stats;
+}
+
+void EngineScene::cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
+                              std::span<gpu::Hit> hits) {
+  if (hits.size() < pixels.size()) throw std::logic_error("cast_pixels: hit span too small");
+  if (pixels.empty()) return;
+  static_assert(sizeof(glm::uvec2) == 2 * sizeof(uint32_t));
+  check(vkp_cast_pixels(scene_.get(), reinterpret_cast<const VkpView*>(&view),
+                        reinterpret_cast<const uint32_t*>(pixels.data()),
+                        checked_count(pixels.size()), reinterpret_cast<VkpHit*>(hits.data())),
+        "casting pixel rays");
+}
+
+void EngineScene::cast_frame(const gpu::View& view, uint32_t first_pixel,
+                             std::span<gpu::Hit> hits) {
+  if (hits.empty()) return;
+  check(vkp_cast_frame(scene_.get(), reinterpret_cast<const VkpView*>(&view), first_pixel,
+                       checked_count(hits.size()), reinterpret_cast<VkpHit*>(hits.data())),
+        "casting a frame");
+}
+
+void EngineScene::cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) {
+  if (hits.size() < rays.size()) throw std::logic_error("cast_rays: hit span too small");
+  if (rays.empty()) return;
+  check(vkp_cast_rays(scene_.get(), reinterpret_cast<const VkpRay*>(rays.data()),
+                      checked_count(rays.size()), reinterpret_cast<VkpHit*>(hits.data())),
+        "casting rays");
+}
+
+}  // namespace vkpick

@@ -1,0 +1,146 @@
+#include "core/mesh.h"
+
+#include <algorithm>
+#include <bit>
+#include <cctype>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include "core/builtin_scenes.h"
+#include "core/errors.h"
+#include "io/gltf_reader.h"
+#include "io/obj_reader.h"
+#include "io/ply_reader.h"
+#include "io/stl_reader.h"
+
+namespace vkpick {
+namespace {
+
+class Fnv1a64 {
+ public:
+  void bytes(const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) {
+      h_ ^= p[i];
+      h_ *= 0x100000001b3ull;
+    }
+  }
+  void u32(std::uint32_t v) {
+    const unsigned char b[4] = {static_cast<unsigned char>(v), static_cast<unsigned char>(v >> 8),
+                                static_cast<unsigned char>(v >> 16),
+                                static_cast<unsigned char>(v >> 24)};
+    bytes(b, 4);
+  }
+  void f32(float v) { u32(std::bit_cast<std::uint32_t>(v)); }
+  std::uint64_t value() const { return h_; }
+
+ private:
+  std::uint64_t h_ = 0xcbf29ce484222325ull;
+};
+
+std::string mesh_name(const Mesh& m) { return m.source.empty() ? "mesh" : m.source; }
+
+}  // namespace
+
+std::vector<gpu::Triangle> to_gpu_triangles(const Mesh& mesh) {
+  std::vector<gpu::Triangle> out(mesh.triangles.size());
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+    const glm::uvec3& t = mesh.triangles[i];
+    const glm::vec3 p0 = mesh.vertices[t.x], p1 = mesh.vertices[t.y], p2 = mesh.vertices[t.z];
+    const glm::vec3 c = glm::cross(p1 - p0, p2 - p0);
+    const float hittable = (c == glm::vec3(0.0f)) ? 0.0f : 1.0f;
+    out[i] = {glm::vec4(p0, hittable), glm::vec4(p1, 0.0f), glm::vec4(p2, 0.0f)};
+  }
+  return out;
+}
+
+std::string mesh_hash(const Mesh& mesh) {
+  Fnv1a64 h;
+  h.u32(static_cast<std::uint32_t>(mesh.triangles.size()));
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+    const glm::uvec3& t = mesh.triangles[i];
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec3& p = mesh.vertices[t[k]];
+      h.f32(p.x);
+      h.f32(p.y);
+      h.f32(p.z);
+    }
+    h.u32(i < mesh.triangle_object.size() ? mesh.triangle_object[i] : 0u);
+  }
+  h.u32(static_cast<std::uint32_t>(mesh.object_names.size()));
+  for (const std::string& name : mesh.object_names) {
+    h.u32(static_cast<std::uint32_t>(name.size()));
+    h.bytes(name.data(), name.size());
+  }
+  static const char* digits = "0123456789abcdef";
+  std::string s(16, '0');
+  std::uint64_t v = h.value();
+  for (int i = 15; i >= 0; --i, v >>= 4) s[i] = digits[v & 0xf];
+  return s;
+}
+
+glm::vec3 geometric_normal(const Mesh& mesh, std::uint32_t tri) {
+  const glm::uvec3& t = mesh.triangles.at(tri);
+  const glm::vec3 p0 = mesh.vertices[t.x], p1 = mesh.vertices[t.y], p2 = mesh.vertices[t.z];
+  const glm::vec3 c = glm::cross(p1 - p0, p2 - p0);
+  const float len = std::sqrt(glm::dot(c, c));
+  if (!(len > 0)) return glm::vec3(0.0f);
+  return c / len;
+}
+
+void validate_mesh(const Mesh& mesh) {
+  const std::string name = mesh_name(mesh);
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const glm::vec3& v = mesh.vertices[i];
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
+      throw InputError(name + ": vertex " + std::to_string(i + 1) + " has a non-finite coordinate");
+  }
+  if (mesh.triangles.empty()) throw InputError(name + ": the mesh has no triangles");
+  if (mesh.triangle_object.size() != mesh.triangles.size())
+    throw InputError(name + ": " + std::to_string(mesh.triangles.size()) + " triangles but " +
+                     std::to_string(mesh.triangle_object.size()) + " object ids");
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+    const glm::uvec3& t = mesh.triangles[i];
+    for (int k = 0; k < 3; ++k)
+      if (t[k] >= mesh.vertices.size())
+        throw InputError(name + ": triangle " + std::to_string(i) + " uses vertex index " +
+                         std::to_string(t[k]) + " of " + std::to_string(mesh.vertices.size()));
+    if (mesh.triangle_object[i] >= mesh.object_names.size())
+      throw InputError(name + ": triangle " + std::to_string(i) + " has object id " +
+                       std::to_string(mesh.triangle_object[i]) + " of " +
+                       std::to_string(mesh.object_names.size()));
+  }
+  if (mesh.triangles.size() > std::size_t{INT32_MAX})
+    throw InputError(name + ": more than 2^31 - 1 triangles");
+}
+
+Mesh load_mesh(const std::string& spec) {
+  static constexpr std::string_view kBuiltin = "builtin:";
+  Mesh mesh;
+  if (spec.compare(0, kBuiltin.size(), kBuiltin) == 0) {
+    mesh = make_builtin(spec.substr(kBuiltin.size())).mesh;
+  } else {
+    std::string ext = std::filesystem::path(spec).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (ext == ".obj") {
+      mesh = load_obj(spec);
+    } else if (ext == ".ply") {
+      mesh = load_ply(spec);
+    } else if (ext == ".stl") {
+      mesh = load_stl(spec);
+    } else if (ext == ".gltf" || ext == ".glb") {
+      mesh = load_gltf(spec);
+    } else {
+      throw InputError("'" + spec + "': " +
+                       (ext.empty() ? std::string("no file extension")
+                                    : "unsupported mesh format '" + ext + "'") +
+                       " (supported: .obj, .ply, .stl, .gltf, .glb files, builtin:NAME)");
+    }
+  }
+  validate_mesh(mesh);
+  return mesh;
+}
+
+}  // namespace vkpick

@@ -1,0 +1,97 @@
+#include "core/pick_output.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "shared/raytrace.h"
+
+namespace vkpick {
+
+double shortest(float value) {
+  if (!std::isfinite(value)) return static_cast<double>(value);
+  char buf[64];
+  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, value);
+  *end = '\0';
+  return std::strtod(buf, nullptr);
+}
+
+nlohmann::json vec_json(glm::vec3 v) {
+  return nlohmann::json::array({shortest(v.x), shortest(v.y), shortest(v.z)});
+}
+
+PickRecord make_pick_record(const gpu::View& view, glm::uvec2 pixel, double time,
+                            const gpu::Hit& hit) {
+  PickRecord rec{};
+  rec.pixel = pixel;
+  rec.time = time;
+  rec.hit = hit;
+  float depth_scale = 0.0f;
+  gpu::pixel_ray(view, pixel.x, pixel.y, rec.origin, rec.direction, depth_scale);
+  return rec;
+}
+
+namespace {
+
+struct HitDetail {
+  glm::vec3 point;
+  glm::vec3 normal;
+  uint32_t object;
+};
+
+HitDetail detail(const Mesh& mesh, const gpu::Hit& hit) {
+  const glm::uvec3 tri = mesh.triangles.at(static_cast<size_t>(hit.prim));
+  const glm::vec3 v0 = mesh.vertices[tri.x], v1 = mesh.vertices[tri.y], v2 = mesh.vertices[tri.z];
+  HitDetail d{};
+  // The point from the barycentrics lies on the triangle itself (o + t d agrees to rounding).
+  d.point = v0 + hit.a * (v1 - v0) + hit.b * (v2 - v0);
+  d.normal = geometric_normal(mesh, static_cast<uint32_t>(hit.prim));
+  d.object = mesh.triangle_object.at(static_cast<size_t>(hit.prim));
+  return d;
+}
+
+}  // namespace
+
+nlohmann::json pick_to_json(const Mesh& mesh, const PickRecord& pick) {
+  nlohmann::json j;
+  j["pixel"] = {pick.pixel.x, pick.pixel.y};
+  j["time"] = pick.time;
+  const bool hit = pick.hit.prim >= 0;
+  j["hit"] = hit;
+  if (hit) {
+    const HitDetail d = detail(mesh, pick.hit);
+    j["triangle"] = pick.hit.prim;
+    j["object"] = {{"id", d.object}, {"name", mesh.object_names.at(d.object)}};
+    j["t"] = shortest(pick.hit.t);
+    j["point"] = vec_json(d.point);
+    const float c = 1.0f - pick.hit.a - pick.hit.b;
+    j["barycentric"] = {shortest(pick.hit.a), shortest(pick.hit.b), shortest(c)};
+    j["normal"] = vec_json(d.normal);
+  } else {
+    for (const char* key : {"triangle", "object", "t", "point", "barycentric", "normal"})
+      j[key] = nullptr;
+  }
+  j["ray"] = {{"origin", vec_json(pick.origin)}, {"direction", vec_json(pick.direction)}};
+  return j;
+}
+
+std::string pick_to_text(const Mesh& mesh, const PickRecord& pick) {
+  char buf[512];
+  if (pick.hit.prim < 0) {
+    std::snprintf(buf, sizeof buf, "pixel (%u, %u) at time %g: miss", pick.pixel.x,
+                  pick.pixel.y, pick.time);
+    return buf;
+  }
+  const HitDetail d = detail(mesh, pick.hit);
+  std::snprintf(buf, sizeof buf,
+                "pixel (%u, %u) at time %g: triangle %d of object %u '%.200s', t = %g, "
+                "point (%g, %g, %g), barycentric (%g, %g, %g)",
+                pick.pixel.x, pick.pixel.y, pick.time, pick.hit.prim, d.object,
+                mesh.object_names.at(d.object).c_str(), pick.hit.t, d.point.x, d.point.y,
+                d.point.z, pick.hit.a, pick.hit.b, 1.0f - pick.hit.a - pick.hit.b);
+  return buf;
+}
+
+}  // namespace vkpick

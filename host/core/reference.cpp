@@ -1,0 +1,104 @@
+#include "core/reference.h"
+
+#include <algorithm>
+#include <cstddef>
+#include <exception>
+#include <limits>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "shared/raytrace.h"
+
+namespace vkpick {
+namespace {
+
+// Runs fn(i) for i in [0, count), split into contiguous blocks over the threads.
+template <class Fn>
+void parallel_for(std::size_t count, unsigned threads, const Fn& fn) {
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  // Below a few rays per thread, starting threads costs more than it saves.
+  const std::size_t workers = std::min<std::size_t>(threads, std::max<std::size_t>(1, count / 16));
+  if (workers <= 1) {
+    for (std::size_t i = 0; i < count; ++i) fn(i);
+    return;
+  }
+  std::vector<std::thread> pool;
+  std::vector<std::exception_ptr> errors(workers);
+  pool.reserve(workers);
+  for (std::size_t w = 0; w < workers; ++w) {
+    const std::size_t begin = count * w / workers, end = count * (w + 1) / workers;
+    pool.emplace_back([&, begin, end, w] {
+      try {
+        for (std::size_t i = begin; i < end; ++i) fn(i);
+      } catch (...) {
+        errors[w] = std::current_exception();
+      }
+    });
+  }
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+void check_size(std::size_t rays, std::size_t out, const char* what) {
+  if (rays != out)
+    throw std::invalid_argument(std::string(what) + ": " + std::to_string(rays) + " rays but " +
+                                std::to_string(out) + " output hits");
+}
+
+gpu::Hit pixel_hit(std::span<const gpu::Triangle> tris, const gpu::View& view, glm::uint x,
+                   glm::uint y) {
+  glm::vec3 o, d;
+  float depth_scale;
+  gpu::pixel_ray(view, x, y, o, d, depth_scale);
+  return reference_nearest(tris, o, d, depth_scale, view.depth.x, view.depth.y);
+}
+
+}  // namespace
+
+gpu::Hit reference_nearest(std::span<const gpu::Triangle> tris, glm::vec3 o, glm::vec3 d,
+                           float depth_scale, float lo, float hi) {
+  gpu::Hit best{std::numeric_limits<float>::infinity(), -1, 0.0f, 0.0f};
+  for (std::size_t k = 0; k < tris.size(); ++k) {
+    const gpu::Triangle& tri = tris[k];
+    if (tri.v0.w == 0.0f) continue;  // zero-area: never hit
+    float t, a, b;
+    const int prim = static_cast<int>(k);
+    if (gpu::intersect_triangle(o, d, glm::vec3(tri.v0), glm::vec3(tri.v1), glm::vec3(tri.v2), t,
+                                a, b) &&
+        gpu::in_range(t, depth_scale, lo, hi) && gpu::hit_closer(t, prim, best.t, best.prim)) {
+      best = {t, prim, a, b};
+    }
+  }
+  return best;
+}
+
+void reference_cast_pixels(std::span<const gpu::Triangle> tris, const gpu::View& view,
+                           std::span<const glm::uvec2> pixels, std::span<gpu::Hit> out,
+                           unsigned threads) {
+  check_size(pixels.size(), out.size(), "reference_cast_pixels");
+  parallel_for(pixels.size(), threads,
+               [&](std::size_t i) { out[i] = pixel_hit(tris, view, pixels[i].x, pixels[i].y); });
+}
+
+void reference_cast_frame(std::span<const gpu::Triangle> tris, const gpu::View& view,
+                          std::span<gpu::Hit> out, unsigned threads) {
+  const std::size_t w = view.size.x, h = view.size.y;
+  check_size(w * h, out.size(), "reference_cast_frame");
+  parallel_for(w * h, threads, [&](std::size_t k) {
+    out[k] = pixel_hit(tris, view, static_cast<glm::uint>(k % w), static_cast<glm::uint>(k / w));
+  });
+}
+
+void reference_cast_rays(std::span<const gpu::Triangle> tris, std::span<const gpu::Ray> rays,
+                         std::span<gpu::Hit> out, unsigned threads) {
+  check_size(rays.size(), out.size(), "reference_cast_rays");
+  parallel_for(rays.size(), threads, [&](std::size_t i) {
+    const gpu::Ray& r = rays[i];
+    out[i] = reference_nearest(tris, glm::vec3(r.origin), glm::vec3(r.direction), 1.0f,
+                               r.origin.w, r.direction.w);
+  });
+}
+
+}  // namespace vkpick

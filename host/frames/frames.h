@@ -1,0 +1,74 @@
+// The frame loop of `vkpick frames`: every pixel of every selected frame, cast in row
+// tiles (about tile_pixels rays per Caster::cast_frame call) and streamed to the frame's
+// NPY file and pictures, so host memory stays a few tiles whatever the viewport.
+//
+// Two threads and two tile buffers: the calling thread owns the Caster and casts tile
+// i + 1 (of this frame or the next) while a writer thread writes tile i. A frame's files
+// are committed (pictures first, the NPY file last, each renamed into place) before the
+// next frame's are opened, so a complete NPY file means a complete frame.
+#ifndef VKPICK_HOST_FRAMES_H
+#define VKPICK_HOST_FRAMES_H
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <span>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/caster.h"
+#include "frames/frame_images.h"
+#include "frames/frames_manifest.h"
+#include "core/mesh.h"
+
+namespace vkpick {
+
+inline constexpr std::uint64_t kDefaultTilePixels = std::uint64_t{1} << 20;
+
+struct FramesConfig {
+  std::filesystem::path dir;
+  std::vector<ImageKind> images;
+  std::uint64_t tile_pixels = kDefaultTilePixels;  // rounded to whole rows, at least one
+};
+
+// One frame with every file in place.
+struct RenderedFrame {
+  std::uint64_t k;
+  ViewFrame frame;
+  std::uint64_t hits;  // pixels with a hit
+  FrameFiles files;
+  FrameTiming timing;
+};
+
+// Seconds, summed over the run. cast is the device's share; npy and png the writer
+// thread's; wait is how long the casting thread sat idle for a free buffer (the part of
+// the host's work that did not overlap the device's).
+struct RunTotals {
+  std::uint64_t frames = 0, rays = 0;
+  double wall_s = 0, cast_s = 0, npy_s = 0, png_s = 0, wait_s = 0;
+};
+
+class FrameRenderer {
+ public:
+  FrameRenderer(Caster& caster, const Mesh& mesh, const CameraSpec& camera, double fps,
+                FramesConfig config);
+
+  // Renders the frames in the given order. on_frame runs on the writer thread when a
+  // frame's files are in place; stop is asked before each frame starts, so a frame once
+  // started is always finished. A failure on either thread stops both and is rethrown.
+  RunTotals render(std::span<const std::uint64_t> frames,
+                   const std::function<void(const RenderedFrame&)>& on_frame,
+                   const std::function<bool()>& stop);
+
+ private:
+  Caster& caster_;
+  const Mesh& mesh_;
+  const CameraSpec& camera_;
+  double fps_;
+  FramesConfig config_;
+  ImageScene image_scene_;
+};
+
+}  // namespace vkpick
+
+#endif  // VKPICK_HOST_FRAMES_H

@@ -1,0 +1,156 @@
+#include "io/npy.h"
+
+#include <unistd.h>
+
+#include <bit>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include "core/errors.h"
+
+namespace vkpick::npy {
+
+static_assert(std::endian::native == std::endian::little, "NPY files are written little-endian");
+static_assert(sizeof(gpu::Hit) == 16 && offsetof(gpu::Hit, prim) == 4 && offsetof(gpu::Hit, b) == 12);
+
+namespace {
+
+constexpr char kMagic[] = "\x93NUMPY";
+
+std::string shape_tuple(std::span<const size_t> shape) {
+  std::string s = "(";
+  for (size_t i = 0; i < shape.size(); ++i) {
+    s += std::to_string(shape[i]);
+    if (shape.size() == 1 || i + 1 < shape.size()) s += ",";
+    if (i + 1 < shape.size()) s += " ";
+  }
+  return s + ")";
+}
+
+size_t element_count(std::span<const size_t> shape) {
+  size_t n = 1;
+  for (size_t d : shape) n *= d;
+  return n;
+}
+
+std::string errno_text() { return std::strerror(errno); }
+
+}  // namespace
+
+std::string hits_header(std::span<const size_t> shape) {
+  std::string dict = "{'descr': [('t', '<f4'), ('prim', '<i4'), ('a', '<f4'), ('b', '<f4')], "
+                     "'fortran_order': False, 'shape': " + shape_tuple(shape) + ", }";
+  // magic (6) + version (2) + header length (2) + dict + padding + '\n' = multiple of 64.
+  const size_t unpadded = 10 + dict.size() + 1;
+  dict.append((64 - unpadded % 64) % 64, ' ');
+  dict += '\n';
+  std::string out(kMagic, 6);
+  out += '\x01';
+  out += '\x00';
+  const uint16_t len = static_cast<uint16_t>(dict.size());
+  out += static_cast<char>(len & 0xff);
+  out += static_cast<char>(len >> 8);
+  return out + dict;
+}
+
+HitsWriter::HitsWriter(std::string path, std::vector<size_t> shape)
+    : path_(std::move(path)), shape_(std::move(shape)) {
+  expected_ = element_count(shape_);
+  tmp_ = path_ + ".tmp." + std::to_string(::getpid());
+  file_ = std::fopen(tmp_.c_str(), "wb");
+  if (!file_) throw RuntimeFailure("cannot write " + tmp_ + ": " + errno_text());
+  const std::string header = hits_header(shape_);
+  if (std::fwrite(header.data(), 1, header.size(), file_) != header.size())
+    throw RuntimeFailure("cannot write " + tmp_ + ": " + errno_text());
+}
+
+HitsWriter::~HitsWriter() {
+  if (file_) {
+    std::fclose(file_);
+    std::remove(tmp_.c_str());
+  }
+}
+
+void HitsWriter::append(std::span<const gpu::Hit> hits) {
+  if (written_ + hits.size() > expected_) throw std::logic_error("HitsWriter: more hits than the shape holds");
+  if (!hits.empty() && std::fwrite(hits.data(), sizeof(gpu::Hit), hits.size(), file_) != hits.size())
+    throw RuntimeFailure("cannot write " + tmp_ + ": " + errno_text());
+  written_ += hits.size();
+}
+
+void HitsWriter::commit() {
+  if (written_ != expected_) throw std::logic_error("HitsWriter: fewer hits than the shape holds");
+  if (std::fflush(file_) != 0 || ::fsync(::fileno(file_)) != 0)
+    throw RuntimeFailure("cannot write " + tmp_ + ": " + errno_text());
+  std::fclose(file_);
+  file_ = nullptr;
+  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
+    const std::string why = errno_text();
+    std::remove(tmp_.c_str());
+    throw RuntimeFailure("cannot rename " + tmp_ + " to " + path_ + ": " + why);
+  }
+}
+
+void write_hits(const std::string& path, std::vector<size_t> shape, std::span<const gpu::Hit> hits) {
+  HitsWriter w(path, std::move(shape));
+  w.append(hits);
+  w.commit();
+}
+
+bool is_complete_hits_file(const std::string& path, std::span<const size_t> shape) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  const std::string header = hits_header(shape);
+  if (ec || size != header.size() + element_count(shape) * sizeof(gpu::Hit)) return false;
+  std::ifstream in(path, std::ios::binary);
+  std::string head(header.size(), '\0');
+  return bool(in.read(head.data(), static_cast<std::streamsize>(head.size()))) && head == header;
+}
+
+FloatArray read_float32(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("cannot read " + path + ": " + errno_text());
+  auto bad = [&](const std::string& why) { return InputError(path + ": not a float32 NPY array: " + why); };
+  char pre[10];
+  if (!in.read(pre, 10) || std::memcmp(pre, kMagic, 6) != 0) throw bad("missing NPY magic");
+  const int major = static_cast<unsigned char>(pre[6]);
+  size_t header_len = static_cast<unsigned char>(pre[8]) | (static_cast<unsigned char>(pre[9]) << 8);
+  if (major == 2 || major == 3) {
+    char more[2];
+    if (!in.read(more, 2)) throw bad("truncated header");
+    header_len |= (size_t(static_cast<unsigned char>(more[0])) << 16) |
+                  (size_t(static_cast<unsigned char>(more[1])) << 24);
+  } else if (major != 1) {
+    throw bad("unsupported NPY version " + std::to_string(major));
+  }
+  if (header_len > 65536) throw bad("header too long");
+  std::string dict(header_len, '\0');
+  if (!in.read(dict.data(), static_cast<std::streamsize>(header_len))) throw bad("truncated header");
+  static const std::regex descr(R"('descr'\s*:\s*'([^']*)')");
+  static const std::regex fortran(R"('fortran_order'\s*:\s*(True|False))");
+  static const std::regex shape_re(R"('shape'\s*:\s*\(([^)]*)\))");
+  std::smatch m;
+  if (!std::regex_search(dict, m, descr)) throw bad("no descr");
+  if (m[1] != "<f4") throw bad("dtype is '" + m[1].str() + "', expected '<f4' (float32)");
+  if (!std::regex_search(dict, m, fortran) || m[1] != "False") throw bad("Fortran order is not supported");
+  if (!std::regex_search(dict, m, shape_re)) throw bad("no shape");
+  FloatArray arr;
+  const std::string dims = m[1];
+  static const std::regex num(R"(\d+)");
+  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), num); it != std::sregex_iterator(); ++it) {
+    const std::string d = it->str();
+    if (d.size() > 12) throw bad("dimension too large");
+    arr.shape.push_back(std::stoull(d));
+  }
+  const size_t n = element_count(arr.shape);
+  if (n > (size_t(1) << 31)) throw bad("too many elements");
+  arr.data.resize(n);
+  if (!in.read(reinterpret_cast<char*>(arr.data.data()), static_cast<std::streamsize>(n * sizeof(float))))
+    throw bad("truncated data: the header promises " + std::to_string(n) + " floats");
+  return arr;
+}
+
+}  // namespace vkpick::npy
