@@ -30,7 +30,7 @@ vkpick_add_engine_tests()
 
 # End-to-end tests of the vkpick binary (pytest).
 add_test(NAME e2e.cli
-         COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider
+         COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e")
 set_tests_properties(e2e.cli PROPERTIES TIMEOUT 900 ENVIRONMENT
   "${test_env};VKPICK_BIN=$<TARGET_FILE:vkpick>;VKPICK_SOURCE_DIR=${CMAKE_SOURCE_DIR}")

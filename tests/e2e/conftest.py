@@ -10,6 +10,9 @@ import pytest
 # the memory-bound assertions hold only for the normal build (the main ctest run checks them).
 SANITIZED = os.environ.get("VKPICK_SANITIZED") == "1"
 
+# In CI (CI=true) ../shared is always there, so a test that skips is broken: it fails.
+IN_CI = os.environ.get("CI") == "true"
+
 VKPICK = os.environ.get("VKPICK_BIN", str(pathlib.Path(__file__).resolve().parents[2] / "build/host/vkpick"))
 
 
@@ -33,6 +36,17 @@ def run(*args, env=None, timeout=300, check_validation=True):
     if check_validation:
         assert "validation:" not in result.err, result.err
     return result
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """In CI a skip is a failure (with the skip's reason)."""
+    outcome = yield
+    report = outcome.get_result()
+    if IN_CI and report.skipped and not hasattr(report, "wasxfail"):
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else report.longrepr
+        report.outcome = "failed"
+        report.longrepr = f"CI=true (../shared is there): a skip fails: {reason}"
 
 
 @pytest.fixture

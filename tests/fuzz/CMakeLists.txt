@@ -23,10 +23,7 @@ set(sanitize -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 add_library(fuzz_host STATIC
   "${host}/core/mesh.cpp" "${host}/io/mesh_io.cpp" "${host}/io/obj_reader.cpp" "${host}/io/ply_reader.cpp"
   "${host}/io/stl_reader.cpp" "${host}/io/gltf_reader.cpp" "${host}/core/builtin_scenes.cpp"
-  "${host}/core/camera.cpp")
-if(EXISTS "${host}/service/protocol.cpp")
-  target_sources(fuzz_host PRIVATE "${host}/service/protocol.cpp" "${host}/core/ray_input.cpp")
-endif()
+  "${host}/core/camera.cpp" "${host}/service/protocol.cpp" "${host}/core/ray_input.cpp")
 target_include_directories(fuzz_host PUBLIC "${host}" "${root}/shaders")
 target_compile_options(fuzz_host PUBLIC -fsanitize=fuzzer-no-link,address,undefined
                        -fno-sanitize-recover=all -fno-omit-frame-pointer -ffp-contract=off -g -O1
@@ -34,10 +31,7 @@ target_compile_options(fuzz_host PUBLIC -fsanitize=fuzzer-no-link,address,undefi
 target_link_options(fuzz_host PUBLIC -fsanitize=address,undefined)
 target_link_libraries(fuzz_host PUBLIC glm::glm nlohmann_json::nlohmann_json)
 
-set(targets obj ply stl gltf camera)
-if(EXISTS "${host}/service/protocol.h")
-  list(APPEND targets service_request)
-endif()
+set(targets obj ply stl gltf camera service_request)
 foreach(t IN LISTS targets)
   add_executable(fuzz_${t} fuzz_${t}.cpp)
   target_link_libraries(fuzz_${t} PRIVATE fuzz_host)

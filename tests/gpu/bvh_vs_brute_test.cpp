@@ -117,7 +117,7 @@ TEST_F(BvhVsBrute, BuiltinScenes) {
 
 TEST_F(BvhVsBrute, SharedMeshes) {
   const auto dir = shared_meshes();
-  if (dir.empty()) GTEST_SKIP() << "../shared/meshes is absent: real-mesh comparison skipped";
+  if (dir.empty()) VKPICK_SKIP() << "../shared/meshes is absent: real-mesh comparison skipped";
   std::vector<std::filesystem::path> files;
   for (const auto& e : std::filesystem::directory_iterator(dir))
     if (e.path().extension() == ".obj") files.push_back(e.path());

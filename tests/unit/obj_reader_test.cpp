@@ -203,7 +203,10 @@ TEST(ObjReader, RealMeshCounts) {
   bool any = false;
   for (const RealMesh& r : meshes) {
     const auto path = test::shared_mesh(r.file);
-    if (path.empty()) continue;
+    if (path.empty()) {
+      EXPECT_FALSE(test::in_ci()) << r.file << " is missing from ../shared/meshes";
+      continue;
+    }
     any = true;
     const Mesh m = load_obj(path.string());
     EXPECT_EQ(m.vertices.size(), r.vertices) << r.file;
@@ -221,7 +224,7 @@ TEST(ObjReader, RealMeshCounts) {
     EXPECT_EQ(zero_area, 0u) << r.file;
     EXPECT_NO_THROW(validate_mesh(m)) << r.file;
   }
-  if (!any) GTEST_SKIP() << "../shared/meshes is absent";
+  if (!any) VKPICK_SKIP() << "../shared/meshes is absent";
 }
 
 TEST(ObjReader, CornellBoxObjectsFollowTheFile) {

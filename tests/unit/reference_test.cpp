@@ -157,11 +157,14 @@ float diagonal(const Mesh& m) {
 // than that one (the nearest hit can only be nearer).
 TEST(Reference, RealMeshesCentroidRays) {
   const auto dir = test::shared_meshes_dir();
-  if (dir.empty()) GTEST_SKIP() << "../shared/meshes is absent: real-mesh test skipped";
+  if (dir.empty()) VKPICK_SKIP() << "../shared/meshes is absent: real-mesh test skipped";
   for (const char* file : {"stanford-bunny.obj", "armadillo-50k.obj", "spot_triangulated.obj",
                            "teapot.obj", "suzanne.obj", "CornellBox-Original.obj",
                            "CornellBox-Sphere.obj"}) {
-    if (test::shared_mesh(file).empty()) continue;
+    if (test::shared_mesh(file).empty()) {
+      EXPECT_FALSE(test::in_ci()) << file << " is missing from ../shared/meshes";
+      continue;
+    }
     const Mesh m = load_obj((dir / file).string());
     const auto tris = to_gpu_triangles(m);
     const float reach = 0.5f * diagonal(m);

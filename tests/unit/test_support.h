@@ -36,10 +36,26 @@ inline std::filesystem::path shared_mesh(const std::string& file) {
   return dir / file;
 }
 
+// Whether this is CI (CI=true), where ../shared is always there: a test that would skip
+// for want of it is broken there, so it fails instead.
+inline bool in_ci() {
+  const char* ci = std::getenv("CI");
+  return ci && std::string(ci) == "true";
+}
+
+// GTEST_SKIP() outside CI, a fatal failure in CI; streams the reason like GTEST_SKIP():
+// VKPICK_SKIP() << why. (gtest's own GTEST_SKIP_ with the result type chosen at run time.)
+#define VKPICK_SKIP()                                                                 \
+  GTEST_AMBIGUOUS_ELSE_BLOCKER_                                                       \
+  return GTEST_MESSAGE_(::vkpick::test::in_ci() ? "CI=true (../shared is there): a skip fails" \
+                                                : "Skipped",                          \
+                        ::vkpick::test::in_ci() ? ::testing::TestPartResult::kFatalFailure \
+                                                : ::testing::TestPartResult::kSkip)
+
 #define VKPICK_REQUIRE_MESH(var, file)                                                     \
   const std::filesystem::path var = ::vkpick::test::shared_mesh(file);                    \
-  if (var.empty()) GTEST_SKIP() << "shared mesh " file " not found (../shared/meshes next " \
-                                   "to the checkout, or VKPICK_SHARED_MESHES)"
+  if (var.empty()) VKPICK_SKIP() << "shared mesh " file " not found (../shared/meshes next " \
+                                    "to the checkout, or VKPICK_SHARED_MESHES)"
 
 // A file in a fresh temporary folder, removed with the object.
 class TempFile {
