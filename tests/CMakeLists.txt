@@ -9,7 +9,11 @@ if(EXISTS /usr/bin/python3 AND NOT Python3_EXECUTABLE)
 endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
-set(test_env "VKPICK_VALIDATION=1" "VKPICK_SHARED_MESHES=${VKPICK_SHARED_MESHES}")
+# The pipeline cache of the tests lives in the build tree, not in the user's ~/.cache: a
+# stale or foreign cache cannot change a run (tests/e2e/test_pipeline_cache.py gives each
+# of its tests a folder of its own).
+set(test_env "VKPICK_VALIDATION=1" "VKPICK_SHARED_MESHES=${VKPICK_SHARED_MESHES}"
+    "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
 
 # C++ unit tests of the host (camera, rays, intersection, OBJ reader, scenes, reference).
 file(GLOB unit_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp")
