@@ -160,6 +160,18 @@ class HttpServer(Server):
     def connect(self, timeout=60):
         return http.client.HTTPConnection("127.0.0.1", self.port, timeout=timeout)
 
+    def wait_for_counters(self, predicate, timeout=60):
+        """Polls GET /v1/info (answered without the device) until predicate(counters) holds;
+        returns the counters. For tests that must wait until the service has seen requests,
+        instead of sleeping and hoping."""
+        deadline = time.monotonic() + timeout
+        while True:
+            counters = self.call("GET", "/v1/info")[1]["counters"]
+            if predicate(counters):
+                return counters
+            assert time.monotonic() < deadline, f"counters never matched: {counters}"
+            time.sleep(0.005)
+
     def call(self, method, path, body=None, headers=None, conn=None, token=True, timeout=60):
         """One request; returns (status, parsed JSON body, response headers)."""
         own = conn is None

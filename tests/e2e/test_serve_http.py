@@ -179,7 +179,7 @@ def test_sigterm_while_busy_answers_in_flight(square):
         threads = [threading.Thread(target=one, args=(i,)) for i in range(4)]
         for t in threads:
             t.start()
-        time.sleep(0.3)  # all four are in flight; the first dispatch is running
+        s.wait_for_counters(lambda c: c["by_op"]["pick"] == 4)  # all four are in flight
         s.signal(signal.SIGTERM)
         for t in threads:
             t.join(timeout=60)
