@@ -17,34 +17,26 @@ constexpr std::uint32_t kDefaultSpheres = 1000;
 constexpr const char* kValid =
     "valid: room, spheres?n=N (N in 1..100000, default 1000), tri";
 
-class MeshBuilder {
+// The shapes the scenes are made of, added to a MeshBuilder.
+class Shapes {
  public:
-  explicit MeshBuilder(std::string source) { mesh_.source = std::move(source); }
+  explicit Shapes(std::string source) : mesh_(std::move(source)) {}
 
-  void object(const std::string& name) {
-    object_ = static_cast<std::uint32_t>(mesh_.object_names.size());
-    mesh_.object_names.push_back(name);
-  }
+  void object(const std::string& name) { mesh_.object(name); }
 
-  std::uint32_t vertex(const glm::dvec3& p) {
-    mesh_.vertices.emplace_back(glm::vec3(p));
-    return static_cast<std::uint32_t>(mesh_.vertices.size() - 1);
-  }
+  std::uint32_t vertex(const glm::dvec3& p) { return mesh_.vertex(glm::vec3(p)); }
 
-  void tri(std::uint32_t a, std::uint32_t b, std::uint32_t c) {
-    mesh_.triangles.emplace_back(a, b, c);
-    mesh_.triangle_object.push_back(object_);
-  }
+  void tri(std::uint32_t a, std::uint32_t b, std::uint32_t c) { mesh_.triangle(a, b, c); }
 
   // Two triangles (a, b, c), (a, c, d) of a planar quad given counter-clockwise.
   void quad(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t d) {
-    tri(a, b, c);
-    tri(a, c, d);
+    const std::uint32_t corners[4] = {a, b, c, d};
+    mesh_.face(corners);
   }
 
   // nu x nv quads over corner + s u + t v, s, t in [0, 1], facing u x v.
   void grid(const glm::dvec3& corner, const glm::dvec3& u, const glm::dvec3& v, int nu, int nv) {
-    const std::uint32_t base = static_cast<std::uint32_t>(mesh_.vertices.size());
+    const std::uint32_t base = static_cast<std::uint32_t>(mesh_.vertex_count());
     for (int j = 0; j <= nv; ++j)
       for (int i = 0; i <= nu; ++i) vertex(corner + u * (double(i) / nu) + v * (double(j) / nv));
     auto at = [&](int i, int j) { return base + static_cast<std::uint32_t>(j * (nu + 1) + i); };
@@ -70,7 +62,7 @@ class MeshBuilder {
   void uv_sphere(const glm::dvec3& centre, double r, int seg, int rings) {
     const double pi = std::numbers::pi;
     const std::uint32_t top = vertex(centre + glm::dvec3(0, r, 0));
-    const std::uint32_t first = static_cast<std::uint32_t>(mesh_.vertices.size());
+    const std::uint32_t first = static_cast<std::uint32_t>(mesh_.vertex_count());
     for (int k = 1; k < rings; ++k) {
       const double theta = pi * k / rings;
       for (int j = 0; j < seg; ++j) {
@@ -90,17 +82,16 @@ class MeshBuilder {
     for (int j = 0; j < seg; ++j) tri(bottom, ring(rings - 1, j + 1), ring(rings - 1, j));
   }
 
-  Mesh take() { return std::move(mesh_); }
+  Mesh take() { return std::move(mesh_).finish(); }
 
  private:
-  Mesh mesh_;
-  std::uint32_t object_ = 0;
+  MeshBuilder mesh_;
 };
 
 nlohmann::json vec(double x, double y, double z) { return nlohmann::json::array({x, y, z}); }
 
 BuiltinScene room() {
-  MeshBuilder m("builtin:room");
+  Shapes m("builtin:room");
   // The room spans x in [-4, 4], y in [0, 3], z in [-5, 5]; surfaces face inwards.
   m.object("floor");
   m.grid({-4, 0, 5}, {8, 0, 0}, {0, 0, -10}, 8, 10);
@@ -133,7 +124,7 @@ BuiltinScene room() {
 }
 
 BuiltinScene spheres(std::uint32_t n) {
-  MeshBuilder m("builtin:spheres?n=" + std::to_string(n));
+  Shapes m("builtin:spheres?n=" + std::to_string(n));
   const std::uint32_t cols = static_cast<std::uint32_t>(std::ceil(std::sqrt(double(n))));
   const std::uint32_t rows = (n + cols - 1) / cols;
   const double spacing = 2.5;
@@ -156,7 +147,7 @@ BuiltinScene spheres(std::uint32_t n) {
 }
 
 BuiltinScene tri() {
-  MeshBuilder m("builtin:tri");
+  Shapes m("builtin:tri");
   m.object("triangle");
   m.tri(m.vertex({-1, -1, 0}), m.vertex({1, -1, 0}), m.vertex({0, 1, 0}));
   nlohmann::json cam = {{"eye", vec(0, 0, 3)}, {"at", vec(0, 0, 0)}, {"width", 160},

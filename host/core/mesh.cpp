@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <stdexcept>
 
 #include "core/builtin_scenes.h"
 #include "core/errors.h"
@@ -42,6 +43,43 @@ class Fnv1a64 {
 std::string mesh_name(const Mesh& m) { return m.source.empty() ? "mesh" : m.source; }
 
 }  // namespace
+
+MeshBuilder::MeshBuilder(std::string source) { mesh_.source = std::move(source); }
+
+void MeshBuilder::reserve(std::uint64_t vertices, std::uint64_t triangles) {
+  mesh_.vertices.reserve(static_cast<std::size_t>(vertices));
+  mesh_.triangles.reserve(static_cast<std::size_t>(triangles));
+  mesh_.triangle_object.reserve(static_cast<std::size_t>(triangles));
+}
+
+void MeshBuilder::object(std::string_view name) {
+  auto [it, added] = object_ids_.try_emplace(
+      std::string(name), static_cast<std::uint32_t>(mesh_.object_names.size()));
+  if (added) mesh_.object_names.emplace_back(name);
+  object_ = it->second;
+  has_object_ = true;
+}
+
+std::uint32_t MeshBuilder::vertex(const glm::vec3& p) {
+  mesh_.vertices.push_back(p);
+  return static_cast<std::uint32_t>(mesh_.vertices.size() - 1);
+}
+
+void MeshBuilder::triangle(std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+  if (!has_object_) throw std::logic_error("MeshBuilder: a triangle before any object");
+  mesh_.triangles.emplace_back(a, b, c);
+  mesh_.triangle_object.push_back(object_);
+}
+
+void MeshBuilder::face(std::span<const std::uint32_t> corners) {
+  for (std::size_t i = 1; i + 1 < corners.size(); ++i)
+    triangle(corners[0], corners[i], corners[i + 1]);
+}
+
+Mesh MeshBuilder::finish() && {
+  validate_mesh(mesh_);
+  return std::move(mesh_);
+}
 
 std::vector<gpu::Triangle> to_gpu_triangles(const Mesh& mesh) {
   std::vector<gpu::Triangle> out(mesh.triangles.size());
@@ -91,12 +129,12 @@ glm::vec3 geometric_normal(const Mesh& mesh, std::uint32_t tri) {
 
 void validate_mesh(const Mesh& mesh) {
   const std::string name = mesh_name(mesh);
+  if (mesh.triangles.empty()) throw InputError(name + ": no triangles (empty mesh)");
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
     const glm::vec3& v = mesh.vertices[i];
     if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
       throw InputError(name + ": vertex " + std::to_string(i + 1) + " has a non-finite coordinate");
   }
-  if (mesh.triangles.empty()) throw InputError(name + ": the mesh has no triangles");
   if (mesh.triangle_object.size() != mesh.triangles.size())
     throw InputError(name + ": " + std::to_string(mesh.triangles.size()) + " triangles but " +
                      std::to_string(mesh.triangle_object.size()) + " object ids");
@@ -105,7 +143,8 @@ void validate_mesh(const Mesh& mesh) {
     for (int k = 0; k < 3; ++k)
       if (t[k] >= mesh.vertices.size())
         throw InputError(name + ": triangle " + std::to_string(i) + " uses vertex index " +
-                         std::to_string(t[k]) + " of " + std::to_string(mesh.vertices.size()));
+                         std::to_string(t[k]) + " of " + std::to_string(mesh.vertices.size()) +
+                         " vertices");
     if (mesh.triangle_object[i] >= mesh.object_names.size())
       throw InputError(name + ": triangle " + std::to_string(i) + " has object id " +
                        std::to_string(mesh.triangle_object[i]) + " of " +

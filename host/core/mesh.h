@@ -1,10 +1,14 @@
-// A triangle mesh as the host holds it, and its conversions: GPU triangles, a content
-// hash, normals, validation, and loading by name (a file or a builtin scene).
+// A triangle mesh as the host holds it, the builder every reader and builtin scene makes
+// one with, and its conversions: GPU triangles, a content hash, normals, validation, and
+// loading by name (a file or a builtin scene).
 #ifndef VKPICK_HOST_MESH_H
 #define VKPICK_HOST_MESH_H
 
 #include <cstdint>
+#include <span>
 #include <string>
+#include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -21,6 +25,45 @@ struct Mesh {
   std::vector<std::uint32_t> triangle_object;  // per triangle, an index into object_names
   std::vector<std::string> object_names;
   std::string source;                       // where the mesh came from (path or builtin:...)
+};
+
+// Builds a Mesh in file order: every reader and builtin scene makes its mesh with one, so
+// object numbering, fan triangulation and the final checks are the same for all of them.
+// Format-specific checks (coordinates as written, index syntax, 32-bit limits) stay with
+// the readers, which know the line or byte to name.
+class MeshBuilder {
+ public:
+  explicit MeshBuilder(std::string source);
+
+  // Capacity for this many vertices and triangles (counts a reader has already checked
+  // against the host-memory budget).
+  void reserve(std::uint64_t vertices, std::uint64_t triangles);
+
+  // Makes `name` the object of the triangles that follow. A name used before gets its
+  // first id back; a new one is numbered next (ids follow first use).
+  void object(std::string_view name);
+
+  // Appends a vertex; returns its index.
+  std::uint32_t vertex(const glm::vec3& p);
+  std::size_t vertex_count() const { return mesh_.vertices.size(); }
+  std::size_t triangle_count() const { return mesh_.triangles.size(); }
+
+  // Appends a triangle of the current object. Calling it before object() is a bug
+  // (std::logic_error).
+  void triangle(std::uint32_t a, std::uint32_t b, std::uint32_t c);
+
+  // A polygon as a fan: corners c0..ck-1 give the k - 2 triangles (c0, ci, ci+1), i = 1..k-2,
+  // in that order; fewer than 3 corners give none.
+  void face(std::span<const std::uint32_t> corners);
+
+  // The mesh, after validate_mesh (which names the source in its errors). Throws InputError.
+  Mesh finish() &&;
+
+ private:
+  Mesh mesh_;
+  std::unordered_map<std::string, std::uint32_t> object_ids_;
+  std::uint32_t object_ = 0;
+  bool has_object_ = false;
 };
 
 // The triangles as the shader reads them, in mesh order. v0.w is 1, or 0 when the float
@@ -40,8 +83,9 @@ std::string mesh_hash(const Mesh& mesh);
 // normalize((v1 - v0) x (v2 - v0)) in float; the zero vector for a zero-area triangle.
 glm::vec3 geometric_normal(const Mesh& mesh, std::uint32_t tri);
 
-// Throws InputError unless every vertex is finite, every index is in range, every
-// triangle has an object, and there is at least one triangle.
+// Throws InputError, naming the source, unless there is at least one triangle, every
+// vertex is finite, every index is in range, every triangle has an object, and there are
+// fewer than 2^31 triangles.
 void validate_mesh(const Mesh& mesh);
 
 // Loads "builtin:NAME[?params]" (see builtin_scenes.h) or a mesh file chosen by its

@@ -4,8 +4,6 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <optional>
-#include <unordered_map>
 #include <vector>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -113,9 +111,8 @@ struct AccessorView {
 
 class SceneReader {
  public:
-  SceneReader(const tinygltf::Model& model, const std::string& name) : m_(model), name_(name) {
-    mesh_.source = name;
-  }
+  SceneReader(const tinygltf::Model& model, const std::string& name)
+      : m_(model), name_(name), mesh_(name) {}
 
   Mesh run() {
     // A required extension changes what the data means (Draco compression, quantized
@@ -133,11 +130,9 @@ class SceneReader {
       }
     check_host_memory(name_, vertices, triangles);
     if (vertices > UINT32_MAX) fail(std::to_string(vertices) + " vertices; at most 2^32 - 1 fit");
-    mesh_.vertices.reserve(static_cast<std::size_t>(vertices));
-    mesh_.triangles.reserve(static_cast<std::size_t>(triangles));
+    mesh_.reserve(vertices, triangles);
     for (const Instance& inst : instances_) emit(inst);
-    if (mesh_.triangles.empty()) fail("no triangles (empty mesh)");
-    return std::move(mesh_);
+    return std::move(mesh_).finish();
   }
 
  private:
@@ -309,24 +304,24 @@ class SceneReader {
     }
   }
 
-  std::uint32_t object_for(std::size_t node) {
+  // A node's object: its name, else its mesh's, else "node N".
+  std::string object_name(std::size_t node) const {
     const tinygltf::Node& n = m_.nodes[node];
     std::string name = n.name;
     if (name.empty()) name = m_.meshes[static_cast<std::size_t>(n.mesh)].name;
     if (name.empty()) name = "node " + std::to_string(node);
-    auto [it, added] = object_ids_.try_emplace(name, static_cast<std::uint32_t>(mesh_.object_names.size()));
-    if (added) mesh_.object_names.push_back(name);
-    return it->second;
+    return name;
   }
 
   void emit(const Instance& inst) {
     const tinygltf::Mesh& gm = m_.meshes[static_cast<std::size_t>(m_.nodes[inst.node].mesh)];
-    std::optional<std::uint32_t> object;
+    bool named = false;  // the object is numbered at the instance's first triangle primitive
     for (const tinygltf::Primitive& p : gm.primitives) {
       const PrimitiveData d = primitive(p, inst.node);
       if (d.skip) continue;
-      if (!object) object = object_for(inst.node);
-      const auto base = static_cast<std::uint32_t>(mesh_.vertices.size());
+      if (!named) mesh_.object(object_name(inst.node));
+      named = true;
+      const auto base = static_cast<std::uint32_t>(mesh_.vertex_count());
       for (std::uint64_t i = 0; i < d.positions.count; ++i) {
         float xyz[3];
         std::memcpy(xyz, d.positions.data + i * d.positions.stride, sizeof xyz);  // little-endian hosts
@@ -335,7 +330,7 @@ class SceneReader {
         if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
           fail("node " + std::to_string(inst.node) + ": position " + std::to_string(i) +
                " is not finite (after its node transform)");
-        mesh_.vertices.push_back(v);
+        mesh_.vertex(v);
       }
       for (std::uint64_t t = 0; t < d.triangles; ++t) {
         std::uint32_t c[3];
@@ -346,8 +341,7 @@ class SceneReader {
             fail("node " + std::to_string(inst.node) + ": index " + std::to_string(c[k]) +
                  " is out of range (" + std::to_string(d.positions.count) + " positions)");
         }
-        mesh_.triangles.emplace_back(base + c[0], base + c[1], base + c[2]);
-        mesh_.triangle_object.push_back(*object);
+        mesh_.triangle(base + c[0], base + c[1], base + c[2]);
       }
     }
   }
@@ -355,8 +349,7 @@ class SceneReader {
   const tinygltf::Model& m_;
   const std::string& name_;
   std::vector<Instance> instances_;
-  std::unordered_map<std::string, std::uint32_t> object_ids_;
-  Mesh mesh_;
+  MeshBuilder mesh_;
 };
 
 }  // namespace

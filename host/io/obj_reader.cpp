@@ -3,8 +3,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <optional>
-#include <unordered_map>
 #include <vector>
 
 #include "core/errors.h"
@@ -20,9 +18,8 @@ std::string quoted(std::string_view s) {
 
 class ObjParser {
  public:
-  ObjParser(std::string_view text, const std::string& name) : text_(text), name_(name) {
-    mesh_.source = name;
-  }
+  ObjParser(std::string_view text, const std::string& name)
+      : text_(text), name_(name), mesh_(name) {}
 
   Mesh run() {
     std::size_t pos = 0;
@@ -33,8 +30,7 @@ class ObjParser {
       statement(text_.substr(pos, end - pos));
       pos = end + 1;
     }
-    if (mesh_.triangles.empty()) throw InputError(name_ + ": no triangles (empty mesh)");
-    return std::move(mesh_);
+    return std::move(mesh_).finish();
   }
 
  private:
@@ -92,7 +88,7 @@ class ObjParser {
     if (n != 3 && n != 4 && n != 6)
       fail("a vertex needs x y z (optionally w, or r g b), got " + std::to_string(n) +
            " values");
-    mesh_.vertices.emplace_back(c[0], c[1], c[2]);
+    mesh_.vertex({c[0], c[1], c[2]});
   }
 
   // One index of a face token, resolved to 0-based; only the vertex index is kept.
@@ -125,7 +121,7 @@ class ObjParser {
       if (slash == std::string_view::npos) break;
       start = slash + 1;
     }
-    const auto v = index(parts[0], tok, mesh_.vertices.size(), "vertex");
+    const auto v = index(parts[0], tok, mesh_.vertex_count(), "vertex");
     if (n >= 2 && !(n == 3 && parts[1].empty())) index(parts[1], tok, SIZE_MAX, "texture");
     if (n == 3) index(parts[2], tok, SIZE_MAX, "normal");
     return static_cast<std::uint32_t>(v);
@@ -137,36 +133,27 @@ class ObjParser {
       corners_.push_back(face_vertex(tok));
     if (corners_.size() < 3)
       fail("a face needs at least 3 vertices, got " + std::to_string(corners_.size()));
-    const std::uint32_t object = current_object();
-    for (std::size_t i = 1; i + 1 < corners_.size(); ++i) {
-      mesh_.triangles.emplace_back(corners_[0], corners_[i], corners_[i + 1]);
-      mesh_.triangle_object.push_back(object);
+    // An object is numbered when its first face arrives: "o" lines without faces name
+    // nothing.
+    if (object_pending_) {
+      mesh_.object(object_name_);
+      object_pending_ = false;
     }
+    mesh_.face(corners_);
   }
 
   void set_object(std::string_view name) {
     object_name_.assign(name);
-    object_.reset();
-  }
-
-  std::uint32_t current_object() {
-    if (!object_) {
-      auto [it, added] = object_ids_.try_emplace(
-          object_name_, static_cast<std::uint32_t>(mesh_.object_names.size()));
-      if (added) mesh_.object_names.push_back(object_name_);
-      object_ = it->second;
-    }
-    return *object_;
+    object_pending_ = true;
   }
 
   std::string_view text_;
   const std::string& name_;
   std::size_t line_ = 0;
-  Mesh mesh_;
+  MeshBuilder mesh_;
   std::vector<std::uint32_t> corners_;
   std::string object_name_ = "default";
-  std::optional<std::uint32_t> object_;
-  std::unordered_map<std::string, std::uint32_t> object_ids_;
+  bool object_pending_ = true;
 };
 
 }  // namespace

@@ -87,8 +87,9 @@ std::uint64_t sat_add(std::uint64_t a, std::uint64_t b) {
 
 class PlyParser {
  public:
-  PlyParser(std::string_view bytes, const std::string& name) : bytes_(bytes), name_(name) {
-    mesh_.source = name;
+  PlyParser(std::string_view bytes, const std::string& name)
+      : bytes_(bytes), name_(name), mesh_(name) {
+    mesh_.object("default");  // PLY has no objects: every face is in one
   }
 
   Mesh run() {
@@ -102,16 +103,8 @@ class PlyParser {
     } else if (pos_ != bytes_.size()) {
       fail(std::to_string(bytes_.size() - pos_) + " bytes after the last element");
     }
-    for (std::size_t t = 0; t < mesh_.triangles.size(); ++t)
-      for (int k = 0; k < 3; ++k)
-        if (mesh_.triangles[t][k] >= mesh_.vertices.size())
-          fail("triangle " + std::to_string(t) + " uses vertex index " +
-               std::to_string(mesh_.triangles[t][k]) + " of " +
-               std::to_string(mesh_.vertices.size()) + " vertices");
-    if (mesh_.triangles.empty()) fail("no triangles (empty mesh)");
-    mesh_.object_names = {"default"};
-    mesh_.triangle_object.assign(mesh_.triangles.size(), 0);
-    return std::move(mesh_);
+    // Faces may come before the vertices they use: indices are range-checked here.
+    return std::move(mesh_).finish();
   }
 
  private:
@@ -255,8 +248,7 @@ class PlyParser {
     }
     // Each face gives at least one triangle.
     check_host_memory(name_, vertex_->count, face_->count);
-    mesh_.vertices.reserve(static_cast<std::size_t>(vertex_->count));
-    mesh_.triangles.reserve(static_cast<std::size_t>(face_->count));
+    mesh_.reserve(vertex_->count, face_->count);
   }
 
   // --- values -------------------------------------------------------------------------
@@ -382,15 +374,14 @@ class PlyParser {
           if (k < 3)
             fail_at("face " + std::to_string(n) + " has " + std::to_string(k) +
                     " vertices (a face needs at least 3)");
-          for (std::size_t c = 1; c + 1 < corners_.size(); ++c)
-            mesh_.triangles.emplace_back(corners_[0], corners_[c], corners_[c + 1]);
+          mesh_.face(corners_);
         } else {
           for (std::uint64_t c = 0; c < k; ++c) read(p.type);
         }
       }
       if (is_vertex) {
-        mesh_.vertices.emplace_back(coordinate(xyzv[0], n, 'x'), coordinate(xyzv[1], n, 'y'),
-                                    coordinate(xyzv[2], n, 'z'));
+        mesh_.vertex(glm::vec3(coordinate(xyzv[0], n, 'x'), coordinate(xyzv[1], n, 'y'),
+                               coordinate(xyzv[2], n, 'z')));
       }
       end_element();
     }
@@ -408,7 +399,7 @@ class PlyParser {
   std::size_t xyz_[3] = {0, 0, 0};
   std::size_t indices_ = 0;
   std::vector<std::uint32_t> corners_;
-  Mesh mesh_;
+  MeshBuilder mesh_;
 };
 
 }  // namespace

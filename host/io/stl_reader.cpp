@@ -6,7 +6,6 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
-#include <unordered_map>
 
 #include "core/errors.h"
 #include "io/mesh_io.h"
@@ -31,35 +30,27 @@ std::string quoted(std::string_view s) {
   return out + (s.size() > 40 ? "...'" : "'");
 }
 
-void finish_single_object(Mesh& mesh) {
-  mesh.object_names = {"default"};
-  mesh.triangle_object.assign(mesh.triangles.size(), 0);
-}
-
 Mesh parse_binary(std::string_view bytes, const std::string& name, std::uint64_t count) {
-  Mesh mesh;
-  mesh.source = name;
+  MeshBuilder mesh(name);
   // Unshared vertices are numbered 3i..3i+2 in 32 bits.
   if (3 * count > UINT32_MAX)
     throw InputError(name + ": " + std::to_string(count) + " triangles; at most " +
                      std::to_string(UINT32_MAX / 3) + " fit (32-bit vertex indices)");
   check_host_memory(name, 3 * count, count);
-  mesh.vertices.reserve(static_cast<std::size_t>(3 * count));
-  mesh.triangles.reserve(static_cast<std::size_t>(count));
+  mesh.reserve(3 * count, count);
+  mesh.object("default");
   for (std::uint64_t i = 0; i < count; ++i) {
     const char* f = bytes.data() + kHeaderBytes + i * kFacetBytes + 12;  // skip the normal
     for (int k = 0; k < 3; ++k) {
       const glm::vec3 v(le_f32(f + 12 * k), le_f32(f + 12 * k + 4), le_f32(f + 12 * k + 8));
       if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
         throw InputError(name + ": triangle " + std::to_string(i) + " has a non-finite coordinate");
-      mesh.vertices.push_back(v);
+      mesh.vertex(v);
     }
     const auto b = static_cast<std::uint32_t>(3 * i);
-    mesh.triangles.emplace_back(b, b + 1, b + 2);
+    mesh.triangle(b, b + 1, b + 2);
   }
-  if (mesh.triangles.empty()) throw InputError(name + ": no triangles (empty mesh)");
-  finish_single_object(mesh);
-  return mesh;
+  return std::move(mesh).finish();
 }
 
 bool is_space(char c) {
@@ -68,9 +59,8 @@ bool is_space(char c) {
 
 class AsciiParser {
  public:
-  AsciiParser(std::string_view text, const std::string& name) : text_(text), name_(name) {
-    mesh_.source = name;
-  }
+  AsciiParser(std::string_view text, const std::string& name)
+      : text_(text), name_(name), mesh_(name) {}
 
   Mesh run() {
     // Every facet takes well over 64 bytes of text, which bounds what a file can hold.
@@ -81,8 +71,7 @@ class AsciiParser {
       if (tok != "solid") fail("expected 'solid', got " + quoted(tok));
       solid();
     }
-    if (mesh_.triangles.empty()) throw InputError(name_ + ": no triangles (empty mesh)");
-    return std::move(mesh_);
+    return std::move(mesh_).finish();
   }
 
  private:
@@ -136,10 +125,7 @@ class AsciiParser {
   void solid() {
     std::string name(rest_of_line());
     if (name.empty()) name = "default";
-    auto [it, added] =
-        object_ids_.try_emplace(name, static_cast<std::uint32_t>(mesh_.object_names.size()));
-    if (added) mesh_.object_names.push_back(name);
-    const std::uint32_t object = it->second;
+    mesh_.object(name);  // numbered even when the solid has no facets
     for (;;) {
       const std::string_view tok = next();
       if (tok == "endsolid") {
@@ -153,17 +139,16 @@ class AsciiParser {
       for (int i = 0; i < 3; ++i) number();
       expect("outer");
       expect("loop");
-      if (mesh_.vertices.size() > UINT32_MAX - 3) fail("too many vertices for 32-bit indices");
-      const auto base = static_cast<std::uint32_t>(mesh_.vertices.size());
-      for (int k = 0; k < 3; ++k) {
+      if (mesh_.vertex_count() > UINT32_MAX - 3) fail("too many vertices for 32-bit indices");
+      std::uint32_t corner[3];
+      for (std::uint32_t& c : corner) {
         expect("vertex");
         const float x = number(), y = number(), z = number();
-        mesh_.vertices.emplace_back(x, y, z);
+        c = mesh_.vertex({x, y, z});
       }
       expect("endloop");
       expect("endfacet");
-      mesh_.triangles.emplace_back(base, base + 1, base + 2);
-      mesh_.triangle_object.push_back(object);
+      mesh_.triangle(corner[0], corner[1], corner[2]);
     }
   }
 
@@ -171,8 +156,7 @@ class AsciiParser {
   const std::string& name_;
   std::size_t pos_ = 0;
   std::size_t line_ = 1;
-  Mesh mesh_;
-  std::unordered_map<std::string, std::uint32_t> object_ids_;
+  MeshBuilder mesh_;
 };
 
 bool starts_with_solid(std::string_view bytes) {

@@ -121,6 +121,42 @@ TEST(MeshValidate, Errors) {
   EXPECT_NE(error_of<InputError>([&] { validate_mesh(m); }).find("no triangles"), std::string::npos);
 }
 
+TEST(MeshBuilder, NumbersObjectsByFirstUseAndTriangulatesFans) {
+  MeshBuilder b("built");
+  for (int i = 0; i < 5; ++i) b.vertex({float(i), float(i * i), 0});
+  b.object("first");
+  const std::uint32_t pentagon[5] = {0, 1, 2, 3, 4};
+  b.face(pentagon);  // three triangles, fanned from corner 0
+  b.object("second");
+  b.triangle(4, 3, 2);
+  b.object("first");  // used before: its id comes back
+  b.triangle(1, 2, 3);
+  const std::uint32_t two[2] = {0, 1};
+  b.face(two);  // too few corners: nothing
+  const Mesh m = std::move(b).finish();
+  EXPECT_EQ(m.source, "built");
+  EXPECT_EQ(m.object_names, (std::vector<std::string>{"first", "second"}));
+  EXPECT_EQ(m.triangles, (std::vector<glm::uvec3>{{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {4, 3, 2}, {1, 2, 3}}));
+  EXPECT_EQ(m.triangle_object, (std::vector<std::uint32_t>{0, 0, 0, 1, 0}));
+}
+
+TEST(MeshBuilder, FinishValidates) {
+  MeshBuilder empty("nothing");
+  empty.object("o");
+  empty.vertex({0, 0, 0});
+  EXPECT_EQ(error_of<InputError>([&] { (void)std::move(empty).finish(); }),
+            "nothing: no triangles (empty mesh)");
+  MeshBuilder far("far");
+  far.object("o");
+  far.vertex({0, 0, 0});
+  far.triangle(0, 0, 7);
+  EXPECT_EQ(error_of<InputError>([&] { (void)std::move(far).finish(); }),
+            "far: triangle 0 uses vertex index 7 of 1 vertices");
+  MeshBuilder nameless("nameless");
+  nameless.vertex({0, 0, 0});
+  EXPECT_THROW(nameless.triangle(0, 0, 0), std::logic_error);
+}
+
 TEST(MeshLoad, DispatchesByNameAndExtension) {
   test::TempFile obj("upper.OBJ", "o q\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
   Mesh m = load_mesh(obj.path());
