@@ -53,7 +53,6 @@ void run_cast(const CastOptions& opts) {
   const auto start = std::chrono::steady_clock::now();
   const std::vector<gpu::Ray> rays = read_rays(opts.rays);
   Mesh mesh = load_mesh(opts.scene.mesh);
-  validate_mesh(mesh);
   auto caster = start_caster(opts.scene, mesh);
   npy::HitsWriter out(opts.out, {rays.size()});
   std::vector<gpu::Hit> hits;

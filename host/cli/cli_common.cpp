@@ -39,9 +39,8 @@ void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) 
 
 Scene load_scene(const SceneOptions& opts) {
   Scene scene;
-  const std::string prefix = "builtin:";
-  if (opts.mesh.rfind(prefix, 0) == 0) {
-    BuiltinScene builtin = make_builtin(opts.mesh.substr(prefix.size()));
+  if (is_builtin_spec(opts.mesh)) {
+    BuiltinScene builtin = make_builtin(opts.mesh);
     scene.mesh = std::move(builtin.mesh);
     scene.camera = opts.camera.empty() ? builtin.camera : load_camera_file(opts.camera);
   } else {
@@ -50,7 +49,6 @@ Scene load_scene(const SceneOptions& opts) {
     scene.mesh = load_mesh(opts.mesh);
     scene.camera = load_camera_file(opts.camera);
   }
-  validate_mesh(scene.mesh);
   return scene;
 }
 

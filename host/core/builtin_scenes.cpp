@@ -168,9 +168,11 @@ std::uint32_t parse_count(std::string_view value, const std::string& name) {
 
 }  // namespace
 
+bool is_builtin_spec(std::string_view spec) { return spec.starts_with(kBuiltinPrefix); }
+
 BuiltinScene make_builtin(const std::string& full_name) {
   std::string_view name = full_name;
-  if (name.starts_with("builtin:")) name.remove_prefix(8);
+  if (is_builtin_spec(name)) name.remove_prefix(kBuiltinPrefix.size());
   const std::size_t q = name.find('?');
   const std::string_view base = name.substr(0, q);
   const std::string_view query = q == std::string_view::npos ? "" : name.substr(q + 1);

@@ -11,6 +11,7 @@
 #define VKPICK_HOST_BUILTIN_SCENES_H
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/camera.h"
@@ -23,7 +24,13 @@ struct BuiltinScene {
   CameraSpec camera;
 };
 
-// name is "room", "tri" or "spheres[?n=N]" (a leading "builtin:" is accepted too).
+// The prefix that makes a mesh spec a builtin scene rather than a file path.
+inline constexpr std::string_view kBuiltinPrefix = "builtin:";
+
+// Whether a mesh spec names a builtin scene ("builtin:NAME[?params]").
+bool is_builtin_spec(std::string_view spec);
+
+// name is "room", "tri" or "spheres[?n=N]", with or without the "builtin:" prefix.
 // Unknown names or bad parameters throw InputError listing the valid ones.
 BuiltinScene make_builtin(const std::string& name);
 

@@ -155,31 +155,20 @@ void validate_mesh(const Mesh& mesh) {
 }
 
 Mesh load_mesh(const std::string& spec) {
-  static constexpr std::string_view kBuiltin = "builtin:";
-  Mesh mesh;
-  if (spec.compare(0, kBuiltin.size(), kBuiltin) == 0) {
-    mesh = make_builtin(spec.substr(kBuiltin.size())).mesh;
-  } else {
-    std::string ext = std::filesystem::path(spec).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (ext == ".obj") {
-      mesh = load_obj(spec);
-    } else if (ext == ".ply") {
-      mesh = load_ply(spec);
-    } else if (ext == ".stl") {
-      mesh = load_stl(spec);
-    } else if (ext == ".gltf" || ext == ".glb") {
-      mesh = load_gltf(spec);
-    } else {
-      throw InputError("'" + spec + "': " +
-                       (ext.empty() ? std::string("no file extension")
-                                    : "unsupported mesh format '" + ext + "'") +
-                       " (supported: .obj, .ply, .stl, .gltf, .glb files, builtin:NAME)");
-    }
-  }
-  validate_mesh(mesh);
-  return mesh;
+  // Every reader and builtin scene returns its mesh through MeshBuilder::finish, which
+  // has validated it.
+  if (is_builtin_spec(spec)) return make_builtin(spec).mesh;
+  std::string ext = std::filesystem::path(spec).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext == ".obj") return load_obj(spec);
+  if (ext == ".ply") return load_ply(spec);
+  if (ext == ".stl") return load_stl(spec);
+  if (ext == ".gltf" || ext == ".glb") return load_gltf(spec);
+  throw InputError("'" + spec + "': " +
+                   (ext.empty() ? std::string("no file extension")
+                                : "unsupported mesh format '" + ext + "'") +
+                   " (supported: .obj, .ply, .stl, .gltf, .glb files, builtin:NAME)");
 }
 
 }  // namespace vkpick

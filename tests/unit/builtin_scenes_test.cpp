@@ -53,6 +53,20 @@ TEST(BuiltinScenes, Tri) {
   EXPECT_EQ(make_builtin("builtin:tri").mesh.triangles.size(), 1u);
 }
 
+TEST(BuiltinScenes, SpecsNameBuiltinsOnlyByTheirPrefix) {
+  EXPECT_TRUE(is_builtin_spec("builtin:tri"));
+  EXPECT_TRUE(is_builtin_spec("builtin:spheres?n=2"));
+  EXPECT_TRUE(is_builtin_spec("builtin:"));  // a builtin spec naming no scene: make_builtin refuses it
+  EXPECT_FALSE(is_builtin_spec("tri"));
+  EXPECT_FALSE(is_builtin_spec("builtin"));
+  EXPECT_FALSE(is_builtin_spec("meshes/builtin:tri.obj"));
+  EXPECT_FALSE(is_builtin_spec("Builtin:tri"));
+  // Through load_mesh, the spec is the scene; a file of that name is never looked for.
+  EXPECT_EQ(load_mesh("builtin:spheres?n=2").source, "builtin:spheres?n=2");
+  EXPECT_NE(error_of<InputError>([] { (void)load_mesh("builtin:"); }).find("unknown builtin scene ''"),
+            std::string::npos);
+}
+
 TEST(BuiltinScenes, RoomHasNamedObjects) {
   const BuiltinScene s = make_builtin("room");
   const Mesh& m = s.mesh;
