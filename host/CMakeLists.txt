@@ -33,6 +33,7 @@ add_library(vkpick_host STATIC
   io/npy.cpp
   io/png_writer.cpp
   io/atomic_file.cpp
+  io/json_input.cpp
   frames/false_color.cpp
   frames/frame_images.cpp
   frames/frame_schedule.cpp

@@ -6,13 +6,12 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
-#include <functional>
 #include <iterator>
 #include <numbers>
-#include <set>
 #include <vector>
 
 #include "core/errors.h"
+#include "io/json_input.h"
 
 namespace vkpick {
 namespace {
@@ -132,27 +131,6 @@ json vec3_json(const glm::vec3& v) {
   return json::array({float_json(v.x), float_json(v.y), float_json(v.z)});
 }
 
-// Rejects a key repeated within one object (the parser would keep the last silently).
-class DuplicateKeyCheck {
- public:
-  bool operator()(int /*depth*/, json::parse_event_t event, json& parsed) {
-    if (event == json::parse_event_t::object_start) {
-      keys_.emplace_back();
-    } else if (event == json::parse_event_t::object_end) {
-      keys_.pop_back();
-    } else if (event == json::parse_event_t::key) {
-      const std::string& k = parsed.get_ref<const std::string&>();
-      if (!keys_.back().insert(k).second) duplicate_ = k;
-    }
-    return true;
-  }
-  const std::optional<std::string>& duplicate() const { return duplicate_; }
-
- private:
-  std::vector<std::set<std::string>> keys_;
-  std::optional<std::string> duplicate_;
-};
-
 }  // namespace
 
 CameraSpec parse_camera(const json& j, const std::string& origin) {
@@ -251,19 +229,21 @@ CameraSpec load_camera_file(const std::string& path) {
   if (!in) throw InputError("cannot open camera file '" + path + "': " + std::strerror(errno));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad()) throw InputError("cannot read camera file '" + path + "'");
-  DuplicateKeyCheck dup;
   json j;
   try {
-    j = json::parse(text, std::ref(dup));
-  } catch (const json::exception& e) {
-    // e.what() is "[json.exception.parse_error.101] parse error at line L, column C: ...".
-    std::string what = e.what();
-    auto pos = what.find("] ");
-    throw InputError(path + ": invalid JSON: " +
-                     (pos == std::string::npos ? what : what.substr(pos + 2)));
+    j = parse_json_input(text);
+  } catch (const JsonInputError& e) {
+    switch (e.kind) {
+      case JsonInputError::Kind::duplicate_key:
+        throw InputError(path + ": camera: duplicate key \"" + e.detail + "\"");
+      case JsonInputError::Kind::too_deep:
+        throw InputError(path + ": " + e.detail);
+      case JsonInputError::Kind::not_json:
+      case JsonInputError::Kind::number_range:
+        throw InputError(path + ": invalid JSON: " + e.detail);
+    }
+    throw;
   }
-  if (dup.duplicate())
-    throw InputError(path + ": camera: duplicate key \"" + *dup.duplicate() + "\"");
   return parse_camera(j, path);
 }
 

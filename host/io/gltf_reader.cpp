@@ -19,33 +19,17 @@
 #include <tiny_gltf.h>
 
 #include "core/errors.h"
+#include "io/json_input.h"
 #include "io/mesh_io.h"
 
 namespace vkpick {
 namespace {
 
-constexpr int kMaxJsonDepth = 64;
-
 // tinygltf converts "extras" to its own Value type recursively, so deeply nested JSON
-// would exhaust the stack; glTF itself never nests deeper than a handful of levels.
-bool json_depth_ok(std::string_view json) {
-  int depth = 0;
-  bool in_string = false;
-  for (std::size_t i = 0; i < json.size(); ++i) {
-    const char c = json[i];
-    if (in_string) {
-      if (c == '\\') ++i;
-      else if (c == '"') in_string = false;
-    } else if (c == '"') {
-      in_string = true;
-    } else if (c == '[' || c == '{') {
-      if (++depth > kMaxJsonDepth) return false;
-    } else if (c == ']' || c == '}') {
-      --depth;
-    }
-  }
-  return true;
-}
+// would exhaust the stack; glTF itself never nests deeper than a handful of levels. The
+// limit is the reader's own, wider than kMaxJsonNesting (the rule for camera files and
+// requests).
+constexpr std::size_t kMaxGltfNesting = 64;
 
 std::uint32_t le_u32(const char* p) {
   std::uint32_t v = 0;
@@ -362,8 +346,8 @@ Mesh parse_gltf(std::string_view bytes, const std::string& name, bool binary,
     const std::uint64_t len = le_u32(bytes.data() + 12);
     json = 20 + len <= bytes.size() ? bytes.substr(20, len) : std::string_view();
   }
-  if (!json_depth_ok(json))
-    throw InputError(name + ": JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+  if (json_nesting(json) > kMaxGltfNesting)
+    throw InputError(name + ": JSON nested deeper than " + std::to_string(kMaxGltfNesting) + " levels");
 
   FsContext ctx{!base_dir.empty()};
   tinygltf::TinyGLTF loader;

@@ -7,6 +7,7 @@
 
 #include "core/errors.h"
 #include "core/ray_input.h"
+#include "io/json_input.h"
 
 namespace vkpick::service {
 
@@ -89,25 +90,6 @@ json error_response(const json& id, ErrorCode code, const std::string& message) 
 
 std::string dump(const json& response) {
   return response.dump(-1, ' ', false, json::error_handler_t::replace);
-}
-
-std::size_t json_nesting(std::string_view text) {
-  std::size_t depth = 0, deepest = 0;
-  bool in_string = false, escaped = false;
-  for (char c : text) {
-    if (in_string) {
-      if (escaped) escaped = false;
-      else if (c == '\\') escaped = true;
-      else if (c == '"') in_string = false;
-    } else if (c == '"') {
-      in_string = true;
-    } else if (c == '[' || c == '{') {
-      deepest = std::max(deepest, ++depth);
-    } else if ((c == ']' || c == '}') && depth > 0) {
-      --depth;
-    }
-  }
-  return deepest;
 }
 
 namespace {
@@ -296,17 +278,18 @@ json parse_object(std::string_view text, const Limits& limits, bool empty_is_obj
                                                  std::to_string(limits.max_request_bytes) +
                                                  " (--max-request-bytes)");
   if (empty_is_object && text.find_first_not_of(" \t\r\n") == std::string_view::npos) return json::object();
-  if (json_nesting(text) > kMaxNesting)
-    throw ServiceError(ErrorCode::parse_error,
-                       "JSON nested deeper than " + std::to_string(kMaxNesting) + " levels");
   json j;
   try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    std::string msg = e.what();
-    // "[json.exception.parse_error.101] parse error at ..." -> "parse error at ..."
-    if (auto p = msg.find("] "); p != std::string::npos) msg = msg.substr(p + 2);
-    throw ServiceError(ErrorCode::parse_error, "not JSON (NaN and Infinity are not JSON either): " + msg);
+    j = parse_json_input(text);
+  } catch (const JsonInputError& e) {
+    switch (e.kind) {
+      case JsonInputError::Kind::too_deep: throw ServiceError(ErrorCode::parse_error, e.detail);
+      case JsonInputError::Kind::not_json:
+        throw ServiceError(ErrorCode::parse_error, "not JSON (NaN and Infinity are not JSON either): " + e.detail);
+      case JsonInputError::Kind::number_range: throw ServiceError(ErrorCode::bad_request, e.what());
+      case JsonInputError::Kind::duplicate_key: throw ServiceError(ErrorCode::bad_request, e.what());
+    }
+    throw;
   }
   if (!j.is_object()) throw ServiceError(ErrorCode::bad_request, "a request must be a JSON object, not " + type_of(j));
   return j;

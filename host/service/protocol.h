@@ -28,7 +28,7 @@ namespace vkpick::service {
 enum class ErrorCode {
   parse_error,           // not JSON (NaN and Infinity are not JSON either), or nested too deep
   unknown_op,            // "op" names no operation
-  bad_request,           // wrong type, missing or unknown field, non-finite number, bad camera
+  bad_request,           // wrong type, missing, unknown or repeated field, non-finite number, bad camera
   bad_path,              // a frame path that is absolute, has "..", or leaves --out-root
   out_of_viewport,       // a pixel outside the camera's viewport
   too_large,             // request bytes or rays per request past the limit
@@ -107,11 +107,6 @@ nlohmann::json error_response(const nlohmann::json& id, ErrorCode code, const st
 // One response line without the newline. Invalid UTF-8 cannot reach here from parsed
 // input, but messages quote input, so it is replaced rather than thrown on.
 std::string dump(const nlohmann::json& response);
-
-// Deepest nesting of arrays and objects in a JSON text (strings skipped), so absurdly
-// nested input is refused before the parser sees it.
-std::size_t json_nesting(std::string_view text);
-inline constexpr std::size_t kMaxNesting = 32;
 
 }  // namespace vkpick::service
 

@@ -1,5 +1,6 @@
 """`vkpick serve --listen` (HTTP/1.1 on 127.0.0.1): every route and every error, the token,
 the loopback checks, the connection limit, signals and device failures."""
+import json
 import signal
 import socket
 import threading
@@ -59,6 +60,19 @@ def expect_error(s, method, path, body, status, code, **kw):
     assert (got, r["error"]["code"]) == (status, code), r
     assert r["error"]["message"]
     return r, headers
+
+
+def test_camera_with_a_repeated_key_is_refused(square):
+    # PUT /v1/camera, with a bare camera file or {"camera": ...}, refuses a key given twice
+    # as a camera file does; the camera in use does not change.
+    mesh, cam = square
+    with HttpServer(["--mesh", mesh, "--camera", cam]) as s:
+        repeated = json.dumps(STATIC_CAMERA)[:-1] + ', "width": 20}'
+        for body in (repeated, '{"camera": ' + repeated + "}"):
+            r, _ = expect_error(s, "PUT", "/v1/camera", body, 400, "bad_request")
+            assert 'duplicate key "width"' in r["error"]["message"]
+        status, r, _ = s.call("GET", "/v1/info")
+        assert status == 200 and r["camera"]["width"] == STATIC_CAMERA["width"]
 
 
 def test_errors(square):

@@ -143,6 +143,20 @@ def test_camera_replaces_the_animation(vk, square, write):
         assert s.close() == 0
 
 
+def test_camera_with_a_repeated_key_is_refused(square):
+    # The camera op reads its camera by the camera file's rules: a key given twice is an
+    # error (the parser alone would keep the last one silently), and the old camera stays.
+    mesh, cam = square
+    with StdioServer(["--mesh", mesh, "--camera", cam]) as s:
+        repeated = json.dumps(STATIC_CAMERA)[:-1] + ', "width": 20}'
+        bad = s.request('{"op": "camera", "camera": ' + repeated + "}")
+        assert bad["error"]["code"] == "bad_request"
+        assert 'duplicate key "width"' in bad["error"]["message"]
+        info = s.request({"op": "info"})
+        assert info["camera"]["width"] == STATIC_CAMERA["width"]
+        assert s.close() == 0
+
+
 def test_animated_camera_time_errors(square):
     mesh, _ = square
     with StdioServer(["--mesh", "builtin:room"]) as s:
