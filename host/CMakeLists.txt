@@ -34,6 +34,7 @@ add_library(vkpick_host STATIC
   io/png_writer.cpp
   io/atomic_file.cpp
   io/json_input.cpp
+  io/json_text.cpp
   frames/false_color.cpp
   frames/frame_images.cpp
   frames/frame_schedule.cpp

@@ -2,7 +2,6 @@
 
 #include <array>
 #include <cerrno>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -12,6 +11,7 @@
 
 #include "core/errors.h"
 #include "io/json_input.h"
+#include "io/json_text.h"
 
 namespace vkpick {
 namespace {
@@ -22,19 +22,6 @@ constexpr std::array<const char*, 14> kTopKeys = {
     "o0", "o1", "a0", "a1", "eye", "at", "duration", "up", "width", "height",
     "frustum", "fovy_deg", "near", "far"};
 constexpr std::array<const char*, 6> kFrustumKeys = {"l", "r", "b", "t", "n", "f"};
-
-// Shortest text that reads back as the same value ("0.1", not "0.10000000000000001").
-std::string fmt(double v) {
-  char buf[64];
-  auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, res.ptr);
-}
-
-std::string fmt(float v) {
-  char buf[64];
-  auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, res.ptr);
-}
 
 template <std::size_t N>
 std::string key_list(const std::array<const char*, N>& keys) {
@@ -71,7 +58,7 @@ class Reader {
   double number(const json& v, const std::string& key) const {
     if (!v.is_number()) fail("\"" + key + "\" must be a number, got " + show(v));
     double d = v.get<double>();
-    if (!std::isfinite(d)) fail("\"" + key + "\" must be finite, got " + fmt(d));
+    if (!std::isfinite(d)) fail("\"" + key + "\" must be finite, got " + shortest_text(d));
     return d;
   }
 
@@ -79,7 +66,7 @@ class Reader {
   float single(const json& v, const std::string& key) const {
     double d = number(v, key);
     float f = static_cast<float>(d);
-    if (!std::isfinite(f)) fail("\"" + key + "\" is out of float range: " + fmt(d));
+    if (!std::isfinite(f)) fail("\"" + key + "\" is out of float range: " + shortest_text(d));
     return f;
   }
 
@@ -116,21 +103,6 @@ void reject_unknown_keys(const Reader& rd, const json& obj,
   }
 }
 
-// A float that holds the same value as f and prints briefly: the shortest decimal for f,
-// read as a double, when that double rounds back to f.
-json float_json(float f) {
-  char buf[32];
-  auto res = std::to_chars(buf, buf + sizeof buf, f);
-  double d = 0;
-  std::from_chars(buf, res.ptr, d);
-  if (static_cast<float>(d) == f) return d;
-  return static_cast<double>(f);
-}
-
-json vec3_json(const glm::vec3& v) {
-  return json::array({float_json(v.x), float_json(v.y), float_json(v.z)});
-}
-
 }  // namespace
 
 CameraSpec parse_camera(const json& j, const std::string& origin) {
@@ -152,7 +124,7 @@ CameraSpec parse_camera(const json& j, const std::string& origin) {
     c.a0 = c.a1 = rd.vec3(rd.require(j, "at"), "at");
     if (j.contains("duration")) {
       c.duration = rd.number(j["duration"], "duration");
-      if (!(c.duration > 0)) rd.fail("\"duration\" must be > 0, got " + fmt(c.duration));
+      if (!(c.duration > 0)) rd.fail("\"duration\" must be > 0, got " + shortest_text(c.duration));
     }
   } else {
     if (!has_anim) rd.fail("missing key \"o0\" (give o0, o1, a0, a1, duration, or eye, at)");
@@ -161,7 +133,7 @@ CameraSpec parse_camera(const json& j, const std::string& origin) {
     c.a0 = rd.vec3(rd.require(j, "a0"), "a0");
     c.a1 = rd.vec3(rd.require(j, "a1"), "a1");
     c.duration = rd.number(rd.require(j, "duration"), "duration");
-    if (!(c.duration > 0)) rd.fail("\"duration\" must be > 0, got " + fmt(c.duration));
+    if (!(c.duration > 0)) rd.fail("\"duration\" must be > 0, got " + shortest_text(c.duration));
   }
   if (j.contains("up")) {
     c.up = rd.vec3(j["up"], "up");
@@ -192,19 +164,19 @@ CameraSpec parse_camera(const json& j, const std::string& origin) {
     fr.t = rd.single(rd.require(jf, "t", "frustum."), "frustum.t");
     fr.n = rd.single(rd.require(jf, "n", "frustum."), "frustum.n");
     fr.f = rd.single(rd.require(jf, "f", "frustum."), "frustum.f");
-    if (!(fr.n > 0)) rd.fail("frustum needs n > 0, got n = " + fmt(fr.n));
-    if (!(fr.f > fr.n)) rd.fail("frustum needs f > n, got n = " + fmt(fr.n) + ", f = " + fmt(fr.f));
-    if (!(fr.l < fr.r)) rd.fail("frustum needs l < r, got l = " + fmt(fr.l) + ", r = " + fmt(fr.r));
-    if (!(fr.b < fr.t)) rd.fail("frustum needs b < t, got b = " + fmt(fr.b) + ", t = " + fmt(fr.t));
+    if (!(fr.n > 0)) rd.fail("frustum needs n > 0, got n = " + shortest_text(fr.n));
+    if (!(fr.f > fr.n)) rd.fail("frustum needs f > n, got n = " + shortest_text(fr.n) + ", f = " + shortest_text(fr.f));
+    if (!(fr.l < fr.r)) rd.fail("frustum needs l < r, got l = " + shortest_text(fr.l) + ", r = " + shortest_text(fr.r));
+    if (!(fr.b < fr.t)) rd.fail("frustum needs b < t, got b = " + shortest_text(fr.b) + ", t = " + shortest_text(fr.t));
   } else {
     double fovy = rd.number(rd.require(j, "fovy_deg"), "fovy_deg");
     if (!(fovy > 0 && fovy < 180))
-      rd.fail("\"fovy_deg\" must be in (0, 180), got " + fmt(fovy));
+      rd.fail("\"fovy_deg\" must be in (0, 180), got " + shortest_text(fovy));
     fr.n = rd.single(rd.require(j, "near"), "near");
     fr.f = rd.single(rd.require(j, "far"), "far");
-    if (!(fr.n > 0)) rd.fail("\"near\" must be > 0, got " + fmt(fr.n));
+    if (!(fr.n > 0)) rd.fail("\"near\" must be > 0, got " + shortest_text(fr.n));
     if (!(fr.f > fr.n))
-      rd.fail("\"far\" must be > near, got near = " + fmt(fr.n) + ", far = " + fmt(fr.f));
+      rd.fail("\"far\" must be > near, got near = " + shortest_text(fr.n) + ", far = " + shortest_text(fr.f));
     c.fovy_deg = fovy;
     // glFrustum from gluPerspective: t = n tan(fovy / 2), r = t * aspect.
     const double half = fovy * (std::numbers::pi / 360.0);
@@ -215,7 +187,7 @@ CameraSpec parse_camera(const json& j, const std::string& origin) {
     fr.r = static_cast<float>(t * aspect);
     fr.l = -fr.r;
     if (!(fr.b < fr.t) || !(fr.l < fr.r) || !std::isfinite(fr.r))
-      rd.fail("\"fovy_deg\" " + fmt(fovy) + " with near " + fmt(fr.n) +
+      rd.fail("\"fovy_deg\" " + shortest_text(fovy) + " with near " + shortest_text(fr.n) +
               " gives an empty or unbounded frustum in float");
   }
   // pixel_ray scales by r - l and t - b; both must exist in float.
@@ -248,10 +220,10 @@ CameraSpec load_camera_file(const std::string& path) {
 }
 
 ViewFrame view_frame_at(const CameraSpec& c, double tau) {
-  if (!std::isfinite(tau)) throw InputError("camera: time tau=" + fmt(tau) + " is not finite");
+  if (!std::isfinite(tau)) throw InputError("camera: time tau=" + shortest_text(tau) + " is not finite");
   if (!c.is_static && !(tau >= 0 && tau <= c.duration))
-    throw InputError("camera: time tau=" + fmt(tau) + " is outside the animation [0, " +
-                     fmt(c.duration) + "]");
+    throw InputError("camera: time tau=" + shortest_text(tau) + " is outside the animation [0, " +
+                     shortest_text(c.duration) + "]");
   const double lam = c.is_static ? 0.0 : tau / c.duration;
   // lam in double: the interpolated points round once to float, and lam = 0 and 1 give
   // o0/a0 and o1/a1 exactly.
@@ -266,15 +238,15 @@ ViewFrame view_frame_at(const CameraSpec& c, double tau) {
   const glm::vec3 n = fr.eye - fr.at;
   const float n_len = std::sqrt(glm::dot(n, n));
   if (!(n_len > 0))
-    throw InputError("camera: at tau=" + fmt(tau) +
+    throw InputError("camera: at tau=" + shortest_text(tau) +
                      " the view is degenerate: the eye coincides with the look-at point");
   const glm::vec3 un = glm::cross(c.up, n);
   const float un_len = std::sqrt(glm::dot(un, un));
   if (!(un_len > 0))
-    throw InputError("camera: at tau=" + fmt(tau) +
+    throw InputError("camera: at tau=" + shortest_text(tau) +
                      " the view is degenerate: the up vector is parallel to the view direction");
   if (!std::isfinite(n_len) || !std::isfinite(un_len))
-    throw InputError("camera: at tau=" + fmt(tau) + " the view frame overflows float");
+    throw InputError("camera: at tau=" + shortest_text(tau) + " the view frame overflows float");
   fr.z = n / n_len;
   fr.x = un / un_len;
   fr.y = glm::cross(fr.z, fr.x);
@@ -307,27 +279,27 @@ gpu::View make_gpu_view(const ViewFrame& f, const CameraSpec& c) {
 json camera_to_json(const CameraSpec& c) {
   json j = json::object();
   if (c.is_static) {
-    j["eye"] = vec3_json(c.o0);
-    j["at"] = vec3_json(c.a0);
+    j["eye"] = vec_json(c.o0);
+    j["at"] = vec_json(c.a0);
     if (c.duration > 0) j["duration"] = c.duration;
   } else {
-    j["o0"] = vec3_json(c.o0);
-    j["o1"] = vec3_json(c.o1);
-    j["a0"] = vec3_json(c.a0);
-    j["a1"] = vec3_json(c.a1);
+    j["o0"] = vec_json(c.o0);
+    j["o1"] = vec_json(c.o1);
+    j["a0"] = vec_json(c.a0);
+    j["a1"] = vec_json(c.a1);
     j["duration"] = c.duration;
   }
-  j["up"] = vec3_json(c.up);
+  j["up"] = vec_json(c.up);
   j["width"] = c.width;
   j["height"] = c.height;
   const Frustum& f = c.frustum;
   if (c.fovy_deg) {
     j["fovy_deg"] = *c.fovy_deg;
-    j["near"] = float_json(f.n);
-    j["far"] = float_json(f.f);
+    j["near"] = shortest(f.n);
+    j["far"] = shortest(f.f);
   } else {
-    j["frustum"] = {{"l", float_json(f.l)}, {"r", float_json(f.r)}, {"b", float_json(f.b)},
-                    {"t", float_json(f.t)}, {"n", float_json(f.n)}, {"f", float_json(f.f)}};
+    j["frustum"] = {{"l", shortest(f.l)}, {"r", shortest(f.r)}, {"b", shortest(f.b)},
+                    {"t", shortest(f.t)}, {"n", shortest(f.n)}, {"f", shortest(f.f)}};
   }
   return j;
 }

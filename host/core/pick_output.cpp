@@ -1,26 +1,13 @@
 #include "core/pick_output.h"
 
-#include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <string>
 
+#include "io/json_text.h"
 #include "shared/raytrace.h"
 
 namespace vkpick {
-
-double shortest(float value) {
-  if (!std::isfinite(value)) return static_cast<double>(value);
-  char buf[64];
-  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, value);
-  *end = '\0';
-  return std::strtod(buf, nullptr);
-}
-
-nlohmann::json vec_json(glm::vec3 v) {
-  return nlohmann::json::array({shortest(v.x), shortest(v.y), shortest(v.z)});
-}
 
 PickRecord make_pick_record(const gpu::View& view, glm::uvec2 pixel, double time,
                             const gpu::Hit& hit) {

@@ -29,11 +29,6 @@ PickRecord make_pick_record(const gpu::View& view, glm::uvec2 pixel, double time
 nlohmann::json pick_to_json(const Mesh& mesh, const PickRecord& pick);
 std::string pick_to_text(const Mesh& mesh, const PickRecord& pick);
 
-// A float as the shortest decimal that reads back to the same float, so 0.1f prints as
-// 0.1 and not 0.10000000149011612.
-double shortest(float value);
-nlohmann::json vec_json(glm::vec3 v);
-
 }  // namespace vkpick
 
 #endif  // VKPICK_HOST_PICK_OUTPUT_H

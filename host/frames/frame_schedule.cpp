@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/errors.h"
+#include "io/json_text.h"
 
 namespace vkpick {
 
@@ -15,21 +16,15 @@ bool parse_u64(std::string_view text, std::uint64_t& value) {
   return ec == std::errc() && p == text.data() + text.size();
 }
 
-std::string fmt(double v) {
-  char buf[64];
-  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, ec == std::errc() ? end : buf);
-}
-
 }  // namespace
 
 std::uint64_t animation_frame_count(const CameraSpec& camera, double fps) {
   if (!std::isfinite(fps) || !(fps > 0))
-    throw InputError("--fps must be a finite number greater than 0, not " + fmt(fps));
+    throw InputError("--fps must be a finite number greater than 0, not " + shortest_text(fps));
   if (camera.is_static && !(camera.duration > 0)) return 1;
   const double last = std::floor(camera.duration * fps);
   if (!(last < double(kMaxAnimationFrames)))
-    throw InputError("--fps " + fmt(fps) + " over a duration of " + fmt(camera.duration) +
+    throw InputError("--fps " + shortest_text(fps) + " over a duration of " + shortest_text(camera.duration) +
                      " s gives more than " + std::to_string(kMaxAnimationFrames) + " frames");
   auto k = static_cast<std::uint64_t>(last);
   // duration * fps may round up across an integer; the last frame must lie in [0, s].

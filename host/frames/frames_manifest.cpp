@@ -8,8 +8,8 @@
 #include "io/atomic_file.h"
 #include "core/errors.h"
 #include "frames/frame_schedule.h"
+#include "io/json_text.h"
 #include "io/npy.h"
-#include "core/pick_output.h"
 
 namespace vkpick {
 

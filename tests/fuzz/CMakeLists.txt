@@ -23,7 +23,7 @@ set(sanitize -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 add_library(fuzz_host STATIC
   "${host}/core/mesh.cpp" "${host}/io/mesh_io.cpp" "${host}/io/obj_reader.cpp" "${host}/io/ply_reader.cpp"
   "${host}/io/stl_reader.cpp" "${host}/io/gltf_reader.cpp" "${host}/core/builtin_scenes.cpp"
-  "${host}/core/camera.cpp" "${host}/io/json_input.cpp")
+  "${host}/core/camera.cpp" "${host}/io/json_input.cpp" "${host}/io/json_text.cpp")
 if(EXISTS "${host}/service/protocol.cpp")
   target_sources(fuzz_host PRIVATE "${host}/service/protocol.cpp" "${host}/core/ray_input.cpp")
 endif()
