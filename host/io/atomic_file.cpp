@@ -1,59 +1,96 @@
 #include "io/atomic_file.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <charconv>
 #include <cstring>
-
-#include "core/errors.h"
+#include <stdexcept>
 
 namespace vkpick {
 
 namespace {
-std::string errno_text() { return std::strerror(errno); }
 constexpr std::string_view kTmpInfix = ".tmp.";
 }  // namespace
 
-AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
-  tmp_ = path_ + std::string(kTmpInfix) + std::to_string(::getpid());
-  file_ = std::fopen(tmp_.c_str(), "wb");
-  if (!file_) throw RuntimeFailure("cannot write " + tmp_ + ": " + errno_text());
+AtomicFile::AtomicFile(std::string path)
+    : dir_fd_(AT_FDCWD), owns_dir_(false), name_(std::move(path)) {
+  tmp_ = name_ + std::string(kTmpInfix) + std::to_string(::getpid());
+  const int fd = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd < 0) fail(AtomicFileError::Step::create);
+  file_ = ::fdopen(fd, "wb");
+  if (!file_) {
+    const int err = errno;
+    ::close(fd);
+    errno = err;
+    fail(AtomicFileError::Step::create);
+  }
+}
+
+AtomicFile::AtomicFile(int dir_fd, std::string name, std::string tmp_name)
+    : dir_fd_(dir_fd), owns_dir_(true), name_(std::move(name)), tmp_(std::move(tmp_name)) {
+  const int fd = ::openat(dir_fd_, tmp_.c_str(),
+                          O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    const int err = errno;
+    ::close(dir_fd_);
+    errno = err;
+    fail(AtomicFileError::Step::create);
+  }
+  file_ = ::fdopen(fd, "wb");
+  if (!file_) {
+    const int err = errno;
+    ::close(fd);
+    ::unlinkat(dir_fd_, tmp_.c_str(), 0);
+    ::close(dir_fd_);
+    errno = err;
+    fail(AtomicFileError::Step::create);
+  }
 }
 
 AtomicFile::~AtomicFile() {
-  if (file_) {
-    std::fclose(file_);
-    std::remove(tmp_.c_str());
-  }
+  if (file_) std::fclose(file_);
+  if (!committed_) ::unlinkat(dir_fd_, tmp_.c_str(), 0);
+  if (owns_dir_) ::close(dir_fd_);
+}
+
+void AtomicFile::fail(AtomicFileError::Step step) const {
+  const int err = errno;
+  const std::string why = std::strerror(err);
+  if (step == AtomicFileError::Step::move || step == AtomicFileError::Step::exists)
+    throw AtomicFileError(step, err, "cannot rename " + tmp_ + " to " + name_ + ": " + why);
+  throw AtomicFileError(step, err, "cannot write " + tmp_ + ": " + why);
 }
 
 void AtomicFile::write(std::span<const unsigned char> bytes) {
   if (!file_) throw std::logic_error("AtomicFile: write after commit");
   if (!bytes.empty() && std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size())
-    throw RuntimeFailure("cannot write " + tmp_ + ": " + errno_text());
+    fail(AtomicFileError::Step::write);
 }
 
 void AtomicFile::write(std::string_view text) {
   write(std::span(reinterpret_cast<const unsigned char*>(text.data()), text.size()));
 }
 
-void AtomicFile::commit() {
+void AtomicFile::commit(bool replace) {
   if (!file_) throw std::logic_error("AtomicFile: committed twice");
-  if (std::fflush(file_) != 0 || ::fsync(::fileno(file_)) != 0)
-    throw RuntimeFailure("cannot write " + tmp_ + ": " + errno_text());
+  if (std::fflush(file_) != 0) fail(AtomicFileError::Step::write);
+  if (::fsync(::fileno(file_)) != 0) fail(AtomicFileError::Step::sync);
   const bool closed = std::fclose(file_) == 0;
   file_ = nullptr;
-  if (!closed) {
-    const std::string why = errno_text();
-    std::remove(tmp_.c_str());
-    throw RuntimeFailure("cannot write " + tmp_ + ": " + why);
+  if (!closed) fail(AtomicFileError::Step::write);
+  if (replace) {
+    // rename replaces a symlink at the target itself, never the file it points to.
+    if (::renameat(dir_fd_, tmp_.c_str(), dir_fd_, name_.c_str()) != 0)
+      fail(AtomicFileError::Step::move);
+  } else {
+    if (::linkat(dir_fd_, tmp_.c_str(), dir_fd_, name_.c_str(), 0) != 0)
+      fail(errno == EEXIST ? AtomicFileError::Step::exists : AtomicFileError::Step::move);
+    ::unlinkat(dir_fd_, tmp_.c_str(), 0);
   }
-  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
-    const std::string why = errno_text();
-    std::remove(tmp_.c_str());
-    throw RuntimeFailure("cannot rename " + tmp_ + " to " + path_ + ": " + why);
-  }
+  committed_ = true;
+  if (owns_dir_) ::fsync(dir_fd_);
 }
 
 void write_file_atomically(const std::string& path, std::string_view content) {

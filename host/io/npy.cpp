@@ -1,7 +1,5 @@
 #include "io/npy.h"
 
-#include <unistd.h>
-
 #include <bit>
 #include <cerrno>
 #include <cstring>
@@ -57,41 +55,20 @@ std::string hits_header(std::span<const size_t> shape) {
 }
 
 HitsWriter::HitsWriter(std::string path, std::vector<size_t> shape)
-    : path_(std::move(path)), shape_(std::move(shape)) {
+    : file_(std::move(path)), shape_(std::move(shape)) {
   expected_ = element_count(shape_);
-  tmp_ = path_ + ".tmp." + std::to_string(::getpid());
-  file_ = std::fopen(tmp_.c_str(), "wb");
-  if (!file_) throw RuntimeFailure("cannot write " + tmp_ + ": " + errno_text());
-  const std::string header = hits_header(shape_);
-  if (std::fwrite(header.data(), 1, header.size(), file_) != header.size())
-    throw RuntimeFailure("cannot write " + tmp_ + ": " + errno_text());
-}
-
-HitsWriter::~HitsWriter() {
-  if (file_) {
-    std::fclose(file_);
-    std::remove(tmp_.c_str());
-  }
+  file_.write(hits_header(shape_));
 }
 
 void HitsWriter::append(std::span<const gpu::Hit> hits) {
   if (written_ + hits.size() > expected_) throw std::logic_error("HitsWriter: more hits than the shape holds");
-  if (!hits.empty() && std::fwrite(hits.data(), sizeof(gpu::Hit), hits.size(), file_) != hits.size())
-    throw RuntimeFailure("cannot write " + tmp_ + ": " + errno_text());
+  file_.write(std::span(reinterpret_cast<const unsigned char*>(hits.data()), hits.size_bytes()));
   written_ += hits.size();
 }
 
 void HitsWriter::commit() {
   if (written_ != expected_) throw std::logic_error("HitsWriter: fewer hits than the shape holds");
-  if (std::fflush(file_) != 0 || ::fsync(::fileno(file_)) != 0)
-    throw RuntimeFailure("cannot write " + tmp_ + ": " + errno_text());
-  std::fclose(file_);
-  file_ = nullptr;
-  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
-    const std::string why = errno_text();
-    std::remove(tmp_.c_str());
-    throw RuntimeFailure("cannot rename " + tmp_ + " to " + path_ + ": " + why);
-  }
+  file_.commit();
 }
 
 void write_hits(const std::string& path, std::vector<size_t> shape, std::span<const gpu::Hit> hits) {

@@ -4,11 +4,11 @@
 #ifndef VKPICK_HOST_NPY_H
 #define VKPICK_HOST_NPY_H
 
-#include <cstdio>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "io/atomic_file.h"
 #include "shared/types.h"
 
 namespace vkpick::npy {
@@ -17,22 +17,18 @@ namespace vkpick::npy {
 // of a C-order hit array of the given shape.
 std::string hits_header(std::span<const size_t> shape);
 
-// Streams a hit array to `path` through a temporary file in the same folder: the file
-// appears complete (rename on commit) or not at all. Throws RuntimeFailure on I/O errors.
+// Streams a hit array to `path` through an AtomicFile: the file appears complete (on
+// commit) or not at all. Throws RuntimeFailure on I/O errors.
 class HitsWriter {
  public:
   HitsWriter(std::string path, std::vector<size_t> shape);
-  ~HitsWriter();  // removes the temporary file unless committed
-  HitsWriter(const HitsWriter&) = delete;
-  HitsWriter& operator=(const HitsWriter&) = delete;
   void append(std::span<const gpu::Hit> hits);
-  void commit();  // checks the element count, flushes, fsyncs and renames into place
+  void commit();  // checks the element count, then commits the file
 
  private:
-  std::string path_, tmp_;
+  AtomicFile file_;
   std::vector<size_t> shape_;
   size_t expected_ = 0, written_ = 0;
-  std::FILE* file_ = nullptr;
 };
 
 void write_hits(const std::string& path, std::vector<size_t> shape, std::span<const gpu::Hit> hits);

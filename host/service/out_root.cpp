@@ -22,8 +22,8 @@ constexpr std::size_t kMaxComponent = 255;
   throw ServiceError(ErrorCode::bad_path, "path '" + std::string(path.substr(0, 200)) + "' " + why);
 }
 
-[[noreturn]] void io_error(const std::string& what) {
-  throw ServiceError(ErrorCode::io_error, what + ": " + std::strerror(errno));
+[[noreturn]] void io_error(const std::string& what, int error = errno) {
+  throw ServiceError(ErrorCode::io_error, what + ": " + std::strerror(error));
 }
 
 class Fd {
@@ -105,57 +105,41 @@ OutRoot::File OutRoot::create(std::string_view rel, bool overwrite) const {
     throw ServiceError(ErrorCode::exists, std::string(rel) + " exists; send \"overwrite\": true to replace it");
   const std::string tmp = "." + name.substr(0, 200) + ".tmp." + std::to_string(::getpid()) + "." +
                           std::to_string(g_tmp_counter.fetch_add(1));
-  const int fd = ::openat(dir.get(), tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
-  if (fd < 0) io_error("cannot create a temporary file for " + std::string(rel));
-  return File(dir.release(), name, tmp, fd, std::string(rel));
-}
-
-OutRoot::File::File(int dir_fd, std::string name, std::string tmp, int fd, std::string shown)
-    : dir_fd_(dir_fd), fd_(fd), name_(std::move(name)), tmp_(std::move(tmp)), shown_(std::move(shown)) {}
-
-OutRoot::File::File(File&& o) noexcept
-    : dir_fd_(o.dir_fd_), fd_(o.fd_), name_(std::move(o.name_)), tmp_(std::move(o.tmp_)),
-      shown_(std::move(o.shown_)), committed_(o.committed_) {
-  o.dir_fd_ = o.fd_ = -1;
-}
-
-OutRoot::File::~File() {
-  if (fd_ >= 0) ::close(fd_);
-  if (dir_fd_ >= 0) {
-    if (!committed_) ::unlinkat(dir_fd_, tmp_.c_str(), 0);
-    ::close(dir_fd_);
+  try {
+    return File(std::make_unique<AtomicFile>(dir.release(), name, tmp), std::string(rel));
+  } catch (const AtomicFileError& e) {
+    io_error("cannot create a temporary file for " + std::string(rel), e.error);
   }
 }
 
+OutRoot::File::File(std::unique_ptr<AtomicFile> file, std::string shown)
+    : file_(std::move(file)), shown_(std::move(shown)) {}
+
+OutRoot::File::File(File&& o) noexcept = default;
+OutRoot::File::~File() = default;
+
 void OutRoot::File::write(const void* data, std::size_t bytes) {
-  const char* p = static_cast<const char*>(data);
-  while (bytes > 0) {
-    const ssize_t n = ::write(fd_, p, bytes);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) io_error("cannot write " + shown_);
-    p += n;
-    bytes -= static_cast<std::size_t>(n);
+  try {
+    file_->write(std::span(static_cast<const unsigned char*>(data), bytes));
+  } catch (const AtomicFileError& e) {
+    io_error("cannot write " + shown_, e.error);
   }
 }
 
 void OutRoot::File::commit(bool overwrite) {
-  if (::fsync(fd_) != 0) io_error("cannot sync " + shown_);
-  ::close(fd_);
-  fd_ = -1;
-  if (overwrite) {
-    // rename replaces a symlink at the target itself, never the file it points to.
-    if (::renameat(dir_fd_, tmp_.c_str(), dir_fd_, name_.c_str()) != 0) io_error("cannot move " + shown_ + " into place");
-  } else {
-    // link fails when the name exists, atomically: no check-then-create race.
-    if (::linkat(dir_fd_, tmp_.c_str(), dir_fd_, name_.c_str(), 0) != 0) {
-      if (errno == EEXIST)
+  try {
+    file_->commit(overwrite);
+  } catch (const AtomicFileError& e) {
+    switch (e.step) {
+      case AtomicFileError::Step::exists:
         throw ServiceError(ErrorCode::exists, shown_ + " exists; send \"overwrite\": true to replace it");
-      io_error("cannot move " + shown_ + " into place");
+      case AtomicFileError::Step::sync: io_error("cannot sync " + shown_, e.error);
+      case AtomicFileError::Step::move: io_error("cannot move " + shown_ + " into place", e.error);
+      case AtomicFileError::Step::create:
+      case AtomicFileError::Step::write: io_error("cannot write " + shown_, e.error);
     }
-    ::unlinkat(dir_fd_, tmp_.c_str(), 0);
+    throw;
   }
-  committed_ = true;
-  ::fsync(dir_fd_);
 }
 
 }  // namespace vkpick::service

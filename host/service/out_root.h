@@ -4,15 +4,18 @@
 // has an empty, "." or ".." component, or is absurdly long. Folders on the way are opened
 // one at a time with O_NOFOLLOW from the root's descriptor, and created when missing, so
 // no symlink (planted before or during the request) leads outside the root. The file is
-// written to a temporary name created with O_EXCL and appears complete or not at all:
-// linked into place (refusing an existing file) or renamed over it with "overwrite".
+// an AtomicFile in the last folder: a temporary name created with O_EXCL, linked into
+// place (refusing an existing file) or renamed over it with "overwrite".
 #ifndef VKPICK_SERVICE_OUT_ROOT_H
 #define VKPICK_SERVICE_OUT_ROOT_H
 
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "io/atomic_file.h"
 
 namespace vkpick::service {
 
@@ -45,10 +48,9 @@ class OutRoot {
 
    private:
     friend class OutRoot;
-    File(int dir_fd, std::string name, std::string tmp, int fd, std::string shown);
-    int dir_fd_ = -1, fd_ = -1;
-    std::string name_, tmp_, shown_;
-    bool committed_ = false;
+    File(std::unique_ptr<AtomicFile> file, std::string shown);
+    std::unique_ptr<AtomicFile> file_;
+    std::string shown_;
   };
 
   // Starts a file at the relative path, creating missing folders. ServiceError(bad_path)
