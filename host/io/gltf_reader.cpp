@@ -4,8 +4,6 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <optional>
-#include <unordered_map>
 #include <vector>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -21,33 +19,17 @@
 #include <tiny_gltf.h>
 
 #include "core/errors.h"
+#include "io/json_input.h"
 #include "io/mesh_io.h"
 
 namespace vkpick {
 namespace {
 
-constexpr int kMaxJsonDepth = 64;
-
 // tinygltf converts "extras" to its own Value type recursively, so deeply nested JSON
-// would exhaust the stack; glTF itself never nests deeper than a handful of levels.
-bool json_depth_ok(std::string_view json) {
-  int depth = 0;
-  bool in_string = false;
-  for (std::size_t i = 0; i < json.size(); ++i) {
-    const char c = json[i];
-    if (in_string) {
-      if (c == '\\') ++i;
-      else if (c == '"') in_string = false;
-    } else if (c == '"') {
-      in_string = true;
-    } else if (c == '[' || c == '{') {
-      if (++depth > kMaxJsonDepth) return false;
-    } else if (c == ']' || c == '}') {
-      --depth;
-    }
-  }
-  return true;
-}
+// would exhaust the stack; glTF itself never nests deeper than a handful of levels. The
+// limit is the reader's own, wider than kMaxJsonNesting (the rule for camera files and
+// requests).
+constexpr std::size_t kMaxGltfNesting = 64;
 
 std::uint32_t le_u32(const char* p) {
   std::uint32_t v = 0;
@@ -113,9 +95,8 @@ struct AccessorView {
 
 class SceneReader {
  public:
-  SceneReader(const tinygltf::Model& model, const std::string& name) : m_(model), name_(name) {
-    mesh_.source = name;
-  }
+  SceneReader(const tinygltf::Model& model, const std::string& name)
+      : m_(model), name_(name), mesh_(name) {}
 
   Mesh run() {
     // A required extension changes what the data means (Draco compression, quantized
@@ -133,11 +114,9 @@ class SceneReader {
       }
     check_host_memory(name_, vertices, triangles);
     if (vertices > UINT32_MAX) fail(std::to_string(vertices) + " vertices; at most 2^32 - 1 fit");
-    mesh_.vertices.reserve(static_cast<std::size_t>(vertices));
-    mesh_.triangles.reserve(static_cast<std::size_t>(triangles));
+    mesh_.reserve(vertices, triangles);
     for (const Instance& inst : instances_) emit(inst);
-    if (mesh_.triangles.empty()) fail("no triangles (empty mesh)");
-    return std::move(mesh_);
+    return std::move(mesh_).finish();
   }
 
  private:
@@ -309,24 +288,24 @@ class SceneReader {
     }
   }
 
-  std::uint32_t object_for(std::size_t node) {
+  // A node's object: its name, else its mesh's, else "node N".
+  std::string object_name(std::size_t node) const {
     const tinygltf::Node& n = m_.nodes[node];
     std::string name = n.name;
     if (name.empty()) name = m_.meshes[static_cast<std::size_t>(n.mesh)].name;
     if (name.empty()) name = "node " + std::to_string(node);
-    auto [it, added] = object_ids_.try_emplace(name, static_cast<std::uint32_t>(mesh_.object_names.size()));
-    if (added) mesh_.object_names.push_back(name);
-    return it->second;
+    return name;
   }
 
   void emit(const Instance& inst) {
     const tinygltf::Mesh& gm = m_.meshes[static_cast<std::size_t>(m_.nodes[inst.node].mesh)];
-    std::optional<std::uint32_t> object;
+    bool named = false;  // the object is numbered at the instance's first triangle primitive
     for (const tinygltf::Primitive& p : gm.primitives) {
       const PrimitiveData d = primitive(p, inst.node);
       if (d.skip) continue;
-      if (!object) object = object_for(inst.node);
-      const auto base = static_cast<std::uint32_t>(mesh_.vertices.size());
+      if (!named) mesh_.object(object_name(inst.node));
+      named = true;
+      const auto base = static_cast<std::uint32_t>(mesh_.vertex_count());
       for (std::uint64_t i = 0; i < d.positions.count; ++i) {
         float xyz[3];
         std::memcpy(xyz, d.positions.data + i * d.positions.stride, sizeof xyz);  // little-endian hosts
@@ -335,7 +314,7 @@ class SceneReader {
         if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
           fail("node " + std::to_string(inst.node) + ": position " + std::to_string(i) +
                " is not finite (after its node transform)");
-        mesh_.vertices.push_back(v);
+        mesh_.vertex(v);
       }
       for (std::uint64_t t = 0; t < d.triangles; ++t) {
         std::uint32_t c[3];
@@ -346,8 +325,7 @@ class SceneReader {
             fail("node " + std::to_string(inst.node) + ": index " + std::to_string(c[k]) +
                  " is out of range (" + std::to_string(d.positions.count) + " positions)");
         }
-        mesh_.triangles.emplace_back(base + c[0], base + c[1], base + c[2]);
-        mesh_.triangle_object.push_back(*object);
+        mesh_.triangle(base + c[0], base + c[1], base + c[2]);
       }
     }
   }
@@ -355,8 +333,7 @@ class SceneReader {
   const tinygltf::Model& m_;
   const std::string& name_;
   std::vector<Instance> instances_;
-  std::unordered_map<std::string, std::uint32_t> object_ids_;
-  Mesh mesh_;
+  MeshBuilder mesh_;
 };
 
 }  // namespace
@@ -369,8 +346,8 @@ Mesh parse_gltf(std::string_view bytes, const std::string& name, bool binary,
     const std::uint64_t len = le_u32(bytes.data() + 12);
     json = 20 + len <= bytes.size() ? bytes.substr(20, len) : std::string_view();
   }
-  if (!json_depth_ok(json))
-    throw InputError(name + ": JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+  if (json_nesting(json) > kMaxGltfNesting)
+    throw InputError(name + ": JSON nested deeper than " + std::to_string(kMaxGltfNesting) + " levels");
 
   FsContext ctx{!base_dir.empty()};
   tinygltf::TinyGLTF loader;
