@@ -10,7 +10,9 @@ set(VKPICK_CARGO_TARGET_DIR "${CMAKE_BINARY_DIR}/cargo" CACHE PATH "cargo's targ
 # The engine is always built optimised: debug Rust is far too slow to drive the GPU.
 set(VKPICK_ENGINE_LIB "${VKPICK_CARGO_TARGET_DIR}/release/libvkpick_engine.a")
 
-file(GLOB_RECURSE engine_sources CONFIGURE_DEPENDS "${VKPICK_ENGINE_DIR}/src/*.rs")
+# build.rs generates the engine's GPU types from the shared headers (bindgen).
+file(GLOB_RECURSE engine_sources CONFIGURE_DEPENDS "${VKPICK_ENGINE_DIR}/src/*.rs"
+     "${CMAKE_SOURCE_DIR}/shaders/shared/*.h")
 set(cargo_env ${CMAKE_COMMAND} -E env "VKPICK_SPIRV_DIR=${VKPICK_SPIRV_DIR}"
     "CARGO_TARGET_DIR=${VKPICK_CARGO_TARGET_DIR}")
 
@@ -29,7 +31,8 @@ add_dependencies(vkpick_engine_build vkpick_shaders)
 add_library(vkpick_engine STATIC IMPORTED GLOBAL)
 set_target_properties(vkpick_engine PROPERTIES
   IMPORTED_LOCATION "${VKPICK_ENGINE_LIB}"
-  INTERFACE_INCLUDE_DIRECTORIES "${VKPICK_ENGINE_DIR}/include"
+  # vkpick_engine.h includes shared/types.h, whose structs the ABI takes.
+  INTERFACE_INCLUDE_DIRECTORIES "${VKPICK_ENGINE_DIR}/include;${CMAKE_SOURCE_DIR}/shaders"
   INTERFACE_LINK_LIBRARIES "Threads::Threads;${CMAKE_DL_LIBS};m")
 add_dependencies(vkpick_engine vkpick_engine_build)
 add_library(vkpick::engine ALIAS vkpick_engine)

@@ -6,15 +6,6 @@
 
 namespace vkpick {
 
-// The C ABI structs must be the shared GPU structs byte for byte: the host passes its
-// gpu:: values straight through.
-static_assert(sizeof(VkpView) == sizeof(gpu::View));
-static_assert(sizeof(VkpHit) == sizeof(gpu::Hit));
-static_assert(sizeof(VkpRay) == sizeof(gpu::Ray));
-static_assert(sizeof(VkpTriangle) == sizeof(gpu::Triangle));
-static_assert(offsetof(VkpView, size) == offsetof(gpu::View, size));
-static_assert(offsetof(VkpHit, prim) == offsetof(gpu::Hit, prim));
-
 namespace {
 
 void check(VkpStatus status, const char* what) {
@@ -104,8 +95,7 @@ EngineScene::EngineScene(EngineContext& ctx, std::span<const gpu::Triangle> tria
   VkpSceneDesc desc{};
   desc.accel = accel == Accel::brute ? VKP_ACCEL_BRUTE : VKP_ACCEL_BVH;
   VkpScene* scene = nullptr;
-  check(vkp_scene_create_ex(ctx.get(), &desc,
-                            reinterpret_cast<const VkpTriangle*>(triangles.data()),
+  check(vkp_scene_create_ex(ctx.get(), &desc, triangles.data(),
                             checked_count(triangles.size()), &scene),
         "uploading the mesh");
   scene_.reset(scene);
@@ -122,25 +112,24 @@ void EngineScene::cast_pixels(const gpu::View& view, std::span<const glm::uvec2>
   if (hits.size() < pixels.size()) throw std::logic_error("cast_pixels: hit span too small");
   if (pixels.empty()) return;
   static_assert(sizeof(glm::uvec2) == 2 * sizeof(uint32_t));
-  check(vkp_cast_pixels(scene_.get(), reinterpret_cast<const VkpView*>(&view),
+  check(vkp_cast_pixels(scene_.get(), &view,
                         reinterpret_cast<const uint32_t*>(pixels.data()),
-                        checked_count(pixels.size()), reinterpret_cast<VkpHit*>(hits.data())),
+                        checked_count(pixels.size()), hits.data()),
         "casting pixel rays");
 }
 
 void EngineScene::cast_frame(const gpu::View& view, uint32_t first_pixel,
                              std::span<gpu::Hit> hits) {
   if (hits.empty()) return;
-  check(vkp_cast_frame(scene_.get(), reinterpret_cast<const VkpView*>(&view), first_pixel,
-                       checked_count(hits.size()), reinterpret_cast<VkpHit*>(hits.data())),
+  check(vkp_cast_frame(scene_.get(), &view, first_pixel, checked_count(hits.size()),
+                       hits.data()),
         "casting a frame");
 }
 
 void EngineScene::cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) {
   if (hits.size() < rays.size()) throw std::logic_error("cast_rays: hit span too small");
   if (rays.empty()) return;
-  check(vkp_cast_rays(scene_.get(), reinterpret_cast<const VkpRay*>(rays.data()),
-                      checked_count(rays.size()), reinterpret_cast<VkpHit*>(hits.data())),
+  check(vkp_cast_rays(scene_.get(), rays.data(), checked_count(rays.size()), hits.data()),
         "casting rays");
 }
 

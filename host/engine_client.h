@@ -1,5 +1,7 @@
 // RAII over the engine's C ABI (engine/include/vkpick_engine.h): status codes become
-// exceptions carrying the engine's message, handles are destroyed exactly once.
+// exceptions carrying the engine's message, handles are destroyed exactly once. The ABI's
+// VkpView, VkpTriangle, VkpRay and VkpHit are the gpu:: structs of shaders/shared/types.h,
+// so views, triangles, rays and hits pass through without a copy or a cast.
 #ifndef VKPICK_HOST_ENGINE_CLIENT_H
 #define VKPICK_HOST_ENGINE_CLIENT_H
 

@@ -7,6 +7,19 @@
    cd engine && VKPICK_BLESS=1 cargo test --test header */
 
 #include <stdint.h>
+#include "shared/types.h"
+
+// The structs shared with the shaders (shaders/shared/types.h), under their C ABI names.
+#ifdef __cplusplus
+#define VKP_SHARED(T) vkpick::gpu::T
+#else
+#define VKP_SHARED(T) struct T
+#endif
+typedef VKP_SHARED(View) VkpView;
+typedef VKP_SHARED(Triangle) VkpTriangle;
+typedef VKP_SHARED(Ray) VkpRay;
+typedef VKP_SHARED(Hit) VkpHit;
+#undef VKP_SHARED
 
 // Status of every fallible call. VKP_OK is success; anything else leaves a message for
 // vkp_last_error().
@@ -92,14 +105,6 @@ typedef struct VkpDeviceInfo {
   char reject_reason[256];
 } VkpDeviceInfo;
 
-// A triangle (same layout as Triangle in types.h); v0[3] is 1 for a triangle that can be
-// hit and 0 for a zero-area one.
-typedef struct VkpTriangle {
-  float v0[4];
-  float v1[4];
-  float v2[4];
-} VkpTriangle;
-
 // How to create a scene. A NULL desc (or a zeroed one) means the defaults.
 typedef struct VkpSceneDesc {
   // A VkpAccel value.
@@ -130,38 +135,6 @@ typedef struct VkpSceneStats {
   // Rays whose traversal ran out of iterations and were cast again by brute force.
   uint64_t retried_rays;
 } VkpSceneStats;
-
-// The camera (same layout as View in shaders/shared/types.h).
-typedef struct VkpView {
-  // xyz: eye position (world).
-  float eye[4];
-  // xyz: view frame x axis.
-  float x[4];
-  // xyz: view frame y axis.
-  float y[4];
-  // xyz: view frame z axis; the camera looks along -z.
-  float z[4];
-  // l, r, b, t on the near plane.
-  float frustum[4];
-  // n, f: the eye depth range that can be picked.
-  float depth[4];
-  // Viewport width, height, 0, 0.
-  uint32_t size[4];
-} VkpView;
-
-// The nearest hit of one ray; a miss is t = +inf, prim = -1, a = b = 0.
-typedef struct VkpHit {
-  float t;
-  int32_t prim;
-  float a;
-  float b;
-} VkpHit;
-
-// An arbitrary ray: origin[3] = tmin, direction[3] = tmax; t is in units of |direction|.
-typedef struct VkpRay {
-  float origin[4];
-  float direction[4];
-} VkpRay;
 
 #ifdef __cplusplus
 extern "C" {
@@ -222,7 +195,7 @@ void vkp_context_destroy(struct VkpContext *ctx);
 // # Safety
 // ctx is a live context; triangles points to count VkpTriangle; out is writable.
 VkpStatus vkp_scene_create(struct VkpContext *ctx,
-                           const struct VkpTriangle *triangles,
+                           const VkpTriangle *triangles,
                            uint32_t count,
                            struct VkpScene **out);
 
@@ -234,7 +207,7 @@ VkpStatus vkp_scene_create(struct VkpContext *ctx,
 // VkpTriangle; out is writable.
 VkpStatus vkp_scene_create_ex(struct VkpContext *ctx,
                               const struct VkpSceneDesc *desc,
-                              const struct VkpTriangle *triangles,
+                              const VkpTriangle *triangles,
                               uint32_t count,
                               struct VkpScene **out);
 
@@ -256,10 +229,10 @@ void vkp_scene_destroy(struct VkpScene *scene);
 // # Safety
 // scene and view are valid; pixels_xy holds 2 * count uint32_t; hits holds count VkpHit.
 VkpStatus vkp_cast_pixels(struct VkpScene *scene,
-                          const struct VkpView *view,
+                          const VkpView *view,
                           const uint32_t *pixels_xy,
                           uint32_t count,
-                          struct VkpHit *hits);
+                          VkpHit *hits);
 
 // Casts row-major frame pixels first_pixel .. first_pixel + count of the view into
 // hits[0 .. count).
@@ -267,19 +240,16 @@ VkpStatus vkp_cast_pixels(struct VkpScene *scene,
 // # Safety
 // scene and view are valid; hits holds count VkpHit.
 VkpStatus vkp_cast_frame(struct VkpScene *scene,
-                         const struct VkpView *view,
+                         const VkpView *view,
                          uint32_t first_pixel,
                          uint32_t count,
-                         struct VkpHit *hits);
+                         VkpHit *hits);
 
 // Casts count arbitrary rays into hits[0 .. count).
 //
 // # Safety
 // scene is valid; rays holds count VkpRay; hits holds count VkpHit.
-VkpStatus vkp_cast_rays(struct VkpScene *scene,
-                        const struct VkpRay *rays,
-                        uint32_t count,
-                        struct VkpHit *hits);
+VkpStatus vkp_cast_rays(struct VkpScene *scene, const VkpRay *rays, uint32_t count, VkpHit *hits);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -23,13 +23,10 @@ use crate::cast::{plan_batch, Limits, Source};
 use crate::device::{CommandPool, DeviceShared, Fence};
 use crate::device_buffer::{DeviceBuffer, TexelView, Upload};
 use crate::error::{Error, Result};
-use crate::gpu_types::{Hit, Pod, Ray, Triangle, View, MODE_FRAME, MODE_PIXELS, MODE_RAYS};
+use crate::gpu_types::{Hit, Ray, Triangle, View, MODE_FRAME, MODE_PIXELS, MODE_RAYS};
 use crate::pipeline::{DescriptorPool, Pipeline};
 use crate::pipeline_cache::PipelineCache;
 use crate::scene::Window;
-
-// SAFETY: an array of u32: no padding, every bit pattern valid.
-unsafe impl Pod for [u32; 4] {}
 
 /// shaders/pick_bvh.comp, compiled by CMake (see build.rs).
 static PICK_BVH_SPIRV: &[u8] =
@@ -193,8 +190,12 @@ impl BvhResources {
             scene: BvhDispatch {
                 scene_extent: bvh.scene_extent,
                 root_amp: bvh.root_amp,
-                scene_lo: bvh.scene_box.lo,
-                scene_hi: bvh.scene_box.hi,
+                scene_lo_x: bvh.scene_box.lo[0],
+                scene_lo_y: bvh.scene_box.lo[1],
+                scene_lo_z: bvh.scene_box.lo[2],
+                scene_hi_x: bvh.scene_box.hi[0],
+                scene_hi_y: bvh.scene_box.hi[1],
+                scene_hi_z: bvh.scene_box.hi[2],
                 ..BvhDispatch::default()
             },
             tri_count: bvh.triangle_count() as u32,
@@ -455,5 +456,13 @@ fn push_constants(
     p: &BvhDispatch,
 ) {
     // SAFETY: cb is being recorded (see submit); the range matches the pipeline layout.
-    unsafe { d.cmd_push_constants(cb, layout, vk::ShaderStageFlags::COMPUTE, 0, &p.to_bytes()) };
+    unsafe {
+        d.cmd_push_constants(
+            cb,
+            layout,
+            vk::ShaderStageFlags::COMPUTE,
+            0,
+            bytemuck::bytes_of(p),
+        )
+    };
 }

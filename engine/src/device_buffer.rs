@@ -15,9 +15,6 @@ use crate::error::{Error, Result};
 use crate::gpu_types::Pod;
 use crate::memory;
 
-// SAFETY: a byte: no padding, every bit pattern valid.
-unsafe impl Pod for u8 {}
-
 const MIB: f64 = 1024.0 * 1024.0;
 /// Staging slice size: large enough that per-copy overhead does not matter.
 const STAGING_BYTES: u64 = 64 << 20;
@@ -103,7 +100,7 @@ impl DeviceBuffer {
         // SAFETY: fresh buffer and memory of a suitable type and size, offset 0.
         unsafe { device.raw.bind_buffer_memory(raw, buffer.memory, 0) }?;
         buffer.upload = upload;
-        let bytes = as_bytes(data);
+        let bytes: &[u8] = bytemuck::cast_slice(data);
         match upload {
             Upload::Mapped => {
                 // SAFETY: host-visible memory of this buffer, mapped for this copy only.
@@ -181,11 +178,6 @@ impl DeviceBuffer {
         }
         Ok(())
     }
-}
-
-fn as_bytes<T: Pod>(data: &[T]) -> &[u8] {
-    // SAFETY: T is plain data without padding (Pod), so its bytes are initialised.
-    unsafe { std::slice::from_raw_parts(data.as_ptr().cast::<u8>(), std::mem::size_of_val(data)) }
 }
 
 impl Drop for DeviceBuffer {

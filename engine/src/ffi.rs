@@ -4,7 +4,6 @@
 
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr, CString};
-use std::mem::{align_of, offset_of, size_of};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::gpu_types::{Hit, Ray, Triangle, View};
@@ -62,53 +61,13 @@ pub struct VkpDeviceInfo {
     pub reject_reason: [c_char; 256],
 }
 
-/// The camera (same layout as View in shaders/shared/types.h).
-#[repr(C)]
-#[derive(Clone, Copy)]
-pub struct VkpView {
-    /// xyz: eye position (world).
-    pub eye: [f32; 4],
-    /// xyz: view frame x axis.
-    pub x: [f32; 4],
-    /// xyz: view frame y axis.
-    pub y: [f32; 4],
-    /// xyz: view frame z axis; the camera looks along -z.
-    pub z: [f32; 4],
-    /// l, r, b, t on the near plane.
-    pub frustum: [f32; 4],
-    /// n, f: the eye depth range that can be picked.
-    pub depth: [f32; 4],
-    /// Viewport width, height, 0, 0.
-    pub size: [u32; 4],
-}
-
-/// A triangle (same layout as Triangle in types.h); v0[3] is 1 for a triangle that can be
-/// hit and 0 for a zero-area one.
-#[repr(C)]
-#[derive(Clone, Copy)]
-pub struct VkpTriangle {
-    pub v0: [f32; 4],
-    pub v1: [f32; 4],
-    pub v2: [f32; 4],
-}
-
-/// An arbitrary ray: origin[3] = tmin, direction[3] = tmax; t is in units of |direction|.
-#[repr(C)]
-#[derive(Clone, Copy)]
-pub struct VkpRay {
-    pub origin: [f32; 4],
-    pub direction: [f32; 4],
-}
-
-/// The nearest hit of one ray; a miss is t = +inf, prim = -1, a = b = 0.
-#[repr(C)]
-#[derive(Clone, Copy)]
-pub struct VkpHit {
-    pub t: f32,
-    pub prim: i32,
-    pub a: f32,
-    pub b: f32,
-}
+// The shared structs of shaders/shared/types.h are the ABI's own: the header includes
+// types.h and names them VkpView, VkpTriangle, VkpRay and VkpHit (typedefs of the C mode's
+// structs in C and of vkpick::gpu's in C++), so callers pass them without a copy or a cast.
+pub type VkpView = View;
+pub type VkpTriangle = Triangle;
+pub type VkpRay = Ray;
+pub type VkpHit = Hit;
 
 /// How a scene finds the nearest triangle. Both answer exactly the same (the conventions'
 /// nearest hit and tie rule).
@@ -166,22 +125,6 @@ pub struct VkpContext {
 pub struct VkpScene {
     inner: Scene,
 }
-
-// The C structs are reinterpreted as the engine's GPU structs: same size, alignment and
-// field offsets.
-macro_rules! same_layout {
-    ($c:ty, $rust:ty, $($field:ident),+) => {
-        const _: () = {
-            assert!(size_of::<$c>() == size_of::<$rust>());
-            assert!(align_of::<$c>() == align_of::<$rust>());
-            $(assert!(offset_of!($c, $field) == offset_of!($rust, $field));)+
-        };
-    };
-}
-same_layout!(VkpView, View, eye, x, y, z, frustum, depth, size);
-same_layout!(VkpTriangle, Triangle, v0, v1, v2);
-same_layout!(VkpRay, Ray, origin, direction);
-same_layout!(VkpHit, Hit, t, prim, a, b);
 
 thread_local! {
     static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
@@ -290,9 +233,9 @@ unsafe fn hits_slice<'a>(
     if in_len > 0 && start < in_start + in_len && in_start < end {
         return Err(invalid("hits overlaps the input array"));
     }
-    // SAFETY: non-null, aligned, not overlapping the input; VkpHit has Hit's layout
-    // (same_layout!); the caller guarantees count writable elements.
-    Ok(unsafe { std::slice::from_raw_parts_mut(ptr.cast::<Hit>(), count as usize) })
+    // SAFETY: non-null, aligned, not overlapping the input; the caller guarantees count
+    // writable elements.
+    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, count as usize) })
 }
 
 /// # Safety
@@ -362,18 +305,6 @@ fn to_c_info(info: &DeviceInfo, out: &mut VkpDeviceInfo) {
     out.chosen = u32::from(info.chosen);
     out.suitable = u32::from(info.suitable);
     copy_str(&mut out.reject_reason, &info.reject_reason);
-}
-
-fn view_of(view: &VkpView) -> View {
-    View {
-        eye: view.eye,
-        x: view.x,
-        y: view.y,
-        z: view.z,
-        frustum: view.frustum,
-        depth: view.depth,
-        size: view.size,
-    }
 }
 
 /// The engine version, a static NUL-terminated string.
@@ -563,8 +494,8 @@ pub unsafe extern "C" fn vkp_scene_create_ex(
         if count == 0 {
             return Err(invalid("count is 0; a scene needs at least one triangle"));
         }
-        // SAFETY: the caller's contract; VkpTriangle has Triangle's layout (same_layout!).
-        let triangles = unsafe { as_slice(triangles.cast::<Triangle>(), count, "triangles") }?;
+        // SAFETY: the caller's contract.
+        let triangles = unsafe { as_slice(triangles, count, "triangles") }?;
         let scene = Box::new(VkpScene {
             inner: ctx.inner.create_scene_with(triangles, accel)?,
         });
@@ -654,13 +585,13 @@ pub unsafe extern "C" fn vkp_cast_pixels(
         // SAFETY: the caller's contract.
         let scene = unsafe { as_ref(scene.cast_const(), "scene") }?;
         // SAFETY: the caller's contract.
-        let view = view_of(unsafe { as_ref(view, "view") }?);
+        let view = unsafe { as_ref(view, "view") }?;
         // SAFETY: pixels_xy holds count (x, y) pairs; [u32; 2] has u32's alignment.
         let pixels = unsafe { as_slice(pixels_xy.cast::<[u32; 2]>(), count, "pixels_xy") }?;
         let input = (pixels.as_ptr().cast::<u8>(), size_of_val(pixels));
         // SAFETY: the caller's contract.
         let hits = unsafe { hits_slice(hits, count, input) }?;
-        scene.inner.cast_pixels(&view, pixels, hits)
+        scene.inner.cast_pixels(view, pixels, hits)
     })
 }
 
@@ -681,10 +612,10 @@ pub unsafe extern "C" fn vkp_cast_frame(
         // SAFETY: the caller's contract.
         let scene = unsafe { as_ref(scene.cast_const(), "scene") }?;
         // SAFETY: the caller's contract.
-        let view = view_of(unsafe { as_ref(view, "view") }?);
+        let view = unsafe { as_ref(view, "view") }?;
         // SAFETY: the caller's contract.
         let hits = unsafe { hits_slice(hits, count, (std::ptr::null(), 0)) }?;
-        scene.inner.cast_frame(&view, first_pixel, hits)
+        scene.inner.cast_frame(view, first_pixel, hits)
     })
 }
 
@@ -702,8 +633,8 @@ pub unsafe extern "C" fn vkp_cast_rays(
     guard(|| {
         // SAFETY: the caller's contract.
         let scene = unsafe { as_ref(scene.cast_const(), "scene") }?;
-        // SAFETY: the caller's contract; VkpRay has Ray's layout (same_layout!).
-        let rays = unsafe { as_slice(rays.cast::<Ray>(), count, "rays") }?;
+        // SAFETY: the caller's contract.
+        let rays = unsafe { as_slice(rays, count, "rays") }?;
         let input = (rays.as_ptr().cast::<u8>(), size_of_val(rays));
         // SAFETY: the caller's contract.
         let hits = unsafe { hits_slice(hits, count, input) }?;

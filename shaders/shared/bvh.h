@@ -1,6 +1,7 @@
 // The BVH the engine builds (engine/src/bvh/) and shaders/pick_bvh.comp traverses: the GPU
 // node format, the traversal's fixed sizes and the dispatch parameters, written once for
-// GLSL and C++ (the engine mirrors them in engine/src/bvh/gpu.rs with compile-time checks).
+// GLSL, C++ and C (the modes of types.h); engine/build.rs generates the engine's Rust items
+// (engine/src/bvh/gpu.rs) from the C mode.
 //
 // A node is 4-wide with the four child boxes side by side, one coordinate plane per texel
 // (RGBA32UI, float bits), so one texel fetch gives the same plane of all four children and

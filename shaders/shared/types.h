@@ -1,10 +1,15 @@
-// Data shared by the GLSL shaders and the C++ host, written once (nvpro's host_device.h
-// pattern). Under __cplusplus the GLSL names are aliased to GLM, so every struct and
-// binding number exists in one place. The engine mirrors the structs with #[repr(C)] and
-// compile-time size checks (engine/src/gpu_types.rs).
+// Data shared by the GLSL shaders, the Rust engine and the C++ host, written once (nvpro's
+// host_device.h pattern). The header has three modes:
+//   GLSL: as written.
+//   C++ (__cplusplus): the GLSL vector names are aliased to GLM, in namespace vkpick::gpu.
+//   C (__STDC__): the vector names are float/int arrays (vec4 is float[4]). engine/build.rs
+//     runs bindgen over this mode, so the engine's Rust structs and constants
+//     (engine/src/gpu_types.rs) are generated from it, and the engine's C ABI
+//     (engine/include/vkpick_engine.h) includes it: VkpView is View, in C and in C++.
 //
 // Buffer structs hold vec4/uvec4 (or 4-byte scalars) only: a std430 vec3 is 16-byte
-// aligned while glm::vec3 is 12, so vec3 members would silently disagree.
+// aligned while glm::vec3 is 12, so vec3 members would silently disagree. The engine checks
+// its generated layouts against the compiled shaders' (engine/src/spirv.rs).
 #ifndef VKPICK_SHARED_TYPES_H
 #define VKPICK_SHARED_TYPES_H
 
@@ -26,6 +31,16 @@ using uint = std::uint32_t;
 // GLSL's `precise` forbids fused multiply-add contraction; on the host the same effect
 // comes from compiling with -ffp-contract=off (see host/CMakeLists.txt).
 #define precise
+#elif defined(__STDC__)
+#include <stdint.h>
+typedef uint32_t uint;
+typedef float vec2[2];
+typedef float vec3[3];
+typedef float vec4[4];
+typedef int32_t ivec4[4];
+typedef uint32_t uvec2[2];
+typedef uint32_t uvec4[4];
+#define VKP_CONST static const
 #else
 #define VKP_OUT(T) out T
 #define VKP_INOUT(T) inout T
@@ -98,6 +113,10 @@ struct Dispatch {
 };
 
 #ifdef __cplusplus
+// The GLM types have the layout of the C mode's arrays, so each struct is the same in C++
+// and in C (and so in the engine's Rust).
+static_assert(sizeof(vec4) == 16 && alignof(vec4) == alignof(float));
+static_assert(sizeof(uvec4) == 16 && alignof(uvec4) == alignof(uint));
 static_assert(sizeof(View) == 112);
 static_assert(sizeof(Triangle) == 48);
 static_assert(sizeof(Ray) == 32);
