@@ -21,6 +21,7 @@ mod physical_device;
 mod pipeline;
 mod pipeline_cache;
 mod scene;
+mod spirv;
 
 use std::sync::{Arc, Mutex, MutexGuard};
 

@@ -1,6 +1,7 @@
 //! The brute-force pick compute pipeline (descriptor set layout, pipeline layout with the
 //! Dispatch push constants, pipeline from the embedded SPIR-V through the persistent
-//! pipeline cache) and the descriptor pools scenes draw from.
+//! pipeline cache, checked against the SPIR-V's own bindings) and the descriptor pools
+//! scenes draw from.
 
 use std::sync::Arc;
 
@@ -12,6 +13,7 @@ use crate::gpu_types::{
     Dispatch, BINDING_HITS, BINDING_PIXELS, BINDING_RAYS, BINDING_TRIANGLES, BINDING_VIEW,
 };
 use crate::pipeline_cache::PipelineCache;
+use crate::spirv;
 
 /// shaders/pick.comp, compiled by CMake (see build.rs). include_bytes! gives no alignment
 /// guarantee, so the words are copied out with read_spv.
@@ -23,6 +25,15 @@ pub fn pick_spirv() -> Result<Vec<u32>> {
 }
 
 pub const PUSH_CONSTANT_BYTES: u32 = size_of::<Dispatch>() as u32;
+
+/// The set-0 bindings of shaders/pick.comp.
+pub const PICK_BINDINGS: [(u32, vk::DescriptorType); 5] = [
+    (BINDING_VIEW, vk::DescriptorType::UNIFORM_BUFFER),
+    (BINDING_TRIANGLES, vk::DescriptorType::STORAGE_BUFFER),
+    (BINDING_PIXELS, vk::DescriptorType::STORAGE_BUFFER),
+    (BINDING_RAYS, vk::DescriptorType::STORAGE_BUFFER),
+    (BINDING_HITS, vk::DescriptorType::STORAGE_BUFFER),
+];
 
 pub struct Pipeline {
     pub device: Arc<DeviceShared>,
@@ -36,24 +47,19 @@ pub struct Pipeline {
 impl Pipeline {
     /// The brute-force pick pipeline of shaders/pick.comp.
     pub fn new(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result<Arc<Pipeline>> {
-        let storage = vk::DescriptorType::STORAGE_BUFFER;
         Pipeline::compute(
             device,
             cache,
             &pick_spirv()?,
-            &[
-                (BINDING_VIEW, vk::DescriptorType::UNIFORM_BUFFER),
-                (BINDING_TRIANGLES, storage),
-                (BINDING_PIXELS, storage),
-                (BINDING_RAYS, storage),
-                (BINDING_HITS, storage),
-            ],
+            &PICK_BINDINGS,
             PUSH_CONSTANT_BYTES,
         )
     }
 
     /// A compute pipeline over one descriptor set of the given (binding, type) pairs and a
-    /// push-constant block of `push_bytes`, through the persistent pipeline cache.
+    /// push-constant block of `push_bytes`, through the persistent pipeline cache. The
+    /// layout must be the one the SPIR-V declares (spirv::check_layout); a mismatch is
+    /// refused before anything is created.
     pub fn compute(
         device: &Arc<DeviceShared>,
         cache: &PipelineCache,
@@ -61,6 +67,11 @@ impl Pipeline {
         bindings: &[(u32, vk::DescriptorType)],
         push_bytes: u32,
     ) -> Result<Arc<Pipeline>> {
+        spirv::check_layout(code, bindings, push_bytes).map_err(|e| {
+            Error::Panic(format!(
+                "the pipeline layout does not match its SPIR-V: {e}"
+            ))
+        })?;
         let bindings: Vec<_> = bindings
             .iter()
             .map(|&(index, ty)| {
