@@ -2,7 +2,8 @@
 //! (build.rs): the node and triangle texel format, the traversal's fixed sizes and the BVH
 //! pipeline's push constants (BvhDispatch), with bindgen's compile-time layout checks.
 
-#[allow(non_camel_case_types, dead_code)]
+// bindgen writes BVH_MARGIN (2^-16, exact in f32) with all its decimal digits.
+#[allow(non_camel_case_types, dead_code, clippy::excessive_precision)]
 mod shared {
     include!(concat!(env!("OUT_DIR"), "/bvh.rs"));
 }
