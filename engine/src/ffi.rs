@@ -196,13 +196,17 @@ fn set_last_error(message: String) {
 fn status_of(error: &Error) -> VkpStatus {
     match error {
         Error::NoDevice(_) => VkpStatus::VKP_NO_DEVICE,
-        Error::ValidationUnavailable(_) | Error::Vulkan(_) => VkpStatus::VKP_VULKAN_ERROR,
+        // The device was found and works, but lacks a memory type: a Vulkan-level
+        // limitation of that device, not a missing driver.
+        Error::NoMemoryType(_) | Error::ValidationUnavailable(_) | Error::Vulkan { .. } => {
+            VkpStatus::VKP_VULKAN_ERROR
+        }
         Error::InvalidArgument(_) => VkpStatus::VKP_INVALID_ARGUMENT,
         Error::TooLarge(_) => VkpStatus::VKP_TOO_LARGE,
         Error::Timeout => VkpStatus::VKP_TIMEOUT,
-        Error::DeviceLost => VkpStatus::VKP_DEVICE_LOST,
-        Error::OutOfDeviceMemory => VkpStatus::VKP_OUT_OF_DEVICE_MEMORY,
-        Error::OutOfHostMemory => VkpStatus::VKP_OUT_OF_HOST_MEMORY,
+        Error::DeviceLost { .. } => VkpStatus::VKP_DEVICE_LOST,
+        Error::OutOfDeviceMemory { .. } => VkpStatus::VKP_OUT_OF_DEVICE_MEMORY,
+        Error::OutOfHostMemory { .. } => VkpStatus::VKP_OUT_OF_HOST_MEMORY,
         Error::Panic(_) => VkpStatus::VKP_PANIC,
     }
 }

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::device_select::MIN_API_VERSION;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, VkCall};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
@@ -30,8 +30,9 @@ impl Instance {
         let entry = unsafe { ash::Entry::load() }
             .map_err(|e| Error::NoDevice(format!("Vulkan loader libvulkan.so.1 not found: {e}")))?;
         // SAFETY: plain query through a loaded entry.
-        let loader_version =
-            unsafe { entry.try_enumerate_instance_version() }?.unwrap_or(vk::API_VERSION_1_0);
+        let loader_version = unsafe { entry.try_enumerate_instance_version() }
+            .call("vkEnumerateInstanceVersion")?
+            .unwrap_or(vk::API_VERSION_1_0);
         if loader_version < MIN_API_VERSION {
             return Err(Error::NoDevice(format!(
                 "the Vulkan loader supports only Vulkan {}.{}, at least 1.2 is needed",
@@ -46,7 +47,8 @@ impl Instance {
         let mut sync_validation = false;
         if validation {
             // SAFETY: plain query through a loaded entry.
-            let available = unsafe { entry.enumerate_instance_layer_properties() }?;
+            let available = unsafe { entry.enumerate_instance_layer_properties() }
+                .call("vkEnumerateInstanceLayerProperties")?;
             if !available
                 .iter()
                 .any(|l| l.layer_name_as_c_str() == Ok(VALIDATION_LAYER))
@@ -60,11 +62,13 @@ impl Instance {
             layers.push(VALIDATION_LAYER.as_ptr());
             let has = |name: &CStr| -> Result<bool> {
                 // SAFETY: plain queries through a loaded entry.
-                let global = unsafe { entry.enumerate_instance_extension_properties(None) }?;
+                let global = unsafe { entry.enumerate_instance_extension_properties(None) }
+                    .call("vkEnumerateInstanceExtensionProperties")?;
                 // SAFETY: as above; the layer name is NUL-terminated.
                 let layer = unsafe {
                     entry.enumerate_instance_extension_properties(Some(VALIDATION_LAYER))
-                }?;
+                }
+                .call("vkEnumerateInstanceExtensionProperties")?;
                 Ok(global
                     .iter()
                     .chain(&layer)
@@ -116,7 +120,7 @@ impl Instance {
                         .into(),
                 ))
             }
-            Err(e) => return Err(e.into()),
+            Err(e) => return Err(Error::vulkan("vkCreateInstance", e)),
         };
 
         let messenger = if validation {
@@ -128,7 +132,7 @@ impl Instance {
                 Err(e) => {
                     // SAFETY: nothing else was created from this instance yet.
                     unsafe { raw.destroy_instance(None) };
-                    return Err(e.into());
+                    return Err(Error::vulkan("vkCreateDebugUtilsMessengerEXT", e));
                 }
             }
         } else {

@@ -5,39 +5,37 @@
 
 #![warn(clippy::undocumented_unsafe_blocks)]
 
-mod buffer;
+mod accel;
+mod batch;
 pub mod bvh;
-mod bvh_scene;
 mod cast;
 mod device;
-mod device_buffer;
 pub mod device_select;
 mod error;
 pub mod ffi;
 pub mod gpu_types;
 mod instance;
+mod limits;
 mod memory;
 mod physical_device;
 mod pipeline;
 mod pipeline_cache;
-mod scene;
+mod submit;
 
 use std::sync::{Arc, Mutex, MutexGuard};
 
-pub use cast::{Limits, MAX_CHUNK_TRIANGLES};
+pub use accel::{Accel, BvhStats, SceneStats};
 pub use device_select::DeviceOverride;
 pub use error::{Error, Result};
 pub use gpu_types::{Hit, Ray, Triangle, View};
+pub use limits::{Limits, MAX_CHUNK_TRIANGLES};
 pub use physical_device::DeviceInfo;
 
-pub use bvh_scene::BvhStats;
-use bvh_scene::{BvhPipeline, BvhResources};
-use cast::Source;
+use accel::{Acceleration, Pipelines};
+use batch::{Batch, Source};
 use device::DeviceShared;
 use instance::Instance;
-use pipeline::Pipeline;
 use pipeline_cache::PipelineCache;
-use scene::SceneResources;
 
 /// How to create a [`Context`].
 #[derive(Debug, Clone, Default)]
@@ -56,10 +54,9 @@ pub fn enumerate_devices(desc: &ContextDesc) -> Result<Vec<DeviceInfo>> {
     Ok(devices.into_iter().map(|d| d.info).collect())
 }
 
-/// A Vulkan device with the pick pipeline, from which scenes are made.
+/// A Vulkan device with the pick pipelines, from which scenes are made.
 pub struct Context {
-    pipeline: Arc<Pipeline>,
-    bvh_pipeline: Arc<BvhPipeline>,
+    pipelines: Pipelines,
     pipeline_cache_warm: bool,
     device: Arc<DeviceShared>,
     info: DeviceInfo,
@@ -78,13 +75,11 @@ impl Context {
         let physical = devices[chosen].clone();
         let info = physical.info.clone();
         let device = DeviceShared::new(instance, physical)?;
-        let cache = PipelineCache::open(&device, shader_hash()?)?;
-        let pipeline = Pipeline::new(&device, &cache)?;
-        let bvh_pipeline = bvh_scene::bvh_pipeline(&device, &cache)?;
+        let cache = PipelineCache::open(&device, Pipelines::shader_hash()?)?;
+        let pipelines = Pipelines::new(&device, &cache)?;
         cache.save();
         Ok(Context {
-            pipeline,
-            bvh_pipeline,
+            pipelines,
             pipeline_cache_warm: cache.warm,
             device,
             info,
@@ -113,62 +108,22 @@ impl Context {
 
     /// Uploads a scene cast with `accel`. Both answer exactly the same.
     pub fn create_scene_with(&self, triangles: &[Triangle], accel: Accel) -> Result<Scene> {
-        let resources = match accel {
-            Accel::Brute => Resources::Brute(SceneResources::new(
-                &self.device,
-                &self.pipeline,
-                triangles,
-                &self.limits,
-            )?),
-            Accel::Bvh => Resources::Bvh(BvhResources::new(
-                &self.device,
-                &self.bvh_pipeline,
-                triangles,
-                &self.limits,
-            )?),
-        };
+        let mut batch = Batch::new(&self.device, &self.limits)?;
+        let data = self.pipelines.create(accel, &mut batch, triangles)?;
         Ok(Scene {
-            resources: Mutex::new(resources),
+            core: Mutex::new(SceneCore { batch, accel: data }),
             triangle_count: triangles.len(),
             accel,
+            device: self.device.clone(),
         })
     }
 }
 
-/// How a scene finds the nearest triangle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Accel {
-    /// A BVH built on the host and traversed in the shader (the default).
-    #[default]
-    Bvh,
-    /// Every ray against every triangle: the oracle.
-    Brute,
-}
-
-/// What a scene holds on the device.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SceneStats {
-    pub accel: Accel,
-    pub triangles: u64,
-    /// Device bytes of the scene's geometry (BVH nodes and triangles, or the triangles).
-    pub device_bytes: u64,
-    /// The BVH's build figures (None for brute force).
-    pub bvh: Option<BvhStats>,
-    /// Rays the BVH traversal gave up on and brute force answered, so far.
-    pub retried_rays: u64,
-}
-
-enum Resources {
-    Brute(SceneResources),
-    Bvh(BvhResources),
-}
-
-/// A hash of every shader the context compiles: part of the pipeline cache's key.
-fn shader_hash() -> Result<u64> {
-    let mut words = pipeline::pick_spirv()?;
-    words.extend(bvh_scene::pick_bvh_spirv()?);
-    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
-    Ok(pipeline_cache::fnv1a(&bytes))
+/// What a scene casts with: its batch buffers and its acceleration's data. The batch goes
+/// first, so a submission still running is waited for before anything is freed.
+struct SceneCore {
+    batch: Batch,
+    accel: Box<dyn Acceleration>,
 }
 
 /// Triangles on the device, ready to cast against. A scene keeps its device alive, so it
@@ -176,9 +131,10 @@ fn shader_hash() -> Result<u64> {
 pub struct Scene {
     // Casting reuses one set of buffers and one command buffer; the mutex keeps concurrent
     // misuse from interleaving them.
-    resources: Mutex<Resources>,
+    core: Mutex<SceneCore>,
     triangle_count: usize,
     accel: Accel,
+    device: Arc<DeviceShared>,
 }
 
 impl Scene {
@@ -192,51 +148,32 @@ impl Scene {
 
     /// Validation warnings and errors seen so far on the scene's device.
     pub fn validation_messages(&self) -> Result<u32> {
-        Ok(match &*self.lock()? {
-            Resources::Brute(r) => r.device.instance.validation_messages(),
-            Resources::Bvh(r) => r.validation_messages(),
-        })
+        let _core = self.lock()?;
+        Ok(self.device.instance.validation_messages())
     }
 
     pub fn stats(&self) -> Result<SceneStats> {
-        let triangles = self.triangle_count as u64;
-        Ok(match &*self.lock()? {
-            Resources::Brute(_) => SceneStats {
-                accel: Accel::Brute,
-                triangles,
-                device_bytes: triangles * size_of::<Triangle>() as u64,
-                bvh: None,
-                retried_rays: 0,
-            },
-            Resources::Bvh(r) => SceneStats {
-                accel: Accel::Bvh,
-                triangles,
-                device_bytes: r.stats.device_bytes,
-                bvh: Some(r.stats.clone()),
-                retried_rays: r.retried,
-            },
-        })
+        Ok(self.lock()?.accel.stats(self.triangle_count as u64))
     }
 
     /// Caps the BVH traversal loop (tests use a tiny cap to force the brute-force re-cast
     /// of unfinished rays); no effect on a brute-force scene.
     #[doc(hidden)]
     pub fn set_max_iterations(&self, n: u32) -> Result<()> {
-        if let Resources::Bvh(r) = &mut *self.lock()? {
-            r.max_iterations = n.clamp(1, bvh::gpu::BVH_MAX_ITERATIONS);
-        }
+        self.lock()?.accel.set_max_iterations(n);
         Ok(())
     }
 
     fn cast(&self, view: Option<&View>, source: Source<'_>, hits: &mut [Hit]) -> Result<()> {
-        match &mut *self.lock()? {
-            Resources::Brute(r) => cast::cast(r, view, source, hits),
-            Resources::Bvh(r) => r.cast(view, source, hits),
-        }
+        let core = &mut *self.lock()?;
+        let accel = &mut core.accel;
+        core.batch.cast(view, source, hits, |batch, loaded, out| {
+            accel.cast_batch(batch, loaded, out)
+        })
     }
 
-    fn lock(&self) -> Result<MutexGuard<'_, Resources>> {
-        self.resources.lock().map_err(|_| {
+    fn lock(&self) -> Result<MutexGuard<'_, SceneCore>> {
+        self.core.lock().map_err(|_| {
             Error::Panic("an earlier call on this scene panicked; the scene is unusable".into())
         })
     }

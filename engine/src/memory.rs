@@ -1,21 +1,73 @@
-//! Memory type choice: the preferred property flags first, then the required ones
-//! (gpu-allocator's MemoryLocation idea), as a pure function.
+//! The engine's one allocation path: a [`Buffer`] with its own memory at an explicit
+//! [`Location`].
+//!
+//! - `Upload`: inputs the host writes for every batch (view, pixels, rays), mapped for the
+//!   buffer's lifetime; device-local where the host can map such memory.
+//! - `Readback`: what the host reads back (hits), mapped; HOST_CACHED where the device has
+//!   it, since on a discrete GPU device-local host-visible memory is uncached and slow to
+//!   read.
+//! - `DeviceLocal`: scene data the GPU reads fast, filled once ([`Buffer::with_data`]).
+//!   Where device-local memory is also host-visible (lavapipe and other unified-memory
+//!   devices, or a discrete GPU with resizable BAR) it is written through a mapping: no
+//!   copy. Otherwise (a discrete GPU) the data goes through an upload buffer and a copy, in
+//!   slices so the staging buffer stays small, submitted by the caller's [`Submitter`].
+//!
+//! The memory type is chosen by a pure function: the preferred property flags first, then
+//! the required ones (gpu-allocator's MemoryLocation idea). Mapped memory is always
+//! HOST_COHERENT, so no flush or invalidate is needed.
+
+use std::ptr::NonNull;
+use std::sync::Arc;
 
 use ash::vk;
 
-/// Host-visible memory the GPU reads fast: device-local where the device has such memory
-/// that the host can map (integrated GPUs, lavapipe, resizable BAR).
-pub const PREFERRED: vk::MemoryPropertyFlags = vk::MemoryPropertyFlags::from_raw(
-    vk::MemoryPropertyFlags::DEVICE_LOCAL.as_raw()
-        | vk::MemoryPropertyFlags::HOST_VISIBLE.as_raw()
-        | vk::MemoryPropertyFlags::HOST_COHERENT.as_raw(),
-);
+use crate::device::DeviceShared;
+use crate::error::{Error, Result, VkCall};
+use crate::gpu_types::Pod;
+use crate::physical_device::PhysicalDevice;
+use crate::submit::Submitter;
 
-/// What every engine buffer needs: the host writes inputs and reads hits through a mapping.
-pub const REQUIRED: vk::MemoryPropertyFlags = vk::MemoryPropertyFlags::from_raw(
+// SAFETY: a byte: no padding, every bit pattern valid.
+unsafe impl Pod for u8 {}
+
+const MIB: f64 = 1024.0 * 1024.0;
+/// Staging slice size: large enough that per-copy overhead does not matter.
+const STAGING_BYTES: u64 = 64 << 20;
+
+/// Where a buffer's memory lives, by what the host and the GPU do with it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Location {
+    /// Written by the host, read by the GPU, again and again.
+    Upload,
+    /// Written by the GPU, read by the host.
+    Readback,
+    /// Read by the GPU only, filled once.
+    DeviceLocal,
+}
+
+const DEVICE_LOCAL: vk::MemoryPropertyFlags = vk::MemoryPropertyFlags::DEVICE_LOCAL;
+const MAPPABLE: vk::MemoryPropertyFlags = vk::MemoryPropertyFlags::from_raw(
     vk::MemoryPropertyFlags::HOST_VISIBLE.as_raw()
         | vk::MemoryPropertyFlags::HOST_COHERENT.as_raw(),
 );
+
+impl Location {
+    /// (preferred, required) memory property flags.
+    pub fn flags(self) -> (vk::MemoryPropertyFlags, vk::MemoryPropertyFlags) {
+        match self {
+            Location::Upload => (DEVICE_LOCAL | MAPPABLE, MAPPABLE),
+            Location::Readback => (MAPPABLE | vk::MemoryPropertyFlags::HOST_CACHED, MAPPABLE),
+            Location::DeviceLocal => (DEVICE_LOCAL | MAPPABLE, DEVICE_LOCAL),
+        }
+    }
+
+    fn describe(self) -> &'static str {
+        match self {
+            Location::Upload | Location::Readback => "host-visible, coherent",
+            Location::DeviceLocal => "device-local",
+        }
+    }
+}
 
 /// The property flags of each memory type of a device, in type index order.
 pub fn type_flags(props: &vk::PhysicalDeviceMemoryProperties) -> Vec<vk::MemoryPropertyFlags> {
@@ -44,75 +96,318 @@ pub fn choose_memory_type(
     find(preferred | required).or_else(|| find(required))
 }
 
+/// The memory type `location` gets for a buffer allowing `type_bits`.
+fn memory_type(physical: &PhysicalDevice, type_bits: u32, location: Location) -> Option<u32> {
+    let (preferred, required) = location.flags();
+    choose_memory_type(
+        &type_flags(&physical.memory),
+        type_bits,
+        preferred,
+        required,
+    )
+}
+
+/// The size of the memory heap `location` allocates from (any buffer type), for refusing
+/// what cannot fit before allocating.
+pub fn heap_size(physical: &PhysicalDevice, location: Location) -> Option<u64> {
+    let props = &physical.memory;
+    memory_type(physical, u32::MAX, location).map(|t| {
+        let heap = props.memory_types[t as usize].heap_index;
+        props.memory_heaps[heap as usize].size
+    })
+}
+
+/// The bytes of plain data.
+pub fn as_bytes<T: Pod>(data: &[T]) -> &[u8] {
+    // SAFETY: T is plain data without padding (Pod), so its bytes are initialised.
+    unsafe { std::slice::from_raw_parts(data.as_ptr().cast::<u8>(), std::mem::size_of_val(data)) }
+}
+
+/// A buffer bound to memory of its own, mapped for its whole lifetime when the memory is
+/// host-visible.
+pub struct Buffer {
+    device: Arc<DeviceShared>,
+    pub raw: vk::Buffer,
+    memory: vk::DeviceMemory,
+    mapped: Option<NonNull<u8>>,
+    size: u64,
+    staged: bool,
+}
+
+// SAFETY: the mapping is memory this Buffer owns; writes go through &mut self and reads
+// through &self, so Rust's borrow rules keep host accesses exclusive. Vulkan handles may be
+// used from any thread.
+unsafe impl Send for Buffer {}
+// SAFETY: as above; &self only allows reads of the mapping.
+unsafe impl Sync for Buffer {}
+
+impl Buffer {
+    /// A buffer of `size` bytes at `location`; `what` names it in errors.
+    pub fn new(
+        device: &Arc<DeviceShared>,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: Location,
+        what: &str,
+    ) -> Result<Buffer> {
+        let info = vk::BufferCreateInfo::default()
+            .size(size)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid create info for a live device.
+        let raw = unsafe { device.raw.create_buffer(&info, None) }.call("vkCreateBuffer")?;
+        // Filled one handle at a time so Drop frees whatever was made.
+        let mut buffer = Buffer {
+            device: device.clone(),
+            raw,
+            memory: vk::DeviceMemory::null(),
+            mapped: None,
+            size,
+            staged: false,
+        };
+        // SAFETY: raw is a buffer of this device.
+        let req = unsafe { device.raw.get_buffer_memory_requirements(raw) };
+        let physical = &device.physical;
+        let Some(type_index) = memory_type(physical, req.memory_type_bits, location) else {
+            return Err(Error::NoMemoryType(format!(
+                "\"{}\" has no {} memory type for the {what}",
+                physical.info.name,
+                location.describe()
+            )));
+        };
+        let props = &physical.memory;
+        let heap = props.memory_heaps[props.memory_types[type_index as usize].heap_index as usize];
+        let max_alloc = physical.max_memory_allocation_size;
+        if req.size > heap.size || (max_alloc != 0 && req.size > max_alloc) {
+            let allowed = if max_alloc == 0 {
+                heap.size
+            } else {
+                heap.size.min(max_alloc)
+            };
+            return Err(Error::TooLarge(format!(
+                "the {what} needs {:.1} MiB of device memory in one allocation; the device \
+                 allows {:.1} MiB",
+                req.size as f64 / MIB,
+                allowed as f64 / MIB
+            )));
+        }
+        let alloc = vk::MemoryAllocateInfo::default()
+            .allocation_size(req.size)
+            .memory_type_index(type_index);
+        // SAFETY: the type index is one the buffer allows; the size is its requirement.
+        buffer.memory =
+            unsafe { device.raw.allocate_memory(&alloc, None) }.call("vkAllocateMemory")?;
+        // SAFETY: fresh buffer and memory of a suitable type and size, offset 0.
+        unsafe { device.raw.bind_buffer_memory(raw, buffer.memory, 0) }
+            .call("vkBindBufferMemory")?;
+        if props.memory_types[type_index as usize]
+            .property_flags
+            .contains(MAPPABLE)
+        {
+            // SAFETY: host-visible memory, mapped once for its whole lifetime.
+            let ptr = unsafe {
+                device.raw.map_memory(
+                    buffer.memory,
+                    0,
+                    vk::WHOLE_SIZE,
+                    vk::MemoryMapFlags::empty(),
+                )
+            }
+            .call("vkMapMemory")?;
+            buffer.mapped = Some(NonNull::new(ptr.cast::<u8>()).ok_or(Error::Vulkan {
+                call: "vkMapMemory",
+                result: vk::Result::ERROR_MEMORY_MAP_FAILED,
+            })?);
+        }
+        Ok(buffer)
+    }
+
+    /// A device-local buffer holding `data`; `usage` is what the shader binds it as (a
+    /// staged upload's TRANSFER_DST is added here). A staged upload submits through
+    /// `submitter`.
+    pub fn with_data<T: Pod>(
+        device: &Arc<DeviceShared>,
+        data: &[T],
+        usage: vk::BufferUsageFlags,
+        submitter: &mut Submitter,
+        what: &str,
+    ) -> Result<Buffer> {
+        let bytes = as_bytes(data);
+        let size = (bytes.len() as u64).max(16);
+        let usage = usage | vk::BufferUsageFlags::TRANSFER_DST;
+        let mut buffer = Buffer::new(device, size, usage, Location::DeviceLocal, what)?;
+        if buffer.mapped.is_some() {
+            buffer.write(0, bytes)?;
+        } else {
+            buffer.staged = true;
+            buffer.stage(bytes, submitter)?;
+        }
+        Ok(buffer)
+    }
+
+    fn stage(&self, bytes: &[u8], submitter: &mut Submitter) -> Result<()> {
+        let slice = STAGING_BYTES.min(bytes.len() as u64).max(16);
+        let mut staging = Buffer::new(
+            &self.device,
+            slice,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            Location::Upload,
+            "staging buffer",
+        )?;
+        for (i, chunk) in bytes.chunks(slice as usize).enumerate() {
+            submitter.settle()?;
+            staging.write(0, chunk)?;
+            let region = vk::BufferCopy::default()
+                .src_offset(0)
+                .dst_offset(i as u64 * slice)
+                .size(chunk.len() as u64);
+            let copied = submitter.submit_and_wait(|rec| {
+                rec.copy(staging.raw, self.raw, region);
+                Ok(())
+            });
+            if let Err(e) = copied {
+                // The copy may still run: keep the staging buffer alive until it is done.
+                let _ = self.device.wait_idle();
+                return Err(e);
+            }
+        }
+        Ok(())
+    }
+
+    pub fn size(&self) -> u64 {
+        self.size
+    }
+
+    /// Whether `with_data` filled the buffer through a staging copy (not a mapping).
+    pub fn staged(&self) -> bool {
+        self.staged
+    }
+
+    /// The mapping, for `bytes` bytes from offset 0.
+    fn mapping(&self, bytes: usize) -> NonNull<u8> {
+        assert!(bytes as u64 <= self.size, "buffer access out of bounds");
+        self.mapped
+            .expect("the host maps only Upload and Readback buffers")
+    }
+
+    /// Copies `data` into the buffer starting at element `first` (in units of T).
+    pub fn write<T: Pod>(&mut self, first: usize, data: &[T]) -> Result<()> {
+        let offset = first * size_of::<T>();
+        let bytes = as_bytes(data);
+        let mapped = self.mapping(offset + bytes.len());
+        // SAFETY: the range was checked against the mapping's size; the mapping cannot
+        // overlap `data`, which is host memory of the caller.
+        unsafe {
+            std::ptr::copy_nonoverlapping(bytes.as_ptr(), mapped.as_ptr().add(offset), bytes.len());
+        }
+        Ok(())
+    }
+
+    /// Copies the first `out.len()` elements of the buffer into `out`.
+    pub fn read<T: Pod>(&self, out: &mut [T]) -> Result<()> {
+        out.copy_from_slice(self.host_view(out.len()));
+        Ok(())
+    }
+
+    /// Like `read`, passing each element through `f` on the way (one pass over the data).
+    pub fn read_map<T: Pod>(&self, out: &mut [T], f: impl Fn(T) -> T) -> Result<()> {
+        let src = self.host_view::<T>(out.len());
+        for (o, &s) in out.iter_mut().zip(src) {
+            *o = f(s);
+        }
+        Ok(())
+    }
+
+    /// The first `len` elements as the host sees them. The GPU must be done with the
+    /// buffer (the caller waited on its fence).
+    fn host_view<T: Pod>(&self, len: usize) -> &[T] {
+        let mapped = self.mapping(len * size_of::<T>());
+        assert!(
+            mapped.as_ptr().align_offset(align_of::<T>()) == 0,
+            "mapped memory is aligned to at least minMemoryMapAlignment"
+        );
+        // SAFETY: the range and the alignment were checked; every bit pattern is a valid T
+        // (Pod); the memory is coherent and the GPU no longer writes it, and `&self` keeps
+        // it mapped for the borrow.
+        unsafe { std::slice::from_raw_parts(mapped.as_ptr().cast::<T>(), len) }
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        // SAFETY: owners wait for the GPU before dropping; freeing the memory unmaps it;
+        // null handles are ignored.
+        unsafe {
+            self.device.raw.destroy_buffer(self.raw, None);
+            self.device.raw.free_memory(self.memory, None);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use vk::MemoryPropertyFlags as M;
 
-    #[test]
-    fn preferred_flags_win_over_lower_index() {
-        // A discrete GPU with resizable BAR: plain device-local, host memory, BAR memory.
-        let types = [
-            M::DEVICE_LOCAL,
-            M::HOST_VISIBLE | M::HOST_COHERENT,
-            PREFERRED,
-        ];
-        assert_eq!(
-            choose_memory_type(&types, 0b111, PREFERRED, REQUIRED),
-            Some(2)
-        );
+    fn choose(types: &[M], bits: u32, location: Location) -> Option<u32> {
+        let (preferred, required) = location.flags();
+        choose_memory_type(types, bits, preferred, required)
     }
 
+    const BAR: M = M::from_raw(
+        M::DEVICE_LOCAL.as_raw() | M::HOST_VISIBLE.as_raw() | M::HOST_COHERENT.as_raw(),
+    );
+    /// A discrete GPU with resizable BAR: plain device-local, host memory (uncached and
+    /// cached), BAR memory.
+    const DISCRETE: [M; 4] = [
+        M::DEVICE_LOCAL,
+        MAPPABLE,
+        M::from_raw(MAPPABLE.as_raw() | M::HOST_CACHED.as_raw()),
+        BAR,
+    ];
+
     #[test]
-    fn falls_back_to_required() {
-        let types = [
-            M::DEVICE_LOCAL,
-            M::HOST_VISIBLE | M::HOST_COHERENT | M::HOST_CACHED,
-        ];
-        assert_eq!(
-            choose_memory_type(&types, 0b11, PREFERRED, REQUIRED),
-            Some(1)
-        );
+    fn each_location_on_a_discrete_gpu() {
+        assert_eq!(choose(&DISCRETE, 0b1111, Location::Upload), Some(3));
+        assert_eq!(choose(&DISCRETE, 0b1111, Location::Readback), Some(2));
+        assert_eq!(choose(&DISCRETE, 0b1111, Location::DeviceLocal), Some(3));
+        // Without BAR memory: uploads from host memory, scene data staged into plain
+        // device-local memory.
+        assert_eq!(choose(&DISCRETE, 0b0111, Location::Upload), Some(1));
+        assert_eq!(choose(&DISCRETE, 0b0111, Location::DeviceLocal), Some(0));
+        // Without cached memory, readback takes any coherent mapping.
+        assert_eq!(choose(&DISCRETE, 0b1011, Location::Readback), Some(1));
     }
 
     #[test]
     fn respects_type_bits() {
-        let types = [PREFERRED, M::HOST_VISIBLE | M::HOST_COHERENT];
-        assert_eq!(
-            choose_memory_type(&types, 0b10, PREFERRED, REQUIRED),
-            Some(1)
-        );
-        assert_eq!(choose_memory_type(&types, 0b00, PREFERRED, REQUIRED), None);
+        assert_eq!(choose(&[BAR, MAPPABLE], 0b10, Location::Upload), Some(1));
+        assert_eq!(choose(&[BAR, MAPPABLE], 0b00, Location::Upload), None);
+        assert_eq!(choose(&[MAPPABLE], 0b1, Location::DeviceLocal), None);
     }
 
     #[test]
-    fn non_coherent_memory_is_not_chosen_when_coherence_is_required() {
+    fn non_coherent_memory_is_not_mapped() {
         let types = [M::DEVICE_LOCAL | M::HOST_VISIBLE, M::DEVICE_LOCAL];
-        assert_eq!(choose_memory_type(&types, 0b11, PREFERRED, REQUIRED), None);
-        // A caller that accepts non-coherent memory gets it (and must flush/invalidate).
-        assert_eq!(
-            choose_memory_type(&types, 0b11, PREFERRED, M::HOST_VISIBLE),
-            Some(0)
-        );
+        assert_eq!(choose(&types, 0b11, Location::Upload), None);
+        assert_eq!(choose(&types, 0b11, Location::Readback), None);
+        // Device-local data may live there; it is staged, not mapped.
+        assert_eq!(choose(&types, 0b11, Location::DeviceLocal), Some(0));
+        assert!(!types[0].contains(MAPPABLE));
     }
 
     #[test]
     fn lavapipe_single_type() {
         let types = [M::DEVICE_LOCAL | M::HOST_VISIBLE | M::HOST_COHERENT | M::HOST_CACHED];
-        assert_eq!(
-            choose_memory_type(&types, 0b1, PREFERRED, REQUIRED),
-            Some(0)
-        );
+        for location in [Location::Upload, Location::Readback, Location::DeviceLocal] {
+            assert_eq!(choose(&types, 0b1, location), Some(0));
+        }
     }
 
     #[test]
     fn lowest_index_among_equals() {
-        let types = [
-            M::HOST_VISIBLE | M::HOST_COHERENT,
-            M::HOST_VISIBLE | M::HOST_COHERENT,
-        ];
         assert_eq!(
-            choose_memory_type(&types, 0b11, PREFERRED, REQUIRED),
+            choose(&[MAPPABLE, MAPPABLE], 0b11, Location::Upload),
             Some(0)
         );
     }

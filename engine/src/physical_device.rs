@@ -4,7 +4,7 @@
 use ash::vk;
 
 use crate::device_select::{self, Candidate, DeviceOverride, Selection};
-use crate::error::Result;
+use crate::error::{Result, VkCall};
 use crate::instance::Instance;
 
 /// A physical device as the user sees it in a device listing.
@@ -49,7 +49,8 @@ pub fn enumerate(
     override_: &DeviceOverride,
 ) -> Result<(Vec<PhysicalDevice>, Selection)> {
     // SAFETY: plain query on a live instance.
-    let handles = unsafe { instance.raw.enumerate_physical_devices() }?;
+    let handles =
+        unsafe { instance.raw.enumerate_physical_devices() }.call("vkEnumeratePhysicalDevices")?;
     let mut devices: Vec<PhysicalDevice> = handles.iter().map(|&h| query(instance, h)).collect();
     let candidates: Vec<Candidate> = devices.iter().map(|d| d.candidate.clone()).collect();
     let selection = device_select::select(&candidates, override_);

@@ -1,28 +1,14 @@
-//! The brute-force pick compute pipeline (descriptor set layout, pipeline layout with the
-//! Dispatch push constants, pipeline from the embedded SPIR-V through the persistent
-//! pipeline cache) and the descriptor pools scenes draw from.
+//! A compute pipeline (descriptor set layout, pipeline layout with a push-constant block,
+//! pipeline from SPIR-V through the persistent pipeline cache) and the descriptor pools
+//! scenes draw from. Each acceleration (accel/) makes its own pipeline with these.
 
 use std::sync::Arc;
 
 use ash::vk;
 
 use crate::device::DeviceShared;
-use crate::error::{Error, Result};
-use crate::gpu_types::{
-    Dispatch, BINDING_HITS, BINDING_PIXELS, BINDING_RAYS, BINDING_TRIANGLES, BINDING_VIEW,
-};
+use crate::error::{Error, Result, VkCall};
 use crate::pipeline_cache::PipelineCache;
-
-/// shaders/pick.comp, compiled by CMake (see build.rs). include_bytes! gives no alignment
-/// guarantee, so the words are copied out with read_spv.
-static PICK_SPIRV: &[u8] = include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick.comp.spv"));
-
-pub fn pick_spirv() -> Result<Vec<u32>> {
-    ash::util::read_spv(&mut std::io::Cursor::new(PICK_SPIRV))
-        .map_err(|e| Error::Panic(format!("the embedded pick.comp.spv is not SPIR-V: {e}")))
-}
-
-pub const PUSH_CONSTANT_BYTES: u32 = size_of::<Dispatch>() as u32;
 
 pub struct Pipeline {
     pub device: Arc<DeviceShared>,
@@ -34,24 +20,6 @@ pub struct Pipeline {
 }
 
 impl Pipeline {
-    /// The brute-force pick pipeline of shaders/pick.comp.
-    pub fn new(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result<Arc<Pipeline>> {
-        let storage = vk::DescriptorType::STORAGE_BUFFER;
-        Pipeline::compute(
-            device,
-            cache,
-            &pick_spirv()?,
-            &[
-                (BINDING_VIEW, vk::DescriptorType::UNIFORM_BUFFER),
-                (BINDING_TRIANGLES, storage),
-                (BINDING_PIXELS, storage),
-                (BINDING_RAYS, storage),
-                (BINDING_HITS, storage),
-            ],
-            PUSH_CONSTANT_BYTES,
-        )
-    }
-
     /// A compute pipeline over one descriptor set of the given (binding, type) pairs and a
     /// push-constant block of `push_bytes`, through the persistent pipeline cache.
     pub fn compute(
@@ -82,7 +50,8 @@ impl Pipeline {
         let raw = &device.raw;
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
         // SAFETY: valid create info for a live device.
-        pipeline.set_layout = unsafe { raw.create_descriptor_set_layout(&info, None) }?;
+        pipeline.set_layout = unsafe { raw.create_descriptor_set_layout(&info, None) }
+            .call("vkCreateDescriptorSetLayout")?;
 
         let ranges = [vk::PushConstantRange::default()
             .stage_flags(vk::ShaderStageFlags::COMPUTE)
@@ -93,11 +62,13 @@ impl Pipeline {
             .set_layouts(&set_layouts)
             .push_constant_ranges(&ranges);
         // SAFETY: the set layout was just created.
-        pipeline.layout = unsafe { raw.create_pipeline_layout(&info, None) }?;
+        pipeline.layout =
+            unsafe { raw.create_pipeline_layout(&info, None) }.call("vkCreatePipelineLayout")?;
 
         let info = vk::ShaderModuleCreateInfo::default().code(code);
         // SAFETY: code is aligned SPIR-V words checked by read_spv.
-        let module = unsafe { raw.create_shader_module(&info, None) }?;
+        let module =
+            unsafe { raw.create_shader_module(&info, None) }.call("vkCreateShaderModule")?;
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
@@ -112,7 +83,7 @@ impl Pipeline {
             raw.destroy_shader_module(module, None);
             created
         };
-        pipeline.raw = created.map_err(|(_, e)| e)?[0];
+        pipeline.raw = created.map_err(|(_, e)| Error::vulkan("vkCreateComputePipelines", e))?[0];
         Ok(Arc::new(pipeline))
     }
 }
@@ -157,7 +128,8 @@ impl DescriptorPool {
             .max_sets(count)
             .pool_sizes(&sizes);
         // SAFETY: valid create info for a live device.
-        let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }?;
+        let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }
+            .call("vkCreateDescriptorPool")?;
         let mut pool = DescriptorPool {
             device: device.clone(),
             raw,
@@ -168,7 +140,8 @@ impl DescriptorPool {
             .descriptor_pool(raw)
             .set_layouts(&layouts);
         // SAFETY: the pool was sized for exactly these sets; on error Drop destroys it.
-        pool.sets = unsafe { device.raw.allocate_descriptor_sets(&alloc) }?;
+        pool.sets = unsafe { device.raw.allocate_descriptor_sets(&alloc) }
+            .call("vkAllocateDescriptorSets")?;
         Ok(pool)
     }
 }
@@ -177,14 +150,5 @@ impl Drop for DescriptorPool {
     fn drop(&mut self) {
         // SAFETY: owners wait for the GPU first; destroying the pool frees its sets.
         unsafe { self.device.raw.destroy_descriptor_pool(self.raw, None) };
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn embedded_spirv_loads() {
-        let words = super::pick_spirv().unwrap();
-        assert_eq!(words[0], 0x0723_0203);
     }
 }

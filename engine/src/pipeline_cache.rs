@@ -15,7 +15,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::device::DeviceShared;
-use crate::error::Result;
+use crate::error::{Error, Result, VkCall};
 
 const MAGIC: &[u8; 4] = b"VKPC";
 const HEADER_BYTES: usize = 16;
@@ -187,9 +187,9 @@ impl PipelineCache {
             Ok(raw) => (raw, !initial.is_empty()),
             Err(_) if !initial.is_empty() => {
                 warn("the driver refused the saved pipeline cache; starting empty");
-                (create(&[])?, false)
+                (create(&[]).call("vkCreatePipelineCache")?, false)
             }
-            Err(e) => return Err(e.into()),
+            Err(e) => return Err(Error::vulkan("vkCreatePipelineCache", e)),
         };
         Ok(PipelineCache {
             device: device.clone(),

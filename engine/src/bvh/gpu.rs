@@ -47,37 +47,9 @@ pub struct BvhDispatch {
     pub pad: [u32; 2],
 }
 
-impl BvhDispatch {
-    pub fn to_bytes(&self) -> [u8; 80] {
-        let words = [
-            self.mode,
-            self.count,
-            self.first,
-            self.first_row,
-            self.tiles_x,
-            self.brute,
-            self.tri_begin,
-            self.tri_end,
-            self.init,
-            self.max_iterations,
-            self.scene_extent.to_bits(),
-            self.root_amp.to_bits(),
-            self.scene_lo[0].to_bits(),
-            self.scene_lo[1].to_bits(),
-            self.scene_lo[2].to_bits(),
-            self.scene_hi[0].to_bits(),
-            self.scene_hi[1].to_bits(),
-            self.scene_hi[2].to_bits(),
-            self.pad[0],
-            self.pad[1],
-        ];
-        let mut bytes = [0u8; 80];
-        for (chunk, w) in bytes.chunks_exact_mut(4).zip(words) {
-            chunk.copy_from_slice(&w.to_ne_bytes());
-        }
-        bytes
-    }
-}
+// SAFETY: a repr(C) struct of 4-byte scalars whose size is checked below (no padding);
+// any bits are a valid u32/f32.
+unsafe impl crate::gpu_types::Pod for BvhDispatch {}
 
 const _: () = {
     assert!(size_of::<BvhDispatch>() == 80);

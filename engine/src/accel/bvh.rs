@@ -1,0 +1,327 @@
+//! The BVH (the default): built on the host (bvh/), traversed in shaders/pick_bvh.comp.
+//! The scene's device data are the nodes and the leaf-ordered triangles as uniform texel
+//! buffers: about 1.5x faster than storage-buffer loads on llvmpipe, and 2^27 texels =
+//! 2 GiB per binding, so a 10M-triangle mesh needs no split.
+//!
+//! Frame pixels go to workgroups in 8x8 tiles. A ray whose traversal ran out of
+//! iterations comes back as HIT_RETRY and is cast again by brute force over the
+//! leaf-ordered triangles (the pipeline's brute mode), in brute.rs's chunks and
+//! submissions, so a pathological ray is slow, never wrong.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use ash::vk;
+
+use super::brute::{self, Window};
+use super::{Accel, Acceleration, SceneStats};
+use crate::batch::{Batch, BatchBindings, Loaded, Source};
+use crate::bvh::gpu::{
+    BvhDispatch, BVH_BINDING_HITS, BVH_BINDING_NODES, BVH_BINDING_PIXELS, BVH_BINDING_RAYS,
+    BVH_BINDING_TRIANGLES, BVH_BINDING_VIEW, BVH_MAX_ITERATIONS, BVH_TILE, HIT_RETRY,
+};
+use crate::bvh::{build_bvh, BuildConfig, GpuBvh};
+use crate::device::DeviceShared;
+use crate::error::{Error, Result, VkCall};
+use crate::gpu_types::{Hit, Pod, Triangle, MODE_FRAME, WORKGROUP_SIZE};
+use crate::memory::Buffer;
+use crate::pipeline::{DescriptorPool, Pipeline};
+use crate::pipeline_cache::PipelineCache;
+
+// SAFETY: an array of u32: no padding, every bit pattern valid.
+unsafe impl Pod for [u32; 4] {}
+
+/// shaders/pick_bvh.comp, compiled by CMake (see build.rs).
+static PICK_BVH_SPIRV: &[u8] =
+    include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_bvh.comp.spv"));
+
+pub fn spirv() -> Result<Vec<u32>> {
+    ash::util::read_spv(&mut std::io::Cursor::new(PICK_BVH_SPIRV))
+        .map_err(|e| Error::Panic(format!("the embedded pick_bvh.comp.spv is not SPIR-V: {e}")))
+}
+
+/// One workgroup (a tile) casts as many rays as the batch layer's workgroup size.
+const GROUP: u32 = BVH_TILE * BVH_TILE;
+const _: () = assert!(GROUP == WORKGROUP_SIZE);
+
+/// The BVH pick pipeline of shaders/pick_bvh.comp: nodes and triangles are read through
+/// uniform texel buffers.
+pub fn pipeline(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result<Arc<Pipeline>> {
+    let storage = vk::DescriptorType::STORAGE_BUFFER;
+    let texel = vk::DescriptorType::UNIFORM_TEXEL_BUFFER;
+    Pipeline::compute(
+        device,
+        cache,
+        &spirv()?,
+        &[
+            (BVH_BINDING_VIEW, vk::DescriptorType::UNIFORM_BUFFER),
+            (BVH_BINDING_NODES, texel),
+            (BVH_BINDING_TRIANGLES, texel),
+            (BVH_BINDING_PIXELS, storage),
+            (BVH_BINDING_RAYS, storage),
+            (BVH_BINDING_HITS, storage),
+        ],
+        size_of::<BvhDispatch>() as u32,
+    )
+}
+
+const BINDINGS: BatchBindings = BatchBindings {
+    view: BVH_BINDING_VIEW,
+    pixels: BVH_BINDING_PIXELS,
+    rays: BVH_BINDING_RAYS,
+    hits: BVH_BINDING_HITS,
+};
+
+/// What building and uploading a BVH scene took.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BvhStats {
+    pub build_seconds: f64,
+    pub nodes: u64,
+    /// Triangles in the BVH (zero-area ones are left out).
+    pub triangles: u64,
+    /// Device bytes of nodes and triangles.
+    pub device_bytes: u64,
+    pub max_stack: u32,
+    /// Whether the data went through a staging buffer (discrete GPU).
+    pub staged: bool,
+}
+
+/// A uniform texel buffer view (RGBA32UI) over the first `texels` texels of a buffer.
+struct TexelView {
+    device: Arc<DeviceShared>,
+    raw: vk::BufferView,
+}
+
+impl TexelView {
+    fn new(
+        device: &Arc<DeviceShared>,
+        buffer: &Buffer,
+        texels: u64,
+        what: &str,
+    ) -> Result<TexelView> {
+        assert!(texels * 16 <= buffer.size(), "texel view beyond its buffer");
+        let max = u64::from(device.physical.limits.max_texel_buffer_elements);
+        if texels > max {
+            return Err(Error::TooLarge(format!(
+                "the {what} has {texels} texels; the device binds at most {max} \
+                 (maxTexelBufferElements)"
+            )));
+        }
+        let info = vk::BufferViewCreateInfo::default()
+            .buffer(buffer.raw)
+            .format(vk::Format::R32G32B32A32_UINT)
+            .offset(0)
+            .range(texels.max(1) * 16);
+        // SAFETY: the buffer has UNIFORM_TEXEL_BUFFER usage (Bvh::new made it so) and the
+        // range lies inside it.
+        let raw =
+            unsafe { device.raw.create_buffer_view(&info, None) }.call("vkCreateBufferView")?;
+        Ok(TexelView {
+            device: device.clone(),
+            raw,
+        })
+    }
+}
+
+impl Drop for TexelView {
+    fn drop(&mut self) {
+        // SAFETY: owners wait for the GPU before dropping.
+        unsafe { self.device.raw.destroy_buffer_view(self.raw, None) };
+    }
+}
+
+/// The scene's BVH on the device.
+pub struct Bvh {
+    stats: BvhStats,
+    /// The scene fields of every dispatch's push constants.
+    scene: BvhDispatch,
+    tri_count: u32,
+    max_iterations: u32,
+    /// Rays cast again by brute force so far (traversal ran out of iterations).
+    retried: u64,
+    // Field order is drop order: the set and views go before the buffers they name.
+    descriptors: DescriptorPool,
+    _node_view: TexelView,
+    _tri_view: TexelView,
+    _nodes: Buffer,
+    _tris: Buffer,
+    pipeline: Arc<Pipeline>,
+}
+
+impl Bvh {
+    pub fn new(pipeline: &Arc<Pipeline>, batch: &mut Batch, triangles: &[Triangle]) -> Result<Bvh> {
+        let device = &pipeline.device;
+        let start = Instant::now();
+        let bvh: GpuBvh = build_bvh(triangles, &BuildConfig::default())?;
+        let build_seconds = start.elapsed().as_secs_f64();
+        let texel = vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER;
+        let mut upload = |data: &[[u32; 4]], what| {
+            let buffer = Buffer::with_data(device, data, texel, &mut batch.submitter, what)?;
+            let view = TexelView::new(device, &buffer, data.len() as u64, what)?;
+            Ok::<_, Error>((buffer, view))
+        };
+        let (nodes, node_view) = upload(&bvh.nodes, "BVH node buffer")?;
+        let (tris, tri_view) = upload(&bvh.triangles, "BVH triangle buffer")?;
+        let descriptors = DescriptorPool::new(pipeline, 1)?;
+        let set = descriptors.sets[0];
+        let (nv, tv) = ([node_view.raw], [tri_view.raw]);
+        let texel_write = |binding: u32, view| {
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(binding)
+                .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
+                .texel_buffer_view(view)
+        };
+        batch.write_descriptors(
+            set,
+            &BINDINGS,
+            &[
+                texel_write(BVH_BINDING_NODES, &nv),
+                texel_write(BVH_BINDING_TRIANGLES, &tv),
+            ],
+        );
+        let stats = BvhStats {
+            build_seconds,
+            nodes: bvh.node_count() as u64,
+            triangles: bvh.triangle_count() as u64,
+            device_bytes: bvh.bytes(),
+            max_stack: bvh.max_stack,
+            staged: nodes.staged(),
+        };
+        Ok(Bvh {
+            stats,
+            scene: BvhDispatch {
+                scene_extent: bvh.scene_extent,
+                root_amp: bvh.root_amp,
+                scene_lo: bvh.scene_box.lo,
+                scene_hi: bvh.scene_box.hi,
+                ..BvhDispatch::default()
+            },
+            tri_count: bvh.triangle_count() as u32,
+            max_iterations: BVH_MAX_ITERATIONS,
+            retried: 0,
+            descriptors,
+            _node_view: node_view,
+            _tri_view: tri_view,
+            _nodes: nodes,
+            _tris: tris,
+            pipeline: pipeline.clone(),
+        })
+    }
+
+    /// The traversal's push constants and workgroup grid for a loaded batch.
+    fn traversal(&self, loaded: &Loaded<'_>) -> (BvhDispatch, [u32; 2]) {
+        let n = loaded.count;
+        let base = BvhDispatch {
+            mode: loaded.mode(),
+            count: n,
+            max_iterations: self.max_iterations,
+            ..self.scene
+        };
+        match loaded.source {
+            Source::Pixels(_) | Source::Rays(_) => (base, [n.div_ceil(GROUP), 1]),
+            Source::Frame { .. } => {
+                // Tiles cover the rows from the batch's first pixel to its last.
+                let width = loaded.width;
+                let k0 = u64::from(loaded.first_pixel());
+                let k1 = k0 + u64::from(n) - 1;
+                let (r0, r1) = (k0 / u64::from(width), k1 / u64::from(width));
+                let push = BvhDispatch {
+                    mode: MODE_FRAME,
+                    first: k0 as u32,
+                    first_row: r0 as u32,
+                    tiles_x: width.div_ceil(BVH_TILE),
+                    ..base
+                };
+                let tiles = [
+                    width.div_ceil(BVH_TILE),
+                    ((r1 - r0 + 1) as u32).div_ceil(BVH_TILE),
+                ];
+                (push, tiles)
+            }
+        }
+    }
+
+    /// Casts the HIT_RETRY rays of a batch again by brute force.
+    fn retry(&mut self, batch: &mut Batch, loaded: &Loaded<'_>, out: &mut [Hit]) -> Result<()> {
+        let failed: Vec<usize> = (0..out.len())
+            .filter(|&i| out[i].prim == HIT_RETRY)
+            .collect();
+        if failed.is_empty() {
+            return Ok(());
+        }
+        self.retried += failed.len() as u64;
+        let mode = batch.load_selected(loaded, &failed)?;
+        let count = failed.len() as u32;
+        let mut results = vec![Hit::MISS; failed.len()];
+        if self.tri_count > 0 {
+            let windows = [Window {
+                base: 0,
+                count: self.tri_count,
+            }];
+            brute::cast_chunks(
+                batch,
+                &self.pipeline,
+                count,
+                &windows,
+                &self.descriptors.sets,
+                |plan| BvhDispatch {
+                    mode,
+                    count,
+                    brute: 1,
+                    tri_begin: plan.tri_begin,
+                    tri_end: plan.tri_end,
+                    init: u32::from(plan.init),
+                    max_iterations: self.max_iterations,
+                    ..self.scene
+                },
+            )?;
+            batch.read_hits(&mut results)?;
+        }
+        for (&i, h) in failed.iter().zip(results) {
+            out[i] = h;
+        }
+        Ok(())
+    }
+}
+
+impl Acceleration for Bvh {
+    fn cast_batch(
+        &mut self,
+        batch: &mut Batch,
+        loaded: &Loaded<'_>,
+        out: &mut [Hit],
+    ) -> Result<()> {
+        let (push, groups) = self.traversal(loaded);
+        let set = self.descriptors.sets[0];
+        batch.submitter.submit_and_wait(|rec| {
+            rec.bind(&self.pipeline, set);
+            rec.dispatch(&push, groups);
+            Ok(())
+        })?;
+        // A traversal miss writes only its prim (bvh.h); the rest of the record is the
+        // engine's to fill in.
+        batch.read_hits_map(out, |h| {
+            if h.prim == Hit::MISS.prim {
+                Hit::MISS
+            } else {
+                h
+            }
+        })?;
+        self.retry(batch, loaded, out)
+    }
+
+    fn stats(&self, triangles: u64) -> SceneStats {
+        SceneStats {
+            accel: Accel::Bvh,
+            triangles,
+            device_bytes: self.stats.device_bytes,
+            bvh: Some(self.stats.clone()),
+            retried_rays: self.retried,
+        }
+    }
+
+    fn set_max_iterations(&mut self, n: u32) {
+        self.max_iterations = n.clamp(1, BVH_MAX_ITERATIONS);
+    }
+}

@@ -1,0 +1,249 @@
+//! The batch layer every acceleration casts through: the per-scene view, pixel, ray and
+//! hit buffers, their capacity, the [`Submitter`] that records, submits and waits, and the
+//! loop that splits a cast into batches of at most `capacity` rays. An acceleration
+//! (accel/) only binds its data next to these buffers and records its dispatches for one
+//! loaded batch.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::device::DeviceShared;
+use crate::error::Result;
+use crate::gpu_types::{Hit, Ray, View, MODE_FRAME, MODE_PIXELS, MODE_RAYS, WORKGROUP_SIZE};
+use crate::limits::Limits;
+use crate::memory::{Buffer, Location};
+use crate::submit::Submitter;
+
+/// Bytes per ray of the batch buffers: a pixel, a ray and a hit.
+const PIXEL_BYTES: u64 = size_of::<[u32; 2]>() as u64;
+const RAY_BYTES: u64 = size_of::<Ray>() as u64;
+const HIT_BYTES: u64 = size_of::<Hit>() as u64;
+
+/// What a cast reads its rays from.
+#[derive(Debug, Clone, Copy)]
+pub enum Source<'a> {
+    Pixels(&'a [[u32; 2]]),
+    Frame { first: u32 },
+    Rays(&'a [Ray]),
+}
+
+/// The rays of one batch, loaded into the batch buffers: `source`'s rays
+/// `start .. start + count`.
+#[derive(Debug, Clone, Copy)]
+pub struct Loaded<'a> {
+    pub source: Source<'a>,
+    pub start: usize,
+    pub count: u32,
+    /// The view's width (1 without a view): frame pixel k is (k % width, k / width).
+    pub width: u32,
+}
+
+impl Loaded<'_> {
+    /// The shader mode (MODE_*) that reads these rays.
+    pub fn mode(&self) -> u32 {
+        match self.source {
+            Source::Pixels(_) => MODE_PIXELS,
+            Source::Frame { .. } => MODE_FRAME,
+            Source::Rays(_) => MODE_RAYS,
+        }
+    }
+
+    /// MODE_FRAME: the row-major index of the batch's first pixel (below 2^32, which
+    /// check_frame ensures); 0 otherwise.
+    pub fn first_pixel(&self) -> u32 {
+        match self.source {
+            Source::Frame { first } => first.wrapping_add(self.start as u32),
+            _ => 0,
+        }
+    }
+}
+
+/// The descriptor bindings of the batch buffers in an acceleration's pipeline.
+pub struct BatchBindings {
+    pub view: u32,
+    pub pixels: u32,
+    pub rays: u32,
+    pub hits: u32,
+}
+
+pub struct Batch {
+    /// Declared first so it drops first: it waits for a submission still running.
+    pub submitter: Submitter,
+    view: Buffer,
+    pixels: Buffer,
+    rays: Buffer,
+    hits: Buffer,
+    /// Rays per batch.
+    pub capacity: u32,
+    pub limits: Limits,
+    device: Arc<DeviceShared>,
+}
+
+impl Batch {
+    pub fn new(device: &Arc<DeviceShared>, limits: &Limits) -> Result<Batch> {
+        let lim = &device.physical.limits;
+        let capacity = [
+            u64::from(limits.batch_rays),
+            u64::from(lim.max_storage_buffer_range) / RAY_BYTES,
+            u64::from(lim.max_compute_work_group_count[0]) * u64::from(WORKGROUP_SIZE),
+        ]
+        .into_iter()
+        .min()
+        .unwrap_or(1)
+        .max(1) as u32;
+        let cap = u64::from(capacity);
+        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let upload = |size, usage, what| Buffer::new(device, size, usage, Location::Upload, what);
+        let view = upload(
+            size_of::<View>() as u64,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            "view uniform buffer",
+        )?;
+        let pixels = upload(cap * PIXEL_BYTES, storage, "pixel buffer")?;
+        let rays = upload(cap * RAY_BYTES, storage, "ray buffer")?;
+        let hits = Buffer::new(
+            device,
+            cap * HIT_BYTES,
+            storage,
+            Location::Readback,
+            "hit buffer",
+        )?;
+        Ok(Batch {
+            submitter: Submitter::new(device, limits.fence_timeout)?,
+            view,
+            pixels,
+            rays,
+            hits,
+            capacity,
+            limits: limits.clone(),
+            device: device.clone(),
+        })
+    }
+
+    /// Device bytes of the batch buffers.
+    pub fn bytes(&self) -> u64 {
+        u64::from(self.capacity) * (PIXEL_BYTES + RAY_BYTES + HIT_BYTES)
+    }
+
+    /// Writes descriptor set `set`: the batch buffers at `bindings`, plus `extra` (the
+    /// acceleration's own data). The set must not be in use by the GPU.
+    pub fn write_descriptors(
+        &self,
+        set: vk::DescriptorSet,
+        bindings: &BatchBindings,
+        extra: &[vk::WriteDescriptorSet<'_>],
+    ) {
+        let info = |b: &Buffer| {
+            [vk::DescriptorBufferInfo::default()
+                .buffer(b.raw)
+                .offset(0)
+                .range(b.size())]
+        };
+        let (view, pixels, rays, hits) = (
+            info(&self.view),
+            info(&self.pixels),
+            info(&self.rays),
+            info(&self.hits),
+        );
+        let write = |binding: u32, ty: vk::DescriptorType, buffer| {
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(binding)
+                .descriptor_type(ty)
+                .buffer_info(buffer)
+        };
+        let storage = vk::DescriptorType::STORAGE_BUFFER;
+        let mut writes = vec![
+            write(bindings.view, vk::DescriptorType::UNIFORM_BUFFER, &view),
+            write(bindings.pixels, storage, &pixels),
+            write(bindings.rays, storage, &rays),
+            write(bindings.hits, storage, &hits),
+        ];
+        writes.extend_from_slice(extra);
+        // SAFETY: the set and buffers are live and the set is unused by the GPU (the
+        // caller's promise); every range lies within its buffer.
+        unsafe { self.device.raw.update_descriptor_sets(&writes, &[]) };
+    }
+
+    /// Casts every ray of `source` (hits.len() of them), `capacity` at a time: loads each
+    /// batch's rays and has `cast_batch` write their nearest hits. Arguments must have
+    /// been checked (cast.rs).
+    pub fn cast(
+        &mut self,
+        view: Option<&View>,
+        source: Source<'_>,
+        hits: &mut [Hit],
+        mut cast_batch: impl FnMut(&mut Batch, &Loaded<'_>, &mut [Hit]) -> Result<()>,
+    ) -> Result<()> {
+        // An earlier wait may have timed out; the GPU may still use the buffers.
+        self.submitter.settle()?;
+        if hits.is_empty() {
+            return Ok(());
+        }
+        if let Some(view) = view {
+            self.view.write(0, std::slice::from_ref(view))?;
+        }
+        let width = view.map_or(1, |v| v.size[0]);
+        let capacity = self.capacity as usize;
+        let mut start = 0usize;
+        while start < hits.len() {
+            let n = capacity.min(hits.len() - start);
+            match source {
+                Source::Pixels(pixels) => self.pixels.write(0, &pixels[start..start + n])?,
+                Source::Rays(rays) => self.rays.write(0, &rays[start..start + n])?,
+                Source::Frame { .. } => {}
+            }
+            let loaded = Loaded {
+                source,
+                start,
+                count: n as u32,
+                width,
+            };
+            cast_batch(self, &loaded, &mut hits[start..start + n])?;
+            start += n;
+        }
+        Ok(())
+    }
+
+    /// Loads the rays `selected` (indices into `loaded`) as a new batch, frame pixels as
+    /// listed pixels, and returns the mode that reads them.
+    pub fn load_selected(&mut self, loaded: &Loaded<'_>, selected: &[usize]) -> Result<u32> {
+        self.submitter.settle()?;
+        let start = loaded.start;
+        match loaded.source {
+            Source::Rays(rays) => {
+                let list: Vec<Ray> = selected.iter().map(|&i| rays[start + i]).collect();
+                self.rays.write(0, &list)?;
+                Ok(MODE_RAYS)
+            }
+            Source::Pixels(pixels) => {
+                let list: Vec<[u32; 2]> = selected.iter().map(|&i| pixels[start + i]).collect();
+                self.pixels.write(0, &list)?;
+                Ok(MODE_PIXELS)
+            }
+            Source::Frame { first } => {
+                let w = u64::from(loaded.width);
+                let list: Vec<[u32; 2]> = selected
+                    .iter()
+                    .map(|&i| {
+                        let k = u64::from(first) + (start + i) as u64;
+                        [(k % w) as u32, (k / w) as u32]
+                    })
+                    .collect();
+                self.pixels.write(0, &list)?;
+                Ok(MODE_PIXELS)
+            }
+        }
+    }
+
+    /// Copies the first `out.len()` hits of the last submission into `out`.
+    pub fn read_hits(&self, out: &mut [Hit]) -> Result<()> {
+        self.hits.read(out)
+    }
+
+    /// Like `read_hits`, passing each hit through `f` on the way.
+    pub fn read_hits_map(&self, out: &mut [Hit], f: impl Fn(Hit) -> Hit) -> Result<()> {
+        self.hits.read_map(out, f)
+    }
+}
