@@ -29,13 +29,11 @@ use crate::pipeline_cache::PipelineCache;
 const MIB: f64 = 1024.0 * 1024.0;
 const TRIANGLE_BYTES: u64 = size_of::<Triangle>() as u64;
 
-/// shaders/pick.comp, compiled by CMake (see build.rs). include_bytes! gives no alignment
-/// guarantee, so the words are copied out with read_spv.
+/// shaders/pick.comp, compiled by CMake (see build.rs).
 static PICK_SPIRV: &[u8] = include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick.comp.spv"));
 
 pub fn spirv() -> Result<Vec<u32>> {
-    ash::util::read_spv(&mut std::io::Cursor::new(PICK_SPIRV))
-        .map_err(|e| Error::Panic(format!("the embedded pick.comp.spv is not SPIR-V: {e}")))
+    super::spirv_words("pick.comp.spv", PICK_SPIRV)
 }
 
 /// The brute-force pick pipeline of shaders/pick.comp.

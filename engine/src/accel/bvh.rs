@@ -36,8 +36,7 @@ static PICK_BVH_SPIRV: &[u8] =
     include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_bvh.comp.spv"));
 
 pub fn spirv() -> Result<Vec<u32>> {
-    ash::util::read_spv(&mut std::io::Cursor::new(PICK_BVH_SPIRV))
-        .map_err(|e| Error::Panic(format!("the embedded pick_bvh.comp.spv is not SPIR-V: {e}")))
+    super::spirv_words("pick_bvh.comp.spv", PICK_BVH_SPIRV)
 }
 
 /// One workgroup (a tile) casts as many rays as the batch layer's workgroup size.

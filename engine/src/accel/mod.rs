@@ -93,6 +93,13 @@ impl Pipelines {
     }
 }
 
+/// The words of an embedded shader `name`. include_bytes! gives no alignment guarantee, so
+/// they are copied out.
+fn spirv_words(name: &str, bytes: &[u8]) -> Result<Vec<u32>> {
+    ash::util::read_spv(&mut std::io::Cursor::new(bytes))
+        .map_err(|e| Error::Panic(format!("the embedded {name} is not SPIR-V: {e}")))
+}
+
 /// The triangle count of a new scene: at least one, and at most i32::MAX, since prim is a
 /// signed 32-bit index in the shaders.
 pub fn triangle_count(len: usize) -> Result<u32> {
