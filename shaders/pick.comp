@@ -17,57 +17,44 @@ layout(std430, set = 0, binding = BINDING_RAYS) readonly buffer Rays { Ray rays[
 layout(std430, set = 0, binding = BINDING_HITS) buffer Hits { Hit hits[]; };
 layout(push_constant) uniform Push { Dispatch pc; };
 
+#include "shared/cast.glsl"
+
+// Triangle k of the scene, at k - tri_base in the bound window; zero-area ones are never
+// hit.
+bool load_triangle(uint k, out vec3 p0, out vec3 p1, out vec3 p2, out int prim) {
+  Triangle tri = tris[k - pc.tri_base];
+  p0 = tri.v0.xyz;
+  p1 = tri.v1.xyz;
+  p2 = tri.v2.xyz;
+  prim = int(k);
+  return tri.v0.w != 0.0;
+}
+
 void main() {
   uint i = gl_GlobalInvocationID.x;
   if (i >= pc.count) return;
 
+  uvec2 p = uvec2(0u);
+  if (pc.mode == MODE_PIXELS) {
+    p = pixels[i];
+  } else if (pc.mode == MODE_FRAME) {
+    uint k = pc.first + i;
+    p = uvec2(k % view.size.x, k / view.size.x);
+  }
   vec3 o;
   vec3 d;
   float depth_scale;
   float lo;
   float hi;
-  if (pc.mode == MODE_RAYS) {
-    o = rays[i].origin.xyz;
-    d = rays[i].direction.xyz;
-    depth_scale = 1.0;
-    lo = rays[i].origin.w;
-    hi = rays[i].direction.w;
-  } else {
-    uvec2 p;
-    if (pc.mode == MODE_PIXELS) {
-      p = pixels[i];
-    } else {
-      uint k = pc.first + i;
-      p = uvec2(k % view.size.x, k / view.size.x);
-    }
-    pixel_ray(view, p.x, p.y, o, d, depth_scale);
-    lo = view.depth.x;
-    hi = view.depth.y;
-  }
+  cast_ray(i, p, o, d, depth_scale, lo, hi);
 
+  // (if/else, not ?:, which glslang turns into a store of mismatched struct types.)
   Hit best;
   if (pc.init != 0u) {
-    best.t = uintBitsToFloat(0x7f800000u);  // +inf
-    best.prim = -1;
-    best.a = 0.0;
-    best.b = 0.0;
+    best = miss_hit();
   } else {
     best = hits[i];
   }
-
-  for (uint k = pc.tri_begin; k < pc.tri_end; ++k) {
-    Triangle tri = tris[k - pc.tri_base];
-    if (tri.v0.w == 0.0) continue;  // zero-area: never hit
-    float t;
-    float a;
-    float b;
-    if (intersect_triangle(o, d, tri.v0.xyz, tri.v1.xyz, tri.v2.xyz, t, a, b) &&
-        in_range(t, depth_scale, lo, hi) && hit_closer(t, int(k), best.t, best.prim)) {
-      best.t = t;
-      best.prim = int(k);
-      best.a = a;
-      best.b = b;
-    }
-  }
+  brute_range(pc.tri_begin, pc.tri_end, o, d, depth_scale, lo, hi, best);
   hits[i] = best;
 }

@@ -33,26 +33,23 @@ layout(std430, set = 0, binding = BVH_BINDING_RAYS) readonly buffer Rays { Ray r
 layout(std430, set = 0, binding = BVH_BINDING_HITS) buffer Hits { Hit hits[]; };
 layout(push_constant) uniform Push { BvhDispatch pc; };
 
+#include "shared/cast.glsl"
+
+// The nearest hit so far of this invocation's ray.
 Hit best;
 
-// Tests triangle j of the leaf order and keeps it when it is nearer.
-void test_triangle(uint j, vec3 o, vec3 d, float depth_scale, float lo, float hi) {
+// Triangle j of the leaf order; it carries its original index (zero-area triangles are
+// not in the BVH).
+bool load_triangle(uint j, out vec3 p0, out vec3 p1, out vec3 p2, out int prim) {
   uint base = j * BVH_TRI_TEXELS;
   uvec4 t0 = texelFetch(tris, int(base));
   uvec4 t1 = texelFetch(tris, int(base + 1u));
   uvec4 t2 = texelFetch(tris, int(base + 2u));
-  float t;
-  float a;
-  float b;
-  int prim = int(t0.w);
-  if (intersect_triangle(o, d, uintBitsToFloat(t0.xyz), uintBitsToFloat(t1.xyz),
-                         uintBitsToFloat(t2.xyz), t, a, b) &&
-      in_range(t, depth_scale, lo, hi) && hit_closer(t, prim, best.t, best.prim)) {
-    best.t = t;
-    best.prim = prim;
-    best.a = a;
-    best.b = b;
-  }
+  p0 = uintBitsToFloat(t0.xyz);
+  p1 = uintBitsToFloat(t1.xyz);
+  p2 = uintBitsToFloat(t2.xyz);
+  prim = int(t0.w);
+  return true;
 }
 
 // Compare-and-swap of two (distance, child) pairs, nearer first.
@@ -139,10 +136,10 @@ bool traverse(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
       uint first = cur & BVH_LEAF_FIRST_MASK;
       uint count = ((cur & ~BVH_LEAF_BIT) >> BVH_LEAF_COUNT_SHIFT) + 1u;
       // Unrolled by hand: a loop here would count against llvmpipe's iteration limit.
-      test_triangle(first, o, d, depth_scale, lo, hi);
-      if (count > 1u) test_triangle(first + 1u, o, d, depth_scale, lo, hi);
-      if (count > 2u) test_triangle(first + 2u, o, d, depth_scale, lo, hi);
-      if (count > 3u) test_triangle(first + 3u, o, d, depth_scale, lo, hi);
+      test_triangle(first, o, d, depth_scale, lo, hi, best);
+      if (count > 1u) test_triangle(first + 1u, o, d, depth_scale, lo, hi, best);
+      if (count > 2u) test_triangle(first + 2u, o, d, depth_scale, lo, hi, best);
+      if (count > 3u) test_triangle(first + 3u, o, d, depth_scale, lo, hi, best);
       cur = BVH_EMPTY;
       continue;
     }
@@ -195,12 +192,6 @@ bool traverse(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
   return cur == BVH_EMPTY && sp == 0u;
 }
 
-// Brute force over triangles tri_begin .. tri_end of the leaf order (for rays the
-// traversal gave up on); the best hit so far lives in the hit buffer between chunks.
-void brute(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
-  for (uint j = pc.tri_begin; j < pc.tri_end; ++j) test_triangle(j, o, d, depth_scale, lo, hi);
-}
-
 void main() {
   uint i;
   uvec2 p;
@@ -227,33 +218,19 @@ void main() {
   float depth_scale;
   float lo;
   float hi;
-  if (pc.mode == MODE_RAYS) {
-    o = rays[i].origin.xyz;
-    d = rays[i].direction.xyz;
-    depth_scale = 1.0;
-    lo = rays[i].origin.w;
-    hi = rays[i].direction.w;
-  } else {
-    pixel_ray(view, p.x, p.y, o, d, depth_scale);
-    lo = view.depth.x;
-    hi = view.depth.y;
-  }
+  cast_ray(i, p, o, d, depth_scale, lo, hi);
 
   if (pc.brute != 0u && pc.init == 0u) {
     best = hits[i];
   } else {
-    best.t = uintBitsToFloat(0x7f800000u);  // +inf
-    best.prim = -1;
-    best.a = 0.0;
-    best.b = 0.0;
+    best = miss_hit();
   }
   if (pc.brute != 0u) {
-    brute(o, d, depth_scale, lo, hi);
+    // Rays the traversal gave up on, over triangles tri_begin .. tri_end of the leaf order.
+    brute_range(pc.tri_begin, pc.tri_end, o, d, depth_scale, lo, hi, best);
   } else if (!traverse(o, d, depth_scale, lo, hi)) {
-    best.t = uintBitsToFloat(0x7f800000u);
+    best = miss_hit();
     best.prim = HIT_RETRY;
-    best.a = 0.0;
-    best.b = 0.0;
   }
   // A miss of the traversal writes only prim = -1 (bvh.h): one store instead of four,
   // which on llvmpipe is a per-lane scatter, for what is most rays of most frames.
