@@ -714,3 +714,24 @@ pub unsafe extern "C" fn vkp_cast_rays(
         scene.inner.cast_rays(rays, hits)
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_memory_type_is_not_reported_as_a_missing_device() {
+        let e = Error::NoMemoryType("\"GPU\" has no device-local memory type".into());
+        assert_eq!(status_of(&e), VkpStatus::VKP_VULKAN_ERROR);
+        let e = Error::vulkan(
+            "vkAllocateMemory",
+            ash::vk::Result::ERROR_OUT_OF_DEVICE_MEMORY,
+        );
+        assert_eq!(status_of(&e), VkpStatus::VKP_OUT_OF_DEVICE_MEMORY);
+        assert_eq!(e.to_string(), "out of device memory (in vkAllocateMemory)");
+        assert_eq!(
+            status_of(&Error::NoDevice("none".into())),
+            VkpStatus::VKP_NO_DEVICE
+        );
+    }
+}
