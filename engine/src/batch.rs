@@ -67,6 +67,20 @@ pub struct BatchBindings {
     pub hits: u32,
 }
 
+impl BatchBindings {
+    /// The set-layout entries of the batch buffers, (binding, type): the view is a uniform
+    /// buffer, the others storage buffers, as `Batch::write_descriptors` writes them.
+    pub fn layout(&self) -> [(u32, vk::DescriptorType); 4] {
+        let storage = vk::DescriptorType::STORAGE_BUFFER;
+        [
+            (self.view, vk::DescriptorType::UNIFORM_BUFFER),
+            (self.pixels, storage),
+            (self.rays, storage),
+            (self.hits, storage),
+        ]
+    }
+}
+
 pub struct Batch {
     /// Declared first so it drops first: it waits for a submission still running.
     pub submitter: Submitter,
@@ -146,20 +160,18 @@ impl Batch {
             info(&self.rays),
             info(&self.hits),
         );
-        let write = |binding: u32, ty: vk::DescriptorType, buffer| {
-            vk::WriteDescriptorSet::default()
-                .dst_set(set)
-                .dst_binding(binding)
-                .descriptor_type(ty)
-                .buffer_info(buffer)
-        };
-        let storage = vk::DescriptorType::STORAGE_BUFFER;
-        let mut writes = vec![
-            write(bindings.view, vk::DescriptorType::UNIFORM_BUFFER, &view),
-            write(bindings.pixels, storage, &pixels),
-            write(bindings.rays, storage, &rays),
-            write(bindings.hits, storage, &hits),
-        ];
+        let mut writes: Vec<_> = bindings
+            .layout()
+            .iter()
+            .zip([&view, &pixels, &rays, &hits])
+            .map(|(&(binding, ty), buffer)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(binding)
+                    .descriptor_type(ty)
+                    .buffer_info(buffer)
+            })
+            .collect();
         writes.extend_from_slice(extra);
         // SAFETY: the set and buffers are live and the set is unused by the GPU (the
         // caller's promise); every range lies within its buffer.

@@ -14,9 +14,8 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::{Accel, Acceleration, SceneStats};
+use super::{Accel, Acceleration, SceneStats, Shader};
 use crate::batch::{Batch, BatchBindings, Loaded};
-use crate::device::DeviceShared;
 use crate::error::{Error, Result};
 use crate::gpu_types::{
     Dispatch, Hit, Pod, Triangle, BINDING_HITS, BINDING_PIXELS, BINDING_RAYS, BINDING_TRIANGLES,
@@ -24,41 +23,23 @@ use crate::gpu_types::{
 };
 use crate::memory::{self, Buffer, Location};
 use crate::pipeline::{DescriptorPool, Pipeline};
-use crate::pipeline_cache::PipelineCache;
 
 const MIB: f64 = 1024.0 * 1024.0;
 const TRIANGLE_BYTES: u64 = size_of::<Triangle>() as u64;
 
-/// shaders/pick.comp, compiled by CMake (see build.rs).
-static PICK_SPIRV: &[u8] = include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick.comp.spv"));
-
-pub fn spirv() -> Result<Vec<u32>> {
-    super::spirv_words("pick.comp.spv", PICK_SPIRV)
-}
-
-/// The brute-force pick pipeline of shaders/pick.comp.
-pub fn pipeline(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result<Arc<Pipeline>> {
-    let storage = vk::DescriptorType::STORAGE_BUFFER;
-    Pipeline::compute(
-        device,
-        cache,
-        &spirv()?,
-        &[
-            (BINDING_VIEW, vk::DescriptorType::UNIFORM_BUFFER),
-            (BINDING_TRIANGLES, storage),
-            (BINDING_PIXELS, storage),
-            (BINDING_RAYS, storage),
-            (BINDING_HITS, storage),
-        ],
-        size_of::<Dispatch>() as u32,
-    )
-}
-
-const BINDINGS: BatchBindings = BatchBindings {
-    view: BINDING_VIEW,
-    pixels: BINDING_PIXELS,
-    rays: BINDING_RAYS,
-    hits: BINDING_HITS,
+/// shaders/pick.comp (compiled by CMake, see build.rs): the triangles are a storage buffer
+/// window.
+pub const SHADER: Shader = Shader {
+    name: "pick.comp.spv",
+    spirv: include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick.comp.spv")),
+    batch: BatchBindings {
+        view: BINDING_VIEW,
+        pixels: BINDING_PIXELS,
+        rays: BINDING_RAYS,
+        hits: BINDING_HITS,
+    },
+    data: &[(BINDING_TRIANGLES, vk::DescriptorType::STORAGE_BUFFER)],
+    push_bytes: size_of::<Dispatch>() as u32,
 };
 
 /// Triangles `base .. base + count` of the scene, bound by one descriptor set.
@@ -246,7 +227,7 @@ impl Brute {
                 .dst_binding(BINDING_TRIANGLES)
                 .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                 .buffer_info(&info);
-            batch.write_descriptors(set, &BINDINGS, &[triangles]);
+            batch.write_descriptors(set, &SHADER.batch, &[triangles]);
         }
         Ok(Brute {
             windows,
@@ -510,6 +491,6 @@ mod tests {
 
     #[test]
     fn embedded_spirv_loads() {
-        assert_eq!(spirv().unwrap()[0], 0x0723_0203);
+        assert_eq!(SHADER.words().unwrap()[0], 0x0723_0203);
     }
 }

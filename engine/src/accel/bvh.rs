@@ -14,7 +14,7 @@ use std::time::Instant;
 use ash::vk;
 
 use super::brute::{self, Window};
-use super::{Accel, Acceleration, SceneStats};
+use super::{Accel, Acceleration, SceneStats, Shader};
 use crate::batch::{Batch, BatchBindings, Loaded, Source};
 use crate::bvh::gpu::{
     BvhDispatch, BVH_BINDING_HITS, BVH_BINDING_NODES, BVH_BINDING_PIXELS, BVH_BINDING_RAYS,
@@ -26,50 +26,34 @@ use crate::error::{Error, Result, VkCall};
 use crate::gpu_types::{Hit, Pod, Triangle, MODE_FRAME, WORKGROUP_SIZE};
 use crate::memory::Buffer;
 use crate::pipeline::{DescriptorPool, Pipeline};
-use crate::pipeline_cache::PipelineCache;
 
 // SAFETY: an array of u32: no padding, every bit pattern valid.
 unsafe impl Pod for [u32; 4] {}
 
-/// shaders/pick_bvh.comp, compiled by CMake (see build.rs).
-static PICK_BVH_SPIRV: &[u8] =
-    include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_bvh.comp.spv"));
-
-pub fn spirv() -> Result<Vec<u32>> {
-    super::spirv_words("pick_bvh.comp.spv", PICK_BVH_SPIRV)
-}
+/// shaders/pick_bvh.comp (compiled by CMake, see build.rs): nodes and triangles are read
+/// through uniform texel buffers.
+pub const SHADER: Shader = Shader {
+    name: "pick_bvh.comp.spv",
+    spirv: include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_bvh.comp.spv")),
+    batch: BatchBindings {
+        view: BVH_BINDING_VIEW,
+        pixels: BVH_BINDING_PIXELS,
+        rays: BVH_BINDING_RAYS,
+        hits: BVH_BINDING_HITS,
+    },
+    data: &[
+        (BVH_BINDING_NODES, vk::DescriptorType::UNIFORM_TEXEL_BUFFER),
+        (
+            BVH_BINDING_TRIANGLES,
+            vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+        ),
+    ],
+    push_bytes: size_of::<BvhDispatch>() as u32,
+};
 
 /// One workgroup (a tile) casts as many rays as the batch layer's workgroup size.
 const GROUP: u32 = BVH_TILE * BVH_TILE;
 const _: () = assert!(GROUP == WORKGROUP_SIZE);
-
-/// The BVH pick pipeline of shaders/pick_bvh.comp: nodes and triangles are read through
-/// uniform texel buffers.
-pub fn pipeline(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result<Arc<Pipeline>> {
-    let storage = vk::DescriptorType::STORAGE_BUFFER;
-    let texel = vk::DescriptorType::UNIFORM_TEXEL_BUFFER;
-    Pipeline::compute(
-        device,
-        cache,
-        &spirv()?,
-        &[
-            (BVH_BINDING_VIEW, vk::DescriptorType::UNIFORM_BUFFER),
-            (BVH_BINDING_NODES, texel),
-            (BVH_BINDING_TRIANGLES, texel),
-            (BVH_BINDING_PIXELS, storage),
-            (BVH_BINDING_RAYS, storage),
-            (BVH_BINDING_HITS, storage),
-        ],
-        size_of::<BvhDispatch>() as u32,
-    )
-}
-
-const BINDINGS: BatchBindings = BatchBindings {
-    view: BVH_BINDING_VIEW,
-    pixels: BVH_BINDING_PIXELS,
-    rays: BVH_BINDING_RAYS,
-    hits: BVH_BINDING_HITS,
-};
 
 /// What building and uploading a BVH scene took.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -173,7 +157,7 @@ impl Bvh {
         };
         batch.write_descriptors(
             set,
-            &BINDINGS,
+            &SHADER.batch,
             &[
                 texel_write(BVH_BINDING_NODES, &nv),
                 texel_write(BVH_BINDING_TRIANGLES, &tv),

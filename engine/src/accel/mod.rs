@@ -10,8 +10,10 @@ pub mod bvh;
 
 use std::sync::Arc;
 
+use ash::vk;
+
 pub use self::bvh::BvhStats;
-use crate::batch::{Batch, Loaded};
+use crate::batch::{Batch, BatchBindings, Loaded};
 use crate::device::DeviceShared;
 use crate::error::{Error, Result};
 use crate::gpu_types::{Hit, Triangle};
@@ -65,15 +67,15 @@ pub struct Pipelines {
 impl Pipelines {
     pub fn new(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result<Pipelines> {
         Ok(Pipelines {
-            brute: brute::pipeline(device, cache)?,
-            bvh: bvh::pipeline(device, cache)?,
+            brute: brute::SHADER.pipeline(device, cache)?,
+            bvh: bvh::SHADER.pipeline(device, cache)?,
         })
     }
 
     /// A hash of every shader the pipelines compile: part of the pipeline cache's key.
     pub fn shader_hash() -> Result<u64> {
-        let mut words = brute::spirv()?;
-        words.extend(bvh::spirv()?);
+        let mut words = brute::SHADER.words()?;
+        words.extend(bvh::SHADER.words()?);
         let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
         Ok(pipeline_cache::fnv1a(&bytes))
     }
@@ -93,11 +95,37 @@ impl Pipelines {
     }
 }
 
-/// The words of an embedded shader `name`. include_bytes! gives no alignment guarantee, so
-/// they are copied out.
-fn spirv_words(name: &str, bytes: &[u8]) -> Result<Vec<u32>> {
-    ash::util::read_spv(&mut std::io::Cursor::new(bytes))
-        .map_err(|e| Error::Panic(format!("the embedded {name} is not SPIR-V: {e}")))
+/// An acceleration's compute shader and the interface its pipeline is made with.
+pub struct Shader {
+    /// The SPIR-V file's name, for errors.
+    pub name: &'static str,
+    /// The embedded SPIR-V.
+    pub spirv: &'static [u8],
+    /// Where the batch buffers are bound.
+    pub batch: BatchBindings,
+    /// The acceleration's own bindings: (binding, descriptor type).
+    pub data: &'static [(u32, vk::DescriptorType)],
+    /// The size of its push-constant struct.
+    pub push_bytes: u32,
+}
+
+impl Shader {
+    /// The SPIR-V words. include_bytes! gives no alignment guarantee, so they are copied
+    /// out.
+    pub fn words(&self) -> Result<Vec<u32>> {
+        ash::util::read_spv(&mut std::io::Cursor::new(self.spirv))
+            .map_err(|e| Error::Panic(format!("the embedded {} is not SPIR-V: {e}", self.name)))
+    }
+
+    /// The compute pipeline: one descriptor set of the batch and data bindings.
+    pub fn pipeline(
+        &self,
+        device: &Arc<DeviceShared>,
+        cache: &PipelineCache,
+    ) -> Result<Arc<Pipeline>> {
+        let bindings = [&self.batch.layout()[..], self.data].concat();
+        Pipeline::compute(device, cache, &self.words()?, &bindings, self.push_bytes)
+    }
 }
 
 /// The triangle count of a new scene: at least one, and at most i32::MAX, since prim is a
