@@ -139,13 +139,17 @@ fn set_last_error(message: String) {
 fn status_of(error: &Error) -> VkpStatus {
     match error {
         Error::NoDevice(_) => VkpStatus::VKP_NO_DEVICE,
-        Error::ValidationUnavailable(_) | Error::Vulkan(_) => VkpStatus::VKP_VULKAN_ERROR,
+        // The device was found and works, but lacks a memory type: a Vulkan-level
+        // limitation of that device, not a missing driver.
+        Error::NoMemoryType(_) | Error::ValidationUnavailable(_) | Error::Vulkan { .. } => {
+            VkpStatus::VKP_VULKAN_ERROR
+        }
         Error::InvalidArgument(_) => VkpStatus::VKP_INVALID_ARGUMENT,
         Error::TooLarge(_) => VkpStatus::VKP_TOO_LARGE,
         Error::Timeout => VkpStatus::VKP_TIMEOUT,
-        Error::DeviceLost => VkpStatus::VKP_DEVICE_LOST,
-        Error::OutOfDeviceMemory => VkpStatus::VKP_OUT_OF_DEVICE_MEMORY,
-        Error::OutOfHostMemory => VkpStatus::VKP_OUT_OF_HOST_MEMORY,
+        Error::DeviceLost { .. } => VkpStatus::VKP_DEVICE_LOST,
+        Error::OutOfDeviceMemory { .. } => VkpStatus::VKP_OUT_OF_DEVICE_MEMORY,
+        Error::OutOfHostMemory { .. } => VkpStatus::VKP_OUT_OF_HOST_MEMORY,
         Error::Panic(_) => VkpStatus::VKP_PANIC,
     }
 }
@@ -640,4 +644,25 @@ pub unsafe extern "C" fn vkp_cast_rays(
         let hits = unsafe { hits_slice(hits, count, input) }?;
         scene.inner.cast_rays(rays, hits)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_memory_type_is_not_reported_as_a_missing_device() {
+        let e = Error::NoMemoryType("\"GPU\" has no device-local memory type".into());
+        assert_eq!(status_of(&e), VkpStatus::VKP_VULKAN_ERROR);
+        let e = Error::vulkan(
+            "vkAllocateMemory",
+            ash::vk::Result::ERROR_OUT_OF_DEVICE_MEMORY,
+        );
+        assert_eq!(status_of(&e), VkpStatus::VKP_OUT_OF_DEVICE_MEMORY);
+        assert_eq!(e.to_string(), "out of device memory (in vkAllocateMemory)");
+        assert_eq!(
+            status_of(&Error::NoDevice("none".into())),
+            VkpStatus::VKP_NO_DEVICE
+        );
+    }
 }

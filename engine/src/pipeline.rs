@@ -1,39 +1,16 @@
-//! The brute-force pick compute pipeline (descriptor set layout, pipeline layout with the
-//! Dispatch push constants, pipeline from the embedded SPIR-V through the persistent
-//! pipeline cache, checked against the SPIR-V's own bindings) and the descriptor pools
-//! scenes draw from.
+//! A compute pipeline (descriptor set layout, pipeline layout with a push-constant block,
+//! pipeline from SPIR-V through the persistent pipeline cache, checked against the SPIR-V's
+//! own bindings first) and the descriptor pools scenes draw from. Each acceleration
+//! (accel/) makes its own pipeline with these.
 
 use std::sync::Arc;
 
 use ash::vk;
 
 use crate::device::DeviceShared;
-use crate::error::{Error, Result};
-use crate::gpu_types::{
-    Dispatch, BINDING_HITS, BINDING_PIXELS, BINDING_RAYS, BINDING_TRIANGLES, BINDING_VIEW,
-};
+use crate::error::{Error, Result, VkCall};
 use crate::pipeline_cache::PipelineCache;
 use crate::spirv;
-
-/// shaders/pick.comp, compiled by CMake (see build.rs). include_bytes! gives no alignment
-/// guarantee, so the words are copied out with read_spv.
-static PICK_SPIRV: &[u8] = include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick.comp.spv"));
-
-pub fn pick_spirv() -> Result<Vec<u32>> {
-    ash::util::read_spv(&mut std::io::Cursor::new(PICK_SPIRV))
-        .map_err(|e| Error::Panic(format!("the embedded pick.comp.spv is not SPIR-V: {e}")))
-}
-
-pub const PUSH_CONSTANT_BYTES: u32 = size_of::<Dispatch>() as u32;
-
-/// The set-0 bindings of shaders/pick.comp.
-pub const PICK_BINDINGS: [(u32, vk::DescriptorType); 5] = [
-    (BINDING_VIEW, vk::DescriptorType::UNIFORM_BUFFER),
-    (BINDING_TRIANGLES, vk::DescriptorType::STORAGE_BUFFER),
-    (BINDING_PIXELS, vk::DescriptorType::STORAGE_BUFFER),
-    (BINDING_RAYS, vk::DescriptorType::STORAGE_BUFFER),
-    (BINDING_HITS, vk::DescriptorType::STORAGE_BUFFER),
-];
 
 pub struct Pipeline {
     pub device: Arc<DeviceShared>,
@@ -45,17 +22,6 @@ pub struct Pipeline {
 }
 
 impl Pipeline {
-    /// The brute-force pick pipeline of shaders/pick.comp.
-    pub fn new(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result<Arc<Pipeline>> {
-        Pipeline::compute(
-            device,
-            cache,
-            &pick_spirv()?,
-            &PICK_BINDINGS,
-            PUSH_CONSTANT_BYTES,
-        )
-    }
-
     /// A compute pipeline over one descriptor set of the given (binding, type) pairs and a
     /// push-constant block of `push_bytes`, through the persistent pipeline cache. The
     /// layout must be the one the SPIR-V declares (spirv::check_layout); a mismatch is
@@ -93,7 +59,8 @@ impl Pipeline {
         let raw = &device.raw;
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
         // SAFETY: valid create info for a live device.
-        pipeline.set_layout = unsafe { raw.create_descriptor_set_layout(&info, None) }?;
+        pipeline.set_layout = unsafe { raw.create_descriptor_set_layout(&info, None) }
+            .call("vkCreateDescriptorSetLayout")?;
 
         let ranges = [vk::PushConstantRange::default()
             .stage_flags(vk::ShaderStageFlags::COMPUTE)
@@ -104,11 +71,13 @@ impl Pipeline {
             .set_layouts(&set_layouts)
             .push_constant_ranges(&ranges);
         // SAFETY: the set layout was just created.
-        pipeline.layout = unsafe { raw.create_pipeline_layout(&info, None) }?;
+        pipeline.layout =
+            unsafe { raw.create_pipeline_layout(&info, None) }.call("vkCreatePipelineLayout")?;
 
         let info = vk::ShaderModuleCreateInfo::default().code(code);
         // SAFETY: code is aligned SPIR-V words checked by read_spv.
-        let module = unsafe { raw.create_shader_module(&info, None) }?;
+        let module =
+            unsafe { raw.create_shader_module(&info, None) }.call("vkCreateShaderModule")?;
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
@@ -123,7 +92,7 @@ impl Pipeline {
             raw.destroy_shader_module(module, None);
             created
         };
-        pipeline.raw = created.map_err(|(_, e)| e)?[0];
+        pipeline.raw = created.map_err(|(_, e)| Error::vulkan("vkCreateComputePipelines", e))?[0];
         Ok(Arc::new(pipeline))
     }
 }
@@ -168,7 +137,8 @@ impl DescriptorPool {
             .max_sets(count)
             .pool_sizes(&sizes);
         // SAFETY: valid create info for a live device.
-        let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }?;
+        let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }
+            .call("vkCreateDescriptorPool")?;
         let mut pool = DescriptorPool {
             device: device.clone(),
             raw,
@@ -179,7 +149,8 @@ impl DescriptorPool {
             .descriptor_pool(raw)
             .set_layouts(&layouts);
         // SAFETY: the pool was sized for exactly these sets; on error Drop destroys it.
-        pool.sets = unsafe { device.raw.allocate_descriptor_sets(&alloc) }?;
+        pool.sets = unsafe { device.raw.allocate_descriptor_sets(&alloc) }
+            .call("vkAllocateDescriptorSets")?;
         Ok(pool)
     }
 }
@@ -188,14 +159,5 @@ impl Drop for DescriptorPool {
     fn drop(&mut self) {
         // SAFETY: owners wait for the GPU first; destroying the pool frees its sets.
         unsafe { self.device.raw.destroy_descriptor_pool(self.raw, None) };
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn embedded_spirv_loads() {
-        let words = super::pick_spirv().unwrap();
-        assert_eq!(words[0], 0x0723_0203);
     }
 }

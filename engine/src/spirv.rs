@@ -400,15 +400,28 @@ mod tests {
     use super::*;
     use crate::bvh::gpu::BvhDispatch;
     use crate::gpu_types::{Dispatch, Hit, Ray, Triangle, View, BINDING_HITS};
-    use crate::pipeline::{pick_spirv, PICK_BINDINGS, PUSH_CONSTANT_BYTES};
+    use crate::accel::{brute, bvh};
+
+    const PUSH_CONSTANT_BYTES: u32 = brute::SHADER.push_bytes;
+
+    fn pick_spirv() -> crate::error::Result<Vec<u32>> {
+        brute::SHADER.words()
+    }
 
     fn bvh_spirv() -> Vec<u32> {
-        crate::bvh_scene::pick_bvh_spirv().unwrap()
+        bvh::SHADER.words().unwrap()
+    }
+
+    /// The brute-force pipeline's bindings in binding order (index = binding number).
+    fn pick_bindings() -> Vec<(u32, vk::DescriptorType)> {
+        let mut b = [&brute::SHADER.batch.layout()[..], brute::SHADER.data].concat();
+        b.sort_by_key(|&(binding, _)| binding);
+        b
     }
 
     #[test]
     fn the_pick_pipeline_layout_is_the_shaders() {
-        check_layout(&pick_spirv().unwrap(), &PICK_BINDINGS, PUSH_CONSTANT_BYTES).unwrap();
+        check_layout(&pick_spirv().unwrap(), &pick_bindings(), PUSH_CONSTANT_BYTES).unwrap();
     }
 
     #[test]
@@ -434,7 +447,7 @@ mod tests {
 
     #[test]
     fn a_retyped_binding_is_refused_by_name() {
-        let mut bindings = PICK_BINDINGS;
+        let mut bindings = pick_bindings();
         bindings[BINDING_HITS as usize].1 = vk::DescriptorType::UNIFORM_BUFFER;
         let err = check_layout(&pick_spirv().unwrap(), &bindings, PUSH_CONSTANT_BYTES).unwrap_err();
         assert_eq!(
@@ -447,12 +460,12 @@ mod tests {
     #[test]
     fn a_moved_or_missing_binding_is_refused() {
         let code = pick_spirv().unwrap();
-        let mut moved = PICK_BINDINGS;
+        let mut moved = pick_bindings();
         moved[BINDING_HITS as usize].0 = 7;
         let err = check_layout(&code, &moved, PUSH_CONSTANT_BYTES).unwrap_err();
         assert!(err.contains("binding 4 (Hits"), "{err}");
         let extra = [
-            PICK_BINDINGS.as_slice(),
+            pick_bindings().as_slice(),
             &[(9, vk::DescriptorType::STORAGE_BUFFER)],
         ]
         .concat();
@@ -462,7 +475,7 @@ mod tests {
 
     #[test]
     fn a_push_constant_size_mismatch_is_refused() {
-        let err = check_layout(&pick_spirv().unwrap(), &PICK_BINDINGS, 16).unwrap_err();
+        let err = check_layout(&pick_spirv().unwrap(), &pick_bindings(), 16).unwrap_err();
         assert!(err.contains("push constants are 32 bytes"), "{err}");
     }
 
