@@ -31,12 +31,6 @@ namespace {
 // requests).
 constexpr std::size_t kMaxGltfNesting = 64;
 
-std::uint32_t le_u32(const char* p) {
-  std::uint32_t v = 0;
-  for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(p[i]);
-  return v;
-}
-
 std::string one_line(std::string s) {
   while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
   for (char& c : s)
@@ -129,10 +123,6 @@ class SceneReader {
   };
 
   [[noreturn]] void fail(const std::string& msg) const { throw InputError(name_ + ": " + msg); }
-
-  static std::uint64_t sat_add(std::uint64_t a, std::uint64_t b) {
-    return a > UINT64_MAX - b ? UINT64_MAX : a + b;
-  }
 
   glm::dmat4 local_matrix(const tinygltf::Node& n, std::size_t index) const {
     const std::string what = "node " + std::to_string(index);

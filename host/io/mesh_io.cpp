@@ -32,6 +32,12 @@ std::uint64_t host_memory_budget() {
   return budget;
 }
 
+std::string quoted_token(std::string_view s) {
+  std::string out = "'";
+  for (char c : s.substr(0, 40)) out += (c >= 32 && c < 127) ? c : '?';
+  return out + (s.size() > 40 ? "...'" : "'");
+}
+
 std::string format_bytes(std::uint64_t bytes) {
   char buf[64];
   const double b = static_cast<double>(bytes);
@@ -46,13 +52,9 @@ std::string format_bytes(std::uint64_t bytes) {
 
 void check_host_memory(const std::string& name, std::uint64_t vertices, std::uint64_t triangles,
                        std::uint64_t budget) {
-  // Saturating: header counts are untrusted and may be near 2^64.
-  auto mul = [](std::uint64_t a, std::uint64_t b) {
-    return (b != 0 && a > UINT64_MAX / b) ? UINT64_MAX : a * b;
-  };
-  const std::uint64_t v = mul(vertices, kHostBytesPerVertex);
-  const std::uint64_t t = mul(triangles, kHostBytesPerTriangle);
-  const std::uint64_t need = v > UINT64_MAX - t ? UINT64_MAX : v + t;
+  const std::uint64_t v = sat_mul(vertices, kHostBytesPerVertex);
+  const std::uint64_t t = sat_mul(triangles, kHostBytesPerTriangle);
+  const std::uint64_t need = sat_add(v, t);
   if (need <= budget) return;
   const std::uint64_t fit = budget > v ? (budget - v) / kHostBytesPerTriangle : 0;
   throw InputError(name + ": the mesh (" + std::to_string(vertices) + " vertices, " +

@@ -1,5 +1,6 @@
-// What every mesh file reader shares: reading the file whole, and the host-memory budget
-// that a mesh must fit before its arrays are allocated.
+// What every mesh file reader shares: reading the file whole, the host-memory budget that
+// a mesh must fit before its arrays are allocated, and the small helpers of parsing
+// (tokens, quoting for messages, little-endian words, saturating counts).
 #ifndef VKPICK_HOST_MESH_IO_H
 #define VKPICK_HOST_MESH_IO_H
 
@@ -39,6 +40,25 @@ inline std::string_view next_token(std::string_view& rest) {
   std::string_view tok = rest.substr(i, j - i);
   rest.remove_prefix(j);
   return tok;
+}
+
+// A token of a binary-safe format for messages: its first 40 bytes quoted, each byte
+// outside printable ASCII as '?', and "..." when there were more.
+std::string quoted_token(std::string_view s);
+
+// The little-endian u32 at p (binary STL, GLB headers).
+inline std::uint32_t le_u32(const char* p) {
+  std::uint32_t v = 0;
+  for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(p[i]);
+  return v;
+}
+
+// Saturating arithmetic for counts read from untrusted headers (which may be near 2^64).
+inline std::uint64_t sat_add(std::uint64_t a, std::uint64_t b) {
+  return a > UINT64_MAX - b ? UINT64_MAX : a + b;
+}
+inline std::uint64_t sat_mul(std::uint64_t a, std::uint64_t b) {
+  return (b != 0 && a > UINT64_MAX / b) ? UINT64_MAX : a * b;
 }
 
 // "12.3 MiB"-style size for messages.

@@ -72,19 +72,6 @@ struct Value {
   double as_double() const { return integer ? static_cast<double>(i) : d; }
 };
 
-std::string quoted(std::string_view s) {
-  std::string out = "'";
-  for (char c : s.substr(0, 40)) out += (c >= 32 && c < 127) ? c : '?';
-  return out + (s.size() > 40 ? "...'" : "'");
-}
-
-std::uint64_t sat_mul(std::uint64_t a, std::uint64_t b) {
-  return (b != 0 && a > UINT64_MAX / b) ? UINT64_MAX : a * b;
-}
-std::uint64_t sat_add(std::uint64_t a, std::uint64_t b) {
-  return a > UINT64_MAX - b ? UINT64_MAX : a + b;
-}
-
 class PlyParser {
  public:
   PlyParser(std::string_view bytes, const std::string& name)
@@ -151,7 +138,7 @@ class PlyParser {
         if (f == "ascii") format_ = Format::ascii;
         else if (f == "binary_little_endian") format_ = Format::binary_le;
         else if (f == "binary_big_endian") format_ = Format::binary_be;
-        else fail_header("unknown format " + quoted(f));
+        else fail_header("unknown format " + quoted_token(f));
         if (version != "1.0" || !next_token(rest).empty())
           fail_header("expected 'format " + std::string(f) + " 1.0'");
         have_format = true;
@@ -165,7 +152,7 @@ class PlyParser {
             p != count.data() + count.size() || !next_token(rest).empty())
           fail_header("expected 'element NAME COUNT' with a non-negative integer COUNT");
         for (const Element& o : elements_)
-          if (o.name == e.name) fail_header("a second element " + quoted(e.name));
+          if (o.name == e.name) fail_header("a second element " + quoted_token(e.name));
         e.line = line_;
         elements_.push_back(std::move(e));
       } else if (key == "property") {
@@ -182,23 +169,23 @@ class PlyParser {
           p.type = *it;
         } else {
           const auto ty = parse_type(t);
-          if (!ty) fail_header("unknown property type " + quoted(t));
+          if (!ty) fail_header("unknown property type " + quoted_token(t));
           p.type = *ty;
         }
         p.name = std::string(next_token(rest));
         if (p.name.empty() || !next_token(rest).empty())
           fail_header("expected one property name");
         for (const Property& o : elements_.back().props)
-          if (o.name == p.name) fail_header("a second property " + quoted(p.name));
+          if (o.name == p.name) fail_header("a second property " + quoted_token(p.name));
         elements_.back().props.push_back(std::move(p));
       } else {
-        fail_header("unknown header keyword " + quoted(key));
+        fail_header("unknown header keyword " + quoted_token(key));
       }
     }
     if (!have_format) fail("the header has no format line");
     for (Element& e : elements_) {
       if (e.props.empty() && e.count > 0)
-        fail("element " + quoted(e.name) + " (header line " + std::to_string(e.line) +
+        fail("element " + quoted_token(e.name) + " (header line " + std::to_string(e.line) +
              ") has no properties");
       if (e.name == "vertex") vertex_ = &e;
       if (e.name == "face") face_ = &e;
@@ -241,7 +228,7 @@ class PlyParser {
       const std::uint64_t min = sat_mul(e.count, per);
       // ASCII: one character and one separator per value; the very last may lack it.
       if (sat_add(need, min) > (format_ == Format::ascii ? body + 1 : body))
-        fail("element " + quoted(e.name) + " declares " + std::to_string(e.count) +
+        fail("element " + quoted_token(e.name) + " declares " + std::to_string(e.count) +
              " entries, at least " + format_bytes(min) + ", but only " + format_bytes(body) +
              " follow the header");
       need = sat_add(need, min);
@@ -292,19 +279,19 @@ class PlyParser {
     const char* e = b + tok.size();
     if (v.integer) {
       auto [p, ec] = std::from_chars(b, e, v.i);
-      if (ec != std::errc() || p != e) fail_at("bad integer " + quoted(tok));
+      if (ec != std::errc() || p != e) fail_at("bad integer " + quoted_token(tok));
       static const std::int64_t lo[] = {INT8_MIN, 0, INT16_MIN, 0, INT32_MIN, 0};
       static const std::int64_t hi[] = {INT8_MAX, UINT8_MAX, INT16_MAX, UINT16_MAX, INT32_MAX,
                                         UINT32_MAX};
       const auto k = static_cast<std::size_t>(t);
-      if (v.i < lo[k] || v.i > hi[k]) fail_at("integer " + quoted(tok) + " is out of its type's range");
+      if (v.i < lo[k] || v.i > hi[k]) fail_at("integer " + quoted_token(tok) + " is out of its type's range");
     } else {
       if (b != e && *b == '+') ++b;  // from_chars takes no leading '+'
       auto [p, ec] = std::from_chars(b, e, v.d);
       if (ec == std::errc::result_out_of_range && p == e) {
-        fail_at("number " + quoted(tok) + " is out of range");
+        fail_at("number " + quoted_token(tok) + " is out of range");
       }
-      if (ec != std::errc() || p != e) fail_at("bad number " + quoted(tok));
+      if (ec != std::errc() || p != e) fail_at("bad number " + quoted_token(tok));
     }
     return v;
   }

@@ -16,19 +16,7 @@ namespace {
 constexpr std::size_t kHeaderBytes = 84;  // 80-byte header + u32 triangle count
 constexpr std::size_t kFacetBytes = 50;   // normal, 3 vertices (12 floats), u16 attribute
 
-std::uint32_t le_u32(const char* p) {
-  std::uint32_t v = 0;
-  for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(p[i]);
-  return v;
-}
-
 float le_f32(const char* p) { return std::bit_cast<float>(le_u32(p)); }
-
-std::string quoted(std::string_view s) {
-  std::string out = "'";
-  for (char c : s.substr(0, 40)) out += (c >= 32 && c < 127) ? c : '?';
-  return out + (s.size() > 40 ? "...'" : "'");
-}
 
 Mesh parse_binary(std::string_view bytes, const std::string& name, std::uint64_t count) {
   MeshBuilder mesh(name);
@@ -68,7 +56,7 @@ class AsciiParser {
     for (;;) {
       std::string_view tok = next();
       if (tok.empty()) break;
-      if (tok != "solid") fail("expected 'solid', got " + quoted(tok));
+      if (tok != "solid") fail("expected 'solid', got " + quoted_token(tok));
       solid();
     }
     return std::move(mesh_).finish();
@@ -105,7 +93,7 @@ class AsciiParser {
     const std::string_view tok = next();
     if (tok != word)
       fail("expected '" + std::string(word) + "', got " +
-           (tok.empty() ? std::string("the end of the file") : quoted(tok)));
+           (tok.empty() ? std::string("the end of the file") : quoted_token(tok)));
   }
 
   float number() {
@@ -116,9 +104,9 @@ class AsciiParser {
     if (*b == '+') ++b;
     double d = 0;
     auto [p, ec] = std::from_chars(b, e, d);
-    if (ec != std::errc() || p != e) fail("bad number " + quoted(tok));
+    if (ec != std::errc() || p != e) fail("bad number " + quoted_token(tok));
     if (!std::isfinite(d) || std::fabs(d) > static_cast<double>(std::numeric_limits<float>::max()))
-      fail("coordinate " + quoted(tok) + " is not a finite float");
+      fail("coordinate " + quoted_token(tok) + " is not a finite float");
     return static_cast<float>(d);
   }
 
@@ -134,7 +122,7 @@ class AsciiParser {
       }
       if (tok != "facet")
         fail("expected 'facet' or 'endsolid', got " +
-             (tok.empty() ? std::string("the end of the file") : quoted(tok)));
+             (tok.empty() ? std::string("the end of the file") : quoted_token(tok)));
       expect("normal");
       for (int i = 0; i < 3; ++i) number();
       expect("outer");
