@@ -1,6 +1,6 @@
 # The C++ host, one folder a concern (docs/architecture.md, "Who owns what"):
 #   core/     camera animation, meshes and built-in scenes, the casters (engine, CPU reference),
-#             pixel and ray checks, hit records
+#             the request layer (requests, their validators and executors), hit records
 #   io/       mesh readers, NPY and PNG writers, atomic files
 #   frames/   `vkpick frames`: schedule, tiles, pictures, manifest, progress, signals
 #   service/  `vkpick serve`: protocol, device worker, transports (its own CMakeLists.txt)
@@ -24,7 +24,8 @@ add_library(vkpick_host STATIC
   core/engine_client.cpp
   core/caster.cpp
   core/pick_output.cpp
-  core/ray_input.cpp
+  core/requests.cpp
+  core/executors.cpp
   io/mesh_io.cpp
   io/obj_reader.cpp
   io/ply_reader.cpp

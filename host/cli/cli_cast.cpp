@@ -10,8 +10,8 @@
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
 #include "core/errors.h"
+#include "core/executors.h"
 #include "io/npy.h"
-#include "core/ray_input.h"
 
 namespace vkpick::cli {
 
@@ -23,10 +23,7 @@ struct CastOptions {
   bool quiet = false;
 };
 
-// Rays per engine call: bounds the hit buffer in flight, not the input.
-constexpr std::size_t kChunk = std::size_t{1} << 20;
-
-std::vector<gpu::Ray> read_rays(const std::string& path) {
+CastRequest read_rays(const std::string& path) {
   const npy::FloatArray arr = npy::read_float32(path);
   if (arr.shape.size() != 2 || (arr.shape[1] != 6 && arr.shape[1] != 8)) {
     std::string shape = "(";
@@ -34,42 +31,40 @@ std::vector<gpu::Ray> read_rays(const std::string& path) {
     throw InputError(path + ": rays must have shape (N, 6) or (N, 8), not " + shape + ")");
   }
   const std::size_t n = arr.shape[0], w = arr.shape[1];
-  std::vector<gpu::Ray> rays;
-  rays.reserve(n);
+  CastRequest request;
+  request.rays.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
     const float* r = &arr.data[i * w];
     const float tmin = w == 8 ? r[6] : kDefaultTmin;
     const float tmax = w == 8 ? r[7] : kDefaultTmax;
-    try {
-      rays.push_back(make_ray({r[0], r[1], r[2]}, {r[3], r[4], r[5]}, tmin, tmax, i));
-    } catch (const InputError& e) {
-      throw InputError(path + ": " + e.what());
-    }
+    request.rays.push_back(make_ray({r[0], r[1], r[2]}, {r[3], r[4], r[5]}, tmin, tmax));
   }
-  return rays;
+  try {
+    validate(request);
+  } catch (const InputError& e) {
+    throw InputError(path + ": " + e.what());
+  }
+  return request;
 }
 
 void run_cast(const CastOptions& opts) {
   const auto start = std::chrono::steady_clock::now();
-  const std::vector<gpu::Ray> rays = read_rays(opts.rays);
+  const CastRequest request = read_rays(opts.rays);
   Mesh mesh = load_mesh(opts.scene.mesh);
   validate_mesh(mesh);
   auto caster = start_caster(opts.scene, mesh);
-  npy::HitsWriter out(opts.out, {rays.size()});
-  std::vector<gpu::Hit> hits;
+  const std::size_t n = request.rays.size();
+  npy::HitsWriter out(opts.out, {n});
+  std::vector<gpu::Hit> hits(n);
+  execute(*caster, request, hits);
   std::size_t hit_count = 0;
-  for (std::size_t first = 0; first < rays.size(); first += kChunk) {
-    const std::size_t n = std::min(kChunk, rays.size() - first);
-    hits.resize(n);
-    caster->cast_rays(std::span(rays).subspan(first, n), hits);
-    for (const gpu::Hit& h : hits) hit_count += h.prim >= 0;
-    out.append(hits);
-  }
+  for (const gpu::Hit& h : hits) hit_count += h.prim >= 0;
+  out.append(hits);
   check_validation(*caster);
   out.commit();
   if (!opts.quiet) {
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::cerr << "vkpick cast: " << rays.size() << " rays, " << hit_count << " hits, " << s << " s, "
+    std::cerr << "vkpick cast: " << n << " rays, " << hit_count << " hits, " << s << " s, "
               << caster->describe() << " -> " << opts.out << "\n";
   }
 }

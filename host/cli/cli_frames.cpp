@@ -12,6 +12,7 @@
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
 #include "core/errors.h"
+#include "core/requests.h"
 #include "frames/frame_schedule.h"
 #include "frames/frames.h"
 #include "frames/frames_manifest.h"
@@ -103,7 +104,7 @@ void run_frames(const FramesOptions& opts) {
   const std::vector<std::uint64_t> selected = select_frames(range, shard);
   // Every frame's camera is checked before anything is written: a degenerate frame
   // (eye on the look-at point, up along the view) is bad input, not a failure halfway.
-  for (const std::uint64_t k : selected) view_frame_at(camera, frame_time(k, opts.fps));
+  for (const std::uint64_t k : selected) validate(FrameRequest{frame_time(k, opts.fps)}, camera);
 
   const fs::path dir(opts.out);
   prepare_out_dir(dir, opts.resume);

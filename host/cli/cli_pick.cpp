@@ -6,6 +6,7 @@
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
 #include "core/errors.h"
+#include "core/executors.h"
 #include "core/pick_output.h"
 
 namespace vkpick::cli {
@@ -36,23 +37,15 @@ glm::uvec2 parse_pixel(const std::string& text) {
 }
 
 void run_pick(const PickOptions& opts) {
-  std::vector<glm::uvec2> pixels;
-  for (const auto& p : opts.pixels) pixels.push_back(parse_pixel(p));
+  PickRequest request{opts.time, {}};
+  for (const auto& p : opts.pixels) request.pixels.push_back(parse_pixel(p));
   Scene scene = load_scene(opts.scene);
-  const ViewFrame frame = view_frame_at(scene.camera, opts.time);
-  const gpu::View view = make_gpu_view(frame, scene.camera);
-  for (const auto& p : pixels) {
-    if (p.x >= scene.camera.width || p.y >= scene.camera.height)
-      throw InputError("pixel (" + std::to_string(p.x) + ", " + std::to_string(p.y) +
-                       ") is outside the " + std::to_string(scene.camera.width) + "x" +
-                       std::to_string(scene.camera.height) + " viewport");
-  }
+  const gpu::View view = validate(request, scene.camera);
   auto caster = start_caster(opts.scene, scene.mesh);
-  std::vector<gpu::Hit> hits(pixels.size());
-  caster->cast_pixels(view, pixels, hits);
+  std::vector<gpu::Hit> hits(request.pixels.size());
+  execute(*caster, view, request, hits);
   check_validation(*caster);
-  for (size_t i = 0; i < pixels.size(); ++i) {
-    const PickRecord rec = make_pick_record(view, pixels[i], opts.time, hits[i]);
+  for (const PickRecord& rec : pick_records(view, request, hits)) {
     if (opts.format == "text") {
       std::cout << pick_to_text(scene.mesh, rec) << "\n";
     } else {

@@ -6,6 +6,7 @@
 #include <new>
 
 #include "core/engine_client.h"
+#include "core/executors.h"
 
 namespace vkpick::service {
 
@@ -208,21 +209,23 @@ void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
   for (JobPtr* job : group) total += (*job)->ray_count();
   try {
     stage_hits_.resize(total);
+    std::vector<gpu::Ray>& staged_rays = stage_cast_.rays;
+    std::vector<glm::uvec2>& staged_pixels = stage_pick_.pixels;
     if (rays) {
-      stage_rays_.clear();
-      for (JobPtr* job : group) stage_rays_.insert(stage_rays_.end(), (*job)->rays.begin(), (*job)->rays.end());
+      staged_rays.clear();
+      for (JobPtr* job : group) staged_rays.insert(staged_rays.end(), (*job)->cast.rays.begin(), (*job)->cast.rays.end());
     } else {
-      stage_pixels_.clear();
+      staged_pixels.clear();
       for (JobPtr* job : group)
-        stage_pixels_.insert(stage_pixels_.end(), (*job)->pixels.begin(), (*job)->pixels.end());
+        staged_pixels.insert(staged_pixels.end(), (*job)->pick.pixels.begin(), (*job)->pick.pixels.end());
     }
     if (total > 0) {
       busy_since_ns_ = now_ns();
       ++dispatches_;
       if (rays) {
-        caster_->cast_rays(stage_rays_, stage_hits_);
+        execute(*caster_, stage_cast_, stage_hits_);
       } else {
-        caster_->cast_pixels((*group.front())->view, stage_pixels_, stage_hits_);
+        execute(*caster_, (*group.front())->view, stage_pick_, stage_hits_);
       }
       busy_since_ns_ = 0;
       rays_ += total;

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "core/caster.h"
+#include "core/requests.h"
 #include "service/limits.h"
 #include "service/protocol.h"
 
@@ -46,9 +47,9 @@ struct DeviceResult {
 struct DeviceJob {
   enum class Kind { pixels, rays, frame };
   Kind kind = Kind::pixels;
-  gpu::View view{};                    // pixels, frame
-  std::vector<glm::uvec2> pixels;      // pixels
-  std::vector<gpu::Ray> rays;          // rays
+  gpu::View view{};                    // pixels, frame: what validate returned
+  PickRequest pick;                    // pixels (validated)
+  CastRequest cast;                    // rays (validated)
   // frame: receives the hits of every tile in row-major order, then commit() once; both
   // may throw ServiceError (io_error, exists).
   std::function<void(std::span<const gpu::Hit>)> consume;
@@ -56,7 +57,7 @@ struct DeviceJob {
   Clock::time_point deadline;
   std::promise<DeviceResult> done;
 
-  std::size_t ray_count() const { return kind == Kind::rays ? rays.size() : pixels.size(); }
+  std::size_t ray_count() const { return kind == Kind::rays ? cast.rays.size() : pick.pixels.size(); }
 };
 
 struct DeviceStatus {
@@ -118,9 +119,9 @@ class DeviceWorker {
   std::atomic<std::uint32_t> validation_seen_{0};
   std::string last_error_;  // guarded by mu_
 
-  // Staging reused across batches (device thread only).
-  std::vector<glm::uvec2> stage_pixels_;
-  std::vector<gpu::Ray> stage_rays_;
+  // A batch's requests joined into one, reused across batches (device thread only).
+  PickRequest stage_pick_;
+  CastRequest stage_cast_;
   std::vector<gpu::Hit> stage_hits_;
 
   std::thread thread_;

@@ -6,7 +6,7 @@
 #include <set>
 
 #include "core/errors.h"
-#include "core/ray_input.h"
+#include "core/requests.h"
 
 namespace vkpick::service {
 
@@ -224,11 +224,7 @@ gpu::Ray ray(const json& r, std::size_t i) {
   } else {
     bad(name + " must be an object {origin, direction, tmin, tmax} or an array of 6 or 8 numbers");
   }
-  try {
-    return make_ray(o, d, tmin, tmax, i);
-  } catch (const InputError& e) {
-    bad(std::string("rays: ") + e.what());
-  }
+  return make_ray(o, d, tmin, tmax);
 }
 
 CastRequest cast_body(const json& j, const Limits& limits) {
@@ -239,6 +235,11 @@ CastRequest cast_body(const json& j, const Limits& limits) {
   CastRequest r;
   r.rays.reserve(rays.size());
   for (std::size_t i = 0; i < rays.size(); ++i) r.rays.push_back(ray(rays[i], i));
+  try {
+    validate(r);
+  } catch (const InputError& e) {
+    bad(std::string("rays: ") + e.what());
+  }
   return r;
 }
 
@@ -259,10 +260,10 @@ CameraRequest camera_body(const json& j, bool bare_allowed) {
   }
 }
 
-FrameRequest frame_body(const json& j) {
+FrameFileRequest frame_body(const json& j) {
   only_keys(j, {"id", "op", "time", "path", "overwrite"}, "a frame request");
-  FrameRequest r;
-  if (const json* t = find(j, "time")) r.time = number(*t, "time");
+  FrameFileRequest r;
+  if (const json* t = find(j, "time")) r.frame.time = number(*t, "time");
   const json& path = require(j, "path", "a frame request");
   if (!path.is_string()) bad("path must be a string");
   r.path = path.get<std::string>();

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/camera.h"
+#include "core/requests.h"
 #include "service/limits.h"
 #include "shared/types.h"
 
@@ -64,18 +65,14 @@ enum class Op { pick, cast, camera, frame, info, health, shutdown };
 const char* op_name(Op op);
 std::optional<Op> op_from_name(std::string_view name);
 
-struct PickRequest {
-  double time = 0.0;                 // tau; default 0
-  std::vector<glm::uvec2> pixels;    // checked against the viewport by the service
-};
-struct CastRequest {
-  std::vector<gpu::Ray> rays;        // checked: finite, non-zero direction, tmin <= tmax
-};
+// Picks and casts are the request layer's own requests (core/requests.h); the protocol
+// maps JSON onto them. Casts are validated here (they need no camera); picks and frames
+// by the service against the camera current when they arrive.
 struct CameraRequest {
   CameraSpec camera;                 // checked by parse_camera
 };
-struct FrameRequest {
-  double time = 0.0;
+struct FrameFileRequest {
+  FrameRequest frame;
   std::string path;                  // relative to --out-root; checked by OutRoot
   bool overwrite = false;
 };
@@ -84,7 +81,7 @@ struct NoBody {};
 struct Request {
   Op op = Op::health;
   nlohmann::json id;                 // null when the request had none
-  std::variant<NoBody, PickRequest, CastRequest, CameraRequest, FrameRequest> body;
+  std::variant<NoBody, PickRequest, CastRequest, CameraRequest, FrameFileRequest> body;
 };
 
 // A request line or body: the request, or the error to answer with whatever id could be

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "core/errors.h"
+#include "core/executors.h"
 #include "io/npy.h"
 #include "core/pick_output.h"
 #include "version.h"
@@ -95,7 +96,7 @@ Pending Service::submit(Parsed parsed) {
   switch (req.op) {
     case Op::pick: return submit_pick(std::move(p), std::get<PickRequest>(req.body));
     case Op::cast: return submit_cast(std::move(p), std::get<CastRequest>(req.body));
-    case Op::frame: return submit_frame(std::move(p), std::get<FrameRequest>(req.body));
+    case Op::frame: return submit_frame(std::move(p), std::get<FrameFileRequest>(req.body));
     case Op::camera: {
       auto spec = std::make_shared<const CameraSpec>(std::move(std::get<CameraRequest>(req.body).camera));
       // A static camera that is degenerate (eye at the look-at point, up along the view)
@@ -127,28 +128,19 @@ Pending Service::submit(Parsed parsed) {
 
 Pending Service::submit_pick(Pending p, PickRequest& req) {
   const auto cam = camera();
-  ViewFrame frame;
   try {
-    frame = view_frame_at(*cam, req.time);
+    p.view_ = validate(req, *cam);
+  } catch (const PixelOutsideViewport& e) {
+    return ready(p, error(p.id_, ErrorCode::out_of_viewport, e.worded("pixels[" + std::to_string(e.index) + "]")));
   } catch (const InputError& e) {
     return ready(p, error(p.id_, ErrorCode::bad_request, e.what()));
   }
-  for (std::size_t i = 0; i < req.pixels.size(); ++i) {
-    const glm::uvec2 px = req.pixels[i];
-    if (px.x >= cam->width || px.y >= cam->height)
-      return ready(p, error(p.id_, ErrorCode::out_of_viewport,
-                                       "pixels[" + std::to_string(i) + "] (" + std::to_string(px.x) + ", " +
-                                           std::to_string(px.y) + ") is outside the " + viewport_text(*cam) +
-                                           " viewport"));
-  }
-  p.view_ = make_gpu_view(frame, *cam);
-  p.time_ = req.time;
   DeviceJob job;
   job.kind = DeviceJob::Kind::pixels;
   job.view = p.view_;
-  job.pixels = req.pixels;
+  job.pick.pixels = req.pixels;
   job.deadline = p.deadline_;
-  p.pixels_ = std::move(req.pixels);
+  p.pick_ = std::move(req);
   p.future_ = worker_.submit(std::move(job));
   return p;
 }
@@ -156,20 +148,20 @@ Pending Service::submit_pick(Pending p, PickRequest& req) {
 Pending Service::submit_cast(Pending p, CastRequest& req) {
   DeviceJob job;
   job.kind = DeviceJob::Kind::rays;
-  job.rays = std::move(req.rays);
+  job.cast = std::move(req);
   job.deadline = p.deadline_;
   p.future_ = worker_.submit(std::move(job));
   return p;
 }
 
-Pending Service::submit_frame(Pending p, FrameRequest& req) {
+Pending Service::submit_frame(Pending p, FrameFileRequest& req) {
   if (!out_root_)
     return ready(p, error(p.id_, ErrorCode::forbidden,
                                      "frame writing is off: start vkpick serve with --out-root DIR"));
   const auto cam = camera();
-  ViewFrame frame;
+  gpu::View view;
   try {
-    frame = view_frame_at(*cam, req.time);
+    view = validate(req.frame, *cam);
   } catch (const InputError& e) {
     return ready(p, error(p.id_, ErrorCode::bad_request, e.what()));
   }
@@ -182,8 +174,8 @@ Pending Service::submit_frame(Pending p, FrameRequest& req) {
   } catch (const ServiceError& e) {
     return ready(p, error(p.id_, e.code, e.what()));
   }
-  p.view_ = make_gpu_view(frame, *cam);
-  p.time_ = req.time;
+  p.view_ = view;
+  p.time_ = req.frame.time;
   p.path_ = req.path;
   p.size_ = {cam->width, cam->height};
   DeviceJob job;
@@ -213,8 +205,7 @@ Response Service::finish(Pending& p) {
   json hits = json::array();
   switch (p.op_) {
     case Op::pick:
-      for (std::size_t i = 0; i < p.pixels_.size(); ++i)
-        hits.push_back(pick_to_json(mesh_, make_pick_record(p.view_, p.pixels_[i], p.time_, r.hits[i])));
+      for (const PickRecord& rec : pick_records(p.view_, p.pick_, r.hits)) hits.push_back(pick_to_json(mesh_, rec));
       return ok({{"id", p.id_}, {"hits", std::move(hits)}});
     case Op::cast:
       for (const gpu::Hit& h : r.hits) hits.push_back(ray_hit_json(mesh_, h));

@@ -59,8 +59,9 @@ class Pending {
   Clock::time_point deadline_{};
   // What formatting the device's hits needs.
   gpu::View view_{};
-  double time_ = 0;
-  std::vector<glm::uvec2> pixels_;
+  PickRequest pick_;  // a pick: its pixels and time
+  double time_ = 0;   // a frame
+
   std::string path_;
   glm::uvec2 size_{};
 };
@@ -98,7 +99,7 @@ class Service {
   Pending ready(Pending& p, Response r);
   Pending submit_pick(Pending p, PickRequest& req);
   Pending submit_cast(Pending p, CastRequest& req);
-  Pending submit_frame(Pending p, FrameRequest& req);
+  Pending submit_frame(Pending p, FrameFileRequest& req);
   std::shared_ptr<const CameraSpec> camera() const;
 
   const Mesh mesh_;

@@ -25,7 +25,7 @@ add_library(fuzz_host STATIC
   "${host}/io/stl_reader.cpp" "${host}/io/gltf_reader.cpp" "${host}/core/builtin_scenes.cpp"
   "${host}/core/camera.cpp")
 if(EXISTS "${host}/service/protocol.cpp")
-  target_sources(fuzz_host PRIVATE "${host}/service/protocol.cpp" "${host}/core/ray_input.cpp")
+  target_sources(fuzz_host PRIVATE "${host}/service/protocol.cpp" "${host}/core/requests.cpp")
 endif()
 target_include_directories(fuzz_host PUBLIC "${host}" "${root}/shaders")
 target_compile_options(fuzz_host PUBLIC -fsanitize=fuzzer-no-link,address,undefined

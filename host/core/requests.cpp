@@ -1,0 +1,72 @@
+#include "core/requests.h"
+
+#include <cmath>
+
+namespace vkpick {
+
+namespace {
+
+bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool has_nan(glm::vec3 v) { return std::isnan(v.x) || std::isnan(v.y) || std::isnan(v.z); }
+
+std::string viewport_text(glm::uvec2 size) {
+  return std::to_string(size.x) + "x" + std::to_string(size.y);
+}
+
+void check_ray(const gpu::Ray& ray, std::size_t index) {
+  // The message is built only on failure: this runs once per ray of large NPY files.
+  auto fail = [index](const std::string& why) {
+    return InputError("ray " + std::to_string(index) + ": " + why);
+  };
+  auto check = [&](glm::vec3 v, const char* name) {
+    if (has_nan(v)) throw fail(std::string(name) + " has a NaN");
+    if (!finite(v)) throw fail(std::string(name) + " is not finite");
+  };
+  const glm::vec3 direction(ray.direction);
+  const float tmin = ray.origin.w, tmax = ray.direction.w;
+  check(glm::vec3(ray.origin), "origin");
+  check(direction, "direction");
+  if (direction == glm::vec3(0.0f)) throw fail("direction is zero");
+  if (std::isnan(tmin)) throw fail("tmin is NaN");
+  if (std::isnan(tmax)) throw fail("tmax is NaN");
+  if (tmin > tmax) throw fail("tmin > tmax");
+}
+
+}  // namespace
+
+gpu::Ray make_ray(glm::vec3 origin, glm::vec3 direction, float tmin, float tmax) {
+  gpu::Ray r{};
+  r.origin = glm::vec4(origin, tmin);
+  r.direction = glm::vec4(direction, tmax);
+  return r;
+}
+
+PixelOutsideViewport::PixelOutsideViewport(std::size_t index, glm::uvec2 pixel, glm::uvec2 viewport)
+    : InputError("pixel (" + std::to_string(pixel.x) + ", " + std::to_string(pixel.y) +
+                 ") is outside the " + viewport_text(viewport) + " viewport"),
+      index(index), pixel(pixel), viewport(viewport) {}
+
+std::string PixelOutsideViewport::worded(const std::string& name) const {
+  return name + " (" + std::to_string(pixel.x) + ", " + std::to_string(pixel.y) +
+         ") is outside the " + viewport_text(viewport) + " viewport";
+}
+
+gpu::View validate(const PickRequest& request, const CameraSpec& camera) {
+  const gpu::View view = validate(FrameRequest{request.time}, camera);
+  for (std::size_t i = 0; i < request.pixels.size(); ++i) {
+    const glm::uvec2 p = request.pixels[i];
+    if (p.x >= camera.width || p.y >= camera.height)
+      throw PixelOutsideViewport(i, p, {camera.width, camera.height});
+  }
+  return view;
+}
+
+void validate(const CastRequest& request) {
+  for (std::size_t i = 0; i < request.rays.size(); ++i) check_ray(request.rays[i], i);
+}
+
+gpu::View validate(const FrameRequest& request, const CameraSpec& camera) {
+  return make_gpu_view(view_frame_at(camera, request.time), camera);
+}
+
+}  // namespace vkpick
