@@ -2,7 +2,8 @@
 #   core/     camera animation, meshes and built-in scenes, the casters (engine, CPU reference),
 #             the request layer (requests, their validators and executors), hit records
 #   io/       mesh readers, NPY and PNG writers, atomic files
-#   frames/   `vkpick frames`: schedule, tiles, pictures, manifest, progress, signals
+#   frames/   the tiled frame executor; `vkpick frames`: schedule, pictures, manifest, progress,
+#             signals
 #   service/  `vkpick serve`: protocol, device worker, transports (its own CMakeLists.txt)
 #   cli/      the `vkpick` command: one file a subcommand
 # Includes name the folder: #include "core/camera.h".
@@ -38,6 +39,7 @@ add_library(vkpick_host STATIC
   frames/frame_images.cpp
   frames/frame_schedule.cpp
   frames/frames_manifest.cpp
+  frames/frame_executor.cpp
   frames/frames.cpp
   frames/progress.cpp
   frames/signals.cpp)

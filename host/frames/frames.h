@@ -1,11 +1,7 @@
-// The frame loop of `vkpick frames`: every pixel of every selected frame, cast in row
-// tiles (about tile_pixels rays per Caster::cast_frame call) and streamed to the frame's
-// NPY file and pictures, so host memory stays a few tiles whatever the viewport.
-//
-// Two threads and two tile buffers: the calling thread owns the Caster and casts tile
-// i + 1 (of this frame or the next) while a writer thread writes tile i. A frame's files
-// are committed (pictures first, the NPY file last, each renamed into place) before the
-// next frame's are opened, so a complete NPY file means a complete frame.
+// The frames of `vkpick frames`: the selected frames run through the frame executor
+// (frames/frame_executor.h) into each frame's files, its NPY file and pictures. A frame's
+// files are committed (pictures first, the NPY file last, each renamed into place) before
+// the next frame's are opened, so a complete NPY file means a complete frame.
 #ifndef VKPICK_HOST_FRAMES_H
 #define VKPICK_HOST_FRAMES_H
 
@@ -17,13 +13,12 @@
 
 #include "core/camera.h"
 #include "core/caster.h"
+#include "core/mesh.h"
+#include "frames/frame_executor.h"
 #include "frames/frame_images.h"
 #include "frames/frames_manifest.h"
-#include "core/mesh.h"
 
 namespace vkpick {
-
-inline constexpr std::uint64_t kDefaultTilePixels = std::uint64_t{1} << 20;
 
 struct FramesConfig {
   std::filesystem::path dir;
@@ -53,9 +48,9 @@ class FrameRenderer {
   FrameRenderer(Caster& caster, const Mesh& mesh, const CameraSpec& camera, double fps,
                 FramesConfig config);
 
-  // Renders the frames in the given order. on_frame runs on the writer thread when a
-  // frame's files are in place; stop is asked before each frame starts, so a frame once
-  // started is always finished. A failure on either thread stops both and is rethrown.
+  // Renders the frames in the given order. on_frame runs on the executor's writer thread
+  // when a frame's files are in place; stop is asked before each frame starts, so a frame
+  // once started is always finished. A failure on either thread stops both and is rethrown.
   RunTotals render(std::span<const std::uint64_t> frames,
                    const std::function<void(const RenderedFrame&)>& on_frame,
                    const std::function<bool()>& stop);

@@ -12,8 +12,8 @@ namespace vkpick::service {
 
 namespace {
 
-// Pixels per frame tile: 4 MiB of hits, small enough that picks queued behind a frame
-// wait for one tile, not the whole frame.
+// Pixels per frame tile (whole rows): about 4 MiB of hits, small enough that picks queued
+// behind a frame wait for one tile, not the whole frame.
 constexpr std::uint64_t kFrameTile = 1u << 18;
 // A batch only waits for company when the previous one, this recent, had some.
 constexpr auto kCompanyMemory = std::chrono::milliseconds(20);
@@ -264,35 +264,33 @@ void DeviceWorker::run_frame(JobPtr job) {
   if (lost_) return fail(*job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
   if (Clock::now() > job->deadline)
     return fail(*job, ErrorCode::timeout, "waited for the device past the per-request time (--request-timeout-ms)");
-  const std::uint64_t total = std::uint64_t{job->view.size.x} * job->view.size.y;
-  std::vector<gpu::Hit> tile;
+  FrameWork work;
+  work.count = 1;
+  work.size = glm::uvec2(job->view.size);
+  work.view = [&](std::size_t) { return job->view; };
+  work.open = [&](std::size_t, const gpu::View&) { return std::move(job->sink); };
+  work.after_tile = [&](std::uint64_t pixels, bool last) {
+    busy_since_ns_ = 0;
+    ++dispatches_;
+    rays_ += pixels;
+    if (last) return;
+    if (Clock::now() > job->deadline)
+      throw ServiceError(ErrorCode::timeout, "the frame did not finish within the per-request time (--request-timeout-ms); nothing was written");
+    // Serve picks and casts that queued up behind the frame.
+    std::vector<JobPtr> waiting;
+    {
+      std::lock_guard lk(mu_);
+      std::size_t rays = 0;
+      take_small(waiting, rays);
+    }
+    if (!waiting.empty()) run_small(std::move(waiting));
+    if (lost_) throw ServiceError(ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
+    busy_since_ns_ = now_ns();
+  };
   DeviceResult result;
   try {
-    for (std::uint64_t first = 0; first < total; first += kFrameTile) {
-      const std::uint64_t n = std::min(kFrameTile, total - first);
-      tile.resize(n);
-      busy_since_ns_ = now_ns();
-      ++dispatches_;
-      caster_->cast_frame(job->view, static_cast<std::uint32_t>(first), tile);
-      busy_since_ns_ = 0;
-      rays_ += n;
-      for (const gpu::Hit& h : tile) result.hit_count += h.prim >= 0 ? 1 : 0;
-      job->consume(tile);
-      if (first + n < total) {
-        if (Clock::now() > job->deadline)
-          return fail(*job, ErrorCode::timeout, "the frame did not finish within the per-request time (--request-timeout-ms); nothing was written");
-        // Serve picks and casts that queued up behind the frame.
-        std::vector<JobPtr> waiting;
-        {
-          std::lock_guard lk(mu_);
-          std::size_t rays = 0;
-          take_small(waiting, rays);
-        }
-        if (!waiting.empty()) run_small(std::move(waiting));
-        if (lost_) return fail(*job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
-      }
-    }
-    job->commit();
+    busy_since_ns_ = now_ns();
+    result.hit_count = execute_frames(*caster_, kFrameTile, work).hits;
   } catch (const ServiceError& e) {
     busy_since_ns_ = 0;
     return fail(*job, e.code, e.what());

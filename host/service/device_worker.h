@@ -5,8 +5,8 @@
 // Batching: the worker takes every small job queued (up to Limits::max_batch_rays). When
 // the previous batch had company, so requests are arriving together, it waits at most
 // Limits::batch_window for more before dispatching; an idle service dispatches at once.
-// A frame runs alone, tile by tile, and small jobs that arrive meanwhile are served
-// between its tiles.
+// A frame runs alone through the frame executor, tile by tile, and small jobs that arrive
+// meanwhile are served between its tiles.
 //
 // Device failures never hang a request: a lost device answers device_lost for the batch
 // and every later job (and shows in status()); out of device memory for a batch of several
@@ -31,6 +31,7 @@
 
 #include "core/caster.h"
 #include "core/requests.h"
+#include "frames/frame_executor.h"
 #include "service/limits.h"
 #include "service/protocol.h"
 
@@ -50,10 +51,9 @@ struct DeviceJob {
   gpu::View view{};                    // pixels, frame: what validate returned
   PickRequest pick;                    // pixels (validated)
   CastRequest cast;                    // rays (validated)
-  // frame: receives the hits of every tile in row-major order, then commit() once; both
-  // may throw ServiceError (io_error, exists).
-  std::function<void(std::span<const gpu::Hit>)> consume;
-  std::function<void()> commit;
+  // frame: where its hits go; write_rows and commit may throw ServiceError (io_error,
+  // exists).
+  std::unique_ptr<FrameSink> sink;
   Clock::time_point deadline;
   std::promise<DeviceResult> done;
 

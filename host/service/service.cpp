@@ -27,6 +27,20 @@ json ray_hit_json(const Mesh& mesh, const gpu::Hit& hit) {
   return j;
 }
 
+// A frame request's NPY file under --out-root, its header already written.
+class OutRootFrameSink final : public FrameSink {
+ public:
+  OutRootFrameSink(OutRoot::File file, bool overwrite) : file_(std::move(file)), overwrite_(overwrite) {}
+  void write_rows(std::uint32_t, std::span<const gpu::Hit> hits) override {
+    file_.write(hits.data(), hits.size_bytes());
+  }
+  void commit(const FrameStats&) override { file_.commit(overwrite_); }
+
+ private:
+  OutRoot::File file_;
+  bool overwrite_;
+};
+
 std::string viewport_text(const CameraSpec& c) {
   return std::to_string(c.width) + "x" + std::to_string(c.height);
 }
@@ -165,12 +179,13 @@ Pending Service::submit_frame(Pending p, FrameFileRequest& req) {
   } catch (const InputError& e) {
     return ready(p, error(p.id_, ErrorCode::bad_request, e.what()));
   }
-  std::shared_ptr<OutRoot::File> file;
+  std::unique_ptr<FrameSink> sink;
   try {
-    file = std::make_shared<OutRoot::File>(out_root_->create(req.path, req.overwrite));
+    OutRoot::File file = out_root_->create(req.path, req.overwrite);
     const std::vector<std::size_t> shape{cam->height, cam->width};
     const std::string header = npy::hits_header(shape);
-    file->write(header.data(), header.size());
+    file.write(header.data(), header.size());
+    sink = std::make_unique<OutRootFrameSink>(std::move(file), req.overwrite);
   } catch (const ServiceError& e) {
     return ready(p, error(p.id_, e.code, e.what()));
   }
@@ -182,8 +197,7 @@ Pending Service::submit_frame(Pending p, FrameFileRequest& req) {
   job.kind = DeviceJob::Kind::frame;
   job.view = p.view_;
   job.deadline = p.deadline_;
-  job.consume = [file](std::span<const gpu::Hit> hits) { file->write(hits.data(), hits.size_bytes()); };
-  job.commit = [file, overwrite = req.overwrite] { file->commit(overwrite); };
+  job.sink = std::move(sink);
   p.future_ = worker_.submit(std::move(job));
   return p;
 }

@@ -1,0 +1,170 @@
+// The request layer's validators (core/requests.h) and the tiled frame executor
+// (frames/frame_executor.h) over the CPU reference caster.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+#include <vector>
+
+#include "core/caster.h"
+#include "core/requests.h"
+#include "frames/frame_executor.h"
+
+namespace vkpick {
+namespace {
+
+CameraSpec small_camera(int w, int h) {
+  return parse_camera({{"o0", {0, 0, 3}}, {"o1", {0, 0, 2}}, {"a0", {0, 0, 0}}, {"a1", {0, 0, 0}},
+                       {"duration", 1}, {"width", w}, {"height", h},
+                       {"fovy_deg", 60}, {"near", 0.1}, {"far", 100}},
+                      "test");
+}
+
+// One triangle facing the camera, covering the middle of the view.
+std::vector<gpu::Triangle> facing_triangle() {
+  gpu::Triangle t{};
+  t.v0 = {-1, -1, 0, 1};  // w = 1: hittable
+  t.v1 = {1, -1, 0, 0};
+  t.v2 = {0, 1, 0, 0};
+  return {t};
+}
+
+std::string failure_of(const CastRequest& r) {
+  try {
+    validate(r);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Requests, PickPixelsInsideTheViewport) {
+  const CameraSpec cam = small_camera(8, 6);
+  EXPECT_NO_THROW(validate(PickRequest{0.5, {{0, 0}, {7, 5}}}, cam));
+  try {
+    validate(PickRequest{0.5, {{0, 0}, {8, 2}}}, cam);
+    FAIL() << "a pixel outside the viewport passed";
+  } catch (const PixelOutsideViewport& e) {
+    EXPECT_EQ(e.index, 1u);
+    EXPECT_STREQ(e.what(), "pixel (8, 2) is outside the 8x6 viewport");
+    EXPECT_EQ(e.worded("pixels[1]"), "pixels[1] (8, 2) is outside the 8x6 viewport");
+  }
+}
+
+TEST(Requests, PickAndFrameTimesInsideTheAnimation) {
+  const CameraSpec cam = small_camera(8, 6);
+  EXPECT_THROW(validate(PickRequest{1.5, {{0, 0}}}, cam), InputError);
+  EXPECT_THROW(validate(FrameRequest{-0.1}, cam), InputError);
+  EXPECT_THROW(validate(FrameRequest{std::nan("")}, cam), InputError);
+  const gpu::View view = validate(FrameRequest{1.0}, cam);
+  EXPECT_EQ(view.size.x, 8u);
+  EXPECT_EQ(view.size.y, 6u);
+}
+
+TEST(Requests, CastRaysNameTheFirstBadRay) {
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::nanf("");
+  const glm::vec3 o(0, 0, 1), d(0, 0, -1);
+  EXPECT_EQ(failure_of({{make_ray(o, d), make_ray(o, d, 0, 5)}}), "");
+  EXPECT_EQ(failure_of({{make_ray(o, d), make_ray(o, {0, 0, 0})}}), "ray 1: direction is zero");
+  EXPECT_EQ(failure_of({{make_ray({nan, 0, 0}, d)}}), "ray 0: origin has a NaN");
+  EXPECT_EQ(failure_of({{make_ray(o, {inf, 0, 0})}}), "ray 0: direction is not finite");
+  EXPECT_EQ(failure_of({{make_ray(o, d, nan, 1)}}), "ray 0: tmin is NaN");
+  EXPECT_EQ(failure_of({{make_ray(o, d, 0, nan)}}), "ray 0: tmax is NaN");
+  EXPECT_EQ(failure_of({{make_ray(o, d, 2, 1)}}), "ray 0: tmin > tmax");
+}
+
+// Collects a frame's rows; records whether it was committed.
+struct Capture {
+  std::vector<std::uint32_t> row0s;
+  std::vector<gpu::Hit> hits;
+  bool committed = false, dropped = false;
+  std::uint64_t hit_count = 0;
+};
+
+class CaptureSink final : public FrameSink {
+ public:
+  explicit CaptureSink(Capture& c) : c_(c) {}
+  ~CaptureSink() override { c_.dropped = !c_.committed; }
+  void write_rows(std::uint32_t row0, std::span<const gpu::Hit> hits) override {
+    c_.row0s.push_back(row0);
+    c_.hits.insert(c_.hits.end(), hits.begin(), hits.end());
+  }
+  void commit(const FrameStats& stats) override {
+    c_.committed = true;
+    c_.hit_count = stats.hits;
+  }
+
+ private:
+  Capture& c_;
+};
+
+// The same view `frames.size()` times, each frame into its Capture.
+FrameWork capture_work(const gpu::View& view, std::vector<Capture>& frames) {
+  FrameWork work;
+  work.count = frames.size();
+  work.size = {view.size.x, view.size.y};
+  work.view = [view](std::size_t) { return view; };
+  work.open = [&frames](std::size_t i, const gpu::View&) { return std::make_unique<CaptureSink>(frames[i]); };
+  return work;
+}
+
+TEST(FrameExecutor, TilesOfWholeRowsInOrderMatchOneCast) {
+  const CameraSpec cam = small_camera(7, 5);
+  auto caster = make_caster(Backend::cpu, DeviceChoice{}, facing_triangle());
+  const gpu::View view = validate(FrameRequest{0.25}, cam);
+  std::vector<gpu::Hit> whole(7 * 5);
+  caster->cast_frame(view, 0, whole);
+
+  std::vector<Capture> frames(2);
+  const FrameRunTotals totals = execute_frames(*caster, 15, capture_work(view, frames));  // 15 pixels: 2 rows a tile
+  EXPECT_EQ(totals.frames, 2u);
+  EXPECT_EQ(totals.rays, 2u * 7 * 5);
+  std::uint64_t hits = 0;
+  for (const gpu::Hit& h : whole) hits += h.prim >= 0;
+  EXPECT_GT(hits, 0u);
+  EXPECT_EQ(totals.hits, 2 * hits);
+  for (const Capture& c : frames) {
+    EXPECT_TRUE(c.committed);
+    EXPECT_EQ(c.row0s, (std::vector<std::uint32_t>{0, 2, 4}));
+    EXPECT_EQ(c.hit_count, hits);
+    ASSERT_EQ(c.hits.size(), whole.size());
+    for (std::size_t i = 0; i < whole.size(); ++i) {
+      EXPECT_EQ(c.hits[i].prim, whole[i].prim) << i;
+      EXPECT_EQ(c.hits[i].t, whole[i].t) << i;
+    }
+  }
+}
+
+TEST(FrameExecutor, AFailingHookDropsTheFrameUncommitted) {
+  const CameraSpec cam = small_camera(4, 4);
+  auto caster = make_caster(Backend::cpu, DeviceChoice{}, facing_triangle());
+  const gpu::View view = validate(FrameRequest{0}, cam);
+  std::vector<Capture> frames(1);
+  const Capture& capture = frames[0];
+  FrameWork work = capture_work(view, frames);
+  work.after_tile = [](std::uint64_t, bool last) {
+    if (!last) throw std::runtime_error("too late");
+  };
+  EXPECT_THROW(execute_frames(*caster, 4, work), std::runtime_error);
+  EXPECT_FALSE(capture.committed);
+  // The writer may have dropped the tile before opening the frame's sink at all.
+  EXPECT_TRUE(capture.row0s.empty() || capture.dropped);
+}
+
+TEST(FrameExecutor, StopIsAskedBeforeEachFrame) {
+  const CameraSpec cam = small_camera(4, 4);
+  auto caster = make_caster(Backend::cpu, DeviceChoice{}, facing_triangle());
+  const gpu::View view = validate(FrameRequest{0}, cam);
+  std::vector<Capture> frames(3);
+  FrameWork work = capture_work(view, frames);
+  int asked = 0;
+  work.stop = [&] { return ++asked > 1; };
+  EXPECT_EQ(execute_frames(*caster, 1 << 20, work).frames, 1u);
+  EXPECT_TRUE(frames[0].committed);
+  EXPECT_TRUE(frames[1].row0s.empty());
+}
+
+}  // namespace
+}  // namespace vkpick
