@@ -80,12 +80,9 @@ void add_cast_command(CLI::App& app, int& exit_code) {
       ->required();
   cmd->add_option("--out", opts->out, "Hits NPY to write: shape (N,), dtype t, prim, a, b (a miss: t=inf, prim=-1)")
       ->required();
-  cmd->add_option("--backend", opts->scene.backend, "vulkan (default) or cpu (the reference caster)")
-      ->check(CLI::IsMember({"vulkan", "cpu"}));
-  cmd->add_option("--accel", opts->scene.accel,
-                  "bvh (default) or brute: how the Vulkan backend finds the nearest triangle; "
-                  "both give the same answer")
-      ->check(CLI::IsMember({"bvh", "brute"}));
+  add_backend_options(*cmd, opts->scene,
+                      "bvh (default) or brute: how the Vulkan backend finds the nearest triangle; "
+                      "both give the same answer");
   add_device_option(*cmd, opts->scene.device);
   cmd->add_flag("--quiet", opts->quiet, "No summary line on stderr");
   cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_cast(*opts); }); });

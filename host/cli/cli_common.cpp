@@ -28,13 +28,16 @@ void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) 
                              "Camera file (JSON; see docs/conventions.md); builtin scenes "
                              "have a default camera");
   if (camera_required) cam->required();
-  cmd.add_option("--backend", opts.backend, "vulkan (default) or cpu (the reference caster)")
-      ->check(CLI::IsMember({"vulkan", "cpu"}));
-  cmd.add_option("--accel", opts.accel,
-                 "bvh (default) or brute: how the Vulkan backend finds the nearest triangle; "
-                 "both give the same answer (brute force is the oracle)")
-      ->check(CLI::IsMember({"bvh", "brute"}));
+  add_backend_options(cmd, opts,
+                      "bvh (default) or brute: how the Vulkan backend finds the nearest triangle; "
+                      "both give the same answer (brute force is the oracle)");
   add_device_option(cmd, opts.device);
+}
+
+void add_backend_options(CLI::App& cmd, SceneOptions& opts, const std::string& accel_help) {
+  add_enum_option(cmd, "--backend", opts.backend, kBackendNames,
+                  "vulkan (default) or cpu (the reference caster)");
+  add_enum_option(cmd, "--accel", opts.accel, kAccelNames, accel_help);
 }
 
 Scene load_scene(const SceneOptions& opts) {
@@ -55,8 +58,8 @@ Scene load_scene(const SceneOptions& opts) {
 }
 
 std::unique_ptr<Caster> start_caster(const SceneOptions& opts, const Mesh& mesh) {
-  return make_caster(parse_backend(opts.backend), device_choice_from(opts.device),
-                     to_gpu_triangles(mesh), parse_accel(opts.accel));
+  return make_caster(opts.backend, device_choice_from(opts.device), to_gpu_triangles(mesh),
+                     opts.accel);
 }
 
 void check_validation(const Caster& caster) {

@@ -18,16 +18,47 @@ constexpr int kExitOk = 0;
 constexpr int kExitRuntime = 1;
 constexpr int kExitInput = 2;
 
+// --format of the commands that print: JSON (one object per line) or text for people.
+enum class OutputFormat { json, text };
+inline constexpr std::pair<const char*, OutputFormat> kOutputFormats[] = {
+    {"json", OutputFormat::json}, {"text", OutputFormat::text}};
+
 struct SceneOptions {
   std::string mesh;     // FILE or builtin:NAME
   std::string camera;   // CAM.json; optional for builtin scenes (their default camera)
-  std::string backend = "vulkan";
-  std::string accel = "bvh";  // --accel bvh|brute: the Vulkan backend's search
+  Backend backend = Backend::vulkan;
+  Accel accel = Accel::bvh;  // --accel bvh|brute: the Vulkan backend's search
   std::string device;   // --device INDEX|NAME (else VKPICK_DEVICE)
 };
 
 void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required);
 void add_device_option(CLI::App& cmd, std::string& device);
+// --backend and --accel (every command that casts against a scene has both).
+void add_backend_options(CLI::App& cmd, SceneOptions& opts, const std::string& accel_help);
+
+// An option whose value is one of `names`, stored as its enum value by a CLI11
+// transformer. Any other value is a usage error (exit code 2) worded as CLI::IsMember
+// words it ("--backend: cuda not in {vulkan,cpu}"); unlike CLI::CheckedTransformer, the
+// values' numbers ("--backend 1") are refused too. Help shows TEXT:{name,...}.
+template <class E, std::size_t N>
+CLI::Option* add_enum_option(CLI::App& cmd, const std::string& flag, E& target,
+                             const std::pair<const char*, E> (&names)[N], const std::string& help) {
+  std::string set = "{";
+  for (std::size_t i = 0; i < N; ++i) set += std::string(i ? "," : "") + names[i].first;
+  set += "}";
+  CLI::Validator to_enum(
+      [&names, set](std::string& input) -> std::string {
+        for (const auto& [name, value] : names) {
+          if (input == name) {
+            input = std::to_string(static_cast<int>(value));
+            return {};
+          }
+        }
+        return input + " not in " + set;
+      },
+      set);
+  return cmd.add_option(flag, target, help)->transform(to_enum)->type_name("TEXT");
+}
 
 struct Scene {
   Mesh mesh;

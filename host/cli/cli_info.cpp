@@ -17,7 +17,7 @@ namespace {
 
 struct InfoOptions {
   std::string mesh;
-  std::string format = "json";
+  OutputFormat format = OutputFormat::json;
 };
 
 struct MeshInfo {
@@ -47,7 +47,7 @@ void run_info(const InfoOptions& opts) {
   const Mesh mesh = load_mesh(opts.mesh);
   const MeshInfo info = summarize(mesh);
   const std::string hash = mesh_hash(mesh);
-  if (opts.format == "text") {
+  if (opts.format == OutputFormat::text) {
     std::ostringstream out;
     out << "mesh: " << mesh.source << "\n"
         << "triangles: " << mesh.triangles.size() << "\n"
@@ -88,8 +88,7 @@ void add_info_command(CLI::App& app, int& exit_code) {
               "zero-area (degenerate) triangles and the content hash");
   cmd->add_option("--mesh", opts->mesh, "Mesh file (.obj, .ply, .stl, .gltf, .glb) or builtin:NAME")
       ->required();
-  cmd->add_option("--format", opts->format, "json (default) or text")
-      ->check(CLI::IsMember({"json", "text"}));
+  add_enum_option(*cmd, "--format", opts->format, kOutputFormats, "json (default) or text");
   cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_info(*opts); }); });
 }
 

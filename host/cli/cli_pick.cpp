@@ -17,7 +17,7 @@ struct PickOptions {
   SceneOptions scene;
   double time = 0.0;
   std::vector<std::string> pixels;
-  std::string format = "json";
+  OutputFormat format = OutputFormat::json;
 };
 
 glm::uvec2 parse_pixel(const std::string& text) {
@@ -46,7 +46,7 @@ void run_pick(const PickOptions& opts) {
   execute(*caster, view, request, hits);
   check_validation(*caster);
   for (const PickRecord& rec : pick_records(view, request, hits)) {
-    if (opts.format == "text") {
+    if (opts.format == OutputFormat::text) {
       std::cout << pick_to_text(scene.mesh, rec) << "\n";
     } else {
       std::cout << pick_to_json(scene.mesh, rec).dump() << "\n";
@@ -64,8 +64,8 @@ void add_pick_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--pixel", opts->pixels, "Pixel X,Y; (0,0) is the top-left (repeatable)")
       ->required()
       ->allow_extra_args(false);
-  cmd->add_option("--format", opts->format, "json (one object per line, default) or text")
-      ->check(CLI::IsMember({"json", "text"}));
+  add_enum_option(*cmd, "--format", opts->format, kOutputFormats,
+                  "json (one object per line, default) or text");
   cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_pick(*opts); }); });
 }
 

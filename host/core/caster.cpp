@@ -1,23 +1,17 @@
 #include "core/caster.h"
 
-#include "core/errors.h"
 #include "core/reference.h"
 
 namespace vkpick {
 
-Backend parse_backend(const std::string& name) {
-  if (name == "vulkan") return Backend::vulkan;
-  if (name == "cpu") return Backend::cpu;
-  throw InputError("unknown backend '" + name + "' (use vulkan or cpu)");
-}
-
-Accel parse_accel(const std::string& name) {
-  if (name == "bvh") return Accel::bvh;
-  if (name == "brute") return Accel::brute;
-  throw InputError("unknown acceleration '" + name + "' (use bvh or brute)");
-}
-
 namespace {
+
+template <class E, std::size_t N>
+const char* name_in(const std::pair<const char*, E> (&names)[N], E value) {
+  for (const auto& [name, v] : names)
+    if (v == value) return name;
+  return "?";
+}
 
 class VulkanCaster final : public Caster {
  public:
@@ -68,6 +62,9 @@ class CpuCaster final : public Caster {
 };
 
 }  // namespace
+
+const char* name_of(Backend backend) { return name_in(kBackendNames, backend); }
+const char* name_of(Accel accel) { return name_in(kAccelNames, accel); }
 
 std::unique_ptr<Caster> make_caster(Backend backend, const DeviceChoice& device,
                                     std::vector<gpu::Triangle> triangles, Accel accel) {

@@ -6,6 +6,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/engine_client.h"
@@ -14,8 +15,15 @@
 namespace vkpick {
 
 enum class Backend { vulkan, cpu };
-Backend parse_backend(const std::string& name);  // InputError on anything else
-Accel parse_accel(const std::string& name);      // "bvh" or "brute"; InputError otherwise
+
+// The names users give the backends and the accelerations (--backend, --accel; the
+// service's info), in the order help lists them. Front ends map names through these.
+inline constexpr std::pair<const char*, Backend> kBackendNames[] = {{"vulkan", Backend::vulkan},
+                                                                    {"cpu", Backend::cpu}};
+inline constexpr std::pair<const char*, Accel> kAccelNames[] = {{"bvh", Accel::bvh},
+                                                                {"brute", Accel::brute}};
+const char* name_of(Backend backend);
+const char* name_of(Accel accel);
 
 class Caster {
  public:

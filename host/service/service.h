@@ -31,8 +31,8 @@ namespace vkpick::service {
 struct ServiceOptions {
   Limits limits;
   std::string out_root;                  // empty: the frame op is refused
-  std::string backend = "vulkan";        // for info
-  std::string accel = "bvh";             // for info
+  Backend backend = Backend::vulkan;     // for info
+  Accel accel = Accel::bvh;              // for info
   std::function<void()> on_shutdown;     // called when a shutdown request is answered
 };
 
