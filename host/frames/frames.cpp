@@ -78,7 +78,7 @@ class FrameFilesSink final : public FrameSink {
 
 FrameRenderer::FrameRenderer(Caster& caster, const Mesh& mesh, const CameraSpec& camera,
                              double fps, FramesConfig config)
-    : caster_(caster), mesh_(mesh), camera_(camera), fps_(fps), config_(std::move(config)),
+    : caster_(caster), camera_(camera), fps_(fps), config_(std::move(config)),
       image_scene_(mesh, config_.images) {}
 
 RunTotals FrameRenderer::render(std::span<const std::uint64_t> frames,

@@ -57,7 +57,6 @@ class FrameRenderer {
 
  private:
   Caster& caster_;
-  const Mesh& mesh_;
   const CameraSpec& camera_;
   double fps_;
   FramesConfig config_;
