@@ -6,13 +6,14 @@
 #include <new>
 
 #include "core/engine_client.h"
+#include "core/executors.h"
 
 namespace vkpick::service {
 
 namespace {
 
-// Pixels per frame tile: 4 MiB of hits, small enough that picks queued behind a frame
-// wait for one tile, not the whole frame.
+// Pixels per frame tile (whole rows): about 4 MiB of hits, small enough that picks queued
+// behind a frame wait for one tile, not the whole frame.
 constexpr std::uint64_t kFrameTile = 1u << 18;
 // A batch only waits for company when the previous one, this recent, had some.
 constexpr auto kCompanyMemory = std::chrono::milliseconds(20);
@@ -208,21 +209,23 @@ void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
   for (JobPtr* job : group) total += (*job)->ray_count();
   try {
     stage_hits_.resize(total);
+    std::vector<gpu::Ray>& staged_rays = stage_cast_.rays;
+    std::vector<glm::uvec2>& staged_pixels = stage_pick_.pixels;
     if (rays) {
-      stage_rays_.clear();
-      for (JobPtr* job : group) stage_rays_.insert(stage_rays_.end(), (*job)->rays.begin(), (*job)->rays.end());
+      staged_rays.clear();
+      for (JobPtr* job : group) staged_rays.insert(staged_rays.end(), (*job)->cast.rays.begin(), (*job)->cast.rays.end());
     } else {
-      stage_pixels_.clear();
+      staged_pixels.clear();
       for (JobPtr* job : group)
-        stage_pixels_.insert(stage_pixels_.end(), (*job)->pixels.begin(), (*job)->pixels.end());
+        staged_pixels.insert(staged_pixels.end(), (*job)->pick.pixels.begin(), (*job)->pick.pixels.end());
     }
     if (total > 0) {
       busy_since_ns_ = now_ns();
       ++dispatches_;
       if (rays) {
-        caster_->cast_rays(stage_rays_, stage_hits_);
+        execute(*caster_, stage_cast_, stage_hits_);
       } else {
-        caster_->cast_pixels((*group.front())->view, stage_pixels_, stage_hits_);
+        execute(*caster_, (*group.front())->view, stage_pick_, stage_hits_);
       }
       busy_since_ns_ = 0;
       rays_ += total;
@@ -261,35 +264,33 @@ void DeviceWorker::run_frame(JobPtr job) {
   if (lost_) return fail(*job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
   if (Clock::now() > job->deadline)
     return fail(*job, ErrorCode::timeout, "waited for the device past the per-request time (--request-timeout-ms)");
-  const std::uint64_t total = std::uint64_t{job->view.size.x} * job->view.size.y;
-  std::vector<gpu::Hit> tile;
+  FrameWork work;
+  work.count = 1;
+  work.size = glm::uvec2(job->view.size);
+  work.view = [&](std::size_t) { return job->view; };
+  work.open = [&](std::size_t, const gpu::View&) { return std::move(job->sink); };
+  work.after_tile = [&](std::uint64_t pixels, bool last) {
+    busy_since_ns_ = 0;
+    ++dispatches_;
+    rays_ += pixels;
+    if (last) return;
+    if (Clock::now() > job->deadline)
+      throw ServiceError(ErrorCode::timeout, "the frame did not finish within the per-request time (--request-timeout-ms); nothing was written");
+    // Serve picks and casts that queued up behind the frame.
+    std::vector<JobPtr> waiting;
+    {
+      std::lock_guard lk(mu_);
+      std::size_t rays = 0;
+      take_small(waiting, rays);
+    }
+    if (!waiting.empty()) run_small(std::move(waiting));
+    if (lost_) throw ServiceError(ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
+    busy_since_ns_ = now_ns();
+  };
   DeviceResult result;
   try {
-    for (std::uint64_t first = 0; first < total; first += kFrameTile) {
-      const std::uint64_t n = std::min(kFrameTile, total - first);
-      tile.resize(n);
-      busy_since_ns_ = now_ns();
-      ++dispatches_;
-      caster_->cast_frame(job->view, static_cast<std::uint32_t>(first), tile);
-      busy_since_ns_ = 0;
-      rays_ += n;
-      for (const gpu::Hit& h : tile) result.hit_count += h.prim >= 0 ? 1 : 0;
-      job->consume(tile);
-      if (first + n < total) {
-        if (Clock::now() > job->deadline)
-          return fail(*job, ErrorCode::timeout, "the frame did not finish within the per-request time (--request-timeout-ms); nothing was written");
-        // Serve picks and casts that queued up behind the frame.
-        std::vector<JobPtr> waiting;
-        {
-          std::lock_guard lk(mu_);
-          std::size_t rays = 0;
-          take_small(waiting, rays);
-        }
-        if (!waiting.empty()) run_small(std::move(waiting));
-        if (lost_) return fail(*job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
-      }
-    }
-    job->commit();
+    busy_since_ns_ = now_ns();
+    result.hit_count = execute_frames(*caster_, kFrameTile, work).hits;
   } catch (const ServiceError& e) {
     busy_since_ns_ = 0;
     return fail(*job, e.code, e.what());

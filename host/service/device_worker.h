@@ -5,8 +5,8 @@
 // Batching: the worker takes every small job queued (up to Limits::max_batch_rays). When
 // the previous batch had company, so requests are arriving together, it waits at most
 // Limits::batch_window for more before dispatching; an idle service dispatches at once.
-// A frame runs alone, tile by tile, and small jobs that arrive meanwhile are served
-// between its tiles.
+// A frame runs alone through the frame executor, tile by tile, and small jobs that arrive
+// meanwhile are served between its tiles.
 //
 // Device failures never hang a request: a lost device answers device_lost for the batch
 // and every later job (and shows in status()); out of device memory for a batch of several
@@ -19,17 +19,17 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
-#include <functional>
 #include <future>
 #include <memory>
 #include <mutex>
 #include <optional>
-#include <span>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "core/caster.h"
+#include "core/requests.h"
+#include "frames/frame_executor.h"
 #include "service/limits.h"
 #include "service/protocol.h"
 
@@ -46,17 +46,16 @@ struct DeviceResult {
 struct DeviceJob {
   enum class Kind { pixels, rays, frame };
   Kind kind = Kind::pixels;
-  gpu::View view{};                    // pixels, frame
-  std::vector<glm::uvec2> pixels;      // pixels
-  std::vector<gpu::Ray> rays;          // rays
-  // frame: receives the hits of every tile in row-major order, then commit() once; both
-  // may throw ServiceError (io_error, exists).
-  std::function<void(std::span<const gpu::Hit>)> consume;
-  std::function<void()> commit;
+  gpu::View view{};                    // pixels, frame: what validate returned
+  PickRequest pick;                    // pixels (validated)
+  CastRequest cast;                    // rays (validated)
+  // frame: where its hits go; write_rows and commit may throw ServiceError (io_error,
+  // exists).
+  std::unique_ptr<FrameSink> sink;
   Clock::time_point deadline;
   std::promise<DeviceResult> done;
 
-  std::size_t ray_count() const { return kind == Kind::rays ? rays.size() : pixels.size(); }
+  std::size_t ray_count() const { return kind == Kind::rays ? cast.rays.size() : pick.pixels.size(); }
 };
 
 struct DeviceStatus {
@@ -118,9 +117,9 @@ class DeviceWorker {
   std::atomic<std::uint32_t> validation_seen_{0};
   std::string last_error_;  // guarded by mu_
 
-  // Staging reused across batches (device thread only).
-  std::vector<glm::uvec2> stage_pixels_;
-  std::vector<gpu::Ray> stage_rays_;
+  // A batch's requests joined into one, reused across batches (device thread only).
+  PickRequest stage_pick_;
+  CastRequest stage_cast_;
   std::vector<gpu::Hit> stage_hits_;
 
   std::thread thread_;
