@@ -7,6 +7,7 @@ import os
 import pathlib
 import signal
 import subprocess
+import sys
 import time
 
 import numpy as np
@@ -376,21 +377,32 @@ def test_degenerate_frame_is_bad_input_before_anything_is_written(vk, write, tmp
     assert not (tmp_path / "out").exists()
 
 
+# Runs argv[1:] as its only child and prints the child's peak resident set (KiB).
+PEAK_RSS = """import os, sys
+pid = os.fork()
+if pid == 0:
+    os.execv(sys.argv[1], sys.argv[1:])
+_, status, usage = os.wait4(pid, 0)
+print(usage.ru_maxrss)
+sys.exit(os.waitstatus_to_exitcode(status))
+"""
+
+
 def test_8k_frame_in_bounded_memory(tmp_path, write):
     # 7680 x 4320 = 33 million rays: a whole-frame hit buffer would be 530 MB.
     mesh = write("square.obj", SQUARE_OBJ)
     cam = write("cam.json", dict(STATIC_CAMERA, width=7680, height=4320,
                                  frustum={"l": -0.32, "r": 0.32, "b": -0.18, "t": 0.18, "n": 1, "f": 100}))
     out = tmp_path / "out"
-    proc = subprocess.Popen([VKPICK, "frames", "--mesh", mesh, "--camera", cam, "--fps", "1", "--out", out,
-                             "--images", "ids", "--quiet"], stdin=subprocess.DEVNULL,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(proc.pid, 0)
-    err = proc.stderr.read().decode()
-    proc.returncode = os.waitstatus_to_exitcode(status)
+    # The peak is measured from a small parent of its own: a child forked straight from
+    # pytest starts with pytest's resident pages, which ru_maxrss would count.
+    proc = subprocess.run([sys.executable, "-c", PEAK_RSS, VKPICK, "frames", "--mesh", mesh,
+                           "--camera", cam, "--fps", "1", "--out", out, "--images", "ids", "--quiet"],
+                          stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=600)
+    err = proc.stderr
     assert proc.returncode == 0, err
     assert "validation:" not in err
-    peak_mb = usage.ru_maxrss / 1024
+    peak_mb = int(proc.stdout.split()[-1]) / 1024
     if not SANITIZED:
         assert peak_mb < 200, f"peak RSS {peak_mb:.0f} MB"
     a = np.load(out / "frame_00000.npy", mmap_mode="r")

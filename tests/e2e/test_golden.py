@@ -33,8 +33,8 @@ GOLDEN = {
     "cast_room": "c15bd8685a5f844494e72930b9c7624035aa2529bc865e6e21934898468bbc54",
     "cast_room_brute": "c15bd8685a5f844494e72930b9c7624035aa2529bc865e6e21934898468bbc54",
     "cast_bunny": "3447b3229bf70de8f82ad0ab420b224bfde8549e548b35ad00825a0bb8004bed",
-    "frames_room": "17763b1410e8b20d966a635a2cc26c1f717d1d5efa10e08c50c66f380b9f2ec8",
-    "frames_bunny_tiled": "b11bf5a65be8347feb9562182ec46c41e29055cbad66ff116c9df6817bdf8f98",
+    "frames_room": "db9017e551baf36db5712d1d82ecba8f231b843025557f851b4bdd6617c943ca",
+    "frames_bunny_tiled": "390ed69923f045dcb4b69fb5a11df42a8875f7c98767f6cb6a527563b9f7ee7c",
     "serve_stdio": "b1f791c5f3d5185ffcfaff16b1fc910a592db4e3d2d1e70acab97bbbad528e4c",
 }
 
@@ -70,13 +70,14 @@ def vkpick(*args, stdin=None):
 
 def files_digest(folder):
     """One hash over every file below folder (names and bytes); frames.json less its run
-    record (timings, device name) and each frame's timings."""
+    record (timings, device name), its mesh path and each frame's timings."""
     h = hashlib.sha256()
     for path in sorted(p for p in folder.rglob("*") if p.is_file()):
         data = path.read_bytes()
         if path.name == "frames.json":
             manifest = json.loads(data)
             manifest.pop("run")
+            manifest["mesh"].pop("path")  # where the checkout is, not what was written
             for frame in manifest["frames"]:
                 frame.pop("ms")
                 frame.pop("ms_parts")
