@@ -31,12 +31,10 @@ MeshInfo summarize(const Mesh& mesh) {
   MeshInfo info;
   info.object_triangles.assign(mesh.object_names.size(), 0);
   const std::vector<gpu::Triangle> tris = to_gpu_triangles(mesh);  // decides zero area once
+  const Bounds bounds = mesh_bounds(mesh);
+  info.lo = bounds.lo;
+  info.hi = bounds.hi;
   for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
-    for (int k = 0; k < 3; ++k) {
-      const glm::vec3& p = mesh.vertices[mesh.triangles[i][k]];
-      info.lo = glm::min(info.lo, p);
-      info.hi = glm::max(info.hi, p);
-    }
     if (tris[i].v0.w == 0.0f) ++info.zero_area;
     ++info.object_triangles[mesh.triangle_object[i]];
   }

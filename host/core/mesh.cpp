@@ -118,6 +118,16 @@ std::string mesh_hash(const Mesh& mesh) {
   return s;
 }
 
+Bounds mesh_bounds(const Mesh& mesh) {
+  Bounds b{glm::vec3(INFINITY), glm::vec3(-INFINITY)};
+  for (const glm::uvec3& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      b.lo = glm::min(b.lo, mesh.vertices[t[k]]);
+      b.hi = glm::max(b.hi, mesh.vertices[t[k]]);
+    }
+  return b;
+}
+
 glm::vec3 geometric_normal(const Mesh& mesh, std::uint32_t tri) {
   const glm::uvec3& t = mesh.triangles.at(tri);
   const glm::vec3 p0 = mesh.vertices[t.x], p1 = mesh.vertices[t.y], p2 = mesh.vertices[t.z];

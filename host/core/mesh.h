@@ -80,6 +80,14 @@ std::vector<gpu::Triangle> to_gpu_triangles(const Mesh& mesh);
 // Vertices no triangle uses and the vertex numbering do not change it.
 std::string mesh_hash(const Mesh& mesh);
 
+// The axis-aligned box of the vertices the triangles use (lo = +inf, hi = -inf with no
+// triangles).
+struct Bounds {
+  glm::vec3 lo;
+  glm::vec3 hi;
+};
+Bounds mesh_bounds(const Mesh& mesh);
+
 // normalize((v1 - v0) x (v2 - v0)) in float; the zero vector for a zero-area triangle.
 glm::vec3 geometric_normal(const Mesh& mesh, std::uint32_t tri);
 

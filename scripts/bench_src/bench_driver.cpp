@@ -97,11 +97,7 @@ Options parse(int argc, char** argv) {
 // from the front (+z), slightly raised, with a 40 degree vertical field of view.
 json camera_json(const std::string& spec, const Mesh& mesh) {
   if (spec.rfind("builtin:", 0) == 0) return make_builtin(spec.substr(8)).camera.source;
-  glm::vec3 lo(INFINITY), hi(-INFINITY);
-  for (const auto& v : mesh.vertices) {
-    lo = glm::min(lo, v);
-    hi = glm::max(hi, v);
-  }
+  const auto [lo, hi] = mesh_bounds(mesh);
   const glm::vec3 c = 0.5f * (lo + hi);
   const float r = 0.5f * glm::length(hi - lo);
   const float dist = 1.15f * r / std::sin(glm::radians(20.0f));

@@ -1,45 +1,22 @@
 """A pick on the real meshes of ../shared/meshes agrees with an independent ray caster.
 
-The independent caster is a vectorised Moller-Trumbore written here in numpy (float64),
-sharing no code with vkpick; it casts the very ray vkpick reports for each pixel."""
+The independent caster is the float64 oracle's Moller-Trumbore (float64_oracle.py, numpy,
+sharing no code with vkpick); it casts the very ray vkpick reports for each pixel."""
 import numpy as np
 import pytest
+
+import float64_oracle as oracle
 
 from conftest import shared_meshes
 
 
-def load_obj(path):
-    verts, tris = [], []
-    for line in open(path):
-        parts = line.split()
-        if not parts:
-            continue
-        if parts[0] == "v":
-            verts.append([float(x) for x in parts[1:4]])
-        elif parts[0] == "f":
-            idx = []
-            for tok in parts[1:]:
-                i = int(tok.split("/")[0])
-                idx.append(i - 1 if i > 0 else len(verts) + i)
-            for k in range(1, len(idx) - 1):
-                tris.append([idx[0], idx[k], idx[k + 1]])
-    return np.array(verts, dtype=np.float64), np.array(tris, dtype=np.int64)
-
-
-def nearest(v, t, o, d, near, far, depth_scale):
-    p0, p1, p2 = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
-    e1, e2 = p1 - p0, p2 - p0
-    pv = np.cross(d, e2)
-    det = np.einsum("ij,ij->i", e1, pv)
-    ok = np.abs(det) > 1e-300
-    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    tv = o - p0
-    a = np.einsum("ij,ij->i", tv, pv) * inv
-    qv = np.cross(tv, e1)
-    b = (qv @ d) * inv
-    th = np.einsum("ij,ij->i", e2, qv) * inv
+def nearest(tris, o, d, near, far, depth_scale):
+    """The nearest triangle the float64 test hits within the eye-depth clip, and its t."""
+    n = len(tris)
+    th, a, b, margin = oracle.intersect(np.broadcast_to(o, (n, 3)), np.broadcast_to(d, (n, 3)), tris)
     depth = th * depth_scale
-    hit = ok & (a >= 0) & (b >= 0) & (a + b <= 1) & (th > 0) & (depth >= near) & (depth <= far)
+    with np.errstate(invalid="ignore"):
+        hit = (margin >= 0) & (th > 0) & (depth >= near) & (depth <= far)
     if not hit.any():
         return -1, np.inf
     th = np.where(hit, th, np.inf)
@@ -53,8 +30,8 @@ def test_pick_agrees_with_independent_caster(vk, write, name):
     if meshes is None:
         pytest.skip("../shared/meshes is absent: real-mesh test skipped")
     path = meshes / name
-    v, t = load_obj(path)
-    lo, hi = v[np.unique(t)].min(axis=0), v[np.unique(t)].max(axis=0)
+    tris = oracle.read_obj(path)
+    lo, hi = tris.reshape(-1, 3).min(axis=0), tris.reshape(-1, 3).max(axis=0)
     centre = (lo + hi) / 2
     radius = float(np.linalg.norm(hi - lo)) / 2
     eye = centre + radius * np.array([0.3, 0.2, 1.6])
@@ -75,7 +52,7 @@ def test_pick_agrees_with_independent_caster(vk, write, name):
     for p in picks:
         o = np.array(p["ray"]["origin"], dtype=np.float64)
         d = np.array(p["ray"]["direction"], dtype=np.float64)
-        k, th = nearest(v, t, o, d, near, far, float(-d @ z))
+        k, th = nearest(tris, o, d, near, far, float(-d @ z))
         if k < 0:
             assert p["hit"] is False, p
             continue

@@ -44,11 +44,7 @@ std::vector<gpu::Hit> frame(EngineScene& scene, const gpu::View& view) {
 
 // Random rays from around the mesh's box towards points inside it; some with a clip range.
 std::vector<gpu::Ray> rays_through(const Mesh& mesh, size_t count, uint32_t seed) {
-  glm::vec3 lo(INFINITY), hi(-INFINITY);
-  for (const auto& v : mesh.vertices) {
-    lo = glm::min(lo, v);
-    hi = glm::max(hi, v);
-  }
+  const auto [lo, hi] = mesh_bounds(mesh);
   // A flat mesh (builtin:tri) still gets origins off its plane.
   const glm::vec3 centre = 0.5f * (lo + hi);
   const glm::vec3 half = glm::max(0.5f * (hi - lo), glm::vec3(0.25f * glm::length(hi - lo)));
@@ -97,21 +93,15 @@ TEST_F(BvhVsBrute, RandomSoups) {
 
 TEST_F(BvhVsBrute, TinyAndHugeCoordinates) {
   for (float scale : {1e-4f, 1e-2f, 1e2f, 1e5f}) {
-    Mesh mesh = random_soup(9, 1000);
-    for (auto& v : mesh.vertices) v *= scale;
-    const CameraSpec cam = look_at_camera(scale * glm::vec3(0.3f, 0.2f, 3.0f), {0, 0, 0}, 48, 36,
-                                          0.5f * scale, 10.0f * scale, 0.4f);
-    EXPECT_GT(compare(mesh, cam, "scale " + std::to_string(scale)), 100u);
+    const BuiltinScene soup = scaled_soup(9, 1000, scale, 48, 36);
+    EXPECT_GT(compare(soup.mesh, soup.camera, "scale " + std::to_string(scale)), 100u);
   }
 }
 
 TEST_F(BvhVsBrute, BuiltinScenes) {
   for (const std::string name : {"room", "spheres?n=200", "tri"}) {
-    BuiltinScene scene = make_builtin(name);
-    CameraSpec cam = scene.camera;
-    cam.width = 80;
-    cam.height = 60;
-    EXPECT_GT(compare(scene.mesh, cam, "builtin:" + name), 20u) << name;
+    const BuiltinScene scene = builtin_at(name, 80, 60);
+    EXPECT_GT(compare(scene.mesh, scene.camera, "builtin:" + name), 20u) << name;
   }
 }
 

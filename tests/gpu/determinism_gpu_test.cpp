@@ -11,16 +11,10 @@ namespace {
 
 class DeterminismGpu : public ValidationCheck {};
 
-bool same_bytes(const std::vector<gpu::Hit>& a, const std::vector<gpu::Hit>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(gpu::Hit)) == 0;
-}
-
 TEST_F(DeterminismGpu, FramesAreByteIdenticalAcrossRunsAndPieces) {
   for (const char* name : {"room", "spheres?n=6"}) {
-    BuiltinScene scene = make_builtin(name);
-    scene.camera.width = 80;
-    scene.camera.height = 60;
-    const gpu::View view = make_gpu_view(view_frame_at(scene.camera, 0.0), scene.camera);
+    const BuiltinScene scene = builtin_at(name, 80, 60);
+    const gpu::View view = view_at_start(scene.camera);
     const std::vector<gpu::Triangle> tris = to_gpu_triangles(scene.mesh);
     const std::size_t n = 80 * 60;
     std::vector<gpu::Hit> first(n), second(n), pieces(n), ref(n);

@@ -40,22 +40,15 @@ TEST_F(GpuVsReference, RandomSoups) {
 
 TEST_F(GpuVsReference, TinyAndHugeCoordinates) {
   for (float scale : {1e-3f, 1e3f}) {
-    Mesh mesh = random_soup(7, 200);
-    for (auto& v : mesh.vertices) v *= scale;
-    const CameraSpec cam = look_at_camera(scale * glm::vec3(0.3f, 0.2f, 3.0f), {0, 0, 0}, 40, 30,
-                                          0.5f * scale, 10.0f * scale, 0.4f);
-    EXPECT_GT(compare_frame(mesh, cam, "scale " + std::to_string(scale)), 50u);
+    const BuiltinScene soup = scaled_soup(7, 200, scale, 40, 30);
+    EXPECT_GT(compare_frame(soup.mesh, soup.camera, "scale " + std::to_string(scale)), 50u);
   }
 }
 
 TEST_F(GpuVsReference, BuiltinScenes) {
   for (const std::string name : {"room", "spheres?n=27", "tri"}) {
-    BuiltinScene scene = make_builtin(name);
-    CameraSpec cam = scene.camera;
-    // The builtin camera at a small viewport: same frustum, fewer pixels.
-    cam.width = 64;
-    cam.height = 48;
-    EXPECT_GT(compare_frame(scene.mesh, cam, "builtin:" + name), 20u) << name;
+    const BuiltinScene scene = builtin_at(name, 64, 48);
+    EXPECT_GT(compare_frame(scene.mesh, scene.camera, "builtin:" + name), 20u) << name;
   }
 }
 

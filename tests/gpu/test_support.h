@@ -61,11 +61,7 @@ inline CameraSpec look_at_camera(glm::vec3 eye, glm::vec3 at, uint32_t w, uint32
 
 // A camera that sees the whole bounding box of a mesh from a slightly raised diagonal.
 inline CameraSpec framing_camera(const Mesh& mesh, uint32_t w, uint32_t h) {
-  glm::vec3 lo(INFINITY), hi(-INFINITY);
-  for (const auto& v : mesh.vertices) {
-    lo = glm::min(lo, v);
-    hi = glm::max(hi, v);
-  }
+  const auto [lo, hi] = mesh_bounds(mesh);
   const glm::vec3 centre = 0.5f * (lo + hi);
   const float radius = 0.5f * glm::length(hi - lo);
   const glm::vec3 eye = centre + radius * glm::vec3(0.9f, 0.6f, 2.2f);
@@ -136,6 +132,15 @@ inline Mesh random_soup(uint32_t seed, size_t count) {
     }
   }
   return mesh;
+}
+
+// A random soup scaled by `scale` about the origin, and a camera at the same scale: from
+// scale * (0.3, 0.2, 3) towards the origin, near 0.5 scale, far 10 scale.
+inline BuiltinScene scaled_soup(uint32_t seed, size_t count, float scale, uint32_t w, uint32_t h) {
+  Mesh mesh = random_soup(seed, count);
+  for (auto& v : mesh.vertices) v *= scale;
+  return {std::move(mesh), look_at_camera(scale * glm::vec3(0.3f, 0.2f, 3.0f), {0, 0, 0}, w, h,
+                                          0.5f * scale, 10.0f * scale, 0.4f)};
 }
 
 // The shared test meshes beside the checkout, or empty when they are absent (found as the

@@ -85,11 +85,7 @@ TEST(BuiltinScenes, RoomHasNamedObjects) {
   EXPECT_FALSE(s.camera.is_static);
   EXPECT_NO_THROW(view_frame_at(s.camera, s.camera.duration));
   // The bounding box is the room, x in [-4, 4], y in [0, 3], z in [-5, 5].
-  glm::vec3 lo(INFINITY), hi(-INFINITY);
-  for (const auto& v : m.vertices) {
-    lo = glm::min(lo, v);
-    hi = glm::max(hi, v);
-  }
+  const auto [lo, hi] = mesh_bounds(m);
   EXPECT_EQ(lo, glm::vec3(-4, 0, -5));
   EXPECT_EQ(hi, glm::vec3(4, 3, 5));
 }

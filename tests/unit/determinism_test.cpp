@@ -9,6 +9,7 @@
 #include "core/builtin_scenes.h"
 #include "core/camera.h"
 #include "format_test_support.h"
+#include "test_support.h"
 #include "io/obj_reader.h"
 #include "io/ply_reader.h"
 #include "core/reference.h"
@@ -17,16 +18,10 @@
 namespace vkpick::test {
 namespace {
 
-bool same_bytes(const std::vector<gpu::Hit>& a, const std::vector<gpu::Hit>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(gpu::Hit)) == 0;
-}
-
 TEST(Determinism, ReferenceFrameIsByteIdenticalForEveryThreadCount) {
   for (const char* name : {"room", "spheres?n=6"}) {
-    BuiltinScene scene = make_builtin(name);
-    scene.camera.width = 64;
-    scene.camera.height = 48;
-    const gpu::View view = make_gpu_view(view_frame_at(scene.camera, 0.0), scene.camera);
+    const BuiltinScene scene = builtin_at(name, 64, 48);
+    const gpu::View view = view_at_start(scene.camera);
     const std::vector<gpu::Triangle> tris = to_gpu_triangles(scene.mesh);
     std::vector<gpu::Hit> first(64 * 48);
     reference_cast_frame(tris, view, first, 1);

@@ -211,12 +211,7 @@ TEST(ObjReader, RealMeshCounts) {
     const Mesh m = load_obj(path.string());
     EXPECT_EQ(m.vertices.size(), r.vertices) << r.file;
     EXPECT_EQ(m.triangles.size(), r.triangles) << r.file;
-    glm::vec3 lo(INFINITY), hi(-INFINITY);
-    for (const glm::uvec3& t : m.triangles)
-      for (int k = 0; k < 3; ++k) {
-        lo = glm::min(lo, m.vertices[t[k]]);
-        hi = glm::max(hi, m.vertices[t[k]]);
-      }
+    const auto [lo, hi] = mesh_bounds(m);
     EXPECT_VEC3_NEAR(lo, r.lo, 1e-4f * (1 + glm::length(r.lo))) << r.file;
     EXPECT_VEC3_NEAR(hi, r.hi, 1e-4f * (1 + glm::length(r.hi))) << r.file;
     std::size_t zero_area = 0;

@@ -144,12 +144,7 @@ TEST(Reference, OutputSizeMustMatch) {
 }
 
 float diagonal(const Mesh& m) {
-  glm::vec3 lo(kInf), hi(-kInf);
-  for (const auto& t : m.triangles)
-    for (int k = 0; k < 3; ++k) {
-      lo = glm::min(lo, m.vertices[t[k]]);
-      hi = glm::max(hi, m.vertices[t[k]]);
-    }
+  const auto [lo, hi] = mesh_bounds(m);
   return glm::length(hi - lo);
 }
 

@@ -6,12 +6,17 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <unistd.h>
 #include <string>
 
 #include <glm/glm.hpp>
+
+#include "core/builtin_scenes.h"
+#include "core/camera.h"
+#include "shared/types.h"
 
 namespace vkpick::test {
 
@@ -56,6 +61,24 @@ inline bool in_ci() {
   const std::filesystem::path var = ::vkpick::test::shared_mesh(file);                    \
   if (var.empty()) VKPICK_SKIP() << "shared mesh " file " not found (../shared/meshes next " \
                                     "to the checkout, or VKPICK_SHARED_MESHES)"
+
+// A builtin scene with its own camera at a smaller viewport (fewer pixels, same view).
+inline BuiltinScene builtin_at(const std::string& name, uint32_t w, uint32_t h) {
+  BuiltinScene scene = make_builtin(name);
+  scene.camera.width = w;
+  scene.camera.height = h;
+  return scene;
+}
+
+// The scene's camera at time 0, as the casters receive it.
+inline gpu::View view_at_start(const CameraSpec& camera) {
+  return make_gpu_view(view_frame_at(camera, 0.0), camera);
+}
+
+// Whether two hit arrays are the same bytes (t, prim, a, b of every ray).
+inline bool same_bytes(const std::vector<gpu::Hit>& a, const std::vector<gpu::Hit>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(gpu::Hit)) == 0;
+}
 
 // A file in a fresh temporary folder, removed with the object.
 class TempFile {

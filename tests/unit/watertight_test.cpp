@@ -8,12 +8,17 @@
 namespace vkpick::test {
 namespace {
 
-void expect_all_hit_incident(const Mesh& mesh, const std::vector<AimedRay>& aimed) {
-  const std::vector<gpu::Triangle> tris = to_gpu_triangles(mesh);
+// The CPU reference's hits of the aimed rays.
+std::vector<gpu::Hit> cast_aimed(const Mesh& mesh, const std::vector<AimedRay>& aimed) {
   std::vector<gpu::Ray> rays;
   for (const AimedRay& a : aimed) rays.push_back(a.ray);
   std::vector<gpu::Hit> hits(rays.size());
-  reference_cast_rays(tris, rays, hits);
+  reference_cast_rays(to_gpu_triangles(mesh), rays, hits);
+  return hits;
+}
+
+void expect_all_hit_incident(const Mesh& mesh, const std::vector<AimedRay>& aimed) {
+  const std::vector<gpu::Hit> hits = cast_aimed(mesh, aimed);
   std::size_t failures = 0;
   for (std::size_t i = 0; i < hits.size(); ++i) {
     const bool ok = hits[i].prim >= 0 && aimed[i].incident.count(hits[i].prim) == 1 &&
@@ -44,11 +49,7 @@ TEST(Watertight, GridCubeExactAxisRaysCpu) {
   const float h = 1.0f, distance = 5.0f;
   const Mesh cube = grid_cube(n, h);
   const auto aimed = exact_rays_at_cube_grid(n, h, distance);
-  const std::vector<gpu::Triangle> tris = to_gpu_triangles(cube);
-  std::vector<gpu::Ray> rays;
-  for (const AimedRay& a : aimed) rays.push_back(a.ray);
-  std::vector<gpu::Hit> hits(rays.size());
-  reference_cast_rays(tris, rays, hits);
+  const std::vector<gpu::Hit> hits = cast_aimed(cube, aimed);
   std::size_t failures = 0;
   for (std::size_t i = 0; i < hits.size(); ++i)
     if (!(hits[i].prim >= 0 && std::abs(hits[i].t - (distance - h)) <= 1e-6f) && ++failures <= 10)
