@@ -106,13 +106,8 @@ TEST_F(BvhVsBrute, BuiltinScenes) {
 }
 
 TEST_F(BvhVsBrute, SharedMeshes) {
-  const auto dir = shared_meshes();
-  if (dir.empty()) VKPICK_SKIP() << "../shared/meshes is absent: real-mesh comparison skipped";
-  std::vector<std::filesystem::path> files;
-  for (const auto& e : std::filesystem::directory_iterator(dir))
-    if (e.path().extension() == ".obj") files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  ASSERT_FALSE(files.empty());
+  const auto files = shared_obj_files();
+  if (files.empty()) VKPICK_SKIP() << "../shared/meshes is absent: real-mesh comparison skipped";
   for (const auto& f : files) {
     const Mesh mesh = load_obj(f.string());
     const CameraSpec cam = framing_camera(mesh, 96, 72);

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -146,6 +147,17 @@ inline BuiltinScene scaled_soup(uint32_t seed, size_t count, float scale, uint32
 // The shared test meshes beside the checkout, or empty when they are absent (found as the
 // unit tests find them).
 inline std::filesystem::path shared_meshes() { return shared_meshes_dir(); }
+
+// Every .obj file of the shared test meshes, sorted; empty when they are absent.
+inline std::vector<std::filesystem::path> shared_obj_files() {
+  std::vector<std::filesystem::path> files;
+  const auto dir = shared_meshes();
+  if (dir.empty()) return files;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().extension() == ".obj") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  return files;
+}
 
 }  // namespace vkpick::test
 
