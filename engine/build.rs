@@ -1,7 +1,7 @@
 //! Finds the compiled pick shaders and generates the engine's GPU types.
 //!
 //! CMake compiles the GLSL (shaders/) and passes the folder in VKPICK_SPIRV_DIR; the crate
-//! embeds `pick.comp.spv` and `pick_bvh.comp.spv` from there.
+//! embeds `pick_bvh.comp.spv` from there.
 //!
 //! The structs and constants the shaders, the engine and the host share are written once,
 //! in shaders/shared/types.h and bvh.h. bindgen reads their C mode and writes the Rust
@@ -10,7 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
-const SHADERS: [&str; 2] = ["pick.comp", "pick_bvh.comp"];
+const SHADERS: [&str; 1] = ["pick_bvh.comp"];
 
 /// (header in shaders/shared/, Rust file in OUT_DIR).
 const SHARED_HEADERS: [(&str, &str); 2] = [("types.h", "types.rs"), ("bvh.h", "bvh.rs")];
@@ -30,9 +30,9 @@ fn check_spirv() {
     let dir = match std::env::var("VKPICK_SPIRV_DIR") {
         Ok(dir) if !dir.is_empty() => dir,
         _ => fail(
-            "VKPICK_SPIRV_DIR is not set. It must name the folder holding pick.comp.spv and \
-             pick_bvh.comp.spv (CMake sets it; by hand, for each NAME: glslangValidator \
-             --target-env vulkan1.2 -o DIR/NAME.spv shaders/NAME)",
+            "VKPICK_SPIRV_DIR is not set. It must name the folder holding pick_bvh.comp.spv \
+             (CMake sets it; by hand: glslangValidator --target-env vulkan1.2 \
+             -o DIR/pick_bvh.comp.spv shaders/pick_bvh.comp)",
         ),
     };
     for shader in SHADERS {

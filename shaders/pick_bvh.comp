@@ -4,7 +4,11 @@
 // accepted distance as hits are found (Aila and Laine 2009, "Understanding the efficiency
 // of ray traversal on GPUs", for the while-while structure's cost model).
 //
-// The answer is brute force's (pick.comp) exactly: the same ray (pixel_ray), the same
+// The same shader is brute force (pc.brute = 1, --accel brute and the re-cast of the rays
+// the traversal gave up on): every ray against triangles tri_begin .. tri_end of the bound
+// triangle window, in the chunks the engine plans for llvmpipe's loop limit.
+//
+// The traversal's answer is brute force's exactly: the same ray (pixel_ray), the same
 // triangle test on the same float vertices (intersect_triangle), the same depth clip
 // (in_range) and the same order (hit_closer: t, then the lowest original index). The BVH
 // only skips triangles that cannot win, and the skip is conservative:
@@ -38,10 +42,11 @@ layout(push_constant) uniform Push { BvhDispatch pc; };
 // The nearest hit so far of this invocation's ray.
 Hit best;
 
-// Triangle j of the leaf order; it carries its original index (zero-area triangles are
-// not in the BVH).
+// Triangle j of the triangle buffer (the leaf order, or the index order for brute force),
+// at j - tri_base in the bound window; it carries its original index (zero-area triangles
+// are left out).
 bool load_triangle(uint j, out vec3 p0, out vec3 p1, out vec3 p2, out int prim) {
-  uint base = j * BVH_TRI_TEXELS;
+  uint base = (j - pc.tri_base) * BVH_TRI_TEXELS;
   uvec4 t0 = texelFetch(tris, int(base));
   uvec4 t1 = texelFetch(tris, int(base + 1u));
   uvec4 t2 = texelFetch(tris, int(base + 2u));
@@ -195,7 +200,7 @@ bool traverse(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
 void main() {
   uint i;
   uvec2 p;
-  if (pc.mode == MODE_FRAME) {
+  if (pc.mode == MODE_FRAME && pc.brute == 0u) {
     // Workgroup (gx, gy) is a tile; pixels outside the frame range do nothing. Within the
     // tile, each run of 8 invocations (one SIMD batch on llvmpipe's 256-bit lanes) takes a
     // 4x2 block rather than a row of 8: squarer bundles of rays visit the same nodes.
@@ -210,7 +215,12 @@ void main() {
   } else {
     i = gl_WorkGroupID.x * (BVH_TILE * BVH_TILE) + gl_LocalInvocationIndex;
     if (i >= pc.count) return;
-    if (pc.mode == MODE_PIXELS) p = pixels[i];
+    if (pc.mode == MODE_PIXELS) {
+      p = pixels[i];
+    } else if (pc.mode == MODE_FRAME) {  // brute force: frame pixels in row-major order
+      uint k = pc.first + i;
+      p = uvec2(k % view.size.x, k / view.size.x);
+    }
   }
 
   vec3 o;
@@ -226,7 +236,8 @@ void main() {
     best = miss_hit();
   }
   if (pc.brute != 0u) {
-    // Rays the traversal gave up on, over triangles tri_begin .. tri_end of the leaf order.
+    // Triangles tri_begin .. tri_end (all of them for --accel brute, the leaf order for the
+    // rays the traversal gave up on).
     brute_range(pc.tri_begin, pc.tri_end, o, d, depth_scale, lo, hi, best);
   } else if (!traverse(o, d, depth_scale, lo, hi)) {
     best = miss_hit();

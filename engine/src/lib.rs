@@ -1,6 +1,6 @@
-//! vkpick's engine: nearest-hit picking in Vulkan compute shaders, through a BVH built on
-//! the host (shaders/pick_bvh.comp, the default) or by brute force over every triangle
-//! (shaders/pick.comp, the oracle), behind a safe Rust API ([`Context`], [`Scene`]) and a
+//! vkpick's engine: nearest-hit picking in a Vulkan compute shader (shaders/pick_bvh.comp),
+//! through a BVH built on the host (the default) or by brute force over every triangle
+//! (the shader's brute mode, the oracle), behind a safe Rust API ([`Context`], [`Scene`]) and a
 //! C ABI (`ffi`, header in include/vkpick_engine.h).
 
 #![warn(clippy::undocumented_unsafe_blocks)]

@@ -21,7 +21,8 @@ pub struct Limits {
     pub chunk_triangles: u32,
     /// Ray-triangle tests one submission aims not to exceed.
     pub tests_per_submission: u64,
-    /// Triangles per descriptor window (further capped by maxStorageBufferRange).
+    /// Triangles per brute-force descriptor window (further capped by
+    /// maxTexelBufferElements).
     pub window_triangles: u32,
     /// How long to wait for one submission (a cast's or an upload's) before giving up
     /// with `Error::Timeout`.

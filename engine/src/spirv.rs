@@ -398,35 +398,31 @@ mod tests {
     use std::mem::{offset_of, size_of};
 
     use super::*;
-    use crate::bvh::gpu::BvhDispatch;
-    use crate::gpu_types::{Dispatch, Hit, Ray, Triangle, View, BINDING_HITS};
-    use crate::accel::{brute, bvh};
+    use crate::accel::PICK;
+    use crate::bvh::gpu::{BvhDispatch, BVH_BINDING_HITS};
+    use crate::gpu_types::{Hit, Ray, View};
 
-    const PUSH_CONSTANT_BYTES: u32 = brute::SHADER.push_bytes;
+    const PUSH_CONSTANT_BYTES: u32 = PICK.push_bytes;
 
-    fn pick_spirv() -> crate::error::Result<Vec<u32>> {
-        brute::SHADER.words()
+    fn pick_spirv() -> Vec<u32> {
+        PICK.words().unwrap()
     }
 
-    fn bvh_spirv() -> Vec<u32> {
-        bvh::SHADER.words().unwrap()
-    }
-
-    /// The brute-force pipeline's bindings in binding order (index = binding number).
+    /// The pick pipeline's bindings in binding order (index = binding number).
     fn pick_bindings() -> Vec<(u32, vk::DescriptorType)> {
-        let mut b = [&brute::SHADER.batch.layout()[..], brute::SHADER.data].concat();
+        let mut b = [&PICK.batch.layout()[..], PICK.data].concat();
         b.sort_by_key(|&(binding, _)| binding);
         b
     }
 
     #[test]
     fn the_pick_pipeline_layout_is_the_shaders() {
-        check_layout(&pick_spirv().unwrap(), &pick_bindings(), PUSH_CONSTANT_BYTES).unwrap();
+        check_layout(&pick_spirv(), &pick_bindings(), PUSH_CONSTANT_BYTES).unwrap();
     }
 
     #[test]
-    fn reads_the_bvh_shaders_bindings() {
-        let module = Module::parse(&bvh_spirv()).unwrap();
+    fn reads_the_pick_shaders_bindings() {
+        let module = Module::parse(&pick_spirv()).unwrap();
         let found: Vec<_> = module
             .bindings()
             .unwrap()
@@ -448,22 +444,22 @@ mod tests {
     #[test]
     fn a_retyped_binding_is_refused_by_name() {
         let mut bindings = pick_bindings();
-        bindings[BINDING_HITS as usize].1 = vk::DescriptorType::UNIFORM_BUFFER;
-        let err = check_layout(&pick_spirv().unwrap(), &bindings, PUSH_CONSTANT_BYTES).unwrap_err();
+        bindings[BVH_BINDING_HITS as usize].1 = vk::DescriptorType::UNIFORM_BUFFER;
+        let err = check_layout(&pick_spirv(), &bindings, PUSH_CONSTANT_BYTES).unwrap_err();
         assert_eq!(
             err,
-            "binding 4 (Hits) is STORAGE_BUFFER in the shader but UNIFORM_BUFFER in the \
+            "binding 5 (Hits) is STORAGE_BUFFER in the shader but UNIFORM_BUFFER in the \
              pipeline layout"
         );
     }
 
     #[test]
     fn a_moved_or_missing_binding_is_refused() {
-        let code = pick_spirv().unwrap();
+        let code = pick_spirv();
         let mut moved = pick_bindings();
-        moved[BINDING_HITS as usize].0 = 7;
+        moved[BVH_BINDING_HITS as usize].0 = 7;
         let err = check_layout(&code, &moved, PUSH_CONSTANT_BYTES).unwrap_err();
-        assert!(err.contains("binding 4 (Hits"), "{err}");
+        assert!(err.contains("binding 5 (Hits"), "{err}");
         let extra = [
             pick_bindings().as_slice(),
             &[(9, vk::DescriptorType::STORAGE_BUFFER)],
@@ -475,8 +471,8 @@ mod tests {
 
     #[test]
     fn a_push_constant_size_mismatch_is_refused() {
-        let err = check_layout(&pick_spirv().unwrap(), &pick_bindings(), 16).unwrap_err();
-        assert!(err.contains("push constants are 32 bytes"), "{err}");
+        let err = check_layout(&pick_spirv(), &pick_bindings(), 16).unwrap_err();
+        assert!(err.contains("push constants are 80 bytes"), "{err}");
     }
 
     #[test]
@@ -500,45 +496,23 @@ mod tests {
 
     #[test]
     fn the_generated_structs_have_the_shaders_layout() {
-        for code in [pick_spirv().unwrap(), bvh_spirv()] {
-            let m = Module::parse(&code).unwrap();
-            assert_glsl_layout!(
-                m,
-                View {
-                    eye,
-                    x,
-                    y,
-                    z,
-                    frustum,
-                    depth,
-                    size
-                }
-            );
-            assert_glsl_layout!(m, Ray { origin, direction });
-            assert_glsl_layout!(m, Hit { t, prim, a, b });
-            assert_eq!(m.runtime_array_strides("Ray"), [size_of::<Ray>() as u32]);
-            assert_eq!(m.runtime_array_strides("Hit"), [size_of::<Hit>() as u32]);
-        }
-        let m = Module::parse(&pick_spirv().unwrap()).unwrap();
-        assert_glsl_layout!(m, Triangle { v0, v1, v2 });
-        assert_eq!(
-            m.runtime_array_strides("Triangle"),
-            [size_of::<Triangle>() as u32]
-        );
+        let m = Module::parse(&pick_spirv()).unwrap();
         assert_glsl_layout!(
             m,
-            Dispatch {
-                mode,
-                count,
-                first,
-                tri_begin,
-                tri_end,
-                init,
-                tri_base,
-                pad1
+            View {
+                eye,
+                x,
+                y,
+                z,
+                frustum,
+                depth,
+                size
             }
         );
-        let m = Module::parse(&bvh_spirv()).unwrap();
+        assert_glsl_layout!(m, Ray { origin, direction });
+        assert_glsl_layout!(m, Hit { t, prim, a, b });
+        assert_eq!(m.runtime_array_strides("Ray"), [size_of::<Ray>() as u32]);
+        assert_eq!(m.runtime_array_strides("Hit"), [size_of::<Hit>() as u32]);
         assert_glsl_layout!(
             m,
             BvhDispatch {
@@ -551,6 +525,7 @@ mod tests {
                 tri_begin,
                 tri_end,
                 init,
+                tri_base,
                 max_iterations,
                 scene_extent,
                 root_amp,
@@ -560,7 +535,6 @@ mod tests {
                 scene_hi_x,
                 scene_hi_y,
                 scene_hi_z,
-                pad0,
                 pad1,
             }
         );

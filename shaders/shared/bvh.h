@@ -25,7 +25,9 @@
 namespace vkpick::gpu {
 #endif
 
-// Descriptor bindings of the BVH pick pipeline (set 0).
+// Descriptor bindings of the pick pipeline (set 0). A brute-force scene binds windows of
+// its triangles (each at most maxTexelBufferElements texels), one set per window, and has
+// no nodes: its triangle view fills the node binding too, unread.
 VKP_CONST uint BVH_BINDING_VIEW = 0;       // uniform View
 VKP_CONST uint BVH_BINDING_NODES = 1;      // usamplerBuffer, RGBA32UI, BVH_NODE_TEXELS per node
 VKP_CONST uint BVH_BINDING_TRIANGLES = 2;  // usamplerBuffer, RGBA32UI, BVH_TRI_TEXELS per triangle
@@ -69,6 +71,9 @@ VKP_CONST uint BVH_TILE = 8u;
 // test hits is never culled with its box.
 VKP_CONST float BVH_MARGIN = 1.52587890625e-05f;  // 2^-16
 
+// A triangle window starts at triangle tri_base of the triangle buffer (texel
+// tri_base * BVH_TRI_TEXELS); the traversal binds the whole buffer (tri_base = 0).
+//
 // A traversal dispatch (brute == 0) that misses writes only the prim of its Hit (-1); the
 // engine fills in the rest of the miss record (t = +inf, a = b = 0) as it reads the hits
 // back. A brute-force dispatch writes whole records (the chunks read them back).
@@ -80,11 +85,12 @@ struct BvhDispatch {
   uint first;           // MODE_FRAME: index of the first pixel, row-major
   uint first_row;       // MODE_FRAME: the row of tile row 0
   uint tiles_x;         // MODE_FRAME: tiles per row, ceil(w / BVH_TILE)
-  uint brute;           // 1: test triangles tri_begin .. tri_end of the leaf order instead of
-                        // traversing (the re-cast of HIT_RETRY rays)
+  uint brute;           // 1: test triangles tri_begin .. tri_end instead of traversing
+                        // (--accel brute, and the re-cast of HIT_RETRY rays)
   uint tri_begin;
   uint tri_end;
   uint init;            // brute: 1 for the first chunk (start from a miss)
+  uint tri_base;        // index of the first triangle in the bound triangle window
   uint max_iterations;  // traversal loop limit, <= BVH_MAX_ITERATIONS
   float scene_extent;   // max |coordinate| of any triangle vertex in the BVH
   float root_amp;       // the largest amplification of any triangle in the BVH
@@ -94,7 +100,6 @@ struct BvhDispatch {
   float scene_hi_x;
   float scene_hi_y;
   float scene_hi_z;
-  uint pad0;
   uint pad1;
 };
 

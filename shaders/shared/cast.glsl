@@ -1,4 +1,4 @@
-// What the pick shaders (pick.comp, pick_bvh.comp) share beyond shared/raytrace.h: the ray
+// What the pick shader (pick_bvh.comp) takes from here beyond shared/raytrace.h: the ray
 // of an invocation, the miss record, keeping the nearer of two hits, and the brute-force
 // loop over a triangle range. GLSL only (the host has its own loops).
 //

@@ -48,19 +48,10 @@ typedef uint32_t uvec4[4];
 #define VKP_FN
 #endif
 
-// Descriptor bindings of the pick pipeline (set 0). The triangle binding is a window of
-// the scene's triangle buffer that starts at triangle tri_base (a storage binding is
-// limited to maxStorageBufferRange bytes, 128 MiB on lavapipe).
-VKP_CONST uint BINDING_VIEW = 0;       // uniform View
-VKP_CONST uint BINDING_TRIANGLES = 1;  // readonly Triangle[]
-VKP_CONST uint BINDING_PIXELS = 2;     // readonly uvec2[] (MODE_PIXELS)
-VKP_CONST uint BINDING_RAYS = 3;       // readonly Ray[] (MODE_RAYS)
-VKP_CONST uint BINDING_HITS = 4;       // Hit[], read-modify-write across triangle chunks
-
 // What one dispatch casts.
-VKP_CONST uint MODE_PIXELS = 0u;  // rays through the pixels listed in BINDING_PIXELS
+VKP_CONST uint MODE_PIXELS = 0u;  // rays through the pixels listed in the pixel buffer
 VKP_CONST uint MODE_FRAME = 1u;   // rays through row-major frame pixels first .. first+count-1
-VKP_CONST uint MODE_RAYS = 2u;    // arbitrary rays listed in BINDING_RAYS
+VKP_CONST uint MODE_RAYS = 2u;    // arbitrary rays listed in the ray buffer
 
 VKP_CONST uint WORKGROUP_SIZE = 64u;
 
@@ -100,18 +91,6 @@ struct Hit {
   float b;
 };
 
-// Per-dispatch parameters (push constants).
-struct Dispatch {
-  uint mode;        // MODE_*
-  uint count;       // rays in this dispatch
-  uint first;       // MODE_FRAME: index of the first pixel, row-major
-  uint tri_begin;   // triangle range [tri_begin, tri_end) tested by this dispatch
-  uint tri_end;
-  uint init;        // 1: this is the first triangle chunk, start from a miss
-  uint tri_base;    // index of the first triangle in the bound triangle window
-  uint pad1;
-};
-
 #ifdef __cplusplus
 // The GLM types have the layout of the C mode's arrays, so each struct is the same in C++
 // and in C (and so in the engine's Rust).
@@ -121,7 +100,6 @@ static_assert(sizeof(View) == 112);
 static_assert(sizeof(Triangle) == 48);
 static_assert(sizeof(Ray) == 32);
 static_assert(sizeof(Hit) == 16);
-static_assert(sizeof(Dispatch) == 32);
 }  // namespace vkpick::gpu
 #endif
 

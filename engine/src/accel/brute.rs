@@ -1,46 +1,36 @@
-//! Brute force, the oracle: every ray against every triangle (shaders/pick.comp).
+//! Brute force, the oracle: every ray against every triangle (the pick shader's brute
+//! mode, shaders/pick_bvh.comp with `brute = 1`).
 //!
-//! The triangles live in one device-local buffer. A storage binding covers at most
-//! maxStorageBufferRange bytes (128 MiB on lavapipe), so a larger mesh is bound as several
-//! triangle WINDOWS of that buffer, each with its own descriptor set; the shader indexes
-//! `tris[k - tri_base]` and still reports prim = k.
+//! The hittable triangles live in one device-local buffer in the BVH's triangle format
+//! (three RGBA32UI texels, the original index in v0's w; zero-area ones are left out), in
+//! index order, read through uniform texel buffers. A texel binding covers at most
+//! maxTexelBufferElements texels (2^27 on lavapipe, at least 65,536 anywhere), so a larger
+//! mesh is bound as several triangle WINDOWS of that buffer, each with its own descriptor
+//! set; the shader reads triangle j at j - tri_base of its window and reports its original
+//! index.
 //!
 //! A batch is cast in chunks of triangles per dispatch and dispatches per submission
 //! ([`plan_batch`], see limits.rs for why); [`cast_chunks`] records and submits that plan,
-//! for this pipeline and for the BVH's brute-force re-cast of the rays its traversal gave
-//! up on.
+//! for this scene and for the BVH's brute-force re-cast of the rays its traversal gave up
+//! on.
 
 use std::sync::Arc;
 
 use ash::vk;
 
-use super::{Accel, Acceleration, SceneStats, Shader};
-use crate::batch::{Batch, BatchBindings, Loaded};
+use super::{texel_write, Accel, Acceleration, SceneStats, TexelView, PICK};
+use crate::batch::{Batch, Loaded};
+use crate::bvh::gpu::{BvhDispatch, BVH_BINDING_NODES, BVH_BINDING_TRIANGLES, BVH_TRI_TEXELS};
+use crate::bvh::layout::triangle_texels;
 use crate::error::{Error, Result};
-use crate::gpu_types::{
-    Dispatch, Hit, Pod, Triangle, BINDING_HITS, BINDING_PIXELS, BINDING_RAYS, BINDING_TRIANGLES,
-    BINDING_VIEW, WORKGROUP_SIZE,
-};
+use crate::gpu_types::{Hit, Triangle, WORKGROUP_SIZE};
 use crate::memory::{self, Buffer, Location};
 use crate::pipeline::{DescriptorPool, Pipeline};
 
 const MIB: f64 = 1024.0 * 1024.0;
-const TRIANGLE_BYTES: u64 = size_of::<Triangle>() as u64;
-
-/// shaders/pick.comp (compiled by CMake, see build.rs): the triangles are a storage buffer
-/// window.
-pub const SHADER: Shader = Shader {
-    name: "pick.comp.spv",
-    spirv: include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick.comp.spv")),
-    batch: BatchBindings {
-        view: BINDING_VIEW,
-        pixels: BINDING_PIXELS,
-        rays: BINDING_RAYS,
-        hits: BINDING_HITS,
-    },
-    data: &[(BINDING_TRIANGLES, vk::DescriptorType::STORAGE_BUFFER)],
-    push_bytes: size_of::<Dispatch>() as u32,
-};
+/// Device bytes of one triangle: BVH_TRI_TEXELS texels of 16 bytes, as a Triangle's.
+const TRIANGLE_BYTES: u64 = BVH_TRI_TEXELS as u64 * 16;
+const _: () = assert!(TRIANGLE_BYTES == size_of::<Triangle>() as u64);
 
 /// Triangles `base .. base + count` of the scene, bound by one descriptor set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,7 +54,7 @@ fn gcd(a: u64, b: u64) -> u64 {
 }
 
 /// Splits `triangles` into windows of at most `max_window_bytes` whose byte offsets are
-/// multiples of `offset_alignment` (minStorageBufferOffsetAlignment).
+/// multiples of `offset_alignment` (minTexelBufferOffsetAlignment).
 pub fn plan_windows(
     triangles: u32,
     max_window_bytes: u64,
@@ -78,7 +68,7 @@ pub fn plan_windows(
     if per_window == 0 {
         return Err(Error::TooLarge(format!(
             "a triangle window must hold {step} triangles ({} bytes) to keep offsets aligned \
-             to {alignment} bytes; the storage binding limit is {max_window_bytes} bytes",
+             to {alignment} bytes; the texel binding limit is {max_window_bytes} bytes",
             step * TRIANGLE_BYTES
         )));
     }
@@ -176,9 +166,11 @@ pub fn plan_batch(
 /// The scene's triangles on the device, one descriptor set per window.
 pub struct Brute {
     windows: Vec<Window>,
-    // Field order is drop order: the sets go before the buffer they name.
+    /// Triangles on the device (the hittable ones).
+    hittable: u32,
+    // Field order is drop order: the sets and views go before the buffer they name.
     descriptors: DescriptorPool,
-    /// Read by the GPU through the descriptor sets only.
+    _views: Vec<TexelView>,
     _triangles: Buffer,
     pipeline: Arc<Pipeline>,
 }
@@ -193,45 +185,67 @@ impl Brute {
         let count = super::triangle_count(triangles.len())?;
         let phys = &device.physical;
         let lim = &phys.limits;
-        let max_range = u64::from(lim.max_storage_buffer_range);
-        let max_window_bytes =
-            max_range.min(u64::from(batch.limits.window_triangles) * TRIANGLE_BYTES);
-        let windows = plan_windows(
-            count,
-            max_window_bytes,
-            lim.min_storage_buffer_offset_alignment,
-        )?;
-        // Refuse what cannot fit before allocating the triangles.
+        // Refuse what cannot fit before building the texels.
         check_scene_size(
             count,
             batch.bytes(),
             phys.max_memory_allocation_size,
             memory::heap_size(phys, Location::DeviceLocal),
         )?;
+        let texels: Vec<[u32; 4]> = (0..count)
+            .filter(|&k| triangles[k as usize].v0[3] != 0.0)
+            .flat_map(|k| triangle_texels(triangles, k))
+            .collect();
+        let hittable = (texels.len() / BVH_TRI_TEXELS as usize) as u32;
+        let max_texels = u64::from(lim.max_texel_buffer_elements);
+        let max_window_bytes = (max_texels / u64::from(BVH_TRI_TEXELS) * TRIANGLE_BYTES)
+            .min(u64::from(batch.limits.window_triangles) * TRIANGLE_BYTES);
+        let mut windows = plan_windows(
+            hittable,
+            max_window_bytes,
+            lim.min_texel_buffer_offset_alignment,
+        )?;
+        if windows.is_empty() {
+            // No triangle can be hit: nothing is dispatched, but the set stays complete.
+            windows.push(Window { base: 0, count: 0 });
+        }
         let buffer = Buffer::with_data(
             device,
-            triangles,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
+            &texels,
+            vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
             &mut batch.submitter,
             "triangle buffer",
         )?;
+        drop(texels);
         let descriptors = DescriptorPool::new(pipeline, windows.len() as u32)?;
+        let mut views = Vec::with_capacity(windows.len());
         for (window, &set) in windows.iter().zip(&descriptors.sets) {
-            let info = [vk::DescriptorBufferInfo::default()
-                .buffer(buffer.raw)
-                .offset(u64::from(window.base) * TRIANGLE_BYTES)
-                .range(u64::from(window.count) * TRIANGLE_BYTES)];
-            // The triangle offset is aligned (plan_windows).
-            let triangles = vk::WriteDescriptorSet::default()
-                .dst_set(set)
-                .dst_binding(BINDING_TRIANGLES)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .buffer_info(&info);
-            batch.write_descriptors(set, &SHADER.batch, &[triangles]);
+            let texel = |k: u32| u64::from(k) * u64::from(BVH_TRI_TEXELS);
+            // The window's offset is aligned (plan_windows).
+            let view = TexelView::new(
+                device,
+                &buffer,
+                texel(window.base),
+                texel(window.count),
+                "triangle window",
+            )?;
+            // Brute force reads no nodes; the triangle view fills their binding.
+            let v = [view.raw];
+            batch.write_descriptors(
+                set,
+                &PICK.batch,
+                &[
+                    texel_write(set, BVH_BINDING_NODES, &v),
+                    texel_write(set, BVH_BINDING_TRIANGLES, &v),
+                ],
+            );
+            views.push(view);
         }
         Ok(Brute {
             windows,
+            hittable,
             descriptors,
+            _views: views,
             _triangles: buffer,
             pipeline: pipeline.clone(),
         })
@@ -245,22 +259,20 @@ impl Acceleration for Brute {
         loaded: &Loaded<'_>,
         out: &mut [Hit],
     ) -> Result<()> {
-        let windows = &self.windows;
+        if self.hittable == 0 {
+            out.fill(Hit::MISS);
+            return Ok(());
+        }
         cast_chunks(
             batch,
             &self.pipeline,
-            loaded.count,
-            windows,
+            &self.windows,
             &self.descriptors.sets,
-            |plan| Dispatch {
+            BvhDispatch {
                 mode: loaded.mode(),
                 count: loaded.count,
                 first: loaded.first_pixel(),
-                tri_begin: plan.tri_begin,
-                tri_end: plan.tri_end,
-                init: u32::from(plan.init),
-                tri_base: windows[plan.window].base,
-                pad1: 0,
+                ..BvhDispatch::default()
             },
         )?;
         batch.read_hits(out)
@@ -270,25 +282,26 @@ impl Acceleration for Brute {
         SceneStats {
             accel: Accel::Brute,
             triangles,
-            device_bytes: triangles * TRIANGLE_BYTES,
+            device_bytes: u64::from(self.hittable) * TRIANGLE_BYTES,
             bvh: None,
             retried_rays: 0,
         }
     }
 }
 
-/// Casts the `rays` rays loaded into `batch` by brute force over the triangles of
-/// `windows` with `pipeline`, in the chunks and submissions of [`plan_batch`]: window `w`
-/// is bound by `sets[w]`, and `push` gives a chunk's push constants. The nearest hits are
-/// left in the batch's hit buffer.
-pub fn cast_chunks<P: Pod>(
+/// Casts the `base.count` rays loaded into `batch` by brute force over the triangles of
+/// `windows` with the pick pipeline, in the chunks and submissions of [`plan_batch`]:
+/// window `w` is bound by `sets[w]`, and each chunk's push constants are `base` (the
+/// batch's mode, count and first pixel) with the chunk's brute-force fields. The nearest
+/// hits are left in the batch's hit buffer.
+pub fn cast_chunks(
     batch: &mut Batch,
     pipeline: &Pipeline,
-    rays: u32,
     windows: &[Window],
     sets: &[vk::DescriptorSet],
-    push: impl Fn(&DispatchPlan) -> P,
+    base: BvhDispatch,
 ) -> Result<()> {
+    let rays = base.count;
     let plan = plan_batch(
         rays,
         windows,
@@ -306,7 +319,15 @@ pub fn cast_chunks<P: Pod>(
                     Some(_) => {}
                 }
                 bound = Some(chunk.window);
-                rec.dispatch(&push(chunk), groups);
+                let push = BvhDispatch {
+                    brute: 1,
+                    tri_begin: chunk.tri_begin,
+                    tri_end: chunk.tri_end,
+                    init: u32::from(chunk.init),
+                    tri_base: windows[chunk.window].base,
+                    ..base
+                };
+                rec.dispatch(&push, groups);
             }
             Ok(())
         })?;
@@ -473,24 +494,7 @@ mod tests {
     }
 
     #[test]
-    fn push_constants_are_the_dispatch_struct() {
-        let d = Dispatch {
-            mode: 1,
-            count: 2,
-            first: 3,
-            tri_begin: 4,
-            tri_end: 5,
-            init: 6,
-            tri_base: 7,
-            pad1: 8,
-        };
-        let bytes = bytemuck::bytes_of(&d);
-        assert_eq!(&bytes[20..24], &6u32.to_ne_bytes());
-        assert_eq!(&bytes[24..28], &7u32.to_ne_bytes());
-    }
-
-    #[test]
     fn embedded_spirv_loads() {
-        assert_eq!(SHADER.words().unwrap()[0], 0x0723_0203);
+        assert_eq!(PICK.words().unwrap()[0], 0x0723_0203);
     }
 }

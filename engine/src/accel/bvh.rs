@@ -1,4 +1,5 @@
-//! The BVH (the default): built on the host (bvh/), traversed in shaders/pick_bvh.comp.
+//! The BVH (the default): built on the host (bvh/), traversed in shaders/pick_bvh.comp
+//! (the pick shader's traversal mode).
 //! The scene's device data are the nodes and the leaf-ordered triangles as uniform texel
 //! buffers: about 1.5x faster than storage-buffer loads on llvmpipe, and 2^27 texels =
 //! 2 GiB per binding, so a 10M-triangle mesh needs no split.
@@ -14,39 +15,16 @@ use std::time::Instant;
 use ash::vk;
 
 use super::brute::{self, Window};
-use super::{Accel, Acceleration, SceneStats, Shader};
-use crate::batch::{Batch, BatchBindings, Loaded, Source};
+use super::{texel_write, Accel, Acceleration, SceneStats, TexelView, PICK};
+use crate::batch::{Batch, Loaded, Source};
 use crate::bvh::gpu::{
-    BvhDispatch, BVH_BINDING_HITS, BVH_BINDING_NODES, BVH_BINDING_PIXELS, BVH_BINDING_RAYS,
-    BVH_BINDING_TRIANGLES, BVH_BINDING_VIEW, BVH_MAX_ITERATIONS, BVH_TILE, HIT_RETRY,
+    BvhDispatch, BVH_BINDING_NODES, BVH_BINDING_TRIANGLES, BVH_MAX_ITERATIONS, BVH_TILE, HIT_RETRY,
 };
 use crate::bvh::{build_bvh, BuildConfig, GpuBvh};
-use crate::device::DeviceShared;
-use crate::error::{Error, Result, VkCall};
+use crate::error::{Error, Result};
 use crate::gpu_types::{Hit, Triangle, MODE_FRAME, WORKGROUP_SIZE};
 use crate::memory::Buffer;
 use crate::pipeline::{DescriptorPool, Pipeline};
-
-/// shaders/pick_bvh.comp (compiled by CMake, see build.rs): nodes and triangles are read
-/// through uniform texel buffers.
-pub const SHADER: Shader = Shader {
-    name: "pick_bvh.comp.spv",
-    spirv: include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_bvh.comp.spv")),
-    batch: BatchBindings {
-        view: BVH_BINDING_VIEW,
-        pixels: BVH_BINDING_PIXELS,
-        rays: BVH_BINDING_RAYS,
-        hits: BVH_BINDING_HITS,
-    },
-    data: &[
-        (BVH_BINDING_NODES, vk::DescriptorType::UNIFORM_TEXEL_BUFFER),
-        (
-            BVH_BINDING_TRIANGLES,
-            vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
-        ),
-    ],
-    push_bytes: size_of::<BvhDispatch>() as u32,
-};
 
 /// One workgroup (a tile) casts as many rays as the batch layer's workgroup size.
 const GROUP: u32 = BVH_TILE * BVH_TILE;
@@ -64,50 +42,6 @@ pub struct BvhStats {
     pub max_stack: u32,
     /// Whether the data went through a staging buffer (discrete GPU).
     pub staged: bool,
-}
-
-/// A uniform texel buffer view (RGBA32UI) over the first `texels` texels of a buffer.
-struct TexelView {
-    device: Arc<DeviceShared>,
-    raw: vk::BufferView,
-}
-
-impl TexelView {
-    fn new(
-        device: &Arc<DeviceShared>,
-        buffer: &Buffer,
-        texels: u64,
-        what: &str,
-    ) -> Result<TexelView> {
-        assert!(texels * 16 <= buffer.size(), "texel view beyond its buffer");
-        let max = u64::from(device.physical.limits.max_texel_buffer_elements);
-        if texels > max {
-            return Err(Error::TooLarge(format!(
-                "the {what} has {texels} texels; the device binds at most {max} \
-                 (maxTexelBufferElements)"
-            )));
-        }
-        let info = vk::BufferViewCreateInfo::default()
-            .buffer(buffer.raw)
-            .format(vk::Format::R32G32B32A32_UINT)
-            .offset(0)
-            .range(texels.max(1) * 16);
-        // SAFETY: the buffer has UNIFORM_TEXEL_BUFFER usage (Bvh::new made it so) and the
-        // range lies inside it.
-        let raw =
-            unsafe { device.raw.create_buffer_view(&info, None) }.call("vkCreateBufferView")?;
-        Ok(TexelView {
-            device: device.clone(),
-            raw,
-        })
-    }
-}
-
-impl Drop for TexelView {
-    fn drop(&mut self) {
-        // SAFETY: owners wait for the GPU before dropping.
-        unsafe { self.device.raw.destroy_buffer_view(self.raw, None) };
-    }
 }
 
 /// The scene's BVH on the device.
@@ -137,7 +71,7 @@ impl Bvh {
         let texel = vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER;
         let mut upload = |data: &[[u32; 4]], what| {
             let buffer = Buffer::with_data(device, data, texel, &mut batch.submitter, what)?;
-            let view = TexelView::new(device, &buffer, data.len() as u64, what)?;
+            let view = TexelView::new(device, &buffer, 0, data.len() as u64, what)?;
             Ok::<_, Error>((buffer, view))
         };
         let (nodes, node_view) = upload(&bvh.nodes, "BVH node buffer")?;
@@ -145,19 +79,12 @@ impl Bvh {
         let descriptors = DescriptorPool::new(pipeline, 1)?;
         let set = descriptors.sets[0];
         let (nv, tv) = ([node_view.raw], [tri_view.raw]);
-        let texel_write = |binding: u32, view| {
-            vk::WriteDescriptorSet::default()
-                .dst_set(set)
-                .dst_binding(binding)
-                .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
-                .texel_buffer_view(view)
-        };
         batch.write_descriptors(
             set,
-            &SHADER.batch,
+            &PICK.batch,
             &[
-                texel_write(BVH_BINDING_NODES, &nv),
-                texel_write(BVH_BINDING_TRIANGLES, &tv),
+                texel_write(set, BVH_BINDING_NODES, &nv),
+                texel_write(set, BVH_BINDING_TRIANGLES, &tv),
             ],
         );
         let stats = BvhStats {
@@ -246,17 +173,11 @@ impl Bvh {
             brute::cast_chunks(
                 batch,
                 &self.pipeline,
-                count,
                 &windows,
                 &self.descriptors.sets,
-                |plan| BvhDispatch {
+                BvhDispatch {
                     mode,
                     count,
-                    brute: 1,
-                    tri_begin: plan.tri_begin,
-                    tri_end: plan.tri_end,
-                    init: u32::from(plan.init),
-                    max_iterations: self.max_iterations,
                     ..self.scene
                 },
             )?;

@@ -1,9 +1,10 @@
 //! Accelerations: how a scene finds the nearest triangle of the rays of a batch. Each one
-//! is a module that creates its pipeline, binds its scene data next to the batch buffers
-//! (batch.rs) and records its dispatches for one loaded batch, behind [`Acceleration`]:
-//! brute.rs (every ray against every triangle, the oracle) and bvh.rs (a BVH built on the
-//! host and traversed in the shader). A new acceleration or query kind is a new module
-//! here, cast through the same batch layer.
+//! is a module that binds its scene data next to the batch buffers (batch.rs) and records
+//! its dispatches for one loaded batch, behind [`Acceleration`]: brute.rs (every ray
+//! against every triangle, the oracle) and bvh.rs (a BVH built on the host and traversed
+//! in the shader). Both are modes of one shader, [`PICK`] (shaders/pick_bvh.comp), which
+//! reads the triangles through uniform texel buffers ([`TexelView`]). A new acceleration
+//! or query kind is a new module here, cast through the same batch layer.
 
 pub mod brute;
 pub mod bvh;
@@ -14,9 +15,14 @@ use ash::vk;
 
 pub use self::bvh::BvhStats;
 use crate::batch::{Batch, BatchBindings, Loaded};
+use crate::bvh::gpu::{
+    BvhDispatch, BVH_BINDING_HITS, BVH_BINDING_NODES, BVH_BINDING_PIXELS, BVH_BINDING_RAYS,
+    BVH_BINDING_TRIANGLES, BVH_BINDING_VIEW,
+};
 use crate::device::DeviceShared;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, VkCall};
 use crate::gpu_types::{Hit, Triangle};
+use crate::memory::Buffer;
 use crate::pipeline::Pipeline;
 use crate::pipeline_cache::{self, PipelineCache};
 
@@ -58,25 +64,21 @@ pub trait Acceleration: Send {
     fn set_max_iterations(&mut self, _n: u32) {}
 }
 
-/// The pipeline of every acceleration, made once per context.
+/// The pick pipeline, made once per context and shared by every acceleration.
 pub struct Pipelines {
-    brute: Arc<Pipeline>,
-    bvh: Arc<Pipeline>,
+    pick: Arc<Pipeline>,
 }
 
 impl Pipelines {
     pub fn new(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result<Pipelines> {
         Ok(Pipelines {
-            brute: brute::SHADER.pipeline(device, cache)?,
-            bvh: bvh::SHADER.pipeline(device, cache)?,
+            pick: PICK.pipeline(device, cache)?,
         })
     }
 
-    /// A hash of every shader the pipelines compile: part of the pipeline cache's key.
+    /// A hash of the shader the pipeline compiles: part of the pipeline cache's key.
     pub fn shader_hash() -> Result<u64> {
-        let mut words = brute::SHADER.words()?;
-        words.extend(bvh::SHADER.words()?);
-        let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+        let bytes: Vec<u8> = PICK.words()?.iter().flat_map(|w| w.to_le_bytes()).collect();
         Ok(pipeline_cache::fnv1a(&bytes))
     }
 
@@ -89,13 +91,35 @@ impl Pipelines {
     ) -> Result<Box<dyn Acceleration>> {
         triangle_count(triangles.len())?;
         Ok(match accel {
-            Accel::Brute => Box::new(brute::Brute::new(&self.brute, batch, triangles)?),
-            Accel::Bvh => Box::new(bvh::Bvh::new(&self.bvh, batch, triangles)?),
+            Accel::Brute => Box::new(brute::Brute::new(&self.pick, batch, triangles)?),
+            Accel::Bvh => Box::new(bvh::Bvh::new(&self.pick, batch, triangles)?),
         })
     }
 }
 
-/// An acceleration's compute shader and the interface its pipeline is made with.
+/// shaders/pick_bvh.comp (compiled by CMake, see build.rs), the one pick shader: BVH
+/// traversal, or brute force over a triangle window (`brute = 1`). Nodes and triangles are
+/// uniform texel buffers.
+pub const PICK: Shader = Shader {
+    name: "pick_bvh.comp.spv",
+    spirv: include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_bvh.comp.spv")),
+    batch: BatchBindings {
+        view: BVH_BINDING_VIEW,
+        pixels: BVH_BINDING_PIXELS,
+        rays: BVH_BINDING_RAYS,
+        hits: BVH_BINDING_HITS,
+    },
+    data: &[
+        (BVH_BINDING_NODES, vk::DescriptorType::UNIFORM_TEXEL_BUFFER),
+        (
+            BVH_BINDING_TRIANGLES,
+            vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+        ),
+    ],
+    push_bytes: size_of::<BvhDispatch>() as u32,
+};
+
+/// A compute shader and the interface its pipeline is made with.
 pub struct Shader {
     /// The SPIR-V file's name, for errors.
     pub name: &'static str,
@@ -145,4 +169,67 @@ pub fn triangle_count(len: usize) -> Result<u32> {
                 i32::MAX
             ))
         })
+}
+
+/// A uniform texel buffer view (RGBA32UI) over texels `first .. first + texels` of a
+/// buffer.
+pub struct TexelView {
+    device: Arc<DeviceShared>,
+    pub raw: vk::BufferView,
+}
+
+impl TexelView {
+    /// `first * 16` must be a multiple of minTexelBufferOffsetAlignment.
+    pub fn new(
+        device: &Arc<DeviceShared>,
+        buffer: &Buffer,
+        first: u64,
+        texels: u64,
+        what: &str,
+    ) -> Result<TexelView> {
+        assert!(
+            (first + texels.max(1)) * 16 <= buffer.size(),
+            "texel view beyond its buffer"
+        );
+        let max = u64::from(device.physical.limits.max_texel_buffer_elements);
+        if texels > max {
+            return Err(Error::TooLarge(format!(
+                "the {what} has {texels} texels; the device binds at most {max} \
+                 (maxTexelBufferElements)"
+            )));
+        }
+        let info = vk::BufferViewCreateInfo::default()
+            .buffer(buffer.raw)
+            .format(vk::Format::R32G32B32A32_UINT)
+            .offset(first * 16)
+            .range(texels.max(1) * 16);
+        // SAFETY: the buffer has UNIFORM_TEXEL_BUFFER usage (its owner made it so) and the
+        // range lies inside it.
+        let raw =
+            unsafe { device.raw.create_buffer_view(&info, None) }.call("vkCreateBufferView")?;
+        Ok(TexelView {
+            device: device.clone(),
+            raw,
+        })
+    }
+}
+
+impl Drop for TexelView {
+    fn drop(&mut self) {
+        // SAFETY: owners wait for the GPU before dropping.
+        unsafe { self.device.raw.destroy_buffer_view(self.raw, None) };
+    }
+}
+
+/// The descriptor write of a texel buffer `view` at `binding` of `set`.
+pub fn texel_write(
+    set: vk::DescriptorSet,
+    binding: u32,
+    view: &[vk::BufferView],
+) -> vk::WriteDescriptorSet<'_> {
+    vk::WriteDescriptorSet::default()
+        .dst_set(set)
+        .dst_binding(binding)
+        .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
+        .texel_buffer_view(view)
 }

@@ -148,6 +148,22 @@ pub fn layout(
     Ok(out)
 }
 
+/// The BVH_TRI_TEXELS texels of triangle `original` of `triangles` (bvh.h): the vertices'
+/// float bits, with the original index in v0's w.
+pub fn triangle_texels(triangles: &[Triangle], original: u32) -> [[u32; 4]; 3] {
+    let t = &triangles[original as usize];
+    [
+        [
+            t.v0[0].to_bits(),
+            t.v0[1].to_bits(),
+            t.v0[2].to_bits(),
+            original,
+        ],
+        [t.v1[0].to_bits(), t.v1[1].to_bits(), t.v1[2].to_bits(), 0],
+        [t.v2[0].to_bits(), t.v2[1].to_bits(), t.v2[2].to_bits(), 0],
+    ]
+}
+
 /// The triangles as texels in leaf order, and the largest |coordinate| among them (read
 /// off the root box, which is the exact union of the triangles' boxes).
 fn leaf_ordered_triangles(
@@ -162,19 +178,7 @@ fn leaf_ordered_triangles(
             e.max(root.bounds.lo[k].abs()).max(root.bounds.hi[k].abs())
         })
     });
-    let texels = |original: u32| -> [[u32; 4]; 3] {
-        let t = &triangles[original as usize];
-        [
-            [
-                t.v0[0].to_bits(),
-                t.v0[1].to_bits(),
-                t.v0[2].to_bits(),
-                original,
-            ],
-            [t.v1[0].to_bits(), t.v1[1].to_bits(), t.v1[2].to_bits(), 0],
-            [t.v2[0].to_bits(), t.v2[1].to_bits(), t.v2[2].to_bits(), 0],
-        ]
-    };
+    let texels = |original: u32| triangle_texels(triangles, original);
     // Writes the texels of the primitives prims[k0 ..] (their triangles, in order) to dst.
     let fill = |k0: usize, dst: &mut [[u32; 4]]| {
         let mut at = 0;
