@@ -195,6 +195,14 @@ unsafe fn as_ref<'a, T>(ptr: *const T, name: &str) -> Result<&'a T> {
     unsafe { ptr.as_ref() }.ok_or_else(|| invalid(&format!("{name} is NULL")))
 }
 
+/// Checks an out-parameter before any work is done: NULL is an error.
+fn out_param<T>(ptr: *mut T, name: &str) -> Result<()> {
+    if ptr.is_null() {
+        return Err(invalid(&format!("{name} is NULL")));
+    }
+    Ok(())
+}
+
 /// A slice of `count` elements from a C pointer; NULL is allowed only when count is 0.
 ///
 /// # Safety
@@ -341,9 +349,7 @@ pub unsafe extern "C" fn vkp_enumerate_devices(
     count: *mut u32,
 ) -> VkpStatus {
     guard(|| {
-        if count.is_null() {
-            return Err(invalid("count is NULL"));
-        }
+        out_param(count, "count")?;
         if out.is_null() && capacity > 0 {
             return Err(invalid(&format!("out is NULL but capacity is {capacity}")));
         }
@@ -371,9 +377,7 @@ pub unsafe extern "C" fn vkp_context_create(
     out: *mut *mut VkpContext,
 ) -> VkpStatus {
     guard(|| {
-        if out.is_null() {
-            return Err(invalid("out is NULL"));
-        }
+        out_param(out, "out")?;
         // SAFETY: the caller's contract for desc.
         let desc = unsafe { context_desc(desc) }?;
         let context = Box::new(VkpContext {
@@ -397,9 +401,7 @@ pub unsafe extern "C" fn vkp_context_device_info(
     guard(|| {
         // SAFETY: the caller's contract.
         let ctx = unsafe { as_ref(ctx, "ctx") }?;
-        if out.is_null() {
-            return Err(invalid("out is NULL"));
-        }
+        out_param(out, "out")?;
         // SAFETY: checked non-null; the caller guarantees a writable VkpDeviceInfo.
         to_c_info(ctx.inner.device_info(), unsafe { &mut *out });
         Ok(())
@@ -492,9 +494,7 @@ pub unsafe extern "C" fn vkp_scene_create_ex(
             // SAFETY: the caller's contract; non-null here.
             accel_of(unsafe { as_ref(desc, "desc") }?.accel)?
         };
-        if out.is_null() {
-            return Err(invalid("out is NULL"));
-        }
+        out_param(out, "out")?;
         if count == 0 {
             return Err(invalid("count is 0; a scene needs at least one triangle"));
         }
@@ -521,9 +521,7 @@ pub unsafe extern "C" fn vkp_scene_stats(
     guard(|| {
         // SAFETY: the caller's contract.
         let scene = unsafe { as_ref(scene, "scene") }?;
-        if out.is_null() {
-            return Err(invalid("out is NULL"));
-        }
+        out_param(out, "out")?;
         let s = scene.inner.stats()?;
         let bvh = s.bvh.unwrap_or_default();
         let stats = VkpSceneStats {
@@ -572,6 +570,21 @@ unsafe fn destroy_boxed<T>(p: *mut T) {
     }));
 }
 
+/// The scene and view arguments of a pixel or frame cast (as_ref's checks for each).
+///
+/// # Safety
+/// As for as_ref, for both pointers.
+unsafe fn scene_and_view<'a>(
+    scene: *mut VkpScene,
+    view: *const VkpView,
+) -> Result<(&'a VkpScene, &'a VkpView)> {
+    // SAFETY: the caller's contract.
+    let scene = unsafe { as_ref(scene.cast_const(), "scene") }?;
+    // SAFETY: the caller's contract.
+    let view = unsafe { as_ref(view, "view") }?;
+    Ok((scene, view))
+}
+
 /// Casts the rays through the centres of count pixels, given as (x, y) pairs in
 /// pixels_xy ((0, 0) is the top-left pixel), into hits[0 .. count).
 ///
@@ -587,9 +600,7 @@ pub unsafe extern "C" fn vkp_cast_pixels(
 ) -> VkpStatus {
     guard(|| {
         // SAFETY: the caller's contract.
-        let scene = unsafe { as_ref(scene.cast_const(), "scene") }?;
-        // SAFETY: the caller's contract.
-        let view = unsafe { as_ref(view, "view") }?;
+        let (scene, view) = unsafe { scene_and_view(scene, view) }?;
         // SAFETY: pixels_xy holds count (x, y) pairs; [u32; 2] has u32's alignment.
         let pixels = unsafe { as_slice(pixels_xy.cast::<[u32; 2]>(), count, "pixels_xy") }?;
         let input = (pixels.as_ptr().cast::<u8>(), size_of_val(pixels));
@@ -614,9 +625,7 @@ pub unsafe extern "C" fn vkp_cast_frame(
 ) -> VkpStatus {
     guard(|| {
         // SAFETY: the caller's contract.
-        let scene = unsafe { as_ref(scene.cast_const(), "scene") }?;
-        // SAFETY: the caller's contract.
-        let view = unsafe { as_ref(view, "view") }?;
+        let (scene, view) = unsafe { scene_and_view(scene, view) }?;
         // SAFETY: the caller's contract.
         let hits = unsafe { hits_slice(hits, count, (std::ptr::null(), 0)) }?;
         scene.inner.cast_frame(view, first_pixel, hits)

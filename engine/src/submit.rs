@@ -96,22 +96,15 @@ impl Submitter {
         record(&mut recorder)?;
         // The shaders' and copies' writes become visible to the host once the fence
         // signals.
-        let host_barrier = [vk::MemoryBarrier::default()
-            .src_access_mask(vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE)
-            .dst_access_mask(vk::AccessFlags::HOST_READ)];
-        // SAFETY: the buffer is recording (begun above).
-        unsafe {
-            d.cmd_pipeline_barrier(
-                cb,
+        recorder.barrier(
+            (
                 vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::HOST,
-                vk::DependencyFlags::empty(),
-                &host_barrier,
-                &[],
-                &[],
-            );
-            d.end_command_buffer(cb).call("vkEndCommandBuffer")?;
-        }
+                vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
+            ),
+            (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
+        );
+        // SAFETY: the buffer is recording (begun above).
+        unsafe { d.end_command_buffer(cb).call("vkEndCommandBuffer")? };
         self.device.submit(cb, self.fence)?;
         self.pending = true;
         self.wait()
@@ -207,21 +200,19 @@ impl Recorder<'_> {
             self.layout != vk::PipelineLayout::null(),
             "dispatch before bind"
         );
-        let barrier = [vk::MemoryBarrier::default()
-            .src_access_mask(vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE)
-            .dst_access_mask(vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE)];
+        self.barrier(
+            (
+                vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
+            ),
+            (
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
+            ),
+        );
         // SAFETY: the buffer is recording with a pipeline bound; the push range is the
         // pipeline's push-constant struct.
         unsafe {
-            self.device.cmd_pipeline_barrier(
-                self.buffer,
-                vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::DependencyFlags::empty(),
-                &barrier,
-                &[],
-                &[],
-            );
             self.device.cmd_push_constants(
                 self.buffer,
                 self.layout,
@@ -237,18 +228,40 @@ impl Recorder<'_> {
     /// Copies `region` of `src` into `dst`; later dispatches (of this or a later
     /// submission, which wait on its fence) see the copy.
     pub fn copy(&mut self, src: vk::Buffer, dst: vk::Buffer, region: vk::BufferCopy) {
-        let barrier = [vk::MemoryBarrier::default()
-            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-            .dst_access_mask(vk::AccessFlags::SHADER_READ)];
         // SAFETY: the buffer is recording; both buffers are the caller's, alive until the
         // submission is waited for, with the region inside them.
         unsafe {
             self.device
                 .cmd_copy_buffer(self.buffer, src, dst, &[region]);
+        }
+        self.barrier(
+            (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+            ),
+            (
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::SHADER_READ,
+            ),
+        );
+    }
+
+    /// A global memory barrier: the `src` (stages, accesses) of earlier commands finish
+    /// and become visible before the `dst` ones of later commands (or of the host).
+    fn barrier(
+        &mut self,
+        src: (vk::PipelineStageFlags, vk::AccessFlags),
+        dst: (vk::PipelineStageFlags, vk::AccessFlags),
+    ) {
+        let barrier = [vk::MemoryBarrier::default()
+            .src_access_mask(src.1)
+            .dst_access_mask(dst.1)];
+        // SAFETY: the buffer is recording.
+        unsafe {
             self.device.cmd_pipeline_barrier(
                 self.buffer,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
+                src.0,
+                dst.0,
                 vk::DependencyFlags::empty(),
                 &barrier,
                 &[],
