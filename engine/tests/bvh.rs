@@ -131,15 +131,7 @@ fn view_of(s: f32, w: u32, h: u32, seed: u64) -> View {
 
 fn frame(scene: &vkpick_engine::Scene, view: &View) -> Vec<Hit> {
     let n = (view.size[0] * view.size[1]) as usize;
-    let mut hits = vec![
-        Hit {
-            t: -1.0,
-            prim: -7,
-            a: -1.0,
-            b: -1.0
-        };
-        n
-    ];
+    let mut hits = poisoned_hits(n);
     scene.cast_frame(view, 0, &mut hits).unwrap();
     hits
 }

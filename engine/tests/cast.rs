@@ -24,16 +24,7 @@ fn single_triangle_hit_and_misses() {
         ray([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], 5.0, 5.0),
     ];
     let hits = cast_rays(&scene, &rays);
-    // p - v0 = (1, 1, 0) = a (2, 0, 0) + b (1, 2, 0): b = 1/2, a = 1/4; all exact in float.
-    assert_eq!(
-        hits[0],
-        Hit {
-            t: 5.0,
-            prim: 0,
-            a: 0.25,
-            b: 0.5
-        }
-    );
+    assert_eq!(hits[0], unit_tri_hit(0));
     assert_eq!(hits[1], miss());
     assert_eq!(hits[2], miss());
     assert_eq!(hits[3], miss());
@@ -47,15 +38,7 @@ fn single_triangle_hit_and_misses() {
             b: 0.5
         }
     );
-    assert_eq!(
-        hits[6],
-        Hit {
-            t: 5.0,
-            prim: 0,
-            a: 0.25,
-            b: 0.5
-        }
-    );
+    assert_eq!(hits[6], unit_tri_hit(0));
     assert!(hits[1].t.is_infinite() && hits[1].t > 0.0);
     assert_no_validation_messages(&ctx);
 }
@@ -72,16 +55,7 @@ fn zero_area_triangles_are_never_hit_and_ties_go_to_the_lowest_index() {
             .create_scene_with(&[zero_area, unit_tri(), unit_tri(), zero_area], accel)
             .unwrap();
         let hits = cast_rays(&scene, &[down_z(0.0, 0.0), down_z(0.5, -0.5)]);
-        assert_eq!(
-            hits[0],
-            Hit {
-                t: 5.0,
-                prim: 1,
-                a: 0.25,
-                b: 0.5
-            },
-            "{accel:?}"
-        );
+        assert_eq!(hits[0], unit_tri_hit(1), "{accel:?}");
         // (1.5, 0.5) = a (2, 0) + b (1, 2): b = 0.25, a = 0.625.
         assert_eq!(
             hits[1],
@@ -94,6 +68,19 @@ fn zero_area_triangles_are_never_hit_and_ties_go_to_the_lowest_index() {
             "{accel:?}"
         );
     }
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn a_brute_force_scene_of_only_zero_area_triangles_holds_nothing_and_misses() {
+    let ctx = context();
+    let mut zero_area = unit_tri();
+    zero_area.v0[3] = 0.0;
+    let scene = ctx
+        .create_scene_with(&[zero_area, zero_area], Accel::Brute)
+        .unwrap();
+    assert_eq!(scene.stats().unwrap().device_bytes, 0);
+    assert_eq!(cast_rays(&scene, &[down_z(0.0, 0.0)]), [miss()]);
     assert_no_validation_messages(&ctx);
 }
 
@@ -394,15 +381,7 @@ fn scene_outlives_its_context() {
     let scene = ctx.create_scene(&[unit_tri()]).unwrap();
     drop(ctx);
     let hits = cast_rays(&scene, &[down_z(0.0, 0.0)]);
-    assert_eq!(
-        hits[0],
-        Hit {
-            t: 5.0,
-            prim: 0,
-            a: 0.25,
-            b: 0.5
-        }
-    );
+    assert_eq!(hits[0], unit_tri_hit(0));
     assert_eq!(scene.validation_messages().unwrap(), 0);
 }
 

@@ -5,6 +5,8 @@ use std::ptr::{null, null_mut};
 
 use vkpick_engine::ffi::*;
 
+mod common;
+
 fn last_error() -> String {
     // SAFETY: vkp_last_error returns a NUL-terminated thread-local string.
     unsafe { CStr::from_ptr(vkp_last_error()) }
@@ -38,16 +40,9 @@ const DOWN: VkpRay = VkpRay {
     direction: [0.0, 0.0, -1.0, f32::INFINITY],
 };
 
+/// VkpView is View: the engine tests' simple view.
 fn view(w: u32, h: u32) -> VkpView {
-    VkpView {
-        eye: [0.0; 4],
-        x: [1.0, 0.0, 0.0, 0.0],
-        y: [0.0, 1.0, 0.0, 0.0],
-        z: [0.0, 0.0, 1.0, 0.0],
-        frustum: [-1.0, 1.0, -1.0, 1.0],
-        depth: [1.0, 100.0, 0.0, 0.0],
-        size: [w, h, 0, 0],
-    }
+    common::simple_view(w, h)
 }
 
 const NO_HIT: VkpHit = VkpHit {

@@ -54,16 +54,32 @@ pub fn miss() -> Hit {
     Hit::MISS
 }
 
-pub fn cast_rays(scene: &vkpick_engine::Scene, rays: &[Ray]) -> Vec<Hit> {
-    let mut hits = vec![
+/// The hit of `down_z(0.0, 0.0)` on `unit_tri()` as triangle `prim`:
+/// p - v0 = (1, 1, 0) = a (2, 0, 0) + b (1, 2, 0): b = 1/2, a = 1/4; all exact in float.
+pub fn unit_tri_hit(prim: i32) -> Hit {
+    Hit {
+        t: 5.0,
+        prim,
+        a: 0.25,
+        b: 0.5,
+    }
+}
+
+/// `n` hit records no cast would write, so a test sees every record the engine filled in.
+pub fn poisoned_hits(n: usize) -> Vec<Hit> {
+    vec![
         Hit {
             t: -1.0,
             prim: -7,
             a: -1.0,
             b: -1.0
         };
-        rays.len()
-    ];
+        n
+    ]
+}
+
+pub fn cast_rays(scene: &vkpick_engine::Scene, rays: &[Ray]) -> Vec<Hit> {
+    let mut hits = poisoned_hits(rays.len());
     scene.cast_rays(rays, &mut hits).unwrap();
     hits
 }
