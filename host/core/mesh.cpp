@@ -10,10 +10,7 @@
 
 #include "core/builtin_scenes.h"
 #include "core/errors.h"
-#include "io/gltf_reader.h"
-#include "io/obj_reader.h"
-#include "io/ply_reader.h"
-#include "io/stl_reader.h"
+#include "io/mesh_readers.h"
 
 namespace vkpick {
 namespace {

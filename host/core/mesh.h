@@ -97,9 +97,8 @@ glm::vec3 geometric_normal(const Mesh& mesh, std::uint32_t tri);
 void validate_mesh(const Mesh& mesh);
 
 // Loads "builtin:NAME[?params]" (see builtin_scenes.h) or a mesh file chosen by its
-// extension, in any letter case: .obj (obj_reader.h), .ply (ply_reader.h), .stl
-// (stl_reader.h), .gltf and .glb (gltf_reader.h); validated (see MeshBuilder::finish).
-// Throws InputError.
+// extension, in any letter case: .obj, .ply, .stl, .gltf and .glb (io/mesh_readers.h);
+// validated (see MeshBuilder::finish). Throws InputError.
 Mesh load_mesh(const std::string& spec);
 
 }  // namespace vkpick

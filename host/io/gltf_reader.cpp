@@ -1,4 +1,4 @@
-#include "io/gltf_reader.h"
+#include "io/mesh_readers.h"
 
 #include <cmath>
 #include <cstdint>

@@ -1,4 +1,4 @@
-#include "io/ply_reader.h"
+#include "io/mesh_readers.h"
 
 #include <bit>
 #include <charconv>

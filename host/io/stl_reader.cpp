@@ -1,4 +1,4 @@
-#include "io/stl_reader.h"
+#include "io/mesh_readers.h"
 
 #include <bit>
 #include <charconv>

@@ -1,5 +1,5 @@
 // libFuzzer target: the OBJ reader on arbitrary bytes.
-#include "io/obj_reader.h"
+#include "io/mesh_readers.h"
 #include "fuzz_support.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

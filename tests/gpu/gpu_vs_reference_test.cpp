@@ -2,7 +2,7 @@
 #include <algorithm>
 
 #include "core/builtin_scenes.h"
-#include "io/obj_reader.h"
+#include "io/mesh_readers.h"
 #include "test_support.h"
 
 namespace vkpick::test {

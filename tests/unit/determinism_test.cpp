@@ -10,10 +10,8 @@
 #include "core/camera.h"
 #include "format_test_support.h"
 #include "test_support.h"
-#include "io/obj_reader.h"
-#include "io/ply_reader.h"
+#include "io/mesh_readers.h"
 #include "core/reference.h"
-#include "io/stl_reader.h"
 
 namespace vkpick::test {
 namespace {

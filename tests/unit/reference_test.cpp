@@ -11,7 +11,7 @@
 
 #include "core/builtin_scenes.h"
 #include "core/camera.h"
-#include "io/obj_reader.h"
+#include "io/mesh_readers.h"
 #include "shared/raytrace.h"
 #include "test_support.h"
 

@@ -6,7 +6,7 @@
 
 #include "core/errors.h"
 #include "format_test_support.h"
-#include "io/stl_reader.h"
+#include "io/mesh_readers.h"
 #include "test_support.h"
 
 namespace vkpick::test {
