@@ -1,6 +1,6 @@
 """Options and paths users reach that no other test does: --accel brute on frames and serve,
 --max-batch-rays, merge-manifests given a malformed or missing manifest, --device given
-a device that is not there, and scripts/demo itself."""
+a device that is not there, --resume over a damaged NPY, and scripts/demo itself."""
 import json
 import os
 import pathlib
@@ -113,3 +113,21 @@ def test_demo_picks_the_builtin_room():
     assert pick == json.loads(same.stdout)
     assert pick["hit"] and pick["object"]["name"] == "sphere"
     assert proc.stdout.count("vkpick pick --mesh builtin:room") == 2
+
+
+@pytest.mark.parametrize("damage", ["truncated", "bad magic"])
+def test_resume_renders_a_damaged_npy_again(vk, write, tmp_path, damage):
+    """--resume keeps only frames whose NPY is complete: a truncated file or one with a
+    damaged header is cast again, byte-identical to the first run's."""
+    cam = write("cam.json", SMALL_ROOM)
+    out = tmp_path / "out"
+    args = ("frames", "--mesh", "builtin:room", "--camera", cam, "--fps", "3", "--out", out, "--quiet")
+    assert vk(*args).code == 0
+    good = (out / "frame_00002.npy").read_bytes()
+    data = good[:100] if damage == "truncated" else b"XXXXXX" + good[6:]
+    (out / "frame_00002.npy").write_bytes(data)
+    r = vk(*args, "--resume")
+    assert r.code == 0, r.err
+    assert (out / "frame_00002.npy").read_bytes() == good
+    run = json.loads((out / "frames.json").read_text())["run"]
+    assert run["frames_rendered"] == 1 and run["frames_skipped"] == 3, run
