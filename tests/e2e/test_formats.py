@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from conftest import STATIC_CAMERA
+from conftest import SANITIZED, STATIC_CAMERA
 
 # Two triangles of the square z = -5 seen by STATIC_CAMERA, plus a quad behind it.
 VERTS = [(-1, -1, -5), (1, -1, -5), (1, 1, -5), (-1, 1, -5),
@@ -156,7 +156,8 @@ def test_ply_claiming_billions_of_faces_is_refused_before_allocating(vk, tmp_pat
     t0 = time.monotonic()
     r = vk("info", "--mesh", path)
     expect_refused(r, "huge.ply", "3000000000 entries", "2.8 GiB", "but only 49 bytes follow the header")
-    assert time.monotonic() - t0 < 10
+    if not SANITIZED:  # no wall-clock bound on the sanitized binary
+        assert time.monotonic() - t0 < 10
 
 
 def test_stl_claiming_billions_of_triangles_is_refused_before_allocating(vk, tmp_path):
