@@ -9,8 +9,11 @@ namespace {
 bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 bool has_nan(glm::vec3 v) { return std::isnan(v.x) || std::isnan(v.y) || std::isnan(v.z); }
 
-std::string viewport_text(glm::uvec2 size) {
-  return std::to_string(size.x) + "x" + std::to_string(size.y);
+// "<name> (x, y) is outside the WxH viewport".
+std::string outside_text(const std::string& name, glm::uvec2 pixel, glm::uvec2 viewport) {
+  return name + " (" + std::to_string(pixel.x) + ", " + std::to_string(pixel.y) +
+         ") is outside the " + std::to_string(viewport.x) + "x" + std::to_string(viewport.y) +
+         " viewport";
 }
 
 void check_ray(const gpu::Ray& ray, std::size_t index) {
@@ -42,13 +45,11 @@ gpu::Ray make_ray(glm::vec3 origin, glm::vec3 direction, float tmin, float tmax)
 }
 
 PixelOutsideViewport::PixelOutsideViewport(std::size_t index, glm::uvec2 pixel, glm::uvec2 viewport)
-    : InputError("pixel (" + std::to_string(pixel.x) + ", " + std::to_string(pixel.y) +
-                 ") is outside the " + viewport_text(viewport) + " viewport"),
-      index(index), pixel(pixel), viewport(viewport) {}
+    : InputError(outside_text("pixel", pixel, viewport)), index(index), pixel(pixel),
+      viewport(viewport) {}
 
 std::string PixelOutsideViewport::worded(const std::string& name) const {
-  return name + " (" + std::to_string(pixel.x) + ", " + std::to_string(pixel.y) +
-         ") is outside the " + viewport_text(viewport) + " viewport";
+  return outside_text(name, pixel, viewport);
 }
 
 gpu::View validate(const PickRequest& request, const CameraSpec& camera) {
