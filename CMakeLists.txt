@@ -15,6 +15,11 @@ endif()
 set(VKPICK_SHARED_MESHES "${CMAKE_SOURCE_DIR}/../shared/meshes" CACHE PATH
     "Folder of third-party test meshes (optional)")
 
+# The Python package's native module (host/python/): on for `pip install .`
+# (scikit-build-core sets SKBUILD), and for a normal build whose Python has nanobind
+# (scripts/build points it at the .venv that scripts/setup makes).
+option(VKPICK_PYTHON "Build the Python module vkpick._vkpick (nanobind)" ${SKBUILD})
+
 find_package(Threads REQUIRED)
 find_package(glm REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -26,6 +31,9 @@ add_subdirectory(host)
 # scripts/bench's driver (vkpick against Embree): built only on request, only with Embree.
 add_subdirectory(scripts/bench_src)
 
+if(SKBUILD)
+  set(BUILD_TESTING OFF CACHE BOOL "" FORCE)  # a wheel carries the module and the command only
+endif()
 include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)

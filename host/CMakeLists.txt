@@ -27,6 +27,7 @@ add_library(vkpick_host STATIC
   core/pick_output.cpp
   core/requests.cpp
   core/executors.cpp
+  core/mesh_info.cpp
   io/mesh_io.cpp
   io/obj_reader.cpp
   io/ply_reader.cpp
@@ -49,6 +50,9 @@ target_include_directories(vkpick_host PUBLIC
   "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_SOURCE_DIR}/shaders"
   "${CMAKE_CURRENT_BINARY_DIR}/generated")
 target_compile_options(vkpick_host PUBLIC ${VKPICK_HOST_FLAGS})
+if(VKPICK_PYTHON)
+  set_target_properties(vkpick_host PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
 target_link_libraries(vkpick_host PUBLIC glm::glm nlohmann_json::nlohmann_json
                       vkpick::engine Threads::Threads ZLIB::ZLIB)
 
@@ -65,3 +69,10 @@ add_executable(vkpick
   cli/cli_frames.cpp
   cli/cli_merge_manifests.cpp)
 target_link_libraries(vkpick PRIVATE vkpick_host vkpick_service CLI11::CLI11)
+
+# The Python package's native module (host/python/, docs/python.md): linked into a shared
+# object, so the host library is position-independent when it is built.
+if(VKPICK_PYTHON)
+  add_subdirectory(python)
+  set(VKPICK_PYTHON_EXECUTABLE "${VKPICK_PYTHON_EXECUTABLE}" PARENT_SCOPE)
+endif()

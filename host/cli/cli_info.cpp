@@ -1,15 +1,12 @@
 // `vkpick info`: what vkpick reads from a mesh: counts, objects, bounds, zero-area
-// triangles and the content hash (mesh.h), without touching the device.
+// triangles and the content hash (core/mesh_info.h), without touching the device.
 #include <iostream>
-#include <limits>
 #include <memory>
-#include <sstream>
-
-#include <nlohmann/json.hpp>
 
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
 #include "core/mesh.h"
+#include "core/mesh_info.h"
 
 namespace vkpick::cli {
 
@@ -20,61 +17,13 @@ struct InfoOptions {
   OutputFormat format = OutputFormat::json;
 };
 
-struct MeshInfo {
-  glm::vec3 lo{std::numeric_limits<float>::infinity()};
-  glm::vec3 hi{-std::numeric_limits<float>::infinity()};
-  std::size_t zero_area = 0;
-  std::vector<std::size_t> object_triangles;
-};
-
-MeshInfo summarize(const Mesh& mesh) {
-  MeshInfo info;
-  info.object_triangles.assign(mesh.object_names.size(), 0);
-  const std::vector<gpu::Triangle> tris = to_gpu_triangles(mesh);  // decides zero area once
-  const Bounds bounds = mesh_bounds(mesh);
-  info.lo = bounds.lo;
-  info.hi = bounds.hi;
-  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
-    if (tris[i].v0.w == 0.0f) ++info.zero_area;
-    ++info.object_triangles[mesh.triangle_object[i]];
-  }
-  return info;
-}
-
 void run_info(const InfoOptions& opts) {
   const Mesh mesh = load_mesh(opts.mesh);
-  const MeshInfo info = summarize(mesh);
-  const std::string hash = mesh_hash(mesh);
   if (opts.format == OutputFormat::text) {
-    std::ostringstream out;
-    out << "mesh: " << mesh.source << "\n"
-        << "triangles: " << mesh.triangles.size() << "\n"
-        << "vertices: " << mesh.vertices.size() << "\n"
-        << "zero-area triangles: " << info.zero_area << "\n"
-        << "bounds: (" << info.lo.x << ", " << info.lo.y << ", " << info.lo.z << ") .. ("
-        << info.hi.x << ", " << info.hi.y << ", " << info.hi.z << ")\n"
-        << "hash: " << hash << "\n"
-        << "objects: " << mesh.object_names.size() << "\n";
-    for (std::size_t i = 0; i < mesh.object_names.size(); ++i)
-      out << "  " << i << " " << mesh.object_names[i] << ": " << info.object_triangles[i]
-          << " triangles\n";
-    std::cout << out.str();
+    std::cout << mesh_info_text(mesh);
     return;
   }
-  nlohmann::json objects = nlohmann::json::array();
-  for (std::size_t i = 0; i < mesh.object_names.size(); ++i)
-    objects.push_back({{"id", i}, {"name", mesh.object_names[i]},
-                       {"triangles", info.object_triangles[i]}});
-  const nlohmann::json j = {
-      {"mesh", mesh.source},
-      {"triangles", mesh.triangles.size()},
-      {"vertices", mesh.vertices.size()},
-      {"objects", objects},
-      {"bounds", {{"min", {info.lo.x, info.lo.y, info.lo.z}}, {"max", {info.hi.x, info.hi.y, info.hi.z}}}},
-      {"zero_area_triangles", info.zero_area},
-      {"hash", hash},
-  };
-  std::cout << j.dump() << "\n";
+  std::cout << mesh_info_json(mesh).dump() << "\n";
 }
 
 }  // namespace

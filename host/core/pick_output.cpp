@@ -20,26 +20,15 @@ PickRecord make_pick_record(const gpu::View& view, glm::uvec2 pixel, double time
   return rec;
 }
 
-namespace {
-
-struct HitDetail {
-  glm::vec3 point;
-  glm::vec3 normal;
-  uint32_t object;
-};
-
-HitDetail detail(const Mesh& mesh, const gpu::Hit& hit) {
+HitDetail hit_detail(const Mesh& mesh, const gpu::Hit& hit) {
   const glm::uvec3 tri = mesh.triangles.at(static_cast<size_t>(hit.prim));
   const glm::vec3 v0 = mesh.vertices[tri.x], v1 = mesh.vertices[tri.y], v2 = mesh.vertices[tri.z];
   HitDetail d{};
-  // The point from the barycentrics lies on the triangle itself (o + t d agrees to rounding).
   d.point = v0 + hit.a * (v1 - v0) + hit.b * (v2 - v0);
   d.normal = geometric_normal(mesh, static_cast<uint32_t>(hit.prim));
   d.object = mesh.triangle_object.at(static_cast<size_t>(hit.prim));
   return d;
 }
-
-}  // namespace
 
 nlohmann::json pick_to_json(const Mesh& mesh, const PickRecord& pick) {
   nlohmann::json j;
@@ -48,7 +37,7 @@ nlohmann::json pick_to_json(const Mesh& mesh, const PickRecord& pick) {
   const bool hit = pick.hit.prim >= 0;
   j["hit"] = hit;
   if (hit) {
-    const HitDetail d = detail(mesh, pick.hit);
+    const HitDetail d = hit_detail(mesh, pick.hit);
     j["triangle"] = pick.hit.prim;
     j["object"] = {{"id", d.object}, {"name", mesh.object_names.at(d.object)}};
     j["t"] = shortest(pick.hit.t);
@@ -71,7 +60,7 @@ std::string pick_to_text(const Mesh& mesh, const PickRecord& pick) {
                   pick.pixel.y, pick.time);
     return buf;
   }
-  const HitDetail d = detail(mesh, pick.hit);
+  const HitDetail d = hit_detail(mesh, pick.hit);
   std::snprintf(buf, sizeof buf,
                 "pixel (%u, %u) at time %g: triangle %d of object %u '%.200s', t = %g, "
                 "point (%g, %g, %g), barycentric (%g, %g, %g)",

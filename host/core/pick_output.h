@@ -3,8 +3,10 @@
 #ifndef VKPICK_HOST_PICK_OUTPUT_H
 #define VKPICK_HOST_PICK_OUTPUT_H
 
-#include <nlohmann/json.hpp>
+#include <cstdint>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "core/mesh.h"
 #include "shared/types.h"
@@ -18,6 +20,16 @@ struct PickRecord {
   glm::vec3 direction;
   gpu::Hit hit;
 };
+
+// What a hit means on the mesh: the point from the barycentrics (on the triangle itself;
+// o + t d agrees to rounding), the geometric normal (unit) and the object id. `hit` must
+// be a hit (prim >= 0).
+struct HitDetail {
+  glm::vec3 point;
+  glm::vec3 normal;
+  std::uint32_t object;
+};
+HitDetail hit_detail(const Mesh& mesh, const gpu::Hit& hit);
 
 // The ray through a pixel, from the same shared code the shader runs.
 PickRecord make_pick_record(const gpu::View& view, glm::uvec2 pixel, double time,

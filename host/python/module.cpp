@@ -1,0 +1,394 @@
+// `vkpick._vkpick`, the native half of the Python package (python/vkpick/): a third front
+// end over the request layer (core/requests.h, core/executors.h), beside the CLI and the
+// service. It maps arrays onto requests, runs them through the same validators and
+// executors, and hands back arrays; python/vkpick/__init__.py shapes the public API
+// (docs/python.md). InputError becomes ValueError, everything else RuntimeError (MemoryError
+// for host memory); the GIL is released while a request runs, and a scene casts one request
+// at a time (its mutex), so a Scene may be shared between threads.
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+#include <nanobind/stl/unique_ptr.h>
+#include <nanobind/stl/vector.h>
+
+#include "core/builtin_scenes.h"
+#include "core/camera.h"
+#include "core/caster.h"
+#include "core/errors.h"
+#include "core/executors.h"
+#include "core/mesh.h"
+#include "core/mesh_info.h"
+#include "core/pick_output.h"
+#include "core/requests.h"
+#include "frames/frame_executor.h"
+#include "frames/frame_images.h"
+#include "frames/frame_schedule.h"
+#include "frames/frames.h"
+#include "shared/raytrace.h"
+#include "version.h"
+
+namespace nb = nanobind;
+
+namespace vkpick::python {
+
+namespace {
+
+constexpr std::uint32_t kInvalidId = std::numeric_limits<std::uint32_t>::max();
+
+// A C-order CPU array of a fixed element type, any shape checked by the caller.
+template <class T, class Shape>
+using In = nb::ndarray<const T, Shape, nb::c_contig, nb::device::cpu>;
+
+// A new numpy array owning `values` (moved to the heap, freed with the array).
+template <class T>
+nb::ndarray<nb::numpy, T> owned_array(std::vector<T> values, std::vector<size_t> shape) {
+  auto* heap = new std::vector<T>(std::move(values));
+  nb::capsule owner(heap, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
+  return nb::ndarray<nb::numpy, T>(heap->data(), shape.size(), shape.data(), owner);
+}
+
+Backend backend_named(const std::string& name) {
+  for (const auto& [n, b] : kBackendNames)
+    if (name == n) return b;
+  throw InputError("unknown backend '" + name + "': expected vulkan or cpu");
+}
+
+Accel accel_named(const std::string& name) {
+  for (const auto& [n, a] : kAccelNames)
+    if (name == n) return a;
+  throw InputError("unknown accel '" + name + "': expected bvh or brute");
+}
+
+CameraSpec camera_from_json(const std::string& text) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("camera: not JSON: ") + e.what());
+  }
+  return parse_camera(j, "camera");
+}
+
+// One sink for one frame: its rows copied into a (height x width) hit buffer.
+class MemorySink final : public FrameSink {
+ public:
+  MemorySink(std::vector<gpu::Hit>& out, std::uint32_t width) : out_(out), width_(width) {}
+  void write_rows(std::uint32_t row0, std::span<const gpu::Hit> hits) override {
+    std::copy(hits.begin(), hits.end(), out_.begin() + std::size_t{row0} * width_);
+  }
+  void commit(const FrameStats&) override {}
+
+ private:
+  std::vector<gpu::Hit>& out_;
+  std::uint32_t width_;
+};
+
+class Scene {
+ public:
+  Scene(Mesh mesh, std::optional<CameraSpec> camera, const std::string& backend,
+        const std::string& accel, const std::string& device)
+      : mesh_(std::move(mesh)), camera_(std::move(camera)) {
+    const Backend b = backend_named(backend);
+    const Accel a = accel_named(accel);
+    std::vector<gpu::Triangle> triangles = to_gpu_triangles(mesh_);
+    nb::gil_scoped_release release;
+    caster_ = make_caster(b, device_choice_from(device), std::move(triangles), a);
+  }
+
+  static std::unique_ptr<Scene> load(const std::string& spec, const std::string& backend, const std::string& accel,
+                    const std::string& device) {
+    if (is_builtin_spec(spec)) {
+      BuiltinScene builtin = make_builtin(spec);
+      return std::make_unique<Scene>(std::move(builtin.mesh), std::move(builtin.camera), backend,
+                                     accel, device);
+    }
+    return std::make_unique<Scene>(load_mesh(spec), std::nullopt, backend, accel, device);
+  }
+
+  static std::unique_ptr<Scene> from_arrays(In<float, nb::shape<-1, 3>> vertices,
+                           In<std::uint32_t, nb::shape<-1, 3>> triangles,
+                           std::optional<In<std::uint32_t, nb::ndim<1>>> object_ids,
+                           std::vector<std::string> object_names, const std::string& backend,
+                           const std::string& accel, const std::string& device) {
+    Mesh mesh;
+    mesh.source = "arrays";
+    const float* v = vertices.data();
+    mesh.vertices.resize(vertices.shape(0));
+    for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
+      mesh.vertices[i] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
+    const std::uint32_t* t = triangles.data();
+    mesh.triangles.resize(triangles.shape(0));
+    for (std::size_t i = 0; i < mesh.triangles.size(); ++i)
+      mesh.triangles[i] = {t[3 * i], t[3 * i + 1], t[3 * i + 2]};
+    if (object_ids) {
+      if (object_ids->shape(0) != mesh.triangles.size())
+        throw InputError("object_ids has " + std::to_string(object_ids->shape(0)) +
+                         " entries for " + std::to_string(mesh.triangles.size()) + " triangles");
+      mesh.triangle_object.assign(object_ids->data(), object_ids->data() + object_ids->shape(0));
+    } else {
+      mesh.triangle_object.assign(mesh.triangles.size(), 0);
+    }
+    std::uint32_t objects = 0;
+    for (std::uint32_t id : mesh.triangle_object) objects = std::max(objects, id + 1);
+    if (object_names.empty()) {
+      for (std::uint32_t i = 0; i < std::max<std::uint32_t>(objects, 1); ++i)
+        object_names.push_back(i == 0 && !object_ids ? "mesh" : "object_" + std::to_string(i));
+    } else if (object_names.size() < objects) {
+      throw InputError("object_ids name object " + std::to_string(objects - 1) + " but only " +
+                       std::to_string(object_names.size()) + " object_names are given");
+    }
+    mesh.object_names = std::move(object_names);
+    validate_mesh(mesh);
+    return std::make_unique<Scene>(std::move(mesh), std::nullopt, backend, accel, device);
+  }
+
+  // The builtin scene's camera (camera_to_json), or None.
+  std::optional<std::string> camera_json() const {
+    if (!camera_) return std::nullopt;
+    return camera_to_json(*camera_).dump();
+  }
+
+  // Open3D's RaycastingScene.cast_rays arrays, plus the points, for N rays.
+  nb::tuple cast_rays(In<float, nb::shape<-1, 6>> rays, float tmin, float tmax) {
+    const std::size_t n = rays.shape(0);
+    const float* r = rays.data();
+    std::vector<float> t_hit(n), uvs(2 * n), normals(3 * n), points(3 * n);
+    std::vector<std::uint32_t> prims(n), geometry(n);
+    {
+      nb::gil_scoped_release release;
+      CastRequest request;
+      request.rays.resize(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const float* p = r + 6 * i;
+        request.rays[i] = make_ray({p[0], p[1], p[2]}, {p[3], p[4], p[5]}, tmin, tmax);
+      }
+      validate(request);
+      std::vector<gpu::Hit> hits(n);
+      {
+        std::lock_guard lock(mu_);
+        execute(*caster_, request, hits);
+        check_validation();
+      }
+      const float nan = std::numeric_limits<float>::quiet_NaN();
+      for (std::size_t i = 0; i < n; ++i) {
+        const gpu::Hit& h = hits[i];
+        if (h.prim < 0) {
+          t_hit[i] = std::numeric_limits<float>::infinity();
+          prims[i] = geometry[i] = kInvalidId;
+          for (int k = 0; k < 3; ++k) points[3 * i + k] = nan;
+          continue;  // uvs and normals stay 0, as Open3D's
+        }
+        const HitDetail d = hit_detail(mesh_, h);
+        t_hit[i] = h.t;
+        prims[i] = static_cast<std::uint32_t>(h.prim);
+        geometry[i] = d.object;
+        uvs[2 * i] = h.a;
+        uvs[2 * i + 1] = h.b;
+        for (int k = 0; k < 3; ++k) {
+          normals[3 * i + k] = d.normal[k];
+          points[3 * i + k] = d.point[k];
+        }
+      }
+    }
+    return nb::make_tuple(owned_array(std::move(t_hit), {n}), owned_array(std::move(prims), {n}),
+                          owned_array(std::move(geometry), {n}),
+                          owned_array(std::move(uvs), {n, 2}),
+                          owned_array(std::move(normals), {n, 3}),
+                          owned_array(std::move(points), {n, 3}));
+  }
+
+  // `vkpick pick`'s JSON records, one string each.
+  std::vector<std::string> pick(const std::string& camera_text, double time,
+                                In<std::uint32_t, nb::shape<-1, 2>> pixels) {
+    const CameraSpec camera = camera_from_json(camera_text);
+    PickRequest request{time, {}};
+    request.pixels.resize(pixels.shape(0));
+    for (std::size_t i = 0; i < request.pixels.size(); ++i)
+      request.pixels[i] = {pixels.data()[2 * i], pixels.data()[2 * i + 1]};
+    std::vector<std::string> out;
+    nb::gil_scoped_release release;
+    const gpu::View view = validate(request, camera);
+    std::vector<gpu::Hit> hits(request.pixels.size());
+    {
+      std::lock_guard lock(mu_);
+      execute(*caster_, view, request, hits);
+      check_validation();
+    }
+    for (const PickRecord& rec : pick_records(view, request, hits))
+      out.push_back(pick_to_json(mesh_, rec).dump());
+    return out;
+  }
+
+  // One frame's hits, row-major, as the bytes `vkpick frames` writes (gpu::Hit records).
+  nb::ndarray<nb::numpy, std::uint8_t> frame(const std::string& camera_text, double time) {
+    const CameraSpec camera = camera_from_json(camera_text);
+    std::vector<gpu::Hit> hits;
+    {
+      nb::gil_scoped_release release;
+      const gpu::View view = validate(FrameRequest{time}, camera);
+      hits.resize(std::size_t{camera.width} * camera.height);
+      FrameWork work;
+      work.count = 1;
+      work.size = {camera.width, camera.height};
+      work.view = [&](std::size_t) { return view; };
+      work.open = [&](std::size_t, const gpu::View&) {
+        return std::make_unique<MemorySink>(hits, camera.width);
+      };
+      std::lock_guard lock(mu_);
+      execute_frames(*caster_, kDefaultTilePixels, work);
+      check_validation();
+    }
+    const std::size_t bytes = hits.size() * sizeof(gpu::Hit);
+    std::vector<std::uint8_t> raw(bytes);
+    std::memcpy(raw.data(), hits.data(), bytes);
+    return owned_array(std::move(raw), {camera.height, camera.width, sizeof(gpu::Hit)});
+  }
+
+  // The frames `indices` of the animation at `fps`, written into `out` (which must exist)
+  // exactly as `vkpick frames` writes them (NPY files and pictures; no manifest).
+  // Returns the file names written, per frame.
+  std::vector<std::vector<std::string>> render_frames(const std::string& camera_text, double fps,
+                                                      std::vector<std::uint64_t> indices,
+                                                      const std::string& out,
+                                                      const std::string& images) {
+    const CameraSpec camera = camera_from_json(camera_text);
+    const std::uint64_t count = animation_frame_count(camera, fps);
+    for (std::uint64_t k : indices)
+      if (k >= count)
+        throw InputError("frame " + std::to_string(k) + " is outside the animation's " +
+                         std::to_string(count) + " frames");
+    if (!std::filesystem::is_directory(out))
+      throw InputError("out '" + out + "' is not a folder");
+    FramesConfig config{out, parse_image_kinds(images)};
+    std::vector<std::vector<std::string>> written(indices.size());
+    nb::gil_scoped_release release;
+    std::lock_guard lock(mu_);
+    FrameRenderer renderer(*caster_, mesh_, camera, fps, config);
+    std::size_t done = 0;
+    renderer.render(
+        indices,
+        [&](const RenderedFrame& f) {
+          std::vector<std::string>& names = written[done++];
+          for (const auto& [kind, name] : f.files.images) names.push_back(name);
+          names.push_back(f.files.npy);
+        },
+        [] { return false; });
+    check_validation();
+    return written;
+  }
+
+  std::string info() const { return mesh_info_json(mesh_).dump(); }
+  std::string device() const { return caster_->describe(); }
+  std::size_t triangle_count() const { return mesh_.triangles.size(); }
+
+ private:
+  void check_validation() const {
+    if (std::uint32_t n = caster_->validation_messages(); n > 0)
+      throw RuntimeFailure("Vulkan validation reported " + std::to_string(n) + " message(s)");
+  }
+
+  Mesh mesh_;
+  std::optional<CameraSpec> camera_;
+  std::unique_ptr<Caster> caster_;
+  std::mutex mu_;
+};
+
+std::string camera_normalize(const std::string& text) {
+  return camera_to_json(camera_from_json(text)).dump();
+}
+
+nb::tuple camera_view(const std::string& text, double time) {
+  const CameraSpec camera = camera_from_json(text);
+  const ViewFrame f = view_frame_at(camera, time);
+  auto vec = [](glm::vec3 v) { return owned_array(std::vector<float>{v.x, v.y, v.z}, {3}); };
+  std::vector<float> m(16);
+  for (int row = 0; row < 4; ++row)
+    for (int col = 0; col < 4; ++col) m[4 * row + col] = f.view[col][row];  // GLM is column-major
+  return nb::make_tuple(vec(f.eye), vec(f.x), vec(f.y), vec(f.z), owned_array(std::move(m), {4, 4}));
+}
+
+// The pixel rays of the frame at `time`, (h, w, 6): what the shader casts for each pixel.
+nb::ndarray<nb::numpy, float> camera_rays(const std::string& text, double time) {
+  const CameraSpec camera = camera_from_json(text);
+  const gpu::View view = validate(FrameRequest{time}, camera);
+  std::vector<float> rays(std::size_t{camera.width} * camera.height * 6);
+  {
+    nb::gil_scoped_release release;
+    float* out = rays.data();
+    for (std::uint32_t y = 0; y < camera.height; ++y)
+      for (std::uint32_t x = 0; x < camera.width; ++x, out += 6) {
+        glm::vec3 o, d;
+        float depth_scale = 0;
+        gpu::pixel_ray(view, x, y, o, d, depth_scale);
+        out[0] = o.x, out[1] = o.y, out[2] = o.z, out[3] = d.x, out[4] = d.y, out[5] = d.z;
+      }
+  }
+  return owned_array(std::move(rays), {camera.height, camera.width, 6});
+}
+
+// tau_k = k / fps for every frame of the animation.
+std::vector<double> frame_times(const std::string& text, double fps) {
+  const CameraSpec camera = camera_from_json(text);
+  const std::uint64_t count = animation_frame_count(camera, fps);
+  std::vector<double> times(count);
+  for (std::uint64_t k = 0; k < count; ++k) times[k] = frame_time(k, fps);
+  return times;
+}
+
+}  // namespace
+
+NB_MODULE(_vkpick, m) {
+  m.doc() = "vkpick's native module; use the vkpick package (docs/python.md)";
+  m.attr("__version__") = VKPICK_VERSION;
+  m.attr("INVALID_ID") = kInvalidId;
+
+  nb::register_exception_translator([](const std::exception_ptr& p, void*) {
+    try {
+      std::rethrow_exception(p);
+    } catch (const InputError& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
+    } catch (const EngineError& e) {
+      const bool input = e.status == VKP_TOO_LARGE || e.status == VKP_INVALID_ARGUMENT;
+      PyErr_SetString(input ? PyExc_ValueError : PyExc_RuntimeError, e.what());
+    } catch (const std::bad_alloc&) {
+      PyErr_SetString(PyExc_MemoryError, "out of host memory");
+    }
+  });
+
+  nb::class_<Scene>(m, "Scene")
+      .def_static("load", &Scene::load, nb::arg("spec"), nb::arg("backend"), nb::arg("accel"),
+                  nb::arg("device"))
+      .def_static("from_arrays", &Scene::from_arrays, nb::arg("vertices"), nb::arg("triangles"),
+                  nb::arg("object_ids").none(), nb::arg("object_names"), nb::arg("backend"),
+                  nb::arg("accel"), nb::arg("device"))
+      .def("camera_json", &Scene::camera_json)
+      .def("cast_rays", &Scene::cast_rays, nb::arg("rays"), nb::arg("tmin"), nb::arg("tmax"))
+      .def("pick", &Scene::pick, nb::arg("camera"), nb::arg("time"), nb::arg("pixels"))
+      .def("frame", &Scene::frame, nb::arg("camera"), nb::arg("time"))
+      .def("render_frames", &Scene::render_frames, nb::arg("camera"), nb::arg("fps"),
+           nb::arg("frames"), nb::arg("out"), nb::arg("images"))
+      .def("info", &Scene::info)
+      .def("device", &Scene::device)
+      .def("triangle_count", &Scene::triangle_count);
+
+  m.def("camera_normalize", &camera_normalize);
+  m.def("camera_view", &camera_view);
+  m.def("camera_rays", &camera_rays);
+  m.def("frame_times", &frame_times);
+}
+
+}  // namespace vkpick::python

@@ -1,0 +1,289 @@
+"""vkpick from Python: nearest hits of rays against a triangle mesh, on a Vulkan device.
+
+A third front end over the same requests as the ``vkpick`` command and service (the
+contract is docs/python.md):
+
+    import vkpick
+    scene = vkpick.Scene("bunny.obj")
+    hits = scene.cast_rays(rays)          # Open3D RaycastingScene.cast_rays names
+    cam = vkpick.Camera(eye=[0, 0, 3], at=[0, 0, 0], width=640, height=480,
+                        fovy_deg=45, near=0.1, far=100)
+    frame = scene.frame(cam, 0.0)         # the bytes `vkpick frames` writes
+"""
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from . import _vkpick
+
+__version__ = _vkpick.__version__
+__all__ = ["Scene", "Camera", "View", "HIT_DTYPE", "INVALID_ID", "__version__"]
+
+#: Open3D's miss value of ``primitive_ids`` and ``geometry_ids``.
+INVALID_ID = int(_vkpick.INVALID_ID)
+
+#: One hit of a frame, the layout of the NPY files of ``vkpick frames``: ray parameter t
+#: (+inf on a miss), triangle index prim (-1 on a miss), barycentrics a, b.
+HIT_DTYPE = np.dtype([("t", "<f4"), ("prim", "<i4"), ("a", "<f4"), ("b", "<f4")])
+
+_CAMERA_VECTOR_KEYS = ("o0", "o1", "a0", "a1", "eye", "at", "up")
+
+
+def _as_array(x: Any, what: str) -> np.ndarray:
+    """x as a numpy array without a copy where its layout allows (DLPack, buffer protocol,
+    __array__)."""
+    if isinstance(x, np.ndarray):
+        return x
+    if hasattr(x, "__dlpack__") and hasattr(x, "__dlpack_device__"):
+        try:
+            return np.from_dlpack(x)
+        except (TypeError, BufferError, RuntimeError) as e:
+            raise ValueError(f"{what}: cannot be read as a CPU array ({e})") from None
+    try:
+        return np.asarray(x)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{what}: not an array ({e})") from None
+
+
+def _float32(x: Any, what: str, last: int) -> np.ndarray:
+    a = _as_array(x, what)
+    if a.dtype.kind != "f":
+        raise ValueError(f"{what}: expected a float array, got dtype {a.dtype}")
+    if a.ndim < 1 or a.shape[-1] != last:
+        raise ValueError(f"{what}: expected shape (..., {last}), got {a.shape}")
+    return np.ascontiguousarray(a, dtype=np.float32)
+
+
+def _indices(x: Any, what: str, shape_tail: tuple[int, ...]) -> np.ndarray:
+    a = _as_array(x, what)
+    if a.dtype.kind not in "iu":
+        raise ValueError(f"{what}: expected an integer array, got dtype {a.dtype}")
+    if a.ndim != 1 + len(shape_tail) or a.shape[1:] != shape_tail:
+        want = "(N" + "".join(f", {n}" for n in shape_tail) + ")"
+        raise ValueError(f"{what}: expected shape {want}, got {a.shape}")
+    if a.size and (a.min() < 0 or a.max() > 0xFFFFFFFF):
+        bad = int(np.argmax((a < 0) | (a > 0xFFFFFFFF)).item() // max(1, int(np.prod(shape_tail))))
+        raise ValueError(f"{what}: entry {bad} is {a[bad].tolist()}, outside 0 .. 4294967295")
+    return np.ascontiguousarray(a, dtype=np.uint32)
+
+
+class View(NamedTuple):
+    """The camera at one time: eye, the view frame axes x, y, z (the camera looks along
+    -z), and the 4x4 world-to-eye matrix (row-major numpy; glm::lookAtRH)."""
+
+    eye: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    matrix: np.ndarray
+
+
+class Camera:
+    """A camera as the camera files of docs/conventions.md give it. Keyword arguments are
+    the file's keys: either ``eye``/``at`` (static) or ``o0``/``o1``/``a0``/``a1`` with
+    ``duration``; ``up`` (default (0, 1, 0)); ``width``, ``height``; and either
+    ``frustum={"l":..,"r":..,"b":..,"t":..,"n":..,"f":..}`` or ``fovy_deg``, ``near``,
+    ``far``. Checked at once: a bad camera raises ValueError with vkpick's message."""
+
+    def __init__(self, **keys: Any) -> None:
+        spec = {}
+        for k, v in keys.items():
+            if k in _CAMERA_VECTOR_KEYS:
+                v = [float(c) for c in np.asarray(v, dtype=np.float64).reshape(-1)]
+            elif isinstance(v, np.generic):
+                v = v.item()
+            spec[k] = v
+        self._json = _vkpick.camera_normalize(json.dumps(spec))
+
+    @classmethod
+    def from_json(cls, source: str | os.PathLike | dict) -> "Camera":
+        """A camera from a camera file (a path) or its parsed JSON (a dict)."""
+        if isinstance(source, dict):
+            return cls(**source)
+        path = os.fspath(source)
+        try:
+            with open(path, "rb") as f:
+                data = json.loads(f.read())
+        except OSError as e:
+            raise ValueError(f"cannot read camera file {path}: {e.strerror}") from None
+        except ValueError as e:
+            raise ValueError(f"{path}: not JSON: {e}") from None
+        if not isinstance(data, dict):
+            raise ValueError(f"{path}: a camera file holds a JSON object")
+        return cls(**data)
+
+    @classmethod
+    def _from_normalized(cls, text: str) -> "Camera":
+        cam = cls.__new__(cls)
+        cam._json = text
+        return cam
+
+    def to_dict(self) -> dict:
+        """The camera in the file schema, as `vkpick frames` writes it in frames.json."""
+        return json.loads(self._json)
+
+    @property
+    def width(self) -> int:
+        return int(self.to_dict()["width"])
+
+    @property
+    def height(self) -> int:
+        return int(self.to_dict()["height"])
+
+    def view(self, time: float) -> View:
+        """The view frame at ``time`` (ValueError outside the animation or when degenerate)."""
+        return View(*_vkpick.camera_view(self._json, float(time)))
+
+    def rays(self, time: float) -> np.ndarray:
+        """The (height, width, 6) float32 rays vkpick casts for the frame at ``time``:
+        origin (the eye) and unit direction through each pixel centre, row 0 at the top.
+        A frame also clips hits to eye depth [near, far]; cast_rays does not."""
+        return _vkpick.camera_rays(self._json, float(time))
+
+    def frame_times(self, fps: float) -> np.ndarray:
+        """tau_k = k / fps for every frame k of the animation (`vkpick frames --fps`)."""
+        return np.asarray(_vkpick.frame_times(self._json, float(fps)), dtype=np.float64)
+
+    def __repr__(self) -> str:
+        return f"vkpick.Camera(**{self._json})"
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Camera) and self.to_dict() == other.to_dict()
+
+    def __reduce__(self):  # picklable, for process pools and Dask
+        return (Camera._from_normalized, (self._json,))
+
+
+class Scene:
+    """A mesh uploaded once to a device (or to the CPU reference, ``backend="cpu"``).
+
+    ``mesh`` is a mesh file (.obj, .ply, .stl, .gltf, .glb) or a built-in scene
+    ("builtin:room"). ``accel`` is "bvh" or "brute" (the same answers); ``device`` an index
+    or a name substring as ``--device`` takes it (None: automatic, or VKPICK_DEVICE).
+    A Scene may be used from several threads; it casts one request at a time and releases
+    the GIL while it does."""
+
+    def __init__(self, mesh: str | os.PathLike, *, backend: str = "vulkan", accel: str = "bvh",
+                 device: str | int | None = None) -> None:
+        self._args = (os.fspath(mesh), backend, accel, device)
+        self._native = _vkpick.Scene.load(os.fspath(mesh), backend, accel, _device(device))
+
+    @classmethod
+    def from_arrays(cls, vertices: Any, triangles: Any, *, object_ids: Any = None,
+                    object_names: list[str] | None = None, backend: str = "vulkan",
+                    accel: str = "bvh", device: str | int | None = None) -> "Scene":
+        """A scene from a (V, 3) float array of vertices and an (F, 3) integer array of
+        vertex indices; ``object_ids`` (F,) gives each triangle's object (its geometry_id),
+        ``object_names`` their names (default: one object "mesh", or "object_<i>")."""
+        v = _float32(vertices, "vertices", 3)
+        if v.ndim != 2:
+            raise ValueError(f"vertices: expected shape (V, 3), got {v.shape}")
+        t = _indices(triangles, "triangles", (3,))
+        ids = None if object_ids is None else _indices(object_ids, "object_ids", ())
+        names = [str(n) for n in object_names] if object_names is not None else []
+        scene = cls.__new__(cls)
+        scene._args = None
+        scene._native = _vkpick.Scene.from_arrays(v, t, ids, names, backend, accel,
+                                                  _device(device))
+        return scene
+
+    @property
+    def camera(self) -> Camera | None:
+        """The built-in scene's own camera; None for a mesh file or arrays."""
+        text = self._native.camera_json()
+        return None if text is None else Camera._from_normalized(text)
+
+    @property
+    def device(self) -> str:
+        """What answers: the Vulkan device's name, or "cpu reference"."""
+        return self._native.device()
+
+    def info(self) -> dict:
+        """What `vkpick info` prints for the mesh."""
+        return json.loads(self._native.info())
+
+    def cast_rays(self, rays: Any, *, tmin: float = 0.0, tmax: float = float("inf")) -> dict:
+        """Nearest hits of rays of shape (..., 6): origin xyz, direction xyz (any float
+        dtype; the direction need not be unit, t is in its units). A hit counts for
+        tmin <= t <= tmax and t > 0. Returns numpy arrays of shape rays.shape[:-1] named as
+        Open3D's RaycastingScene.cast_rays: t_hit (inf on a miss), primitive_ids and
+        geometry_ids (INVALID_ID on a miss), primitive_uvs (..., 2) (barycentrics a, b),
+        primitive_normals (..., 3) (unit geometric normals; 0 on a miss), and points
+        (..., 3) (on the triangle; NaN on a miss)."""
+        r = _float32(rays, "rays", 6)
+        lead = r.shape[:-1]
+        t, prim, geom, uv, nrm, pts = self._native.cast_rays(r.reshape(-1, 6), float(tmin),
+                                                             float(tmax))
+        return {
+            "t_hit": t.reshape(lead),
+            "primitive_ids": prim.reshape(lead),
+            "geometry_ids": geom.reshape(lead),
+            "primitive_uvs": uv.reshape(lead + (2,)),
+            "primitive_normals": nrm.reshape(lead + (3,)),
+            "points": pts.reshape(lead + (3,)),
+        }
+
+    def pick(self, camera: Camera, time: float, pixels: Any) -> list[dict]:
+        """The records `vkpick pick --format json` prints for the (N, 2) pixels (x, y;
+        (0, 0) is the top-left) at ``time``."""
+        p = _as_array(pixels, "pixels")
+        if p.ndim == 1 and p.shape == (2,):
+            p = p.reshape(1, 2)
+        p = _indices(p, "pixels", (2,))
+        return [json.loads(s) for s in self._native.pick(_camera(camera)._json, float(time), p)]
+
+    def frame(self, camera: Camera, time: float) -> np.ndarray:
+        """Every pixel's hit at ``time``: a (height, width) array of HIT_DTYPE, the same
+        bytes as the frame's NPY file from `vkpick frames`."""
+        raw = self._native.frame(_camera(camera)._json, float(time))
+        h, w, _ = raw.shape
+        return raw.reshape(-1).view(HIT_DTYPE).reshape(h, w)
+
+    def render_frames(self, camera: Camera, out: str | os.PathLike, *, fps: float,
+                      frames: Any = None, images: str = "") -> list[list[str]]:
+        """Writes frames k of the animation at ``fps`` (default: all) into the folder
+        ``out`` exactly as `vkpick frames` names and writes them (frame_KKKKK.npy, and the
+        pictures listed in ``images``, e.g. "ids,depth"); no manifest. Returns each frame's
+        file names."""
+        cam = _camera(camera)
+        ks = (range(len(cam.frame_times(fps))) if frames is None else frames)
+        ks = [int(k) for k in ks]
+        if any(k < 0 for k in ks):
+            raise ValueError(f"frames: negative frame index {min(ks)}")
+        return self._native.render_frames(cam._json, float(fps), ks, os.fspath(out), images)
+
+    def __reduce__(self):  # a Scene travels as its arguments (each process uploads its own)
+        if self._args is None:
+            raise TypeError("a Scene made from arrays cannot be pickled; send the arrays")
+        mesh, backend, accel, device = self._args
+        return (_rebuild_scene, (mesh, backend, accel, device))
+
+    def __repr__(self) -> str:
+        return f"<vkpick.Scene {self._native.triangle_count()} triangles on {self.device!r}>"
+
+
+def _rebuild_scene(mesh, backend, accel, device) -> Scene:
+    return Scene(mesh, backend=backend, accel=accel, device=device)
+
+
+def _camera(camera: Any) -> Camera:
+    if isinstance(camera, Camera):
+        return camera
+    if isinstance(camera, (dict, str, os.PathLike)):
+        return Camera.from_json(camera)
+    raise ValueError(f"camera: expected a vkpick.Camera, a dict or a camera file, got {type(camera).__name__}")
+
+
+def _device(device: str | int | None) -> str:
+    if device is None:
+        return ""
+    if isinstance(device, int):
+        if device < 0:
+            raise ValueError(f"device: index {device} is negative")
+        return str(device)
+    return str(device)
+
