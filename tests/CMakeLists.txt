@@ -38,3 +38,23 @@ add_test(NAME e2e.cli
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e")
 set_tests_properties(e2e.cli PROPERTIES TIMEOUT 900 ENVIRONMENT
   "${test_env};VKPICK_BIN=$<TARGET_FILE:vkpick>;VKPICK_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+
+# The Python package (tests/python, pytest under the .venv's python that built the module):
+# its API against the CLI and the float64 oracle, the Dask example, and (python.wheel) the
+# wheel installed into a fresh virtual environment. In CI the package must be built: the
+# tests are never silently absent there.
+if(VKPICK_PYTHON)
+  set(python_env "${test_env};PYTHONPATH=${CMAKE_BINARY_DIR}/python;VKPICK_BIN=$<TARGET_FILE:vkpick>"
+      "VKPICK_SOURCE_DIR=${CMAKE_SOURCE_DIR};VKPICK_CARGO_TARGET_DIR=${VKPICK_CARGO_TARGET_DIR}")
+  add_test(NAME python.api
+           COMMAND "${VKPICK_PYTHON_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
+                   --deselect "${CMAKE_CURRENT_SOURCE_DIR}/python/test_wheel.py"
+                   "${CMAKE_CURRENT_SOURCE_DIR}/python")
+  add_test(NAME python.wheel
+           COMMAND "${VKPICK_PYTHON_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
+                   "${CMAKE_CURRENT_SOURCE_DIR}/python/test_wheel.py")
+  set_tests_properties(python.api python.wheel PROPERTIES TIMEOUT 1200 ENVIRONMENT "${python_env}")
+elseif("$ENV{CI}" STREQUAL "true")
+  add_test(NAME python.api COMMAND sh -c
+           "echo 'CI=true but the Python package was not built (no .venv: run scripts/setup)' >&2; exit 1")
+endif()

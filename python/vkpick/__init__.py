@@ -51,8 +51,8 @@ def _as_array(x: Any, what: str) -> np.ndarray:
 
 def _float32(x: Any, what: str, last: int) -> np.ndarray:
     a = _as_array(x, what)
-    if a.dtype.kind != "f":
-        raise ValueError(f"{what}: expected a float array, got dtype {a.dtype}")
+    if a.dtype.kind not in "fiu":
+        raise ValueError(f"{what}: expected a real (float or integer) array, got dtype {a.dtype}")
     if a.ndim < 1 or a.shape[-1] != last:
         raise ValueError(f"{what}: expected shape (..., {last}), got {a.shape}")
     return np.ascontiguousarray(a, dtype=np.float32)

@@ -3,15 +3,16 @@ import json
 import os
 import pathlib
 import subprocess
+import sys
 
 import pytest
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+from suite_support import IN_CI, pytest_runtest_makereport, shared_meshes  # noqa: E402,F401
 
 # Set by scripts/sanitize: ASan's shadow memory and quarantine inflate the resident set, so
 # the memory-bound assertions hold only for the normal build (the main ctest run checks them).
 SANITIZED = os.environ.get("VKPICK_SANITIZED") == "1"
-
-# In CI (CI=true) ../shared is always there, so a test that skips is broken: it fails.
-IN_CI = os.environ.get("CI") == "true"
 
 VKPICK = os.environ.get("VKPICK_BIN", str(pathlib.Path(__file__).resolve().parents[2] / "build/host/vkpick"))
 
@@ -36,17 +37,6 @@ def run(*args, env=None, timeout=300, check_validation=True):
     if check_validation:
         assert "validation:" not in result.err, result.err
     return result
-
-
-@pytest.hookimpl(hookwrapper=True)
-def pytest_runtest_makereport(item, call):
-    """In CI a skip is a failure (with the skip's reason)."""
-    outcome = yield
-    report = outcome.get_result()
-    if IN_CI and report.skipped and not hasattr(report, "wasxfail"):
-        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else report.longrepr
-        report.outcome = "failed"
-        report.longrepr = f"CI=true (../shared is there): a skip fails: {reason}"
 
 
 @pytest.fixture
@@ -79,11 +69,3 @@ STATIC_CAMERA = {"eye": [0, 0, 0], "at": [0, 0, -1], "width": 100, "height": 100
                  "frustum": {"l": -1, "r": 1, "b": -1, "t": 1, "n": 1, "f": 100}}
 
 
-def shared_meshes():
-    env = os.environ.get("VKPICK_SHARED_MESHES")
-    candidates = [env] if env else []
-    candidates.append(str(pathlib.Path(__file__).resolve().parents[3] / "shared/meshes"))
-    for c in candidates:
-        if c and pathlib.Path(c).is_dir():
-            return pathlib.Path(c)
-    return None
