@@ -48,7 +48,7 @@ if(VKPICK_PYTHON)
       "VKPICK_SOURCE_DIR=${CMAKE_SOURCE_DIR};VKPICK_CARGO_TARGET_DIR=${VKPICK_CARGO_TARGET_DIR}")
   add_test(NAME python.api
            COMMAND "${VKPICK_PYTHON_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
-                   --deselect "${CMAKE_CURRENT_SOURCE_DIR}/python/test_wheel.py"
+                   --ignore "${CMAKE_CURRENT_SOURCE_DIR}/python/test_wheel.py"
                    "${CMAKE_CURRENT_SOURCE_DIR}/python")
   add_test(NAME python.wheel
            COMMAND "${VKPICK_PYTHON_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider

@@ -5,10 +5,12 @@
 use crate::error::{Error, Result};
 use crate::gpu_types::{Ray, View};
 
-fn check_floats(what: &str, names: &[&str], values: &[[f32; 4]]) -> Result<()> {
+/// `what` names the value in the error only: it is not formatted unless one is NaN (a cast
+/// checks millions of rays).
+fn check_floats(what: impl Fn() -> String, names: &[&str], values: &[[f32; 4]]) -> Result<()> {
     for (name, v) in names.iter().zip(values) {
         if let Some(i) = v.iter().position(|x| x.is_nan()) {
-            return Err(Error::InvalidArgument(format!("{what}.{name}[{i}] is NaN")));
+            return Err(Error::InvalidArgument(format!("{}.{name}[{i}] is NaN", what())));
         }
     }
     Ok(())
@@ -16,7 +18,7 @@ fn check_floats(what: &str, names: &[&str], values: &[[f32; 4]]) -> Result<()> {
 
 pub fn check_view(view: &View) -> Result<()> {
     check_floats(
-        "view",
+        || "view".to_string(),
         &["eye", "x", "y", "z", "frustum", "depth"],
         &[view.eye, view.x, view.y, view.z, view.frustum, view.depth],
     )?;
@@ -61,7 +63,7 @@ pub fn check_frame(view: &View, first: u32, count: usize) -> Result<()> {
 pub fn check_rays(rays: &[Ray]) -> Result<()> {
     for (i, r) in rays.iter().enumerate() {
         check_floats(
-            &format!("ray {i}"),
+            || format!("ray {i}"),
             &["origin", "direction"],
             &[r.origin, r.direction],
         )?;

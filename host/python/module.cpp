@@ -7,6 +7,7 @@
 // at a time (its mutex), so a Scene may be shared between threads.
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -16,6 +17,8 @@
 #include <string>
 #include <utility>
 #include <vector>
+
+#include <sys/mman.h>
 
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
@@ -53,6 +56,40 @@ constexpr std::uint32_t kInvalidId = std::numeric_limits<std::uint32_t>::max();
 template <class T, class Shape>
 using In = nb::ndarray<const T, Shape, nb::c_contig, nb::device::cpu>;
 
+// Host memory for a large output array, uninitialised (every element is written) and, past
+// 2 MiB, asked for in transparent huge pages: fresh memory costs a page fault per page,
+// and with 4 KiB pages that was as much as the cast of a frame of primary rays.
+template <class T>
+struct OutBuffer {
+  explicit OutBuffer(std::size_t count) : count(count) {
+    constexpr std::size_t kHuge = std::size_t{2} << 20;
+    const std::size_t bytes = std::max<std::size_t>(count * sizeof(T), 1);
+    if (bytes >= kHuge) {
+      const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
+      data = static_cast<T*>(std::aligned_alloc(kHuge, rounded));
+      if (data) madvise(data, rounded, MADV_HUGEPAGE);
+    } else {
+      data = static_cast<T*>(std::malloc(bytes));
+    }
+    if (!data) throw std::bad_alloc();
+  }
+  OutBuffer(const OutBuffer&) = delete;
+  OutBuffer& operator=(const OutBuffer&) = delete;
+  ~OutBuffer() { std::free(data); }
+  T& operator[](std::size_t i) { return data[i]; }
+
+  // A numpy array taking over the memory, of elements V (T, or the bytes of the Ts).
+  template <class V = T>
+  nb::ndarray<nb::numpy, V> release(std::vector<size_t> shape) {
+    void* p = std::exchange(data, nullptr);
+    nb::capsule owner(p, [](void* q) noexcept { std::free(q); });
+    return nb::ndarray<nb::numpy, V>(p, shape.size(), shape.data(), owner);
+  }
+
+  T* data = nullptr;
+  std::size_t count;
+};
+
 // A new numpy array owning `values` (moved to the heap, freed with the array).
 template <class T>
 nb::ndarray<nb::numpy, T> owned_array(std::vector<T> values, std::vector<size_t> shape) {
@@ -86,14 +123,14 @@ CameraSpec camera_from_json(const std::string& text) {
 // One sink for one frame: its rows copied into a (height x width) hit buffer.
 class MemorySink final : public FrameSink {
  public:
-  MemorySink(std::vector<gpu::Hit>& out, std::uint32_t width) : out_(out), width_(width) {}
+  MemorySink(gpu::Hit* out, std::uint32_t width) : out_(out), width_(width) {}
   void write_rows(std::uint32_t row0, std::span<const gpu::Hit> hits) override {
-    std::copy(hits.begin(), hits.end(), out_.begin() + std::size_t{row0} * width_);
+    std::copy(hits.begin(), hits.end(), out_ + std::size_t{row0} * width_);
   }
   void commit(const FrameStats&) override {}
 
  private:
-  std::vector<gpu::Hit>& out_;
+  gpu::Hit* out_;
   std::uint32_t width_;
 };
 
@@ -166,31 +203,37 @@ class Scene {
   nb::tuple cast_rays(In<float, nb::shape<-1, 6>> rays, float tmin, float tmax) {
     const std::size_t n = rays.shape(0);
     const float* r = rays.data();
-    std::vector<float> t_hit(n), uvs(2 * n), normals(3 * n), points(3 * n);
-    std::vector<std::uint32_t> prims(n), geometry(n);
+    OutBuffer<float> t_hit(n), uvs(2 * n), normals(3 * n), points(3 * n);
+    OutBuffer<std::uint32_t> prims(n), geometry(n);
     {
       nb::gil_scoped_release release;
-      CastRequest request;
-      request.rays.resize(n);
+      std::lock_guard lock(mu_);
+      // The request and its hits live in buffers the scene keeps between calls: fresh
+      // memory costs a page fault per 4 KiB, as much as the cast itself for primary rays.
+      CastRequest& request = cast_scratch_;
+      request.rays.clear();
+      request.rays.reserve(n);
       for (std::size_t i = 0; i < n; ++i) {
         const float* p = r + 6 * i;
-        request.rays[i] = make_ray({p[0], p[1], p[2]}, {p[3], p[4], p[5]}, tmin, tmax);
+        request.rays.push_back(make_ray({p[0], p[1], p[2]}, {p[3], p[4], p[5]}, tmin, tmax));
       }
       validate(request);
-      std::vector<gpu::Hit> hits(n);
-      {
-        std::lock_guard lock(mu_);
-        execute(*caster_, request, hits);
-        check_validation();
-      }
+      std::vector<gpu::Hit>& hits = hit_scratch_;
+      hits.resize(n);
+      execute(*caster_, request, hits);
+      check_validation();
       const float nan = std::numeric_limits<float>::quiet_NaN();
       for (std::size_t i = 0; i < n; ++i) {
         const gpu::Hit& h = hits[i];
         if (h.prim < 0) {
           t_hit[i] = std::numeric_limits<float>::infinity();
           prims[i] = geometry[i] = kInvalidId;
-          for (int k = 0; k < 3; ++k) points[3 * i + k] = nan;
-          continue;  // uvs and normals stay 0, as Open3D's
+          uvs[2 * i] = uvs[2 * i + 1] = 0.0f;  // as Open3D's
+          for (int k = 0; k < 3; ++k) {
+            normals[3 * i + k] = 0.0f;
+            points[3 * i + k] = nan;
+          }
+          continue;
         }
         const HitDetail d = hit_detail(mesh_, h);
         t_hit[i] = h.t;
@@ -204,11 +247,8 @@ class Scene {
         }
       }
     }
-    return nb::make_tuple(owned_array(std::move(t_hit), {n}), owned_array(std::move(prims), {n}),
-                          owned_array(std::move(geometry), {n}),
-                          owned_array(std::move(uvs), {n, 2}),
-                          owned_array(std::move(normals), {n, 3}),
-                          owned_array(std::move(points), {n, 3}));
+    return nb::make_tuple(t_hit.release({n}), prims.release({n}), geometry.release({n}),
+                          uvs.release({n, 2}), normals.release({n, 3}), points.release({n, 3}));
   }
 
   // `vkpick pick`'s JSON records, one string each.
@@ -236,26 +276,23 @@ class Scene {
   // One frame's hits, row-major, as the bytes `vkpick frames` writes (gpu::Hit records).
   nb::ndarray<nb::numpy, std::uint8_t> frame(const std::string& camera_text, double time) {
     const CameraSpec camera = camera_from_json(camera_text);
-    std::vector<gpu::Hit> hits;
+    const std::size_t pixels = std::size_t{camera.width} * camera.height;
+    OutBuffer<gpu::Hit> hits(pixels);
     {
       nb::gil_scoped_release release;
       const gpu::View view = validate(FrameRequest{time}, camera);
-      hits.resize(std::size_t{camera.width} * camera.height);
       FrameWork work;
       work.count = 1;
       work.size = {camera.width, camera.height};
       work.view = [&](std::size_t) { return view; };
       work.open = [&](std::size_t, const gpu::View&) {
-        return std::make_unique<MemorySink>(hits, camera.width);
+        return std::make_unique<MemorySink>(hits.data, camera.width);
       };
       std::lock_guard lock(mu_);
       execute_frames(*caster_, kDefaultTilePixels, work);
       check_validation();
     }
-    const std::size_t bytes = hits.size() * sizeof(gpu::Hit);
-    std::vector<std::uint8_t> raw(bytes);
-    std::memcpy(raw.data(), hits.data(), bytes);
-    return owned_array(std::move(raw), {camera.height, camera.width, sizeof(gpu::Hit)});
+    return hits.release<std::uint8_t>({camera.height, camera.width, sizeof(gpu::Hit)});
   }
 
   // The frames `indices` of the animation at `fps`, written into `out` (which must exist)
@@ -304,7 +341,9 @@ class Scene {
   Mesh mesh_;
   std::optional<CameraSpec> camera_;
   std::unique_ptr<Caster> caster_;
-  std::mutex mu_;
+  std::mutex mu_;  // one request at a time; guards the caster and the scratch buffers
+  CastRequest cast_scratch_;
+  std::vector<gpu::Hit> hit_scratch_;
 };
 
 std::string camera_normalize(const std::string& text) {
@@ -325,10 +364,10 @@ nb::tuple camera_view(const std::string& text, double time) {
 nb::ndarray<nb::numpy, float> camera_rays(const std::string& text, double time) {
   const CameraSpec camera = camera_from_json(text);
   const gpu::View view = validate(FrameRequest{time}, camera);
-  std::vector<float> rays(std::size_t{camera.width} * camera.height * 6);
+  OutBuffer<float> rays(std::size_t{camera.width} * camera.height * 6);
   {
     nb::gil_scoped_release release;
-    float* out = rays.data();
+    float* out = rays.data;
     for (std::uint32_t y = 0; y < camera.height; ++y)
       for (std::uint32_t x = 0; x < camera.width; ++x, out += 6) {
         glm::vec3 o, d;
@@ -337,7 +376,7 @@ nb::ndarray<nb::numpy, float> camera_rays(const std::string& text, double time) 
         out[0] = o.x, out[1] = o.y, out[2] = o.z, out[3] = d.x, out[4] = d.y, out[5] = d.z;
       }
   }
-  return owned_array(std::move(rays), {camera.height, camera.width, 6});
+  return rays.release({camera.height, camera.width, 6});
 }
 
 // tau_k = k / fps for every frame of the animation.
