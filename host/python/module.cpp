@@ -61,7 +61,7 @@ using In = nb::ndarray<const T, Shape, nb::c_contig, nb::device::cpu>;
 // and with 4 KiB pages that was as much as the cast of a frame of primary rays.
 template <class T>
 struct OutBuffer {
-  explicit OutBuffer(std::size_t count) : count(count) {
+  explicit OutBuffer(std::size_t count) {
     constexpr std::size_t kHuge = std::size_t{2} << 20;
     const std::size_t bytes = std::max<std::size_t>(count * sizeof(T), 1);
     if (bytes >= kHuge) {
@@ -87,7 +87,6 @@ struct OutBuffer {
   }
 
   T* data = nullptr;
-  std::size_t count;
 };
 
 // A new numpy array owning `values` (moved to the heap, freed with the array).
