@@ -97,6 +97,10 @@ typedef struct VkpDeviceInfo {
   uint64_t max_memory_allocation_size;
   uint64_t device_local_heap_bytes;
   uint32_t max_compute_workgroup_invocations;
+  // 1 when the device has DEVICE_LOCAL memory the host can map (unified memory or
+  // resizable BAR): scene data is written in place rather than staged (unless
+  // VKPICK_FORCE_STAGED).
+  uint32_t device_local_mappable;
   // 1 for the device the selection picks.
   uint32_t chosen;
   // 1 when the device meets the requirements (compute queue, Vulkan 1.2).
@@ -115,7 +119,8 @@ typedef struct VkpSceneDesc {
 typedef struct VkpSceneStats {
   // The scene's VkpAccel value.
   uint32_t accel;
-  // 1 when the data went through a staging buffer (a discrete GPU), else 0.
+  // 1 when the scene data went through a staging buffer and a copy (a discrete GPU
+  // without resizable BAR, or VKPICK_FORCE_STAGED), else 0.
   uint32_t staged;
   // Triangles given to the scene.
   uint64_t triangles;
@@ -131,7 +136,9 @@ typedef struct VkpSceneStats {
   double build_ms;
   // The deepest traversal stack the BVH can need (0 for brute force).
   uint32_t max_stack;
-  uint32_t reserved;
+  // 1 when the scene's mapped ray and hit buffers are non-coherent memory (or treated
+  // as such under VKPICK_FORCE_STAGED): host writes are flushed, reads invalidated.
+  uint32_t non_coherent;
   // Rays whose traversal ran out of iterations and were cast again by brute force.
   uint64_t retried_rays;
 } VkpSceneStats;
@@ -175,6 +182,27 @@ VkpStatus vkp_context_device_info(const struct VkpContext *ctx, struct VkpDevice
 // # Safety
 // ctx is NULL or a live context.
 uint32_t vkp_context_validation_messages(const struct VkpContext *ctx);
+
+// 1 when the context was made with the validation layer on and its messages counted,
+// else 0 (also when ctx is NULL).
+//
+// # Safety
+// ctx is NULL or a live context.
+uint32_t vkp_context_validation_enabled(const struct VkpContext *ctx);
+
+// 1 when the context takes a discrete GPU's memory paths on any device
+// (VKPICK_FORCE_STAGED): staged scene data, non-coherent mappings. 0 otherwise (also
+// when ctx is NULL).
+//
+// # Safety
+// ctx is NULL or a live context.
+uint32_t vkp_context_force_staged(const struct VkpContext *ctx);
+
+// Validation warnings and errors reported so far by every context of this process,
+// including those reported while a context's device and instance were destroyed (which
+// vkp_context_validation_messages cannot see). A process that ran with validation checks
+// this last, after destroying its scenes and contexts.
+uint32_t vkp_validation_messages_total(void);
 
 // 1 when the context's pipelines came from the saved pipeline cache (no shader compile),
 // else 0 (also when ctx is NULL).

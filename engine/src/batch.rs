@@ -135,6 +135,14 @@ impl Batch {
         })
     }
 
+    /// Whether the mapped batch buffers are non-coherent (flushed after host writes,
+    /// invalidated before host reads).
+    pub fn non_coherent(&self) -> bool {
+        [&self.view, &self.pixels, &self.rays, &self.hits]
+            .iter()
+            .any(|b| b.non_coherent())
+    }
+
     /// Device bytes of the batch buffers.
     pub fn bytes(&self) -> u64 {
         u64::from(self.capacity) * (PIXEL_BYTES + RAY_BYTES + HIT_BYTES)

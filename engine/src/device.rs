@@ -13,6 +13,9 @@ pub struct DeviceShared {
     pub raw: ash::Device,
     pub physical: PhysicalDevice,
     pub queue_family: u32,
+    /// Take a discrete GPU's memory paths on any device (memory.rs): device-local data is
+    /// always staged, mapped memory is always flushed and invalidated.
+    pub force_staged: bool,
     /// vkQueueSubmit needs the queue externally synchronised; scenes submit from any thread.
     queue: Mutex<vk::Queue>,
     // Dropped after `raw` is destroyed (fields drop after Drop::drop runs).
@@ -20,7 +23,11 @@ pub struct DeviceShared {
 }
 
 impl DeviceShared {
-    pub fn new(instance: Arc<Instance>, physical: PhysicalDevice) -> Result<Arc<DeviceShared>> {
+    pub fn new(
+        instance: Arc<Instance>,
+        physical: PhysicalDevice,
+        force_staged: bool,
+    ) -> Result<Arc<DeviceShared>> {
         let queue_family = physical.queue_family.ok_or_else(|| {
             Error::NoDevice(format!(
                 "\"{}\" has no compute queue family",
@@ -46,6 +53,7 @@ impl DeviceShared {
             raw,
             physical,
             queue_family,
+            force_staged,
             queue: Mutex::new(queue),
             instance,
         }))
@@ -75,6 +83,42 @@ impl DeviceShared {
         unsafe { self.raw.device_wait_idle() }.call("vkDeviceWaitIdle")?;
         Ok(())
     }
+
+    /// The test-only invalid call (see [`InvalidCall`]), made once on a new device.
+    pub fn make_invalid_call(&self, when: InvalidCall) -> Result<()> {
+        let info = vk::BufferCreateInfo::default()
+            .size(16)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        match when {
+            InvalidCall::Now => {
+                // A buffer with no usage flags: VUID-VkBufferCreateInfo-usage-requiredbitmask.
+                // SAFETY: invalid usage on purpose, of a kind drivers tolerate; the buffer is
+                // destroyed at once.
+                let buffer =
+                    unsafe { self.raw.create_buffer(&info, None) }.call("vkCreateBuffer")?;
+                // SAFETY: the buffer was just made and is unused.
+                unsafe { self.raw.destroy_buffer(buffer, None) };
+            }
+            InvalidCall::AtTeardown => {
+                // A valid buffer never destroyed: vkDestroyDevice reports it.
+                let info = info.usage(vk::BufferUsageFlags::STORAGE_BUFFER);
+                // SAFETY: valid create info for a live device; the buffer is left for
+                // vkDestroyDevice on purpose.
+                unsafe { self.raw.create_buffer(&info, None) }.call("vkCreateBuffer")?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A deliberately invalid Vulkan call for the validation canary (tests only, and only with
+/// validation on; VKPICK_TEST_INVALID_CALL, see lib.rs): the layer must report it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InvalidCall {
+    /// When the context is made.
+    Now,
+    /// A buffer left alive, reported when the device is destroyed.
+    AtTeardown,
 }
 
 impl Drop for DeviceShared {

@@ -53,6 +53,10 @@ pub struct VkpDeviceInfo {
     pub max_memory_allocation_size: u64,
     pub device_local_heap_bytes: u64,
     pub max_compute_workgroup_invocations: u32,
+    /// 1 when the device has DEVICE_LOCAL memory the host can map (unified memory or
+    /// resizable BAR): scene data is written in place rather than staged (unless
+    /// VKPICK_FORCE_STAGED).
+    pub device_local_mappable: u32,
     /// 1 for the device the selection picks.
     pub chosen: u32,
     /// 1 when the device meets the requirements (compute queue, Vulkan 1.2).
@@ -95,7 +99,8 @@ pub struct VkpSceneDesc {
 pub struct VkpSceneStats {
     /// The scene's VkpAccel value.
     pub accel: u32,
-    /// 1 when the data went through a staging buffer (a discrete GPU), else 0.
+    /// 1 when the scene data went through a staging buffer and a copy (a discrete GPU
+    /// without resizable BAR, or VKPICK_FORCE_STAGED), else 0.
     pub staged: u32,
     /// Triangles given to the scene.
     pub triangles: u64,
@@ -111,7 +116,9 @@ pub struct VkpSceneStats {
     pub build_ms: f64,
     /// The deepest traversal stack the BVH can need (0 for brute force).
     pub max_stack: u32,
-    pub reserved: u32,
+    /// 1 when the scene's mapped ray and hit buffers are non-coherent memory (or treated
+    /// as such under VKPICK_FORCE_STAGED): host writes are flushed, reads invalidated.
+    pub non_coherent: u32,
     /// Rays whose traversal ran out of iterations and were cast again by brute force.
     pub retried_rays: u64,
 }
@@ -314,6 +321,7 @@ fn to_c_info(info: &DeviceInfo, out: &mut VkpDeviceInfo) {
     out.max_memory_allocation_size = info.max_memory_allocation_size;
     out.device_local_heap_bytes = info.device_local_heap_bytes;
     out.max_compute_workgroup_invocations = info.max_compute_workgroup_invocations;
+    out.device_local_mappable = u32::from(info.device_local_mappable);
     out.chosen = u32::from(info.chosen);
     out.suitable = u32::from(info.suitable);
     copy_str(&mut out.reject_reason, &info.reject_reason);
@@ -419,6 +427,44 @@ pub unsafe extern "C" fn vkp_context_validation_messages(ctx: *const VkpContext)
         unsafe { ctx.as_ref() }.map_or(0, |c| c.inner.validation_messages())
     }))
     .unwrap_or(0)
+}
+
+/// 1 when the context was made with the validation layer on and its messages counted,
+/// else 0 (also when ctx is NULL).
+///
+/// # Safety
+/// ctx is NULL or a live context.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_context_validation_enabled(ctx: *const VkpContext) -> u32 {
+    catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: the caller's contract.
+        unsafe { ctx.as_ref() }.map_or(0, |c| u32::from(c.inner.validation_enabled()))
+    }))
+    .unwrap_or(0)
+}
+
+/// 1 when the context takes a discrete GPU's memory paths on any device
+/// (VKPICK_FORCE_STAGED): staged scene data, non-coherent mappings. 0 otherwise (also
+/// when ctx is NULL).
+///
+/// # Safety
+/// ctx is NULL or a live context.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_context_force_staged(ctx: *const VkpContext) -> u32 {
+    catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: the caller's contract.
+        unsafe { ctx.as_ref() }.map_or(0, |c| u32::from(c.inner.force_staged()))
+    }))
+    .unwrap_or(0)
+}
+
+/// Validation warnings and errors reported so far by every context of this process,
+/// including those reported while a context's device and instance were destroyed (which
+/// vkp_context_validation_messages cannot see). A process that ran with validation checks
+/// this last, after destroying its scenes and contexts.
+#[no_mangle]
+pub extern "C" fn vkp_validation_messages_total() -> u32 {
+    catch_unwind(crate::validation_messages_total).unwrap_or(0)
 }
 
 /// 1 when the context's pipelines came from the saved pipeline cache (no shader compile),
@@ -529,7 +575,7 @@ pub unsafe extern "C" fn vkp_scene_stats(
                 Accel::Bvh => VkpAccel::VKP_ACCEL_BVH,
                 Accel::Brute => VkpAccel::VKP_ACCEL_BRUTE,
             } as u32,
-            staged: u32::from(bvh.staged),
+            staged: u32::from(s.staged),
             triangles: s.triangles,
             bvh_triangles: bvh.triangles,
             nodes: bvh.nodes,
@@ -537,7 +583,7 @@ pub unsafe extern "C" fn vkp_scene_stats(
             bytes_per_triangle: s.device_bytes as f64 / s.triangles.max(1) as f64,
             build_ms: bvh.build_seconds * 1e3,
             max_stack: bvh.max_stack,
-            reserved: 0,
+            non_coherent: u32::from(s.non_coherent),
             retried_rays: s.retried_rays,
         };
         // SAFETY: checked non-null; the caller guarantees a writable VkpSceneStats.

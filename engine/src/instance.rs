@@ -1,6 +1,8 @@
 //! The Vulkan loader and instance, with optional validation: VK_LAYER_KHRONOS_validation,
 //! a VK_EXT_debug_utils messenger that prints and counts warnings and errors, and
 //! synchronization validation through VK_EXT_validation_features when it is available.
+//! Every message is also counted process-wide ([`messages_total`]), so those reported
+//! while a device or an instance is destroyed, after its owner could be asked, are seen.
 
 use std::ffi::{c_void, CStr};
 use std::io::Write;
@@ -13,6 +15,15 @@ use crate::device_select::MIN_API_VERSION;
 use crate::error::{Error, Result, VkCall};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+/// Validation warnings and errors reported to any instance of this process so far.
+static TOTAL: AtomicU32 = AtomicU32::new(0);
+
+/// Validation warnings and errors reported to any instance of this process so far,
+/// including those of instances and devices already destroyed.
+pub fn messages_total() -> u32 {
+    TOTAL.load(Ordering::Relaxed)
+}
 
 pub struct Instance {
     /// Keeps libvulkan loaded; dropped after the instance (fields drop after Drop::drop).
@@ -150,6 +161,11 @@ impl Instance {
     pub fn validation_messages(&self) -> u32 {
         self.messages.load(Ordering::Relaxed)
     }
+
+    /// Whether the instance was made with the validation layer and its messenger.
+    pub fn validation_enabled(&self) -> bool {
+        self.messenger.is_some()
+    }
 }
 
 impl Drop for Instance {
@@ -195,6 +211,7 @@ unsafe extern "system" fn on_message(
     if let Some(counter) = unsafe { (user_data as *const AtomicU32).as_ref() } {
         counter.fetch_add(1, Ordering::Relaxed);
     }
+    TOTAL.fetch_add(1, Ordering::Relaxed);
     // SAFETY: the layer passes valid callback data (or null) for the duration of the call.
     let data = unsafe { data.as_ref() };
     let message = data
@@ -214,6 +231,8 @@ mod tests {
     #[test]
     fn messenger_counts_warnings_and_errors() {
         let instance = Instance::new(true).unwrap();
+        assert!(instance.validation_enabled());
+        let total = messages_total();
         let (loader, _) = instance.messenger.as_ref().unwrap();
         let data = vk::DebugUtilsMessengerCallbackDataEXT::default()
             .message(c"(expected: the engine's own test of its message counter)");
@@ -227,12 +246,14 @@ mod tests {
             unsafe { loader.submit_debug_utils_message(severity, general, &data) };
         }
         assert_eq!(instance.validation_messages(), 2);
+        assert!(messages_total() >= total + 2);
     }
 
     #[test]
     fn no_messenger_without_validation() {
         let instance = Instance::new(false).unwrap();
         assert!(instance.messenger.is_none());
+        assert!(!instance.validation_enabled());
         assert_eq!(instance.validation_messages(), 0);
     }
 }

@@ -35,6 +35,7 @@ pub use physical_device::DeviceInfo;
 use accel::{Acceleration, Pipelines};
 use batch::{Batch, Source};
 use device::DeviceShared;
+pub use device::InvalidCall;
 use instance::Instance;
 use pipeline_cache::PipelineCache;
 
@@ -45,6 +46,40 @@ pub struct ContextDesc {
     /// Enable VK_LAYER_KHRONOS_validation (with synchronization validation when available).
     pub validation: bool,
     pub limits: Limits,
+    /// Take a discrete GPU's memory paths on any device, for tests on unified-memory
+    /// devices such as lavapipe: scene data always goes through a staging buffer and a
+    /// copy, and mapped memory is always flushed after host writes and invalidated before
+    /// host reads, as non-coherent memory must be. VKPICK_FORCE_STAGED=1 in the
+    /// environment sets it too.
+    pub force_staged: bool,
+    /// Tests only: a deliberately invalid Vulkan call (the validation canary), honoured
+    /// only with `validation`. VKPICK_TEST_INVALID_CALL=1 (at start) or `teardown` (when
+    /// the device is destroyed) in the environment sets it too.
+    #[doc(hidden)]
+    pub test_invalid_call: Option<InvalidCall>,
+}
+
+/// Whether environment variable `name` is set to something other than "" or "0".
+fn env_flag(name: &str) -> bool {
+    std::env::var_os(name).is_some_and(|v| !v.is_empty() && v != "0")
+}
+
+/// The test-only invalid call VKPICK_TEST_INVALID_CALL asks for: `teardown`, else any
+/// other value but "" and "0" for one at start.
+fn env_invalid_call() -> Option<InvalidCall> {
+    let value = std::env::var_os("VKPICK_TEST_INVALID_CALL")?;
+    match value.to_str() {
+        Some("" | "0") => None,
+        Some("teardown") => Some(InvalidCall::AtTeardown),
+        _ => Some(InvalidCall::Now),
+    }
+}
+
+/// Validation warnings and errors reported so far by every context of this process,
+/// including those reported while a device or instance was being destroyed (after the
+/// context is gone, so that [`Context::validation_messages`] cannot count them).
+pub fn validation_messages_total() -> u32 {
+    instance::messages_total()
 }
 
 /// Lists every physical device, marking the one `desc` would choose and why the others
@@ -75,7 +110,14 @@ impl Context {
         };
         let physical = devices[chosen].clone();
         let info = physical.info.clone();
-        let device = DeviceShared::new(instance, physical)?;
+        let force_staged = desc.force_staged || env_flag("VKPICK_FORCE_STAGED");
+        let validation = instance.validation_enabled();
+        let device = DeviceShared::new(instance, physical, force_staged)?;
+        if validation {
+            if let Some(when) = desc.test_invalid_call.or_else(env_invalid_call) {
+                device.make_invalid_call(when)?;
+            }
+        }
         let cache = PipelineCache::open(&device, Pipelines::shader_hash()?)?;
         let pipelines = Pipelines::new(&device, &cache)?;
         cache.save();
@@ -95,6 +137,17 @@ impl Context {
     /// Validation warnings and errors seen so far (0 when validation is off).
     pub fn validation_messages(&self) -> u32 {
         self.device.instance.validation_messages()
+    }
+
+    /// Whether the validation layer is on, with its messages counted.
+    pub fn validation_enabled(&self) -> bool {
+        self.device.instance.validation_enabled()
+    }
+
+    /// Whether the context takes a discrete GPU's memory paths on any device
+    /// ([`ContextDesc::force_staged`] or VKPICK_FORCE_STAGED).
+    pub fn force_staged(&self) -> bool {
+        self.device.force_staged
     }
 
     /// Whether the pipelines came from a saved pipeline cache (no shader compile).
@@ -154,7 +207,10 @@ impl Scene {
     }
 
     pub fn stats(&self) -> Result<SceneStats> {
-        Ok(self.lock()?.accel.stats(self.triangle_count as u64))
+        let core = self.lock()?;
+        let mut stats = core.accel.stats(self.triangle_count as u64);
+        stats.non_coherent = core.batch.non_coherent();
+        Ok(stats)
     }
 
     /// Caps the BVH traversal loop (tests use a tiny cap to force the brute-force re-cast

@@ -12,9 +12,15 @@
 //!   copy. Otherwise (a discrete GPU) the data goes through an upload buffer and a copy, in
 //!   slices so the staging buffer stays small, submitted by the caller's [`Submitter`].
 //!
-//! The memory type is chosen by a pure function: the preferred property flags first, then
-//! the required ones (gpu-allocator's MemoryLocation idea). Mapped memory is always
-//! HOST_COHERENT, so no flush or invalidate is needed.
+//! The memory type is chosen by a pure function: the lowest-index type with every flag of
+//! the first of the location's tiers that any type has (gpu-allocator's MemoryLocation
+//! idea). Coherent memory is preferred, but a mapping may be non-coherent: then every host
+//! write is flushed (vkFlushMappedMemoryRanges) and every host read is preceded by an
+//! invalidate (vkInvalidateMappedMemoryRanges), over ranges widened to nonCoherentAtomSize.
+//!
+//! The device's `force_staged` (the VKPICK_FORCE_STAGED test knob, see lib.rs) takes a
+//! discrete GPU's paths on any device: device-local data is never mapped, so it is always
+//! staged, and every mapping is treated as non-coherent.
 
 use std::ptr::NonNull;
 use std::sync::Arc;
@@ -43,24 +49,50 @@ pub enum Location {
 }
 
 const DEVICE_LOCAL: vk::MemoryPropertyFlags = vk::MemoryPropertyFlags::DEVICE_LOCAL;
-const MAPPABLE: vk::MemoryPropertyFlags = vk::MemoryPropertyFlags::from_raw(
-    vk::MemoryPropertyFlags::HOST_VISIBLE.as_raw()
-        | vk::MemoryPropertyFlags::HOST_COHERENT.as_raw(),
-);
+const VISIBLE: vk::MemoryPropertyFlags = vk::MemoryPropertyFlags::HOST_VISIBLE;
+const COHERENT: vk::MemoryPropertyFlags = vk::MemoryPropertyFlags::HOST_COHERENT;
+const CACHED: vk::MemoryPropertyFlags = vk::MemoryPropertyFlags::HOST_CACHED;
+const fn all(flags: &[vk::MemoryPropertyFlags]) -> vk::MemoryPropertyFlags {
+    let mut raw = 0;
+    let mut i = 0;
+    while i < flags.len() {
+        raw |= flags[i].as_raw();
+        i += 1;
+    }
+    vk::MemoryPropertyFlags::from_raw(raw)
+}
 
 impl Location {
-    /// (preferred, required) memory property flags.
-    pub fn flags(self) -> (vk::MemoryPropertyFlags, vk::MemoryPropertyFlags) {
+    /// The memory property flags a buffer here asks for, best first; the last tier is
+    /// what it needs. Coherent mappings come before non-coherent ones, except that cached
+    /// memory comes first for readback (uncached reads are slow).
+    pub fn tiers(self) -> &'static [vk::MemoryPropertyFlags] {
+        const UPLOAD: &[vk::MemoryPropertyFlags] = &[
+            all(&[DEVICE_LOCAL, VISIBLE, COHERENT]),
+            all(&[VISIBLE, COHERENT]),
+            VISIBLE,
+        ];
+        const READBACK: &[vk::MemoryPropertyFlags] = &[
+            all(&[VISIBLE, COHERENT, CACHED]),
+            all(&[VISIBLE, CACHED]),
+            all(&[VISIBLE, COHERENT]),
+            VISIBLE,
+        ];
+        const LOCAL: &[vk::MemoryPropertyFlags] = &[
+            all(&[DEVICE_LOCAL, VISIBLE, COHERENT]),
+            all(&[DEVICE_LOCAL, VISIBLE]),
+            DEVICE_LOCAL,
+        ];
         match self {
-            Location::Upload => (DEVICE_LOCAL | MAPPABLE, MAPPABLE),
-            Location::Readback => (MAPPABLE | vk::MemoryPropertyFlags::HOST_CACHED, MAPPABLE),
-            Location::DeviceLocal => (DEVICE_LOCAL | MAPPABLE, DEVICE_LOCAL),
+            Location::Upload => UPLOAD,
+            Location::Readback => READBACK,
+            Location::DeviceLocal => LOCAL,
         }
     }
 
     fn describe(self) -> &'static str {
         match self {
-            Location::Upload | Location::Readback => "host-visible, coherent",
+            Location::Upload | Location::Readback => "host-visible",
             Location::DeviceLocal => "device-local",
         }
     }
@@ -75,33 +107,39 @@ pub fn type_flags(props: &vk::PhysicalDeviceMemoryProperties) -> Vec<vk::MemoryP
 }
 
 /// The lowest memory type index allowed by `type_bits` (VkMemoryRequirements) that has all
-/// of `preferred`, else the lowest that has all of `required`.
+/// the flags of the first tier any allowed type has.
 pub fn choose_memory_type(
     types: &[vk::MemoryPropertyFlags],
     type_bits: u32,
-    preferred: vk::MemoryPropertyFlags,
-    required: vk::MemoryPropertyFlags,
+    tiers: &[vk::MemoryPropertyFlags],
 ) -> Option<u32> {
-    let find = |wanted: vk::MemoryPropertyFlags| {
+    tiers.iter().find_map(|&wanted| {
         types
             .iter()
             .enumerate()
             .take(32)
             .find(|(i, flags)| type_bits & (1u32 << i) != 0 && flags.contains(wanted))
             .map(|(i, _)| i as u32)
-    };
-    find(preferred | required).or_else(|| find(required))
+    })
+}
+
+/// The range to flush or invalidate for host access to bytes `offset .. offset + len` of
+/// a mapped allocation of `memory_size` bytes: widened to multiples of `atom`
+/// (nonCoherentAtomSize), or to the end of the allocation, as vkFlushMappedMemoryRanges
+/// requires. Returns (offset, size).
+pub fn atom_range(offset: u64, len: u64, atom: u64, memory_size: u64) -> (u64, u64) {
+    let atom = atom.max(1);
+    let start = offset / atom * atom;
+    let end = (offset + len)
+        .div_ceil(atom)
+        .saturating_mul(atom)
+        .min(memory_size);
+    (start, end - start)
 }
 
 /// The memory type `location` gets for a buffer allowing `type_bits`.
 fn memory_type(physical: &PhysicalDevice, type_bits: u32, location: Location) -> Option<u32> {
-    let (preferred, required) = location.flags();
-    choose_memory_type(
-        &type_flags(&physical.memory),
-        type_bits,
-        preferred,
-        required,
-    )
+    choose_memory_type(&type_flags(&physical.memory), type_bits, location.tiers())
 }
 
 /// The size of the memory heap `location` allocates from (any buffer type), for refusing
@@ -115,12 +153,16 @@ pub fn heap_size(physical: &PhysicalDevice, location: Location) -> Option<u64> {
 }
 
 /// A buffer bound to memory of its own, mapped for its whole lifetime when the memory is
-/// host-visible.
+/// host-visible (and not device-local data under `force_staged`).
 pub struct Buffer {
     device: Arc<DeviceShared>,
     pub raw: vk::Buffer,
     memory: vk::DeviceMemory,
+    /// The allocation's size (the buffer's memory requirement, at least `size`).
+    memory_size: u64,
     mapped: Option<NonNull<u8>>,
+    /// Whether host accesses of the mapping need no flush or invalidate.
+    coherent: bool,
     size: u64,
     staged: bool,
 }
@@ -152,7 +194,9 @@ impl Buffer {
             device: device.clone(),
             raw,
             memory: vk::DeviceMemory::null(),
+            memory_size: 0,
             mapped: None,
+            coherent: true,
             size,
             staged: false,
         };
@@ -188,13 +232,14 @@ impl Buffer {
         // SAFETY: the type index is one the buffer allows; the size is its requirement.
         buffer.memory =
             unsafe { device.raw.allocate_memory(&alloc, None) }.call("vkAllocateMemory")?;
+        buffer.memory_size = req.size;
         // SAFETY: fresh buffer and memory of a suitable type and size, offset 0.
         unsafe { device.raw.bind_buffer_memory(raw, buffer.memory, 0) }
             .call("vkBindBufferMemory")?;
-        if props.memory_types[type_index as usize]
-            .property_flags
-            .contains(MAPPABLE)
-        {
+        let flags = props.memory_types[type_index as usize].property_flags;
+        let staged_only = location == Location::DeviceLocal && device.force_staged;
+        if flags.contains(VISIBLE) && !staged_only {
+            buffer.coherent = flags.contains(COHERENT) && !device.force_staged;
             // SAFETY: host-visible memory, mapped once for its whole lifetime.
             let ptr = unsafe {
                 device.raw.map_memory(
@@ -274,6 +319,45 @@ impl Buffer {
         self.staged
     }
 
+    /// Whether the buffer is mapped and host accesses flush and invalidate it.
+    pub fn non_coherent(&self) -> bool {
+        self.mapped.is_some() && !self.coherent
+    }
+
+    /// Makes host writes to bytes `offset .. offset + len` visible to the device
+    /// (non-coherent memory only).
+    fn flush(&self, offset: u64, len: u64) -> Result<()> {
+        if self.coherent || len == 0 {
+            return Ok(());
+        }
+        let range = [self.atom_range(offset, len)];
+        // SAFETY: the memory is mapped (whole) and the range lies inside the allocation,
+        // aligned as the spec requires (atom_range).
+        unsafe { self.device.raw.flush_mapped_memory_ranges(&range) }
+            .call("vkFlushMappedMemoryRanges")
+    }
+
+    /// Makes device writes to bytes `offset .. offset + len` visible to the host
+    /// (non-coherent memory only). The GPU must be done with them.
+    fn invalidate(&self, offset: u64, len: u64) -> Result<()> {
+        if self.coherent || len == 0 {
+            return Ok(());
+        }
+        let range = [self.atom_range(offset, len)];
+        // SAFETY: as in `flush`.
+        unsafe { self.device.raw.invalidate_mapped_memory_ranges(&range) }
+            .call("vkInvalidateMappedMemoryRanges")
+    }
+
+    fn atom_range(&self, offset: u64, len: u64) -> vk::MappedMemoryRange<'static> {
+        let atom = self.device.physical.limits.non_coherent_atom_size;
+        let (offset, size) = atom_range(offset, len, atom, self.memory_size);
+        vk::MappedMemoryRange::default()
+            .memory(self.memory)
+            .offset(offset)
+            .size(size)
+    }
+
     /// The mapping, for `bytes` bytes from offset 0.
     fn mapping(&self, bytes: usize) -> NonNull<u8> {
         assert!(bytes as u64 <= self.size, "buffer access out of bounds");
@@ -291,36 +375,40 @@ impl Buffer {
         unsafe {
             std::ptr::copy_nonoverlapping(bytes.as_ptr(), mapped.as_ptr().add(offset), bytes.len());
         }
-        Ok(())
+        self.flush(offset as u64, bytes.len() as u64)
     }
 
     /// Copies the first `out.len()` elements of the buffer into `out`.
     pub fn read<T: Pod>(&self, out: &mut [T]) -> Result<()> {
-        out.copy_from_slice(self.host_view(out.len()));
+        out.copy_from_slice(self.host_view(out.len())?);
         Ok(())
     }
 
     /// Like `read`, passing each element through `f` on the way (one pass over the data).
     pub fn read_map<T: Pod>(&self, out: &mut [T], f: impl Fn(T) -> T) -> Result<()> {
-        let src = self.host_view::<T>(out.len());
+        let src = self.host_view::<T>(out.len())?;
         for (o, &s) in out.iter_mut().zip(src) {
             *o = f(s);
         }
         Ok(())
     }
 
-    /// The first `len` elements as the host sees them. The GPU must be done with the
-    /// buffer (the caller waited on its fence).
-    fn host_view<T: Pod>(&self, len: usize) -> &[T] {
-        let mapped = self.mapping(len * size_of::<T>());
+    /// The first `len` elements as the host sees them (invalidated first where the memory
+    /// is not coherent). The GPU must be done with the buffer (the caller waited on its
+    /// fence).
+    fn host_view<T: Pod>(&self, len: usize) -> Result<&[T]> {
+        let bytes = len * size_of::<T>();
+        let mapped = self.mapping(bytes);
+        self.invalidate(0, bytes as u64)?;
         assert!(
             mapped.as_ptr().align_offset(align_of::<T>()) == 0,
             "mapped memory is aligned to at least minMemoryMapAlignment"
         );
         // SAFETY: the range and the alignment were checked; every bit pattern is a valid T
-        // (Pod); the memory is coherent and the GPU no longer writes it, and `&self` keeps
-        // it mapped for the borrow.
-        unsafe { std::slice::from_raw_parts(mapped.as_ptr().cast::<T>(), len) }
+        // (Pod); the GPU no longer writes the memory and its writes were made visible to
+        // the host (coherent, or invalidated above), and `&self` keeps it mapped for the
+        // borrow.
+        Ok(unsafe { std::slice::from_raw_parts(mapped.as_ptr().cast::<T>(), len) })
     }
 }
 
@@ -341,13 +429,11 @@ mod tests {
     use vk::MemoryPropertyFlags as M;
 
     fn choose(types: &[M], bits: u32, location: Location) -> Option<u32> {
-        let (preferred, required) = location.flags();
-        choose_memory_type(types, bits, preferred, required)
+        choose_memory_type(types, bits, location.tiers())
     }
 
-    const BAR: M = M::from_raw(
-        M::DEVICE_LOCAL.as_raw() | M::HOST_VISIBLE.as_raw() | M::HOST_COHERENT.as_raw(),
-    );
+    const MAPPABLE: M = M::from_raw(M::HOST_VISIBLE.as_raw() | M::HOST_COHERENT.as_raw());
+    const BAR: M = M::from_raw(M::DEVICE_LOCAL.as_raw() | MAPPABLE.as_raw());
     /// A discrete GPU with resizable BAR: plain device-local, host memory (uncached and
     /// cached), BAR memory.
     const DISCRETE: [M; 4] = [
@@ -375,16 +461,20 @@ mod tests {
         assert_eq!(choose(&[BAR, MAPPABLE], 0b10, Location::Upload), Some(1));
         assert_eq!(choose(&[BAR, MAPPABLE], 0b00, Location::Upload), None);
         assert_eq!(choose(&[MAPPABLE], 0b1, Location::DeviceLocal), None);
+        assert_eq!(choose(&[M::DEVICE_LOCAL], 0b1, Location::Readback), None);
     }
 
     #[test]
-    fn non_coherent_memory_is_not_mapped() {
+    fn non_coherent_memory_is_mapped_when_nothing_coherent_is_there() {
         let types = [M::DEVICE_LOCAL | M::HOST_VISIBLE, M::DEVICE_LOCAL];
-        assert_eq!(choose(&types, 0b11, Location::Upload), None);
-        assert_eq!(choose(&types, 0b11, Location::Readback), None);
-        // Device-local data may live there; it is staged, not mapped.
-        assert_eq!(choose(&types, 0b11, Location::DeviceLocal), Some(0));
-        assert!(!types[0].contains(MAPPABLE));
+        for location in [Location::Upload, Location::Readback, Location::DeviceLocal] {
+            assert_eq!(choose(&types, 0b11, location), Some(0));
+        }
+        // Coherent memory first where there is some, for uploads.
+        let types = [M::HOST_VISIBLE | M::HOST_CACHED, MAPPABLE];
+        assert_eq!(choose(&types, 0b11, Location::Upload), Some(1));
+        // Cached memory first for readback, coherent or not.
+        assert_eq!(choose(&types, 0b11, Location::Readback), Some(0));
     }
 
     #[test]
@@ -401,5 +491,28 @@ mod tests {
             choose(&[MAPPABLE, MAPPABLE], 0b11, Location::Upload),
             Some(0)
         );
+    }
+
+    #[test]
+    fn flushed_ranges_are_whole_atoms_or_reach_the_end() {
+        // Inside the allocation: offset down and end up to multiples of the atom.
+        assert_eq!(atom_range(0, 1, 64, 4096), (0, 64));
+        assert_eq!(atom_range(100, 10, 64, 4096), (64, 64));
+        assert_eq!(atom_range(64, 64, 64, 4096), (64, 64));
+        assert_eq!(atom_range(60, 10, 64, 4096), (0, 128));
+        // Past the last whole atom: up to the end of the allocation.
+        assert_eq!(atom_range(4000, 90, 64, 4090), (3968, 122));
+        // An atom of 1 (lavapipe) changes nothing; 0 is treated as 1.
+        assert_eq!(atom_range(7, 5, 1, 100), (7, 5));
+        assert_eq!(atom_range(7, 5, 0, 100), (7, 5));
+        for (offset, len, atom, size) in [
+            (3u64, 17u64, 16u64, 64u64),
+            (50, 14, 16, 64),
+            (0, 64, 256, 64),
+        ] {
+            let (o, n) = atom_range(offset, len, atom, size);
+            assert!(o <= offset && o + n >= offset + len && o + n <= size);
+            assert!(o % atom == 0 && (n % atom == 0 || o + n == size));
+        }
     }
 }

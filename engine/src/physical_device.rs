@@ -23,6 +23,10 @@ pub struct DeviceInfo {
     /// Total size of the DEVICE_LOCAL memory heaps.
     pub device_local_heap_bytes: u64,
     pub max_compute_workgroup_invocations: u32,
+    /// The device has DEVICE_LOCAL memory the host can map (unified memory, as on lavapipe
+    /// and integrated GPUs, or a discrete GPU's resizable BAR): scene data is written in
+    /// place rather than staged through a copy (unless VKPICK_FORCE_STAGED).
+    pub device_local_mappable: bool,
     /// The device that selection picks.
     pub chosen: bool,
     /// Meets the engine's requirements (compute queue, Vulkan 1.2).
@@ -109,6 +113,13 @@ fn query(instance: &Instance, handle: vk::PhysicalDevice) -> PhysicalDevice {
         .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
         .map(|h| h.size)
         .sum();
+    let device_local_mappable = memory.memory_types[..memory.memory_type_count as usize]
+        .iter()
+        .any(|t| {
+            t.property_flags.contains(
+                vk::MemoryPropertyFlags::DEVICE_LOCAL | vk::MemoryPropertyFlags::HOST_VISIBLE,
+            )
+        });
 
     let info = DeviceInfo {
         name: name.clone(),
@@ -122,6 +133,7 @@ fn query(instance: &Instance, handle: vk::PhysicalDevice) -> PhysicalDevice {
         max_memory_allocation_size,
         device_local_heap_bytes,
         max_compute_workgroup_invocations: props.limits.max_compute_work_group_invocations,
+        device_local_mappable,
         chosen: false,
         suitable: false,
         reject_reason: String::new(),

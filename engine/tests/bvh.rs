@@ -369,8 +369,54 @@ fn stats_report_memory_per_triangle() {
         bvh.triangles < tris.len() as u64,
         "zero-area triangles are left out"
     );
-    assert!(!bvh.staged, "lavapipe's memory is unified: no staging copy");
     assert!(bvh.max_stack <= 60);
+    assert_memory_paths(&ctx, &scene, force_staged_env());
+}
+
+/// The discrete-GPU memory paths, forced on whatever device this is: scene data staged
+/// through a copy and every mapping flushed and invalidated (the staging slices are
+/// reached by the 3M-triangle mesh below, when the suite runs with VKPICK_FORCE_STAGED). They answer bit for bit as the default paths, over several batches, for
+/// both accelerations, with validation checking every flushed and invalidated range.
+#[test]
+fn forced_staging_and_non_coherent_mappings_answer_the_same() {
+    let limits = vkpick_engine::Limits {
+        batch_rays: 1000,
+        ..vkpick_engine::Limits::default()
+    };
+    let plain = context_with(limits.clone());
+    let forced = context_desc(vkpick_engine::ContextDesc {
+        limits,
+        force_staged: true,
+        ..vkpick_engine::ContextDesc::default()
+    });
+    let tris = soup(4000, 1.0, 21);
+    let view = view_of(1.0, 61, 47, 5);
+    let mut r = Rng::new(8);
+    let rays: Vec<Ray> = (0..2500)
+        .map(|_| {
+            let o = [r.range(-1.0, 1.0), r.range(-1.0, 1.0), 3.0];
+            ray(
+                o,
+                [r.range(-0.3, 0.3), r.range(-0.3, 0.3), -1.0],
+                0.0,
+                f32::INFINITY,
+            )
+        })
+        .collect();
+    for accel in [Accel::Bvh, Accel::Brute] {
+        let expected = plain.create_scene_with(&tris, accel).unwrap();
+        let scene = forced.create_scene_with(&tris, accel).unwrap();
+        assert_memory_paths(&forced, &scene, true);
+        let what = format!("{accel:?}, forced staging");
+        assert_same(&frame(&scene, &view), &frame(&expected, &view), &what);
+        assert_same(
+            &cast_rays(&scene, &rays),
+            &cast_rays(&expected, &rays),
+            &what,
+        );
+    }
+    assert_no_validation_messages(&plain);
+    assert_no_validation_messages(&forced);
 }
 
 /// 3M triangles = 144 MiB of leaf-ordered triangles: past lavapipe's 128 MiB storage

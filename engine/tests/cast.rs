@@ -402,9 +402,18 @@ fn a_wait_that_runs_out_is_a_timeout_and_the_scene_still_drops_cleanly() {
         ..Limits::default()
     });
     // Brute force: its 70,001 x 2,500 tests surely outlast a zero wait.
-    let scene = ctx
-        .create_scene_with(&last_triangle_scene(), Accel::Brute)
-        .unwrap();
+    let staged = ctx.force_staged() || !ctx.device_info().device_local_mappable;
+    let scene = match ctx.create_scene_with(&last_triangle_scene(), Accel::Brute) {
+        Ok(scene) => scene,
+        // A staged upload waits for its copy, and that wait is bounded too (a small copy
+        // may be done by the time of a zero wait, or not): the scene is not made, and what
+        // the upload made is freed cleanly.
+        Err(Error::Timeout) if staged => {
+            assert_no_validation_messages(&ctx);
+            return;
+        }
+        Err(e) => panic!("creating the scene: {e}"),
+    };
     let rays = grid_rays(2500);
     let mut hits = vec![miss(); rays.len()];
     assert_eq!(scene.cast_rays(&rays, &mut hits), Err(Error::Timeout));

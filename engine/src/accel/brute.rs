@@ -171,7 +171,7 @@ pub struct Brute {
     // Field order is drop order: the sets and views go before the buffer they name.
     descriptors: DescriptorPool,
     _views: Vec<TexelView>,
-    _triangles: Buffer,
+    triangle_buffer: Buffer,
     pipeline: Arc<Pipeline>,
 }
 
@@ -246,7 +246,7 @@ impl Brute {
             hittable,
             descriptors,
             _views: views,
-            _triangles: buffer,
+            triangle_buffer: buffer,
             pipeline: pipeline.clone(),
         })
     }
@@ -285,6 +285,8 @@ impl Acceleration for Brute {
             device_bytes: u64::from(self.hittable) * TRIANGLE_BYTES,
             bvh: None,
             retried_rays: 0,
+            staged: self.triangle_buffer.staged(),
+            non_coherent: false,
         }
     }
 }

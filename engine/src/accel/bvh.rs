@@ -40,8 +40,6 @@ pub struct BvhStats {
     /// Device bytes of nodes and triangles.
     pub device_bytes: u64,
     pub max_stack: u32,
-    /// Whether the data went through a staging buffer (discrete GPU).
-    pub staged: bool,
 }
 
 /// The scene's BVH on the device.
@@ -57,8 +55,8 @@ pub struct Bvh {
     descriptors: DescriptorPool,
     _node_view: TexelView,
     _tri_view: TexelView,
-    _nodes: Buffer,
-    _tris: Buffer,
+    nodes: Buffer,
+    tris: Buffer,
     pipeline: Arc<Pipeline>,
 }
 
@@ -93,7 +91,6 @@ impl Bvh {
             triangles: bvh.triangle_count() as u64,
             device_bytes: bvh.bytes(),
             max_stack: bvh.max_stack,
-            staged: nodes.staged(),
         };
         Ok(Bvh {
             stats,
@@ -114,8 +111,8 @@ impl Bvh {
             descriptors,
             _node_view: node_view,
             _tri_view: tri_view,
-            _nodes: nodes,
-            _tris: tris,
+            nodes,
+            tris,
             pipeline: pipeline.clone(),
         })
     }
@@ -223,6 +220,8 @@ impl Acceleration for Bvh {
             device_bytes: self.stats.device_bytes,
             bvh: Some(self.stats.clone()),
             retried_rays: self.retried,
+            staged: self.nodes.staged() || self.tris.staged(),
+            non_coherent: false,
         }
     }
 

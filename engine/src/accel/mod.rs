@@ -47,6 +47,12 @@ pub struct SceneStats {
     pub bvh: Option<BvhStats>,
     /// Rays the BVH traversal gave up on and brute force answered, so far.
     pub retried_rays: u64,
+    /// Whether the scene data went through a staging buffer and a copy (a discrete GPU
+    /// without resizable BAR, or `force_staged`) rather than a mapping.
+    pub staged: bool,
+    /// Whether the scene's mapped ray and hit buffers are non-coherent, so every host
+    /// write is flushed and every read invalidated (set by `Scene::stats`).
+    pub non_coherent: bool,
 }
 
 /// One acceleration's scene data on the device, cast through a [`Batch`].

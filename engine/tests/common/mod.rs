@@ -1,19 +1,59 @@
-//! Helpers for the GPU tests: every context has validation on, and every test ends by
-//! asserting that the validation layer reported nothing.
+//! Helpers for the GPU tests: every context has validation on, every test ends by
+//! asserting that the validation layer reported nothing, and dropping a test's context
+//! checks that nothing was reported while its device and instance were destroyed either.
 #![allow(dead_code)]
 
-use vkpick_engine::{Context, ContextDesc, Hit, Limits, Ray, Triangle, View};
+use std::ops::Deref;
 
-pub fn context_with(limits: Limits) -> Context {
-    Context::new(&ContextDesc {
+use vkpick_engine::{Context, ContextDesc, Hit, Limits, Ray, Scene, Triangle, View};
+
+/// A context for one test. Dropping it destroys the device (once the test's scenes are
+/// gone) and fails the test if validation reported anything in this process, teardown
+/// included.
+pub struct TestContext(Option<Context>);
+
+impl Deref for TestContext {
+    type Target = Context;
+    fn deref(&self) -> &Context {
+        self.0.as_ref().expect("the context is alive until dropped")
+    }
+}
+
+impl Drop for TestContext {
+    fn drop(&mut self) {
+        drop(self.0.take());
+        if !std::thread::panicking() {
+            assert_eq!(
+                vkpick_engine::validation_messages_total(),
+                0,
+                "validation messages (printed above), counting those of device and \
+                 instance destruction"
+            );
+        }
+    }
+}
+
+pub fn context_desc(desc: ContextDesc) -> TestContext {
+    let ctx = Context::new(&ContextDesc {
         validation: true,
+        ..desc
+    })
+    .expect("a Vulkan device with the validation layer (lavapipe here)");
+    assert!(
+        ctx.validation_enabled(),
+        "validation was asked for but is off"
+    );
+    TestContext(Some(ctx))
+}
+
+pub fn context_with(limits: Limits) -> TestContext {
+    context_desc(ContextDesc {
         limits,
         ..ContextDesc::default()
     })
-    .expect("a Vulkan device with the validation layer (lavapipe here)")
 }
 
-pub fn context() -> Context {
+pub fn context() -> TestContext {
     context_with(Limits::default())
 }
 
@@ -23,6 +63,32 @@ pub fn assert_no_validation_messages(ctx: &Context) {
         0,
         "validation messages (printed above)"
     );
+}
+
+/// Whether this run takes the discrete-GPU memory paths (VKPICK_FORCE_STAGED=1, as ctest's
+/// second run of the cast and BVH suites sets), read here independently of the engine.
+pub fn force_staged_env() -> bool {
+    std::env::var("VKPICK_FORCE_STAGED").is_ok_and(|v| !v.is_empty() && v != "0")
+}
+
+/// Asserts that `scene` took the memory paths the device's properties and the knob call
+/// for: staged scene data where device-local memory is not mappable or staging is forced,
+/// non-coherent mappings where forced.
+pub fn assert_memory_paths(ctx: &Context, scene: &Scene, forced: bool) {
+    assert_eq!(ctx.force_staged(), forced, "the context's force_staged");
+    let stats = scene.stats().unwrap();
+    let mappable = ctx.device_info().device_local_mappable;
+    assert_eq!(
+        stats.staged,
+        forced || !mappable,
+        "staged upload (forced: {forced}, device-local memory mappable: {mappable})"
+    );
+    if forced {
+        assert!(
+            stats.non_coherent,
+            "forced: mappings are treated as non-coherent"
+        );
+    }
 }
 
 pub fn tri(v0: [f32; 3], v1: [f32; 3], v2: [f32; 3]) -> Triangle {
