@@ -65,10 +65,26 @@ void check_validation(const Caster& caster) {
     throw RuntimeFailure("Vulkan validation reported " + std::to_string(n) + " message(s)");
 }
 
+namespace {
+
+// Every validation message of the run fails it, also those reported after the command's
+// own check, while its device and instance were destroyed (the body's caster is gone once
+// the body returns), and those of commands that make no caster (devices).
+int check_all_validation() {
+  if (const uint32_t n = validation_messages_total(); n > 0) {
+    std::cerr << "vkpick: error: Vulkan validation reported " << n
+              << " message(s) in this run (printed above)\n";
+    return kExitRuntime;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
 int run_command(const std::function<void()>& body) {
   try {
     body();
-    return kExitOk;
+    return check_all_validation();
   } catch (const InputError& e) {
     std::cerr << "vkpick: error: " << e.what() << "\n";
     return kExitInput;

@@ -71,7 +71,9 @@ Scene load_scene(const SceneOptions& opts);
 std::unique_ptr<Caster> start_caster(const SceneOptions& opts, const Mesh& mesh);
 
 // Runs a command body, printing any failure as one line on stderr and returning the
-// exit code. With VKPICK_VALIDATION set, validation messages seen by the caster fail it.
+// exit code. With VKPICK_VALIDATION set, validation messages fail it: those the caster saw
+// (check_validation) and those reported once the body returned, as its device and
+// instance were destroyed.
 int run_command(const std::function<void()>& body);
 
 // Called before the caster goes away: fails the command if validation reported anything.

@@ -86,6 +86,14 @@ uint32_t EngineContext::validation_messages() const {
   return vkp_context_validation_messages(ctx_.get());
 }
 
+bool EngineContext::validation_enabled() const {
+  return vkp_context_validation_enabled(ctx_.get()) != 0;
+}
+
+bool EngineContext::force_staged() const { return vkp_context_force_staged(ctx_.get()) != 0; }
+
+uint32_t validation_messages_total() { return vkp_validation_messages_total(); }
+
 bool EngineContext::pipeline_cache_warm() const {
   return vkp_context_pipeline_cache_warm(ctx_.get()) != 0;
 }

@@ -34,6 +34,9 @@ struct DeviceChoice {
 DeviceChoice device_choice_from(const std::string& device_option);
 
 std::vector<VkpDeviceInfo> enumerate_devices(const DeviceChoice& choice);
+// Validation messages of every context of this process so far, including those reported
+// while devices and instances were destroyed (after their contexts could be asked).
+uint32_t validation_messages_total();
 std::string device_type_name(uint32_t vk_physical_device_type);
 
 // How a scene finds the nearest triangle (VkpAccel); both answer exactly the same.
@@ -46,6 +49,11 @@ class EngineContext {
   explicit EngineContext(const DeviceChoice& choice);
   VkpDeviceInfo device_info() const;
   uint32_t validation_messages() const;
+  // Whether the validation layer is on, its messages counted.
+  bool validation_enabled() const;
+  // Whether the context takes a discrete GPU's memory paths on any device
+  // (VKPICK_FORCE_STAGED): staged scene data, non-coherent mappings.
+  bool force_staged() const;
   // Whether the pipelines came from the saved pipeline cache (no shader compile).
   bool pipeline_cache_warm() const;
   VkpContext* get() const { return ctx_.get(); }
