@@ -15,6 +15,11 @@ IN_CI = os.environ.get("CI") == "true"
 
 VKPICK = os.environ.get("VKPICK_BIN", str(pathlib.Path(__file__).resolve().parents[2] / "build/host/vkpick"))
 
+# Validation is on unless a run turns it off explicitly (VKPICK_VALIDATION=0): pytest run
+# by hand is checked as under ctest. Every run that claims it proves it (validation_canary).
+os.environ.setdefault("VKPICK_VALIDATION", "1")
+VALIDATION = os.environ["VKPICK_VALIDATION"] not in ("", "0")
+
 
 class Result:
     def __init__(self, proc):
@@ -47,6 +52,33 @@ def pytest_runtest_makereport(item, call):
         reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else report.longrepr
         report.outcome = "failed"
         report.longrepr = f"CI=true (../shared is there): a skip fails: {reason}"
+
+
+@pytest.fixture(scope="session", autouse=True)
+def session_cache(tmp_path_factory):
+    """A pipeline cache folder for what runs outside any one test (module fixtures)."""
+    os.environ["XDG_CACHE_HOME"] = str(tmp_path_factory.mktemp("xdg-cache"))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def validation_canary(session_cache):
+    """With validation claimed, the deliberately invalid Vulkan call of the test-only switch
+    must fail vkpick with the layer's message; else validation is silently off and every
+    "no validation: line" check would pass trivially, so the whole run fails."""
+    if not VALIDATION:
+        return
+    r = run("pick", "--mesh", "builtin:tri", "--pixel", "1,1",
+            env={"VKPICK_TEST_INVALID_CALL": "1"}, check_validation=False)
+    assert r.code == 1 and "vkpick: validation: " in r.err, (
+        "VKPICK_VALIDATION is set but the validation layer reported nothing for an invalid "
+        f"call: validation is off (exit {r.code}):\n{r.err}")
+
+
+@pytest.fixture(autouse=True)
+def own_cache(tmp_path, monkeypatch):
+    """Each test's vkpick runs have a pipeline cache folder of their own (XDG_CACHE_HOME):
+    no cache left by another test changes them."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg-cache"))
 
 
 @pytest.fixture
