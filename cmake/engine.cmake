@@ -37,10 +37,14 @@ set_target_properties(vkpick_engine PROPERTIES
 add_dependencies(vkpick_engine vkpick_engine_build)
 add_library(vkpick::engine ALIAS vkpick_engine)
 
-function(vkpick_add_engine_tests)
-  add_test(NAME engine.cargo_test
+# vkpick_add_engine_tests(NAME CACHE_ROOT ENV [cargo test arguments...]): `cargo test` as
+# ctest entry NAME, with validation on, ENV (a list of VAR=value) and a pipeline cache
+# folder of its own under CACHE_ROOT (the test_cache fixture empties it first).
+function(vkpick_add_engine_tests name cache_root env)
+  add_test(NAME ${name}
            COMMAND ${cargo_env} "${CARGO}" test --locked --release
-                   --manifest-path "${VKPICK_ENGINE_DIR}/Cargo.toml")
-  set_tests_properties(engine.cargo_test PROPERTIES
-    ENVIRONMENT "VKPICK_VALIDATION=1" TIMEOUT 900)
+                   --manifest-path "${VKPICK_ENGINE_DIR}/Cargo.toml" ${ARGN})
+  set(environment "VKPICK_VALIDATION=1" "XDG_CACHE_HOME=${cache_root}/${name}" ${env})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${environment}"
+                       FIXTURES_REQUIRED test_cache TIMEOUT 900)
 endfunction()

@@ -9,18 +9,29 @@ if(EXISTS /usr/bin/python3 AND NOT Python3_EXECUTABLE)
 endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
-# The pipeline cache of the tests lives in the build tree, not in the user's ~/.cache: a
-# stale or foreign cache cannot change a run (tests/e2e/test_pipeline_cache.py gives each
-# of its tests a folder of its own).
-set(test_env "VKPICK_VALIDATION=1" "VKPICK_SHARED_MESHES=${VKPICK_SHARED_MESHES}"
-    "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
+set(test_env "VKPICK_VALIDATION=1" "VKPICK_SHARED_MESHES=${VKPICK_SHARED_MESHES}")
+
+# Every test has a pipeline cache folder (XDG_CACHE_HOME) of its own, never the user's
+# ~/.cache, so no cache left by another test or an earlier run changes it: each GPU test
+# process makes a fresh one and removes it (tests/gpu/test_support.h), each pytest case has
+# one in its tmp_path (tests/e2e/conftest.py), and each cargo entry one under
+# build/test-cache, emptied before the tests run.
+set(test_cache "${CMAKE_BINARY_DIR}/test-cache")
+add_test(NAME test_cache.clean COMMAND "${CMAKE_COMMAND}" -E rm -rf "${test_cache}")
+set_tests_properties(test_cache.clean PROPERTIES FIXTURES_SETUP test_cache)
+
+# The second run of the cast and BVH suites takes a discrete GPU's memory paths on
+# whatever device this is (lavapipe's memory is unified and coherent, so they would
+# never run): scene data staged through a copy, every mapping flushed and invalidated.
+set(staged_env "VKPICK_FORCE_STAGED=1")
 
 # C++ unit tests of the host (camera, rays, intersection, OBJ reader, scenes, reference).
 file(GLOB unit_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp")
 add_executable(vkpick_unit_tests ${unit_sources})
 target_link_libraries(vkpick_unit_tests PRIVATE vkpick_host GTest::gtest_main)
-gtest_discover_tests(vkpick_unit_tests TEST_PREFIX "unit." PROPERTIES ENVIRONMENT "${test_env}"
-                     DISCOVERY_TIMEOUT 60)
+# They never touch the device or its pipeline cache.
+gtest_discover_tests(vkpick_unit_tests TEST_PREFIX "unit." PROPERTIES ENVIRONMENT
+                     "${test_env};XDG_CACHE_HOME=${test_cache}/unit" DISCOVERY_TIMEOUT 60)
 
 # The Vulkan engine against the CPU reference, ray by ray.
 file(GLOB gpu_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/gpu/*_test.cpp")
@@ -28,13 +39,28 @@ add_executable(vkpick_gpu_tests ${gpu_sources})
 target_link_libraries(vkpick_gpu_tests PRIVATE vkpick_host GTest::gtest_main)
 gtest_discover_tests(vkpick_gpu_tests TEST_PREFIX "gpu." PROPERTIES ENVIRONMENT "${test_env}"
                      TIMEOUT 600 DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(vkpick_gpu_tests TEST_PREFIX "gpu.staged."
+                     TEST_FILTER "BvhVsBrute.*:GpuVsReference.*"
+                     PROPERTIES ENVIRONMENT "${test_env};${staged_env}"
+                     TIMEOUT 600 DISCOVERY_TIMEOUT 60)
 
-# The engine's own cargo tests.
-vkpick_add_engine_tests()
+# The engine's own cargo tests, and its cast and BVH suites again on the staged paths.
+vkpick_add_engine_tests(engine.cargo_test "${test_cache}" "")
+vkpick_add_engine_tests(engine.cargo_test.staged "${test_cache}" "${staged_env}"
+                        --test cast --test bvh --test ffi)
 
 # End-to-end tests of the vkpick binary (pytest).
+set(e2e_env "${test_env};VKPICK_BIN=$<TARGET_FILE:vkpick>;VKPICK_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 add_test(NAME e2e.cli
          COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e")
-set_tests_properties(e2e.cli PROPERTIES TIMEOUT 900 ENVIRONMENT
-  "${test_env};VKPICK_BIN=$<TARGET_FILE:vkpick>;VKPICK_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+set_tests_properties(e2e.cli PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env}")
+# The casting end-to-end tests again on the staged paths: rays, both accelerations, the
+# real meshes, the service over stdio.
+add_test(NAME e2e.staged
+         COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
+                 "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_cast.py"
+                 "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_accel.py"
+                 "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_real_mesh.py"
+                 "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_serve_stdio.py")
+set_tests_properties(e2e.staged PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env};${staged_env}")

@@ -73,6 +73,8 @@ size_t compare(const Mesh& mesh, const CameraSpec& cam, const std::string& what,
   EngineScene brute(context(), tris, Accel::brute);
   EXPECT_EQ(bvh.stats().accel, uint32_t(VKP_ACCEL_BVH));
   EXPECT_EQ(brute.stats().accel, uint32_t(VKP_ACCEL_BRUTE));
+  expect_memory_paths(bvh, what + " bvh");
+  expect_memory_paths(brute, what + " brute");
   const gpu::View view = make_gpu_view(view_frame_at(cam, 0.0), cam);
   const size_t hits = expect_identical(frame(bvh, view), frame(brute, view), what + " frame");
   const auto rays = rays_through(mesh, ray_count, 17);

@@ -12,6 +12,7 @@ class GpuVsReference : public ValidationCheck {};
 
 std::vector<gpu::Hit> gpu_frame(const std::vector<gpu::Triangle>& tris, const gpu::View& view) {
   EngineScene scene(context(), tris);
+  expect_memory_paths(scene, "gpu frame");
   std::vector<gpu::Hit> hits(size_t(view.size.x) * view.size.y);
   scene.cast_frame(view, 0, hits);
   return hits;

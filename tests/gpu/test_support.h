@@ -12,7 +12,10 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <system_error>
 #include <vector>
+
+#include <stdlib.h>
 
 #include "core/camera.h"
 #include "core/engine_client.h"
@@ -22,13 +25,78 @@
 
 namespace vkpick::test {
 
-// The context every GPU test shares; validation is on (VKPICK_VALIDATION=1 under ctest).
+// The context every GPU test of the process shares, made on first use. Validation is
+// always on here, whatever VKPICK_VALIDATION says, so a binary run by hand is checked as
+// under ctest; the device is chosen as the CLI chooses it (VKPICK_DEVICE).
+inline std::unique_ptr<EngineContext>& context_slot() {
+  static std::unique_ptr<EngineContext> ctx;
+  return ctx;
+}
+
 inline EngineContext& context() {
-  static EngineContext* ctx = [] {
+  std::unique_ptr<EngineContext>& ctx = context_slot();
+  if (!ctx) {
     DeviceChoice choice = device_choice_from("");
-    return new EngineContext(choice);
-  }();
+    choice.validation = true;
+    ctx = std::make_unique<EngineContext>(choice);
+  }
   return *ctx;
+}
+
+// Whether this run takes the discrete-GPU memory paths (VKPICK_FORCE_STAGED=1, as ctest's
+// second run of the cast and BVH suites sets), read here independently of the engine.
+inline bool force_staged_env() {
+  const char* v = std::getenv("VKPICK_FORCE_STAGED");
+  return v && *v && std::string(v) != "0";
+}
+
+// The harness of every GPU test process (one test per process under ctest):
+// - its own pipeline cache folder (XDG_CACHE_HOME), made fresh and removed at the end, so
+//   no cache left by another test or run changes this one;
+// - validation must really be on, and the knob VKPICK_FORCE_STAGED must reach the engine;
+// - after the last test the context is destroyed and any validation message of the whole
+//   process, those of device and instance destruction included, fails the run.
+class GpuHarness : public ::testing::Environment {
+ public:
+  void SetUp() override {
+    namespace fs = std::filesystem;
+    std::string pattern = (fs::temp_directory_path() / "vkpick-gpu-test-XXXXXX").string();
+    ASSERT_NE(mkdtemp(pattern.data()), nullptr) << "cannot make a pipeline cache folder";
+    cache_ = pattern;
+    ASSERT_EQ(setenv("XDG_CACHE_HOME", cache_.c_str(), 1), 0);
+    ASSERT_TRUE(context().validation_enabled()) << "validation was asked for but is off";
+    ASSERT_EQ(context().force_staged(), force_staged_env())
+        << "VKPICK_FORCE_STAGED did not reach the engine";
+  }
+  void TearDown() override {
+    context_slot().reset();
+    EXPECT_EQ(validation_messages_total(), 0u)
+        << "Vulkan validation reported messages (printed above), counting those of device "
+           "and instance destruction";
+    std::error_code ignored;
+    if (!cache_.empty()) std::filesystem::remove_all(cache_, ignored);
+  }
+
+ private:
+  std::string cache_;
+};
+
+inline ::testing::Environment* const kGpuHarness =
+    ::testing::AddGlobalTestEnvironment(new GpuHarness);
+
+// Expects the memory paths the device's properties and the knob call for: staged scene
+// data where device-local memory is not mappable or staging is forced, non-coherent
+// mappings where forced.
+inline void expect_memory_paths(const EngineScene& scene, const std::string& what) {
+  const VkpSceneStats stats = scene.stats();
+  const bool forced = force_staged_env();
+  const bool mappable = context().device_info().device_local_mappable != 0;
+  EXPECT_EQ(stats.staged != 0, forced || !mappable)
+      << what << ": staged upload (forced " << forced << ", device-local memory mappable "
+      << mappable << ")";
+  if (forced) {
+    EXPECT_NE(stats.non_coherent, 0u) << what << ": forced: non-coherent mappings";
+  }
 }
 
 // Fails the current test when validation reported anything since the last call.
