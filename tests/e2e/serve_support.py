@@ -160,15 +160,22 @@ class HttpServer(Server):
     def connect(self, timeout=60):
         return http.client.HTTPConnection("127.0.0.1", self.port, timeout=timeout)
 
-    def wait_for_counters(self, predicate, timeout=60):
+    def wait_for_counters(self, predicate, timeout=60, while_overloaded=False):
         """Polls GET /v1/info (answered without the device) until predicate(counters) holds;
         returns the counters. For tests that must wait until the service has seen requests,
-        instead of sleeping and hoping."""
+        instead of sleeping and hoping. With while_overloaded, a 503 "overloaded" answer
+        (every connection slot is taken) means not yet."""
         deadline = time.monotonic() + timeout
         while True:
-            counters = self.call("GET", "/v1/info")[1]["counters"]
-            if predicate(counters):
-                return counters
+            status, body, _ = self.call("GET", "/v1/info")
+            if status == 200:
+                counters = body["counters"]
+                if predicate(counters):
+                    return counters
+            else:
+                assert while_overloaded and status == 503, (status, body)
+                assert body["error"]["code"] == "overloaded", body
+                counters = body
             assert time.monotonic() < deadline, f"counters never matched: {counters}"
             time.sleep(0.005)
 

@@ -4,7 +4,6 @@ import json
 import signal
 import socket
 import threading
-import time
 
 import pytest
 
@@ -147,15 +146,19 @@ def test_connection_limit(square):
     mesh, cam = square
     with HttpServer(["--mesh", mesh, "--camera", cam, "--max-connections", "2"]) as s:
         held = [socket.create_connection(("127.0.0.1", s.port), timeout=10) for _ in range(2)]
-        time.sleep(0.3)  # both are being served (waiting for their request line)
+        # The listener accepts connections in the order they were made, and each takes its
+        # slot as it is accepted: the two held ones (waiting for their request line) have
+        # both slots by the time this third one is accepted, so it is refused.
         r, headers = expect_error(s, "GET", "/v1/health", None, 503, "overloaded")
         assert headers.get("Retry-After") == "1" and "--max-connections" in r["error"]["message"]
         for c in held:
             c.close()
-        deadline = time.monotonic() + 20
-        while s.call("GET", "/v1/health")[0] != 200:
-            assert time.monotonic() < deadline
-            time.sleep(0.1)
+        # Once their workers see them closed the slots are free: the service answers its
+        # counters again, and they count the refusal (and any poll refused meanwhile).
+        counters = s.wait_for_counters(lambda c: c["errors"].get("overloaded", 0) >= 1,
+                                       while_overloaded=True)
+        assert counters["by_op"]["health"] == 0, counters  # the refused request was not served
+        assert s.call("GET", "/v1/health")[0] == 200
         assert s.stop() == 0
 
 
