@@ -1,7 +1,8 @@
 """What every pytest suite of vkpick shares (tests/e2e, tests/python): where the shared
 meshes are, and the rule that in CI (CI=true), where ../shared is always there, a test that
 skips is broken: the skip is made a failure. A conftest.py imports the hook below, which
-registers it for its folder."""
+registers it for its folder, and so are the fixtures that give every test its own pipeline
+cache folder."""
 import os
 import pathlib
 
@@ -30,3 +31,16 @@ def shared_meshes():
         if c and pathlib.Path(c).is_dir():
             return pathlib.Path(c)
     return None
+
+
+@pytest.fixture(scope="session", autouse=True)
+def session_cache(tmp_path_factory):
+    """A pipeline cache folder for what runs outside any one test (module fixtures)."""
+    os.environ["XDG_CACHE_HOME"] = str(tmp_path_factory.mktemp("xdg-cache"))
+
+
+@pytest.fixture(autouse=True)
+def own_cache(tmp_path, monkeypatch):
+    """Each test's vkpick runs have a pipeline cache folder of their own (XDG_CACHE_HOME):
+    no cache left by another test changes them."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg-cache"))

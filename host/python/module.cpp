@@ -423,6 +423,9 @@ NB_MODULE(_vkpick, m) {
       .def("device", &Scene::device)
       .def("triangle_count", &Scene::triangle_count);
 
+  // Validation messages of this process so far, those at device and instance teardown
+  // included (the tests check it when they finish).
+  m.def("validation_messages_total", [] { return validation_messages_total(); });
   m.def("camera_normalize", &camera_normalize);
   m.def("camera_view", &camera_view);
   m.def("camera_rays", &camera_rays);

@@ -8,13 +8,19 @@ import sys
 import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
-from suite_support import IN_CI, pytest_runtest_makereport, shared_meshes  # noqa: E402,F401
+from suite_support import (IN_CI, own_cache, pytest_runtest_makereport,  # noqa: E402,F401
+                           session_cache, shared_meshes)
 
 # Set by scripts/sanitize: ASan's shadow memory and quarantine inflate the resident set, so
 # the memory-bound assertions hold only for the normal build (the main ctest run checks them).
 SANITIZED = os.environ.get("VKPICK_SANITIZED") == "1"
 
 VKPICK = os.environ.get("VKPICK_BIN", str(pathlib.Path(__file__).resolve().parents[2] / "build/host/vkpick"))
+
+# Validation is on unless a run turns it off explicitly (VKPICK_VALIDATION=0): pytest run
+# by hand is checked as under ctest. Every run that claims it proves it (validation_canary).
+os.environ.setdefault("VKPICK_VALIDATION", "1")
+VALIDATION = os.environ["VKPICK_VALIDATION"] not in ("", "0")
 
 
 class Result:
@@ -37,6 +43,20 @@ def run(*args, env=None, timeout=300, check_validation=True):
     if check_validation:
         assert "validation:" not in result.err, result.err
     return result
+
+
+@pytest.fixture(scope="session", autouse=True)
+def validation_canary(session_cache):
+    """With validation claimed, the deliberately invalid Vulkan call of the test-only switch
+    must fail vkpick with the layer's message; else validation is silently off and every
+    "no validation: line" check would pass trivially, so the whole run fails."""
+    if not VALIDATION:
+        return
+    r = run("pick", "--mesh", "builtin:tri", "--pixel", "1,1",
+            env={"VKPICK_TEST_INVALID_CALL": "1"}, check_validation=False)
+    assert r.code == 1 and "vkpick: validation: " in r.err, (
+        "VKPICK_VALIDATION is set but the validation layer reported nothing for an invalid "
+        f"call: validation is off (exit {r.code}):\n{r.err}")
 
 
 @pytest.fixture

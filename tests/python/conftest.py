@@ -12,7 +12,12 @@ import pytest
 TESTS = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(TESTS))
 sys.path.insert(0, str(TESTS / "e2e"))  # float64_oracle: numpy only, no vkpick code
-from suite_support import IN_CI, pytest_runtest_makereport, shared_meshes  # noqa: E402,F401
+from suite_support import (IN_CI, own_cache, pytest_runtest_makereport,  # noqa: E402,F401
+                           session_cache, shared_meshes)
+
+# Validation is on unless turned off explicitly (VKPICK_VALIDATION=0), as in tests/e2e.
+os.environ.setdefault("VKPICK_VALIDATION", "1")
+VALIDATION = os.environ["VKPICK_VALIDATION"] not in ("", "0")
 
 VKPICK = os.environ.get("VKPICK_BIN", str(TESTS.parent / "build/host/vkpick"))
 
@@ -25,6 +30,34 @@ def run_cli(*args, check=True):
     if check:
         assert proc.returncode == 0, proc.stderr
     return proc.stdout, proc.stderr
+
+
+@pytest.fixture(scope="session", autouse=True)
+def validation_canary(session_cache):
+    """With validation claimed, the test-only invalid Vulkan call must make a Scene fail
+    with the layer's message (else validation is silently off and every check passes
+    trivially); and when the run ends, no other message may have been reported, those at
+    device and instance teardown included."""
+    import gc
+
+    import numpy as np
+    import vkpick
+    if not VALIDATION:
+        yield
+        return
+    os.environ["VKPICK_TEST_INVALID_CALL"] = "1"
+    try:
+        with pytest.raises(RuntimeError, match="validation"):
+            vkpick.Scene("builtin:tri").cast_rays(np.array([[0, 0, 3, 0, 0, -1]], np.float32))
+    finally:
+        del os.environ["VKPICK_TEST_INVALID_CALL"]
+    gc.collect()
+    canary = vkpick._vkpick.validation_messages_total()
+    assert canary > 0
+    yield
+    gc.collect()  # every Scene of the run destroyed: its device and instance too
+    extra = vkpick._vkpick.validation_messages_total() - canary
+    assert extra == 0, f"{extra} Vulkan validation message(s) during the run (see stderr)"
 
 
 def mesh_path(name):
