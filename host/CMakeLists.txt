@@ -18,6 +18,7 @@ set(VKPICK_HOST_FLAGS -Wall -Wextra -Wpedantic -Werror -Wno-restrict -ffp-contra
 find_package(ZLIB REQUIRED)  # deflate for the PNG pictures of `vkpick frames`
 
 add_library(vkpick_host STATIC
+  core/errors.cpp
   core/camera.cpp
   core/mesh.cpp
   core/builtin_scenes.cpp

@@ -97,7 +97,7 @@ void reject_unknown_keys(const Reader& rd, const json& obj,
     bool known = false;
     for (const char* k : keys) known = known || it.key() == k;
     if (!known)
-      rd.fail("unknown key \"" + where + it.key() + "\" (valid" +
+      rd.fail("unknown key \"" + where + printable(it.key()) + "\" (valid" +
               (where.empty() ? "" : " in " + where.substr(0, where.size() - 1)) + ": " +
               key_list(keys) + ")");
   }

@@ -31,11 +31,12 @@ namespace {
 // requests).
 constexpr std::size_t kMaxGltfNesting = 64;
 
+// tinygltf's message on one line, escaped (it may quote the file: buffer URIs, JSON).
 std::string one_line(std::string s) {
   while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
   for (char& c : s)
     if (c == '\n' || c == '\r') c = ';';
-  return s.size() > 300 ? s.substr(0, 297) + "..." : s;
+  return printable(s.size() > 300 ? s.substr(0, 297) + "..." : s);
 }
 
 // External buffer files go through read_mesh_file (size checked against the host budget);
@@ -96,7 +97,7 @@ class SceneReader {
     // A required extension changes what the data means (Draco compression, quantized
     // positions...); reading the file without it would give wrong triangles.
     for (const std::string& ext : m_.extensionsRequired)
-      fail("requires the glTF extension " + ext + ", which vkpick does not support");
+      fail("requires the glTF extension " + printable(ext) + ", which vkpick does not support");
     collect_instances();
     // Instancing lets a small file name a huge scene: count before allocating.
     std::uint64_t vertices = 0, triangles = 0;
@@ -353,7 +354,7 @@ Mesh parse_gltf(std::string_view bytes, const std::string& name, bool binary,
                                               size, base_dir)
                 : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), size, base_dir);
   } catch (const std::exception& e) {
-    throw InputError(name + ": invalid glTF (" + e.what() + ")");
+    throw InputError(name + ": invalid glTF (" + one_line(e.what()) + ")");
   }
   if (!ok) throw InputError(name + ": invalid glTF: " + one_line(err.empty() ? "unknown error" : err));
   return SceneReader(model, name).run();

@@ -6,6 +6,8 @@
 #include <set>
 #include <vector>
 
+#include "core/errors.h"
+
 namespace vkpick {
 namespace {
 
@@ -70,13 +72,14 @@ json parse_json_input(std::string_view text) {
   try {
     j = json::parse(text, std::ref(dup));
   } catch (const json::parse_error& e) {
-    throw JsonInputError(Kind::not_json, e.what(), untagged(e.what()));
+    throw JsonInputError(Kind::not_json, printable(e.what()), printable(untagged(e.what())));
   } catch (const json::out_of_range& e) {
-    throw JsonInputError(Kind::number_range, e.what(), untagged(e.what()));
+    throw JsonInputError(Kind::number_range, printable(e.what()), printable(untagged(e.what())));
   }
-  if (dup.duplicate())
-    throw JsonInputError(Kind::duplicate_key, "duplicate key \"" + *dup.duplicate() + "\"",
-                         *dup.duplicate());
+  if (dup.duplicate()) {
+    const std::string key = printable(*dup.duplicate());
+    throw JsonInputError(Kind::duplicate_key, "duplicate key \"" + key + "\"", key);
+  }
   return j;
 }
 

@@ -33,9 +33,7 @@ std::uint64_t host_memory_budget() {
 }
 
 std::string quoted_token(std::string_view s) {
-  std::string out = "'";
-  for (char c : s.substr(0, 40)) out += (c >= 32 && c < 127) ? c : '?';
-  return out + (s.size() > 40 ? "...'" : "'");
+  return "'" + printable(s.substr(0, 40)) + (s.size() > 40 ? "...'" : "'");
 }
 
 std::string format_bytes(std::uint64_t bytes) {

@@ -42,8 +42,8 @@ inline std::string_view next_token(std::string_view& rest) {
   return tok;
 }
 
-// A token of a binary-safe format for messages: its first 40 bytes quoted, each byte
-// outside printable ASCII as '?', and "..." when there were more.
+// A token of a file for messages: its first 40 bytes quoted, escaped by printable()
+// (core/errors.h: invalid UTF-8 and control bytes as \xNN), and "..." when there were more.
 std::string quoted_token(std::string_view s);
 
 // The little-endian u32 at p (binary STL, GLB headers).

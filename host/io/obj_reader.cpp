@@ -11,11 +11,6 @@
 namespace vkpick {
 namespace {
 
-std::string quoted(std::string_view s) {
-  if (s.size() > 40) return "'" + std::string(s.substr(0, 37)) + "...'";
-  return "'" + std::string(s) + "'";
-}
-
 class ObjParser {
  public:
   ObjParser(std::string_view text, const std::string& name)
@@ -55,7 +50,7 @@ class ObjParser {
                key == "mtllib" || key == "l" || key == "p") {
       // Texture, normal, material and smoothing data do not change what a ray hits.
     } else {
-      fail("unsupported or malformed statement " + quoted(key));
+      fail("unsupported or malformed statement " + quoted_token(key));
     }
   }
 
@@ -71,10 +66,10 @@ class ObjParser {
       double d = 0;
       auto [pd, ecd] = std::from_chars(b, e, d);
       if (ecd == std::errc() && pd == e && std::fabs(d) < 1.0) return static_cast<float>(d);
-      fail("coordinate " + quoted(tok) + " is out of float range");
+      fail("coordinate " + quoted_token(tok) + " is out of float range");
     }
-    if (ec != std::errc() || p != e) fail("bad number " + quoted(tok));
-    if (!std::isfinite(v)) fail("non-finite coordinate " + quoted(tok));
+    if (ec != std::errc() || p != e) fail("bad number " + quoted_token(tok));
+    if (!std::isfinite(v)) fail("non-finite coordinate " + quoted_token(tok));
     return v;
   }
 
@@ -94,13 +89,13 @@ class ObjParser {
   // One index of a face token, resolved to 0-based; only the vertex index is kept.
   std::int64_t index(std::string_view part, std::string_view tok, std::size_t count,
                      const char* what) const {
-    if (part.empty()) fail("face vertex " + quoted(tok) + " has an empty " + what + " index");
+    if (part.empty()) fail("face vertex " + quoted_token(tok) + " has an empty " + what + " index");
     std::int64_t i = 0;
     auto [p, ec] = std::from_chars(part.data(), part.data() + part.size(), i);
     if (ec != std::errc() || p != part.data() + part.size())
-      fail("bad " + std::string(what) + " index " + quoted(part) + " in face vertex " +
-           quoted(tok));
-    if (i == 0) fail("face index 0 in " + quoted(tok) + " (OBJ indices start at 1)");
+      fail("bad " + std::string(what) + " index " + quoted_token(part) + " in face vertex " +
+           quoted_token(tok));
+    if (i == 0) fail("face index 0 in " + quoted_token(tok) + " (OBJ indices start at 1)");
     if (count == SIZE_MAX) return 0;  // a vt or vn index: checked for form only
     const std::int64_t n = static_cast<std::int64_t>(count);
     const std::int64_t r = i > 0 ? i - 1 : n + i;
@@ -116,7 +111,7 @@ class ObjParser {
     std::size_t start = 0;
     for (;;) {
       std::size_t slash = tok.find('/', start);
-      if (n == 3) fail("face vertex " + quoted(tok) + " has more than v/vt/vn");
+      if (n == 3) fail("face vertex " + quoted_token(tok) + " has more than v/vt/vn");
       parts[n++] = tok.substr(start, slash == std::string_view::npos ? slash : slash - start);
       if (slash == std::string_view::npos) break;
       start = slash + 1;

@@ -209,7 +209,7 @@ class PlyParser {
       if (p.name != "vertex_indices" && p.name != "vertex_index") continue;
       if (found) fail("the face element has both vertex_indices and vertex_index");
       if (!p.is_list || !is_integer(p.type))
-        fail("face property " + p.name + " must be a list of an integer type");
+        fail("face property " + quoted_token(p.name) + " must be a list of an integer type");
       indices_ = i;
       found = true;
     }

@@ -127,7 +127,7 @@ void only_keys(const json& j, std::initializer_list<const char*> keys, const std
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool known = false;
     for (const char* k : keys) known = known || it.key() == k;
-    if (!known) bad("unknown key '" + it.key() + "' in " + what);
+    if (!known) bad("unknown key '" + printable(it.key()) + "' in " + what);
   }
 }
 

@@ -24,7 +24,7 @@ add_library(fuzz_host STATIC
   "${host}/core/mesh.cpp" "${host}/io/mesh_io.cpp" "${host}/io/obj_reader.cpp" "${host}/io/ply_reader.cpp"
   "${host}/io/stl_reader.cpp" "${host}/io/gltf_reader.cpp" "${host}/core/builtin_scenes.cpp"
   "${host}/core/camera.cpp" "${host}/io/json_input.cpp" "${host}/io/json_text.cpp"
-  "${host}/service/protocol.cpp" "${host}/core/requests.cpp")
+  "${host}/service/protocol.cpp" "${host}/core/requests.cpp" "${host}/core/errors.cpp")
 target_include_directories(fuzz_host PUBLIC "${host}" "${root}/shaders")
 target_compile_options(fuzz_host PUBLIC -fsanitize=fuzzer-no-link,address,undefined
                        -fno-sanitize-recover=all -fno-omit-frame-pointer -ffp-contract=off -g -O1
