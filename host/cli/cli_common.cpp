@@ -6,6 +6,7 @@
 
 #include "core/builtin_scenes.h"
 #include "core/errors.h"
+#include "core/requests.h"
 
 namespace vkpick::cli {
 
@@ -24,9 +25,7 @@ void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) 
                    return names;
                  }() + ")")
       ->required();
-  auto* cam = cmd.add_option("--camera", opts.camera,
-                             "Camera file (JSON; see docs/conventions.md); builtin scenes "
-                             "have a default camera");
+  auto* cam = cmd.add_option("--camera", opts.camera, kCameraHelp);
   if (camera_required) cam->required();
   add_backend_options(cmd, opts,
                       "bvh (default) or brute: how the Vulkan backend finds the nearest triangle; "
@@ -40,18 +39,22 @@ void add_backend_options(CLI::App& cmd, SceneOptions& opts, const std::string& a
   add_enum_option(cmd, "--accel", opts.accel, kAccelNames, accel_help);
 }
 
+const char* const kCameraHelp =
+    "Camera file (JSON; docs/conventions.md). Without it a builtin scene uses its own camera "
+    "and a mesh file its default camera: static, looking along -z at the centre of its "
+    "bounding sphere, which fills a 60 degree vertical field of view, 640x480 "
+    "(`vkpick info --mesh FILE --format camera` prints it)";
+
+std::string default_camera_notice(const std::string& mesh_spec, const CameraSpec& camera) {
+  return "vkpick: no --camera: using the default camera of the mesh (" +
+         describe_default_camera(camera) + "; docs/conventions.md); `vkpick info --mesh " +
+         printable(mesh_spec) + " --format camera` prints it as a camera file";
+}
+
 Scene load_scene(const SceneOptions& opts) {
-  Scene scene;
-  if (is_builtin_spec(opts.mesh)) {
-    BuiltinScene builtin = make_builtin(opts.mesh);
-    scene.mesh = std::move(builtin.mesh);
-    scene.camera = opts.camera.empty() ? builtin.camera : load_camera_file(opts.camera);
-  } else {
-    if (opts.camera.empty())
-      throw InputError("--camera is required for a mesh file (only builtin scenes have a default camera)");
-    scene.mesh = load_mesh(opts.mesh);
-    scene.camera = load_camera_file(opts.camera);
-  }
+  Scene scene = open_scene(opts.mesh, opts.camera);
+  if (scene.camera_origin == Scene::CameraOrigin::mesh_default)
+    std::cerr << default_camera_notice(opts.mesh, scene.camera) << std::endl;
   return scene;
 }
 

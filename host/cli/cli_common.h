@@ -11,6 +11,7 @@
 #include "core/camera.h"
 #include "core/caster.h"
 #include "core/mesh.h"
+#include "core/requests.h"
 
 namespace vkpick::cli {
 
@@ -25,7 +26,7 @@ inline constexpr std::pair<const char*, OutputFormat> kOutputFormats[] = {
 
 struct SceneOptions {
   std::string mesh;     // FILE or builtin:NAME
-  std::string camera;   // CAM.json; optional for builtin scenes (their default camera)
+  std::string camera;   // CAM.json; optional (a builtin scene's camera, else the mesh's default)
   Backend backend = Backend::vulkan;
   Accel accel = Accel::bvh;  // --accel bvh|brute: the Vulkan backend's search
   std::string device;   // --device INDEX|NAME (else VKPICK_DEVICE)
@@ -60,12 +61,16 @@ CLI::Option* add_enum_option(CLI::App& cmd, const std::string& flag, E& target,
   return cmd.add_option(flag, target, help)->transform(to_enum)->type_name("TEXT");
 }
 
-struct Scene {
-  Mesh mesh;
-  CameraSpec camera;
-};
-// Loads the mesh and the camera (the builtin scene's default camera when none is given).
+using Scene = SceneSetup;
+// Loads the mesh and the camera by open_scene (core/requests.h): the --camera file, else a
+// builtin scene's camera, else the mesh's default camera, which one line on stderr names.
 Scene load_scene(const SceneOptions& opts);
+
+// The stderr line saying a mesh file is cast with its default camera.
+std::string default_camera_notice(const std::string& mesh_spec, const CameraSpec& camera);
+
+// --camera's help text (pick, frames, serve).
+extern const char* const kCameraHelp;
 
 // Starts the chosen backend with the scene's triangles uploaded.
 std::unique_ptr<Caster> start_caster(const SceneOptions& opts, const Mesh& mesh);

@@ -1,5 +1,6 @@
 #include "core/camera.h"
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cmath>
@@ -302,6 +303,58 @@ json camera_to_json(const CameraSpec& c) {
                     {"t", shortest(f.t)}, {"n", shortest(f.n)}, {"f", shortest(f.f)}};
   }
   return j;
+}
+
+CameraSpec default_camera(const Mesh& mesh) {
+  const std::string origin = mesh.source + ": default camera";
+  if (mesh.triangles.empty())
+    throw InputError(origin + ": the mesh has no triangles to frame");
+  const Bounds b = mesh_bounds(mesh);
+  const glm::dvec3 lo(b.lo), hi(b.hi);
+  if (!std::isfinite(lo.x + lo.y + lo.z + hi.x + hi.y + hi.z))
+    throw InputError(origin + ": the mesh bounds are not finite");
+  const glm::dvec3 c = (lo + hi) / 2.0;
+  const glm::dvec3 e = hi - lo;
+  double r = std::sqrt(e.x * e.x + e.y * e.y + e.z * e.z) / 2.0;
+  const double scale = std::max({1.0, std::fabs(c.x), std::fabs(c.y), std::fabs(c.z)});
+  r = std::max(r, kDefaultCameraMinRadius * scale);
+  const double d = 2.0 * r;  // r / sin(fovy / 2) for fovy = 60 degrees, exactly
+  const glm::vec3 eye(glm::dvec3(c.x, c.y, c.z + d));
+  const glm::vec3 at(c);
+  const float near = static_cast<float>((d - r) / 2.0);
+  const float far = static_cast<float>(2.0 * (d + r));
+  const auto too_large = [&] {
+    return InputError(origin + ": the mesh (bounding radius " + shortest_text(r) + ", centre (" +
+                      shortest_text(c.x) + ", " + shortest_text(c.y) + ", " + shortest_text(c.z) +
+                      ")) is too large for a camera in float; give --camera");
+  };
+  if (!(std::isfinite(eye.z) && std::isfinite(far) && near > 0 && far > near)) throw too_large();
+  const json j = {{"eye", vec_json(eye)},
+                  {"at", vec_json(at)},
+                  {"up", {0, 1, 0}},
+                  {"width", kDefaultCameraWidth},
+                  {"height", kDefaultCameraHeight},
+                  {"fovy_deg", kDefaultCameraFovyDeg},
+                  {"near", shortest(near)},
+                  {"far", shortest(far)}};
+  CameraSpec camera = parse_camera(j, origin);
+  // The view frame squares |eye - at| in float: beyond about 1.8e19 it overflows.
+  try {
+    view_frame_at(camera, 0.0);
+  } catch (const InputError&) {
+    throw too_large();
+  }
+  return camera;
+}
+
+std::string describe_default_camera(const CameraSpec& c) {
+  auto v = [](glm::vec3 p) {
+    return "(" + shortest_text(p.x) + ", " + shortest_text(p.y) + ", " + shortest_text(p.z) + ")";
+  };
+  return "static, eye " + v(c.o0) + ", at " + v(c.a0) + ", fovy " +
+         shortest_text(c.fovy_deg.value_or(0.0)) + ", " + std::to_string(c.width) + "x" +
+         std::to_string(c.height) + ", near " + shortest_text(c.frustum.n) + ", far " +
+         shortest_text(c.frustum.f);
 }
 
 }  // namespace vkpick

@@ -24,6 +24,7 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
+#include "core/mesh.h"
 #include "shared/types.h"
 
 namespace vkpick {
@@ -72,6 +73,28 @@ gpu::View make_gpu_view(const ViewFrame& frame, const CameraSpec& camera);
 // The camera in the file schema (static cameras as eye/at, fovy cameras as fovy_deg/near/
 // far), for output files; parse_camera reads it back to the same CameraSpec values.
 nlohmann::json camera_to_json(const CameraSpec& camera);
+
+// The default camera of a mesh, for a mesh given without a camera (docs/conventions.md,
+// "Default camera"). From the box (lo, hi) of mesh_bounds, in double:
+//   c = (lo + hi) / 2, r = |hi - lo| / 2 (the sphere around the box), raised to
+//   kDefaultCameraMinRadius * max(1, |c.x|, |c.y|, |c.z|) when smaller (a mesh that is one
+//   point, or too small to resolve in float where it lies),
+//   d = 2 r = r / sin(fovy / 2) with fovy = 60 degrees (the sphere fits the vertical field
+//   of view, and the wider 4:3 horizontal one),
+// a static camera: eye = c + (0, 0, d) (looking along -z from +z), at = c, up = (0, 1, 0),
+// 640x480, fovy_deg 60, near = (d - r) / 2, far = 2 (d + r), each rounded once to float.
+// It is made as a camera file and read by parse_camera, so camera_to_json prints a file
+// that reads back to the same camera. Throws InputError when the mesh is too large for a
+// camera in float (eye or far overflows, or d is beyond about 1.8e19, where the view frame
+// overflows), or when the mesh has no triangles.
+inline constexpr std::uint32_t kDefaultCameraWidth = 640, kDefaultCameraHeight = 480;
+inline constexpr double kDefaultCameraFovyDeg = 60.0;
+inline constexpr double kDefaultCameraMinRadius = 1e-4;
+CameraSpec default_camera(const Mesh& mesh);
+
+// The camera in one line ("static, eye (x, y, z), at (..), fovy 60, 640x480, near N,
+// far F"), for the message saying that default_camera is used.
+std::string describe_default_camera(const CameraSpec& camera);
 
 }  // namespace vkpick
 

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "core/builtin_scenes.h"
+
 namespace vkpick {
 
 namespace {
@@ -36,6 +38,26 @@ void check_ray(const gpu::Ray& ray, std::size_t index) {
 }
 
 }  // namespace
+
+SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_path) {
+  SceneSetup scene;
+  if (is_builtin_spec(mesh_spec)) {
+    BuiltinScene builtin = make_builtin(mesh_spec);
+    scene.mesh = std::move(builtin.mesh);
+    scene.camera = std::move(builtin.camera);
+    scene.camera_origin = SceneSetup::CameraOrigin::builtin;
+  } else {
+    scene.mesh = load_mesh(mesh_spec);
+    scene.camera_origin = SceneSetup::CameraOrigin::mesh_default;
+  }
+  if (!camera_path.empty()) {
+    scene.camera = load_camera_file(camera_path);
+    scene.camera_origin = SceneSetup::CameraOrigin::given;
+  } else if (scene.camera_origin == SceneSetup::CameraOrigin::mesh_default) {
+    scene.camera = default_camera(scene.mesh);
+  }
+  return scene;
+}
 
 gpu::Ray make_ray(glm::vec3 origin, glm::vec3 direction, float tmin, float tmax) {
   gpu::Ray r{};

@@ -2,7 +2,8 @@
 // Python package) asks of a Caster, defined once. A front end maps its input (options, JSON,
 // NPY files) onto a request, checks it with the request's one validator (here) and runs it
 // with the request's one executor (core/executors.h); it only words the errors and formats
-// the answers. Nothing here knows CLI11, JSON, HTTP or the engine.
+// the answers. Nothing here knows CLI11, JSON, HTTP or the engine. The scene the requests
+// run on is opened here too (open_scene: the mesh, and the camera when none is given).
 //
 // A ray is o + t d with t in units of |d| (d need not be unit, as in Open3D and Embree);
 // a hit counts for tmin <= t <= tmax and t > 0. tmin defaults to 0 and tmax to +inf.
@@ -20,12 +21,31 @@
 
 #include "core/camera.h"
 #include "core/errors.h"
+#include "core/mesh.h"
 #include "shared/types.h"
 
 namespace vkpick {
 
 inline constexpr float kDefaultTmin = 0.0f;
 inline constexpr float kDefaultTmax = std::numeric_limits<float>::infinity();
+
+// A scene as every front end opens it: the mesh and the camera its pick and frame requests
+// are validated against.
+struct SceneSetup {
+  enum class CameraOrigin {
+    given,         // the camera the front end gave (a camera file)
+    builtin,       // a builtin scene's own camera (builtin_scenes.h)
+    mesh_default,  // default_camera(mesh) (camera.h): a mesh file given without a camera
+  };
+  Mesh mesh;
+  CameraSpec camera;
+  CameraOrigin camera_origin = CameraOrigin::given;
+};
+
+// Loads the mesh of `mesh_spec` ("builtin:NAME" or a mesh file, as load_mesh) and the
+// camera: the file camera_path when it is not empty, else the builtin scene's camera,
+// else default_camera(mesh). Throws InputError.
+SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_path);
 
 // The nearest hit under pixels of the camera's viewport at time `time`.
 struct PickRequest {

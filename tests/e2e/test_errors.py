@@ -142,10 +142,6 @@ def test_bad_backend(vk, square, cam):
     assert r.code == 2
 
 
-def test_mesh_file_needs_camera(vk, square):
-    expect_input_error(vk("pick", "--mesh", square, "--pixel", "1,1"), "--camera")
-
-
 def test_no_vulkan_device(vk, square, cam, tmp_path):
     env = {"VK_ICD_FILENAMES": str(tmp_path / "none.json"), "VK_DRIVER_FILES": str(tmp_path / "none.json")}
     # The loader's own complaints reach the validation messenger here; they are expected.

@@ -458,3 +458,87 @@ TEST(CameraGpuView, FieldsComeFromFrameAndSpec) {
 
 }  // namespace
 }  // namespace vkpick
+
+namespace vkpick {
+namespace {
+
+Mesh mesh_of(std::initializer_list<glm::vec3> corners, const std::string& name = "m.obj") {
+  MeshBuilder b(name);
+  b.object("default");
+  std::vector<std::uint32_t> ids;
+  for (const glm::vec3& p : corners) ids.push_back(b.vertex(p));
+  for (std::size_t i = 0; i + 2 < ids.size(); i += 3) b.triangle(ids[i], ids[i + 1], ids[i + 2]);
+  return std::move(b).finish();
+}
+
+TEST(DefaultCamera, FramesTheBoundingSphereFromPlusZ) {
+  // Box (-1, -2, 0) .. (3, 2, 2): c = (1, 0, 1), r = |(4, 4, 2)| / 2 = 3.
+  const CameraSpec c = default_camera(mesh_of({{-1, -2, 0}, {3, 2, 2}, {0, 0, 1}}));
+  EXPECT_TRUE(c.is_static);
+  EXPECT_EQ(c.o0, glm::vec3(1, 0, 7));  // c + (0, 0, 2r)
+  EXPECT_EQ(c.a0, glm::vec3(1, 0, 1));
+  EXPECT_EQ(c.up, glm::vec3(0, 1, 0));
+  EXPECT_EQ(c.width, 640u);
+  EXPECT_EQ(c.height, 480u);
+  EXPECT_EQ(c.fovy_deg.value_or(0), 60.0);
+  EXPECT_EQ(c.frustum.n, 1.5f);   // r / 2
+  EXPECT_EQ(c.frustum.f, 18.0f);  // 6 r
+  EXPECT_EQ(c.duration, 0.0);
+}
+
+TEST(DefaultCamera, ReadsBackFromItsCameraFile) {
+  const CameraSpec c = default_camera(mesh_of({{0.1f, 0.2f, 0.3f}, {1.7f, -3.1f, 0.9f}, {-2.3f, 0.4f, 5.5f}}));
+  const CameraSpec back = parse_camera(camera_to_json(c), "back.json");
+  EXPECT_EQ(back.o0, c.o0);
+  EXPECT_EQ(back.a0, c.a0);
+  EXPECT_EQ(back.frustum.l, c.frustum.l);
+  EXPECT_EQ(back.frustum.r, c.frustum.r);
+  EXPECT_EQ(back.frustum.b, c.frustum.b);
+  EXPECT_EQ(back.frustum.t, c.frustum.t);
+  EXPECT_EQ(back.frustum.n, c.frustum.n);
+  EXPECT_EQ(back.frustum.f, c.frustum.f);
+  EXPECT_EQ(camera_to_json(back), camera_to_json(c));
+}
+
+TEST(DefaultCamera, OnePointMeshGetsTheFloorRadius) {
+  // Every vertex at (0, 0, 5): r = 0 is raised to 1e-4 * max(1, 5) = 5e-4.
+  const CameraSpec c = default_camera(mesh_of({{0, 0, 5}, {0, 0, 5}, {0, 0, 5}}));
+  EXPECT_EQ(c.a0, glm::vec3(0, 0, 5));
+  EXPECT_EQ(c.o0, glm::vec3(0, 0, static_cast<float>(5.0 + 1e-3)));
+  EXPECT_GT(c.frustum.n, 0.0f);
+  EXPECT_GT(c.frustum.f, c.frustum.n);
+  EXPECT_NO_THROW(view_frame_at(c, 0.0));
+  // Far from the origin too: the eye stays distinct from the look-at point in float.
+  const CameraSpec far = default_camera(mesh_of({{0, 0, 1e15f}, {0, 0, 1e15f}, {0, 0, 1e15f}}));
+  EXPECT_GT(far.o0.z, far.a0.z);
+  EXPECT_NO_THROW(view_frame_at(far, 0.0));
+  // Beyond about 9e22 the floor radius gives a view frame that overflows float: refused.
+  const std::string e = error_of<InputError>([] {
+    default_camera(mesh_of({{0, 0, 1e30f}, {0, 0, 1e30f}, {0, 0, 1e30f}}, "point.obj"));
+  });
+  EXPECT_NE(e.find("point.obj: default camera: the mesh"), std::string::npos) << e;
+  EXPECT_NE(e.find("give --camera"), std::string::npos) << e;
+}
+
+TEST(DefaultCamera, RefusesMeshesTooLargeForFloat) {
+  const std::string e = error_of<InputError>([] {
+    default_camera(mesh_of({{-3e38f, -3e38f, 0}, {3e38f, 3e38f, 1}, {0, 0, 3e38f}}, "huge.obj"));
+  });
+  // Large but finite in float everywhere except the view frame's squared length.
+  EXPECT_NE(error_of<InputError>([] {
+              default_camera(mesh_of({{0, 0, 0}, {3e19f, 0, 0}, {0, 3e19f, 0}}));
+            }).find("--camera"),
+            std::string::npos);
+  EXPECT_NE(e.find("huge.obj"), std::string::npos) << e;
+  EXPECT_NE(e.find("--camera"), std::string::npos) << e;
+}
+
+TEST(DefaultCamera, RefusesAMeshWithoutTriangles) {
+  Mesh empty;
+  empty.source = "empty.obj";
+  const std::string e = error_of<InputError>([&] { default_camera(empty); });
+  EXPECT_NE(e.find("no triangles"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace vkpick
