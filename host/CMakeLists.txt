@@ -66,3 +66,7 @@ add_executable(vkpick
   cli/cli_frames.cpp
   cli/cli_merge_manifests.cpp)
 target_link_libraries(vkpick PRIVATE vkpick_host vkpick_service CLI11::CLI11)
+# `cmake --install build --prefix /usr/local` (scripts/demo) puts the command in
+# PREFIX/bin; it is self-contained (SPIR-V embedded, engine linked in).
+include(GNUInstallDirs)
+install(TARGETS vkpick RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")

@@ -96,23 +96,39 @@ def test_a_missing_device_is_a_runtime_failure_naming_it(vk, device, words):
     assert r.out == ""
 
 
-def test_demo_picks_the_builtin_room():
+def test_demo_picks_the_builtin_room(tmp_path):
     """scripts/demo as the README gives it: installs what is missing (nothing, here), builds
-    (up to date) and picks three pixels of builtin:room, in text and as JSON. It uses the
-    main build (VKPICK_BUILD_DIR, else build/), also when the suite runs a sanitized binary."""
+    (up to date), installs vkpick (here into VKPICK_PREFIX, a temporary folder, instead of
+    /usr/local), picks three pixels of builtin:room, in text and as JSON, and the centre of a
+    mesh file given without a camera. It uses the main build (VKPICK_BUILD_DIR, else build/),
+    also when the suite runs a sanitized binary."""
     build = pathlib.Path(os.environ.get("VKPICK_BUILD_DIR", ROOT / "build"))
-    env = dict(os.environ, VKPICK_BUILD_DIR=str(build))
+    prefix = tmp_path / "prefix"
+    env = dict(os.environ, VKPICK_BUILD_DIR=str(build), VKPICK_PREFIX=str(prefix))
     proc = subprocess.run([ROOT / "scripts/demo"], capture_output=True, text=True, env=env,
                           timeout=600, stdin=subprocess.DEVNULL)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "validation:" not in proc.stderr
-    json_line = proc.stdout.strip().splitlines()[-1]
+    installed = prefix / "bin/vkpick"
+    assert f"demo: installed {installed}" in proc.stdout
+    assert installed.read_bytes() == (build / "host/vkpick").read_bytes()
+    version = subprocess.run([installed, "--version"], capture_output=True, text=True, timeout=60)
+    assert version.returncode == 0 and version.stdout.startswith("vkpick ")
+    lines = proc.stdout.splitlines()
+    json_line = lines[lines.index("$ vkpick pick --mesh builtin:room --pixel 320,240") + 1]
     pick = json.loads(json_line)
     same = subprocess.run([build / "host/vkpick", "pick", "--mesh", "builtin:room", "--pixel", "320,240"],
                           capture_output=True, text=True, timeout=300)
     assert pick == json.loads(same.stdout)
     assert pick["hit"] and pick["object"]["name"] == "sphere"
     assert proc.stdout.count("vkpick pick --mesh builtin:room") == 2
+    # The mesh without a camera: a hit at the centre, the default camera named on stderr,
+    # and printed as a camera file.
+    cube = lines[lines.index("$ vkpick pick --mesh cube.obj --pixel 320,240 --format text") + 1]
+    assert "(320, 240)" in cube and "triangle" in cube, proc.stdout
+    assert "no --camera: using the default camera" in proc.stderr
+    camera = json.loads(lines[-1])
+    assert camera["eye"] == [0.0, 0.0, 3.4641016] and camera["width"] == 640
 
 
 @pytest.mark.parametrize("damage", ["truncated", "bad magic"])
