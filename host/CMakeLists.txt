@@ -18,6 +18,7 @@ set(VKPICK_HOST_FLAGS -Wall -Wextra -Wpedantic -Werror -Wno-restrict -ffp-contra
 find_package(ZLIB REQUIRED)  # deflate for the PNG pictures of `vkpick frames`
 
 add_library(vkpick_host STATIC
+  core/errors.cpp
   core/camera.cpp
   core/mesh.cpp
   core/builtin_scenes.cpp
@@ -69,6 +70,13 @@ add_executable(vkpick
   cli/cli_frames.cpp
   cli/cli_merge_manifests.cpp)
 target_link_libraries(vkpick PRIVATE vkpick_host vkpick_service CLI11::CLI11)
+# `cmake --install build --prefix /usr/local` (scripts/demo) puts the command in
+# PREFIX/bin; it is self-contained (SPIR-V embedded, engine linked in).
+# (A wheel installs it into the environment's scripts instead: host/python/CMakeLists.txt.)
+if(NOT SKBUILD)
+  include(GNUInstallDirs)
+  install(TARGETS vkpick RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+endif()
 
 # The Python package's native module (host/python/, docs/python.md): linked into a shared
 # object, so the host library is position-independent when it is built.

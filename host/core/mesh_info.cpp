@@ -4,6 +4,8 @@
 #include <sstream>
 #include <vector>
 
+#include "core/errors.h"
+
 namespace vkpick {
 
 namespace {
@@ -28,7 +30,16 @@ MeshSummary summarize(const Mesh& mesh) {
 
 }  // namespace
 
-nlohmann::json mesh_info_json(const Mesh& mesh) {
+InfoCamera info_camera(const Mesh& mesh, const std::optional<CameraSpec>& builtin) {
+  if (builtin) return {camera_to_json(*builtin), ""};
+  try {
+    return {camera_to_json(default_camera(mesh)), ""};
+  } catch (const InputError& e) {
+    return {nullptr, e.what()};
+  }
+}
+
+nlohmann::json mesh_info_json(const Mesh& mesh, const InfoCamera& camera) {
   const MeshSummary s = summarize(mesh);
   const glm::vec3 lo = s.bounds.lo, hi = s.bounds.hi;
   nlohmann::json objects = nlohmann::json::array();
@@ -43,10 +54,11 @@ nlohmann::json mesh_info_json(const Mesh& mesh) {
       {"bounds", {{"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}}},
       {"zero_area_triangles", s.zero_area},
       {"hash", mesh_hash(mesh)},
+      {"default_camera", camera.camera},
   };
 }
 
-std::string mesh_info_text(const Mesh& mesh) {
+std::string mesh_info_text(const Mesh& mesh, const InfoCamera& camera) {
   const MeshSummary s = summarize(mesh);
   const glm::vec3 lo = s.bounds.lo, hi = s.bounds.hi;
   std::ostringstream out;
@@ -57,6 +69,9 @@ std::string mesh_info_text(const Mesh& mesh) {
       << "bounds: (" << lo.x << ", " << lo.y << ", " << lo.z << ") .. (" << hi.x << ", "
       << hi.y << ", " << hi.z << ")\n"
       << "hash: " << mesh_hash(mesh) << "\n"
+      << "default camera: "
+      << (camera.camera.is_null() ? "none (" + camera.none_reason + ")" : camera.camera.dump())
+      << "\n"
       << "objects: " << mesh.object_names.size() << "\n";
   for (std::size_t i = 0; i < mesh.object_names.size(); ++i)
     out << "  " << i << " " << mesh.object_names[i] << ": " << s.object_triangles[i]

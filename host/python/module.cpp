@@ -137,7 +137,8 @@ class Scene {
  public:
   Scene(Mesh mesh, std::optional<CameraSpec> camera, const std::string& backend,
         const std::string& accel, const std::string& device)
-      : mesh_(std::move(mesh)), camera_(std::move(camera)) {
+      : mesh_(std::move(mesh)), builtin_camera_(std::move(camera)),
+        camera_(camera_for(mesh_, builtin_camera_)) {
     const Backend b = backend_named(backend);
     const Accel a = accel_named(accel);
     std::vector<gpu::Triangle> triangles = to_gpu_triangles(mesh_);
@@ -153,6 +154,17 @@ class Scene {
                                      accel, device);
     }
     return std::make_unique<Scene>(load_mesh(spec), std::nullopt, backend, accel, device);
+  }
+
+  // The camera the CLI uses without --camera: a builtin scene's own (given), else the
+  // mesh's default camera; none for a mesh too large for a camera in float.
+  static std::optional<CameraSpec> camera_for(const Mesh& mesh, std::optional<CameraSpec> given) {
+    if (given) return given;
+    try {
+      return default_camera(mesh);
+    } catch (const InputError&) {
+      return std::nullopt;
+    }
   }
 
   static std::unique_ptr<Scene> from_arrays(In<float, nb::shape<-1, 3>> vertices,
@@ -192,7 +204,7 @@ class Scene {
     return std::make_unique<Scene>(std::move(mesh), std::nullopt, backend, accel, device);
   }
 
-  // The builtin scene's camera (camera_to_json), or None.
+  // The camera without a camera file (camera_to_json), or None.
   std::optional<std::string> camera_json() const {
     if (!camera_) return std::nullopt;
     return camera_to_json(*camera_).dump();
@@ -327,7 +339,9 @@ class Scene {
     return written;
   }
 
-  std::string info() const { return mesh_info_json(mesh_).dump(); }
+  std::string info() const {
+    return mesh_info_json(mesh_, info_camera(mesh_, builtin_camera_)).dump();
+  }
   std::string device() const { return caster_->describe(); }
   std::size_t triangle_count() const { return mesh_.triangles.size(); }
 
@@ -338,6 +352,7 @@ class Scene {
   }
 
   Mesh mesh_;
+  std::optional<CameraSpec> builtin_camera_;
   std::optional<CameraSpec> camera_;
   std::unique_ptr<Caster> caster_;
   std::mutex mu_;  // one request at a time; guards the caster and the scratch buffers

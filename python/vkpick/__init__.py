@@ -193,7 +193,9 @@ class Scene:
 
     @property
     def camera(self) -> Camera | None:
-        """The built-in scene's own camera; None for a mesh file or arrays."""
+        """The camera `vkpick pick` uses without --camera: a built-in scene's own, else the
+        default camera framing the mesh (docs/conventions.md, "Default camera"); None for a
+        mesh too large for a camera in float."""
         text = self._native.camera_json()
         return None if text is None else Camera._from_normalized(text)
 

@@ -76,6 +76,20 @@ def test_render_frames_refuses_frames_outside_the_animation(tmp_path):
 def test_info_is_the_clis():
     out, _ = run_cli("info", "--mesh", "builtin:spheres?n=3")
     assert vkpick.Scene("builtin:spheres?n=3").info() == json.loads(out)
+    bunny = mesh_path("stanford-bunny.obj")
+    out, _ = run_cli("info", "--mesh", bunny)
+    scene = vkpick.Scene(bunny)
+    assert scene.info() == json.loads(out)
+
+
+def test_a_mesh_file_has_the_clis_default_camera(tmp_path):
+    bunny = mesh_path("stanford-bunny.obj")
+    scene = vkpick.Scene(bunny)
+    cam_out, _ = run_cli("info", "--mesh", bunny, "--format", "camera")
+    assert scene.camera.to_dict() == json.loads(cam_out)
+    out, err = run_cli("pick", "--mesh", bunny, "--pixel", "320,240", "--pixel", "10,10")
+    assert "default camera" in err
+    assert scene.pick(scene.camera, 0.0, [(320, 240), (10, 10)]) == [json.loads(x) for x in out.splitlines()]
 
 
 def test_the_rays_of_a_frame_cast_give_the_frame():
@@ -143,4 +157,5 @@ def test_camera_from_json_round_trips_and_pickles(tmp_path):
     assert cam == vkpick.Camera.from_json(cam.to_dict()) == pickle.loads(pickle.dumps(cam))
     assert (cam.width, cam.height) == (96, 64)
     assert vkpick.Scene("builtin:room").camera.to_dict()["width"] == 640
-    assert vkpick.Scene.from_arrays([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]]).camera is None
+    tri = vkpick.Scene.from_arrays([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    assert tri.camera.to_dict() == tri.info()["default_camera"]
