@@ -86,6 +86,14 @@ FrameImages::FrameImages(const ImageScene& scene, const gpu::View& view,
   row_.resize(std::size_t(view.size.x) * 3);
 }
 
+FrameImages::FrameImages(const ImageScene& scene, const gpu::View& view,
+                         std::span<const ImageKind> kinds, std::span<std::vector<std::uint8_t>* const> pngs)
+    : scene_(scene), view_(view), kinds_(kinds.begin(), kinds.end()) {
+  for (std::size_t i = 0; i < kinds_.size(); ++i)
+    writers_.push_back(std::make_unique<PngWriter>(*pngs[i], view.size.x, view.size.y, format_of(kinds_[i])));
+  row_.resize(std::size_t(view.size.x) * 3);
+}
+
 void FrameImages::add_rows(std::uint32_t row0, std::span<const gpu::Hit> hits) {
   const std::uint32_t w = view_.size.x;
   const float n = view_.depth.x, f = view_.depth.y;

@@ -1,7 +1,7 @@
 // The pictures of a frame, for people: `ids` (a false colour per triangle), `objects` (per
 // object), `depth` (eye depth normalised over [n, f], 16-bit grey, near is bright, a miss
 // is 0) and `shaded` (the object's colour lit by a headlight from the geometric normal).
-// Rows arrive a tile at a time and are streamed to PNG files; colours depend only on ids,
+// Rows arrive a tile at a time and are streamed to PNG files (or memory, for the service); colours depend only on ids,
 // so they are stable across frames.
 #ifndef VKPICK_HOST_FRAME_IMAGES_H
 #define VKPICK_HOST_FRAME_IMAGES_H
@@ -37,6 +37,9 @@ class FrameImages {
  public:
   FrameImages(const ImageScene& scene, const gpu::View& view, std::span<const ImageKind> kinds,
               std::span<const std::string> paths);
+  // The same pictures into memory, pngs[i] for kinds[i] (complete once commit returns).
+  FrameImages(const ImageScene& scene, const gpu::View& view, std::span<const ImageKind> kinds,
+              std::span<std::vector<std::uint8_t>* const> pngs);
   // Rows row0 .. row0 + hits.size() / width - 1 of the frame, row-major.
   void add_rows(std::uint32_t row0, std::span<const gpu::Hit> hits);
   void commit();

@@ -32,11 +32,20 @@ std::size_t png_bytes_per_pixel(PngFormat format) {
 
 PngWriter::PngWriter(std::string path, std::uint32_t width, std::uint32_t height,
                      PngFormat format, int level)
-    : file_(std::move(path)), width_(width), height_(height),
+    : PngWriter(std::optional<std::string>(std::move(path)), nullptr, width, height, format, level) {}
+
+PngWriter::PngWriter(std::vector<std::uint8_t>& memory, std::uint32_t width, std::uint32_t height,
+                     PngFormat format, int level)
+    : PngWriter(std::nullopt, &memory, width, height, format, level) {}
+
+PngWriter::PngWriter(std::optional<std::string> path, std::vector<std::uint8_t>* memory,
+                     std::uint32_t width, std::uint32_t height, PngFormat format, int level)
+    : memory_(memory), width_(width), height_(height),
       row_bytes_(std::size_t(width) * png_bytes_per_pixel(format)) {
   if (width == 0 || height == 0) throw std::logic_error("PngWriter: empty picture");
+  if (path) file_.emplace(std::move(*path));
   static constexpr std::uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  file_.write(std::span(kSignature));
+  put(std::span(kSignature));
   std::vector<std::uint8_t> ihdr;
   put_u32(ihdr, width);
   put_u32(ihdr, height);
@@ -57,6 +66,14 @@ PngWriter::~PngWriter() {
   if (z_open_) deflateEnd(&z_);
 }
 
+void PngWriter::put(std::span<const std::uint8_t> bytes) {
+  if (memory_) {
+    memory_->insert(memory_->end(), bytes.begin(), bytes.end());
+  } else {
+    file_->write(bytes);
+  }
+}
+
 void PngWriter::chunk(const char type[4], std::span<const std::uint8_t> data) {
   std::vector<std::uint8_t> head;
   put_u32(head, static_cast<std::uint32_t>(data.size()));
@@ -66,9 +83,9 @@ void PngWriter::chunk(const char type[4], std::span<const std::uint8_t> data) {
   if (!data.empty()) crc = crc32(crc, data.data(), static_cast<uInt>(data.size()));
   std::vector<std::uint8_t> tail;
   put_u32(tail, static_cast<std::uint32_t>(crc));
-  file_.write(std::span<const std::uint8_t>(head));
-  file_.write(data);
-  file_.write(std::span<const std::uint8_t>(tail));
+  put(head);
+  put(data);
+  put(tail);
 }
 
 // Runs deflate until it has consumed its input (and, for Z_FINISH, ended the stream),
@@ -110,7 +127,7 @@ void PngWriter::commit() {
   deflateEnd(&z_);
   z_open_ = false;
   chunk("IEND", {});
-  file_.commit();
+  if (file_) file_->commit();
 }
 
 }  // namespace vkpick

@@ -1,5 +1,5 @@
 // Streams a PNG picture row by row to a file that appears complete or not at all
-// (AtomicFile): rows go through zlib's deflate as they come, so memory stays one row and
+// (AtomicFile), or into memory (the service's images): rows go through zlib's deflate as they come, so memory stays one row and
 // one output buffer whatever the picture's size. Each full output buffer becomes an IDAT
 // chunk. Rows use filter type 0 (none); the same rows and zlib give the same bytes.
 #ifndef VKPICK_HOST_PNG_WRITER_H
@@ -8,6 +8,7 @@
 #include <zlib.h>
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -29,6 +30,9 @@ class PngWriter {
   // level: zlib's compression level (1 = fastest, 9 = smallest).
   PngWriter(std::string path, std::uint32_t width, std::uint32_t height, PngFormat format,
             int level = 1);
+  // The same bytes appended to `memory` instead (complete once commit returns).
+  PngWriter(std::vector<std::uint8_t>& memory, std::uint32_t width, std::uint32_t height,
+            PngFormat format, int level = 1);
   ~PngWriter();
   PngWriter(const PngWriter&) = delete;
   PngWriter& operator=(const PngWriter&) = delete;
@@ -39,10 +43,14 @@ class PngWriter {
   void commit();
 
  private:
+  PngWriter(std::optional<std::string> path, std::vector<std::uint8_t>* memory, std::uint32_t width,
+            std::uint32_t height, PngFormat format, int level);
+  void put(std::span<const std::uint8_t> bytes);
   void deflate_some(int flush);
   void chunk(const char type[4], std::span<const std::uint8_t> data);
 
-  AtomicFile file_;
+  std::optional<AtomicFile> file_;         // a file, or
+  std::vector<std::uint8_t>* memory_ = nullptr;  // memory
   std::uint32_t width_, height_, rows_ = 0;
   std::size_t row_bytes_;
   z_stream z_{};

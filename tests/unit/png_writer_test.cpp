@@ -124,6 +124,29 @@ TEST_F(PngWriterTest, NothingAppearsUntilCommitted) {
   EXPECT_FALSE(fs::exists(dir / "c.png"));
 }
 
+TEST_F(PngWriterTest, MemoryHoldsTheFilesBytes) {
+  // The service's GET /v1/image answers these bytes for what `vkpick frames` writes.
+  const std::uint32_t w = 97, h = 300;
+  std::vector<std::uint8_t> memory;
+  {
+    PngWriter file((dir / "m.png").string(), w, h, PngFormat::rgb8);
+    PngWriter mem(memory, w, h, PngFormat::rgb8);
+    std::uint32_t x = 777;
+    std::vector<std::uint8_t> row(w * 3);
+    for (std::uint32_t y = 0; y < h; ++y) {
+      for (auto& b : row) b = static_cast<std::uint8_t>((x = x * 1664525u + 1013904223u) >> 24);
+      file.write_row(row);
+      mem.write_row(row);
+    }
+    file.commit();
+    mem.commit();
+  }
+  std::ifstream in(dir / "m.png", std::ios::binary);
+  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(memory, bytes);
+  EXPECT_GT(decode(dir / "m.png").idat_chunks, 1);
+}
+
 TEST(AtomicFileNames, TemporaryNames) {
   long pid = 0;
   EXPECT_TRUE(is_temporary_name("frame_00001.npy.tmp.123", &pid));
