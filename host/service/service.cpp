@@ -41,6 +41,23 @@ class OutRootFrameSink final : public FrameSink {
   bool overwrite_;
 };
 
+// A frame's four pictures, made in memory as its rows arrive.
+class PicturesFrameSink final : public FrameSink {
+ public:
+  PicturesFrameSink(const ImageScene& scene, const gpu::View& view, std::shared_ptr<FramePictures> pictures)
+      : pictures_(std::move(pictures)) {
+    std::array<std::vector<std::uint8_t>*, 4> outputs{};
+    for (std::size_t i = 0; i < outputs.size(); ++i) outputs[i] = &pictures_->png[i];
+    images_ = std::make_unique<FrameImages>(scene, view, kImageKinds, outputs);
+  }
+  void write_rows(std::uint32_t row0, std::span<const gpu::Hit> hits) override { images_->add_rows(row0, hits); }
+  void commit(const FrameStats&) override { images_->commit(); }
+
+ private:
+  std::shared_ptr<FramePictures> pictures_;
+  std::unique_ptr<FrameImages> images_;
+};
+
 std::string viewport_text(const CameraSpec& c) {
   return std::to_string(c.width) + "x" + std::to_string(c.height);
 }
@@ -50,6 +67,7 @@ std::string viewport_text(const CameraSpec& c) {
 Service::Service(Mesh mesh, CameraSpec camera, std::unique_ptr<Caster> caster, ServiceOptions options)
     : mesh_(std::move(mesh)),
       mesh_hash_(mesh_hash(mesh_)),
+      image_scene_(mesh_, kImageKinds),
       options_(std::move(options)),
       out_root_(options_.out_root.empty() ? nullptr : std::make_unique<OutRoot>(options_.out_root)),
       worker_(std::move(caster), options_.limits),
@@ -202,6 +220,53 @@ Pending Service::submit_frame(Pending p, FrameFileRequest& req) {
   return p;
 }
 
+ImageAnswer Service::image(const ImageQuery& q) {
+  ++images_;
+  ImageAnswer a;
+  if (shutting_down_) {
+    a.error = error(nullptr, ErrorCode::shutting_down, "the service is shutting down");
+    return a;
+  }
+  const auto cam = camera();
+  CameraSpec spec = *cam;
+  if (q.width) spec.width = *q.width;
+  if (q.height) spec.height = *q.height;
+  const ImageCache::Key key{cam, q.time, spec.width, spec.height};
+  if ((a.pictures = image_cache_.find(key))) {
+    ++image_cache_hits_;
+    a.cached = true;
+    return a;
+  }
+  gpu::View view;
+  try {
+    view = validate(FrameRequest{q.time}, spec);
+  } catch (const InputError& e) {
+    a.error = error(nullptr, ErrorCode::bad_request, e.what());
+    return a;
+  }
+  auto pictures = std::make_shared<FramePictures>();
+  const auto deadline = Clock::now() + options_.limits.request_timeout;
+  DeviceJob job;
+  job.kind = DeviceJob::Kind::frame;
+  job.view = view;
+  job.deadline = deadline;
+  job.sink = std::make_unique<PicturesFrameSink>(image_scene_, view, pictures);
+  std::future<DeviceResult> done = worker_.submit(std::move(job));
+  if (done.wait_until(deadline + std::chrono::milliseconds(100)) != std::future_status::ready) {
+    a.error = error(nullptr, ErrorCode::timeout,
+                    "no answer from the device within the per-request time (--request-timeout-ms)");
+    return a;
+  }
+  DeviceResult r = done.get();
+  if (r.error) {
+    a.error = error(nullptr, r.error->code, r.error->what());
+    return a;
+  }
+  image_cache_.put(key, pictures);
+  a.pictures = std::move(pictures);
+  return a;
+}
+
 Response Pending::wait() { return service_->finish(*this); }
 
 Response Service::finish(Pending& p) {
@@ -300,6 +365,8 @@ json Service::info_json() const {
             {"dispatches", d.dispatches},
             {"rays", d.rays},
             {"frames", d.frames},
+            {"images", images_.load()},
+            {"image_cache_hits", image_cache_hits_.load()},
             {"queued", d.queued}}}};
 }
 

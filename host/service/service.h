@@ -22,6 +22,7 @@
 #include "core/caster.h"
 #include "core/mesh.h"
 #include "service/device_worker.h"
+#include "service/images.h"
 #include "service/limits.h"
 #include "service/out_root.h"
 #include "service/protocol.h"
@@ -43,6 +44,13 @@ struct Response {
 
 class Service;
 
+// GET /v1/image's answer: the PNG, or the error response.
+struct ImageAnswer {
+  std::shared_ptr<const FramePictures> pictures;  // null on error
+  std::optional<Response> error;
+  bool cached = false;
+};
+
 // A submitted request: ready at once, or waiting for the device.
 class Pending {
  public:
@@ -51,6 +59,13 @@ class Pending {
 
  private:
   friend class Service;
+
+// GET /v1/image's answer: the PNG, or the error response.
+struct ImageAnswer {
+  std::shared_ptr<const FramePictures> pictures;  // null on error
+  std::optional<Response> error;
+  bool cached = false;
+};
   Service* service_ = nullptr;
   Op op_ = Op::health;
   nlohmann::json id_;
@@ -73,6 +88,11 @@ class Service {
 
   Pending submit(Parsed parsed);
   Response handle(Parsed parsed) { return submit(std::move(parsed)).wait(); }
+
+  // The pictures of the frame at q.time of the current camera (q.width x q.height when
+  // given), from the cache or cast on the device and waited for (at most the per-request
+  // time).
+  ImageAnswer image(const ImageQuery& q);
 
   // From now on requests are answered shutting_down; work already queued is finished.
   void begin_shutdown();
@@ -104,6 +124,9 @@ class Service {
 
   const Mesh mesh_;
   const std::string mesh_hash_;
+  const ImageScene image_scene_;  // what the pictures need from the mesh (normals)
+  ImageCache image_cache_;
+  std::atomic<std::uint64_t> images_{0}, image_cache_hits_{0};
   ServiceOptions options_;
   std::unique_ptr<OutRoot> out_root_;
   DeviceWorker worker_;
