@@ -1,5 +1,6 @@
 # The picking service behind `vkpick serve`: protocol, device worker with batching, the
-# stdio and HTTP transports (cpp-httplib from Debian's libcpp-httplib-dev).
+# stdio and HTTP transports (cpp-httplib from Debian's libcpp-httplib-dev), GET /v1/image
+# and the viewer page it serves at GET /.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)
 
@@ -13,5 +14,22 @@ add_library(vkpick_service STATIC
   stdio_transport.cpp
   access.cpp
   connection_pool.cpp
-  http_transport.cpp)
+  images.cpp
+  http_transport.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/viewer_files.h)
 target_link_libraries(vkpick_service PUBLIC vkpick_host PkgConfig::HTTPLIB)
+
+# The viewer page (GET /): the files under viewer/ compiled into the binary as byte arrays,
+# so serving it needs no build step of its own and never reads the filesystem.
+set(viewer_files index.html viewer.js viewer.css favicon.svg)
+list(TRANSFORM viewer_files PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/viewer/" OUTPUT_VARIABLE viewer_paths)
+string(REPLACE ";" "," viewer_list "${viewer_files}")
+add_custom_command(
+  OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/viewer_files.h"
+  COMMAND "${CMAKE_COMMAND}" "-DOUT=${CMAKE_CURRENT_BINARY_DIR}/viewer_files.h"
+          "-DDIR=${CMAKE_CURRENT_SOURCE_DIR}/viewer" "-DFILES=${viewer_list}"
+          -P "${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake"
+  DEPENDS ${viewer_paths} "${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake"
+  COMMENT "Embedding the viewer page"
+  VERBATIM)
+target_include_directories(vkpick_service PRIVATE "${CMAKE_CURRENT_BINARY_DIR}")

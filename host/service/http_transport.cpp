@@ -6,6 +6,8 @@
 #include "core/errors.h"
 #include "service/connection_pool.h"
 #include "service/httplib_system.h"
+#include "service/images.h"
+#include "viewer_files.h"
 
 namespace vkpick::service {
 
@@ -23,6 +25,43 @@ void send(httplib::Response& res, const Response& r) {
 void send_error(Service& service, httplib::Response& res, ErrorCode code, const std::string& message) {
   service.count_error(code);
   send(res, {error_response(nullptr, code, message), http_status(code)});
+}
+
+// Every response: scripts, styles, images and requests from the service's own origin only,
+// no frames, no plugins, no form posts elsewhere.
+constexpr const char* kContentSecurityPolicy =
+    "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self'; connect-src 'self'; "
+    "base-uri 'none'; form-action 'self'; frame-ancestors 'none'";
+
+const char* content_type(const std::string& path) {
+  auto ends = [&](const char* ext) {
+    const std::string e(ext);
+    return path.size() >= e.size() && path.compare(path.size() - e.size(), e.size(), e) == 0;
+  };
+  if (ends(".html")) return "text/html; charset=utf-8";
+  if (ends(".js")) return "text/javascript; charset=utf-8";
+  if (ends(".css")) return "text/css; charset=utf-8";
+  if (ends(".svg")) return "image/svg+xml";
+  return "application/octet-stream";
+}
+
+// The viewer's files, compiled in (viewer_files.h); "/" is index.html. Null for any other
+// path: no URL ever names a file on disk.
+const embedded::File* viewer_file(const std::string& path) {
+  const std::string name = path == "/" ? "/index.html" : path;
+  for (const embedded::File& f : embedded::kEmbeddedFiles)
+    if (name == f.path) return &f;
+  return nullptr;
+}
+
+// httplib's routes are regular expressions: a file's path matched literally.
+std::string literal_pattern(const std::string& path) {
+  std::string out;
+  for (char c : path) {
+    if (std::string_view(".[]{}()*+?^$|\\").find(c) != std::string_view::npos) out += '\\';
+    out += c;
+  }
+  return out;
 }
 
 struct Route {
@@ -52,6 +91,11 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
 
   server.set_pre_routing_handler([&](const httplib::Request& req, httplib::Response& res) {
     using H = httplib::Server::HandlerResponse;
+    res.set_header("Content-Security-Policy", kContentSecurityPolicy);
+    res.set_header("X-Content-Type-Options", "nosniff");
+    // The viewer's static files hold no data of the service: a browser loads them without
+    // the token (it cannot send one for a page load), and the page then asks for it.
+    const bool page = req.method == "GET" && viewer_file(req.path) != nullptr;
     if (ConnectionPool::rejecting()) {
       res.set_header("Connection", "close");
       send_error(service, res, ErrorCode::overloaded,
@@ -60,6 +104,7 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
       return H::Handled;
     }
     if (!options.token.empty()) {
+      if (page) return H::Unhandled;
       const std::string auth = req.get_header_value("Authorization");
       if (!constant_time_equal(bearer_token(auth), options.token)) {
         res.set_header("WWW-Authenticate", "Bearer");
@@ -103,6 +148,41 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
     server.Delete(route.path, wrong);
   }
 
+  // GET /v1/image: the PNG of a frame (docs/service.md).
+  server.Get("/v1/image", [&service](const httplib::Request& req, httplib::Response& res) {
+    ImageQuery q;
+    try {
+      q = parse_image_query(req.params);
+    } catch (const ServiceError& e) {
+      send_error(service, res, e.code, e.what());
+      return;
+    }
+    const ImageAnswer a = service.image(q);
+    if (a.error) return send(res, *a.error);
+    const std::vector<std::uint8_t>& png = a.pictures->of(q.kind);
+    res.set_header("Cache-Control", "no-store");
+    res.set_header("X-Vkpick-Cache", a.cached ? "hit" : "miss");
+    res.set_content(reinterpret_cast<const char*>(png.data()), png.size(), "image/png");
+  });
+  auto image_wrong = [&service](const httplib::Request& req, httplib::Response& res) {
+    res.set_header("Allow", "GET");
+    send_error(service, res, ErrorCode::method_not_allowed, req.method + " " + req.path + ": use GET");
+  };
+  server.Post("/v1/image", image_wrong);
+  server.Put("/v1/image", image_wrong);
+  server.Patch("/v1/image", image_wrong);
+  server.Delete("/v1/image", image_wrong);
+
+  // The viewer page and its files.
+  for (const embedded::File& f : embedded::kEmbeddedFiles) {
+    auto serve = [&f](const httplib::Request&, httplib::Response& res) {
+      res.set_header("Cache-Control", "no-cache");
+      res.set_content(reinterpret_cast<const char*>(f.data), f.size, content_type(f.path));
+    };
+    server.Get(literal_pattern(f.path), serve);
+    if (std::string(f.path) == "/index.html") server.Get("/", serve);
+  }
+
   // Statuses httplib sets itself (no route, body past the limit, malformed request) get
   // a JSON body too; responses that already have one are left alone.
   server.set_error_handler([&](const httplib::Request& req, httplib::Response& res) {
@@ -112,8 +192,8 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
     if (res.status == 404) {
       code = ErrorCode::not_found;
       message = "no route " + req.method + " " + req.path +
-                " (POST /v1/pick, POST /v1/cast, PUT /v1/camera, POST /v1/frame, GET /v1/info, "
-                "GET /v1/health, POST /v1/shutdown)";
+                " (GET / the viewer, POST /v1/pick, POST /v1/cast, PUT /v1/camera, POST /v1/frame, "
+                "GET /v1/image, GET /v1/info, GET /v1/health, POST /v1/shutdown)";
     } else if (res.status == 413) {
       code = ErrorCode::too_large;
       message = "request body past " + std::to_string(limits.max_request_bytes) + " bytes (--max-request-bytes)";
