@@ -80,7 +80,15 @@ if(VKPICK_PYTHON)
            COMMAND "${VKPICK_PYTHON_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
                    "${CMAKE_CURRENT_SOURCE_DIR}/python/test_wheel.py")
   set_tests_properties(python.api python.wheel PROPERTIES TIMEOUT 1200 ENVIRONMENT "${python_env}")
+  # The viewer page of `vkpick serve` in headless Chromium (Debian's chromium, driven by
+  # Playwright from the .venv); without them it skips, which in CI is a failure.
+  add_test(NAME browser.viewer
+           COMMAND "${VKPICK_PYTHON_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
+                   "${CMAKE_CURRENT_SOURCE_DIR}/browser")
+  set_tests_properties(browser.viewer PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env}")
 elseif("$ENV{CI}" STREQUAL "true")
   add_test(NAME python.api COMMAND sh -c
            "echo 'CI=true but the Python package was not built (no .venv: run scripts/setup)' >&2; exit 1")
+  add_test(NAME browser.viewer COMMAND sh -c
+           "echo 'CI=true but there is no .venv with Playwright for the viewer tests: run scripts/setup' >&2; exit 1")
 endif()

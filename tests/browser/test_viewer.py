@@ -1,0 +1,235 @@
+"""The viewer page of `vkpick serve --listen`, in a real headless Chromium: a click on the
+frame sends a /v1/pick for the pixel under the cursor (the picture plain or scaled) at the
+current time, #pick shows the hit `vkpick pick` gives for that pixel and time, the slider
+and the arrow keys change the picture and the pick, hover names the object, the picked
+object is highlighted, and the page logs no console error. Screenshots go to the test's
+tmp dir (VKPICK_VIEWER_SCREENSHOT=PATH also writes the bunny's there, for the README)."""
+import json
+import os
+
+import pytest
+
+from conftest import run_cli
+from serve_support import HttpServer
+from suite_support import shared_meshes
+
+# An animated camera over the room, small so that lavapipe renders a frame quickly.
+ROOM_CAMERA = {"o0": [-2.5, 1.6, 4.0], "o1": [2.0, 1.2, 3.0], "a0": [0, 0.9, -1], "a1": [0.5, 1.0, -1],
+               "duration": 2.0, "up": [0, 1, 0], "width": 160, "height": 120, "fovy_deg": 60,
+               "near": 0.1, "far": 50}
+# The bunny from the front, a static camera.
+BUNNY_CAMERA = {"eye": [-0.02, 0.11, 0.25], "at": [-0.02, 0.1, 0.0], "width": 320, "height": 240,
+                "fovy_deg": 40, "near": 0.01, "far": 10}
+TIMEOUT_MS = 120_000  # a frame under validation layers on lavapipe
+
+
+class Viewer:
+    """A page on the viewer, recording its /v1/pick requests and console errors."""
+
+    def __init__(self, browser, server, tmp_path, **context):
+        self.context = browser.new_context(**context)
+        self.page = self.context.new_page()
+        self.page.set_default_timeout(TIMEOUT_MS)
+        self.errors = []
+        self.picks = []  # the JSON bodies of the page's /v1/pick requests, in order
+        self.tmp_path = tmp_path
+        self.page.on("console", lambda m: m.type == "error" and self.errors.append(m.text))
+        self.page.on("pageerror", lambda e: self.errors.append(str(e)))
+        self.page.on("request", self._request)
+        self.page.goto(f"http://127.0.0.1:{server.port}/")
+        self.page.wait_for_selector("body[data-ready='1']", state="attached")
+
+    def _request(self, request):
+        if request.url.endswith("/v1/pick") and request.method == "POST":
+            self.picks.append(json.loads(request.post_data))
+
+    def frame_box(self):
+        return self.page.locator("#frame").bounding_box()
+
+    def size(self):
+        return self.page.evaluate("() => [document.getElementById('frame').width, "
+                                  "document.getElementById('frame').height]")
+
+    def picture(self):
+        """The canvas's pixels, as a data URL, once no render is running."""
+        return self.page.evaluate("() => document.getElementById('frame').toDataURL()")
+
+    def click_pixel(self, px, py):
+        """Clicks the middle of viewport pixel (px, py) as the page shows it; returns the
+        click's /v1/pick request body and the hit #pick shows."""
+        box = self.frame_box()
+        w, h = self.size()
+        x = box["x"] + (px + 0.5) * box["width"] / w
+        y = box["y"] + (py + 0.5) * box["height"] / h
+        before = len(self.clicks())
+        self.page.evaluate("() => { document.getElementById('pick').textContent = '' }")
+        self.page.mouse.click(x, y)
+        self.page.wait_for_function(
+            "() => document.getElementById('pick').textContent.trim().startsWith('{')")
+        clicks = self.clicks()
+        assert len(clicks) == before + 1, clicks
+        return clicks[-1], json.loads(self.page.inner_text("#pick"))
+
+    def clicks(self):
+        return [p for p in self.picks if p.get("id") == "click"]
+
+    def wait_rendered(self, time):
+        self.page.wait_for_function(f"() => Number(document.getElementById('frame').dataset.time) === {time!r}")
+
+    def screenshot(self, name):
+        self.page.screenshot(path=str(self.tmp_path / name), full_page=True)
+
+    def close(self):
+        self.context.close()
+
+
+def cli_pick(mesh, camera_file, pixel, time):
+    out = run_cli("pick", "--mesh", mesh, "--camera", camera_file, "--pixel", f"{pixel[0]},{pixel[1]}",
+                  "--time", repr(time))
+    return json.loads(out.splitlines()[0])
+
+
+def check_click(viewer, mesh, camera_file, pixel):
+    """Clicks pixel; the request carries it and the current time, and #pick is what
+    `vkpick pick` answers for them."""
+    request, shown = viewer.click_pixel(*pixel)
+    assert request["pixels"] == [list(pixel)], request
+    time = request["time"]
+    truth = cli_pick(mesh, camera_file, pixel, time)
+    assert shown["pixel"] == list(pixel)
+    assert shown["hit"] == truth["hit"] and shown["triangle"] == truth["triangle"], (shown, truth)
+    assert shown["object"] == truth["object"]
+    return time, shown
+
+
+@pytest.fixture(scope="module")
+def room(tmp_path_factory):
+    d = tmp_path_factory.mktemp("viewer-room")
+    camera = d / "cam.json"
+    camera.write_text(json.dumps(ROOM_CAMERA))
+    s = HttpServer(["--mesh", "builtin:room", "--camera", camera])
+    yield s, camera
+    assert s.stop() == 0
+    assert "validation:" not in s.stderr
+
+
+def fractions_to_pixels(size, fractions):
+    w, h = size
+    return [(int(fx * w), int(fy * h)) for fx, fy in fractions]
+
+
+SPOTS = [(0.5, 0.5), (0.23, 0.71), (0.81, 0.34), (0.6, 0.9), (0.05, 0.08)]
+
+
+def test_click_picks_the_pixel_under_the_cursor(browser, room, tmp_path):
+    server, camera = room
+    v = Viewer(browser, server, tmp_path, viewport={"width": 1200, "height": 900})
+    try:
+        assert v.size() == [ROOM_CAMERA["width"], ROOM_CAMERA["height"]]
+        assert v.page.is_visible("#time")
+        assert v.page.get_attribute("#time", "max") == str(ROOM_CAMERA["duration"]).rstrip("0").rstrip(".")
+        pixels = fractions_to_pixels(v.size(), SPOTS)
+        for scale in ("1", "2", "1.5", "fit"):
+            v.page.select_option("#scale", scale)
+            box = v.frame_box()
+            if scale != "fit":
+                assert box["width"] == pytest.approx(ROOM_CAMERA["width"] * float(scale), abs=0.5)
+            for pixel in pixels:
+                check_click(v, "builtin:room", camera, pixel)
+            v.screenshot(f"room-scale-{scale}.png")
+        # The last click hit something: its object is highlighted, and hover names objects.
+        hits = [p for p in pixels if cli_pick("builtin:room", camera, p, 0.0)["hit"]]
+        assert hits, "no spot hits the room"
+        v.click_pixel(*hits[0])
+        v.page.wait_for_function("() => Number(document.getElementById('frame').dataset.highlight) > 0")
+        box = v.frame_box()
+        v.page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+        v.page.wait_for_function("() => document.getElementById('hover').textContent.includes('(')")
+        hover_picks = [p for p in v.picks if p.get("id") == "hover"]
+        assert hover_picks, "hover sent no pick"
+        assert not v.errors, v.errors
+    finally:
+        v.close()
+
+
+def test_page_zoom_and_device_scale(browser, room, tmp_path):
+    """CSS zoom on the page and a high-density screen change CSS pixels per viewport pixel."""
+    server, camera = room
+    v = Viewer(browser, server, tmp_path, viewport={"width": 900, "height": 700}, device_scale_factor=2)
+    try:
+        v.page.select_option("#scale", "1.5")
+        v.page.evaluate("() => { document.body.style.zoom = '1.25' }")
+        for pixel in fractions_to_pixels(v.size(), SPOTS[:3]):
+            check_click(v, "builtin:room", camera, pixel)
+        v.screenshot("room-zoomed.png")
+        assert not v.errors, v.errors
+    finally:
+        v.close()
+
+
+def test_time_slider_and_keys_change_picture_and_pick(browser, room, tmp_path):
+    server, camera = room
+    v = Viewer(browser, server, tmp_path, viewport={"width": 1200, "height": 900})
+    try:
+        v.wait_rendered(0)
+        first = v.picture()
+        pixel = fractions_to_pixels(v.size(), [(0.5, 0.5)])[0]
+        t0, pick0 = check_click(v, "builtin:room", camera, pixel)
+        assert t0 == 0
+        # The slider to the end of the animation.
+        v.page.eval_on_selector("#time", "el => { el.value = el.max; el.dispatchEvent(new Event('input')) }")
+        v.wait_rendered(ROOM_CAMERA["duration"])
+        assert v.picture() != first, "the picture did not change with the time"
+        t1, pick1 = check_click(v, "builtin:room", camera, pixel)
+        assert t1 == ROOM_CAMERA["duration"]
+        assert pick1["ray"] != pick0["ray"] and pick1["t"] != pick0["t"], (pick0, pick1)
+        v.screenshot("room-end.png")
+        # One frame back with the left arrow key.
+        v.page.focus("#frame")
+        v.page.keyboard.press("ArrowLeft")
+        step_time = ROOM_CAMERA["duration"] - 1 / 30
+        v.page.wait_for_function(
+            f"() => Math.abs(Number(document.getElementById('frame').dataset.time) - {step_time}) < 1e-9")
+        t2, _ = check_click(v, "builtin:room", camera, pixel)
+        assert t2 == pytest.approx(step_time, abs=1e-12)
+        # Space plays: several frames are shown and the fps is displayed; space pauses.
+        shown = int(v.page.get_attribute("#frame", "data-frames"))
+        v.page.focus("#frame")
+        v.page.keyboard.press(" ")
+        v.page.wait_for_function(f"() => Number(document.getElementById('frame').dataset.frames) >= {shown + 3}")
+        assert v.page.inner_text("#play") == "Pause"
+        v.page.wait_for_function("() => /\\d+ fps/.test(document.getElementById('fps').textContent)")
+        v.page.keyboard.press(" ")
+        assert v.page.inner_text("#play") == "Play"
+        assert not v.errors, v.errors
+    finally:
+        v.close()
+
+
+def test_bunny_static_camera(browser, tmp_path):
+    meshes = shared_meshes()
+    if meshes is None:
+        pytest.skip("../shared/meshes is not there")
+    mesh = str(meshes / "stanford-bunny.obj")
+    camera = tmp_path / "bunny-cam.json"
+    camera.write_text(json.dumps(BUNNY_CAMERA))
+    server = HttpServer(["--mesh", mesh, "--camera", camera])
+    try:
+        v = Viewer(browser, server, tmp_path, viewport={"width": 1100, "height": 700})
+        try:
+            assert not v.page.is_visible("#time"), "a static camera shows no slider"
+            w, h = v.size()
+            hits = 0
+            for pixel in fractions_to_pixels((w, h), [(0.5, 0.5), (0.45, 0.3), (0.62, 0.66)]):
+                _, shown = check_click(v, mesh, camera, pixel)
+                hits += shown["hit"]
+            assert hits > 0, "no click hit the bunny"
+            v.page.wait_for_function("() => Number(document.getElementById('frame').dataset.highlight) > 0")
+            v.screenshot("bunny.png")
+            if os.environ.get("VKPICK_VIEWER_SCREENSHOT"):
+                v.page.screenshot(path=os.environ["VKPICK_VIEWER_SCREENSHOT"])
+            assert not v.errors, v.errors
+        finally:
+            v.close()
+    finally:
+        assert server.stop() == 0
