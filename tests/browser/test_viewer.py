@@ -233,3 +233,52 @@ def test_bunny_static_camera(browser, tmp_path):
             v.close()
     finally:
         assert server.stop() == 0
+
+
+def test_token_is_asked_once_and_camera_panel_applies(browser, tmp_path):
+    """A --token service: the page asks for the token, then sends it with every request;
+    the camera panel's Apply replaces the camera (PUT /v1/camera), a static one hides the
+    slider."""
+    token = "a-viewer-token-long-enough"
+    camera = tmp_path / "cam.json"
+    camera.write_text(json.dumps(ROOM_CAMERA))
+    server = HttpServer(["--mesh", "builtin:room", "--camera", camera], token=token)
+    try:
+        context = browser.new_context()
+        page = context.new_page()
+        page.set_default_timeout(TIMEOUT_MS)
+        auth = []
+        page.on("request", lambda r: "/v1/" in r.url and auth.append(r.headers.get("authorization")))
+        errors = []
+        page.on("console", lambda m: m.type == "error" and errors.append(m.text))
+        page.goto(f"http://127.0.0.1:{server.port}/")
+        page.wait_for_selector("#token-form", state="visible")
+        page.fill("#token", token)
+        page.click("#token-form button")
+        page.wait_for_selector("body[data-ready='1']", state="attached")
+        assert page.is_visible("#time")
+        page.mouse.click(*center(page))
+        page.wait_for_function("() => document.getElementById('pick').textContent.trim().startsWith('{')")
+        assert auth[0] is None and all(a == f"Bearer {token}" for a in auth[1:]), auth
+        # The only console errors: the browser's own line for the first, tokenless 401.
+        assert all("401" in e for e in errors) and len(errors) <= 1, errors
+        static = {k: ROOM_CAMERA[k] for k in ("width", "height", "fovy_deg", "near", "far")}
+        static.update(eye=[0, 1.5, 3], at=[0, 1, 0])
+        page.fill("#camera", json.dumps(static))
+        page.click("#apply")
+        page.wait_for_function("() => document.getElementById('camera-status').textContent === 'applied'")
+        assert page.is_hidden("#time-box")
+        status, body, _ = server.call("GET", "/v1/info")
+        assert body["camera"]["eye"] == [0, 1.5, 3], body["camera"]
+        page.fill("#camera", "{\"eye\": [0, 1, 0], \"at\": [0, 1, 0], \"width\": 8, \"height\": 8}")
+        page.click("#apply")
+        page.wait_for_function("() => document.getElementById('camera-status').textContent.startsWith('bad_request')")
+        page.screenshot(path=str(tmp_path / "token-camera.png"), full_page=True)
+        context.close()
+    finally:
+        assert server.stop() == 0
+
+
+def center(page):
+    box = page.locator("#frame").bounding_box()
+    return box["x"] + box["width"] / 2, box["y"] + box["height"] / 2

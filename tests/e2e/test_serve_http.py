@@ -90,7 +90,7 @@ def test_errors(square):
         expect_error(s, "POST", "/v1/frame", {"path": "x.npy"}, 403, "forbidden")
         expect_error(s, "PUT", "/v1/camera", {"eye": [0, 0, 0]}, 400, "bad_request")
         expect_error(s, "GET", "/v1/teleport", None, 404, "not_found")
-        expect_error(s, "GET", "/", None, 404, "not_found")
+        expect_error(s, "GET", "/index.htm", None, 404, "not_found")  # "/" is the viewer page
         _, headers = expect_error(s, "GET", "/v1/pick", None, 405, "method_not_allowed")
         assert headers["Allow"] == "POST"
         expect_error(s, "DELETE", "/v1/camera", None, 405, "method_not_allowed")
