@@ -18,6 +18,9 @@ namespace vkpick::cli {
 constexpr int kExitOk = 0;
 constexpr int kExitRuntime = 1;
 constexpr int kExitInput = 2;
+// vkpick serve: the device was lost and every attempt at making it again failed; a
+// supervisor should start the service again (docs/service.md, "Recovery").
+constexpr int kExitDeviceGone = 3;
 
 // --format of the commands that print: JSON (one object per line) or text for people.
 enum class OutputFormat { json, text };

@@ -29,6 +29,7 @@ struct ServeOptions {
   service::Limits limits;
   long long request_timeout_ms = 30000;
   long long batch_window_us = 1000;
+  long long recovery_backoff_ms = 100;
 };
 
 constexpr std::size_t kMinTokenLength = 16;
@@ -43,7 +44,9 @@ std::string read_token_file(const std::string& path) {
   return t;
 }
 
-void run_serve(ServeOptions& opts) {
+// The exit status: kExitOk, or kExitDeviceGone after a lost device that could not be made
+// again; other failures throw.
+int run_serve(ServeOptions& opts) {
   // Before any thread starts, so that every thread inherits the blocked signals.
   service::Shutdown shutdown;
   service::SignalWatcher signals(shutdown);
@@ -80,12 +83,20 @@ void run_serve(ServeOptions& opts) {
   // Before the slow device start-up: a typo in a folder name should fail at once.
   if (!opts.out_root.empty() && !std::filesystem::is_directory(opts.out_root))
     throw InputError("--out-root " + opts.out_root + " is not an existing folder");
+  if (opts.limits.recovery_attempts < 1 || opts.recovery_backoff_ms < 1)
+    throw InputError("--recovery-attempts and --recovery-backoff-ms must be at least 1");
+  opts.limits.recovery_backoff = std::chrono::milliseconds(opts.recovery_backoff_ms);
   Scene scene = load_scene(opts.scene);
   const char* fault = std::getenv("VKPICK_FAULT");
-  auto caster = service::with_faults(start_caster(opts.scene, scene.mesh), fault ? fault : "");
-  if (fault && *fault) std::cerr << "vkpick serve: VKPICK_FAULT=" << fault << ": injecting device faults\n";
-  std::cerr << "vkpick serve: " << scene.mesh.source << " (" << scene.mesh.triangles.size() << " triangles) on "
-            << caster->describe() << "\n";
+  auto faults = service::parse_faults(fault ? fault : "");
+  if (faults) std::cerr << "vkpick serve: VKPICK_FAULT=" << fault << ": injecting device faults\n";
+  // The host keeps the scene's triangles: a device made again after a loss gets them from
+  // here, nothing is read from disk again (the engine builds its BVH from them anew).
+  auto triangles = std::make_shared<const std::vector<gpu::Triangle>>(to_gpu_triangles(scene.mesh));
+  service::CasterFactory make = [backend = opts.scene.backend, device = device_choice_from(opts.scene.device),
+                                 accel = opts.scene.accel, triangles, faults] {
+    return service::with_faults(make_caster(backend, device, *triangles, accel), faults);
+  };
 
   service::ServiceOptions so;
   so.limits = opts.limits;
@@ -93,7 +104,12 @@ void run_serve(ServeOptions& opts) {
   so.backend = opts.scene.backend;
   so.accel = opts.scene.accel;
   so.on_shutdown = [&shutdown] { shutdown.request("shutdown request"); };
-  service::Service svc(std::move(scene.mesh), std::move(scene.camera), std::move(caster), so);
+  so.on_device_gone = [&shutdown] { shutdown.request("the device was lost and could not be made again"); };
+  const std::string source = scene.mesh.source;
+  const std::size_t triangle_count = scene.mesh.triangles.size();
+  service::Service svc(std::move(scene.mesh), std::move(scene.camera), std::move(make), so);
+  std::cerr << "vkpick serve: " << source << " (" << triangle_count << " triangles) on " << svc.device_name()
+            << "\n";
 
   if (opts.listen.empty()) {
     std::cerr << "vkpick serve: ready: JSON Lines on stdin/stdout" << std::endl;
@@ -105,7 +121,13 @@ void run_serve(ServeOptions& opts) {
   svc.drain();
   if (const std::uint32_t v = svc.validation_messages(); v > 0)
     throw RuntimeFailure("Vulkan validation reported " + std::to_string(v) + " message(s)");
+  if (svc.device_gone()) {
+    std::cerr << "vkpick serve: stopped: the device was lost and could not be made again (exit "
+              << kExitDeviceGone << ")" << std::endl;
+    return kExitDeviceGone;
+  }
   std::cerr << "vkpick serve: stopped" << std::endl;
+  return kExitOk;
 }
 
 }  // namespace
@@ -134,7 +156,17 @@ void add_serve_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--max-batch-rays", l.max_batch_rays, "Rays of several requests in one dispatch")
       ->capture_default_str();
-  cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_serve(*opts); }); });
+  cmd->add_option("--recovery-attempts", l.recovery_attempts,
+                  "Attempts at making a lost device again before exiting with status 3")
+      ->capture_default_str();
+  cmd->add_option("--recovery-backoff-ms", opts->recovery_backoff_ms,
+                  "Wait before the second recovery attempt (doubling after each failure)")
+      ->capture_default_str();
+  cmd->callback([opts, &exit_code] {
+    int status = kExitOk;
+    exit_code = run_command([&] { status = run_serve(*opts); });
+    if (exit_code == kExitOk) exit_code = status;
+  });
 }
 
 }  // namespace vkpick::cli

@@ -26,8 +26,12 @@ bool same_view(const gpu::View& a, const gpu::View& b) { return std::memcmp(&a, 
 
 }  // namespace
 
-DeviceWorker::DeviceWorker(std::unique_ptr<Caster> caster, const Limits& limits)
-    : caster_(std::move(caster)), limits_(limits), device_name_(caster_->describe()) {
+DeviceWorker::DeviceWorker(CasterFactory factory, const Limits& limits, std::function<void()> on_give_up)
+    : factory_(std::move(factory)),
+      on_give_up_(std::move(on_give_up)),
+      caster_(factory_()),
+      limits_(limits),
+      device_name_(caster_->describe()) {
   thread_ = std::thread([this] { run(); });
 }
 
@@ -48,8 +52,8 @@ std::future<DeviceResult> DeviceWorker::submit(DeviceJob job) {
     std::lock_guard lk(mu_);
     if (stopping_) {
       fail(job, ErrorCode::shutting_down, "the service is shutting down");
-    } else if (lost_) {
-      fail(job, ErrorCode::device_lost, "the Vulkan device was lost: " + last_error_);
+    } else if (state_ == DeviceState::failed) {
+      fail(job, ErrorCode::device_lost, "the Vulkan device was lost and could not be made again: " + last_error_);
     } else if (queue_.size() >= limits_.max_pending) {
       fail(job, ErrorCode::too_many_requests,
            std::to_string(queue_.size()) + " requests are already waiting for the device (--max-pending)");
@@ -75,7 +79,10 @@ DeviceStatus DeviceWorker::status() const {
     s.queued = queue_.size();
     s.last_error = last_error_;
   }
-  s.lost = lost_;
+  s.state = state_;
+  s.lost = s.state != DeviceState::ok;
+  s.recoveries = recoveries_;
+  s.failed_recoveries = failed_recoveries_;
   s.out_of_device_memory = oom_;
   s.device_errors = device_errors_;
   if (const std::int64_t since = busy_since_ns_; since != 0) s.busy_s = double(now_ns() - since) * 1e-9;
@@ -134,6 +141,72 @@ void DeviceWorker::run() {
     } else {
       run_small(std::move(batch));
     }
+    if (state_ == DeviceState::recovering) recover();
+  }
+}
+
+void DeviceWorker::expire_queued_locked(const std::string& why) {
+  const auto now = Clock::now();
+  for (auto it = queue_.begin(); it != queue_.end();) {
+    if (now > (*it)->deadline) {
+      fail(**it, ErrorCode::device_lost, why);
+      it = queue_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+void DeviceWorker::recover() {
+  validation_base_ += caster_ ? caster_->validation_messages() : 0;
+  caster_.reset();  // the lost device goes first
+  auto backoff = limits_.recovery_backoff;
+  const std::string waiting = "the Vulkan device was lost and is being made again; retry later";
+  for (unsigned attempt = 1; attempt <= limits_.recovery_attempts; ++attempt) {
+    if (attempt > 1) {
+      std::unique_lock lk(mu_);
+      const auto until = Clock::now() + backoff;
+      while (!stopping_ && Clock::now() < until) {
+        expire_queued_locked(waiting);
+        cv_.wait_until(lk, std::min(until, Clock::now() + std::chrono::milliseconds(20)));
+      }
+      backoff = std::min<std::chrono::milliseconds>(backoff * 2, std::chrono::seconds(5));
+    }
+    if (stopping_) break;
+    std::cerr << "vkpick serve: device: recovering, attempt " << attempt << " of " << limits_.recovery_attempts
+              << "\n";
+    try {
+      std::unique_ptr<Caster> fresh = factory_();
+      // One ray, so that a device that cannot dispatch does not count as recovered.
+      gpu::Ray probe{};
+      probe.direction = glm::vec4(0.0f, 0.0f, 1.0f, 1.0f);  // tmin 0, tmax 1
+      gpu::Hit hit{};
+      ++dispatches_;
+      fresh->cast_rays(std::span<const gpu::Ray>(&probe, 1), std::span<gpu::Hit>(&hit, 1));
+      caster_ = std::move(fresh);
+      ++recoveries_;
+      state_ = DeviceState::ok;
+      std::cerr << "vkpick serve: device: recovered on " << caster_->describe() << "\n";
+      return;
+    } catch (const std::exception& e) {
+      ++failed_recoveries_;
+      {
+        std::lock_guard lk(mu_);
+        last_error_ = std::string("recovery attempt ") + std::to_string(attempt) + " failed: " + e.what();
+      }
+      std::cerr << "vkpick serve: device: recovery attempt " << attempt << " failed: " << e.what() << "\n";
+    }
+  }
+  state_ = DeviceState::failed;
+  {
+    std::lock_guard lk(mu_);
+    for (JobPtr& job : queue_)
+      fail(*job, ErrorCode::device_lost, "the Vulkan device was lost and could not be made again: " + last_error_);
+    queue_.clear();
+  }
+  if (!stopping_) {
+    std::cerr << "vkpick serve: device: gave up after " << limits_.recovery_attempts << " failed recovery attempts\n";
+    if (on_give_up_) on_give_up_();
   }
 }
 
@@ -152,7 +225,7 @@ ErrorCode DeviceWorker::note_failure(const std::exception& e, std::string& messa
     code = ErrorCode::internal;
     message = "out of host memory";
   }
-  if (code == ErrorCode::device_lost) lost_ = true;
+  if (code == ErrorCode::device_lost && state_ == DeviceState::ok) state_ = DeviceState::recovering;
   if (code == ErrorCode::out_of_device_memory) ++oom_;
   if (code != ErrorCode::too_large) ++device_errors_;
   {
@@ -200,7 +273,7 @@ void DeviceWorker::run_small(std::vector<JobPtr> batch) {
 }
 
 void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
-  if (lost_) {
+  if (!device_ok()) {
     for (JobPtr* job : group) fail(**job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
     return;
   }
@@ -245,7 +318,7 @@ void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
     for (JobPtr* job : group) fail(**job, code, message);
     return;
   }
-  if (const std::uint32_t v = caster_->validation_messages(); v != validation_seen_) {
+  if (const std::uint32_t v = validation_base_ + caster_->validation_messages(); v != validation_seen_) {
     std::cerr << "vkpick serve: Vulkan validation reported " << (v - validation_seen_) << " more message(s)\n";
     validation_seen_ = v;
   }
@@ -261,7 +334,7 @@ void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
 }
 
 void DeviceWorker::run_frame(JobPtr job) {
-  if (lost_) return fail(*job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
+  if (!device_ok()) return fail(*job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
   if (Clock::now() > job->deadline)
     return fail(*job, ErrorCode::timeout, "waited for the device past the per-request time (--request-timeout-ms)");
   FrameWork work;
@@ -284,7 +357,7 @@ void DeviceWorker::run_frame(JobPtr job) {
       take_small(waiting, rays);
     }
     if (!waiting.empty()) run_small(std::move(waiting));
-    if (lost_) throw ServiceError(ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
+    if (!device_ok()) throw ServiceError(ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
     busy_since_ns_ = now_ns();
   };
   DeviceResult result;

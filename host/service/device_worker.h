@@ -9,8 +9,15 @@
 // meanwhile are served between its tiles.
 //
 // Device failures never hang a request: a lost device answers device_lost for the batch
-// and every later job (and shows in status()); out of device memory for a batch of several
-// requests retries them one at a time, so only the request that does not fit fails.
+// in flight, then the worker recovers: it drops the lost caster, makes a new one with the
+// factory (a new device, the scene uploaded again from the host's copy) and checks it
+// with one probe ray. Jobs arriving meanwhile wait in the queue; one whose deadline passes
+// while the device is recovering is answered device_lost (503). A failed attempt is tried
+// again after a backoff (Limits::recovery_backoff, doubling); after
+// Limits::recovery_attempts failed attempts in a row the worker gives up: every job is
+// answered device_lost and on_give_up is called (the service then exits, so that a
+// supervisor starts it again). Out of device memory for a batch of several requests
+// retries them one at a time, so only the request that does not fit fails.
 #ifndef VKPICK_SERVICE_DEVICE_WORKER_H
 #define VKPICK_SERVICE_DEVICE_WORKER_H
 
@@ -19,6 +26,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <future>
 #include <memory>
 #include <mutex>
@@ -58,8 +66,15 @@ struct DeviceJob {
   std::size_t ray_count() const { return kind == Kind::rays ? cast.rays.size() : pick.pixels.size(); }
 };
 
+// ok: answering; recovering: the device was lost and a new one is being made; failed:
+// recovery gave up (or the worker stopped while recovering), every job gets device_lost.
+enum class DeviceState { ok, recovering, failed };
+
 struct DeviceStatus {
-  bool lost = false;
+  DeviceState state = DeviceState::ok;
+  bool lost = false;                   // state != ok
+  std::uint64_t recoveries = 0;        // devices made again after a loss
+  std::uint64_t failed_recoveries = 0; // attempts that failed
   std::string last_error;              // the latest device failure, empty when none
   std::uint64_t out_of_device_memory = 0, device_errors = 0;
   double busy_s = 0;                   // how long the current dispatch has run, 0 when idle
@@ -69,9 +84,14 @@ struct DeviceStatus {
   std::uint32_t validation_messages = 0;
 };
 
+// Makes a caster: a device with the scene on it. Throws when it cannot.
+using CasterFactory = std::function<std::unique_ptr<Caster>()>;
+
 class DeviceWorker {
  public:
-  DeviceWorker(std::unique_ptr<Caster> caster, const Limits& limits);
+  // Makes the first caster at once (its errors propagate); on_give_up runs on the
+  // worker's thread when recovery gives up.
+  DeviceWorker(CasterFactory factory, const Limits& limits, std::function<void()> on_give_up = {});
   ~DeviceWorker();  // stop()
   DeviceWorker(const DeviceWorker&) = delete;
   DeviceWorker& operator=(const DeviceWorker&) = delete;
@@ -96,7 +116,15 @@ class DeviceWorker {
   void fail(DeviceJob& job, ErrorCode code, const std::string& message);
   // Maps a failed dispatch to the code its requests get, noting device state.
   ErrorCode note_failure(const std::exception& e, std::string& message);
+  // Makes the caster again after a loss (see above); returns when it works, gave up, or
+  // the worker is stopping.
+  void recover();
+  // Answers device_lost to queued jobs past their deadline (mu_ held).
+  void expire_queued_locked(const std::string& why);
+  bool device_ok() const { return state_ == DeviceState::ok; }
 
+  CasterFactory factory_;
+  std::function<void()> on_give_up_;
   std::unique_ptr<Caster> caster_;
   const Limits limits_;
   const std::string device_name_;
@@ -109,7 +137,9 @@ class DeviceWorker {
   Clock::time_point last_batch_end_{};
 
   // Read by status() from other threads.
-  std::atomic<bool> lost_{false};
+  std::atomic<DeviceState> state_{DeviceState::ok};
+  std::atomic<std::uint64_t> recoveries_{0}, failed_recoveries_{0};
+  std::uint32_t validation_base_ = 0;  // messages of casters already dropped (device thread)
   std::atomic<std::int64_t> busy_since_ns_{0};
   std::atomic<std::uint64_t> batches_{0}, dispatches_{0}, batched_jobs_{0}, rays_{0}, frames_{0};
   std::atomic<std::uint64_t> oom_{0}, device_errors_{0};

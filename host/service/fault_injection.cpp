@@ -1,5 +1,6 @@
 #include "service/fault_injection.h"
 
+#include <atomic>
 #include <charconv>
 #include <chrono>
 #include <thread>
@@ -11,12 +12,22 @@ namespace vkpick::service {
 
 namespace {
 
-enum class Fault { device_lost, out_of_device_memory, slow };
+enum class Fault { device_lost, device_lost_once, out_of_device_memory, slow };
+
+}  // namespace
+
+struct FaultPlan {
+  Fault fault{};
+  unsigned long n = 0;
+  std::atomic<unsigned long> count{0};
+};
+
+namespace {
 
 class FaultyCaster final : public Caster {
  public:
-  FaultyCaster(std::unique_ptr<Caster> inner, Fault fault, unsigned long n)
-      : inner_(std::move(inner)), fault_(fault), n_(n) {}
+  FaultyCaster(std::unique_ptr<Caster> inner, std::shared_ptr<FaultPlan> plan)
+      : inner_(std::move(inner)), plan_(std::move(plan)) {}
   void cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
                    std::span<gpu::Hit> hits) override {
     before();
@@ -35,27 +46,35 @@ class FaultyCaster final : public Caster {
 
  private:
   void before() {
-    ++count_;
-    switch (fault_) {
-      case Fault::slow: std::this_thread::sleep_for(std::chrono::milliseconds(n_)); break;
+    const unsigned long count = ++plan_->count;
+    const unsigned long n = plan_->n;
+    switch (plan_->fault) {
+      case Fault::slow: std::this_thread::sleep_for(std::chrono::milliseconds(n)); break;
       case Fault::device_lost:
-        if (count_ >= n_) throw EngineError(VKP_DEVICE_LOST, "injected fault (VKPICK_FAULT): device lost");
+        if (count >= n) throw EngineError(VKP_DEVICE_LOST, "injected fault (VKPICK_FAULT): device lost");
+        break;
+      case Fault::device_lost_once:
+        if (count == n) throw EngineError(VKP_DEVICE_LOST, "injected fault (VKPICK_FAULT): device lost once");
         break;
       case Fault::out_of_device_memory:
-        if (count_ == n_)
+        if (count == n)
           throw EngineError(VKP_OUT_OF_DEVICE_MEMORY, "injected fault (VKPICK_FAULT): out of device memory");
         break;
     }
   }
   std::unique_ptr<Caster> inner_;
-  Fault fault_;
-  unsigned long n_, count_ = 0;
+  std::shared_ptr<FaultPlan> plan_;
 };
 
 }  // namespace
 
-std::unique_ptr<Caster> with_faults(std::unique_ptr<Caster> caster, const std::string& spec) {
-  if (spec.empty()) return caster;
+std::unique_ptr<Caster> with_faults(std::unique_ptr<Caster> caster, std::shared_ptr<FaultPlan> plan) {
+  if (!plan) return caster;
+  return std::make_unique<FaultyCaster>(std::move(caster), std::move(plan));
+}
+
+std::shared_ptr<FaultPlan> parse_faults(const std::string& spec) {
+  if (spec.empty()) return nullptr;
   const auto at = spec.find('@');
   const std::string kind = spec.substr(0, at);
   unsigned long n = 0;
@@ -68,13 +87,17 @@ std::unique_ptr<Caster> with_faults(std::unique_ptr<Caster> caster, const std::s
   }
   Fault fault{};
   if (kind == "device_lost") fault = Fault::device_lost;
+  else if (kind == "device_lost_once") fault = Fault::device_lost_once;
   else if (kind == "out_of_device_memory") fault = Fault::out_of_device_memory;
   else if (kind == "slow") fault = Fault::slow;
   else ok = false;
   if (!ok)
     throw InputError("VKPICK_FAULT='" + spec +
-                     "': expected device_lost@N, out_of_device_memory@N or slow@MS");
-  return std::make_unique<FaultyCaster>(std::move(caster), fault, n);
+                     "': expected device_lost@N, device_lost_once@N, out_of_device_memory@N or slow@MS");
+  auto plan = std::make_shared<FaultPlan>();
+  plan->fault = fault;
+  plan->n = n;
+  return plan;
 }
 
 }  // namespace vkpick::service

@@ -26,6 +26,11 @@ struct Limits {
   std::chrono::microseconds batch_window{1000};
   // Rays in one batched dispatch (several requests together).
   std::size_t max_batch_rays = 262144;
+  // After a lost device: attempts at making it again before the service gives up and
+  // exits (kExitDeviceGone), and the wait before the second attempt (doubling, at most
+  // 5 s; the first attempt is at once).
+  unsigned recovery_attempts = 5;
+  std::chrono::milliseconds recovery_backoff{100};
 };
 
 }  // namespace vkpick::service

@@ -64,13 +64,13 @@ std::string viewport_text(const CameraSpec& c) {
 
 }  // namespace
 
-Service::Service(Mesh mesh, CameraSpec camera, std::unique_ptr<Caster> caster, ServiceOptions options)
+Service::Service(Mesh mesh, CameraSpec camera, CasterFactory make_caster, ServiceOptions options)
     : mesh_(std::move(mesh)),
       mesh_hash_(mesh_hash(mesh_)),
       image_scene_(mesh_, kImageKinds),
       options_(std::move(options)),
       out_root_(options_.out_root.empty() ? nullptr : std::make_unique<OutRoot>(options_.out_root)),
-      worker_(std::move(caster), options_.limits),
+      worker_(std::move(make_caster), options_.limits, options_.on_device_gone),
       started_(Clock::now()),
       camera_(std::make_shared<const CameraSpec>(std::move(camera))) {}
 
@@ -309,13 +309,18 @@ bool Service::healthy() const {
 json Service::health_json() const {
   const DeviceStatus d = worker_.status();
   const bool stalled = d.busy_s * 1000.0 >= double(options_.limits.request_timeout.count());
-  const char* status = d.lost ? "device_lost" : stalled ? "stalled" : shutting_down_ ? "shutting_down" : "ok";
+  const char* status = d.state == DeviceState::recovering ? "recovering"
+                       : d.lost                              ? "device_lost"
+                       : stalled ? "stalled" : shutting_down_ ? "shutting_down" : "ok";
   return {{"status", status},
           {"uptime_s", std::chrono::duration<double>(Clock::now() - started_).count()},
           {"queued", d.queued},
           {"device",
            {{"name", worker_.device_name()},
             {"lost", d.lost},
+            {"recovering", d.state == DeviceState::recovering},
+            {"recoveries", d.recoveries},
+            {"failed_recoveries", d.failed_recoveries},
             {"busy_s", d.busy_s},
             {"out_of_device_memory", d.out_of_device_memory},
             {"errors", d.device_errors},

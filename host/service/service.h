@@ -35,6 +35,9 @@ struct ServiceOptions {
   Backend backend = Backend::vulkan;     // for info
   Accel accel = Accel::bvh;              // for info
   std::function<void()> on_shutdown;     // called when a shutdown request is answered
+  // Called (on the device thread) when the device was lost and could not be made again:
+  // the service should exit so that its supervisor starts it anew.
+  std::function<void()> on_device_gone;
 };
 
 struct Response {
@@ -83,7 +86,9 @@ struct ImageAnswer {
 
 class Service {
  public:
-  Service(Mesh mesh, CameraSpec camera, std::unique_ptr<Caster> caster, ServiceOptions options);
+  // make_caster makes the device's caster from the host's copy of the scene: once now,
+  // and again whenever the device is lost (docs/service.md, "Recovery").
+  Service(Mesh mesh, CameraSpec camera, CasterFactory make_caster, ServiceOptions options);
   ~Service();
 
   Pending submit(Parsed parsed);
@@ -97,6 +102,9 @@ class Service {
   // From now on requests are answered shutting_down; work already queued is finished.
   void begin_shutdown();
   bool shutting_down() const { return shutting_down_; }
+  // The device was lost and recovery gave up.
+  const std::string& device_name() const { return worker_.device_name(); }
+  bool device_gone() const { return worker_.status().state == DeviceState::failed; }
   // Finishes the device's queue and stops its thread (after begin_shutdown).
   void drain();
 

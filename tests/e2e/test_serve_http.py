@@ -213,9 +213,10 @@ def test_device_lost_in_health(square):
     with HttpServer(["--mesh", mesh, "--camera", cam], env={"VKPICK_FAULT": "device_lost@1"}) as s:
         expect_error(s, "POST", "/v1/pick", {"pixels": [[50, 50]]}, 503, "device_lost")
         status, r, _ = s.call("GET", "/v1/health")
-        assert status == 503 and r["status"] == "device_lost"
+        assert status == 503 and r["status"] in ("recovering", "device_lost"), r
+        # Queued while recovering; answered device_lost when recovery gives up.
         expect_error(s, "POST", "/v1/cast", {"rays": [[0, 0, 0, 0, 0, -1]]}, 503, "device_lost")
-        assert s.stop() == 0
+        assert s.wait() == 3  # recovery gave up (test_serve_recovery.py)
 
 
 def test_timeout(square):

@@ -358,16 +358,19 @@ def test_signal_while_busy_finishes_in_flight(square, sig):
 
 def test_device_lost_is_reported_and_never_hangs(square):
     mesh, cam = square
-    with StdioServer(["--mesh", mesh, "--camera", cam], env={"VKPICK_FAULT": "device_lost@2"}) as s:
+    # device_lost@2 loses every device from the 2nd dispatch on: recovery fails (twice),
+    # the service gives up and exits 3.
+    with StdioServer(["--mesh", mesh, "--camera", cam, "--recovery-attempts", "2", "--recovery-backoff-ms", "300"],
+                     env={"VKPICK_FAULT": "device_lost@2"}) as s:
         assert s.request({"op": "pick", "pixels": [[50, 50]]})["hits"][0]["hit"]
         r = s.request({"id": 2, "op": "pick", "pixels": [[50, 50]]})
         assert r["id"] == 2 and r["error"]["code"] == "device_lost"
-        r = s.request({"id": 3, "op": "cast", "rays": [[0, 0, 0, 0, 0, -1]]})
-        assert r["error"]["code"] == "device_lost"
         h = s.request({"op": "health"})
-        assert h["status"] == "device_lost" and h["device"]["lost"] is True
+        assert h["status"] == "recovering" and h["device"]["lost"] is True, h
         assert "device lost" in h["device"]["last_error"]
-        assert s.close() == 0
+        r = s.request({"id": 3, "op": "cast", "rays": [[0, 0, 0, 0, 0, -1]]})
+        assert r["id"] == 3 and r["error"]["code"] == "device_lost"
+        assert s.close() == 3
 
 
 def test_out_of_device_memory_is_reported_and_the_service_recovers(square):
