@@ -4,6 +4,7 @@ import json
 import signal
 import socket
 import threading
+import time
 
 import pytest
 
@@ -158,7 +159,14 @@ def test_connection_limit(square):
         counters = s.wait_for_counters(lambda c: c["errors"].get("overloaded", 0) >= 1,
                                        while_overloaded=True)
         assert counters["by_op"]["health"] == 0, counters  # the refused request was not served
-        assert s.call("GET", "/v1/health")[0] == 200
+        # The slot of the poll's own connection is freed when its worker sees it closed, so
+        # a health request right after may still find both taken: it is answered 200 once a
+        # slot is free again, and the service counts it.
+        deadline = time.monotonic() + 30
+        while (answer := s.call("GET", "/v1/health"))[0] != 200:
+            assert answer[0] == 503 and answer[1]["error"]["code"] == "overloaded", answer
+            assert time.monotonic() < deadline, "the connection slots were never freed"
+            time.sleep(0.005)
         assert s.stop() == 0
 
 
