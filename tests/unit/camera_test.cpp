@@ -399,6 +399,26 @@ TEST(CameraJson, LoadsAFile) {
   EXPECT_EQ(view_frame_at(c, 4.0).eye, glm::vec3(1, 1, 5));
 }
 
+// Every field of a camera read back from its file equals the original's.
+void expect_same_camera(const CameraSpec& back, const CameraSpec& c) {
+  EXPECT_EQ(back.o0, c.o0);
+  EXPECT_EQ(back.o1, c.o1);
+  EXPECT_EQ(back.a0, c.a0);
+  EXPECT_EQ(back.a1, c.a1);
+  EXPECT_EQ(back.up, c.up);
+  EXPECT_EQ(back.duration, c.duration);
+  EXPECT_EQ(back.is_static, c.is_static);
+  EXPECT_EQ(back.width, c.width);
+  EXPECT_EQ(back.height, c.height);
+  EXPECT_EQ(back.fovy_deg, c.fovy_deg);
+  EXPECT_EQ(back.frustum.l, c.frustum.l);
+  EXPECT_EQ(back.frustum.r, c.frustum.r);
+  EXPECT_EQ(back.frustum.b, c.frustum.b);
+  EXPECT_EQ(back.frustum.t, c.frustum.t);
+  EXPECT_EQ(back.frustum.n, c.frustum.n);
+  EXPECT_EQ(back.frustum.f, c.frustum.f);
+}
+
 TEST(CameraJson, CanonicalFormReadsBackTheSame) {
   json fovy_cam = animated_camera();
   fovy_cam.erase("frustum");
@@ -411,22 +431,7 @@ TEST(CameraJson, CanonicalFormReadsBackTheSame) {
     const CameraSpec c = parse_camera(given, "t");
     const json out = camera_to_json(c);
     const CameraSpec back = parse_camera(out, "t");
-    EXPECT_EQ(back.o0, c.o0);
-    EXPECT_EQ(back.o1, c.o1);
-    EXPECT_EQ(back.a0, c.a0);
-    EXPECT_EQ(back.a1, c.a1);
-    EXPECT_EQ(back.up, c.up);
-    EXPECT_EQ(back.duration, c.duration);
-    EXPECT_EQ(back.is_static, c.is_static);
-    EXPECT_EQ(back.width, c.width);
-    EXPECT_EQ(back.height, c.height);
-    EXPECT_EQ(back.fovy_deg, c.fovy_deg);
-    EXPECT_EQ(back.frustum.l, c.frustum.l);
-    EXPECT_EQ(back.frustum.r, c.frustum.r);
-    EXPECT_EQ(back.frustum.b, c.frustum.b);
-    EXPECT_EQ(back.frustum.t, c.frustum.t);
-    EXPECT_EQ(back.frustum.n, c.frustum.n);
-    EXPECT_EQ(back.frustum.f, c.frustum.f);
+    expect_same_camera(back, c);
   }
   // The canonical form spells floats briefly and keeps the form given.
   const json out = camera_to_json(parse_camera(s, "t"));
@@ -489,14 +494,7 @@ TEST(DefaultCamera, FramesTheBoundingSphereFromPlusZ) {
 TEST(DefaultCamera, ReadsBackFromItsCameraFile) {
   const CameraSpec c = default_camera(mesh_of({{0.1f, 0.2f, 0.3f}, {1.7f, -3.1f, 0.9f}, {-2.3f, 0.4f, 5.5f}}));
   const CameraSpec back = parse_camera(camera_to_json(c), "back.json");
-  EXPECT_EQ(back.o0, c.o0);
-  EXPECT_EQ(back.a0, c.a0);
-  EXPECT_EQ(back.frustum.l, c.frustum.l);
-  EXPECT_EQ(back.frustum.r, c.frustum.r);
-  EXPECT_EQ(back.frustum.b, c.frustum.b);
-  EXPECT_EQ(back.frustum.t, c.frustum.t);
-  EXPECT_EQ(back.frustum.n, c.frustum.n);
-  EXPECT_EQ(back.frustum.f, c.frustum.f);
+  expect_same_camera(back, c);
   EXPECT_EQ(camera_to_json(back), camera_to_json(c));
 }
 
