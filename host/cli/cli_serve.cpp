@@ -26,6 +26,7 @@ struct ServeOptions {
   bool allow_remote = false;
   std::string token, token_file;
   std::string out_root;
+  std::string scene_root;
   service::Limits limits;
   long long request_timeout_ms = 30000;
   long long batch_window_us = 1000;
@@ -86,21 +87,26 @@ int run_serve(ServeOptions& opts) {
   if (opts.limits.recovery_attempts < 1 || opts.recovery_backoff_ms < 1)
     throw InputError("--recovery-attempts and --recovery-backoff-ms must be at least 1");
   opts.limits.recovery_backoff = std::chrono::milliseconds(opts.recovery_backoff_ms);
+  if (!opts.scene_root.empty() && !std::filesystem::is_directory(opts.scene_root))
+    throw InputError("--scene-root " + opts.scene_root + " is not an existing folder");
   Scene scene = load_scene(opts.scene);
   const char* fault = std::getenv("VKPICK_FAULT");
   auto faults = service::parse_faults(fault ? fault : "");
   if (faults) std::cerr << "vkpick serve: VKPICK_FAULT=" << fault << ": injecting device faults\n";
-  // The host keeps the scene's triangles: a device made again after a loss gets them from
+  // The host keeps each scene's triangles: a device made again after a loss gets them from
   // here, nothing is read from disk again (the engine builds its BVH from them anew).
-  auto triangles = std::make_shared<const std::vector<gpu::Triangle>>(to_gpu_triangles(scene.mesh));
-  service::CasterFactory make = [backend = opts.scene.backend, device = device_choice_from(opts.scene.device),
-                                 accel = opts.scene.accel, triangles, faults] {
-    return service::with_faults(make_caster(backend, device, *triangles, accel), faults);
+  service::SceneFactory make = [backend = opts.scene.backend, device = device_choice_from(opts.scene.device),
+                                accel = opts.scene.accel, faults](const Mesh& mesh) -> service::CasterFactory {
+    auto triangles = std::make_shared<const std::vector<gpu::Triangle>>(to_gpu_triangles(mesh));
+    return [backend, device, accel, triangles, faults] {
+      return service::with_faults(make_caster(backend, device, *triangles, accel), faults);
+    };
   };
 
   service::ServiceOptions so;
   so.limits = opts.limits;
   so.out_root = opts.out_root;
+  so.scene_root = opts.scene_root;
   so.backend = opts.scene.backend;
   so.accel = opts.scene.accel;
   so.on_shutdown = [&shutdown] { shutdown.request("shutdown request"); };
@@ -110,6 +116,23 @@ int run_serve(ServeOptions& opts) {
   service::Service svc(std::move(scene.mesh), std::move(scene.camera), std::move(make), so);
   std::cerr << "vkpick serve: " << source << " (" << triangle_count << " triangles) on " << svc.device_name()
             << "\n";
+  // The handler goes before svc does, whichever way this function ends.
+  struct HangupReset {
+    service::SignalWatcher& s;
+    ~HangupReset() { s.on_hangup({}); }
+  } hangup_reset{signals};
+  // SIGHUP: the mesh (and camera) files the service was started with, read again.
+  signals.on_hangup([&svc, mesh = opts.scene.mesh, camera = opts.scene.camera] {
+    std::cerr << "vkpick serve: SIGHUP: reloading " << mesh << (camera.empty() ? "" : " and " + camera) << "\n";
+    try {
+      SceneSetup setup = open_scene(mesh, camera);
+      std::optional<CameraSpec> cam;
+      if (!camera.empty()) cam = std::move(setup.camera);
+      svc.reload(std::move(setup.mesh), std::move(cam));
+    } catch (const std::exception& e) {
+      std::cerr << "vkpick serve: scene reload failed, the old scene serves on: " << e.what() << std::endl;
+    }
+  });
 
   if (opts.listen.empty()) {
     std::cerr << "vkpick serve: ready: JSON Lines on stdin/stdout" << std::endl;
@@ -117,6 +140,7 @@ int run_serve(ServeOptions& opts) {
   } else {
     service::run_http(svc, http, shutdown);
   }
+  signals.on_hangup({});
   svc.begin_shutdown();
   svc.drain();
   if (const std::uint32_t v = svc.validation_messages(); v > 0)
@@ -143,6 +167,8 @@ void add_serve_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--token", opts->token, "Bearer token every HTTP request must carry (at least 16 characters)");
   cmd->add_option("--token-file", opts->token_file, "Read the bearer token from a file (keeps it out of ps)");
   cmd->add_option("--out-root", opts->out_root, "The only folder frame requests may write into (off when not given)");
+  cmd->add_option("--scene-root", opts->scene_root,
+                  "The only folder PUT /v1/scene may load meshes and cameras from (off when not given)");
   auto& l = opts->limits;
   cmd->add_option("--max-request-bytes", l.max_request_bytes, "Bytes of one request line or body")->capture_default_str();
   cmd->add_option("--max-rays", l.max_rays, "Pixels of one pick, rays of one cast")->capture_default_str();

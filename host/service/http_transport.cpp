@@ -148,6 +148,24 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
     server.Delete(route.path, wrong);
   }
 
+  // PUT /v1/scene: reload the scene from under --scene-root (docs/service.md, "Reload").
+  server.Put("/v1/scene", [&service, &options](const httplib::Request& req, httplib::Response& res) {
+    if (options.token.empty()) {
+      send_error(service, res, ErrorCode::forbidden,
+                 "scene reload over HTTP needs the service to run with --token; send it SIGHUP instead");
+      return;
+    }
+    send(res, service.reload_request(req.body));
+  });
+  auto scene_wrong = [&service](const httplib::Request& req, httplib::Response& res) {
+    res.set_header("Allow", "PUT");
+    send_error(service, res, ErrorCode::method_not_allowed, req.method + " " + req.path + ": use PUT");
+  };
+  server.Get("/v1/scene", scene_wrong);
+  server.Post("/v1/scene", scene_wrong);
+  server.Patch("/v1/scene", scene_wrong);
+  server.Delete("/v1/scene", scene_wrong);
+
   // GET /v1/image: the PNG of a frame (docs/service.md).
   server.Get("/v1/image", [&service](const httplib::Request& req, httplib::Response& res) {
     ImageQuery q;
@@ -192,8 +210,8 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
     if (res.status == 404) {
       code = ErrorCode::not_found;
       message = "no route " + req.method + " " + req.path +
-                " (GET / the viewer, POST /v1/pick, POST /v1/cast, PUT /v1/camera, POST /v1/frame, "
-                "GET /v1/image, GET /v1/info, GET /v1/health, POST /v1/shutdown)";
+                " (GET / the viewer, POST /v1/pick, POST /v1/cast, PUT /v1/camera, PUT /v1/scene, "
+                "POST /v1/frame, GET /v1/image, GET /v1/info, GET /v1/health, POST /v1/shutdown)";
     } else if (res.status == 413) {
       code = ErrorCode::too_large;
       message = "request body past " + std::to_string(limits.max_request_bytes) + " bytes (--max-request-bytes)";

@@ -34,6 +34,7 @@ const char* code_name(ErrorCode code) {
     case ErrorCode::out_of_device_memory: return "out_of_device_memory";
     case ErrorCode::device_error: return "device_error";
     case ErrorCode::io_error: return "io_error";
+    case ErrorCode::bad_scene: return "bad_scene";
     case ErrorCode::internal: return "internal";
   }
   return "internal";
@@ -51,6 +52,7 @@ int http_status(ErrorCode code) {
     case ErrorCode::not_found: return 404;
     case ErrorCode::method_not_allowed: return 405;
     case ErrorCode::exists: return 409;
+    case ErrorCode::bad_scene: return 422;
     case ErrorCode::too_large: return 413;
     case ErrorCode::too_many_requests: return 429;
     case ErrorCode::overloaded:

@@ -46,6 +46,7 @@ enum class ErrorCode {
   out_of_device_memory,  // the device ran out of memory for this request
   device_error,          // any other failure of the device or its driver
   io_error,              // writing a frame file failed
+  bad_scene,             // a reload's mesh or camera could not be read (the old scene serves on)
   internal,              // a bug: please report it
 };
 

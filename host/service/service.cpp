@@ -1,10 +1,13 @@
 #include "service/service.h"
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 
 #include "core/errors.h"
 #include "core/executors.h"
+#include "core/requests.h"
 #include "io/npy.h"
 #include "core/pick_output.h"
 #include "version.h"
@@ -64,15 +67,26 @@ std::string viewport_text(const CameraSpec& c) {
 
 }  // namespace
 
-Service::Service(Mesh mesh, CameraSpec camera, CasterFactory make_caster, ServiceOptions options)
-    : mesh_(std::move(mesh)),
-      mesh_hash_(mesh_hash(mesh_)),
-      image_scene_(mesh_, kImageKinds),
+LiveScene::LiveScene(Mesh m, const SceneFactory& factory, const Limits& limits, std::function<void()> on_device_gone)
+    : mesh(std::move(m)),
+      hash(mesh_hash(mesh)),
+      image_scene(mesh, kImageKinds),
+      worker(factory(mesh), limits, std::move(on_device_gone)) {}
+
+LiveScene::~LiveScene() {
+  worker.stop();
+  if (retired) *retired += worker.status().validation_messages;
+}
+
+Service::Service(Mesh mesh, CameraSpec camera, SceneFactory make_scene, ServiceOptions options)
+    : make_scene_(std::move(make_scene)),
       options_(std::move(options)),
       out_root_(options_.out_root.empty() ? nullptr : std::make_unique<OutRoot>(options_.out_root)),
-      worker_(std::move(make_caster), options_.limits, options_.on_device_gone),
       started_(Clock::now()),
-      camera_(std::make_shared<const CameraSpec>(std::move(camera))) {}
+      scene_(std::make_shared<LiveScene>(std::move(mesh), make_scene_, options_.limits, options_.on_device_gone)),
+      camera_(std::make_shared<const CameraSpec>(std::move(camera))) {
+  scene_->retired = retired_validation_;
+}
 
 Service::~Service() {
   begin_shutdown();
@@ -81,11 +95,45 @@ Service::~Service() {
 
 void Service::begin_shutdown() { shutting_down_ = true; }
 
-void Service::drain() { worker_.stop(); }
+void Service::drain() { scene()->worker.stop(); }
+
+std::uint32_t Service::validation_messages() const {
+  return *retired_validation_ + scene()->worker.status().validation_messages;
+}
 
 std::shared_ptr<const CameraSpec> Service::camera() const {
   std::lock_guard lk(camera_mu_);
   return camera_;
+}
+
+std::shared_ptr<LiveScene> Service::scene() const {
+  std::lock_guard lk(camera_mu_);
+  return scene_;
+}
+
+std::string Service::reload(Mesh mesh, std::optional<CameraSpec> camera) {
+  std::lock_guard serial(reload_mu_);
+  if (shutting_down_) throw ServiceError(ErrorCode::shutting_down, "the service is shutting down");
+  std::shared_ptr<const CameraSpec> cam;
+  if (camera) {
+    cam = std::make_shared<const CameraSpec>(std::move(*camera));
+    if (cam->is_static) view_frame_at(*cam, 0.0);  // throws InputError for a degenerate camera
+  }
+  // Made and uploaded while the old scene serves; only the swap below is under the lock.
+  auto next = std::make_shared<LiveScene>(std::move(mesh), make_scene_, options_.limits, options_.on_device_gone);
+  next->retired = retired_validation_;
+  std::shared_ptr<LiveScene> old;
+  {
+    std::lock_guard lk(camera_mu_);
+    old = std::move(scene_);
+    scene_ = next;
+    if (cam) camera_ = cam;
+  }
+  ++reloads_;
+  std::cerr << "vkpick serve: scene reloaded: " << next->mesh.source << " (" << next->mesh.triangles.size()
+            << " triangles, hash " << next->hash << ")" << (cam ? ", camera replaced" : "") << "\n";
+  return next->hash;
+  // `old` is destroyed here unless requests still hold it; the last of them stops its worker.
 }
 
 void Service::count_error(ErrorCode code) { ++by_error_[static_cast<std::size_t>(code)]; }
@@ -103,10 +151,98 @@ Pending Service::ready(Pending& p, Response r) {
   return std::move(p);
 }
 
+namespace {
+
+// A path of a reload request: relative, without "..", and inside the root once symlinks
+// are resolved. Returns the resolved path.
+std::filesystem::path under_scene_root(const std::filesystem::path& root, const std::string& field,
+                                       const std::string& rel) {
+  namespace fs = std::filesystem;
+  const fs::path p(rel);
+  if (rel.empty()) throw ServiceError(ErrorCode::bad_path, "\"" + field + "\" is empty");
+  if (p.is_absolute() || p.has_root_name() || p.has_root_directory())
+    throw ServiceError(ErrorCode::bad_path, "\"" + field + "\": " + rel + " is absolute; give a path under --scene-root");
+  for (const fs::path& part : p)
+    if (part == "..") throw ServiceError(ErrorCode::bad_path, "\"" + field + "\": " + rel + " has \"..\"");
+  std::error_code ec;
+  const fs::path full = fs::weakly_canonical(root / p, ec);
+  if (ec) throw ServiceError(ErrorCode::bad_scene, "\"" + field + "\": " + rel + ": " + ec.message());
+  const auto [end, _] = std::mismatch(root.begin(), root.end(), full.begin(), full.end());
+  if (end != root.end())
+    throw ServiceError(ErrorCode::bad_path, "\"" + field + "\": " + rel + " leaves --scene-root (a symbolic link?)");
+  if (!fs::is_regular_file(full, ec))
+    throw ServiceError(ErrorCode::bad_scene, "\"" + field + "\": " + rel + " is not a file under --scene-root");
+  return full;
+}
+
+}  // namespace
+
+Response Service::reload_request(std::string_view body) {
+  if (options_.scene_root.empty())
+    return error(nullptr, ErrorCode::forbidden, "scene reload over HTTP is off: start vkpick serve with --scene-root DIR");
+  json j;
+  try {
+    j = json::parse(body);
+  } catch (const json::exception& e) {
+    return error(nullptr, ErrorCode::parse_error, std::string("the body is not JSON: ") + e.what());
+  }
+  json id = j.is_object() && j.contains("id") ? j["id"] : json(nullptr);
+  try {
+    if (!j.is_object()) throw ServiceError(ErrorCode::bad_request, "the body must be an object {\"mesh\": PATH, \"camera\": ...}");
+    for (const auto& [k, v] : j.items())
+      if (k != "mesh" && k != "camera" && k != "id" && k != "op")
+        throw ServiceError(ErrorCode::bad_request, "unknown field \"" + k + "\" (mesh, camera)");
+    if (!j.contains("mesh") || !j["mesh"].is_string())
+      throw ServiceError(ErrorCode::bad_request, "\"mesh\" must be a path (a string) under --scene-root");
+    std::error_code ec;
+    const std::filesystem::path root = std::filesystem::canonical(options_.scene_root, ec);
+    if (ec) throw ServiceError(ErrorCode::io_error, "--scene-root " + options_.scene_root + ": " + ec.message());
+    const std::string mesh_path = under_scene_root(root, "mesh", j["mesh"].get<std::string>()).string();
+    std::optional<CameraSpec> cam;
+    SceneSetup setup;
+    try {
+      if (j.contains("camera") && j["camera"].is_string()) {
+        const std::string cam_path = under_scene_root(root, "camera", j["camera"].get<std::string>()).string();
+        setup = open_scene(mesh_path, cam_path);
+        cam = std::move(setup.camera);
+      } else {
+        setup = open_scene(mesh_path, "");
+        if (j.contains("camera") && !j["camera"].is_null()) {
+          if (!j["camera"].is_object())
+            throw ServiceError(ErrorCode::bad_request, "\"camera\" must be a camera object or a path under --scene-root");
+          cam = parse_camera(j["camera"], "the request's \"camera\"");
+        }
+      }
+    } catch (const InputError& e) {
+      throw ServiceError(ErrorCode::bad_scene, e.what());
+    }
+    std::string hash;
+    try {
+      hash = reload(std::move(setup.mesh), std::move(cam));
+    } catch (const InputError& e) {
+      throw ServiceError(ErrorCode::bad_scene, e.what());
+    } catch (const ServiceError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw ServiceError(ErrorCode::device_error, std::string("the new scene could not be put on the device: ") + e.what());
+    }
+    const auto s = scene();
+    return ok({{"id", id},
+               {"mesh_hash", hash},
+               {"mesh", {{"source", s->mesh.source}, {"triangles", s->mesh.triangles.size()}, {"hash", hash}}},
+               {"camera", camera_to_json(*camera())}});
+  } catch (const ServiceError& e) {
+    ++failed_reloads_;
+    std::cerr << "vkpick serve: scene reload failed, the old scene serves on: " << e.what() << "\n";
+    return error(id, e.code, e.what());
+  }
+}
+
 Pending Service::submit(Parsed parsed) {
   ++requests_;
   Pending p;
   p.service_ = this;
+  p.scene_ = scene();
   p.id_ = parsed.id;
   p.deadline_ = Clock::now() + options_.limits.request_timeout;
   if (parsed.error) return ready(p, error(parsed.id, parsed.error->code, parsed.error->what()));
@@ -159,7 +295,12 @@ Pending Service::submit(Parsed parsed) {
 }
 
 Pending Service::submit_pick(Pending p, PickRequest& req) {
-  const auto cam = camera();
+  std::shared_ptr<const CameraSpec> cam;
+  {
+    std::lock_guard lk(camera_mu_);  // the scene and camera of one moment
+    p.scene_ = scene_;
+    cam = camera_;
+  }
   try {
     p.view_ = validate(req, *cam);
   } catch (const PixelOutsideViewport& e) {
@@ -173,7 +314,7 @@ Pending Service::submit_pick(Pending p, PickRequest& req) {
   job.pick.pixels = req.pixels;
   job.deadline = p.deadline_;
   p.pick_ = std::move(req);
-  p.future_ = worker_.submit(std::move(job));
+  p.future_ = p.scene_->worker.submit(std::move(job));
   return p;
 }
 
@@ -182,7 +323,7 @@ Pending Service::submit_cast(Pending p, CastRequest& req) {
   job.kind = DeviceJob::Kind::rays;
   job.cast = std::move(req);
   job.deadline = p.deadline_;
-  p.future_ = worker_.submit(std::move(job));
+  p.future_ = p.scene_->worker.submit(std::move(job));
   return p;
 }
 
@@ -190,7 +331,12 @@ Pending Service::submit_frame(Pending p, FrameFileRequest& req) {
   if (!out_root_)
     return ready(p, error(p.id_, ErrorCode::forbidden,
                                      "frame writing is off: start vkpick serve with --out-root DIR"));
-  const auto cam = camera();
+  std::shared_ptr<const CameraSpec> cam;
+  {
+    std::lock_guard lk(camera_mu_);
+    p.scene_ = scene_;
+    cam = camera_;
+  }
   gpu::View view;
   try {
     view = validate(req.frame, *cam);
@@ -216,7 +362,7 @@ Pending Service::submit_frame(Pending p, FrameFileRequest& req) {
   job.view = p.view_;
   job.deadline = p.deadline_;
   job.sink = std::move(sink);
-  p.future_ = worker_.submit(std::move(job));
+  p.future_ = p.scene_->worker.submit(std::move(job));
   return p;
 }
 
@@ -227,12 +373,18 @@ ImageAnswer Service::image(const ImageQuery& q) {
     a.error = error(nullptr, ErrorCode::shutting_down, "the service is shutting down");
     return a;
   }
-  const auto cam = camera();
+  std::shared_ptr<const CameraSpec> cam;
+  std::shared_ptr<LiveScene> scene;
+  {
+    std::lock_guard lk(camera_mu_);
+    scene = scene_;
+    cam = camera_;
+  }
   CameraSpec spec = *cam;
   if (q.width) spec.width = *q.width;
   if (q.height) spec.height = *q.height;
   const ImageCache::Key key{cam, q.time, spec.width, spec.height};
-  if ((a.pictures = image_cache_.find(key))) {
+  if ((a.pictures = scene->image_cache.find(key))) {
     ++image_cache_hits_;
     a.cached = true;
     return a;
@@ -250,8 +402,8 @@ ImageAnswer Service::image(const ImageQuery& q) {
   job.kind = DeviceJob::Kind::frame;
   job.view = view;
   job.deadline = deadline;
-  job.sink = std::make_unique<PicturesFrameSink>(image_scene_, view, pictures);
-  std::future<DeviceResult> done = worker_.submit(std::move(job));
+  job.sink = std::make_unique<PicturesFrameSink>(scene->image_scene, view, pictures);
+  std::future<DeviceResult> done = scene->worker.submit(std::move(job));
   if (done.wait_until(deadline + std::chrono::milliseconds(100)) != std::future_status::ready) {
     a.error = error(nullptr, ErrorCode::timeout,
                     "no answer from the device within the per-request time (--request-timeout-ms)");
@@ -262,7 +414,7 @@ ImageAnswer Service::image(const ImageQuery& q) {
     a.error = error(nullptr, r.error->code, r.error->what());
     return a;
   }
-  image_cache_.put(key, pictures);
+  scene->image_cache.put(key, pictures);
   a.pictures = std::move(pictures);
   return a;
 }
@@ -282,15 +434,18 @@ Response Service::finish(Pending& p) {
   DeviceResult r = p.future_.get();
   if (r.error) return error(p.id_, r.error->code, r.error->what());
   json hits = json::array();
+  const LiveScene& scene = *p.scene_;
   switch (p.op_) {
     case Op::pick:
-      for (const PickRecord& rec : pick_records(p.view_, p.pick_, r.hits)) hits.push_back(pick_to_json(mesh_, rec));
-      return ok({{"id", p.id_}, {"hits", std::move(hits)}});
+      for (const PickRecord& rec : pick_records(p.view_, p.pick_, r.hits))
+        hits.push_back(pick_to_json(scene.mesh, rec));
+      return ok({{"id", p.id_}, {"mesh_hash", scene.hash}, {"hits", std::move(hits)}});
     case Op::cast:
-      for (const gpu::Hit& h : r.hits) hits.push_back(ray_hit_json(mesh_, h));
-      return ok({{"id", p.id_}, {"hits", std::move(hits)}});
+      for (const gpu::Hit& h : r.hits) hits.push_back(ray_hit_json(scene.mesh, h));
+      return ok({{"id", p.id_}, {"mesh_hash", scene.hash}, {"hits", std::move(hits)}});
     case Op::frame:
       return ok({{"id", p.id_},
+                 {"mesh_hash", scene.hash},
                  {"path", p.path_},
                  {"time", p.time_},
                  {"shape", {p.size_.y, p.size_.x}},
@@ -302,12 +457,13 @@ Response Service::finish(Pending& p) {
 }
 
 bool Service::healthy() const {
-  const DeviceStatus d = worker_.status();
+  const DeviceStatus d = scene()->worker.status();
   return !d.lost && d.busy_s * 1000.0 < double(options_.limits.request_timeout.count()) && !shutting_down_;
 }
 
 json Service::health_json() const {
-  const DeviceStatus d = worker_.status();
+  const auto scene = this->scene();
+  const DeviceStatus d = scene->worker.status();
   const bool stalled = d.busy_s * 1000.0 >= double(options_.limits.request_timeout.count());
   const char* status = d.state == DeviceState::recovering ? "recovering"
                        : d.lost                              ? "device_lost"
@@ -315,8 +471,9 @@ json Service::health_json() const {
   return {{"status", status},
           {"uptime_s", std::chrono::duration<double>(Clock::now() - started_).count()},
           {"queued", d.queued},
+          {"mesh_hash", scene->hash},
           {"device",
-           {{"name", worker_.device_name()},
+           {{"name", scene->worker.device_name()},
             {"lost", d.lost},
             {"recovering", d.state == DeviceState::recovering},
             {"recoveries", d.recoveries},
@@ -328,7 +485,15 @@ json Service::health_json() const {
 }
 
 json Service::info_json() const {
-  const DeviceStatus d = worker_.status();
+  std::shared_ptr<LiveScene> scene;
+  std::shared_ptr<const CameraSpec> cam;
+  {
+    std::lock_guard lk(camera_mu_);
+    scene = scene_;
+    cam = camera_;
+  }
+  const Mesh& mesh_ = scene->mesh;
+  const DeviceStatus d = scene->worker.status();
   const Limits& l = options_.limits;
   json requests = json::object();
   for (Op op : {Op::pick, Op::cast, Op::camera, Op::frame, Op::info, Op::health, Op::shutdown})
@@ -338,8 +503,9 @@ json Service::info_json() const {
     if (const auto n = by_error_[c].load(); n > 0) errors[code_name(static_cast<ErrorCode>(c))] = n;
   std::size_t objects = mesh_.object_names.size();
   return {{"version", VKPICK_VERSION},
+          {"mesh_hash", scene->hash},
           {"device",
-           {{"name", worker_.device_name()},
+           {{"name", scene->worker.device_name()},
             {"backend", name_of(options_.backend)},
             {"accel", name_of(options_.accel)},
             {"lost", d.lost}}},
@@ -347,8 +513,10 @@ json Service::info_json() const {
            {{"source", mesh_.source},
             {"triangles", mesh_.triangles.size()},
             {"objects", objects},
-            {"hash", mesh_hash_}}},
-          {"camera", camera_to_json(*camera())},
+            {"hash", scene->hash}}},
+          {"camera", camera_to_json(*cam)},
+          {"scene_root", options_.scene_root.empty() ? json(nullptr) : json(options_.scene_root)},
+          {"reloads", {{"done", reloads_.load()}, {"failed", failed_reloads_.load()}}},
           {"out_root", options_.out_root.empty() ? json(nullptr) : json(options_.out_root)},
           {"limits",
            {{"max_request_bytes", l.max_request_bytes},

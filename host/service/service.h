@@ -15,6 +15,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -38,6 +39,27 @@ struct ServiceOptions {
   // Called (on the device thread) when the device was lost and could not be made again:
   // the service should exit so that its supervisor starts it anew.
   std::function<void()> on_device_gone;
+  // PUT /v1/scene reads meshes and camera files only under this folder; empty: refused.
+  std::string scene_root;
+};
+
+// Makes the caster factory of a mesh: the device worker of a scene calls it once, and
+// again whenever the device is lost. The mesh outlives the factory.
+using SceneFactory = std::function<CasterFactory(const Mesh&)>;
+
+// One scene as it serves: the mesh, its hash, its pictures' data and the device worker
+// that holds it on the device. A reload makes a new one beside the old; requests hold the
+// scene they were accepted on until they are answered, so the old one lives (and its
+// worker answers its queue) until its last request is done.
+struct LiveScene {
+  LiveScene(Mesh mesh, const SceneFactory& factory, const Limits& limits, std::function<void()> on_device_gone);
+  ~LiveScene();  // stops the worker, adding its validation messages to `retired`
+  std::shared_ptr<std::atomic<std::uint32_t>> retired;
+  const Mesh mesh;
+  const std::string hash;
+  const ImageScene image_scene;
+  ImageCache image_cache;
+  DeviceWorker worker;
 };
 
 struct Response {
@@ -70,6 +92,7 @@ struct ImageAnswer {
   bool cached = false;
 };
   Service* service_ = nullptr;
+  std::shared_ptr<LiveScene> scene_;  // the scene it was accepted on
   Op op_ = Op::health;
   nlohmann::json id_;
   std::optional<Response> ready_;
@@ -88,7 +111,7 @@ class Service {
  public:
   // make_caster makes the device's caster from the host's copy of the scene: once now,
   // and again whenever the device is lost (docs/service.md, "Recovery").
-  Service(Mesh mesh, CameraSpec camera, CasterFactory make_caster, ServiceOptions options);
+  Service(Mesh mesh, CameraSpec camera, SceneFactory make_scene, ServiceOptions options);
   ~Service();
 
   Pending submit(Parsed parsed);
@@ -103,12 +126,22 @@ class Service {
   void begin_shutdown();
   bool shutting_down() const { return shutting_down_; }
   // The device was lost and recovery gave up.
-  const std::string& device_name() const { return worker_.device_name(); }
-  bool device_gone() const { return worker_.status().state == DeviceState::failed; }
+  std::string device_name() const { return scene()->worker.device_name(); }
+  bool device_gone() const { return scene()->worker.status().state == DeviceState::failed; }
   // Finishes the device's queue and stops its thread (after begin_shutdown).
   void drain();
 
-  std::uint32_t validation_messages() const { return worker_.status().validation_messages; }
+  std::uint32_t validation_messages() const;
+
+  // Loads `mesh` beside the scene serving now (a new device worker from the factory) and
+  // swaps it in, with `camera` when given (else the current camera stays). Requests
+  // accepted before the swap are answered from the old scene. Throws (the old scene then
+  // keeps serving) when the new one cannot be put on the device. Returns the new hash.
+  std::string reload(Mesh mesh, std::optional<CameraSpec> camera);
+  // PUT /v1/scene: {"mesh": PATH, "camera": CAMERA or PATH} with paths under
+  // --scene-root (docs/service.md, "Reload").
+  Response reload_request(std::string_view body);
+  std::string mesh_hash() const { return scene()->hash; }
 
   nlohmann::json health_json() const;
   bool healthy() const;
@@ -129,19 +162,22 @@ class Service {
   Pending submit_cast(Pending p, CastRequest& req);
   Pending submit_frame(Pending p, FrameFileRequest& req);
   std::shared_ptr<const CameraSpec> camera() const;
+  std::shared_ptr<LiveScene> scene() const;
 
-  const Mesh mesh_;
-  const std::string mesh_hash_;
-  const ImageScene image_scene_;  // what the pictures need from the mesh (normals)
-  ImageCache image_cache_;
+  SceneFactory make_scene_;
   std::atomic<std::uint64_t> images_{0}, image_cache_hits_{0};
   ServiceOptions options_;
   std::unique_ptr<OutRoot> out_root_;
-  DeviceWorker worker_;
   const Clock::time_point started_;
 
+  // The scene and the camera, swapped together under camera_mu_ by a reload.
   mutable std::mutex camera_mu_;
+  std::shared_ptr<LiveScene> scene_;
   std::shared_ptr<const CameraSpec> camera_;
+  std::mutex reload_mu_;  // one reload at a time
+  std::atomic<std::uint64_t> reloads_{0}, failed_reloads_{0};
+  // Validation messages of the device workers of scenes already replaced.
+  std::shared_ptr<std::atomic<std::uint32_t>> retired_validation_ = std::make_shared<std::atomic<std::uint32_t>>(0);
 
   std::atomic<bool> shutting_down_{false};
   std::array<std::atomic<std::uint64_t>, 7> by_op_{};

@@ -44,6 +44,7 @@ sigset_t shutdown_signals() {
   sigemptyset(&set);
   sigaddset(&set, SIGTERM);
   sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGHUP);
   return set;
 }
 
@@ -59,6 +60,15 @@ SignalWatcher::SignalWatcher(Shutdown& shutdown) {
     while (!stop_) {
       const int sig = ::sigtimedwait(&set, nullptr, &tick);
       if (sig < 0) continue;  // timeout or EINTR: look at stop_ again
+      if (sig == SIGHUP) {
+        std::function<void()> h;
+        {
+          std::lock_guard lk(hangup_mu_);
+          h = hangup_;
+        }
+        if (h) h();
+        continue;
+      }
       if (++seen > 1) {
         std::cerr << "vkpick serve: second " << ::strsignal(sig) << ": exiting now\n";
         std::_Exit(128 + sig);
@@ -66,6 +76,11 @@ SignalWatcher::SignalWatcher(Shutdown& shutdown) {
       shutdown.request(::strsignal(sig));
     }
   });
+}
+
+void SignalWatcher::on_hangup(std::function<void()> handler) {
+  std::lock_guard lk(hangup_mu_);
+  hangup_ = std::move(handler);
 }
 
 SignalWatcher::~SignalWatcher() {

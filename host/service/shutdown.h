@@ -4,12 +4,14 @@
 // SIGTERM and SIGINT are blocked in every thread and taken by one watcher thread
 // (sigtimedwait), so no handler runs in the middle of a dispatch. The first signal
 // requests a graceful shutdown (stop accepting, finish what is in flight, exit 0); a
-// second one exits at once.
+// second one exits at once. SIGHUP is taken by the same thread and calls the hang-up
+// handler (a scene reload), on that thread; without one it is ignored.
 #ifndef VKPICK_SERVICE_SHUTDOWN_H
 #define VKPICK_SERVICE_SHUTDOWN_H
 
 #include <atomic>
 #include <condition_variable>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -45,7 +47,12 @@ class SignalWatcher {
   SignalWatcher(const SignalWatcher&) = delete;
   SignalWatcher& operator=(const SignalWatcher&) = delete;
 
+  // What SIGHUP does from now on (thread-safe; empty: nothing).
+  void on_hangup(std::function<void()> handler);
+
  private:
+  std::mutex hangup_mu_;
+  std::function<void()> hangup_;
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };
