@@ -8,6 +8,7 @@ Run with VKPICK_GOLDEN_PRINT=1 to print the hashes of the binary under test."""
 import hashlib
 import json
 import os
+import re
 import subprocess
 
 import numpy as np
@@ -151,6 +152,11 @@ def produce(name, tmp_path):
         lines = "".join(json.dumps(r) + "\n" for r in SERVE_REQUESTS) + "not json\n"
         replies = vkpick("serve", "--mesh", "builtin:room", "--out-root", root,
                          stdin=lines.encode())
+        # Answers gained the hash of the mesh they were answered from (reload); it must be
+        # the room's, and the rest of the bytes are those of before.
+        room_hash = json.loads(vkpick("info", "--mesh", "builtin:room"))["hash"].encode()
+        assert set(re.findall(rb'"mesh_hash":"([0-9a-f]{16})"', replies)) == {room_hash}, replies
+        replies = re.sub(rb',"mesh_hash":"[0-9a-f]{16}"', b"", replies)
         return sha(replies + b"\0" + (root / "run/f0.npy").read_bytes())
     raise KeyError(name)
 
