@@ -33,12 +33,24 @@ class Result:
         return [json.loads(line) for line in self.out.splitlines() if line.strip()]
 
 
+# LeakSanitizer's own tracer occasionally dies stopping the threads of a process (lavapipe
+# has many) and reports "LeakSanitizer has encountered a fatal error": the leak check did
+# not run, nothing was found. Under the sanitizers such a run is made once more; a leak
+# report ("detected memory leaks") or any other failure is never retried.
+LSAN_TRACER_FAILED = "LeakSanitizer has encountered a fatal error"
+
+
 def run(*args, env=None, timeout=300, check_validation=True):
     full_env = dict(os.environ)
     if env:
         full_env.update(env)
-    proc = subprocess.run([VKPICK, *map(str, args)], capture_output=True, text=True,
-                          env=full_env, timeout=timeout, stdin=subprocess.DEVNULL)
+    for attempt in range(2):
+        proc = subprocess.run([VKPICK, *map(str, args)], capture_output=True, text=True,
+                              env=full_env, timeout=timeout, stdin=subprocess.DEVNULL)
+        if not (SANITIZED and attempt == 0 and proc.returncode != 0 and LSAN_TRACER_FAILED in proc.stderr
+                and "detected memory leaks" not in proc.stderr):
+            break
+        print(f"LeakSanitizer's tracer failed; running again: {args}", file=sys.stderr)
     result = Result(proc)
     if check_validation:
         assert "validation:" not in result.err, result.err

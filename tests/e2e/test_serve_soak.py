@@ -7,7 +7,7 @@ import random
 import threading
 import time
 
-from conftest import SQUARE_OBJ, STATIC_CAMERA
+from conftest import SANITIZED, SQUARE_OBJ, STATIC_CAMERA
 from serve_support import HttpServer, StdioServer
 from test_serve_stdio import pick_lines
 
@@ -98,7 +98,11 @@ def test_soak_stdio_and_http(vk, write):
         assert not errors, errors
         assert counts["http"] > 0 and counts["stdio"] > 0
         for k in start:
-            assert end[k]["rss_kib"] - start[k]["rss_kib"] <= RSS_GROWTH_KIB, (k, start[k], end[k])
+            # ASan's quarantine holds freed memory for a while, so resident memory grows
+            # under the sanitizers whatever the service does: the bound holds for the normal
+            # build (the main ctest run checks it); fds and threads are checked in both.
+            if not SANITIZED:
+                assert end[k]["rss_kib"] - start[k]["rss_kib"] <= RSS_GROWTH_KIB, (k, start[k], end[k])
             assert end[k]["fds"] - start[k]["fds"] <= FD_GROWTH, (k, start[k], end[k])
             assert end[k]["threads"] - start[k]["threads"] <= THREAD_GROWTH, (k, start[k], end[k])
         info = h.call("GET", "/v1/info")[1]["counters"]
