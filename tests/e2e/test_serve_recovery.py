@@ -101,7 +101,8 @@ def test_recovery_under_load(vk, write, tmp_path):
         # race (a recovery is quick; the sanitized build answers polls slowly): the
         # recovery itself is counted below.
         assert seen[-1] == "ok", seen
-        assert seen.index("recovering") < len(seen) - 1
+        if "recovering" in seen:
+            assert seen.index("recovering") < len(seen) - 1, seen
         status, h, _ = s.call("GET", "/v1/health")
         assert status == 200 and h["device"]["recoveries"] == 1 and not h["device"]["lost"], h
         # Later picks on the new device are right.
