@@ -64,6 +64,21 @@ std::string literal_pattern(const std::string& path) {
   return out;
 }
 
+// The methods other than `method` on a known path: 405 with Allow, rather than httplib's 404.
+void refuse_other_methods(httplib::Server& server, Service& service, const std::string& path,
+                          const std::string& method) {
+  auto wrong = [&service, method](const httplib::Request& req, httplib::Response& res) {
+    res.set_header("Allow", method);
+    send_error(service, res, ErrorCode::method_not_allowed,
+               req.method + " " + req.path + ": use " + method);
+  };
+  if (method != "GET") server.Get(path, wrong);
+  if (method != "POST") server.Post(path, wrong);
+  if (method != "PUT") server.Put(path, wrong);
+  server.Patch(path, wrong);
+  server.Delete(path, wrong);
+}
+
 struct Route {
   const char* path;
   const char* method;
@@ -135,17 +150,7 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
     if (method == "GET") server.Get(route.path, handler);
     if (method == "POST") server.Post(route.path, handler);
     if (method == "PUT") server.Put(route.path, handler);
-    // The other methods on a known path: 405 rather than httplib's 404.
-    auto wrong = [&service, method](const httplib::Request& req, httplib::Response& res) {
-      res.set_header("Allow", method);
-      send_error(service, res, ErrorCode::method_not_allowed,
-                 req.method + " " + req.path + ": use " + method);
-    };
-    if (method != "GET") server.Get(route.path, wrong);
-    if (method != "POST") server.Post(route.path, wrong);
-    if (method != "PUT") server.Put(route.path, wrong);
-    server.Patch(route.path, wrong);
-    server.Delete(route.path, wrong);
+    refuse_other_methods(server, service, route.path, method);
   }
 
   // PUT /v1/scene: reload the scene from under --scene-root (docs/service.md, "Reload").
@@ -157,14 +162,7 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
     }
     send(res, service.reload_request(req.body));
   });
-  auto scene_wrong = [&service](const httplib::Request& req, httplib::Response& res) {
-    res.set_header("Allow", "PUT");
-    send_error(service, res, ErrorCode::method_not_allowed, req.method + " " + req.path + ": use PUT");
-  };
-  server.Get("/v1/scene", scene_wrong);
-  server.Post("/v1/scene", scene_wrong);
-  server.Patch("/v1/scene", scene_wrong);
-  server.Delete("/v1/scene", scene_wrong);
+  refuse_other_methods(server, service, "/v1/scene", "PUT");
 
   // GET /v1/image: the PNG of a frame (docs/service.md).
   server.Get("/v1/image", [&service](const httplib::Request& req, httplib::Response& res) {
@@ -182,14 +180,7 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
     res.set_header("X-Vkpick-Cache", a.cached ? "hit" : "miss");
     res.set_content(reinterpret_cast<const char*>(png.data()), png.size(), "image/png");
   });
-  auto image_wrong = [&service](const httplib::Request& req, httplib::Response& res) {
-    res.set_header("Allow", "GET");
-    send_error(service, res, ErrorCode::method_not_allowed, req.method + " " + req.path + ": use GET");
-  };
-  server.Post("/v1/image", image_wrong);
-  server.Put("/v1/image", image_wrong);
-  server.Patch("/v1/image", image_wrong);
-  server.Delete("/v1/image", image_wrong);
+  refuse_other_methods(server, service, "/v1/image", "GET");
 
   // The viewer page and its files.
   for (const embedded::File& f : embedded::kEmbeddedFiles) {
