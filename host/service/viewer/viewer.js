@@ -358,10 +358,12 @@ $("apply").addEventListener("click", async () => {
       headers: { "Content-Type": "application/json" },
       body: JSON.stringify({ camera }),
     });
+    setPlaying(false);
+    // "applied" only once the page shows the new camera (its slider, its size), so whatever
+    // waits on the word sees the page it describes.
+    await loadInfo();
     status.textContent = "applied";
     status.classList.remove("error");
-    setPlaying(false);
-    await loadInfo();
     render();
   } catch (e) {
     status.textContent = e.message;
