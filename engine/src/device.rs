@@ -38,7 +38,12 @@ impl DeviceShared {
         let queues = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
-        let create_info = vk::DeviceCreateInfo::default().queue_create_infos(&queues);
+        // The triangle test's double-precision edge functions (shaders/shared/raytrace.h);
+        // device selection refuses a device without them.
+        let features = vk::PhysicalDeviceFeatures::default().shader_float64(true);
+        let create_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queues)
+            .enabled_features(&features);
         // SAFETY: the physical device comes from this instance and the family index from its
         // queue family list; create_info points at locals that outlive the call.
         let raw = unsafe {

@@ -14,6 +14,9 @@ pub struct Candidate {
     pub device_type: vk::PhysicalDeviceType,
     pub api_version: u32,
     pub has_compute_queue: bool,
+    /// shaderFloat64: the triangle test recomputes edge functions that round to zero in
+    /// double precision (shaders/shared/raytrace.h).
+    pub has_float64: bool,
 }
 
 /// How the user constrains the choice.
@@ -80,6 +83,12 @@ pub fn unsuitable_reason(c: &Candidate) -> Option<String> {
     let mut reasons = Vec::new();
     if !c.has_compute_queue {
         reasons.push("no compute queue family".to_owned());
+    }
+    if !c.has_float64 {
+        reasons.push(
+            "no 64-bit floats in shaders (shaderFloat64), which the exact triangle test needs"
+                .to_owned(),
+        );
     }
     if c.api_version < MIN_API_VERSION {
         reasons.push(format!(
@@ -184,6 +193,7 @@ mod tests {
             device_type,
             api_version: vk::API_VERSION_1_3,
             has_compute_queue: true,
+            has_float64: true,
         }
     }
 
@@ -259,6 +269,12 @@ mod tests {
         assert!(s
             .failure_message(&[c])
             .contains("device 0 \"old\": no compute queue"));
+        let mut c = cand("no fp64", vk::PhysicalDeviceType::DISCRETE_GPU);
+        c.has_float64 = false;
+        assert_eq!(
+            unsuitable_reason(&c).as_deref(),
+            Some("no 64-bit floats in shaders (shaderFloat64), which the exact triangle test needs")
+        );
     }
 
     #[test]

@@ -107,6 +107,8 @@ fn query(instance: &Instance, handle: vk::PhysicalDevice) -> PhysicalDevice {
     let queue_family = device_select::choose_queue_family(&flags).map(|i| real_index[i as usize]);
 
     // SAFETY: handle was enumerated from this instance.
+    let features = unsafe { raw.get_physical_device_features(handle) };
+    // SAFETY: handle was enumerated from this instance.
     let memory = unsafe { raw.get_physical_device_memory_properties(handle) };
     let device_local_heap_bytes = memory.memory_heaps[..memory.memory_heap_count as usize]
         .iter()
@@ -145,6 +147,7 @@ fn query(instance: &Instance, handle: vk::PhysicalDevice) -> PhysicalDevice {
             device_type: props.device_type,
             api_version: props.api_version,
             has_compute_queue: queue_family.is_some(),
+            has_float64: features.shader_float64 == vk::TRUE,
         },
         info,
         queue_family,

@@ -77,6 +77,20 @@ VKP_FN bool intersect_triangle(vec3 o, vec3 d, vec3 p0, vec3 p1, vec3 p2, VKP_OU
   precise float e0 = x1 * y2 - y1 * x2;
   precise float e1 = x2 * y0 - y2 * x0;
   precise float e2 = x0 * y1 - y0 * x1;
+  // An edge function that rounds to zero is recomputed in double precision (Woop et al.,
+  // section 4; pbrt-v4): a product of two floats is exact in double, so only the
+  // difference rounds, and the sign is the true sign of the sheared float vertices'. In
+  // float, a sliver seen edge-on can round two edge functions to zero for a ray nowhere
+  // near it, which the sign test below would take for a hit on a vertex.
+  if (e0 == 0.0f || e1 == 0.0f || e2 == 0.0f) {
+    precise double d0 = double(x1) * double(y2) - double(y1) * double(x2);
+    precise double d1 = double(x2) * double(y0) - double(y2) * double(x0);
+    precise double d2 = double(x0) * double(y1) - double(y0) * double(x1);
+    if ((d0 < 0.0 || d1 < 0.0 || d2 < 0.0) && (d0 > 0.0 || d1 > 0.0 || d2 > 0.0)) return false;
+    e0 = float(d0);
+    e1 = float(d1);
+    e2 = float(d2);
+  }
   // The ray misses when the signs are mixed; zero is on an edge and counts as inside.
   if ((e0 < 0.0f || e1 < 0.0f || e2 < 0.0f) && (e0 > 0.0f || e1 > 0.0f || e2 > 0.0f))
     return false;

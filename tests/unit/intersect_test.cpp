@@ -36,6 +36,20 @@ void expect_hit(const Result& r, float t, float a, float b, float tol = 0) {
 // The right triangle (0,0,z) (1,0,z) (0,1,z): p - v0 = (px, py), so a = px, b = py.
 constexpr vec3 A0{0, 0, -2}, A1{1, 0, -2}, A2{0, 1, -2};
 
+TEST(Intersect, ASliverSeenEdgeOnIsNoHitForARayFarFromIt) {
+  // A sliver (its third vertex 1e-4 of its size off the first edge) and a ray parallel to
+  // the y = 18.75 plane, 16.5 units above it: in float, two of the three edge functions
+  // round to zero and the sign test alone would report a hit "at v1". The double-precision
+  // recomputation of zero edge functions gives their true signs, which are mixed.
+  const vec3 v0{5.141605f, 2.26269f, -1.5038564f};
+  const vec3 v1{5.130413f, 2.2556293f, -1.5137256f};
+  const vec3 v2{5.136009f, 2.2591605f, -1.508791f};
+  const vec3 o{24.38224f, 18.751629f, 17.10342f};
+  const vec3 d{-31.828396f, 0.0f, -20.484922f};
+  EXPECT_FALSE(isect(o, d, v0, v1, v2).hit);
+  EXPECT_FALSE(isect(o, d, v2, v1, v0).hit);
+}
+
 TEST(Intersect, StraightHit) {
   expect_hit(isect({0.25f, 0.25f, 0}, {0, 0, -1}, A0, A1, A2), 2, 0.25f, 0.25f);
 }
