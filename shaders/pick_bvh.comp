@@ -4,6 +4,11 @@
 // accepted distance as hits are found (Aila and Laine 2009, "Understanding the efficiency
 // of ray traversal on GPUs", for the while-while structure's cost model).
 //
+// The other queries (pc.query, shared/types.h) walk the same tree with the same tests:
+// QUERY_HITS keeps the first pc.slots accepted hits in (t, prim) order in the ray's slots of
+// the hit buffer and culls past the last of them once they are full; QUERY_ANY stops at the
+// first accepted triangle.
+//
 // The same shader is brute force (pc.brute = 1, --accel brute and the re-cast of the rays
 // the traversal gave up on): every ray against triangles tri_begin .. tri_end of the bound
 // triangle window, in the chunks the engine plans for llvmpipe's loop limit.
@@ -37,10 +42,14 @@ layout(std430, set = 0, binding = BVH_BINDING_RAYS) readonly buffer Rays { Ray r
 layout(std430, set = 0, binding = BVH_BINDING_HITS) buffer Hits { Hit hits[]; };
 layout(push_constant) uniform Push { BvhDispatch pc; };
 
-#include "shared/cast.glsl"
-
-// The nearest hit so far of this invocation's ray.
+// The answer so far of this invocation's ray (shared/cast.glsl says what each means).
 Hit best;
+uint list_base;
+uint list_n;
+float cull_t;
+uint spent;
+
+#include "shared/cast.glsl"
 
 // Triangle j of the triangle buffer (the leaf order, or the index order for brute force),
 // at j - tri_base in the bound window; it carries its original index (zero-area triangles
@@ -116,7 +125,7 @@ bool traverse(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
     vec3 t_near = near_plane * inv - (oi + g * ainv);
     vec3 t_far = far_plane * inv - (oi - g * ainv);
     float enter = max(max(t_near.x, t_near.y), max(t_near.z, t_lo));
-    float exit = min(min(t_far.x, t_far.y), min(t_far.z, min(best.t, t_hi)));
+    float exit = min(min(t_far.x, t_far.y), min(t_far.z, min(cull_t, t_hi)));
     if (!(enter <= exit)) return true;
   }
 
@@ -125,14 +134,16 @@ bool traverse(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
   uint sp = 0u;
   uint cur = 0u;  // the root, an internal node
   float cur_t = 0.0;
-  for (uint it = 0u; it < pc.max_iterations; ++it) {
+  // The list's insertions and its final fill (QUERY_HITS) count against the same total.
+  uint reserve = pc.query == QUERY_HITS ? pc.slots : 0u;
+  for (uint it = 0u; it + spent + reserve < pc.max_iterations; ++it) {
     if (cur == BVH_EMPTY) {
       if (sp == 0u) return true;
       --sp;
       cur = stack_node[sp];
       cur_t = stack_t[sp];
     }
-    float limit = min(best.t, t_hi);
+    float limit = min(cull_t, t_hi);
     if (cur_t > limit) {  // entered after a hit nearer than this box was found
       cur = BVH_EMPTY;
       continue;
@@ -141,10 +152,11 @@ bool traverse(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
       uint first = cur & BVH_LEAF_FIRST_MASK;
       uint count = ((cur & ~BVH_LEAF_BIT) >> BVH_LEAF_COUNT_SHIFT) + 1u;
       // Unrolled by hand: a loop here would count against llvmpipe's iteration limit.
-      test_triangle(first, o, d, depth_scale, lo, hi, best);
-      if (count > 1u) test_triangle(first + 1u, o, d, depth_scale, lo, hi, best);
-      if (count > 2u) test_triangle(first + 2u, o, d, depth_scale, lo, hi, best);
-      if (count > 3u) test_triangle(first + 3u, o, d, depth_scale, lo, hi, best);
+      test_triangle(first, o, d, depth_scale, lo, hi);
+      if (count > 1u) test_triangle(first + 1u, o, d, depth_scale, lo, hi);
+      if (count > 2u) test_triangle(first + 2u, o, d, depth_scale, lo, hi);
+      if (count > 3u) test_triangle(first + 3u, o, d, depth_scale, lo, hi);
+      if (answered()) return true;
       cur = BVH_EMPTY;
       continue;
     }
@@ -230,18 +242,46 @@ void main() {
   float hi;
   cast_ray(i, p, o, d, depth_scale, lo, hi);
 
-  if (pc.brute != 0u && pc.init == 0u) {
+  const float INF = uintBitsToFloat(0x7f800000u);
+  bool resume = pc.brute != 0u && pc.init == 0u;  // a later brute-force chunk
+  best = miss_hit();
+  cull_t = INF;
+  spent = 0u;
+  list_base = i * pc.slots;
+  list_n = 0u;
+  if (pc.query == QUERY_HITS) {
+    if (pc.init != 0u || pc.brute == 0u) {
+      // A brute-force batch starts from empty slots; the traversal fills them at the end.
+      if (pc.brute != 0u) {
+        for (uint j = 0u; j < pc.slots; ++j) hits[list_base + j] = best;
+      }
+    } else {
+      // The slots hold the earlier chunks' hits, nearest first, then misses.
+      while (list_n < pc.slots && hits[list_base + list_n].prim >= 0) ++list_n;
+      if (list_n == pc.slots) cull_t = hits[list_base + list_n - 1u].t;
+    }
+  } else if (resume) {
     best = hits[i];
-  } else {
-    best = miss_hit();
+    cull_t = best.t;
   }
   if (pc.brute != 0u) {
     // Triangles tri_begin .. tri_end (all of them for --accel brute, the leaf order for the
     // rays the traversal gave up on).
-    brute_range(pc.tri_begin, pc.tri_end, o, d, depth_scale, lo, hi, best);
+    brute_range(pc.tri_begin, pc.tri_end, o, d, depth_scale, lo, hi);
   } else if (!traverse(o, d, depth_scale, lo, hi)) {
     best = miss_hit();
     best.prim = HIT_RETRY;
+    list_n = 0u;
+    if (pc.query == QUERY_HITS) {
+      hits[list_base] = best;
+      return;
+    }
+  }
+  if (pc.query == QUERY_HITS) {
+    if (pc.brute == 0u) {
+      for (uint j = list_n; j < pc.slots; ++j) hits[list_base + j] = miss_hit();
+    }
+    return;
   }
   // A miss of the traversal writes only prim = -1 (bvh.h): one store instead of four,
   // which on llvmpipe is a per-lane scatter, for what is most rays of most frames.

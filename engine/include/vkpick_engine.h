@@ -143,6 +143,16 @@ typedef struct VkpSceneStats {
   uint64_t retried_rays;
 } VkpSceneStats;
 
+// What a cast answers per ray (docs/conventions.md, "Queries"). A NULL query means the
+// nearest hit.
+typedef struct VkpQuery {
+  // QUERY_NEAREST, QUERY_HITS or QUERY_ANY (shared/types.h).
+  uint32_t kind;
+  // Hits per ray: K for QUERY_HITS (1 to QUERY_MAX_SLOTS), else 1. The hits array of
+  // a cast holds count * slots VkpHit, ray i's at i * slots.
+  uint32_t slots;
+} VkpQuery;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -278,6 +288,43 @@ VkpStatus vkp_cast_frame(struct VkpScene *scene,
 // # Safety
 // scene is valid; rays holds count VkpRay; hits holds count VkpHit.
 VkpStatus vkp_cast_rays(struct VkpScene *scene, const VkpRay *rays, uint32_t count, VkpHit *hits);
+
+// vkp_cast_pixels answering `query` (NULL: the nearest hit): hits holds
+// count * query->slots VkpHit, pixel i's at i * slots.
+//
+// # Safety
+// scene and view are valid; query is NULL or valid; pixels_xy holds 2 * count uint32_t;
+// hits holds count * slots VkpHit.
+VkpStatus vkp_query_pixels(struct VkpScene *scene,
+                           const struct VkpQuery *query,
+                           const VkpView *view,
+                           const uint32_t *pixels_xy,
+                           uint32_t count,
+                           VkpHit *hits);
+
+// vkp_cast_frame answering `query` (NULL: the nearest hit): hits holds
+// count * query->slots VkpHit, pixel first_pixel + i's at i * slots.
+//
+// # Safety
+// scene and view are valid; query is NULL or valid; hits holds count * slots VkpHit.
+VkpStatus vkp_query_frame(struct VkpScene *scene,
+                          const struct VkpQuery *query,
+                          const VkpView *view,
+                          uint32_t first_pixel,
+                          uint32_t count,
+                          VkpHit *hits);
+
+// vkp_cast_rays answering `query` (NULL: the nearest hit): hits holds
+// count * query->slots VkpHit, ray i's at i * slots.
+//
+// # Safety
+// scene is valid; query is NULL or valid; rays holds count VkpRay; hits holds
+// count * slots VkpHit.
+VkpStatus vkp_query_rays(struct VkpScene *scene,
+                         const struct VkpQuery *query,
+                         const VkpRay *rays,
+                         uint32_t count,
+                         VkpHit *hits);
 
 #ifdef __cplusplus
 }  // extern "C"

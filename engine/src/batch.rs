@@ -10,9 +10,12 @@ use ash::vk;
 
 use crate::device::DeviceShared;
 use crate::error::Result;
-use crate::gpu_types::{Hit, Ray, View, MODE_FRAME, MODE_PIXELS, MODE_RAYS, WORKGROUP_SIZE};
+use crate::gpu_types::{
+    Hit, Ray, View, MODE_FRAME, MODE_PIXELS, MODE_RAYS, QUERY_MAX_SLOTS, WORKGROUP_SIZE,
+};
 use crate::limits::Limits;
 use crate::memory::{Buffer, Location};
+use crate::query::Query;
 use crate::submit::Submitter;
 
 /// Bytes per ray of the batch buffers: a pixel, a ray and a hit.
@@ -29,7 +32,7 @@ pub enum Source<'a> {
 }
 
 /// The rays of one batch, loaded into the batch buffers: `source`'s rays
-/// `start .. start + count`.
+/// `start .. start + count`, each answering `query` in `query.slots()` hits.
 #[derive(Debug, Clone, Copy)]
 pub struct Loaded<'a> {
     pub source: Source<'a>,
@@ -37,6 +40,7 @@ pub struct Loaded<'a> {
     pub count: u32,
     /// The view's width (1 without a view): frame pixel k is (k % width, k / width).
     pub width: u32,
+    pub query: Query,
 }
 
 impl Loaded<'_> {
@@ -90,6 +94,8 @@ pub struct Batch {
     hits: Buffer,
     /// Rays per batch.
     pub capacity: u32,
+    /// Hits the hit buffer holds: `capacity`, and at least one ray's QUERY_MAX_SLOTS.
+    hit_capacity: u32,
     pub limits: Limits,
     device: Arc<DeviceShared>,
 }
@@ -116,9 +122,10 @@ impl Batch {
         )?;
         let pixels = upload(cap * PIXEL_BYTES, storage, "pixel buffer")?;
         let rays = upload(cap * RAY_BYTES, storage, "ray buffer")?;
+        let hit_capacity = capacity.max(QUERY_MAX_SLOTS);
         let hits = Buffer::new(
             device,
-            cap * HIT_BYTES,
+            u64::from(hit_capacity) * HIT_BYTES,
             storage,
             Location::Readback,
             "hit buffer",
@@ -130,6 +137,7 @@ impl Batch {
             rays,
             hits,
             capacity,
+            hit_capacity,
             limits: limits.clone(),
             device: device.clone(),
         })
@@ -145,7 +153,12 @@ impl Batch {
 
     /// Device bytes of the batch buffers.
     pub fn bytes(&self) -> u64 {
-        u64::from(self.capacity) * (PIXEL_BYTES + RAY_BYTES + HIT_BYTES)
+        u64::from(self.capacity) * (PIXEL_BYTES + RAY_BYTES) + u64::from(self.hit_capacity) * HIT_BYTES
+    }
+
+    /// Rays per batch of a query: as many as the hit buffer has room for (at least one).
+    pub fn rays_per_batch(&self, query: Query) -> u32 {
+        (self.hit_capacity / query.slots()).clamp(1, self.capacity)
     }
 
     /// Writes descriptor set `set`: the batch buffers at `bindings`, plus `extra` (the
@@ -186,13 +199,14 @@ impl Batch {
         unsafe { self.device.raw.update_descriptor_sets(&writes, &[]) };
     }
 
-    /// Casts every ray of `source` (hits.len() of them), `capacity` at a time: loads each
-    /// batch's rays and has `cast_batch` write their nearest hits. Arguments must have
-    /// been checked (cast.rs).
+    /// Casts every ray of `source` (hits.len() / query.slots() of them), as many at a
+    /// time as the buffers hold: loads each batch's rays and has `cast_batch` write their
+    /// answers, `query.slots()` hits per ray. Arguments must have been checked (cast.rs).
     pub fn cast(
         &mut self,
         view: Option<&View>,
         source: Source<'_>,
+        query: Query,
         hits: &mut [Hit],
         mut cast_batch: impl FnMut(&mut Batch, &Loaded<'_>, &mut [Hit]) -> Result<()>,
     ) -> Result<()> {
@@ -205,10 +219,12 @@ impl Batch {
             self.view.write(0, std::slice::from_ref(view))?;
         }
         let width = view.map_or(1, |v| v.size[0]);
-        let capacity = self.capacity as usize;
+        let slots = query.slots() as usize;
+        let rays = hits.len() / slots;
+        let per_batch = self.rays_per_batch(query) as usize;
         let mut start = 0usize;
-        while start < hits.len() {
-            let n = capacity.min(hits.len() - start);
+        while start < rays {
+            let n = per_batch.min(rays - start);
             match source {
                 Source::Pixels(pixels) => self.pixels.write(0, &pixels[start..start + n])?,
                 Source::Rays(rays) => self.rays.write(0, &rays[start..start + n])?,
@@ -219,8 +235,9 @@ impl Batch {
                 start,
                 count: n as u32,
                 width,
+                query,
             };
-            cast_batch(self, &loaded, &mut hits[start..start + n])?;
+            cast_batch(self, &loaded, &mut hits[start * slots..(start + n) * slots])?;
             start += n;
         }
         Ok(())

@@ -7,7 +7,7 @@ use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::gpu_types::{Hit, Ray, Triangle, View};
-use crate::{Accel, Context, ContextDesc, DeviceInfo, DeviceOverride, Error, Result, Scene};
+use crate::{Accel, Context, ContextDesc, DeviceInfo, DeviceOverride, Error, Query, Result, Scene};
 
 /// Status of every fallible call. VKP_OK is success; anything else leaves a message for
 /// vkp_last_error().
@@ -83,6 +83,31 @@ pub enum VkpAccel {
     VKP_ACCEL_BVH = 0,
     /// Every ray against every triangle: the oracle.
     VKP_ACCEL_BRUTE = 1,
+}
+
+/// What a cast answers per ray (docs/conventions.md, "Queries"). A NULL query means the
+/// nearest hit.
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct VkpQuery {
+    /// QUERY_NEAREST, QUERY_HITS or QUERY_ANY (shared/types.h).
+    pub kind: u32,
+    /// Hits per ray: K for QUERY_HITS (1 to QUERY_MAX_SLOTS), else 1. The hits array of
+    /// a cast holds count * slots VkpHit, ray i's at i * slots.
+    pub slots: u32,
+}
+
+/// The query `query` points to (NULL: the nearest hit) and its slot count.
+///
+/// # Safety
+/// `query` is NULL or points to a valid VkpQuery.
+unsafe fn query_of(query: *const VkpQuery) -> Result<(Query, usize)> {
+    // SAFETY: the caller's contract.
+    let q = match unsafe { query.as_ref() } {
+        None => Query::Nearest,
+        Some(q) => Query::from_raw(q.kind, q.slots)?,
+    };
+    Ok((q, q.slots() as usize))
 }
 
 /// How to create a scene. A NULL desc (or a zeroed one) means the defaults.
@@ -234,7 +259,7 @@ unsafe fn as_slice<'a, T>(ptr: *const T, count: u32, name: &str) -> Result<&'a [
 /// A non-null `ptr` must point to `count` writable elements that outlive 'a.
 unsafe fn hits_slice<'a>(
     ptr: *mut VkpHit,
-    count: u32,
+    count: usize,
     input: (*const u8, usize),
 ) -> Result<&'a mut [Hit]> {
     if count == 0 {
@@ -247,14 +272,14 @@ unsafe fn hits_slice<'a>(
         return Err(invalid("hits is not aligned for VkpHit"));
     }
     let start = ptr as usize;
-    let end = start + count as usize * size_of::<VkpHit>();
+    let end = start + count * size_of::<VkpHit>();
     let (in_start, in_len) = (input.0 as usize, input.1);
     if in_len > 0 && start < in_start + in_len && in_start < end {
         return Err(invalid("hits overlaps the input array"));
     }
     // SAFETY: non-null, aligned, not overlapping the input; the caller guarantees count
     // writable elements.
-    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, count as usize) })
+    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, count) })
 }
 
 /// # Safety
@@ -644,16 +669,8 @@ pub unsafe extern "C" fn vkp_cast_pixels(
     count: u32,
     hits: *mut VkpHit,
 ) -> VkpStatus {
-    guard(|| {
-        // SAFETY: the caller's contract.
-        let (scene, view) = unsafe { scene_and_view(scene, view) }?;
-        // SAFETY: pixels_xy holds count (x, y) pairs; [u32; 2] has u32's alignment.
-        let pixels = unsafe { as_slice(pixels_xy.cast::<[u32; 2]>(), count, "pixels_xy") }?;
-        let input = (pixels.as_ptr().cast::<u8>(), size_of_val(pixels));
-        // SAFETY: the caller's contract.
-        let hits = unsafe { hits_slice(hits, count, input) }?;
-        scene.inner.cast_pixels(view, pixels, hits)
-    })
+    // SAFETY: the caller's contract; a NULL query is the nearest hit.
+    unsafe { vkp_query_pixels(scene, std::ptr::null(), view, pixels_xy, count, hits) }
 }
 
 /// Casts row-major frame pixels first_pixel .. first_pixel + count of the view into
@@ -669,13 +686,8 @@ pub unsafe extern "C" fn vkp_cast_frame(
     count: u32,
     hits: *mut VkpHit,
 ) -> VkpStatus {
-    guard(|| {
-        // SAFETY: the caller's contract.
-        let (scene, view) = unsafe { scene_and_view(scene, view) }?;
-        // SAFETY: the caller's contract.
-        let hits = unsafe { hits_slice(hits, count, (std::ptr::null(), 0)) }?;
-        scene.inner.cast_frame(view, first_pixel, hits)
-    })
+    // SAFETY: the caller's contract; a NULL query is the nearest hit.
+    unsafe { vkp_query_frame(scene, std::ptr::null(), view, first_pixel, count, hits) }
 }
 
 /// Casts count arbitrary rays into hits[0 .. count).
@@ -689,15 +701,89 @@ pub unsafe extern "C" fn vkp_cast_rays(
     count: u32,
     hits: *mut VkpHit,
 ) -> VkpStatus {
+    // SAFETY: the caller's contract; a NULL query is the nearest hit.
+    unsafe { vkp_query_rays(scene, std::ptr::null(), rays, count, hits) }
+}
+
+/// vkp_cast_pixels answering `query` (NULL: the nearest hit): hits holds
+/// count * query->slots VkpHit, pixel i's at i * slots.
+///
+/// # Safety
+/// scene and view are valid; query is NULL or valid; pixels_xy holds 2 * count uint32_t;
+/// hits holds count * slots VkpHit.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_query_pixels(
+    scene: *mut VkpScene,
+    query: *const VkpQuery,
+    view: *const VkpView,
+    pixels_xy: *const u32,
+    count: u32,
+    hits: *mut VkpHit,
+) -> VkpStatus {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let (scene, view) = unsafe { scene_and_view(scene, view) }?;
+        // SAFETY: the caller's contract.
+        let (query, slots) = unsafe { query_of(query) }?;
+        // SAFETY: pixels_xy holds count (x, y) pairs; [u32; 2] has u32's alignment.
+        let pixels = unsafe { as_slice(pixels_xy.cast::<[u32; 2]>(), count, "pixels_xy") }?;
+        let input = (pixels.as_ptr().cast::<u8>(), size_of_val(pixels));
+        // SAFETY: the caller's contract.
+        let hits = unsafe { hits_slice(hits, count as usize * slots, input) }?;
+        scene.inner.query_pixels(query, view, pixels, hits)
+    })
+}
+
+/// vkp_cast_frame answering `query` (NULL: the nearest hit): hits holds
+/// count * query->slots VkpHit, pixel first_pixel + i's at i * slots.
+///
+/// # Safety
+/// scene and view are valid; query is NULL or valid; hits holds count * slots VkpHit.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_query_frame(
+    scene: *mut VkpScene,
+    query: *const VkpQuery,
+    view: *const VkpView,
+    first_pixel: u32,
+    count: u32,
+    hits: *mut VkpHit,
+) -> VkpStatus {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let (scene, view) = unsafe { scene_and_view(scene, view) }?;
+        // SAFETY: the caller's contract.
+        let (query, slots) = unsafe { query_of(query) }?;
+        // SAFETY: the caller's contract.
+        let hits = unsafe { hits_slice(hits, count as usize * slots, (std::ptr::null(), 0)) }?;
+        scene.inner.query_frame(query, view, first_pixel, hits)
+    })
+}
+
+/// vkp_cast_rays answering `query` (NULL: the nearest hit): hits holds
+/// count * query->slots VkpHit, ray i's at i * slots.
+///
+/// # Safety
+/// scene is valid; query is NULL or valid; rays holds count VkpRay; hits holds
+/// count * slots VkpHit.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_query_rays(
+    scene: *mut VkpScene,
+    query: *const VkpQuery,
+    rays: *const VkpRay,
+    count: u32,
+    hits: *mut VkpHit,
+) -> VkpStatus {
     guard(|| {
         // SAFETY: the caller's contract.
         let scene = unsafe { as_ref(scene.cast_const(), "scene") }?;
         // SAFETY: the caller's contract.
+        let (query, slots) = unsafe { query_of(query) }?;
+        // SAFETY: the caller's contract.
         let rays = unsafe { as_slice(rays, count, "rays") }?;
         let input = (rays.as_ptr().cast::<u8>(), size_of_val(rays));
         // SAFETY: the caller's contract.
-        let hits = unsafe { hits_slice(hits, count, input) }?;
-        scene.inner.cast_rays(rays, hits)
+        let hits = unsafe { hits_slice(hits, count as usize * slots, input) }?;
+        scene.inner.query_rays(query, rays, hits)
     })
 }
 

@@ -20,6 +20,7 @@ mod memory;
 mod physical_device;
 mod pipeline;
 mod pipeline_cache;
+mod query;
 mod spirv;
 mod submit;
 
@@ -31,6 +32,7 @@ pub use error::{Error, Result};
 pub use gpu_types::{Hit, Ray, Triangle, View};
 pub use limits::{Limits, MAX_CHUNK_TRIANGLES};
 pub use physical_device::DeviceInfo;
+pub use query::Query;
 
 use accel::{Acceleration, Pipelines};
 use batch::{Batch, Source};
@@ -221,10 +223,16 @@ impl Scene {
         Ok(())
     }
 
-    fn cast(&self, view: Option<&View>, source: Source<'_>, hits: &mut [Hit]) -> Result<()> {
+    fn cast(
+        &self,
+        view: Option<&View>,
+        source: Source<'_>,
+        query: Query,
+        hits: &mut [Hit],
+    ) -> Result<()> {
         let core = &mut *self.lock()?;
         let accel = &mut core.accel;
-        core.batch.cast(view, source, hits, |batch, loaded, out| {
+        core.batch.cast(view, source, query, hits, |batch, loaded, out| {
             accel.cast_batch(batch, loaded, out)
         })
     }
@@ -237,32 +245,70 @@ impl Scene {
 
     /// Nearest hits of the rays through the centres of `pixels` ((x, y), (0, 0) top left).
     pub fn cast_pixels(&self, view: &View, pixels: &[[u32; 2]], hits: &mut [Hit]) -> Result<()> {
-        same_len(pixels.len(), hits.len())?;
-        cast::check_view(view)?;
-        cast::check_pixels(view, pixels)?;
-        self.cast(Some(view), Source::Pixels(pixels), hits)
+        self.query_pixels(Query::Nearest, view, pixels, hits)
     }
 
     /// Nearest hits of row-major frame pixels `first_pixel .. first_pixel + hits.len()`.
     pub fn cast_frame(&self, view: &View, first_pixel: u32, hits: &mut [Hit]) -> Result<()> {
-        cast::check_view(view)?;
-        cast::check_frame(view, first_pixel, hits.len())?;
-        self.cast(Some(view), Source::Frame { first: first_pixel }, hits)
+        self.query_frame(Query::Nearest, view, first_pixel, hits)
     }
 
     /// Nearest hits of arbitrary rays.
     pub fn cast_rays(&self, rays: &[Ray], hits: &mut [Hit]) -> Result<()> {
-        same_len(rays.len(), hits.len())?;
+        self.query_rays(Query::Nearest, rays, hits)
+    }
+
+    /// `query`'s answers for the rays through the centres of `pixels`: `query.slots()`
+    /// hits per pixel, pixel i's at `i * slots ..`.
+    pub fn query_pixels(
+        &self,
+        query: Query,
+        view: &View,
+        pixels: &[[u32; 2]],
+        hits: &mut [Hit],
+    ) -> Result<()> {
+        query.check()?;
+        same_len(pixels.len(), query, hits.len())?;
+        cast::check_view(view)?;
+        cast::check_pixels(view, pixels)?;
+        self.cast(Some(view), Source::Pixels(pixels), query, hits)
+    }
+
+    /// `query`'s answers for row-major frame pixels `first_pixel ..`, as many as `hits`
+    /// holds answers (`hits.len() / query.slots()`, which must divide).
+    pub fn query_frame(
+        &self,
+        query: Query,
+        view: &View,
+        first_pixel: u32,
+        hits: &mut [Hit],
+    ) -> Result<()> {
+        query.check()?;
+        let slots = query.slots() as usize;
+        let count = hits.len() / slots;
+        same_len(count, query, hits.len())?;
+        cast::check_view(view)?;
+        cast::check_frame(view, first_pixel, count)?;
+        self.cast(Some(view), Source::Frame { first: first_pixel }, query, hits)
+    }
+
+    /// `query`'s answers for arbitrary rays.
+    pub fn query_rays(&self, query: Query, rays: &[Ray], hits: &mut [Hit]) -> Result<()> {
+        query.check()?;
+        same_len(rays.len(), query, hits.len())?;
         cast::check_rays(rays)?;
-        self.cast(None, Source::Rays(rays), hits)
+        self.cast(None, Source::Rays(rays), query, hits)
     }
 }
 
-fn same_len(inputs: usize, hits: usize) -> Result<()> {
-    if inputs != hits {
-        return Err(Error::InvalidArgument(format!(
-            "{inputs} inputs but room for {hits} hits"
-        )));
+fn same_len(inputs: usize, query: Query, hits: usize) -> Result<()> {
+    let slots = query.slots() as usize;
+    if inputs.checked_mul(slots) != Some(hits) {
+        return Err(Error::InvalidArgument(if slots == 1 {
+            format!("{inputs} inputs but room for {hits} hits")
+        } else {
+            format!("{inputs} inputs of {slots} hits each but room for {hits} hits")
+        }));
     }
     Ok(())
 }

@@ -472,7 +472,7 @@ mod tests {
     #[test]
     fn a_push_constant_size_mismatch_is_refused() {
         let err = check_layout(&pick_spirv(), &pick_bindings(), 16).unwrap_err();
-        assert!(err.contains("push constants are 80 bytes"), "{err}");
+        assert!(err.contains("push constants are 96 bytes"), "{err}");
     }
 
     #[test]
@@ -535,7 +535,11 @@ mod tests {
                 scene_hi_x,
                 scene_hi_y,
                 scene_hi_z,
+                query,
+                slots,
                 pad1,
+                pad2,
+                pad3,
             }
         );
     }

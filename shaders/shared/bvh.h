@@ -100,11 +100,15 @@ struct BvhDispatch {
   float scene_hi_x;
   float scene_hi_y;
   float scene_hi_z;
+  uint query;           // QUERY_*
+  uint slots;           // Hit slots per ray in the hit buffer: 1, or QUERY_HITS' list length
   uint pad1;
+  uint pad2;
+  uint pad3;
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(BvhDispatch) == 80);
+static_assert(sizeof(BvhDispatch) == 96);
 }  // namespace vkpick::gpu
 #endif
 

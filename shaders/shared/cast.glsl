@@ -3,8 +3,10 @@
 // loop over a triangle range. GLSL only (the host has its own loops).
 //
 // The including shader declares, before the #include: the View uniform `view`, the Ray
-// buffer `rays[]` and the push constants `pc` with a `mode` field (MODE_*); and it
-// defines load_triangle (declared below) for its triangle storage.
+// buffer `rays[]`, the Hit buffer `hits[]`, the push constants `pc` with `mode` (MODE_*),
+// `query` (QUERY_*) and `slots` fields, and the answer's state below (best, list_base,
+// list_n, cull_t, spent); and it defines load_triangle (declared below) for its triangle
+// storage.
 #ifndef VKPICK_SHARED_CAST_GLSL
 #define VKPICK_SHARED_CAST_GLSL
 
@@ -39,10 +41,45 @@ Hit miss_hit() {
   return h;
 }
 
-// Tests triangle k (load_triangle) and keeps it in best when it is hit in range and
-// nearer (hit_closer).
-void test_triangle(uint k, vec3 o, vec3 d, float depth_scale, float lo, float hi,
-                   inout Hit best) {
+// What the invocation answers so far (the including shader declares them):
+//   QUERY_NEAREST and QUERY_ANY: the nearest accepted hit in `best`;
+//   QUERY_HITS: the first `list_n` accepted hits in (t, prim) order, in the hit buffer's
+//   slots hits[list_base .. list_base + list_n), at most pc.slots of them.
+// `cull_t` is the t past which no triangle can change the answer: best.t, or the last
+// slot's t once all pc.slots are full (+inf before). `spent` counts the loop iterations the
+// list's insertions took, against llvmpipe's total (BVH_MAX_ITERATIONS in bvh.h).
+
+// Inserts an accepted hit into the sorted list (QUERY_HITS): a hit no closer than the
+// last of a full list is dropped; otherwise the farther ones move down one slot and the
+// last falls off.
+void insert_hit(float t, int prim, float a, float b) {
+  uint n = list_n;
+  if (n == pc.slots) {
+    Hit last = hits[list_base + n - 1u];
+    if (!hit_closer(t, prim, last.t, last.prim)) return;
+    --n;  // the last one falls off
+  }
+  uint pos = n;
+  while (pos > 0u) {
+    Hit h = hits[list_base + pos - 1u];
+    if (!hit_closer(t, prim, h.t, h.prim)) break;
+    hits[list_base + pos] = h;
+    --pos;
+  }
+  spent += n - pos + 1u;
+  Hit h;
+  h.t = t;
+  h.prim = prim;
+  h.a = a;
+  h.b = b;
+  hits[list_base + pos] = h;
+  list_n = n + 1u;
+  if (list_n == pc.slots) cull_t = hits[list_base + list_n - 1u].t;
+}
+
+// Tests triangle k (load_triangle) and adds it to the answer when it is hit in range:
+// kept in best when nearer (hit_closer), or inserted into the list.
+void test_triangle(uint k, vec3 o, vec3 d, float depth_scale, float lo, float hi) {
   vec3 p0;
   vec3 p1;
   vec3 p2;
@@ -51,21 +88,30 @@ void test_triangle(uint k, vec3 o, vec3 d, float depth_scale, float lo, float hi
   float t;
   float a;
   float b;
-  if (intersect_triangle(o, d, p0, p1, p2, t, a, b) && in_range(t, depth_scale, lo, hi) &&
-      hit_closer(t, prim, best.t, best.prim)) {
-    best.t = t;
-    best.prim = prim;
-    best.a = a;
-    best.b = b;
+  if (intersect_triangle(o, d, p0, p1, p2, t, a, b) && in_range(t, depth_scale, lo, hi)) {
+    if (pc.query == QUERY_HITS) {
+      insert_hit(t, prim, a, b);
+    } else if (hit_closer(t, prim, best.t, best.prim)) {
+      best.t = t;
+      best.prim = prim;
+      best.a = a;
+      best.b = b;
+      cull_t = t;
+    }
   }
 }
 
+// Whether the answer is complete before every triangle was seen: QUERY_ANY once one is
+// accepted.
+bool answered() {
+  return pc.query == QUERY_ANY && best.prim >= 0;
+}
+
 // Brute force over triangles begin .. end-1. The host keeps each range short enough for
-// llvmpipe's loop-iteration limit; the best hit so far lives in the hit buffer between
+// llvmpipe's loop-iteration limit; the answer so far lives in the hit buffer between
 // ranges.
-void brute_range(uint begin, uint end, vec3 o, vec3 d, float depth_scale, float lo, float hi,
-                 inout Hit best) {
-  for (uint k = begin; k < end; ++k) test_triangle(k, o, d, depth_scale, lo, hi, best);
+void brute_range(uint begin, uint end, vec3 o, vec3 d, float depth_scale, float lo, float hi) {
+  for (uint k = begin; k < end && !answered(); ++k) test_triangle(k, o, d, depth_scale, lo, hi);
 }
 
 #endif  // VKPICK_SHARED_CAST_GLSL

@@ -53,6 +53,15 @@ VKP_CONST uint MODE_PIXELS = 0u;  // rays through the pixels listed in the pixel
 VKP_CONST uint MODE_FRAME = 1u;   // rays through row-major frame pixels first .. first+count-1
 VKP_CONST uint MODE_RAYS = 2u;    // arbitrary rays listed in the ray buffer
 
+// What one dispatch answers per ray (docs/conventions.md, "Queries").
+VKP_CONST uint QUERY_NEAREST = 0u;  // the nearest hit: one Hit per ray
+VKP_CONST uint QUERY_HITS = 1u;     // the first `slots` accepted hits in (t, prim) order: `slots`
+                                    // Hits per ray, the unused ones misses
+VKP_CONST uint QUERY_ANY = 2u;      // whether any triangle is accepted: one Hit per ray, some
+                                    // accepted hit (which one is unspecified) or a miss
+// The most Hit slots per ray a QUERY_HITS dispatch keeps.
+VKP_CONST uint QUERY_MAX_SLOTS = 1024u;
+
 VKP_CONST uint WORKGROUP_SIZE = 64u;
 
 // The camera at one time, as the host computed it: the view frame and the frustum.

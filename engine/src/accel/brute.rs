@@ -20,10 +20,12 @@ use ash::vk;
 
 use super::{texel_write, Accel, Acceleration, SceneStats, TexelView, PICK};
 use crate::batch::{Batch, Loaded};
-use crate::bvh::gpu::{BvhDispatch, BVH_BINDING_NODES, BVH_BINDING_TRIANGLES, BVH_TRI_TEXELS};
+use crate::bvh::gpu::{
+    BvhDispatch, BVH_BINDING_NODES, BVH_BINDING_TRIANGLES, BVH_MAX_ITERATIONS, BVH_TRI_TEXELS,
+};
 use crate::bvh::layout::triangle_texels;
 use crate::error::{Error, Result};
-use crate::gpu_types::{Hit, Triangle, WORKGROUP_SIZE};
+use crate::gpu_types::{Hit, Triangle, QUERY_HITS, WORKGROUP_SIZE};
 use crate::memory::{self, Buffer, Location};
 use crate::pipeline::{DescriptorPool, Pipeline};
 
@@ -272,6 +274,8 @@ impl Acceleration for Brute {
                 mode: loaded.mode(),
                 count: loaded.count,
                 first: loaded.first_pixel(),
+                query: loaded.query.kind(),
+                slots: loaded.query.slots(),
                 ..BvhDispatch::default()
             },
         )?;
@@ -291,6 +295,18 @@ impl Acceleration for Brute {
     }
 }
 
+/// Triangles one dispatch may test per ray for a query with `slots` hit slots: a hits
+/// query's insertions move up to `slots` hits each, in loop iterations that count against
+/// llvmpipe's total like the triangle loop's (limits.rs), as do the slots' first fill or
+/// scan. `chunk` is the nearest query's.
+pub fn chunk_for(chunk: u32, query: u32, slots: u32) -> u32 {
+    if query != QUERY_HITS {
+        return chunk;
+    }
+    let budget = BVH_MAX_ITERATIONS.saturating_sub(slots);
+    (budget / (slots + 1)).clamp(1, chunk.max(1))
+}
+
 /// Casts the `base.count` rays loaded into `batch` by brute force over the triangles of
 /// `windows` with the pick pipeline, in the chunks and submissions of [`plan_batch`]:
 /// window `w` is bound by `sets[w]`, and each chunk's push constants are `base` (the
@@ -307,7 +323,7 @@ pub fn cast_chunks(
     let plan = plan_batch(
         rays,
         windows,
-        batch.limits.chunk_triangles,
+        chunk_for(batch.limits.chunk_triangles, base.query, base.slots),
         batch.limits.tests_per_submission,
     );
     let groups = [rays.div_ceil(WORKGROUP_SIZE), 1];

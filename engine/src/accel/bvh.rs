@@ -25,6 +25,7 @@ use crate::error::{Error, Result};
 use crate::gpu_types::{Hit, Triangle, MODE_FRAME, WORKGROUP_SIZE};
 use crate::memory::Buffer;
 use crate::pipeline::{DescriptorPool, Pipeline};
+use crate::query::Query;
 
 /// One workgroup (a tile) casts as many rays as the batch layer's workgroup size.
 const GROUP: u32 = BVH_TILE * BVH_TILE;
@@ -124,6 +125,8 @@ impl Bvh {
             mode: loaded.mode(),
             count: n,
             max_iterations: self.max_iterations,
+            query: loaded.query.kind(),
+            slots: loaded.query.slots(),
             ..self.scene
         };
         match loaded.source {
@@ -150,10 +153,12 @@ impl Bvh {
         }
     }
 
-    /// Casts the HIT_RETRY rays of a batch again by brute force.
+    /// Casts the HIT_RETRY rays of a batch (their first slot says so) again by brute
+    /// force.
     fn retry(&mut self, batch: &mut Batch, loaded: &Loaded<'_>, out: &mut [Hit]) -> Result<()> {
-        let failed: Vec<usize> = (0..out.len())
-            .filter(|&i| out[i].prim == HIT_RETRY)
+        let slots = loaded.query.slots() as usize;
+        let failed: Vec<usize> = (0..loaded.count as usize)
+            .filter(|&i| out[i * slots].prim == HIT_RETRY)
             .collect();
         if failed.is_empty() {
             return Ok(());
@@ -161,7 +166,7 @@ impl Bvh {
         self.retried += failed.len() as u64;
         let mode = batch.load_selected(loaded, &failed)?;
         let count = failed.len() as u32;
-        let mut results = vec![Hit::MISS; failed.len()];
+        let mut results = vec![Hit::MISS; failed.len() * slots];
         if self.tri_count > 0 {
             let windows = [Window {
                 base: 0,
@@ -175,13 +180,15 @@ impl Bvh {
                 BvhDispatch {
                     mode,
                     count,
+                    query: loaded.query.kind(),
+                    slots: loaded.query.slots(),
                     ..self.scene
                 },
             )?;
             batch.read_hits(&mut results)?;
         }
-        for (&i, h) in failed.iter().zip(results) {
-            out[i] = h;
+        for (&i, h) in failed.iter().zip(results.chunks_exact(slots)) {
+            out[i * slots..(i + 1) * slots].copy_from_slice(h);
         }
         Ok(())
     }
@@ -202,7 +209,11 @@ impl Acceleration for Bvh {
             Ok(())
         })?;
         // A traversal miss writes only its prim (bvh.h); the rest of the record is the
-        // engine's to fill in.
+        // engine's to fill in. (A hits query writes whole records.)
+        if matches!(loaded.query, Query::Hits(_)) {
+            batch.read_hits(out)?;
+            return self.retry(batch, loaded, out);
+        }
         batch.read_hits_map(out, |h| {
             if h.prim == Hit::MISS.prim {
                 Hit::MISS
