@@ -1,5 +1,7 @@
 #include "core/executors.h"
 
+#include <algorithm>
+#include <map>
 #include <stdexcept>
 
 namespace vkpick {
@@ -30,6 +32,87 @@ std::vector<PickRecord> pick_records(const gpu::View& view, const PickRequest& r
   for (std::size_t i = 0; i < request.pixels.size(); ++i)
     records.push_back(make_pick_record(view, request.pixels[i], request.time, hits[i]));
   return records;
+}
+
+Selection sorted_selection(double time, const SelectionCounts& counts,
+                           std::span<const std::uint32_t> triangle_object) {
+  Selection s;
+  s.time = time;
+  s.pixels = counts.pixels;
+  s.background = counts.background;
+  std::map<std::uint32_t, std::uint64_t> by_object;
+  for (const auto& [triangle, pixels] : counts.by_triangle) {
+    if (triangle >= triangle_object.size()) throw std::logic_error("sorted_selection: triangle past the mesh");
+    const std::uint32_t object = triangle_object[triangle];
+    s.triangles.push_back({triangle, object, pixels});
+    by_object[object] += pixels;
+  }
+  for (const auto& [id, pixels] : by_object) s.objects.push_back({id, pixels});
+  std::sort(s.objects.begin(), s.objects.end(), [](const auto& a, const auto& b) {
+    return a.pixels != b.pixels ? a.pixels > b.pixels : a.id < b.id;
+  });
+  std::sort(s.triangles.begin(), s.triangles.end(), [](const auto& a, const auto& b) {
+    return a.pixels != b.pixels ? a.pixels > b.pixels : a.triangle < b.triangle;
+  });
+  return s;
+}
+
+Selection execute(Caster& caster, const SelectArea& area, const SelectRequest& request,
+                  std::span<const std::uint32_t> triangle_object,
+                  const std::function<void()>& after_chunk, std::uint32_t chunk_pixels) {
+  if (chunk_pixels == 0) throw std::logic_error("execute: no chunk size");
+  const auto* polygon = std::get_if<SelectRequest::Polygon>(&request.region);
+  const std::uint64_t width = area.view.size.x;
+  SelectionCounts counts;
+  std::vector<gpu::Hit> hits;  // one run's: at most chunk_pixels
+  std::uint64_t cast_since_hook = 0;
+  // A run: frame pixels first .. first + count - 1, of row y (a polygon's) or of whole rows
+  // in a row (a rect as wide as the viewport, cast in one call).
+  struct Run {
+    std::uint64_t first = 0, count = 0;
+    std::uint32_t y = 0;
+  };
+  Run run;
+  auto cast = [&] {
+    if (run.count == 0) return;
+    if (cast_since_hook >= chunk_pixels && after_chunk) {
+      after_chunk();
+      cast_since_hook = 0;
+    }
+    hits.resize(run.count);
+    caster.cast_frame(area.view, static_cast<std::uint32_t>(run.first), hits);
+    if (polygon) {
+      const PolygonRow row(*polygon, run.y + 0.5);
+      const std::uint64_t x0 = run.first - run.y * width;
+      for (std::size_t i = 0; i < hits.size(); ++i)
+        if (row.inside(static_cast<double>(x0 + i) + 0.5)) counts.add(hits[i]);
+    } else {
+      for (const gpu::Hit& h : hits) counts.add(h);
+    }
+    cast_since_hook += run.count;
+    run.count = 0;
+  };
+  for (std::uint32_t y = area.lo.y; y <= area.hi.y; ++y) {
+    const auto span = select_row_span(request, area, y);
+    if (!span) continue;
+    std::uint64_t first = y * width + span->first;
+    std::uint64_t left = std::uint64_t{span->second} - span->first + 1;
+    while (left > 0) {
+      // A rect's rows join their run when they follow it in the frame; a polygon's rows
+      // stay apart, each filtered by its own crossings.
+      const bool joins = !polygon && run.count > 0 && run.first + run.count == first;
+      if (!joins || run.count == chunk_pixels) {
+        cast();
+        run = {first, 0, y};
+      }
+      const std::uint64_t n = std::min<std::uint64_t>(left, chunk_pixels - run.count);
+      run.count += n;
+      first += n;
+      left -= n;
+    }
+  }
+  cast();
+  return sorted_selection(request.time, counts, triangle_object);
 }
 
 }  // namespace vkpick

@@ -5,7 +5,10 @@
 #ifndef VKPICK_HOST_EXECUTORS_H
 #define VKPICK_HOST_EXECUTORS_H
 
+#include <cstdint>
+#include <functional>
 #include <span>
+#include <unordered_map>
 #include <vector>
 
 #include "core/caster.h"
@@ -23,6 +26,57 @@ void execute(Caster& caster, const CastRequest& request, std::span<gpu::Hit> hit
 // A pick's answers: its hits joined with the pixel rays they were cast along.
 std::vector<PickRecord> pick_records(const gpu::View& view, const PickRequest& request,
                                      std::span<const gpu::Hit> hits);
+
+// A selection's answer (docs/conventions.md, "Selection"): the selected pixels, those that
+// hit nothing, and the pixels of each object and each triangle seen, most pixels first
+// (ties by ascending id, triangle index).
+struct Selection {
+  struct Object {
+    std::uint32_t id;
+    std::uint64_t pixels;
+  };
+  struct Triangle {
+    std::uint32_t triangle, object;
+    std::uint64_t pixels;
+  };
+  double time = 0.0;
+  std::uint64_t pixels = 0, background = 0;
+  std::vector<Object> objects;
+  std::vector<Triangle> triangles;
+};
+
+// A selection's counts as its pixels arrive: each selected pixel adds what it sees (today
+// its nearest hit; a list of hits per pixel could be added the same way).
+struct SelectionCounts {
+  void add(const gpu::Hit& hit) {
+    ++pixels;
+    if (hit.prim < 0) {
+      ++background;
+    } else {
+      ++by_triangle[static_cast<std::uint32_t>(hit.prim)];
+    }
+  }
+  std::uint64_t pixels = 0, background = 0;
+  std::unordered_map<std::uint32_t, std::uint64_t> by_triangle;
+};
+
+// The counts as a Selection: triangles joined with their objects (triangle_object, the
+// mesh's), both sorted. Pure: a test gives it hand-made counts.
+Selection sorted_selection(double time, const SelectionCounts& counts,
+                           std::span<const std::uint32_t> triangle_object);
+
+// At most this many hits of a selection are in flight at once, whatever its size.
+inline constexpr std::uint32_t kSelectChunkPixels = std::uint32_t{1} << 20;
+
+// Casts the selected pixels row by row (select_row_span, in chunks of at most chunk_pixels
+// hits through Caster::cast_frame), keeps a polygon's by in_polygon and counts them.
+// `area` is what validate(request, camera) returned. after_chunk, when given, runs after
+// each chunk but the last (the service serves small requests there); it may throw to
+// abandon the selection.
+Selection execute(Caster& caster, const SelectArea& area, const SelectRequest& request,
+                  std::span<const std::uint32_t> triangle_object,
+                  const std::function<void()>& after_chunk = {},
+                  std::uint32_t chunk_pixels = kSelectChunkPixels);
 
 }  // namespace vkpick
 

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <string>
 
+#include "core/executors.h"
 #include "io/json_text.h"
 #include "shared/raytrace.h"
 
@@ -68,6 +69,21 @@ std::string pick_to_text(const Mesh& mesh, const PickRecord& pick) {
                 mesh.object_names.at(d.object).c_str(), pick.hit.t, d.point.x, d.point.y,
                 d.point.z, pick.hit.a, pick.hit.b, 1.0f - pick.hit.a - pick.hit.b);
   return buf;
+}
+
+nlohmann::json selection_to_json(const Mesh& mesh, const Selection& selection) {
+  nlohmann::json objects = nlohmann::json::array(), triangles = nlohmann::json::array();
+  for (const Selection::Object& o : selection.objects)
+    objects.push_back({{"id", o.id}, {"name", mesh.object_names.at(o.id)}, {"pixels", o.pixels}});
+  for (const Selection::Triangle& t : selection.triangles)
+    triangles.push_back({{"triangle", t.triangle}, {"object", t.object}, {"pixels", t.pixels}});
+  nlohmann::json j;
+  j["time"] = selection.time;
+  j["pixels"] = selection.pixels;
+  j["background"] = selection.background;
+  j["objects"] = std::move(objects);
+  j["triangles"] = std::move(triangles);
+  return j;
 }
 
 }  // namespace vkpick

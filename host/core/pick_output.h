@@ -1,5 +1,6 @@
 // One pick answer as users see it (the lines of `vkpick pick`, the service's hits): the
-// engine's (t, prim, a, b) joined with the mesh (object, point, normal) and the ray.
+// engine's (t, prim, a, b) joined with the mesh (object, point, normal) and the ray; and a
+// selection's answer (`vkpick select`, the service's and Python's select).
 #ifndef VKPICK_HOST_PICK_OUTPUT_H
 #define VKPICK_HOST_PICK_OUTPUT_H
 
@@ -40,6 +41,12 @@ PickRecord make_pick_record(const gpu::View& view, glm::uvec2 pixel, double time
 // every hit field.
 nlohmann::json pick_to_json(const Mesh& mesh, const PickRecord& pick);
 std::string pick_to_text(const Mesh& mesh, const PickRecord& pick);
+
+struct Selection;  // core/executors.h
+
+// Fields: time, pixels (selected), background (of them, those that hit nothing), objects
+// [{id, name, pixels}] and triangles [{triangle, object, pixels}], in the selection's order.
+nlohmann::json selection_to_json(const Mesh& mesh, const Selection& selection);
 
 }  // namespace vkpick
 

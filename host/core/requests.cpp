@@ -1,8 +1,11 @@
 #include "core/requests.h"
 
+#include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "core/builtin_scenes.h"
+#include "io/json_text.h"
 
 namespace vkpick {
 
@@ -37,7 +40,98 @@ void check_ray(const gpu::Ray& ray, std::size_t index) {
   if (tmin > tmax) throw fail("tmin > tmax");
 }
 
+std::string viewport_text(const CameraSpec& camera) {
+  return std::to_string(camera.width) + "x" + std::to_string(camera.height);
+}
+
+// Past this a crossing's arithmetic may overflow to inf - inf (NaN), which has no side.
+constexpr double kMaxPolygonCoordinate = 1e15;
+
+SelectArea rect_area(const SelectRequest::Rect& r, const CameraSpec& camera) {
+  const std::string text = "rect (" + std::to_string(r.x0) + ", " + std::to_string(r.y0) + ", " +
+                           std::to_string(r.x1) + ", " + std::to_string(r.y1) + ")";
+  if (r.x0 > r.x1) throw InputError(text + ": x0 " + std::to_string(r.x0) + " > x1 " + std::to_string(r.x1));
+  if (r.y0 > r.y1) throw InputError(text + ": y0 " + std::to_string(r.y0) + " > y1 " + std::to_string(r.y1));
+  const std::int64_t w = camera.width, h = camera.height;
+  if (r.x1 < 0 || r.y1 < 0 || r.x0 >= w || r.y0 >= h)
+    throw RegionOutsideViewport(text + " is outside the " + viewport_text(camera) + " viewport");
+  SelectArea area{};
+  area.lo = {static_cast<std::uint32_t>(std::max<std::int64_t>(r.x0, 0)),
+             static_cast<std::uint32_t>(std::max<std::int64_t>(r.y0, 0))};
+  area.hi = {static_cast<std::uint32_t>(std::min(r.x1, w - 1)),
+             static_cast<std::uint32_t>(std::min(r.y1, h - 1))};
+  return area;
+}
+
+SelectArea polygon_area(const SelectRequest::Polygon& polygon, const CameraSpec& camera) {
+  if (polygon.size() < 3)
+    throw InputError("polygon has " + std::to_string(polygon.size()) +
+                     " vertices; at least 3 are needed");
+  glm::dvec2 lo(kMaxPolygonCoordinate), hi(-kMaxPolygonCoordinate);
+  for (std::size_t i = 0; i < polygon.size(); ++i) {
+    const glm::dvec2 v = polygon[i];
+    const std::string text = "polygon vertex " + std::to_string(i) + " (" + shortest_text(v.x) +
+                             ", " + shortest_text(v.y) + ")";
+    if (!std::isfinite(v.x) || !std::isfinite(v.y)) throw InputError(text + " is not finite");
+    if (std::abs(v.x) > kMaxPolygonCoordinate || std::abs(v.y) > kMaxPolygonCoordinate)
+      throw InputError(text + " is farther than 1e15 from the origin");
+    lo = glm::min(lo, v);
+    hi = glm::max(hi, v);
+  }
+  // Pixels whose centre (x + 0.5) can lie in [lo, hi], one more on each side: the exact
+  // test decides, this only bounds the rows and columns it runs on.
+  const double w = camera.width, h = camera.height;
+  const double x0 = std::floor(lo.x - 0.5), x1 = std::ceil(hi.x - 0.5);
+  const double y0 = std::floor(lo.y - 0.5), y1 = std::ceil(hi.y - 0.5);
+  if (x1 < 0 || y1 < 0 || x0 >= w || y0 >= h)
+    throw RegionOutsideViewport("polygon (x " + shortest_text(lo.x) + " .. " + shortest_text(hi.x) +
+                                ", y " + shortest_text(lo.y) + " .. " + shortest_text(hi.y) +
+                                ") is outside the " + viewport_text(camera) + " viewport");
+  SelectArea area{};
+  area.lo = {static_cast<std::uint32_t>(std::max(x0, 0.0)), static_cast<std::uint32_t>(std::max(y0, 0.0))};
+  area.hi = {static_cast<std::uint32_t>(std::min(x1, w - 1)), static_cast<std::uint32_t>(std::min(y1, h - 1))};
+  return area;
+}
+
 }  // namespace
+
+PolygonRow::PolygonRow(std::span<const glm::dvec2> polygon, double py) {
+  for (std::size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
+    const glm::dvec2 a = polygon[i], b = polygon[j];
+    // The documented test, term for term: a horizontal edge never crosses, and a vertex on
+    // the line counts as lying on its y <= py side.
+    if ((a.y > py) != (b.y > py)) crossings_.push_back(a.x + (py - a.y) * (b.x - a.x) / (b.y - a.y));
+  }
+  std::sort(crossings_.begin(), crossings_.end());
+}
+
+bool PolygonRow::inside(double px) const {
+  // px < x for an odd number of the crossings.
+  const auto right = crossings_.end() - std::upper_bound(crossings_.begin(), crossings_.end(), px);
+  return right % 2 == 1;
+}
+
+bool in_polygon(std::span<const glm::dvec2> polygon, double px, double py) {
+  return PolygonRow(polygon, py).inside(px);
+}
+
+std::optional<std::pair<std::uint32_t, std::uint32_t>> select_row_span(const SelectRequest& request,
+                                                                        const SelectArea& area,
+                                                                        std::uint32_t y) {
+  const auto* polygon = std::get_if<SelectRequest::Polygon>(&request.region);
+  if (!polygon) return std::pair{area.lo.x, area.hi.x};
+  const PolygonRow row(*polygon, y + 0.5);
+  if (row.crossings().empty()) return std::nullopt;
+  const double first = std::floor(row.crossings().front() - 0.5);
+  const double last = std::ceil(row.crossings().back() - 0.5);
+  if (last < area.lo.x || first > area.hi.x) return std::nullopt;
+  std::int64_t xa = std::max<std::int64_t>(area.lo.x, static_cast<std::int64_t>(first));
+  std::int64_t xb = std::min<std::int64_t>(area.hi.x, static_cast<std::int64_t>(last));
+  while (xa <= xb && !row.inside(xa + 0.5)) ++xa;
+  while (xb >= xa && !row.inside(xb + 0.5)) --xb;
+  if (xa > xb) return std::nullopt;
+  return std::pair{static_cast<std::uint32_t>(xa), static_cast<std::uint32_t>(xb)};
+}
 
 SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_path) {
   SceneSetup scene;
@@ -90,6 +184,20 @@ void validate(const CastRequest& request) {
 
 gpu::View validate(const FrameRequest& request, const CameraSpec& camera) {
   return make_gpu_view(view_frame_at(camera, request.time), camera);
+}
+
+SelectArea validate(const SelectRequest& request, const CameraSpec& camera) {
+  const gpu::View view = validate(FrameRequest{request.time}, camera);
+  SelectArea area = std::visit(
+      [&](const auto& region) {
+        if constexpr (std::is_same_v<std::decay_t<decltype(region)>, SelectRequest::Rect>)
+          return rect_area(region, camera);
+        else
+          return polygon_area(region, camera);
+      },
+      request.region);
+  area.view = view;
+  return area;
 }
 
 }  // namespace vkpick

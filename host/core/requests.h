@@ -13,8 +13,13 @@
 #define VKPICK_HOST_REQUESTS_H
 
 #include <cstddef>
+#include <cstdint>
 #include <limits>
+#include <optional>
+#include <span>
 #include <string>
+#include <utility>
+#include <variant>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -63,6 +68,27 @@ struct FrameRequest {
   double time = 0.0;
 };
 
+// The objects and triangles seen (the nearest hit) in a region of the camera's viewport at
+// time `time`: a rectangle of pixels or a polygon (docs/conventions.md, "Selection").
+// (Outside SelectRequest: a nested struct's default member initializers are not usable
+// until the enclosing struct is complete, so the variant would not be default-constructible.)
+struct SelectRect {
+  std::int64_t x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // inclusive pixel bounds; may leave the viewport
+};
+struct SelectRequest {
+  using Rect = SelectRect;
+  using Polygon = std::vector<glm::dvec2>;  // vertices in pixel coordinates, (0, 0) the top-left corner
+  double time = 0.0;
+  std::variant<Rect, Polygon> region;
+};
+
+// What a selection's executor needs: the view and the region's pixel box clipped to the
+// viewport (inclusive; a polygon's box holds every pixel whose centre may be inside).
+struct SelectArea {
+  gpu::View view;
+  glm::uvec2 lo, hi;
+};
+
 // A ray as users give it, packed as the backends take it (tmin in origin.w, tmax in
 // direction.w). Unchecked: validate() checks a cast's rays.
 gpu::Ray make_ray(glm::vec3 origin, glm::vec3 direction, float tmin = kDefaultTmin,
@@ -78,6 +104,37 @@ struct PixelOutsideViewport : InputError {
   glm::uvec2 pixel, viewport;
 };
 
+// The failure of a selection whose region lies wholly outside the viewport; a front end may
+// answer it as it answers a pixel outside the viewport.
+struct RegionOutsideViewport : InputError {
+  using InputError::InputError;
+};
+
+// A polygon's crossings with the line y = py, sorted: the edges' crossing test of
+// in_polygon for one pixel row at once, so a row costs one pass over the edges.
+class PolygonRow {
+ public:
+  PolygonRow(std::span<const glm::dvec2> polygon, double py);
+  // An odd number of crossings x with px < x.
+  bool inside(double px) const;
+  const std::vector<double>& crossings() const { return crossings_; }
+
+ private:
+  std::vector<double> crossings_;
+};
+
+// Whether the pixel centre (px, py) is inside the polygon by the even-odd rule, with the
+// crossing test of docs/conventions.md ("Selection"), in double: a centre exactly on a left
+// edge is inside, on a right edge outside.
+bool in_polygon(std::span<const glm::dvec2> polygon, double px, double py);
+
+// The pixels of row y (inside the area's box) that a selection casts: [first, last] of the
+// row's selected pixels, or nothing when the row has none. Every pixel of a rect's span is
+// selected; a polygon's span is cast and then filtered by in_polygon.
+std::optional<std::pair<std::uint32_t, std::uint32_t>> select_row_span(const SelectRequest& request,
+                                                                        const SelectArea& area,
+                                                                        std::uint32_t y);
+
 // The validators. Each throws InputError naming the problem, or returns what the executor
 // needs.
 //   pick:  the time and the camera at that time (view_frame_at: time outside the animation,
@@ -86,9 +143,14 @@ struct PixelOutsideViewport : InputError {
 //   cast:  every ray's origin and direction finite, the direction non-zero, tmin and tmax
 //          not NaN and tmin <= tmax; the message names the first bad ray ("ray I: ...").
 //   frame: the time and the camera at that time, as for a pick. Returns the view.
+//   select: the time and the camera at that time, as for a pick; a rect with x0 <= x1 and
+//          y0 <= y1, a polygon of at least 3 finite vertices; the region clipped to the
+//          viewport, RegionOutsideViewport when nothing of it is left. Returns the view and
+//          the clipped box.
 gpu::View validate(const PickRequest& request, const CameraSpec& camera);
 void validate(const CastRequest& request);
 gpu::View validate(const FrameRequest& request, const CameraSpec& camera);
+SelectArea validate(const SelectRequest& request, const CameraSpec& camera);
 
 }  // namespace vkpick
 

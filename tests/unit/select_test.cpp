@@ -1,0 +1,197 @@
+// Selections (core/requests.h, core/executors.h): which pixels a rect or polygon selects
+// (docs/conventions.md, "Selection"), drawn by hand; the counts and their order on
+// hand-made hits; and the executor over the CPU reference against a whole frame.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/caster.h"
+#include "core/executors.h"
+#include "core/requests.h"
+
+namespace vkpick {
+namespace {
+
+using Pixels = std::set<std::pair<std::uint32_t, std::uint32_t>>;  // (x, y)
+
+CameraSpec small_camera(int w, int h) {
+  return parse_camera({{"eye", {0, 0, 3}}, {"at", {0, 0, 0}}, {"width", w}, {"height", h},
+                       {"fovy_deg", 60}, {"near", 0.1}, {"far", 100}},
+                      "test");
+}
+
+SelectRequest polygon(std::vector<glm::dvec2> vertices) { return {0.0, std::move(vertices)}; }
+SelectRequest rect(std::int64_t x0, std::int64_t y0, std::int64_t x1, std::int64_t y1) {
+  return {0.0, SelectRequest::Rect{x0, y0, x1, y1}};
+}
+
+// The pixels a request selects: the row spans, filtered by the polygon test, as the
+// executor casts and keeps them.
+Pixels selected(const SelectRequest& request, const CameraSpec& camera) {
+  const SelectArea area = validate(request, camera);
+  const auto* poly = std::get_if<SelectRequest::Polygon>(&request.region);
+  Pixels out;
+  for (std::uint32_t y = area.lo.y; y <= area.hi.y; ++y) {
+    const auto span = select_row_span(request, area, y);
+    if (!span) continue;
+    for (std::uint32_t x = span->first; x <= span->second; ++x)
+      if (!poly || in_polygon(*poly, x + 0.5, y + 0.5)) out.insert({x, y});
+  }
+  return out;
+}
+
+std::string failure_of(const SelectRequest& request, const CameraSpec& camera) {
+  try {
+    validate(request, camera);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Select, ATriangleSelectsTheCentresInsideIt) {
+  // The hypotenuse x + y = 4 is the right edge of every row: the centres on it
+  // ((2.5, 1.5), (1.5, 2.5), ...) are outside.
+  const Pixels want{{0, 0}, {1, 0}, {2, 0}, {0, 1}, {1, 1}, {0, 2}};
+  EXPECT_EQ(selected(polygon({{0, 0}, {4, 0}, {0, 4}}), small_camera(8, 6)), want);
+}
+
+TEST(Select, AConcaveLShape) {
+  const Pixels want{{0, 0}, {1, 0}, {2, 0}, {3, 0}, {0, 1}, {1, 1}, {2, 1},
+                    {3, 1}, {0, 2}, {1, 2}, {0, 3}, {1, 3}};
+  EXPECT_EQ(selected(polygon({{0, 0}, {4, 0}, {4, 2}, {2, 2}, {2, 4}, {0, 4}}), small_camera(8, 6)),
+            want);
+}
+
+TEST(Select, ACentreOnALeftEdgeIsInsideOnARightEdgeOutside) {
+  const std::vector<glm::dvec2> square{{0.5, 0.0}, {2.5, 0.0}, {2.5, 2.0}, {0.5, 2.0}};
+  EXPECT_TRUE(in_polygon(square, 0.5, 0.5));
+  EXPECT_TRUE(in_polygon(square, 1.5, 1.5));
+  EXPECT_FALSE(in_polygon(square, 2.5, 0.5));
+  // Vertex order does not change it: the rule looks at x only.
+  const std::vector<glm::dvec2> reversed{{0.5, 2.0}, {2.5, 2.0}, {2.5, 0.0}, {0.5, 0.0}};
+  EXPECT_TRUE(in_polygon(reversed, 0.5, 0.5));
+  EXPECT_FALSE(in_polygon(reversed, 2.5, 0.5));
+  const Pixels want{{0, 0}, {1, 0}, {0, 1}, {1, 1}};
+  EXPECT_EQ(selected(polygon(square), small_camera(8, 6)), want);
+}
+
+TEST(Select, APolygonIsClippedToTheViewport) {
+  // A triangle reaching far outside on every side keeps only the viewport's pixels.
+  const Pixels all = selected(polygon({{-100, -100}, {100, -100}, {0, 100}}), small_camera(4, 3));
+  EXPECT_EQ(all.size(), 12u);
+}
+
+TEST(Select, ARectIsClippedToTheViewport) {
+  const CameraSpec cam = small_camera(8, 6);
+  const SelectArea area = validate(rect(-3, -2, 100, 1), cam);
+  EXPECT_EQ(area.lo, glm::uvec2(0, 0));
+  EXPECT_EQ(area.hi, glm::uvec2(7, 1));
+  EXPECT_EQ(selected(rect(6, 4, 9, 9), cam), (Pixels{{6, 4}, {7, 4}, {6, 5}, {7, 5}}));
+  EXPECT_EQ(selected(rect(2, 3, 2, 3), cam), (Pixels{{2, 3}}));
+}
+
+TEST(Select, BadRegionsAreNamed) {
+  const CameraSpec cam = small_camera(8, 6);
+  EXPECT_EQ(failure_of(rect(5, 0, 3, 1), cam), "rect (5, 0, 3, 1): x0 5 > x1 3");
+  EXPECT_EQ(failure_of(rect(0, 2, 3, 1), cam), "rect (0, 2, 3, 1): y0 2 > y1 1");
+  EXPECT_THROW(validate(rect(8, 0, 9, 1), cam), RegionOutsideViewport);
+  EXPECT_EQ(failure_of(rect(8, 0, 9, 1), cam), "rect (8, 0, 9, 1) is outside the 8x6 viewport");
+  EXPECT_EQ(failure_of(rect(-5, -5, -1, 3), cam), "rect (-5, -5, -1, 3) is outside the 8x6 viewport");
+  EXPECT_EQ(failure_of(polygon({{0, 0}, {4, 0}}), cam), "polygon has 2 vertices; at least 3 are needed");
+  EXPECT_EQ(failure_of(polygon({{0, 0}, {4, 0}, {0, std::nan("")}}), cam),
+            "polygon vertex 2 (0, nan) is not finite");
+  EXPECT_THROW(validate(polygon({{20, 0}, {24, 0}, {20, 4}}), cam), RegionOutsideViewport);
+  // The time is a pick's: outside a static camera's animation is any finite time, so use NaN.
+  SelectRequest bad_time = rect(0, 0, 1, 1);
+  bad_time.time = std::nan("");
+  EXPECT_THROW(validate(bad_time, cam), InputError);
+}
+
+gpu::Hit hit(std::int32_t prim) {
+  gpu::Hit h{};
+  h.prim = prim;
+  h.t = prim < 0 ? std::numeric_limits<float>::infinity() : 1.0f;
+  return h;
+}
+
+TEST(Select, CountsSortedByPixelsThenId) {
+  // Triangles 0, 1 of object 0; 2, 3 of object 1; 4 of object 2.
+  const std::vector<std::uint32_t> triangle_object{0, 0, 1, 1, 2};
+  SelectionCounts counts;
+  for (std::int32_t prim : {3, -1, 1, 3, 4, 0, -1, 4, 2, 3, 1})
+    counts.add(hit(prim));
+  const Selection s = sorted_selection(0.25, counts, triangle_object);
+  EXPECT_EQ(s.time, 0.25);
+  EXPECT_EQ(s.pixels, 11u);
+  EXPECT_EQ(s.background, 2u);
+  // Objects: 0 has 3 (triangles 1, 0, 1), 1 has 4 (3, 3, 2, 3), 2 has 2.
+  ASSERT_EQ(s.objects.size(), 3u);
+  EXPECT_EQ(s.objects[0].id, 1u);
+  EXPECT_EQ(s.objects[0].pixels, 4u);
+  EXPECT_EQ(s.objects[1].id, 0u);
+  EXPECT_EQ(s.objects[1].pixels, 3u);
+  EXPECT_EQ(s.objects[2].id, 2u);
+  EXPECT_EQ(s.objects[2].pixels, 2u);
+  // Triangles: 3 (3 pixels), then 1 and 4 (2 each, by index), then 0 and 2 (1 each).
+  const std::vector<std::pair<std::uint32_t, std::uint64_t>> want{{3, 3}, {1, 2}, {4, 2}, {0, 1}, {2, 1}};
+  ASSERT_EQ(s.triangles.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(s.triangles[i].triangle, want[i].first) << i;
+    EXPECT_EQ(s.triangles[i].pixels, want[i].second) << i;
+    EXPECT_EQ(s.triangles[i].object, triangle_object[want[i].first]) << i;
+  }
+}
+
+// One triangle facing the camera, covering the middle of the view.
+std::vector<gpu::Triangle> facing_triangle() {
+  gpu::Triangle t{};
+  t.v0 = {-1, -1, 0, 1};  // w = 1: hittable
+  t.v1 = {1, -1, 0, 0};
+  t.v2 = {0, 1, 0, 0};
+  return {t};
+}
+
+TEST(Select, TheExecutorCountsTheFramesPixelsInAnyChunks) {
+  const CameraSpec cam = small_camera(16, 12);
+  auto caster = make_caster(Backend::cpu, DeviceChoice{}, facing_triangle());
+  const std::vector<std::uint32_t> triangle_object{0};
+  const gpu::View view = validate(FrameRequest{0.0}, cam);
+  std::vector<gpu::Hit> frame(16 * 12);
+  caster->cast_frame(view, 0, frame);
+  auto frame_count = [&](const SelectRequest& r) {
+    SelectionCounts counts;
+    for (const auto& [x, y] : selected(r, cam)) counts.add(frame[y * 16 + x]);
+    return counts;
+  };
+  const std::vector<SelectRequest> requests{
+      rect(0, 0, 15, 11), rect(3, 2, 12, 9), rect(-4, 5, 30, 40),
+      polygon({{1, 1}, {15, 2}, {8, 11.5}}),
+      polygon({{0, 0}, {16, 0}, {16, 6}, {8, 6}, {8, 12}, {0, 12}})};
+  for (const SelectRequest& r : requests) {
+    const SelectArea area = validate(r, cam);
+    const SelectionCounts want = frame_count(r);
+    ASSERT_GT(want.pixels - want.background, 0u);
+    for (std::uint32_t chunk : {1u, 7u, 16u, 50u, kSelectChunkPixels}) {
+      int hooks = 0;
+      const Selection s = execute(*caster, area, r, triangle_object, [&] { ++hooks; }, chunk);
+      EXPECT_EQ(s.pixels, want.pixels) << chunk;
+      EXPECT_EQ(s.background, want.background) << chunk;
+      ASSERT_EQ(s.objects.size(), 1u);
+      EXPECT_EQ(s.objects[0].pixels, want.pixels - want.background) << chunk;
+      ASSERT_EQ(s.triangles.size(), 1u);
+      EXPECT_EQ(s.triangles[0].pixels, want.pixels - want.background);
+      if (chunk == 1u) {
+        EXPECT_GT(hooks, 0);
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace vkpick
