@@ -63,6 +63,7 @@ add_executable(vkpick
   cli/main.cpp
   cli/cli_common.cpp
   cli/cli_pick.cpp
+  cli/cli_select.cpp
   cli/cli_devices.cpp
   cli/cli_serve.cpp
   cli/cli_cast.cpp

@@ -8,6 +8,7 @@
 namespace vkpick::cli {
 
 void add_pick_command(CLI::App& app, int& exit_code);
+void add_select_command(CLI::App& app, int& exit_code);
 void add_devices_command(CLI::App& app, int& exit_code);
 void add_serve_command(CLI::App& app, int& exit_code);
 void add_cast_command(CLI::App& app, int& exit_code);

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int exit_code = vkpick::cli::kExitOk;
   vkpick::cli::add_pick_command(app, exit_code);
+  vkpick::cli::add_select_command(app, exit_code);
   vkpick::cli::add_devices_command(app, exit_code);
   vkpick::cli::add_serve_command(app, exit_code);
   vkpick::cli::add_cast_command(app, exit_code);

@@ -62,7 +62,7 @@ def test_unknown_accel_is_bad_input(vk):
 def test_every_scene_command_offers_accel(vk):
     # Every command that casts against a scene (it has --backend) takes --accel too.
     top = vk("--help").out
-    commands = [c for c in ("pick", "frames", "cast", "serve", "info") if f" {c}" in top]
+    commands = [c for c in ("pick", "select", "frames", "cast", "serve", "info") if f" {c}" in top]
     assert "pick" in commands
     for c in commands:
         h = vk(c, "--help").out

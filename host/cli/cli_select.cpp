@@ -1,0 +1,99 @@
+// `vkpick select`: the objects and triangles seen in a rectangle or polygon of pixels at one
+// time of the camera animation, each with its pixel count.
+#include <charconv>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli/cli_commands.h"
+#include "cli/cli_common.h"
+#include "core/errors.h"
+#include "core/executors.h"
+#include "core/pick_output.h"
+
+namespace vkpick::cli {
+
+namespace {
+
+struct SelectOptions {
+  SceneOptions scene;
+  double time = 0.0;
+  std::string rect, polygon;
+};
+
+// One number of an option's text, all of [b, e) (from_chars takes no sign "+" or spaces).
+template <class T>
+bool parse_number(const char* b, const char* e, T& out) {
+  auto [p, ec] = std::from_chars(b, e, out);
+  return ec == std::errc() && p == e && b != e;
+}
+
+SelectRequest::Rect parse_rect(const std::string& text) {
+  auto bad = [&] {
+    return InputError("bad --rect '" + printable(text) + "': expected X0,Y0,X1,Y1 with integers");
+  };
+  std::int64_t v[4];
+  std::size_t start = 0;
+  for (int k = 0; k < 4; ++k) {
+    const std::size_t end = k < 3 ? text.find(',', start) : text.size();
+    if (end == std::string::npos) throw bad();
+    if (!parse_number(text.data() + start, text.data() + end, v[k])) throw bad();
+    start = end + 1;
+  }
+  return {v[0], v[1], v[2], v[3]};
+}
+
+SelectRequest::Polygon parse_polygon(const std::string& text) {
+  SelectRequest::Polygon polygon;
+  std::istringstream words(text);
+  std::string vertex;
+  while (words >> vertex) {
+    const auto comma = vertex.find(',');
+    glm::dvec2 v;
+    if (comma == std::string::npos || !parse_number(vertex.data(), vertex.data() + comma, v.x) ||
+        !parse_number(vertex.data() + comma + 1, vertex.data() + vertex.size(), v.y))
+      throw InputError("bad --polygon vertex '" + printable(vertex) +
+                       "': expected X,Y with numbers, vertices separated by spaces");
+    polygon.push_back(v);
+  }
+  return polygon;
+}
+
+void run_select(const SelectOptions& opts) {
+  if (opts.rect.empty() == opts.polygon.empty())
+    throw InputError("give exactly one of --rect X0,Y0,X1,Y1 and --polygon \"X,Y X,Y ...\"");
+  SelectRequest request{opts.time, {}};
+  if (!opts.rect.empty()) {
+    request.region = parse_rect(opts.rect);
+  } else {
+    request.region = parse_polygon(opts.polygon);
+  }
+  Scene scene = load_scene(opts.scene);
+  const SelectArea area = validate(request, scene.camera);
+  auto caster = start_caster(opts.scene, scene.mesh);
+  const Selection selection = execute(*caster, area, request, scene.mesh.triangle_object);
+  check_validation(*caster);
+  std::cout << selection_to_json(scene.mesh, selection).dump() << "\n";
+}
+
+}  // namespace
+
+void add_select_command(CLI::App& app, int& exit_code) {
+  auto opts = std::make_shared<SelectOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "select", "Objects and triangles seen in a pixel rectangle or polygon at one time, by pixel count");
+  add_scene_options(*cmd, opts->scene, false);
+  cmd->add_option("--time", opts->time, "Animation time tau in [0, duration] (default 0)");
+  cmd->add_option("--rect", opts->rect,
+                  "X0,Y0,X1,Y1: the pixels X0..X1 x Y0..Y1, inclusive, clipped to the viewport");
+  cmd->add_option("--polygon", opts->polygon,
+                  "\"X,Y X,Y ...\": the pixels whose centre is inside the polygon (at least 3 "
+                  "vertices in pixel coordinates; even-odd rule, docs/conventions.md)");
+  cmd->footer("Exactly one of --rect and --polygon. Prints one JSON object: time, pixels, "
+                "background (pixels that hit nothing), objects [{id, name, pixels}] and "
+                "triangles [{triangle, object, pixels}], most pixels first.");
+  cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_select(*opts); }); });
+}
+
+}  // namespace vkpick::cli
