@@ -99,7 +99,7 @@ DeviceStatus DeviceWorker::status() const {
 void DeviceWorker::take_small(std::vector<JobPtr>& batch, std::size_t& rays) {
   for (auto it = queue_.begin(); it != queue_.end();) {
     DeviceJob& job = **it;
-    if (job.kind == DeviceJob::Kind::frame) {
+    if (job.alone()) {
       ++it;
       continue;
     }
@@ -113,13 +113,13 @@ void DeviceWorker::take_small(std::vector<JobPtr>& batch, std::size_t& rays) {
 void DeviceWorker::run() {
   while (true) {
     std::vector<JobPtr> batch;
-    JobPtr frame;
+    JobPtr alone;
     {
       std::unique_lock lk(mu_);
       cv_.wait(lk, [&] { return !queue_.empty() || stopping_; });
       if (queue_.empty()) return;  // stopping, and everything is answered
-      if (queue_.front()->kind == DeviceJob::Kind::frame) {
-        frame = std::move(queue_.front());
+      if (queue_.front()->alone()) {
+        alone = std::move(queue_.front());
         queue_.pop_front();
       } else {
         std::size_t rays = 0;
@@ -131,13 +131,15 @@ void DeviceWorker::run() {
                  cv_.wait_until(lk, until, [&] { return stopping_ || queue_.size() > 0; })) {
             const std::size_t before = batch.size();
             take_small(batch, rays);
-            if (batch.size() == before || stopping_) break;  // only a frame is waiting, or stop
+            if (batch.size() == before || stopping_) break;  // only a frame or selection is waiting, or stop
           }
         }
       }
     }
-    if (frame) {
-      run_frame(std::move(frame));
+    if (alone && alone->kind == DeviceJob::Kind::select) {
+      run_select(std::move(alone));
+    } else if (alone) {
+      run_frame(std::move(alone));
     } else {
       run_small(std::move(batch));
     }
@@ -333,6 +335,47 @@ void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
   }
 }
 
+void DeviceWorker::between_pieces(const DeviceJob& job, const std::string& timeout_message) {
+  if (Clock::now() > job.deadline) throw ServiceError(ErrorCode::timeout, timeout_message);
+  // Serve picks and casts that queued up behind it.
+  std::vector<JobPtr> waiting;
+  {
+    std::lock_guard lk(mu_);
+    std::size_t rays = 0;
+    take_small(waiting, rays);
+  }
+  if (!waiting.empty()) run_small(std::move(waiting));
+  if (!device_ok()) throw ServiceError(ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
+  busy_since_ns_ = now_ns();
+}
+
+void DeviceWorker::run_select(JobPtr job) {
+  if (!device_ok()) return fail(*job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
+  if (Clock::now() > job->deadline)
+    return fail(*job, ErrorCode::timeout, "waited for the device past the per-request time (--request-timeout-ms)");
+  DeviceResult result;
+  try {
+    busy_since_ns_ = now_ns();
+    result.selection = execute(*caster_, job->area, job->select, job->triangle_object, [&] {
+      busy_since_ns_ = 0;
+      ++dispatches_;
+      between_pieces(*job, "the selection did not finish within the per-request time (--request-timeout-ms)");
+    });
+    busy_since_ns_ = 0;
+    ++dispatches_;
+    rays_ += result.selection.pixels;
+  } catch (const ServiceError& e) {
+    busy_since_ns_ = 0;
+    return fail(*job, e.code, e.what());
+  } catch (const std::exception& e) {
+    busy_since_ns_ = 0;
+    std::string message;
+    const ErrorCode code = note_failure(e, message);
+    return fail(*job, code, message);
+  }
+  job->done.set_value(std::move(result));
+}
+
 void DeviceWorker::run_frame(JobPtr job) {
   if (!device_ok()) return fail(*job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
   if (Clock::now() > job->deadline)
@@ -347,18 +390,7 @@ void DeviceWorker::run_frame(JobPtr job) {
     ++dispatches_;
     rays_ += pixels;
     if (last) return;
-    if (Clock::now() > job->deadline)
-      throw ServiceError(ErrorCode::timeout, "the frame did not finish within the per-request time (--request-timeout-ms); nothing was written");
-    // Serve picks and casts that queued up behind the frame.
-    std::vector<JobPtr> waiting;
-    {
-      std::lock_guard lk(mu_);
-      std::size_t rays = 0;
-      take_small(waiting, rays);
-    }
-    if (!waiting.empty()) run_small(std::move(waiting));
-    if (!device_ok()) throw ServiceError(ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
-    busy_since_ns_ = now_ns();
+    between_pieces(*job, "the frame did not finish within the per-request time (--request-timeout-ms); nothing was written");
   };
   DeviceResult result;
   try {

@@ -6,7 +6,8 @@
 // the previous batch had company, so requests are arriving together, it waits at most
 // Limits::batch_window for more before dispatching; an idle service dispatches at once.
 // A frame runs alone through the frame executor, tile by tile, and small jobs that arrive
-// meanwhile are served between its tiles.
+// meanwhile are served between its tiles; a selection runs alone the same way, through its
+// executor, chunk by chunk.
 //
 // Device failures never hang a request: a lost device answers device_lost for the batch
 // in flight, then the worker recovers: it drops the lost caster, makes a new one with the
@@ -36,6 +37,7 @@
 #include <vector>
 
 #include "core/caster.h"
+#include "core/executors.h"
 #include "core/requests.h"
 #include "frames/frame_executor.h"
 #include "service/limits.h"
@@ -48,11 +50,12 @@ using Clock = std::chrono::steady_clock;
 struct DeviceResult {
   std::vector<gpu::Hit> hits;          // pixels, rays: one per input, in order
   std::uint64_t hit_count = 0;         // frame: pixels with a hit
+  Selection selection;                 // select
   std::optional<ServiceError> error;
 };
 
 struct DeviceJob {
-  enum class Kind { pixels, rays, frame };
+  enum class Kind { pixels, rays, frame, select };
   Kind kind = Kind::pixels;
   gpu::View view{};                    // pixels, frame: what validate returned
   PickRequest pick;                    // pixels (validated)
@@ -60,10 +63,15 @@ struct DeviceJob {
   // frame: where its hits go; write_rows and commit may throw ServiceError (io_error,
   // exists).
   std::unique_ptr<FrameSink> sink;
+  SelectRequest select;                // select (validated), with what validate returned
+  SelectArea area{};
+  std::span<const std::uint32_t> triangle_object;  // select: the scene's mesh's
   Clock::time_point deadline;
   std::promise<DeviceResult> done;
 
   std::size_t ray_count() const { return kind == Kind::rays ? cast.rays.size() : pick.pixels.size(); }
+  // Frames and selections run alone, in pieces; picks and casts are batched together.
+  bool alone() const { return kind == Kind::frame || kind == Kind::select; }
 };
 
 // ok: answering; recovering: the device was lost and a new one is being made; failed:
@@ -113,6 +121,10 @@ class DeviceWorker {
   void run_small(std::vector<JobPtr> batch);
   void dispatch_group(std::vector<JobPtr*>& group);
   void run_frame(JobPtr job);
+  void run_select(JobPtr job);
+  // Between the pieces of a job that runs alone: its deadline, then the small jobs that
+  // queued up behind it. Throws ServiceError to abandon it.
+  void between_pieces(const DeviceJob& job, const std::string& timeout_message);
   void fail(DeviceJob& job, ErrorCode code, const std::string& message);
   // Maps a failed dispatch to the code its requests get, noting device state.
   ErrorCode note_failure(const std::exception& e, std::string& message);

@@ -86,6 +86,7 @@ struct Route {
 };
 constexpr Route kRoutes[] = {
     {"/v1/pick", "POST", Op::pick},     {"/v1/cast", "POST", Op::cast},
+    {"/v1/select", "POST", Op::select},
     {"/v1/camera", "PUT", Op::camera},  {"/v1/frame", "POST", Op::frame},
     {"/v1/info", "GET", Op::info},      {"/v1/health", "GET", Op::health},
     {"/v1/shutdown", "POST", Op::shutdown},
@@ -201,7 +202,7 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
     if (res.status == 404) {
       code = ErrorCode::not_found;
       message = "no route " + req.method + " " + req.path +
-                " (GET / the viewer, POST /v1/pick, POST /v1/cast, PUT /v1/camera, PUT /v1/scene, "
+                " (GET / the viewer, POST /v1/pick, POST /v1/cast, POST /v1/select, PUT /v1/camera, PUT /v1/scene, "
                 "POST /v1/frame, GET /v1/image, GET /v1/info, GET /v1/health, POST /v1/shutdown)";
     } else if (res.status == 413) {
       code = ErrorCode::too_large;

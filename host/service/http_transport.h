@@ -1,5 +1,5 @@
 // HTTP/1.1 + JSON on cpp-httplib (docs/service.md):
-//   POST /v1/pick, POST /v1/cast, PUT /v1/camera, POST /v1/frame, GET /v1/info,
+//   POST /v1/pick, POST /v1/cast, POST /v1/select, PUT /v1/camera, POST /v1/frame, GET /v1/info,
 //   GET /v1/health, POST /v1/shutdown (only with --token).
 // The body is the stdio request without "op" (the route names it); the response is the
 // same object, with the HTTP status of its error code.

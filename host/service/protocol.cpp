@@ -76,13 +76,14 @@ const char* op_name(Op op) {
     case Op::info: return "info";
     case Op::health: return "health";
     case Op::shutdown: return "shutdown";
+    case Op::select: return "select";
   }
   return "?";
 }
 
 std::optional<Op> op_from_name(std::string_view name) {
-  for (Op op : {Op::pick, Op::cast, Op::camera, Op::frame, Op::info, Op::health, Op::shutdown})
-    if (name == op_name(op)) return op;
+  for (std::size_t i = 0; i < kOps; ++i)
+    if (name == op_name(static_cast<Op>(i))) return static_cast<Op>(i);
   return std::nullopt;
 }
 
@@ -183,6 +184,43 @@ PickRequest pick_body(const json& j, const Limits& limits) {
   return r;
 }
 
+// An integer of a rect, any int64 (the validator clips it to the viewport).
+std::int64_t rect_coordinate(const json& c, std::size_t k) {
+  const std::string name = "rect[" + std::to_string(k) + "]";
+  if (c.is_number_unsigned() && c.get<std::uint64_t>() > std::uint64_t{INT64_MAX})
+    bad(name + " is out of range");
+  if (!c.is_number_integer()) bad(name + " must be an integer, not " + type_of(c));
+  return c.get<std::int64_t>();
+}
+
+SelectRequest select_body(const json& j, const Limits& limits) {
+  only_keys(j, {"id", "op", "time", "rect", "polygon"}, "a select request");
+  SelectRequest r;
+  if (const json* t = find(j, "time")) r.time = number(*t, "time");
+  const json* rect = find(j, "rect");
+  const json* polygon = find(j, "polygon");
+  if ((rect == nullptr) == (polygon == nullptr))
+    bad("a select request needs exactly one of \"rect\" [x0, y0, x1, y1] and \"polygon\" [[x, y], ...]");
+  if (rect) {
+    if (!rect->is_array() || rect->size() != 4) bad("rect must be [x0, y0, x1, y1] (integers)");
+    r.region = SelectRequest::Rect{rect_coordinate((*rect)[0], 0), rect_coordinate((*rect)[1], 1),
+                                   rect_coordinate((*rect)[2], 2), rect_coordinate((*rect)[3], 3)};
+    return r;
+  }
+  if (!polygon->is_array()) bad("polygon must be an array of [x, y]");
+  check_count(polygon->size(), "polygon vertices", limits);
+  SelectRequest::Polygon vertices;
+  vertices.reserve(polygon->size());
+  for (std::size_t i = 0; i < polygon->size(); ++i) {
+    const std::string name = "polygon[" + std::to_string(i) + "]";
+    const json& v = (*polygon)[i];
+    if (!v.is_array() || v.size() != 2) bad(name + " must be [x, y]");
+    vertices.push_back({number(v[0], name + "[0]"), number(v[1], name + "[1]")});
+  }
+  r.region = std::move(vertices);
+  return r;
+}
+
 gpu::Ray ray(const json& r, std::size_t i) {
   const std::string name = "rays[" + std::to_string(i) + "]";
   glm::vec3 o, d;
@@ -266,6 +304,7 @@ Request body_for(Op op, const json& j, const Limits& limits, bool http) {
     case Op::cast: r.body = cast_body(j, limits); break;
     case Op::camera: r.body = camera_body(j, http); break;
     case Op::frame: r.body = frame_body(j); break;
+    case Op::select: r.body = select_body(j, limits); break;
     case Op::info:
     case Op::health:
     case Op::shutdown: only_keys(j, {"id", "op"}, std::string("a ") + op_name(op) + " request"); break;
@@ -337,7 +376,7 @@ Parsed parse_line(std::string_view line, const Limits& limits) {
       std::string name = op.get<std::string>();
       if (name.size() > 64) name = name.substr(0, 64) + "...";
       throw ServiceError(ErrorCode::unknown_op,
-                         "unknown op '" + name + "' (pick, cast, camera, frame, info, health, shutdown)");
+                         "unknown op '" + name + "' (pick, cast, select, camera, frame, info, health, shutdown)");
     }
     return body_for(*parsed, j, limits, false);
   });

@@ -31,7 +31,7 @@ enum class ErrorCode {
   unknown_op,            // "op" names no operation
   bad_request,           // wrong type, missing, unknown or repeated field, non-finite number, bad camera
   bad_path,              // a frame path that is absolute, has "..", or leaves --out-root
-  out_of_viewport,       // a pixel outside the camera's viewport
+  out_of_viewport,       // a pixel, or a whole select region, outside the camera's viewport
   too_large,             // request bytes or rays per request past the limit
   unauthorized,          // missing or wrong bearer token
   forbidden,             // not allowed here (HTTP shutdown without a token, a foreign Host)
@@ -62,13 +62,14 @@ struct ServiceError : std::runtime_error {
   ErrorCode code;
 };
 
-enum class Op { pick, cast, camera, frame, info, health, shutdown };
+enum class Op { pick, cast, camera, frame, info, health, shutdown, select };
+inline constexpr std::size_t kOps = static_cast<std::size_t>(Op::select) + 1;
 const char* op_name(Op op);
 std::optional<Op> op_from_name(std::string_view name);
 
-// Picks and casts are the request layer's own requests (core/requests.h); the protocol
-// maps JSON onto them. Casts are validated here (they need no camera); picks and frames
-// by the service against the camera current when they arrive.
+// Picks, casts and selections are the request layer's own requests (core/requests.h); the
+// protocol maps JSON onto them. Casts are validated here (they need no camera); picks,
+// selections and frames by the service against the camera current when they arrive.
 struct CameraRequest {
   CameraSpec camera;                 // checked by parse_camera
 };
@@ -82,7 +83,7 @@ struct NoBody {};
 struct Request {
   Op op = Op::health;
   nlohmann::json id;                 // null when the request had none
-  std::variant<NoBody, PickRequest, CastRequest, CameraRequest, FrameFileRequest> body;
+  std::variant<NoBody, PickRequest, CastRequest, CameraRequest, FrameFileRequest, SelectRequest> body;
 };
 
 // A request line or body: the request, or the error to answer with whatever id could be

@@ -265,6 +265,7 @@ Pending Service::submit(Parsed parsed) {
     case Op::pick: return submit_pick(std::move(p), std::get<PickRequest>(req.body));
     case Op::cast: return submit_cast(std::move(p), std::get<CastRequest>(req.body));
     case Op::frame: return submit_frame(std::move(p), std::get<FrameFileRequest>(req.body));
+    case Op::select: return submit_select(std::move(p), std::get<SelectRequest>(req.body));
     case Op::camera: {
       auto spec = std::make_shared<const CameraSpec>(std::move(std::get<CameraRequest>(req.body).camera));
       // A static camera that is degenerate (eye at the look-at point, up along the view)
@@ -314,6 +315,30 @@ Pending Service::submit_pick(Pending p, PickRequest& req) {
   job.pick.pixels = req.pixels;
   job.deadline = p.deadline_;
   p.pick_ = std::move(req);
+  p.future_ = p.scene_->worker.submit(std::move(job));
+  return p;
+}
+
+Pending Service::submit_select(Pending p, SelectRequest& req) {
+  std::shared_ptr<const CameraSpec> cam;
+  {
+    std::lock_guard lk(camera_mu_);  // the scene and camera of one moment
+    p.scene_ = scene_;
+    cam = camera_;
+  }
+  DeviceJob job;
+  try {
+    job.area = validate(req, *cam);
+  } catch (const RegionOutsideViewport& e) {
+    return ready(p, error(p.id_, ErrorCode::out_of_viewport, e.what()));
+  } catch (const InputError& e) {
+    return ready(p, error(p.id_, ErrorCode::bad_request, e.what()));
+  }
+  job.kind = DeviceJob::Kind::select;
+  job.view = job.area.view;
+  job.select = std::move(req);
+  job.triangle_object = p.scene_->mesh.triangle_object;  // the job's scene outlives it
+  job.deadline = p.deadline_;
   p.future_ = p.scene_->worker.submit(std::move(job));
   return p;
 }
@@ -443,6 +468,12 @@ Response Service::finish(Pending& p) {
     case Op::cast:
       for (const gpu::Hit& h : r.hits) hits.push_back(ray_hit_json(scene.mesh, h));
       return ok({{"id", p.id_}, {"mesh_hash", scene.hash}, {"hits", std::move(hits)}});
+    case Op::select: {
+      json body = selection_to_json(scene.mesh, r.selection);
+      body["id"] = p.id_;
+      body["mesh_hash"] = scene.hash;
+      return ok(std::move(body));
+    }
     case Op::frame:
       return ok({{"id", p.id_},
                  {"mesh_hash", scene.hash},
@@ -496,8 +527,7 @@ json Service::info_json() const {
   const DeviceStatus d = scene->worker.status();
   const Limits& l = options_.limits;
   json requests = json::object();
-  for (Op op : {Op::pick, Op::cast, Op::camera, Op::frame, Op::info, Op::health, Op::shutdown})
-    requests[op_name(op)] = by_op_[static_cast<std::size_t>(op)].load();
+  for (std::size_t op = 0; op < kOps; ++op) requests[op_name(static_cast<Op>(op))] = by_op_[op].load();
   json errors = json::object();
   for (std::size_t c = 0; c < kErrorCodes; ++c)
     if (const auto n = by_error_[c].load(); n > 0) errors[code_name(static_cast<ErrorCode>(c))] = n;

@@ -161,6 +161,7 @@ class Service {
   Pending submit_pick(Pending p, PickRequest& req);
   Pending submit_cast(Pending p, CastRequest& req);
   Pending submit_frame(Pending p, FrameFileRequest& req);
+  Pending submit_select(Pending p, SelectRequest& req);
   std::shared_ptr<const CameraSpec> camera() const;
   std::shared_ptr<LiveScene> scene() const;
 
@@ -180,7 +181,7 @@ class Service {
   std::shared_ptr<std::atomic<std::uint32_t>> retired_validation_ = std::make_shared<std::atomic<std::uint32_t>>(0);
 
   std::atomic<bool> shutting_down_{false};
-  std::array<std::atomic<std::uint64_t>, 7> by_op_{};
+  std::array<std::atomic<std::uint64_t>, kOps> by_op_{};
   std::array<std::atomic<std::uint64_t>, kErrorCodes> by_error_{};
   std::atomic<std::uint64_t> requests_{0}, responses_{0};
 };
