@@ -284,6 +284,33 @@ class Scene {
     return out;
   }
 
+  // `vkpick select`'s JSON object. A rect is (x0, y0, x1, y1); a polygon its vertices.
+  std::string select(const std::string& camera_text, double time,
+                     std::optional<std::vector<std::int64_t>> rect,
+                     std::optional<In<double, nb::shape<-1, 2>>> polygon) {
+    const CameraSpec camera = camera_from_json(camera_text);
+    SelectRequest request{time, {}};
+    if (rect.has_value() == polygon.has_value()) throw InputError("give exactly one of rect and polygon");
+    if (rect) {
+      if (rect->size() != 4) throw InputError("rect: expected (x0, y0, x1, y1)");
+      request.region = SelectRequest::Rect{(*rect)[0], (*rect)[1], (*rect)[2], (*rect)[3]};
+    } else {
+      SelectRequest::Polygon vertices(polygon->shape(0));
+      for (std::size_t i = 0; i < vertices.size(); ++i)
+        vertices[i] = {polygon->data()[2 * i], polygon->data()[2 * i + 1]};
+      request.region = std::move(vertices);
+    }
+    nb::gil_scoped_release release;
+    const SelectArea area = validate(request, camera);
+    Selection selection;
+    {
+      std::lock_guard lock(mu_);
+      selection = execute(*caster_, area, request, mesh_.triangle_object);
+      check_validation();
+    }
+    return selection_to_json(mesh_, selection).dump();
+  }
+
   // One frame's hits, row-major, as the bytes `vkpick frames` writes (gpu::Hit records).
   nb::ndarray<nb::numpy, std::uint8_t> frame(const std::string& camera_text, double time) {
     const CameraSpec camera = camera_from_json(camera_text);
@@ -431,6 +458,8 @@ NB_MODULE(_vkpick, m) {
       .def("camera_json", &Scene::camera_json)
       .def("cast_rays", &Scene::cast_rays, nb::arg("rays"), nb::arg("tmin"), nb::arg("tmax"))
       .def("pick", &Scene::pick, nb::arg("camera"), nb::arg("time"), nb::arg("pixels"))
+      .def("select", &Scene::select, nb::arg("camera"), nb::arg("time"), nb::arg("rect").none(),
+           nb::arg("polygon").none())
       .def("frame", &Scene::frame, nb::arg("camera"), nb::arg("time"))
       .def("render_frames", &Scene::render_frames, nb::arg("camera"), nb::arg("fps"),
            nb::arg("frames"), nb::arg("out"), nb::arg("images"))

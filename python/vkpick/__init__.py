@@ -238,6 +238,33 @@ class Scene:
         p = _indices(p, "pixels", (2,))
         return [json.loads(s) for s in self._native.pick(_camera(camera)._json, float(time), p)]
 
+    def select(self, *, rect: Any = None, polygon: Any = None, time: float = 0.0,
+               camera: Camera | None = None) -> dict:
+        """The object `vkpick select` prints for a pixel rectangle ``rect`` (x0, y0, x1, y1,
+        inclusive integers) or a ``polygon`` (V, 2) of vertices in pixel coordinates (a
+        pixel is in it when its centre is, by the even-odd rule; docs/conventions.md,
+        "Selection"), exactly one of them, at ``time`` of ``camera`` (default: the scene's
+        camera). Keys: time, pixels, background (pixels that hit nothing), objects (a list
+        of {"id", "name", "pixels"}) and triangles (a list of {"triangle", "object",
+        "pixels"}), most pixels first."""
+        if (rect is None) == (polygon is None):
+            raise ValueError("select: give exactly one of rect and polygon")
+        cam = self.camera if camera is None else _camera(camera)
+        if cam is None:
+            raise ValueError("select: the scene has no camera of its own; give camera")
+        r = p = None
+        if rect is not None:
+            a = _as_array(rect, "rect")
+            if a.dtype.kind not in "iu" or a.shape != (4,):
+                raise ValueError(f"rect: expected 4 integers (x0, y0, x1, y1), got {a.dtype} {a.shape}")
+            r = [int(v) for v in a.tolist()]
+        else:
+            a = _as_array(polygon, "polygon")
+            if a.dtype.kind not in "fiu" or a.ndim != 2 or a.shape[1] != 2:
+                raise ValueError(f"polygon: expected shape (V, 2) of numbers, got {a.dtype} {a.shape}")
+            p = np.ascontiguousarray(a, dtype=np.float64)
+        return json.loads(self._native.select(cam._json, float(time), r, p))
+
     def frame(self, camera: Camera, time: float) -> np.ndarray:
         """Every pixel's hit at ``time``: a (height, width) array of HIT_DTYPE, the same
         bytes as the frame's NPY file from `vkpick frames`."""

@@ -37,6 +37,45 @@ def test_pick_errors_use_the_clis_words():
         scene.pick(cam, 0.0, [(-1, 0)])
 
 
+def test_select_is_the_clis(tmp_path):
+    cam_file = write_json(tmp_path / "cam.json", ROOM_CAMERA)
+    scene = vkpick.Scene("builtin:room")
+    cam = vkpick.Camera(**ROOM_CAMERA)
+    polygon = [(2.5, 3.5), (80, 2), (90.5, 50.5), (30.5, 20.5), (12, 60.5)]
+    for args, kwargs in [
+        (["--rect", "10,5,70,50"], {"rect": (10, 5, 70, 50)}),
+        (["--rect", "-5,-5,200,200"], {"rect": np.array([-5, -5, 200, 200])}),
+        (["--polygon", " ".join(f"{x},{y}" for x, y in polygon)], {"polygon": polygon}),
+    ]:
+        out, _ = run_cli("select", "--mesh", "builtin:room", "--camera", cam_file, "--time", "0.75", *args)
+        want = json.loads(out)
+        got = scene.select(camera=cam, time=0.75, **kwargs)
+        assert got == want, args
+        assert len(got["objects"]) >= 2 and got["pixels"] > got["background"]
+    # Without camera: the scene's own, as the CLI without --camera.
+    out, _ = run_cli("select", "--mesh", "builtin:room", "--rect", "100,100,300,200")
+    assert scene.select(rect=[100, 100, 300, 200]) == json.loads(out)
+
+
+def test_select_errors_use_the_clis_words():
+    scene = vkpick.Scene("builtin:room")
+    cam = vkpick.Camera(**ROOM_CAMERA)
+    with pytest.raises(ValueError, match="exactly one of rect and polygon"):
+        scene.select(camera=cam)
+    with pytest.raises(ValueError, match="exactly one of rect and polygon"):
+        scene.select(camera=cam, rect=(0, 0, 1, 1), polygon=[(0, 0), (1, 0), (0, 1)])
+    with pytest.raises(ValueError, match=r"rect \(5, 0, 3, 3\): x0 5 > x1 3"):
+        scene.select(camera=cam, rect=(5, 0, 3, 3))
+    with pytest.raises(ValueError, match=r"rect \(96, 0, 99, 3\) is outside the 96x64 viewport"):
+        scene.select(camera=cam, rect=(96, 0, 99, 3))
+    with pytest.raises(ValueError, match="polygon has 2 vertices"):
+        scene.select(camera=cam, polygon=[(0, 0), (4, 0)])
+    with pytest.raises(ValueError, match="not finite"):
+        scene.select(camera=cam, polygon=[(0, 0), (4, 0), (0, np.inf)])
+    with pytest.raises(ValueError, match="time"):
+        scene.select(camera=cam, time=2.5, rect=(0, 0, 1, 1))
+
+
 @pytest.mark.parametrize("backend, accel", [("vulkan", "bvh"), ("vulkan", "brute"), ("cpu", "bvh")])
 def test_frame_and_render_frames_are_the_bytes_of_vkpick_frames(tmp_path, backend, accel):
     cam_file = write_json(tmp_path / "cam.json", ROOM_CAMERA)
