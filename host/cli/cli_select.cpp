@@ -91,8 +91,8 @@ void add_select_command(CLI::App& app, int& exit_code) {
                   "\"X,Y X,Y ...\": the pixels whose centre is inside the polygon (at least 3 "
                   "vertices in pixel coordinates; even-odd rule, docs/conventions.md)");
   cmd->footer("Exactly one of --rect and --polygon. Prints one JSON object: time, pixels, "
-                "background (pixels that hit nothing), objects [{id, name, pixels}] and "
-                "triangles [{triangle, object, pixels}], most pixels first.");
+              "background (pixels that hit nothing), objects [{id, name, pixels}] and "
+              "triangles [{triangle, object, pixels}], most pixels first.");
   cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_select(*opts); }); });
 }
 

@@ -70,9 +70,10 @@ inline constexpr std::uint32_t kSelectChunkPixels = std::uint32_t{1} << 20;
 
 // Casts the selected pixels row by row (select_row_span, in chunks of at most chunk_pixels
 // hits through Caster::cast_frame), keeps a polygon's by in_polygon and counts them.
-// `area` is what validate(request, camera) returned. after_chunk, when given, runs after
-// each chunk but the last (the service serves small requests there); it may throw to
-// abandon the selection.
+// `area` is what validate(request, camera) returned. after_chunk, when given, runs between
+// chunks (before a cast once chunk_pixels have been cast since it last ran; never after the
+// last cast): the service serves small requests there. It may throw to abandon the
+// selection.
 Selection execute(Caster& caster, const SelectArea& area, const SelectRequest& request,
                   std::span<const std::uint32_t> triangle_object,
                   const std::function<void()>& after_chunk = {},

@@ -44,7 +44,8 @@ std::string viewport_text(const CameraSpec& camera) {
   return std::to_string(camera.width) + "x" + std::to_string(camera.height);
 }
 
-// Past this a crossing's arithmetic may overflow to inf - inf (NaN), which has no side.
+// Polygon coordinates are bounded far below where a crossing's arithmetic could overflow
+// (to inf - inf, a NaN that lies on neither side of a pixel centre).
 constexpr double kMaxPolygonCoordinate = 1e15;
 
 SelectArea rect_area(const SelectRequest::Rect& r, const CameraSpec& camera) {

@@ -68,13 +68,15 @@ struct FrameRequest {
   double time = 0.0;
 };
 
-// The objects and triangles seen (the nearest hit) in a region of the camera's viewport at
-// time `time`: a rectangle of pixels or a polygon (docs/conventions.md, "Selection").
-// (Outside SelectRequest: a nested struct's default member initializers are not usable
-// until the enclosing struct is complete, so the variant would not be default-constructible.)
+// A selection's rectangle of pixels. (Outside SelectRequest: a nested struct's default
+// member initializers are not usable until the enclosing struct is complete, so a variant
+// of it there would not be default-constructible.)
 struct SelectRect {
   std::int64_t x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // inclusive pixel bounds; may leave the viewport
 };
+
+// The objects and triangles seen (the nearest hit) in a region of the camera's viewport at
+// time `time`: a rectangle of pixels or a polygon (docs/conventions.md, "Selection").
 struct SelectRequest {
   using Rect = SelectRect;
   using Polygon = std::vector<glm::dvec2>;  // vertices in pixel coordinates, (0, 0) the top-left corner
