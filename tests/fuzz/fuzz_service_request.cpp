@@ -14,8 +14,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   limits.max_request_bytes = 1 << 16;
   limits.max_rays = 1024;
   const std::string_view text = vkpick::fuzz::as_text(data + 1, size - 1);
-  static const Op ops[] = {Op::pick, Op::cast, Op::camera, Op::frame, Op::info, Op::health, Op::shutdown};
-  const Parsed p = data[0] < 128 ? parse_line(text, limits) : parse_body(ops[data[0] % 7], text, limits);
+  const Op op = static_cast<Op>(data[0] % kOps);  // every op, 128 + i being op i
+  const Parsed p = data[0] < 128 ? parse_line(text, limits) : parse_body(op, text, limits);
   if (p.request.has_value() == p.error.has_value()) std::abort();
   if (p.error) (void)dump(error_response(p.id, p.error->code, p.error->what()));
   return 0;

@@ -142,8 +142,8 @@ write("camera", "number_out_of_range.json", '{"eye": [0, 0, 0], "at": [0, 0, 4e6
 write("camera", "bad_key.json", '{"eye": [0,0,0], "at": [0,0,-1], "width": 1, "height": 1, "fovy_deg": 45, '
                                 '"near": 1, "far": 2, "fov": 3}')
 
-# Service requests: byte 0 < 128 is a stdio line, >= 128 an HTTP body for op (byte % 7):
-# 0 pick, 1 cast, 2 camera, 3 frame, 4 info, 5 health, 6 shutdown.
+# Service requests: byte 0 < 128 is a stdio line, >= 128 an HTTP body for op (byte % 8):
+# 0 pick, 1 cast, 2 camera, 3 frame, 4 info, 5 health, 6 shutdown, 7 select.
 line = lambda s: b"\x00" + s.encode()
 body = lambda op, s: bytes([128 + op]) + s.encode()
 write("service_request", "pick.line", line('{"id": 7, "op": "pick", "time": 0.5, "pixels": [[320, 240], [0, 0]]}'))
@@ -152,6 +152,8 @@ write("service_request", "camera.line", line('{"op": "camera", "camera": ' + jso
     {"eye": [0, 0, 3], "at": [0, 0, 0], "width": 64, "height": 48, "fovy_deg": 45, "near": 0.1, "far": 10}) + "}"))
 write("service_request", "frame.line", line('{"id": 1, "op": "frame", "time": 0, "path": "out/f.npy", "overwrite": true}'))
 write("service_request", "health.line", line('{"op": "health"}'))
+write("service_request", "select_rect.line", line('{"id": 3, "op": "select", "time": 0.5, "rect": [0, 0, 63, 47]}'))
+write("service_request", "select_polygon.body", body(7, '{"polygon": [[0.5, 0], [40, 2.5], [20, 30]]}'))
 write("service_request", "pick.body", body(0, '{"pixels": [[1, 2]]}'))
 write("service_request", "camera.body", body(2, json.dumps(
     {"o0": [0, 0, 3], "o1": [1, 0, 3], "a0": [0, 0, 0], "a1": [0, 0, 0], "duration": 1, "width": 8, "height": 8,
