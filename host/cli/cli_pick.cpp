@@ -37,7 +37,7 @@ glm::uvec2 parse_pixel(const std::string& text) {
 }
 
 void run_pick(const PickOptions& opts) {
-  PickRequest request{opts.time, {}};
+  PickRequest request{opts.time, {}, {}};
   for (const auto& p : opts.pixels) request.pixels.push_back(parse_pixel(p));
   Scene scene = load_scene(opts.scene);
   const gpu::View view = validate(request, scene.camera);

@@ -18,15 +18,17 @@ class VulkanCaster final : public Caster {
   VulkanCaster(const DeviceChoice& device, std::span<const gpu::Triangle> triangles,
                Accel accel)
       : ctx_(device), scene_(ctx_, triangles, accel), name_(ctx_.device_info().name) {}
-  void cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
+  void query_pixels(const Query& query, const gpu::View& view,
+                    std::span<const glm::uvec2> pixels, std::span<gpu::Hit> hits) override {
+    scene_.query_pixels(query.abi(), view, pixels, hits);
+  }
+  void query_frame(const Query& query, const gpu::View& view, uint32_t first,
                    std::span<gpu::Hit> hits) override {
-    scene_.cast_pixels(view, pixels, hits);
+    scene_.query_frame(query.abi(), view, first, hits);
   }
-  void cast_frame(const gpu::View& view, uint32_t first, std::span<gpu::Hit> hits) override {
-    scene_.cast_frame(view, first, hits);
-  }
-  void cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) override {
-    scene_.cast_rays(rays, hits);
+  void query_rays(const Query& query, std::span<const gpu::Ray> rays,
+                  std::span<gpu::Hit> hits) override {
+    scene_.query_rays(query.abi(), rays, hits);
   }
   std::string describe() const override { return name_; }
   uint32_t validation_messages() const override { return ctx_.validation_messages(); }
@@ -40,20 +42,22 @@ class VulkanCaster final : public Caster {
 class CpuCaster final : public Caster {
  public:
   explicit CpuCaster(std::vector<gpu::Triangle> triangles) : tris_(std::move(triangles)) {}
-  void cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
-                   std::span<gpu::Hit> hits) override {
-    reference_cast_pixels(tris_, view, pixels, hits.first(pixels.size()));
+  void query_pixels(const Query& query, const gpu::View& view,
+                    std::span<const glm::uvec2> pixels, std::span<gpu::Hit> hits) override {
+    reference_query_pixels(tris_, query, view, pixels, hits.first(pixels.size() * query.slots));
   }
-  void cast_frame(const gpu::View& view, uint32_t first, std::span<gpu::Hit> hits) override {
-    std::vector<glm::uvec2> pixels(hits.size());
+  void query_frame(const Query& query, const gpu::View& view, uint32_t first,
+                   std::span<gpu::Hit> hits) override {
+    std::vector<glm::uvec2> pixels(hits.size() / query.slots);
     for (size_t i = 0; i < pixels.size(); ++i) {
       uint64_t k = first + i;
       pixels[i] = glm::uvec2(k % view.size.x, k / view.size.x);
     }
-    reference_cast_pixels(tris_, view, pixels, hits);
+    reference_query_pixels(tris_, query, view, pixels, hits);
   }
-  void cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) override {
-    reference_cast_rays(tris_, rays, hits.first(rays.size()));
+  void query_rays(const Query& query, std::span<const gpu::Ray> rays,
+                  std::span<gpu::Hit> hits) override {
+    reference_query_rays(tris_, query, rays, hits.first(rays.size() * query.slots));
   }
   std::string describe() const override { return "cpu reference"; }
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/engine_client.h"
+#include "core/query.h"
 #include "shared/types.h"
 
 namespace vkpick {
@@ -28,11 +29,26 @@ const char* name_of(Accel accel);
 class Caster {
  public:
   virtual ~Caster() = default;
-  virtual void cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
+  // query.slots hits per pixel or ray, pixel or ray i's at i * slots.
+  virtual void query_pixels(const Query& query, const gpu::View& view,
+                            std::span<const glm::uvec2> pixels, std::span<gpu::Hit> hits) = 0;
+  // Row-major frame pixels first .. first + hits.size() / query.slots - 1.
+  virtual void query_frame(const Query& query, const gpu::View& view, uint32_t first_pixel,
                            std::span<gpu::Hit> hits) = 0;
+  virtual void query_rays(const Query& query, std::span<const gpu::Ray> rays,
+                          std::span<gpu::Hit> hits) = 0;
+  // The nearest hits.
+  void cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
+                   std::span<gpu::Hit> hits) {
+    query_pixels(Query::nearest(), view, pixels, hits);
+  }
   // Row-major frame pixels first .. first + hits.size() - 1.
-  virtual void cast_frame(const gpu::View& view, uint32_t first_pixel, std::span<gpu::Hit> hits) = 0;
-  virtual void cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) = 0;
+  void cast_frame(const gpu::View& view, uint32_t first_pixel, std::span<gpu::Hit> hits) {
+    query_frame(Query::nearest(), view, first_pixel, hits);
+  }
+  void cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) {
+    query_rays(Query::nearest(), rays, hits);
+  }
   // What answers: the device name, or "cpu reference".
   virtual std::string describe() const = 0;
   // Validation messages seen so far (the CLI fails when any were seen).

@@ -115,29 +115,35 @@ VkpSceneStats EngineScene::stats() const {
   return stats;
 }
 
-void EngineScene::cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
-                              std::span<gpu::Hit> hits) {
-  if (hits.size() < pixels.size()) throw std::logic_error("cast_pixels: hit span too small");
+void EngineScene::query_pixels(const VkpQuery& query, const gpu::View& view,
+                               std::span<const glm::uvec2> pixels, std::span<gpu::Hit> hits) {
+  if (hits.size() < pixels.size() * query.slots)
+    throw std::logic_error("query_pixels: hit span too small");
   if (pixels.empty()) return;
   static_assert(sizeof(glm::uvec2) == 2 * sizeof(uint32_t));
-  check(vkp_cast_pixels(scene_.get(), &view,
-                        reinterpret_cast<const uint32_t*>(pixels.data()),
-                        checked_count(pixels.size()), hits.data()),
+  check(vkp_query_pixels(scene_.get(), &query, &view,
+                         reinterpret_cast<const uint32_t*>(pixels.data()),
+                         checked_count(pixels.size()), hits.data()),
         "casting pixel rays");
 }
 
-void EngineScene::cast_frame(const gpu::View& view, uint32_t first_pixel,
-                             std::span<gpu::Hit> hits) {
+void EngineScene::query_frame(const VkpQuery& query, const gpu::View& view,
+                              uint32_t first_pixel, std::span<gpu::Hit> hits) {
+  if (query.slots == 0 || hits.size() % query.slots != 0)
+    throw std::logic_error("query_frame: hit span not a whole number of answers");
   if (hits.empty()) return;
-  check(vkp_cast_frame(scene_.get(), &view, first_pixel, checked_count(hits.size()),
-                       hits.data()),
+  check(vkp_query_frame(scene_.get(), &query, &view, first_pixel,
+                        checked_count(hits.size() / query.slots), hits.data()),
         "casting a frame");
 }
 
-void EngineScene::cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) {
-  if (hits.size() < rays.size()) throw std::logic_error("cast_rays: hit span too small");
+void EngineScene::query_rays(const VkpQuery& query, std::span<const gpu::Ray> rays,
+                             std::span<gpu::Hit> hits) {
+  if (hits.size() < rays.size() * query.slots)
+    throw std::logic_error("query_rays: hit span too small");
   if (rays.empty()) return;
-  check(vkp_cast_rays(scene_.get(), rays.data(), checked_count(rays.size()), hits.data()),
+  check(vkp_query_rays(scene_.get(), &query, rays.data(), checked_count(rays.size()),
+                       hits.data()),
         "casting rays");
 }
 

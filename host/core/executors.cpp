@@ -16,21 +16,33 @@ void check_room(std::size_t inputs, std::size_t hits) {
 
 void execute(Caster& caster, const gpu::View& view, const PickRequest& request,
              std::span<gpu::Hit> hits) {
-  check_room(request.pixels.size(), hits.size());
-  caster.cast_pixels(view, request.pixels, hits);
+  const Query query = request.hits.query();
+  check_room(request.pixels.size() * query.slots, hits.size());
+  caster.query_pixels(query, view, request.pixels, hits.first(request.pixels.size() * query.slots));
 }
 
 void execute(Caster& caster, const CastRequest& request, std::span<gpu::Hit> hits) {
-  check_room(request.rays.size(), hits.size());
-  caster.cast_rays(request.rays, hits);
+  const Query query = request.hits.query();
+  check_room(request.rays.size() * query.slots, hits.size());
+  caster.query_rays(query, request.rays, hits.first(request.rays.size() * query.slots));
 }
 
 std::vector<PickRecord> pick_records(const gpu::View& view, const PickRequest& request,
                                      std::span<const gpu::Hit> hits) {
+  const std::size_t slots = request.hits.query().slots;
   std::vector<PickRecord> records;
   records.reserve(request.pixels.size());
-  for (std::size_t i = 0; i < request.pixels.size(); ++i)
-    records.push_back(make_pick_record(view, request.pixels[i], request.time, hits[i]));
+  for (std::size_t i = 0; i < request.pixels.size(); ++i) {
+    const std::span<const gpu::Hit> mine = hits.subspan(i * slots, slots);
+    PickRecord rec = make_pick_record(view, request.pixels[i], request.time, mine[0]);
+    rec.mode = request.hits.mode;
+    if (request.hits.lists()) {
+      const RayHits list = ray_hits(request.hits, mine);
+      rec.hits.assign(list.hits.begin(), list.hits.end());
+      rec.truncated = list.truncated;
+    }
+    records.push_back(std::move(rec));
+  }
   return records;
 }
 

@@ -17,8 +17,9 @@
 
 namespace vkpick {
 
-// Casts the request into hits (one per pixel or ray, in order; hits.size() must be at
-// least the request's count). `view` is what validate(request, camera) returned.
+// Casts the request into hits (request.hits.query().slots per pixel or ray, in order;
+// hits.size() must be at least the request's count times that). `view` is what
+// validate(request, camera) returned.
 void execute(Caster& caster, const gpu::View& view, const PickRequest& request,
              std::span<gpu::Hit> hits);
 void execute(Caster& caster, const CastRequest& request, std::span<gpu::Hit> hits);

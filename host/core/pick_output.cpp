@@ -31,24 +31,46 @@ HitDetail hit_detail(const Mesh& mesh, const gpu::Hit& hit) {
   return d;
 }
 
+namespace {
+
+// The fields of a hit (prim >= 0) into j.
+void hit_fields(const Mesh& mesh, const gpu::Hit& hit, nlohmann::json& j) {
+  const HitDetail d = hit_detail(mesh, hit);
+  j["triangle"] = hit.prim;
+  j["object"] = {{"id", d.object}, {"name", mesh.object_names.at(d.object)}};
+  j["t"] = shortest(hit.t);
+  j["point"] = vec_json(d.point);
+  const float c = 1.0f - hit.a - hit.b;
+  j["barycentric"] = {shortest(hit.a), shortest(hit.b), shortest(c)};
+  j["normal"] = vec_json(d.normal);
+}
+
+}  // namespace
+
 nlohmann::json pick_to_json(const Mesh& mesh, const PickRecord& pick) {
   nlohmann::json j;
   j["pixel"] = {pick.pixel.x, pick.pixel.y};
   j["time"] = pick.time;
   const bool hit = pick.hit.prim >= 0;
   j["hit"] = hit;
-  if (hit) {
-    const HitDetail d = hit_detail(mesh, pick.hit);
-    j["triangle"] = pick.hit.prim;
-    j["object"] = {{"id", d.object}, {"name", mesh.object_names.at(d.object)}};
-    j["t"] = shortest(pick.hit.t);
-    j["point"] = vec_json(d.point);
-    const float c = 1.0f - pick.hit.a - pick.hit.b;
-    j["barycentric"] = {shortest(pick.hit.a), shortest(pick.hit.b), shortest(c)};
-    j["normal"] = vec_json(d.normal);
-  } else {
-    for (const char* key : {"triangle", "object", "t", "point", "barycentric", "normal"})
-      j[key] = nullptr;
+  if (pick.mode != HitsSpec::Mode::any) {
+    if (hit) {
+      hit_fields(mesh, pick.hit, j);
+    } else {
+      for (const char* key : {"triangle", "object", "t", "point", "barycentric", "normal"})
+        j[key] = nullptr;
+    }
+  }
+  if (pick.mode == HitsSpec::Mode::first_k || pick.mode == HitsSpec::Mode::all) {
+    nlohmann::json list = nlohmann::json::array();
+    for (std::size_t k = 0; k < pick.hits.size(); ++k) {
+      nlohmann::json h;
+      hit_fields(mesh, pick.hits[k], h);
+      h["shared"] = k > 0 && pick.hits[k].t == pick.hits[k - 1].t;
+      list.push_back(std::move(h));
+    }
+    j["hits"] = std::move(list);
+    if (pick.mode == HitsSpec::Mode::all) j["truncated"] = pick.truncated;
   }
   j["ray"] = {{"origin", vec_json(pick.origin)}, {"direction", vec_json(pick.direction)}};
   return j;

@@ -6,10 +6,12 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "core/mesh.h"
+#include "core/requests.h"
 #include "shared/types.h"
 
 namespace vkpick {
@@ -19,7 +21,12 @@ struct PickRecord {
   double time;
   glm::vec3 origin;     // the pixel ray, as the shader generated it
   glm::vec3 direction;
-  gpu::Hit hit;
+  gpu::Hit hit;         // the nearest hit (HitsSpec::Mode::any: some accepted hit)
+  // What was asked (requests.h). For a list: its hits, nearest first, and whether
+  // max_hits cut it.
+  HitsSpec::Mode mode = HitsSpec::Mode::nearest;
+  std::vector<gpu::Hit> hits;
+  bool truncated = false;
 };
 
 // What a hit means on the mesh: the point from the barycentrics (on the triangle itself;
@@ -38,7 +45,9 @@ PickRecord make_pick_record(const gpu::View& view, glm::uvec2 pixel, double time
 
 // Fields: pixel, time, hit, triangle, object {id, name}, t, point, barycentric [a, b, c],
 // normal (geometric, unit), ray {origin, direction}. A miss has hit = false and null for
-// every hit field.
+// every hit field. A list (--hits) adds hits [{triangle, object, t, point, barycentric,
+// normal, shared}] (and truncated, for all); an any-hit pick has only pixel, time, hit
+// and ray.
 nlohmann::json pick_to_json(const Mesh& mesh, const PickRecord& pick);
 std::string pick_to_text(const Mesh& mesh, const PickRecord& pick);
 

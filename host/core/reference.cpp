@@ -74,6 +74,59 @@ gpu::Hit reference_nearest(std::span<const gpu::Triangle> tris, glm::vec3 o, glm
   return best;
 }
 
+void reference_answer(std::span<const gpu::Triangle> tris, const Query& query, glm::vec3 o,
+                      glm::vec3 d, float depth_scale, float lo, float hi,
+                      std::span<gpu::Hit> out) {
+  const gpu::Hit miss{std::numeric_limits<float>::infinity(), -1, 0.0f, 0.0f};
+  if (query.kind == gpu::QUERY_NEAREST) {
+    out[0] = reference_nearest(tris, o, d, depth_scale, lo, hi);
+    return;
+  }
+  // Every accepted hit, in index order; QUERY_ANY stops at the first.
+  std::vector<gpu::Hit> accepted;
+  for (std::size_t k = 0; k < tris.size(); ++k) {
+    const gpu::Triangle& tri = tris[k];
+    if (tri.v0.w == 0.0f) continue;
+    float t, a, b;
+    if (gpu::intersect_triangle(o, d, glm::vec3(tri.v0), glm::vec3(tri.v1), glm::vec3(tri.v2), t,
+                                a, b) &&
+        gpu::in_range(t, depth_scale, lo, hi)) {
+      accepted.push_back({t, static_cast<int>(k), a, b});
+      if (query.kind == gpu::QUERY_ANY) break;
+    }
+  }
+  std::sort(accepted.begin(), accepted.end(), [](const gpu::Hit& x, const gpu::Hit& y) {
+    return gpu::hit_closer(x.t, x.prim, y.t, y.prim);
+  });
+  for (std::size_t j = 0; j < out.size(); ++j) out[j] = j < accepted.size() ? accepted[j] : miss;
+}
+
+void reference_query_pixels(std::span<const gpu::Triangle> tris, const Query& query,
+                            const gpu::View& view, std::span<const glm::uvec2> pixels,
+                            std::span<gpu::Hit> out, unsigned threads) {
+  const std::size_t slots = query.slots;
+  check_size(pixels.size() * slots, out.size(), "reference_query_pixels");
+  parallel_for(pixels.size(), threads, [&](std::size_t i) {
+    glm::vec3 o, d;
+    float depth_scale;
+    gpu::pixel_ray(view, pixels[i].x, pixels[i].y, o, d, depth_scale);
+    reference_answer(tris, query, o, d, depth_scale, view.depth.x, view.depth.y,
+                     out.subspan(i * slots, slots));
+  });
+}
+
+void reference_query_rays(std::span<const gpu::Triangle> tris, const Query& query,
+                          std::span<const gpu::Ray> rays, std::span<gpu::Hit> out,
+                          unsigned threads) {
+  const std::size_t slots = query.slots;
+  check_size(rays.size() * slots, out.size(), "reference_query_rays");
+  parallel_for(rays.size(), threads, [&](std::size_t i) {
+    const gpu::Ray& r = rays[i];
+    reference_answer(tris, query, glm::vec3(r.origin), glm::vec3(r.direction), 1.0f, r.origin.w,
+                     r.direction.w, out.subspan(i * slots, slots));
+  });
+}
+
 void reference_cast_pixels(std::span<const gpu::Triangle> tris, const gpu::View& view,
                            std::span<const glm::uvec2> pixels, std::span<gpu::Hit> out,
                            unsigned threads) {

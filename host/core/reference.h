@@ -10,6 +10,7 @@
 
 #include <glm/glm.hpp>
 
+#include "core/query.h"
 #include "shared/types.h"
 
 namespace vkpick {
@@ -18,6 +19,13 @@ namespace vkpick {
 // a miss is t = +inf, prim = -1, a = b = 0.
 gpu::Hit reference_nearest(std::span<const gpu::Triangle> tris, glm::vec3 o, glm::vec3 d,
                            float depth_scale, float lo, float hi);
+
+// query's answer for one ray into out (query.slots hits): the first slots accepted hits in
+// (t, prim) order then misses (QUERY_HITS), the nearest (QUERY_NEAREST), or the first
+// accepted triangle in index order (QUERY_ANY).
+void reference_answer(std::span<const gpu::Triangle> tris, const Query& query, glm::vec3 o,
+                      glm::vec3 d, float depth_scale, float lo, float hi,
+                      std::span<gpu::Hit> out);
 
 // threads: worker threads to use, 0 for std::thread::hardware_concurrency(). The output
 // span must have one element per ray (std::invalid_argument otherwise).
@@ -35,6 +43,15 @@ void reference_cast_frame(std::span<const gpu::Triangle> tris, const gpu::View& 
 // Arbitrary rays, each accepted in [origin.w, direction.w] (MODE_RAYS).
 void reference_cast_rays(std::span<const gpu::Triangle> tris, std::span<const gpu::Ray> rays,
                          std::span<gpu::Hit> out, unsigned threads = 0);
+
+// query's answers (query.slots hits each, ray or pixel i's at i * slots; out must hold
+// exactly that many) for pixels and for arbitrary rays.
+void reference_query_pixels(std::span<const gpu::Triangle> tris, const Query& query,
+                            const gpu::View& view, std::span<const glm::uvec2> pixels,
+                            std::span<gpu::Hit> out, unsigned threads = 0);
+void reference_query_rays(std::span<const gpu::Triangle> tris, const Query& query,
+                          std::span<const gpu::Ray> rays, std::span<gpu::Hit> out,
+                          unsigned threads = 0);
 
 }  // namespace vkpick
 

@@ -169,7 +169,60 @@ std::string PixelOutsideViewport::worded(const std::string& name) const {
   return outside_text(name, pixel, viewport);
 }
 
+namespace {
+
+void check_hits(const HitsSpec& spec) {
+  if (spec.mode == HitsSpec::Mode::first_k && (spec.k == 0 || spec.k > gpu::QUERY_MAX_SLOTS))
+    throw InputError("hits " + std::to_string(spec.k) + " is not a count of 1 to " +
+                     std::to_string(gpu::QUERY_MAX_SLOTS));
+  if (spec.mode == HitsSpec::Mode::all &&
+      (spec.max_hits == 0 || spec.max_hits >= gpu::QUERY_MAX_SLOTS))
+    throw InputError("max hits " + std::to_string(spec.max_hits) + " is not a count of 1 to " +
+                     std::to_string(gpu::QUERY_MAX_SLOTS - 1));
+}
+
+}  // namespace
+
+Query HitsSpec::query() const {
+  switch (mode) {
+    case Mode::nearest: return Query::nearest();
+    case Mode::first_k: return Query::hits(k);
+    case Mode::all: return Query::hits(max_hits + 1);
+    case Mode::any: return Query::any();
+  }
+  return Query::nearest();
+}
+
+HitsSpec parse_hits(const std::string& text, std::uint32_t max_hits, const std::string& name) {
+  HitsSpec spec = text == "all" ? HitsSpec::every(max_hits) : HitsSpec{};
+  if (text != "all") {
+    std::uint64_t k = 0;
+    const bool digits = !text.empty() && text.size() <= 9 &&
+                        std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+    if (digits) k = std::stoull(text);
+    if (!digits || k == 0 || k > gpu::QUERY_MAX_SLOTS)
+      throw InputError(name + " is \"" + printable(text) + "\"; give all or a count of 1 to " +
+                       std::to_string(gpu::QUERY_MAX_SLOTS));
+    spec = HitsSpec::first(static_cast<std::uint32_t>(k));
+  }
+  check_hits(spec);
+  return spec;
+}
+
+RayHits ray_hits(const HitsSpec& spec, std::span<const gpu::Hit> slots) {
+  std::size_t n = 0;
+  while (n < slots.size() && slots[n].prim >= 0) ++n;
+  RayHits r;
+  if (spec.mode == HitsSpec::Mode::all && n > spec.max_hits) {
+    n = spec.max_hits;
+    r.truncated = true;
+  }
+  r.hits = slots.first(n);
+  return r;
+}
+
 gpu::View validate(const PickRequest& request, const CameraSpec& camera) {
+  check_hits(request.hits);
   const gpu::View view = validate(FrameRequest{request.time}, camera);
   for (std::size_t i = 0; i < request.pixels.size(); ++i) {
     const glm::uvec2 p = request.pixels[i];
@@ -180,6 +233,7 @@ gpu::View validate(const PickRequest& request, const CameraSpec& camera) {
 }
 
 void validate(const CastRequest& request) {
+  check_hits(request.hits);
   for (std::size_t i = 0; i < request.rays.size(); ++i) check_ray(request.rays[i], i);
 }
 

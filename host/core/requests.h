@@ -27,6 +27,7 @@
 #include "core/camera.h"
 #include "core/errors.h"
 #include "core/mesh.h"
+#include "core/query.h"
 #include "shared/types.h"
 
 namespace vkpick {
@@ -52,15 +53,55 @@ struct SceneSetup {
 // else default_camera(mesh). Throws InputError.
 SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_path);
 
-// The nearest hit under pixels of the camera's viewport at time `time`.
+// What a pick or a cast answers per ray (docs/conventions.md, "Queries"): the nearest hit
+// (the default), the first K accepted hits, every accepted hit up to max_hits, or whether
+// any triangle is accepted.
+inline constexpr std::uint32_t kDefaultMaxHits = 64;
+struct HitsSpec {
+  enum class Mode { nearest, first_k, all, any };
+  Mode mode = Mode::nearest;
+  std::uint32_t k = 1;                       // first_k: K
+  std::uint32_t max_hits = kDefaultMaxHits;  // all: the cap
+  // first_k or all: the answer is a list of hits per ray.
+  bool lists() const { return mode == Mode::first_k || mode == Mode::all; }
+  // The backends' query: all keeps one hit more than it reports, to know whether the cap
+  // cut the list.
+  Query query() const;
+  static HitsSpec first(std::uint32_t k) { return {Mode::first_k, k, kDefaultMaxHits}; }
+  static HitsSpec every(std::uint32_t max_hits = kDefaultMaxHits) {
+    return {Mode::all, 1, max_hits};
+  }
+  static HitsSpec any() { return {Mode::any, 1, kDefaultMaxHits}; }
+};
+
+// "all" or a count 1..QUERY_MAX_SLOTS, as --hits and the service's "hits" give it, with
+// max_hits the cap of "all" (1..QUERY_MAX_SLOTS - 1). Throws InputError naming the value
+// as `name` (e.g. "--hits").
+HitsSpec parse_hits(const std::string& text, std::uint32_t max_hits, const std::string& name);
+
+// One ray's list (HitsSpec::lists()), from its query().slots hits: the accepted hits in
+// (t, prim) order, at most K or max_hits, and whether more than max_hits were accepted.
+// A hit is `shared` with the one before it when their t are equal (a ray through an edge
+// or a vertex reports every triangle there; a user counting surfaces drops these).
+struct RayHits {
+  std::span<const gpu::Hit> hits;
+  bool truncated = false;
+  bool shared(std::size_t j) const { return j > 0 && hits[j].t == hits[j - 1].t; }
+};
+RayHits ray_hits(const HitsSpec& spec, std::span<const gpu::Hit> slots);
+
+// The nearest hit (or another HitsSpec's answer) under pixels of the camera's viewport at
+// time `time`.
 struct PickRequest {
   double time = 0.0;               // tau in [0, duration] (any finite time for a static camera)
   std::vector<glm::uvec2> pixels;  // (0, 0) is the top-left
+  HitsSpec hits;
 };
 
-// The nearest hit of arbitrary rays.
+// The nearest hit (or another HitsSpec's answer) of arbitrary rays.
 struct CastRequest {
   std::vector<gpu::Ray> rays;  // as made by make_ray
+  HitsSpec hits;
 };
 
 // The nearest hit under every pixel of the camera's viewport at time `time`.
@@ -149,6 +190,7 @@ std::optional<std::pair<std::uint32_t, std::uint32_t>> select_row_span(const Sel
 //          y0 <= y1, a polygon of at least 3 finite vertices; the region clipped to the
 //          viewport, RegionOutsideViewport when nothing of it is left. Returns the view and
 //          the clipped box.
+//   hits (of a pick or a cast): K in 1..QUERY_MAX_SLOTS, max_hits in 1..QUERY_MAX_SLOTS - 1.
 gpu::View validate(const PickRequest& request, const CameraSpec& camera);
 void validate(const CastRequest& request);
 gpu::View validate(const FrameRequest& request, const CameraSpec& camera);

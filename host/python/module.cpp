@@ -266,7 +266,7 @@ class Scene {
   std::vector<std::string> pick(const std::string& camera_text, double time,
                                 In<std::uint32_t, nb::shape<-1, 2>> pixels) {
     const CameraSpec camera = camera_from_json(camera_text);
-    PickRequest request{time, {}};
+    PickRequest request{time, {}, {}};
     request.pixels.resize(pixels.shape(0));
     for (std::size_t i = 0; i < request.pixels.size(); ++i)
       request.pixels[i] = {pixels.data()[2 * i], pixels.data()[2 * i + 1]};

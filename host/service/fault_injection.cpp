@@ -28,18 +28,20 @@ class FaultyCaster final : public Caster {
  public:
   FaultyCaster(std::unique_ptr<Caster> inner, std::shared_ptr<FaultPlan> plan)
       : inner_(std::move(inner)), plan_(std::move(plan)) {}
-  void cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
+  void query_pixels(const Query& query, const gpu::View& view,
+                    std::span<const glm::uvec2> pixels, std::span<gpu::Hit> hits) override {
+    before();
+    inner_->query_pixels(query, view, pixels, hits);
+  }
+  void query_frame(const Query& query, const gpu::View& view, uint32_t first,
                    std::span<gpu::Hit> hits) override {
     before();
-    inner_->cast_pixels(view, pixels, hits);
+    inner_->query_frame(query, view, first, hits);
   }
-  void cast_frame(const gpu::View& view, uint32_t first, std::span<gpu::Hit> hits) override {
+  void query_rays(const Query& query, std::span<const gpu::Ray> rays,
+                  std::span<gpu::Hit> hits) override {
     before();
-    inner_->cast_frame(view, first, hits);
-  }
-  void cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) override {
-    before();
-    inner_->cast_rays(rays, hits);
+    inner_->query_rays(query, rays, hits);
   }
   std::string describe() const override { return inner_->describe(); }
   uint32_t validation_messages() const override { return inner_->validation_messages(); }

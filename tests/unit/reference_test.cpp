@@ -5,12 +5,14 @@
 #include <cstring>
 #include <limits>
 #include <map>
+#include <span>
 #include <stdexcept>
 #include <utility>
 #include <vector>
 
 #include "core/builtin_scenes.h"
 #include "core/camera.h"
+#include "core/requests.h"
 #include "io/mesh_readers.h"
 #include "shared/raytrace.h"
 #include "test_support.h"
@@ -220,6 +222,85 @@ TEST(Reference, BunnySharedEdgesAreWatertight) {
     ASSERT_GE(hits[k].prim, 0) << "ray " << k;
     EXPECT_LE(hits[k].t, 1.0f + 1e-4f) << "ray " << k;
   }
+}
+
+
+// An axis-aligned cube [-h, h]^3 as 12 triangles (two per face), appended to m.
+void add_cube(Mesh& m, float h) {
+  const std::uint32_t base = static_cast<std::uint32_t>(m.vertices.size());
+  for (int i = 0; i < 8; ++i)
+    m.vertices.push_back({i & 1 ? h : -h, i & 2 ? h : -h, i & 4 ? h : -h});
+  // Faces by their corner indices (bit 0: x, bit 1: y, bit 2: z), each split on a diagonal.
+  const std::uint32_t faces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                     {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}};
+  for (const auto& f : faces) {
+    m.triangles.push_back({base + f[0], base + f[1], base + f[2]});
+    m.triangles.push_back({base + f[0], base + f[2], base + f[3]});
+    m.triangle_object.push_back(0);
+    m.triangle_object.push_back(0);
+  }
+}
+
+std::vector<gpu::Hit> answer(std::span<const gpu::Triangle> tris, const Query& q, gpu::Ray r) {
+  std::vector<gpu::Hit> out(q.slots);
+  reference_query_rays(tris, q, {&r, 1}, out, 1);
+  return out;
+}
+
+TEST(Reference, ARayThroughNestedCubesCrossesFourSurfacesInOrder) {
+  Mesh m;
+  m.object_names = {"default"};
+  add_cube(m, 1);  // triangles 0..11
+  add_cube(m, 2);  // 12..23
+  const auto tris = to_gpu_triangles(m);
+  // Along +x from x = -5 at (y, z) = (0.3, 0.1): it enters the outer cube at x = -2 (t 3),
+  // the inner at -1 (t 4), leaves it at 1 (t 6) and the outer at 2 (t 7), each face once.
+  const gpu::Ray r = ray({-5, 0.3f, 0.1f}, {1, 0, 0});
+  const auto hits = answer(tris, Query::hits(8), r);
+  const float want_t[] = {3, 4, 6, 7};
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_EQ(hits[k].t, want_t[k]) << k;
+    EXPECT_EQ(hits[k].prim >= 12, k == 0 || k == 3) << k;  // outer, inner, inner, outer
+  }
+  for (int k = 4; k < 8; ++k) EXPECT_EQ(hits[k].prim, -1) << k;
+  // K = 2 is the first two; the nearest query is the first; tmax 5 keeps two; any: a hit.
+  const auto two = answer(tris, Query::hits(2), r);
+  EXPECT_EQ(two[0].prim, hits[0].prim);
+  EXPECT_EQ(two[1].prim, hits[1].prim);
+  EXPECT_EQ(answer(tris, Query::nearest(), r)[0].prim, hits[0].prim);
+  const auto cut = answer(tris, Query::hits(8), ray({-5, 0.3f, 0.1f}, {1, 0, 0}, 0, 5));
+  EXPECT_EQ(cut[1].t, 4.0f);
+  EXPECT_EQ(cut[2].prim, -1);
+  EXPECT_GE(answer(tris, Query::any(), r)[0].prim, 0);
+  EXPECT_EQ(answer(tris, Query::any(), ray({-5, 3, 0}, {1, 0, 0}))[0].prim, -1);
+}
+
+TEST(Reference, ARayAlongAFaceDiagonalReportsBothHalvesAtOneT) {
+  Mesh m;
+  m.object_names = {"default"};
+  add_cube(m, 1);
+  const auto tris = to_gpu_triangles(m);
+  // Straight down at x = z = 0.25: the top face (corners 2, 3, 7, 6) is split along its
+  // diagonal 2-7, the line x = z, and the bottom face (0, 1, 5, 4) along 0-5, the same
+  // line, so the ray runs through both diagonals and both halves of each face accept it.
+  const gpu::Ray r = ray({0.25f, 5, 0.25f}, {0, -1, 0});
+  const auto hits = answer(tris, Query::hits(8), r);
+  int n = 0;
+  while (n < 8 && hits[n].prim >= 0) ++n;
+  ASSERT_EQ(n, 4);
+  EXPECT_EQ(hits[0].t, 4.0f);
+  EXPECT_EQ(hits[1].t, 4.0f);
+  EXPECT_LT(hits[0].prim, hits[1].prim);
+  EXPECT_EQ(hits[2].t, 6.0f);
+  EXPECT_EQ(hits[3].t, 6.0f);
+  // Two distinct t: a closed surface crossed twice.
+  const HitsSpec all = HitsSpec::every(3);
+  const RayHits listed = ray_hits(all, std::span<const gpu::Hit>(hits).first(4));
+  EXPECT_TRUE(listed.truncated);
+  ASSERT_EQ(listed.hits.size(), 3u);
+  EXPECT_FALSE(listed.shared(0));
+  EXPECT_TRUE(listed.shared(1));
+  EXPECT_FALSE(listed.shared(2));
 }
 
 }  // namespace

@@ -42,9 +42,9 @@ std::string failure_of(const CastRequest& r) {
 
 TEST(Requests, PickPixelsInsideTheViewport) {
   const CameraSpec cam = small_camera(8, 6);
-  EXPECT_NO_THROW(validate(PickRequest{0.5, {{0, 0}, {7, 5}}}, cam));
+  EXPECT_NO_THROW(validate(PickRequest{0.5, {{0, 0}, {7, 5}}, {}}, cam));
   try {
-    validate(PickRequest{0.5, {{0, 0}, {8, 2}}}, cam);
+    validate(PickRequest{0.5, {{0, 0}, {8, 2}}, {}}, cam);
     FAIL() << "a pixel outside the viewport passed";
   } catch (const PixelOutsideViewport& e) {
     EXPECT_EQ(e.index, 1u);
@@ -55,7 +55,7 @@ TEST(Requests, PickPixelsInsideTheViewport) {
 
 TEST(Requests, PickAndFrameTimesInsideTheAnimation) {
   const CameraSpec cam = small_camera(8, 6);
-  EXPECT_THROW(validate(PickRequest{1.5, {{0, 0}}}, cam), InputError);
+  EXPECT_THROW(validate(PickRequest{1.5, {{0, 0}}, {}}, cam), InputError);
   EXPECT_THROW(validate(FrameRequest{-0.1}, cam), InputError);
   EXPECT_THROW(validate(FrameRequest{std::nan("")}, cam), InputError);
   const gpu::View view = validate(FrameRequest{1.0}, cam);
@@ -66,13 +66,13 @@ TEST(Requests, PickAndFrameTimesInsideTheAnimation) {
 TEST(Requests, CastRaysNameTheFirstBadRay) {
   const float inf = std::numeric_limits<float>::infinity(), nan = std::nanf("");
   const glm::vec3 o(0, 0, 1), d(0, 0, -1);
-  EXPECT_EQ(failure_of({{make_ray(o, d), make_ray(o, d, 0, 5)}}), "");
-  EXPECT_EQ(failure_of({{make_ray(o, d), make_ray(o, {0, 0, 0})}}), "ray 1: direction is zero");
-  EXPECT_EQ(failure_of({{make_ray({nan, 0, 0}, d)}}), "ray 0: origin has a NaN");
-  EXPECT_EQ(failure_of({{make_ray(o, {inf, 0, 0})}}), "ray 0: direction is not finite");
-  EXPECT_EQ(failure_of({{make_ray(o, d, nan, 1)}}), "ray 0: tmin is NaN");
-  EXPECT_EQ(failure_of({{make_ray(o, d, 0, nan)}}), "ray 0: tmax is NaN");
-  EXPECT_EQ(failure_of({{make_ray(o, d, 2, 1)}}), "ray 0: tmin > tmax");
+  EXPECT_EQ(failure_of({{make_ray(o, d), make_ray(o, d, 0, 5)}, {}}), "");
+  EXPECT_EQ(failure_of({{make_ray(o, d), make_ray(o, {0, 0, 0})}, {}}), "ray 1: direction is zero");
+  EXPECT_EQ(failure_of({{make_ray({nan, 0, 0}, d)}, {}}), "ray 0: origin has a NaN");
+  EXPECT_EQ(failure_of({{make_ray(o, {inf, 0, 0})}, {}}), "ray 0: direction is not finite");
+  EXPECT_EQ(failure_of({{make_ray(o, d, nan, 1)}, {}}), "ray 0: tmin is NaN");
+  EXPECT_EQ(failure_of({{make_ray(o, d, 0, nan)}, {}}), "ray 0: tmax is NaN");
+  EXPECT_EQ(failure_of({{make_ray(o, d, 2, 1)}, {}}), "ray 0: tmin > tmax");
 }
 
 // Collects a frame's rows; records whether it was committed.
@@ -164,6 +164,44 @@ TEST(FrameExecutor, StopIsAskedBeforeEachFrame) {
   EXPECT_EQ(execute_frames(*caster, 1 << 20, work).frames, 1u);
   EXPECT_TRUE(frames[0].committed);
   EXPECT_TRUE(frames[1].row0s.empty());
+}
+
+TEST(Requests, HitsAreAllOrACountAndAreChecked) {
+  EXPECT_EQ(parse_hits("all", 64, "--hits").mode, HitsSpec::Mode::all);
+  EXPECT_EQ(parse_hits("all", 64, "--hits").query().slots, 65u);  // one more: the cut
+  const HitsSpec four = parse_hits("4", 64, "--hits");
+  EXPECT_EQ(four.mode, HitsSpec::Mode::first_k);
+  EXPECT_EQ(four.query().slots, 4u);
+  EXPECT_EQ(four.query().kind, gpu::QUERY_HITS);
+  EXPECT_EQ(HitsSpec{}.query().kind, gpu::QUERY_NEAREST);
+  EXPECT_EQ(HitsSpec::any().query().kind, gpu::QUERY_ANY);
+  for (const char* bad : {"0", "-1", "1025", "two", "", "4x", "99999999999"}) {
+    try {
+      parse_hits(bad, 64, "--hits");
+      ADD_FAILURE() << bad;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("--hits is \""), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(parse_hits("all", 1024, "--hits"), InputError);  // the cut needs a slot
+  EXPECT_THROW(parse_hits("all", 0, "--hits"), InputError);
+  CastRequest cast;
+  cast.hits = HitsSpec::first(2000);
+  EXPECT_THROW(validate(cast), InputError);
+}
+
+TEST(Requests, ARayListEndsAtItsFirstMissAndAllSaysWhenTheCapCutIt) {
+  const float inf = std::numeric_limits<float>::infinity();
+  const gpu::Hit slots[] = {{1, 3, 0, 0}, {1, 5, 0, 0}, {2, 0, 0, 0}, {inf, -1, 0, 0}};
+  const RayHits k = ray_hits(HitsSpec::first(4), slots);
+  EXPECT_EQ(k.hits.size(), 3u);
+  EXPECT_FALSE(k.truncated);
+  EXPECT_TRUE(k.shared(1));
+  EXPECT_FALSE(k.shared(2));
+  const RayHits cut = ray_hits(HitsSpec::every(2), std::span(slots).first(3));
+  EXPECT_EQ(cut.hits.size(), 2u);
+  EXPECT_TRUE(cut.truncated);
+  EXPECT_FALSE(ray_hits(HitsSpec::every(3), std::span(slots).first(4)).truncated);
 }
 
 }  // namespace
