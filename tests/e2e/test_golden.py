@@ -36,7 +36,7 @@ GOLDEN = {
     "cast_bunny": "3447b3229bf70de8f82ad0ab420b224bfde8549e548b35ad00825a0bb8004bed",
     "frames_room": "db9017e551baf36db5712d1d82ecba8f231b843025557f851b4bdd6617c943ca",
     "frames_bunny_tiled": "390ed69923f045dcb4b69fb5a11df42a8875f7c98767f6cb6a527563b9f7ee7c",
-    "serve_stdio": "b1f791c5f3d5185ffcfaff16b1fc910a592db4e3d2d1e70acab97bbbad528e4c",
+    "serve_stdio": "8075760f80f925f0f22d0bc2471ceefd76c1e1bcc055ee4bb9005df5f4d22c9b",
 }
 
 SERVE_REQUESTS = [
