@@ -48,6 +48,17 @@ nlohmann::json Agreement::to_json() const {
           {"bad", bad},   {"ok", ok()},   {"examples", examples}};
 }
 
+Verdict compare_hit(const gpu::View& view, std::span<const gpu::Triangle> tris, uint32_t p,
+                    const gpu::Hit& a, const gpu::Hit& b) {
+  const bool ha = a.prim >= 0, hb = b.prim >= 0;
+  if (!ha && !hb) return Verdict::same;
+  if (ha && hb) {
+    if (close(a.t, b.t)) return a.prim == b.prim ? Verdict::same : Verdict::tie;
+    return borderline(view, tris, p, a.t < b.t ? a : b) ? Verdict::edge : Verdict::bad;
+  }
+  return borderline(view, tris, p, ha ? a : b) ? Verdict::edge : Verdict::bad;
+}
+
 Agreement compare_hits(const gpu::View& view, std::span<const gpu::Triangle> tris,
                        std::span<const gpu::Hit> ours,
                        std::span<const gpu::Hit> theirs, std::span<const uint32_t> pixel) {
@@ -57,27 +68,107 @@ Agreement compare_hits(const gpu::View& view, std::span<const gpu::Triangle> tri
     const gpu::Hit& a = ours[p];
     const gpu::Hit& b = theirs[i];
     ++g.rays;
-    const bool ha = a.prim >= 0, hb = b.prim >= 0;
-    bool bad = false;
-    if (!ha && !hb) {
-      ++g.same;
-    } else if (ha && hb) {
-      if (close(a.t, b.t)) {
-        if (a.prim == b.prim) ++g.same;
-        else ++g.ties;
-      } else if (borderline(view, tris, p, a.t < b.t ? a : b)) {
-        ++g.edges;
-      } else {
-        bad = true;
-      }
-    } else if (borderline(view, tris, p, ha ? a : b)) {
-      ++g.edges;
-    } else {
-      bad = true;
+    switch (compare_hit(view, tris, p, a, b)) {
+      case Verdict::same: ++g.same; break;
+      case Verdict::tie: ++g.ties; break;
+      case Verdict::edge: ++g.edges; break;
+      case Verdict::bad:
+        ++g.bad;
+        if (g.examples.size() < 5) g.examples.push_back(describe(p, view, a, b));
+        break;
     }
-    if (bad) {
-      ++g.bad;
-      if (g.examples.size() < 5) g.examples.push_back(describe(p, view, a, b));
+  }
+  return g;
+}
+
+Agreement compare_occlusion(const gpu::View& view, std::span<const gpu::Triangle> tris,
+                            std::span<const gpu::Hit> our_nearest,
+                            std::span<const gpu::Hit> their_nearest,
+                            std::span<const uint8_t> ours, std::span<const uint8_t> theirs) {
+  Agreement g;
+  for (size_t i = 0; i < theirs.size(); ++i) {
+    const uint32_t p = uint32_t(i);
+    ++g.rays;
+    if (bool(ours[i]) == bool(theirs[i])) {
+      ++g.same;
+      continue;
+    }
+    const gpu::Hit& a = our_nearest[i];
+    const gpu::Hit& b = their_nearest[i];
+    if ((a.prim >= 0 && borderline(view, tris, p, a)) ||
+        (b.prim >= 0 && borderline(view, tris, p, b))) {
+      ++g.edges;
+      continue;
+    }
+    ++g.bad;
+    if (g.examples.size() < 5) {
+      std::ostringstream s;
+      s << "pixel (" << p % view.size.x << ", " << p / view.size.x << "): occluded "
+        << int(ours[i]) << " vs " << int(theirs[i]) << ", nearest (t " << a.t << ", prim "
+        << a.prim << ") vs (t " << b.t << ", prim " << b.prim << ")";
+      g.examples.push_back(s.str());
+    }
+  }
+  return g;
+}
+
+namespace {
+
+// Whether every hit of `from` below `cut` that is not borderline is in `in` (same
+// triangle, t within kRel).
+bool covered(const gpu::View& view, std::span<const gpu::Triangle> tris, uint32_t p,
+             std::span<const gpu::Hit> from, std::span<const gpu::Hit> in, float cut) {
+  for (const gpu::Hit& h : from) {
+    if (h.prim < 0) break;
+    if (h.t >= cut || (std::isfinite(cut) && close(h.t, cut))) break;
+    if (borderline(view, tris, p, h)) continue;
+    if (std::none_of(in.begin(), in.end(),
+                     [&](const gpu::Hit& o) { return o.prim == h.prim && close(o.t, h.t); }))
+      return false;
+  }
+  return true;
+}
+
+std::string describe_list(std::span<const gpu::Hit> l) {
+  std::ostringstream s;
+  s << "[";
+  for (const gpu::Hit& h : l)
+    if (h.prim >= 0) s << (&h == l.data() ? "" : ", ") << "(t " << h.t << ", prim " << h.prim << ")";
+  s << "]";
+  return s.str();
+}
+
+}  // namespace
+
+Agreement compare_hit_lists(const gpu::View& view, std::span<const gpu::Triangle> tris,
+                            uint32_t k, std::span<const gpu::Hit> ours,
+                            std::span<const gpu::Hit> theirs) {
+  Agreement g;
+  for (size_t i = 0; i * k < theirs.size(); ++i) {
+    const uint32_t p = uint32_t(i);
+    const auto a = ours.subspan(i * k, k), b = theirs.subspan(i * k, k);
+    ++g.rays;
+    bool identical = true;
+    for (uint32_t j = 0; j < k && identical; ++j)
+      identical = a[j].prim == b[j].prim && (a[j].prim < 0 || close(a[j].t, b[j].t));
+    if (identical) {
+      ++g.same;
+      continue;
+    }
+    // A full list says nothing beyond its k-th hit.
+    float cut = INFINITY;
+    if (a[k - 1].prim >= 0) cut = std::min(cut, a[k - 1].t);
+    if (b[k - 1].prim >= 0) cut = std::min(cut, b[k - 1].t);
+    if (covered(view, tris, p, a, b, cut) && covered(view, tris, p, b, a, cut)) {
+      ++g.edges;
+      continue;
+    }
+    ++g.bad;
+    if (g.examples.size() < 5) {
+      std::ostringstream s;
+      s << "pixel (" << p % view.size.x << ", " << p / view.size.x << "): " << describe_list(a)
+        << " vs " << describe_list(b);
+      g.examples.push_back(s.str());
     }
   }
   return g;

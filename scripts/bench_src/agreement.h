@@ -28,10 +28,39 @@ struct Agreement {
   nlohmann::json to_json() const;
 };
 
+enum class Verdict { same, tie, edge, bad };
+
+// One ray's nearest hits (pixel `pixel` of the view), by the rules above.
+Verdict compare_hit(const gpu::View& view, std::span<const gpu::Triangle> tris, uint32_t pixel,
+                    const gpu::Hit& ours, const gpu::Hit& theirs);
+
 // ours[pixel[i]] against theirs[i] (pixel empty: ours[i] against theirs[i]).
 Agreement compare_hits(const gpu::View& view, std::span<const gpu::Triangle> tris,
                        std::span<const gpu::Hit> ours,
                        std::span<const gpu::Hit> theirs, std::span<const uint32_t> pixel = {});
+
+// Occlusion (any hit) flags of every pixel of the frame. Where they agree the pixel is
+// `same`. Where they differ it is an `edge` only when a nearest hit of that pixel, ours
+// or theirs, is borderline as above (the occlusion query runs the same triangle test as
+// the nearest one, so only there may the two tracers round differently); else `bad`.
+Agreement compare_occlusion(const gpu::View& view, std::span<const gpu::Triangle> tris,
+                            std::span<const gpu::Hit> our_nearest,
+                            std::span<const gpu::Hit> their_nearest,
+                            std::span<const uint8_t> ours, std::span<const uint8_t> theirs);
+
+// The first k hits of every pixel of the frame (k slots a pixel, accepted hits in (t,
+// prim) order, then misses). Identical triangle lists with t within 1e-4 relative are
+// `same`. Otherwise the lists are compared below a cut, the smaller of the two lists'
+// k-th t (a list with fewer than k hits is complete: no cut): every hit below the cut
+// that is not borderline (and not at the cut within 1e-4 relative, where one list may
+// keep a hit the other cut off) must be in the other list with the same triangle and t
+// within 1e-4 relative, and then the pixel is an `edge` (a borderline hit that one
+// tracer reports and the other does not, which also shifts the hits after it); else
+// `bad`. Ties have no category of their own here: a tie between coincident triangles
+// sits at the same t in both lists, where the comparison is by sets.
+Agreement compare_hit_lists(const gpu::View& view, std::span<const gpu::Triangle> tris,
+                            uint32_t k, std::span<const gpu::Hit> ours,
+                            std::span<const gpu::Hit> theirs);
 
 }  // namespace vkpick::bench
 

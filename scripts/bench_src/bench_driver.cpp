@@ -4,12 +4,15 @@
 //
 //   vkpick_bench --mesh SPEC [--size WxH ...] [--frames N] [--warmup N] [--threads N]
 //                [--brute-budget TESTS] [--reference-budget TESTS] [--no-embree]
+//                [--no-queries]
 //
 // Contenders: vkpick's Vulkan BVH path (whole frames, cast_frame), its brute-force path
 // and the CPU reference (both brute force, so on an even sample of the frame's pixels
 // sized to about TESTS ray-triangle tests), Embree 3 rtcIntersect1 and coherent
-// rtcIntersect8 (whole frames, same rays and clip). Times are medians of --frames runs
-// after --warmup runs.
+// rtcIntersect8 (whole frames, same rays and clip). Then the queries beyond the nearest
+// hit on the same frames: occlusion (vkpick QUERY_ANY against rtcOccluded1) and the
+// first 4 hits (QUERY_HITS with 4 slots against rtcIntersect1 with a collecting
+// intersection filter). Times are medians of --frames runs after --warmup runs.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -63,8 +66,11 @@ struct Options {
   int frames = 5, warmup = 1;
   unsigned threads = 2;
   double brute_budget = 3e8, reference_budget = 1.5e8;
-  bool embree = true;
+  bool embree = true, queries = true;
 };
+
+// The K of the first-K-hits rows.
+constexpr uint32_t kHits = 4;
 
 Options parse(int argc, char** argv) {
   Options o;
@@ -86,6 +92,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--brute-budget") o.brute_budget = std::stod(value());
     else if (a == "--reference-budget") o.reference_budget = std::stod(value());
     else if (a == "--no-embree") o.embree = false;
+    else if (a == "--no-queries") o.queries = false;
     else throw std::invalid_argument("unknown argument " + a);
   }
   if (o.mesh.empty()) throw std::invalid_argument("--mesh is required");
@@ -165,11 +172,12 @@ json run(const Options& o) {
 
   std::unique_ptr<EngineScene> brute;
   if (o.brute_budget > 0) brute = std::make_unique<EngineScene>(ctx, tris, Accel::brute);
-  std::unique_ptr<EmbreeScene> embree;
+  std::unique_ptr<EmbreeScene> embree, embree_collect;
   if (o.embree) {
     embree = std::make_unique<EmbreeScene>(mesh, o.threads);
     out["embree_build_ms"] = embree->build_ms();
     out["embree_bytes_per_triangle"] = double(embree->bytes()) / double(n);
+    if (o.queries) embree_collect = std::make_unique<EmbreeScene>(mesh, o.threads, true);
   }
 
   // Warm one-pixel pick: the centre pixel of the first size.
@@ -220,8 +228,8 @@ json run(const Options& o) {
       r["cpu_reference_mrays"] = mrays(xy.size(), ms);
       agree["cpu_reference"] = compare_hits(view, tris, frame, hits, idx).to_json();
     }
+    std::vector<gpu::Hit> e1, e8;
     if (embree) {
-      std::vector<gpu::Hit> e1, e8;
       const double ms1 = timed(o.warmup, o.frames, [&] { embree->cast_frame(view, false, e1); });
       const double ms8 = timed(o.warmup, o.frames, [&] { embree->cast_frame(view, true, e8); });
       r["embree1_mrays"] = mrays(pixels, ms1);
@@ -230,6 +238,61 @@ json run(const Options& o) {
       r["ratio_vs_embree8"] = ms8 > 0 ? ms8 / vk_ms : 0;
       agree["embree1"] = compare_hits(view, tris, frame, e1).to_json();
       agree["embree8"] = compare_hits(view, tris, frame, e8).to_json();
+    }
+    if (o.queries) {
+      // Occlusion: one slot a pixel, a hit (prim >= 0) where anything is in the interval.
+      std::vector<gpu::Hit> any(pixels);
+      const VkpQuery any_query{gpu::QUERY_ANY, 1};
+      const double any_ms =
+          timed(o.warmup, o.frames, [&] { bvh.query_frame(any_query, view, 0, any); });
+      r["vk_any_mrays"] = mrays(pixels, any_ms);
+      std::vector<uint8_t> vk_occluded(pixels);
+      for (uint64_t i = 0; i < pixels; ++i) vk_occluded[i] = any[i].prim >= 0;
+      // The same triangle test decides both: occluded exactly where the nearest hit is.
+      {
+        Agreement self;
+        for (uint64_t i = 0; i < pixels; ++i) {
+          ++self.rays;
+          if (bool(vk_occluded[i]) == (frame[i].prim >= 0)) ++self.same;
+          else ++self.bad;
+        }
+        agree["vk_any_vs_nearest"] = self.to_json();
+      }
+      // The first kHits hits, kHits slots a pixel.
+      std::vector<gpu::Hit> list(pixels * kHits);
+      const VkpQuery hits_query{gpu::QUERY_HITS, kHits};
+      const double hits_ms =
+          timed(o.warmup, o.frames, [&] { bvh.query_frame(hits_query, view, 0, list); });
+      r["hits_k"] = kHits;
+      r["vk_hits_mrays"] = mrays(pixels, hits_ms);
+      uint64_t listed = 0;
+      for (const gpu::Hit& x : list) listed += x.prim >= 0;
+      r["hits_per_ray"] = double(listed) / double(pixels);
+      // Slot 0 of the list is the nearest hit.
+      {
+        Agreement first;
+        for (uint64_t i = 0; i < pixels; ++i) {
+          ++first.rays;
+          if (std::memcmp(&list[i * kHits], &frame[i], sizeof(gpu::Hit)) == 0) ++first.same;
+          else ++first.bad;
+        }
+        agree["vk_hits_first_vs_nearest"] = first.to_json();
+      }
+      if (embree) {
+        std::vector<uint8_t> e_occluded;
+        const double occ_ms =
+            timed(o.warmup, o.frames, [&] { embree->occluded_frame(view, e_occluded); });
+        r["embree_occluded1_mrays"] = mrays(pixels, occ_ms);
+        r["ratio_any_vs_embree"] = occ_ms > 0 ? occ_ms / any_ms : 0;
+        agree["embree_occluded1"] =
+            compare_occlusion(view, tris, frame, e1, vk_occluded, e_occluded).to_json();
+        std::vector<gpu::Hit> e_list;
+        const double ek_ms = timed(o.warmup, o.frames,
+                                   [&] { embree_collect->hits_frame(view, kHits, e_list); });
+        r["embree_hits_mrays"] = mrays(pixels, ek_ms);
+        r["ratio_hits_vs_embree"] = ek_ms > 0 ? ek_ms / hits_ms : 0;
+        agree["embree_hits"] = compare_hit_lists(view, tris, kHits, list, e_list).to_json();
+      }
     }
     bool ok = true;
     for (auto& [k, v] : agree.items()) ok = ok && v["ok"].get<bool>();

@@ -1,5 +1,6 @@
 #include "embree_caster.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -34,9 +35,45 @@ gpu::Hit to_hit(float tfar, unsigned prim, float u, float v) {
   return gpu::Hit{tfar, int32_t(prim), u, v};
 }
 
+// What the collecting filter sees of one rtcIntersect1 call: Embree hands the filter the
+// context it was given, so the ray's list travels behind the context.
+struct CollectContext {
+  RTCIntersectContext base;  // first, so that &base is the CollectContext
+  gpu::Hit* list;            // k slots, sorted by (t, prim); count of them used
+  uint32_t k, count;
+};
+
+bool before(const gpu::Hit& a, const gpu::Hit& b) {
+  return a.t < b.t || (a.t == b.t && a.prim < b.prim);
+}
+
+void collect(const RTCFilterFunctionNArguments* args) {
+  auto* c = reinterpret_cast<CollectContext*>(args->context);
+  // rtcIntersect1: N is 1.
+  const gpu::Hit h{RTCRayN_tfar(args->ray, args->N, 0),
+                   int32_t(RTCHitN_primID(args->hit, args->N, 0)),
+                   RTCHitN_u(args->hit, args->N, 0), RTCHitN_v(args->hit, args->N, 0)};
+  const bool known = std::any_of(c->list, c->list + c->count,
+                                 [&](const gpu::Hit& o) { return o.prim == h.prim; });
+  if (!known && (c->count < c->k || before(h, c->list[c->k - 1]))) {
+    uint32_t i = std::min(c->count, c->k - 1);
+    for (; i > 0 && before(h, c->list[i - 1]); --i) c->list[i] = c->list[i - 1];
+    c->list[i] = h;
+    c->count = std::min(c->count + 1, c->k);
+  }
+  if (c->count < c->k) {
+    args->valid[0] = 0;  // rejected: Embree restores tfar and goes on
+  } else {
+    // Accepted, with tfar the k-th hit's (Embree keeps a filter's tfar, and compares
+    // with <=, so a hit at that very t still comes).
+    RTCRayN_tfar(args->ray, args->N, 0) = c->list[c->k - 1].t;
+  }
+}
+
 }  // namespace
 
-EmbreeScene::EmbreeScene(const Mesh& mesh, unsigned threads) : threads_(threads) {
+EmbreeScene::EmbreeScene(const Mesh& mesh, unsigned threads, bool collect_hits)
+    : threads_(threads), collect_(collect_hits) {
   const std::string config = "threads=" + std::to_string(threads);
   device_ = rtcNewDevice(config.c_str());
   if (!device_) throw std::runtime_error("rtcNewDevice failed");
@@ -56,6 +93,7 @@ EmbreeScene::EmbreeScene(const Mesh& mesh, unsigned threads) : threads_(threads)
       mesh.triangles.size()));
   for (size_t i = 0; i < mesh.triangles.size(); ++i)
     for (int k = 0; k < 3; ++k) ib[3 * i + k] = mesh.triangles[i][k];
+  if (collect_) rtcSetGeometryIntersectFilterFunction(geom, collect);
   rtcCommitGeometry(geom);
   rtcAttachGeometry(scene_, geom);
   rtcReleaseGeometry(geom);
@@ -129,20 +167,68 @@ void EmbreeScene::rows(const gpu::View& view, bool packet8, uint32_t y0, uint32_
     }
 }
 
-void EmbreeScene::cast_frame(const gpu::View& view, bool packet8,
-                             std::vector<gpu::Hit>& hits) const {
-  const uint32_t h = view.size.y;
-  hits.assign(size_t(view.size.x) * h, gpu::Hit{});
+void EmbreeScene::bands(uint32_t h, const std::function<void(uint32_t, uint32_t)>& rows) const {
   // Bands of 16 rows handed out dynamically, so both threads finish together.
   constexpr uint32_t kBand = 16;
   std::atomic<uint32_t> next{0};
   auto work = [&] {
-    for (uint32_t y; (y = next.fetch_add(kBand)) < h;) rows(view, packet8, y, std::min(h, y + kBand), hits);
+    for (uint32_t y; (y = next.fetch_add(kBand)) < h;) rows(y, std::min(h, y + kBand));
   };
   std::vector<std::thread> pool;
   for (unsigned i = 1; i < threads_; ++i) pool.emplace_back(work);
   work();
   for (auto& t : pool) t.join();
+}
+
+void EmbreeScene::cast_frame(const gpu::View& view, bool packet8,
+                             std::vector<gpu::Hit>& hits) const {
+  hits.assign(size_t(view.size.x) * view.size.y, gpu::Hit{});
+  bands(view.size.y, [&](uint32_t y0, uint32_t y1) { rows(view, packet8, y0, y1, hits); });
+}
+
+void EmbreeScene::occluded_frame(const gpu::View& view, std::vector<uint8_t>& occluded) const {
+  const uint32_t w = view.size.x;
+  occluded.assign(size_t(w) * view.size.y, 0);
+  bands(view.size.y, [&](uint32_t y0, uint32_t y1) {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    for (uint32_t y = y0; y < y1; ++y)
+      for (uint32_t x = 0; x < w; ++x) {
+        glm::vec3 o, d;
+        float tn, tf;
+        pixel_ray(view, x, y, o, d, tn, tf);
+        RTCRay ray{o.x, o.y, o.z, tn, d.x, d.y, d.z, 0.0f, tf, 0xffffffffu, 0, 0};
+        rtcOccluded1(scene_, &ctx, &ray);
+        // rtcOccluded1 sets tfar to -inf where it found something.
+        occluded[size_t(y) * w + x] = ray.tfar < 0 ? 1 : 0;
+      }
+  });
+}
+
+void EmbreeScene::hits_frame(const gpu::View& view, uint32_t k,
+                             std::vector<gpu::Hit>& hits) const {
+  if (!collect_) throw std::logic_error("hits_frame needs an EmbreeScene made with collect");
+  if (k == 0) throw std::invalid_argument("hits_frame: k must be at least 1");
+  const uint32_t w = view.size.x;
+  hits.assign(size_t(w) * view.size.y * k, gpu::Hit{INFINITY, -1, 0.0f, 0.0f});
+  bands(view.size.y, [&](uint32_t y0, uint32_t y1) {
+    CollectContext ctx;
+    rtcInitIntersectContext(&ctx.base);
+    ctx.k = k;
+    for (uint32_t y = y0; y < y1; ++y)
+      for (uint32_t x = 0; x < w; ++x) {
+        glm::vec3 o, d;
+        float tn, tf;
+        pixel_ray(view, x, y, o, d, tn, tf);
+        RTCRayHit rh{};
+        rh.ray = {o.x, o.y, o.z, tn, d.x, d.y, d.z, 0.0f, tf, 0xffffffffu, 0, 0};
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+        ctx.list = hits.data() + (size_t(y) * w + x) * k;
+        ctx.count = 0;
+        rtcIntersect1(scene_, &ctx.base, &rh);
+      }
+  });
 }
 
 }  // namespace vkpick::bench
