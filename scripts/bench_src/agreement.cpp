@@ -114,14 +114,15 @@ Agreement compare_occlusion(const gpu::View& view, std::span<const gpu::Triangle
 
 namespace {
 
-// Whether every hit of `from` below `cut` that is not borderline is in `in` (same
-// triangle, t within kRel).
+// Whether every hit of `from` below `cut` (that is not borderline, with skip_borderline)
+// is in `in` (same triangle, t within kRel).
 bool covered(const gpu::View& view, std::span<const gpu::Triangle> tris, uint32_t p,
-             std::span<const gpu::Hit> from, std::span<const gpu::Hit> in, float cut) {
+             std::span<const gpu::Hit> from, std::span<const gpu::Hit> in, float cut,
+             bool skip_borderline = true) {
   for (const gpu::Hit& h : from) {
     if (h.prim < 0) break;
     if (h.t >= cut || (std::isfinite(cut) && close(h.t, cut))) break;
-    if (borderline(view, tris, p, h)) continue;
+    if (skip_borderline && borderline(view, tris, p, h)) continue;
     if (std::none_of(in.begin(), in.end(),
                      [&](const gpu::Hit& o) { return o.prim == h.prim && close(o.t, h.t); }))
       return false;
@@ -153,6 +154,16 @@ Agreement compare_hit_lists(const gpu::View& view, std::span<const gpu::Triangle
       identical = a[j].prim == b[j].prim && (a[j].prim < 0 || close(a[j].t, b[j].t));
     if (identical) {
       ++g.same;
+      continue;
+    }
+    // The same hits in another order: triangles at the same t (1e-4 relative) that the
+    // two tracers' t, rounded differently, sort the other way round.
+    auto count = [](std::span<const gpu::Hit> l) {
+      return std::count_if(l.begin(), l.end(), [](const gpu::Hit& h) { return h.prim >= 0; });
+    };
+    if (count(a) == count(b) && covered(view, tris, p, a, b, INFINITY, false) &&
+        covered(view, tris, p, b, a, INFINITY, false)) {
+      ++g.ties;
       continue;
     }
     // A full list says nothing beyond its k-th hit.

@@ -50,14 +50,14 @@ Agreement compare_occlusion(const gpu::View& view, std::span<const gpu::Triangle
 
 // The first k hits of every pixel of the frame (k slots a pixel, accepted hits in (t,
 // prim) order, then misses). Identical triangle lists with t within 1e-4 relative are
-// `same`. Otherwise the lists are compared below a cut, the smaller of the two lists'
-// k-th t (a list with fewer than k hits is complete: no cut): every hit below the cut
-// that is not borderline (and not at the cut within 1e-4 relative, where one list may
-// keep a hit the other cut off) must be in the other list with the same triangle and t
-// within 1e-4 relative, and then the pixel is an `edge` (a borderline hit that one
-// tracer reports and the other does not, which also shifts the hits after it); else
-// `bad`. Ties have no category of their own here: a tie between coincident triangles
-// sits at the same t in both lists, where the comparison is by sets.
+// `same`; the same hits in another order (triangles at the same t, which the two
+// tracers' t, rounded differently, sort the other way round) are a `tie`. Otherwise the
+// lists are compared below a cut, the smaller of the two lists' k-th t (a list with
+// fewer than k hits is complete: no cut): every hit below the cut that is not
+// borderline (and not at the cut within 1e-4 relative, where one list may keep a hit
+// the other cut off) must be in the other list with the same triangle and t within 1e-4
+// relative, and then the pixel is an `edge` (a borderline hit that one tracer reports
+// and the other does not, which also shifts the hits after it); else `bad`.
 Agreement compare_hit_lists(const gpu::View& view, std::span<const gpu::Triangle> tris,
                             uint32_t k, std::span<const gpu::Hit> ours,
                             std::span<const gpu::Hit> theirs);
