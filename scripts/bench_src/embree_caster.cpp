@@ -167,12 +167,12 @@ void EmbreeScene::rows(const gpu::View& view, bool packet8, uint32_t y0, uint32_
     }
 }
 
-void EmbreeScene::bands(uint32_t h, const std::function<void(uint32_t, uint32_t)>& rows) const {
+void EmbreeScene::bands(uint32_t h, const std::function<void(uint32_t, uint32_t)>& band) const {
   // Bands of 16 rows handed out dynamically, so both threads finish together.
   constexpr uint32_t kBand = 16;
   std::atomic<uint32_t> next{0};
   auto work = [&] {
-    for (uint32_t y; (y = next.fetch_add(kBand)) < h;) rows(y, std::min(h, y + kBand));
+    for (uint32_t y; (y = next.fetch_add(kBand)) < h;) band(y, std::min(h, y + kBand));
   };
   std::vector<std::thread> pool;
   for (unsigned i = 1; i < threads_; ++i) pool.emplace_back(work);

@@ -47,8 +47,8 @@ class EmbreeScene {
  private:
   void rows(const gpu::View& view, bool packet8, uint32_t y0, uint32_t y1,
             std::vector<gpu::Hit>& hits) const;
-  // rows(y0, y1) over bands of the frame's rows on threads_ threads.
-  void bands(uint32_t height, const std::function<void(uint32_t, uint32_t)>& rows) const;
+  // band(y0, y1) over bands of the frame's rows on threads_ threads.
+  void bands(uint32_t height, const std::function<void(uint32_t, uint32_t)>& band) const;
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
   unsigned threads_;
