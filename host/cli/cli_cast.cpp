@@ -1,9 +1,13 @@
 // `vkpick cast`: the nearest hit of arbitrary rays, one-shot, NPY in and out.
 //   in:  (N, 6) float32 origin + direction (Open3D's ray layout), or (N, 8) with tmin, tmax
-//   out: shape (N,) of the hit dtype [('t','<f4'),('prim','<i4'),('a','<f4'),('b','<f4')]
+//   out: shape (N,) of the hit dtype [('t','<f4'),('prim','<i4'),('a','<f4'),('b','<f4')];
+//        --hits K: (N, K) of it, each row in (t, triangle) order, then misses; --hits all:
+//        (N, max_hits), rows cut at --max-hits (--truncated T.npy, an (N,) uint8, says
+//        which); --query any: (N,) uint8, 1 where some triangle is in [tmin, tmax]
 // A direction need not be unit (t is in units of its length); tmin defaults to 0 and
 // tmax to +inf. NaN anywhere, an infinite origin or direction, or a zero direction is an
 // error naming the ray.
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 
@@ -19,11 +23,12 @@ namespace {
 
 struct CastOptions {
   SceneOptions scene;
-  std::string rays, out;
+  std::string rays, out, truncated;
   bool quiet = false;
+  QueryOptions query;
 };
 
-CastRequest read_rays(const std::string& path) {
+CastRequest read_rays(const std::string& path, const HitsSpec& spec) {
   const npy::FloatArray arr = npy::read_float32(path);
   if (arr.shape.size() != 2 || (arr.shape[1] != 6 && arr.shape[1] != 8)) {
     std::string shape = "(";
@@ -32,6 +37,7 @@ CastRequest read_rays(const std::string& path) {
   }
   const std::size_t n = arr.shape[0], w = arr.shape[1];
   CastRequest request;
+  request.hits = spec;
   request.rays.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
     const float* r = &arr.data[i * w];
@@ -49,22 +55,54 @@ CastRequest read_rays(const std::string& path) {
 
 void run_cast(const CastOptions& opts) {
   const auto start = std::chrono::steady_clock::now();
-  const CastRequest request = read_rays(opts.rays);
+  const HitsSpec spec = hits_spec(opts.query);
+  if (!opts.truncated.empty() && spec.mode != HitsSpec::Mode::all)
+    throw InputError("--truncated applies to --hits all only");
+  const CastRequest request = read_rays(opts.rays, spec);
   Mesh mesh = load_mesh(opts.scene.mesh);
   auto caster = start_caster(opts.scene, mesh);
   const std::size_t n = request.rays.size();
-  npy::HitsWriter out(opts.out, {n});
-  std::vector<gpu::Hit> hits(n);
+  const std::size_t slots = spec.query().slots;
+  std::vector<gpu::Hit> hits(n * slots);
   execute(*caster, request, hits);
-  std::size_t hit_count = 0;
-  for (const gpu::Hit& h : hits) hit_count += h.prim >= 0;
-  out.append(hits);
-  check_validation(*caster);
-  out.commit();
+  std::size_t hit_count = 0, cut = 0;
+  if (spec.mode == HitsSpec::Mode::any) {
+    std::vector<std::uint8_t> any(n);
+    for (std::size_t i = 0; i < n; ++i) any[i] = hits[i].prim >= 0;
+    hit_count = static_cast<std::size_t>(std::count(any.begin(), any.end(), 1));
+    check_validation(*caster);
+    npy::write_uint8(opts.out, {n}, any);
+  } else if (!spec.lists()) {
+    for (const gpu::Hit& h : hits) hit_count += h.prim >= 0;
+    npy::HitsWriter out(opts.out, {n});
+    out.append(hits);
+    check_validation(*caster);
+    out.commit();
+  } else {
+    // Rows of `width` hits: K, or max_hits (the query's extra slot, which only tells
+    // whether the cap cut the list, is dropped).
+    const std::size_t width = spec.mode == HitsSpec::Mode::all ? spec.max_hits : spec.k;
+    npy::HitsWriter out(opts.out, {n, width});
+    std::vector<std::uint8_t> truncated(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::span<const gpu::Hit> mine = std::span(hits).subspan(i * slots, slots);
+      const RayHits list = ray_hits(spec, mine);
+      hit_count += list.hits.size();
+      truncated[i] = list.truncated;
+      cut += list.truncated;
+      out.append(mine.first(width));
+    }
+    check_validation(*caster);
+    if (!opts.truncated.empty()) npy::write_uint8(opts.truncated, {n}, truncated);
+    out.commit();
+  }
   if (!opts.quiet) {
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::cerr << "vkpick cast: " << n << " rays, " << hit_count << " hits, " << s << " s, "
-              << caster->describe() << " -> " << opts.out << "\n";
+    std::cerr << "vkpick cast: " << n << " rays, " << hit_count << " hits";
+    if (spec.mode == HitsSpec::Mode::any) std::cerr << " (rays that hit something)";
+    if (spec.mode == HitsSpec::Mode::all)
+      std::cerr << ", " << cut << " truncated at --max-hits " << spec.max_hits;
+    std::cerr << ", " << s << " s, " << caster->describe() << " -> " << opts.out << "\n";
   }
 }
 
@@ -72,13 +110,20 @@ void run_cast(const CastOptions& opts) {
 
 void add_cast_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<CastOptions>();
-  CLI::App* cmd = app.add_subcommand("cast", "Nearest hits of arbitrary rays (NPY in, NPY out)");
+  CLI::App* cmd = app.add_subcommand("cast", "Nearest hits (or K, all, any) of arbitrary rays (NPY in, NPY out)");
   cmd->add_option("--mesh", opts->scene.mesh, "Mesh file (.obj) or builtin:NAME")->required();
   cmd->add_option("--rays", opts->rays,
                   "float32 NPY of shape (N, 6): origin, direction (need not be unit); or (N, 8) with tmin, tmax")
       ->required();
-  cmd->add_option("--out", opts->out, "Hits NPY to write: shape (N,), dtype t, prim, a, b (a miss: t=inf, prim=-1)")
+  cmd->add_option("--out", opts->out,
+                  "Hits NPY to write: shape (N,), dtype t, prim, a, b (a miss: t=inf, prim=-1); "
+                  "(N, K) with --hits K, (N, max_hits) with --hits all; with --query any an (N,) "
+                  "uint8, 1 where the ray hits")
       ->required();
+  add_query_options(*cmd, opts->query);
+  cmd->add_option("--truncated", opts->truncated,
+                  "With --hits all: also write an (N,) uint8 NPY, 1 where a ray had more hits "
+                  "than --max-hits (its row holds the first max_hits)");
   add_backend_options(*cmd, opts->scene,
                       "bvh (default) or brute: how the Vulkan backend finds the nearest triangle; "
                       "both give the same answer");

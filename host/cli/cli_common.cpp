@@ -1,5 +1,6 @@
 #include "cli/cli_common.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -37,6 +38,44 @@ void add_backend_options(CLI::App& cmd, SceneOptions& opts, const std::string& a
   add_enum_option(cmd, "--backend", opts.backend, kBackendNames,
                   "vulkan (default) or cpu (the reference caster)");
   add_enum_option(cmd, "--accel", opts.accel, kAccelNames, accel_help);
+}
+
+void add_query_options(CLI::App& cmd, QueryOptions& opts) {
+  cmd.add_option("--hits", opts.hits,
+                 "K (1 to " + std::to_string(gpu::QUERY_MAX_SLOTS) +
+                     "): the first K hits along each ray, by t then triangle; all: every hit, "
+                     "up to --max-hits (docs/conventions.md, \"Queries\")")
+      ->type_name("K|all");
+  cmd.add_option("--max-hits", opts.max_hits,
+                 "The cap of --hits all (default " + std::to_string(kDefaultMaxHits) + ", at most " +
+                     std::to_string(gpu::QUERY_MAX_SLOTS - 1) + "); a ray with more is marked truncated")
+      ->type_name("N");
+  add_enum_option(cmd, "--query", opts.query, kQueryKinds,
+                  "nearest (default): the nearest hit; any: only whether the ray hits anything "
+                  "(stops at the first hit found)");
+}
+
+HitsSpec hits_spec(const QueryOptions& opts) {
+  if (opts.query == QueryKind::any) {
+    if (!opts.hits.empty())
+      throw InputError("--hits " + printable(opts.hits) +
+                       " and --query any exclude each other: any answers only whether a ray hits");
+    if (!opts.max_hits.empty()) throw InputError("--max-hits applies to --hits all, not to --query any");
+    return HitsSpec::any();
+  }
+  std::uint32_t max_hits = kDefaultMaxHits;
+  if (!opts.max_hits.empty()) {
+    const std::string& t = opts.max_hits;
+    const bool digits = t.size() <= 9 && std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; });
+    const unsigned long long n = digits ? std::stoull(t) : 0;
+    if (!digits || n == 0 || n >= gpu::QUERY_MAX_SLOTS)
+      throw InputError("--max-hits is \"" + printable(t) + "\"; give a count of 1 to " +
+                       std::to_string(gpu::QUERY_MAX_SLOTS - 1));
+    if (opts.hits != "all") throw InputError("--max-hits applies to --hits all only");
+    max_hits = static_cast<std::uint32_t>(n);
+  }
+  if (opts.hits.empty()) return HitsSpec{};
+  return parse_hits(opts.hits, max_hits, "--hits");
 }
 
 const char* const kCameraHelp =

@@ -64,6 +64,21 @@ CLI::Option* add_enum_option(CLI::App& cmd, const std::string& flag, E& target,
   return cmd.add_option(flag, target, help)->transform(to_enum)->type_name("TEXT");
 }
 
+// --hits K|all, --max-hits N and --query nearest|any (pick and cast): what each ray answers
+// (docs/conventions.md, "Queries"). Kept as text so that a bad value is named as given.
+enum class QueryKind { nearest, any };
+inline constexpr std::pair<const char*, QueryKind> kQueryKinds[] = {
+    {"nearest", QueryKind::nearest}, {"any", QueryKind::any}};
+struct QueryOptions {
+  std::string hits;       // empty: not given
+  std::string max_hits;   // empty: not given (kDefaultMaxHits)
+  QueryKind query = QueryKind::nearest;
+};
+void add_query_options(CLI::App& cmd, QueryOptions& opts);
+// The request's HitsSpec; InputError naming the bad option (a bad count, --hits with
+// --query any, --max-hits without --hits all).
+HitsSpec hits_spec(const QueryOptions& opts);
+
 using Scene = SceneSetup;
 // Loads the mesh and the camera by open_scene (core/requests.h): the --camera file, else a
 // builtin scene's camera, else the mesh's default camera, which one line on stderr names.

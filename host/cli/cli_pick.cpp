@@ -1,4 +1,6 @@
-// `vkpick pick`: the nearest hit under given pixels at one time of the camera animation.
+// `vkpick pick`: the nearest hit under given pixels at one time of the camera animation;
+// with --hits the first K or all hits along each pixel's ray, with --query any whether it
+// hits anything (docs/conventions.md, "Queries").
 #include <charconv>
 #include <iostream>
 #include <vector>
@@ -18,6 +20,7 @@ struct PickOptions {
   double time = 0.0;
   std::vector<std::string> pixels;
   OutputFormat format = OutputFormat::json;
+  QueryOptions query;
 };
 
 glm::uvec2 parse_pixel(const std::string& text) {
@@ -37,12 +40,12 @@ glm::uvec2 parse_pixel(const std::string& text) {
 }
 
 void run_pick(const PickOptions& opts) {
-  PickRequest request{opts.time, {}, {}};
+  PickRequest request{opts.time, {}, hits_spec(opts.query)};
   for (const auto& p : opts.pixels) request.pixels.push_back(parse_pixel(p));
   Scene scene = load_scene(opts.scene);
   const gpu::View view = validate(request, scene.camera);
   auto caster = start_caster(opts.scene, scene.mesh);
-  std::vector<gpu::Hit> hits(request.pixels.size());
+  std::vector<gpu::Hit> hits(request.pixels.size() * request.hits.query().slots);
   execute(*caster, view, request, hits);
   check_validation(*caster);
   for (const PickRecord& rec : pick_records(view, request, hits)) {
@@ -58,7 +61,7 @@ void run_pick(const PickOptions& opts) {
 
 void add_pick_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<PickOptions>();
-  CLI::App* cmd = app.add_subcommand("pick", "Nearest hit under pixels at one time");
+  CLI::App* cmd = app.add_subcommand("pick", "Nearest hit (or K, all, any) under pixels at one time");
   add_scene_options(*cmd, opts->scene, false);
   cmd->add_option("--time", opts->time, "Animation time tau in [0, duration] (default 0)");
   cmd->add_option("--pixel", opts->pixels, "Pixel X,Y; (0,0) is the top-left (repeatable)")
@@ -66,6 +69,7 @@ void add_pick_command(CLI::App& app, int& exit_code) {
       ->allow_extra_args(false);
   add_enum_option(*cmd, "--format", opts->format, kOutputFormats,
                   "json (one object per line, default) or text");
+  add_query_options(*cmd, opts->query);
   cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_pick(*opts); }); });
 }
 

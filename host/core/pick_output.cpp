@@ -76,21 +76,40 @@ nlohmann::json pick_to_json(const Mesh& mesh, const PickRecord& pick) {
   return j;
 }
 
-std::string pick_to_text(const Mesh& mesh, const PickRecord& pick) {
-  char buf[512];
-  if (pick.hit.prim < 0) {
-    std::snprintf(buf, sizeof buf, "pixel (%u, %u) at time %g: miss", pick.pixel.x,
-                  pick.pixel.y, pick.time);
-    return buf;
-  }
-  const HitDetail d = hit_detail(mesh, pick.hit);
+namespace {
+
+// "triangle 3 of object 1 'name', t = ..., point (...), barycentric (...)" of a hit.
+std::string hit_text(const Mesh& mesh, const gpu::Hit& hit) {
+  char buf[448];
+  const HitDetail d = hit_detail(mesh, hit);
   std::snprintf(buf, sizeof buf,
-                "pixel (%u, %u) at time %g: triangle %d of object %u '%.200s', t = %g, "
-                "point (%g, %g, %g), barycentric (%g, %g, %g)",
-                pick.pixel.x, pick.pixel.y, pick.time, pick.hit.prim, d.object,
-                mesh.object_names.at(d.object).c_str(), pick.hit.t, d.point.x, d.point.y,
-                d.point.z, pick.hit.a, pick.hit.b, 1.0f - pick.hit.a - pick.hit.b);
+                "triangle %d of object %u '%.200s', t = %g, point (%g, %g, %g), "
+                "barycentric (%g, %g, %g)",
+                hit.prim, d.object, mesh.object_names.at(d.object).c_str(), hit.t, d.point.x,
+                d.point.y, d.point.z, hit.a, hit.b, 1.0f - hit.a - hit.b);
   return buf;
+}
+
+}  // namespace
+
+std::string pick_to_text(const Mesh& mesh, const PickRecord& pick) {
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "pixel (%u, %u) at time %g: ", pick.pixel.x, pick.pixel.y,
+                pick.time);
+  std::string line = buf;
+  if (pick.mode == HitsSpec::Mode::any) return line + (pick.hit.prim >= 0 ? "hit" : "miss");
+  line += pick.hit.prim < 0 ? std::string("miss") : hit_text(mesh, pick.hit);
+  if (pick.mode == HitsSpec::Mode::first_k || pick.mode == HitsSpec::Mode::all) {
+    // A list: its size on the first line (which is the nearest hit), then one indented
+    // line for each hit after the nearest.
+    line += "; " + std::to_string(pick.hits.size()) + (pick.hits.size() == 1 ? " hit" : " hits");
+    if (pick.truncated) line += " (truncated: more than --max-hits)";
+    for (std::size_t k = 1; k < pick.hits.size(); ++k) {
+      line += "\n  hit " + std::to_string(k) + ": " + hit_text(mesh, pick.hits[k]);
+      if (pick.hits[k].t == pick.hits[k - 1].t) line += " (shared)";
+    }
+  }
+  return line;
 }
 
 nlohmann::json selection_to_json(const Mesh& mesh, const Selection& selection) {

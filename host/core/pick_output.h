@@ -49,6 +49,9 @@ PickRecord make_pick_record(const gpu::View& view, glm::uvec2 pixel, double time
 // normal, shared}] (and truncated, for all); an any-hit pick has only pixel, time, hit
 // and ray.
 nlohmann::json pick_to_json(const Mesh& mesh, const PickRecord& pick);
+// One line for the nearest hit (or "miss"; an any-hit pick: "hit" or "miss"). A list adds
+// "; N hits" (and "(truncated: ...)") to it and one indented line "  hit J: ..." for each
+// hit after the nearest, "(shared)" when its t is the one before's.
 std::string pick_to_text(const Mesh& mesh, const PickRecord& pick);
 
 struct Selection;  // core/executors.h

@@ -38,9 +38,12 @@ std::string errno_text() { return std::strerror(errno); }
 
 }  // namespace
 
-std::string hits_header(std::span<const size_t> shape) {
-  std::string dict = "{'descr': [('t', '<f4'), ('prim', '<i4'), ('a', '<f4'), ('b', '<f4')], "
-                     "'fortran_order': False, 'shape': " + shape_tuple(shape) + ", }";
+namespace {
+
+// The header of a C-order array of dtype `descr` (as NumPy writes it in the dict).
+std::string array_header(const std::string& descr, std::span<const size_t> shape) {
+  std::string dict = "{'descr': " + descr + ", 'fortran_order': False, 'shape': " +
+                     shape_tuple(shape) + ", }";
   // magic (6) + version (2) + header length (2) + dict + padding + '\n' = multiple of 64.
   const size_t unpadded = 10 + dict.size() + 1;
   dict.append((64 - unpadded % 64) % 64, ' ');
@@ -52,6 +55,20 @@ std::string hits_header(std::span<const size_t> shape) {
   out += static_cast<char>(len & 0xff);
   out += static_cast<char>(len >> 8);
   return out + dict;
+}
+
+}  // namespace
+
+std::string hits_header(std::span<const size_t> shape) {
+  return array_header("[('t', '<f4'), ('prim', '<i4'), ('a', '<f4'), ('b', '<f4')]", shape);
+}
+
+void write_uint8(const std::string& path, std::vector<size_t> shape, std::span<const uint8_t> data) {
+  if (data.size() != element_count(shape)) throw std::logic_error("write_uint8: size and shape differ");
+  AtomicFile file(path);
+  file.write(array_header("'|u1'", shape));
+  file.write(std::span(reinterpret_cast<const unsigned char*>(data.data()), data.size()));
+  file.commit();
 }
 
 HitsWriter::HitsWriter(std::string path, std::vector<size_t> shape)

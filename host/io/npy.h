@@ -1,6 +1,6 @@
 // NumPy .npy files (format version 1.0): the hit arrays vkpick writes, with the structured
 // little-endian dtype [('t','<f4'),('prim','<i4'),('a','<f4'),('b','<f4')] (the byte
-// layout of gpu::Hit), and the float32 ray arrays `vkpick cast` reads.
+// layout of gpu::Hit) and uint8 arrays, and the float32 ray arrays `vkpick cast` reads.
 #ifndef VKPICK_HOST_NPY_H
 #define VKPICK_HOST_NPY_H
 
@@ -32,6 +32,10 @@ class HitsWriter {
 };
 
 void write_hits(const std::string& path, std::vector<size_t> shape, std::span<const gpu::Hit> hits);
+
+// A uint8 ('|u1') array, e.g. `vkpick cast --query any`'s answers; atomically, as
+// write_hits.
+void write_uint8(const std::string& path, std::vector<size_t> shape, std::span<const uint8_t> data);
 
 // Whether `path` is a complete hit file of exactly this shape (header and size): what
 // --resume trusts.
