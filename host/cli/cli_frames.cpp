@@ -37,6 +37,7 @@ struct FramesOptions {
   bool resume = false;
   bool quiet = false;
   std::uint64_t tile_pixels = kDefaultTilePixels;
+  std::uint64_t layers = 1;
 };
 
 // A large manifest is rewritten at most this often (and always at the end), so long runs
@@ -101,6 +102,10 @@ void run_frames(const FramesOptions& opts) {
   const Shard shard = parse_shard(opts.shard);
   const std::vector<ImageKind> kinds = parse_image_kinds(opts.images);
   if (opts.tile_pixels == 0) throw InputError("--tile-pixels must be at least 1");
+  if (opts.layers == 0 || opts.layers > gpu::QUERY_MAX_SLOTS)
+    throw InputError("--layers is " + std::to_string(opts.layers) + "; give a count of 1 to " +
+                     std::to_string(gpu::QUERY_MAX_SLOTS));
+  const auto layers = static_cast<std::uint32_t>(opts.layers);
   const std::vector<std::uint64_t> selected = select_frames(range, shard);
   // Every frame's camera is checked before anything is written: a degenerate frame
   // (eye on the look-at point, up along the view) is bad input, not a failure halfway.
@@ -109,9 +114,9 @@ void run_frames(const FramesOptions& opts) {
   const fs::path dir(opts.out);
   prepare_out_dir(dir, opts.resume);
   const std::string manifest_path = (dir / "frames.json").string();
-  const std::vector<std::size_t> shape{camera.height, camera.width};
+  const std::vector<std::size_t> shape = frame_npy_shape(camera, layers);
 
-  json header = manifest_header(opts.scene.mesh, scene.mesh, camera, opts.fps);
+  json header = manifest_header(opts.scene.mesh, scene.mesh, camera, opts.fps, layers);
   header["selection"] = {{"frames", json::array({range.begin, range.end})},
                          {"shard", json::array({shard.index, shard.count})}};
   FramesManifest manifest(header);
@@ -149,7 +154,7 @@ void run_frames(const FramesOptions& opts) {
   Progress progress(Progress::mode_for_stderr(opts.quiet), todo.size());
   auto last_manifest = std::chrono::steady_clock::now();
   StopSignals signals;
-  FrameRenderer renderer(*caster, scene.mesh, camera, opts.fps, FramesConfig{dir, kinds, opts.tile_pixels});
+  FrameRenderer renderer(*caster, scene.mesh, camera, opts.fps, FramesConfig{dir, kinds, opts.tile_pixels, layers});
   const RunTotals totals = renderer.render(
       todo,
       [&](const RenderedFrame& f) {
@@ -211,10 +216,14 @@ void add_frames_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--shard", opts->shard, "Only frames k with k mod N == K (K/N, 0 <= K < N)");
   cmd->add_option("--images", opts->images, "PNG pictures per frame: a comma-separated list of "
                   "ids, objects, depth, shaded, or all");
+  cmd->add_option("--layers", opts->layers,
+                  "The first K hits of each pixel (by t, then triangle): frame_*.npy of shape "
+                  "(h, w, K), layer 0 the nearest hit; 1 (default): (h, w)")
+      ->type_name("K");
   cmd->add_flag("--resume", opts->resume, "Keep the frames already complete in --out and render the rest");
   cmd->add_flag("--quiet", opts->quiet, "No progress and no summary on stderr");
   cmd->add_option("--tile-pixels", opts->tile_pixels,
-                  "Rays per device call, rounded to whole rows (default 1048576)")
+                  "Hits per device call (rays times --layers), rounded to whole rows (default 1048576)")
       ->group("Advanced");
   cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_frames(*opts); }); });
 }

@@ -35,13 +35,15 @@ struct Tile {
 FrameRunTotals execute_frames(Caster& caster, std::uint64_t tile_pixels, const FrameWork& work) {
   const auto run_start = Clock::now();
   const std::uint32_t w = work.size.x, h = work.size.y;
-  const auto tile_rows =
-      static_cast<std::uint32_t>(std::clamp<std::uint64_t>(tile_pixels / w, 1, h));
+  const std::uint32_t slots = work.query.slots;
+  // K slots a pixel: K times fewer rows a tile, so a tile's memory stays tile_pixels hits.
+  const auto tile_rows = static_cast<std::uint32_t>(
+      std::clamp<std::uint64_t>(tile_pixels / (std::uint64_t(w) * slots), 1, h));
 
   WorkQueue<std::optional<Tile>> filled;
   WorkQueue<std::unique_ptr<gpu::Hit[]>> empty;
   for (int i = 0; i < kTileBuffers; ++i)
-    empty.push(std::make_unique<gpu::Hit[]>(std::size_t(tile_rows) * w));
+    empty.push(std::make_unique<gpu::Hit[]>(std::size_t(tile_rows) * w * slots));
 
   FrameRunTotals totals;
   std::exception_ptr writer_error;
@@ -53,13 +55,13 @@ FrameRunTotals execute_frames(Caster& caster, std::uint64_t tile_pixels, const F
     while (std::optional<Tile> tile = filled.pop()) {
       if (!writer_failed) {
         try {
-          const std::span<const gpu::Hit> hits(tile->hits.get(), std::size_t(tile->rows) * w);
+          const std::span<const gpu::Hit> hits(tile->hits.get(), std::size_t(tile->rows) * w * slots);
           if (tile->first) {
             sink = work.open(tile->frame, tile->view);
             stats = FrameStats{0, 0, tile->started};
           }
           stats.cast_ms += tile->cast_ms;
-          for (const gpu::Hit& hit : hits) stats.hits += hit.prim >= 0;
+          for (std::size_t p = 0; p < hits.size(); p += slots) stats.hits += hits[p].prim >= 0;
           sink->write_rows(tile->row0, hits);
           if (tile->last) {
             sink->commit(stats);
@@ -93,7 +95,8 @@ FrameRunTotals execute_frames(Caster& caster, std::uint64_t tile_pixels, const F
         const std::uint32_t rows = std::min(tile_rows, h - row0);
         const bool last = row0 + rows == h;
         const auto t_cast = Clock::now();
-        caster.cast_frame(view, row0 * w, std::span(buffer.get(), std::size_t(rows) * w));
+        caster.query_frame(work.query, view, row0 * w,
+                           std::span(buffer.get(), std::size_t(rows) * w * slots));
         const double cast_ms = ms_since(t_cast);
         totals.cast_s += cast_ms / 1000;
         totals.rays += std::uint64_t(rows) * w;

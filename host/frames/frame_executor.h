@@ -1,5 +1,5 @@
-// The one frame executor: every pixel of a frame cast in row tiles (about tile_pixels rays
-// per Caster::cast_frame call, whole rows, at least one) and streamed to the frame's sink,
+// The one frame executor: every pixel of a frame cast in row tiles (about tile_pixels hits
+// per Caster::query_frame call, whole rows, at least one) and streamed to the frame's sink,
 // so host memory stays a few tiles whatever the viewport. `vkpick frames` runs it over many
 // frames into NPY files and pictures; the service over one frame into an --out-root file.
 //
@@ -16,6 +16,7 @@
 #include <span>
 
 #include "core/caster.h"
+#include "core/query.h"
 #include "shared/types.h"
 
 namespace vkpick {
@@ -24,7 +25,7 @@ inline constexpr std::uint64_t kDefaultTilePixels = std::uint64_t{1} << 20;
 
 // What a frame's executor knows when its sink commits.
 struct FrameStats {
-  std::uint64_t hits = 0;                           // pixels with a hit
+  std::uint64_t hits = 0;                           // pixels with a hit (in their first slot)
   double cast_ms = 0;                               // the device's share
   std::chrono::steady_clock::time_point started{};  // when its first tile began to cast
 };
@@ -34,7 +35,8 @@ struct FrameStats {
 class FrameSink {
  public:
   virtual ~FrameSink() = default;
-  // Rows row0 .. row0 + hits.size() / width - 1 of the frame, row-major.
+  // Rows row0 .. row0 + hits.size() / (width * slots) - 1 of the frame, row-major, with
+  // the run's query().slots hits per pixel (FrameWork::query; one for the nearest hit).
   virtual void write_rows(std::uint32_t row0, std::span<const gpu::Hit> hits) = 0;
   virtual void commit(const FrameStats& stats) = 0;
 };
@@ -43,6 +45,9 @@ class FrameSink {
 struct FrameWork {
   std::size_t count = 0;
   glm::uvec2 size{};  // the viewport, width x height
+  // What each pixel answers: the nearest hit, or the first K hits (K slots a pixel, the
+  // layers of `vkpick frames --layers`). A tile then holds about tile_pixels hits, not rays.
+  Query query = Query::nearest();
   // The frame's view (validated); on the casting thread, when the frame starts.
   std::function<gpu::View(std::size_t i)> view;
   // The frame's sink; on the writer thread, before its first rows.

@@ -23,12 +23,14 @@ class FrameFilesSink final : public FrameSink {
 
   FrameFilesSink(const FramesConfig& config, const ImageScene& scene, std::uint64_t k,
                  const ViewFrame& frame, const gpu::View& view, Done done)
-      : k(k), frame(frame), files(frame_files(k, config.images)), done_(std::move(done)) {
+      : k(k), frame(frame), files(frame_files(k, config.images)), done_(std::move(done)),
+        layers_(config.layers) {
     std::vector<std::string> image_paths;
     for (const auto& [kind, name] : files.images) image_paths.push_back((config.dir / name).string());
     const auto t0 = Clock::now();
-    npy_ = std::make_unique<npy::HitsWriter>((config.dir / files.npy).string(),
-                                             std::vector<std::size_t>{view.size.y, view.size.x});
+    std::vector<std::size_t> shape{view.size.y, view.size.x};
+    if (layers_ > 1) shape.push_back(layers_);
+    npy_ = std::make_unique<npy::HitsWriter>((config.dir / files.npy).string(), std::move(shape));
     timing.npy_ms += ms_since(t0);
     if (!config.images.empty()) {
       const auto t1 = Clock::now();
@@ -43,7 +45,14 @@ class FrameFilesSink final : public FrameSink {
     timing.npy_ms += ms_since(t0);
     if (images_) {
       t0 = Clock::now();
-      images_->add_rows(row0, hits);
+      if (layers_ == 1) {
+        images_->add_rows(row0, hits);
+      } else {
+        // The pictures show layer 0, the nearest hit.
+        nearest_.resize(hits.size() / layers_);
+        for (std::size_t p = 0; p < nearest_.size(); ++p) nearest_[p] = hits[p * layers_];
+        images_->add_rows(row0, nearest_);
+      }
       timing.png_ms += ms_since(t0);
     }
   }
@@ -70,11 +79,19 @@ class FrameFilesSink final : public FrameSink {
 
  private:
   Done done_;
+  std::uint32_t layers_;
+  std::vector<gpu::Hit> nearest_;  // a tile's layer 0, for the pictures
   std::unique_ptr<npy::HitsWriter> npy_;
   std::unique_ptr<FrameImages> images_;
 };
 
 }  // namespace
+
+std::vector<std::size_t> frame_npy_shape(const CameraSpec& camera, std::uint32_t layers) {
+  std::vector<std::size_t> shape{camera.height, camera.width};
+  if (layers > 1) shape.push_back(layers);
+  return shape;
+}
 
 FrameRenderer::FrameRenderer(Caster& caster, const Mesh& mesh, const CameraSpec& camera,
                              double fps, FramesConfig config)
@@ -88,6 +105,7 @@ RunTotals FrameRenderer::render(std::span<const std::uint64_t> frames,
   FrameWork work;
   work.count = frames.size();
   work.size = {camera_.width, camera_.height};
+  work.query = config_.layers > 1 ? Query::hits(config_.layers) : Query::nearest();
   // Asked on both threads (the view to cast, the frame to record): cheap and the same.
   auto frame_at = [&](std::size_t i) { return view_frame_at(camera_, frame_time(frames[i], fps_)); };
   work.view = [&](std::size_t i) { return make_gpu_view(frame_at(i), camera_); };

@@ -24,7 +24,13 @@ struct FramesConfig {
   std::filesystem::path dir;
   std::vector<ImageKind> images;
   std::uint64_t tile_pixels = kDefaultTilePixels;  // rounded to whole rows, at least one
+  // The first `layers` hits of each pixel: NPY files of shape (h, w, layers) when more
+  // than one (layer 0 is the nearest hit, the (h, w) file's), pictures from layer 0.
+  std::uint32_t layers = 1;
 };
+
+// A frame's NPY shape: (height, width), or (height, width, layers) for more than one layer.
+std::vector<std::size_t> frame_npy_shape(const CameraSpec& camera, std::uint32_t layers);
 
 // One frame with every file in place.
 struct RenderedFrame {

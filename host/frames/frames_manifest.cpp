@@ -29,7 +29,7 @@ FrameFiles frame_files(std::uint64_t k, std::span<const ImageKind> kinds) {
 }
 
 json manifest_header(const std::string& mesh_path, const Mesh& mesh, const CameraSpec& camera,
-                     double fps) {
+                     double fps, std::uint32_t layers) {
   json h = json::object();
   h["mesh"] = {{"path", mesh_path}, {"triangles", mesh.triangles.size()}, {"hash", mesh_hash(mesh)}};
   h["camera"] = camera_to_json(camera);
@@ -37,6 +37,10 @@ json manifest_header(const std::string& mesh_path, const Mesh& mesh, const Camer
   h["npy"] = {{"dtype", json::array({json::array({"t", "<f4"}), json::array({"prim", "<i4"}),
                                      json::array({"a", "<f4"}), json::array({"b", "<f4"})})},
               {"shape", json::array({camera.height, camera.width})}};
+  if (layers > 1) {
+    h["npy"]["shape"].push_back(layers);
+    h["layers"] = layers;
+  }
   return h;
 }
 
@@ -140,12 +144,25 @@ std::string header_mismatch(const json& a, const json& b) {
   if (get(a, "camera", nullptr) != get(b, "camera", nullptr)) return "another camera";
   if (get(a, "fps", nullptr) != get(b, "fps", nullptr))
     return "another fps (" + get(a, "fps", nullptr).dump() + " vs " + get(b, "fps", nullptr).dump() + ")";
+  // --layers: frames of (h, w) and of (h, w, K) hits are not the same files.
+  if (get(a, "npy", "shape") != get(b, "npy", "shape"))
+    return "another NPY shape (" + get(a, "npy", "shape").dump() + " vs " +
+           get(b, "npy", "shape").dump() + "; --layers differs)";
   return "";
 }
 
 std::vector<std::size_t> manifest_frame_shape(const json& header, const std::string& origin) {
   const CameraSpec camera = parse_camera(header.at("camera"), origin);
-  return {camera.height, camera.width};
+  std::vector<std::size_t> shape{camera.height, camera.width};
+  // A run with --layers K records it (and the (h, w, K) shape).
+  if (header.contains("layers")) {
+    const json& k = header["layers"];
+    if (!k.is_number_unsigned() || k.get<std::uint64_t>() < 2 || k.get<std::uint64_t>() > gpu::QUERY_MAX_SLOTS)
+      throw InputError(origin + ": \"layers\" is " + k.dump() + ", not a count of 2 to " +
+                       std::to_string(gpu::QUERY_MAX_SLOTS));
+    shape.push_back(k.get<std::size_t>());
+  }
+  return shape;
 }
 
 MergeResult merge_manifests(std::span<const std::string> paths, const std::string& out_path) {

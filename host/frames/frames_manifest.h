@@ -1,6 +1,6 @@
 // frames.json, the manifest of a run of `vkpick frames` (docs/frames.md):
 //   {"mesh": {"path", "triangles", "hash"}, "camera": {the camera file}, "fps": F,
-//    "npy": {"dtype", "shape"}, "selection": {...}, "frames": [...], "run": {...}}
+//    "npy": {"dtype", "shape"}, "layers" (--layers K > 1 only), "selection": {...}, "frames": [...], "run": {...}}
 // with one entry per written frame, ascending k: k, tau, eye, at, x, y, z, view (4x4,
 // row-major), hits, npy (the file, relative to the manifest's folder), images, ms and
 // ms_parts. Everything but the timings (ms, ms_parts, run) is deterministic.
@@ -37,9 +37,10 @@ struct FrameTiming {
   double ms = 0, cast_ms = 0, npy_ms = 0, png_ms = 0;
 };
 
-// Everything but the frames: what identifies the animation.
+// Everything but the frames: what identifies the animation, and the frames' NPY shape
+// (with layers > 1, `vkpick frames --layers`: (h, w, layers) and "layers": K).
 nlohmann::json manifest_header(const std::string& mesh_path, const Mesh& mesh,
-                               const CameraSpec& camera, double fps);
+                               const CameraSpec& camera, double fps, std::uint32_t layers = 1);
 
 // Milliseconds rounded to the microsecond, as the manifest records timings.
 double round_ms(double ms);
@@ -70,11 +71,11 @@ class FramesManifest {
   nlohmann::json run_;
 };
 
-// Why two manifests do not describe the same animation (mesh, camera, fps), or "" when
-// they do: what --resume and merging require.
+// Why two manifests do not describe the same animation (mesh, camera, fps) with frames of
+// the same NPY shape (--layers), or "" when they do: what --resume and merging require.
 std::string header_mismatch(const nlohmann::json& a, const nlohmann::json& b);
 
-// The NPY shape, (height, width), a manifest's frames have.
+// The NPY shape, (height, width) or (height, width, layers), a manifest's frames have.
 std::vector<std::size_t> manifest_frame_shape(const nlohmann::json& header, const std::string& origin);
 
 struct MergeResult {

@@ -137,6 +137,34 @@ TEST(FrameExecutor, TilesOfWholeRowsInOrderMatchOneCast) {
   }
 }
 
+TEST(FrameExecutor, KSlotsAPixelInTilesOfFewerRowsMatchOneQuery) {
+  const CameraSpec cam = small_camera(7, 5);
+  auto caster = make_caster(Backend::cpu, DeviceChoice{}, facing_triangle());
+  const gpu::View view = validate(FrameRequest{0.25}, cam);
+  const Query query = Query::hits(3);
+  std::vector<gpu::Hit> whole(7 * 5 * 3);
+  caster->query_frame(query, view, 0, whole);
+
+  std::vector<Capture> frames(1);
+  FrameWork work = capture_work(view, frames);
+  work.query = query;
+  // 45 hits a tile: 15 pixels of 3 hits, two rows of 7.
+  const FrameRunTotals totals = execute_frames(*caster, 45, work);
+  EXPECT_EQ(totals.rays, 7u * 5);
+  std::uint64_t hits = 0;
+  for (std::size_t p = 0; p < whole.size(); p += 3) hits += whole[p].prim >= 0;
+  EXPECT_GT(hits, 0u);
+  EXPECT_EQ(totals.hits, hits);  // pixels with a hit, not hits
+  const Capture& c = frames[0];
+  EXPECT_TRUE(c.committed);
+  EXPECT_EQ(c.row0s, (std::vector<std::uint32_t>{0, 2, 4}));
+  ASSERT_EQ(c.hits.size(), whole.size());
+  for (std::size_t i = 0; i < whole.size(); ++i) {
+    EXPECT_EQ(c.hits[i].prim, whole[i].prim) << i;
+    EXPECT_EQ(c.hits[i].t, whole[i].t) << i;
+  }
+}
+
 TEST(FrameExecutor, AFailingHookDropsTheFrameUncommitted) {
   const CameraSpec cam = small_camera(4, 4);
   auto caster = make_caster(Backend::cpu, DeviceChoice{}, facing_triangle());
