@@ -305,8 +305,23 @@ def test_real_closed_mesh_even_crossings(vk, tmp_path):
     check_even_crossings(vk, path, rays_from_outside(rng, centre, radius, half, 3000), tmp_path, "spot")
 
 
+def same_as_cpu(vk):
+    """The CPU reference gives lavapipe's bytes; another device agrees in triangle and in t
+    to rounding (docs/conventions.md, "Determinism")."""
+    return [line for line in vk("devices").out.splitlines() if line.startswith("*")][0].find("llvmpipe") >= 0
+
+
+def check_against_cpu(bvh, cpu, exact):
+    if exact:
+        assert bvh == cpu
+    else:
+        assert [h[1] for h in bvh] == [h[1] for h in cpu]
+        assert [h[0] for h in bvh] == pytest.approx([h[0] for h in cpu], rel=1e-5)
+
+
 @pytest.mark.parametrize("hits", ["4", "all"])
 def test_room_bvh_brute_cpu_identical(vk, tmp_path, write, hits):
+    exact = same_as_cpu(vk)
     rng = random.Random(11)
     rays = [[f32(v) for v in (rng.uniform(-1, 1), rng.uniform(0.5, 2.5), rng.uniform(-1, 4),
                               rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-3, 3))] for _ in range(1500)]
@@ -315,8 +330,9 @@ def test_room_bvh_brute_cpu_identical(vk, tmp_path, write, hits):
         r, out = cast(vk, "builtin:room", rays, tmp_path, "--hits", hits, *extra, name=label)
         assert r.code == 0, r.err
         outs[label] = out.read_bytes()
-    assert outs["bvh"] == outs["brute"] == outs["cpu"]
+    assert outs["bvh"] == outs["brute"]
     shape, h = load_hits(tmp_path / "bvh_out.npy")
+    check_against_cpu(h, load_hits(tmp_path / "cpu_out.npy")[1], exact)
     assert sum(x[1] >= 0 for x in h[1::shape[1]]) > 20  # some rays have a second hit
     # Picks and frames of the room, the same three ways.
     cam = write("room_cam.json", ROOM_CAMERA)
@@ -325,16 +341,24 @@ def test_room_bvh_brute_cpu_identical(vk, tmp_path, write, hits):
     for label, extra in (("bvh", []), ("brute", ["--accel", "brute"]), ("cpu", ["--backend", "cpu"])):
         r = vk("pick", "--mesh", "builtin:room", "--camera", cam, "--time", "0.5", "--hits", hits, *pixels, *extra)
         assert r.code == 0, r.err
-        picks[label] = r.out
+        picks[label] = r.json_lines()
         if hits == "4":
             out = tmp_path / f"frames_{label}"
             r = vk("frames", "--mesh", "builtin:room", "--camera", cam, "--fps", "1", "--frames", "1:2",
                    "--layers", "4", "--out", out, "--quiet", *extra)
             assert r.code == 0, r.err
-            layers[label] = (out / "frame_00001.npy").read_bytes()
-    assert picks["bvh"] == picks["brute"] == picks["cpu"]
+            layers[label] = np.load(out / "frame_00001.npy")
+    assert picks["bvh"] == picks["brute"]
+    assert sum(len(p["hits"]) for p in picks["bvh"]) > len(picks["bvh"])
+    if exact:
+        assert picks["bvh"] == picks["cpu"]
+    else:
+        assert [[h["triangle"] for h in p["hits"]] for p in picks["bvh"]] == \
+            [[h["triangle"] for h in p["hits"]] for p in picks["cpu"]]
     if layers:
-        assert layers["bvh"] == layers["brute"] == layers["cpu"]
+        assert layers["bvh"].tobytes() == layers["brute"].tobytes()
+        flat = [tuple(x) for x in layers["bvh"].reshape(-1).tolist()]
+        check_against_cpu(flat, [tuple(x) for x in layers["cpu"].reshape(-1).tolist()], exact)
 
 
 def test_frames_layers(vk, tmp_path, write):
