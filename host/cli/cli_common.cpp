@@ -57,16 +57,17 @@ void add_query_options(CLI::App& cmd, QueryOptions& opts) {
 
 HitsSpec hits_spec(const QueryOptions& opts) {
   if (opts.query == QueryKind::any) {
-    if (!opts.hits.empty())
-      throw InputError("--hits " + printable(opts.hits) +
+    if (opts.hits)
+      throw InputError("--hits " + printable(*opts.hits) +
                        " and --query any exclude each other: any answers only whether a ray hits");
-    if (!opts.max_hits.empty()) throw InputError("--max-hits applies to --hits all, not to --query any");
+    if (opts.max_hits) throw InputError("--max-hits applies to --hits all, not to --query any");
     return HitsSpec::any();
   }
   std::uint32_t max_hits = kDefaultMaxHits;
-  if (!opts.max_hits.empty()) {
-    const std::string& t = opts.max_hits;
-    const bool digits = t.size() <= 9 && std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; });
+  if (opts.max_hits) {
+    const std::string& t = *opts.max_hits;
+    const bool digits = !t.empty() && t.size() <= 9 &&
+                        std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; });
     const unsigned long long n = digits ? std::stoull(t) : 0;
     if (!digits || n == 0 || n >= gpu::QUERY_MAX_SLOTS)
       throw InputError("--max-hits is \"" + printable(t) + "\"; give a count of 1 to " +
@@ -74,8 +75,8 @@ HitsSpec hits_spec(const QueryOptions& opts) {
     if (opts.hits != "all") throw InputError("--max-hits applies to --hits all only");
     max_hits = static_cast<std::uint32_t>(n);
   }
-  if (opts.hits.empty()) return HitsSpec{};
-  return parse_hits(opts.hits, max_hits, "--hits");
+  if (!opts.hits) return HitsSpec{};
+  return parse_hits(*opts.hits, max_hits, "--hits");
 }
 
 const char* const kCameraHelp =

@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "core/camera.h"
@@ -70,8 +71,8 @@ enum class QueryKind { nearest, any };
 inline constexpr std::pair<const char*, QueryKind> kQueryKinds[] = {
     {"nearest", QueryKind::nearest}, {"any", QueryKind::any}};
 struct QueryOptions {
-  std::string hits;       // empty: not given
-  std::string max_hits;   // empty: not given (kDefaultMaxHits)
+  std::optional<std::string> hits;
+  std::optional<std::string> max_hits;  // not given: kDefaultMaxHits
   QueryKind query = QueryKind::nearest;
 };
 void add_query_options(CLI::App& cmd, QueryOptions& opts);

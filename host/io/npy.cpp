@@ -36,10 +36,6 @@ size_t element_count(std::span<const size_t> shape) {
 
 std::string errno_text() { return std::strerror(errno); }
 
-}  // namespace
-
-namespace {
-
 // The header of a C-order array of dtype `descr` (as NumPy writes it in the dict).
 std::string array_header(const std::string& descr, std::span<const size_t> shape) {
   std::string dict = "{'descr': " + descr + ", 'fortran_order': False, 'shape': " +

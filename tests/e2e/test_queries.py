@@ -424,6 +424,8 @@ def test_frames_layers(vk, tmp_path, write):
     (["--hits", "abc"], '--hits is "abc"'),
     (["--hits", "2000"], '--hits is "2000"'),
     (["--hits", "-3"], '--hits is "-3"'),
+    (["--hits", ""], '--hits is ""'),
+    (["--hits", "all", "--max-hits", ""], '--max-hits is ""'),
     (["--hits", "all", "--max-hits", "1024"], '--max-hits is "1024"'),
     (["--hits", "all", "--max-hits", "0"], '--max-hits is "0"'),
     (["--max-hits", "8"], "--max-hits applies to --hits all"),
