@@ -173,6 +173,14 @@ def test_pick_lists_on_nested_cubes(vk, nested, write):
     assert vk(*base, "--format", "text", "--query", "any").out == "pixel (50, 50) at time 0: hit\n"
 
 
+def write_cam(tmp_path):
+    """A camera on the z axis whose centre pixel (of an odd viewport) looks exactly along -z."""
+    path = tmp_path / "axis_cam.json"
+    path.write_text(json.dumps({"eye": [0, 0, 10], "at": [0, 0, 0], "width": 101, "height": 101,
+                                "fovy_deg": 30, "near": 0.5, "far": 100}))
+    return path
+
+
 def test_shared_edge_and_vertex_report_every_triangle(vk, nested, tmp_path):
     # y = z = 0 is on the diagonal v0-v2 of the x faces (through their centres); a ray there
     # crosses both triangles of each of the four x faces at the same t.
@@ -195,13 +203,6 @@ def test_shared_edge_and_vertex_report_every_triangle(vk, nested, tmp_path):
     assert [h["shared"] for h in p["hits"]] == [False, True] * 4
     ts = [h["t"] for h in p["hits"]]
     assert ts[0::2] == ts[1::2]
-
-
-def write_cam(tmp_path):
-    path = tmp_path / "axis_cam.json"
-    path.write_text(json.dumps({"eye": [0, 0, 10], "at": [0, 0, 0], "width": 101, "height": 101,
-                                "fovy_deg": 30, "near": 0.5, "far": 100}))
-    return path
 
 
 def distinct_t_counts(hits, n, width):
@@ -398,18 +399,20 @@ def test_frames_layers(vk, tmp_path, write):
     for k in (1, 2):
         assert (tmp_path / "one" / f"frame_{k:05d}.npy").read_bytes() == \
             (tmp_path / "plain" / f"frame_{k:05d}.npy").read_bytes()
-    # --resume with another --layers is refused; with the same one it finishes the run.
+    # --resume with another --layers is refused, leaving the files be; with the same one it
+    # finishes the run.
+    plain2 = (tmp_path / "plain" / "frame_00002.npy").read_bytes()
     r = vk(*base, "--out", tmp_path / "layers", "--layers", "2", "--resume")
     assert r.code == 2 and "--layers differs" in r.err, r.err
     r = vk(*base, "--out", tmp_path / "plain", "--layers", "3", "--resume")
     assert r.code == 2 and "--layers differs" in r.err, r.err
+    assert (tmp_path / "plain" / "frame_00002.npy").read_bytes() == plain2
     (tmp_path / "layers" / "frame_00002.npy").unlink()
-    before = (tmp_path / "plain" / "frame_00002.npy").read_bytes()
     r = vk(*base, "--out", tmp_path / "layers", "--layers", "3", "--images", "ids", "--resume")
     assert r.code == 0, r.err
     layered = np.load(tmp_path / "layers" / "frame_00002.npy")
+    assert layered.shape == (h, w, 3)
     assert np.ascontiguousarray(layered[:, :, 0]).tobytes() == np.load(tmp_path / "plain" / "frame_00002.npy").tobytes()
-    assert before == (tmp_path / "plain" / "frame_00002.npy").read_bytes()
     # merge-manifests checks the (h, w, K) files.
     r = vk("merge-manifests", "--allow-partial", "--out", tmp_path / "merged.json",
            tmp_path / "layers" / "frames.json")
