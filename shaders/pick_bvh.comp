@@ -151,12 +151,19 @@ bool traverse(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
     if ((cur & BVH_LEAF_BIT) != 0u) {
       uint first = cur & BVH_LEAF_FIRST_MASK;
       uint count = ((cur & ~BVH_LEAF_BIT) >> BVH_LEAF_COUNT_SHIFT) + 1u;
-      // Unrolled by hand: a loop here would count against llvmpipe's iteration limit.
-      test_triangle(first, o, d, depth_scale, lo, hi);
-      if (count > 1u) test_triangle(first + 1u, o, d, depth_scale, lo, hi);
-      if (count > 2u) test_triangle(first + 2u, o, d, depth_scale, lo, hi);
-      if (count > 3u) test_triangle(first + 3u, o, d, depth_scale, lo, hi);
-      if (answered()) return true;
+      if (pc.query == QUERY_HITS) {
+        // A loop, so the list's insertion is in the shader once (unrolled, its four copies
+        // doubled llvmpipe's compile time); its iterations count against the budget.
+        for (uint j = 0u; j < count; ++j) list_triangle(first + j, o, d, depth_scale, lo, hi);
+        spent += count;
+      } else {
+        // Unrolled by hand: a loop here would count against llvmpipe's iteration limit.
+        test_triangle(first, o, d, depth_scale, lo, hi);
+        if (count > 1u) test_triangle(first + 1u, o, d, depth_scale, lo, hi);
+        if (count > 2u) test_triangle(first + 2u, o, d, depth_scale, lo, hi);
+        if (count > 3u) test_triangle(first + 3u, o, d, depth_scale, lo, hi);
+        if (answered()) return true;
+      }
       cur = BVH_EMPTY;
       continue;
     }

@@ -77,28 +77,40 @@ void insert_hit(float t, int prim, float a, float b) {
   if (list_n == pc.slots) cull_t = hits[list_base + list_n - 1u].t;
 }
 
-// Tests triangle k (load_triangle) and adds it to the answer when it is hit in range:
-// kept in best when nearer (hit_closer), or inserted into the list.
-void test_triangle(uint k, vec3 o, vec3 d, float depth_scale, float lo, float hi) {
+// Whether triangle k (load_triangle) is hit in range, and where.
+bool accepted(uint k, vec3 o, vec3 d, float depth_scale, float lo, float hi, out float t,
+              out int prim, out float a, out float b) {
   vec3 p0;
   vec3 p1;
   vec3 p2;
-  int prim;
-  if (!load_triangle(k, p0, p1, p2, prim)) return;
+  if (!load_triangle(k, p0, p1, p2, prim)) return false;
+  return intersect_triangle(o, d, p0, p1, p2, t, a, b) && in_range(t, depth_scale, lo, hi);
+}
+
+// QUERY_NEAREST and QUERY_ANY: keeps triangle k in best when it is accepted and nearer
+// (hit_closer).
+void test_triangle(uint k, vec3 o, vec3 d, float depth_scale, float lo, float hi) {
   float t;
+  int prim;
   float a;
   float b;
-  if (intersect_triangle(o, d, p0, p1, p2, t, a, b) && in_range(t, depth_scale, lo, hi)) {
-    if (pc.query == QUERY_HITS) {
-      insert_hit(t, prim, a, b);
-    } else if (hit_closer(t, prim, best.t, best.prim)) {
-      best.t = t;
-      best.prim = prim;
-      best.a = a;
-      best.b = b;
-      cull_t = t;
-    }
+  if (accepted(k, o, d, depth_scale, lo, hi, t, prim, a, b) &&
+      hit_closer(t, prim, best.t, best.prim)) {
+    best.t = t;
+    best.prim = prim;
+    best.a = a;
+    best.b = b;
+    cull_t = t;
   }
+}
+
+// QUERY_HITS: inserts triangle k into the list when it is accepted.
+void list_triangle(uint k, vec3 o, vec3 d, float depth_scale, float lo, float hi) {
+  float t;
+  int prim;
+  float a;
+  float b;
+  if (accepted(k, o, d, depth_scale, lo, hi, t, prim, a, b)) insert_hit(t, prim, a, b);
 }
 
 // Whether the answer is complete before every triangle was seen: QUERY_ANY once one is
@@ -111,7 +123,11 @@ bool answered() {
 // llvmpipe's loop-iteration limit; the answer so far lives in the hit buffer between
 // ranges.
 void brute_range(uint begin, uint end, vec3 o, vec3 d, float depth_scale, float lo, float hi) {
-  for (uint k = begin; k < end && !answered(); ++k) test_triangle(k, o, d, depth_scale, lo, hi);
+  if (pc.query == QUERY_HITS) {
+    for (uint k = begin; k < end; ++k) list_triangle(k, o, d, depth_scale, lo, hi);
+  } else {
+    for (uint k = begin; k < end && !answered(); ++k) test_triangle(k, o, d, depth_scale, lo, hi);
+  }
 }
 
 #endif  // VKPICK_SHARED_CAST_GLSL
