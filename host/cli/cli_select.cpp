@@ -20,6 +20,8 @@ struct SelectOptions {
   SceneOptions scene;
   double time = 0.0;
   std::string rect, polygon;
+  bool through = false;
+  std::uint32_t max_hits = kDefaultMaxHits;
 };
 
 // One number of an option's text, all of [b, e) (from_chars takes no sign "+" or spaces).
@@ -64,6 +66,8 @@ void run_select(const SelectOptions& opts) {
   if (opts.rect.empty() == opts.polygon.empty())
     throw InputError("give exactly one of --rect X0,Y0,X1,Y1 and --polygon \"X,Y X,Y ...\"");
   SelectRequest request{opts.time, {}};
+  request.through = opts.through;
+  request.max_hits = opts.max_hits;
   if (!opts.rect.empty()) {
     request.region = parse_rect(opts.rect);
   } else {
@@ -90,9 +94,17 @@ void add_select_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--polygon", opts->polygon,
                   "\"X,Y X,Y ...\": the pixels whose centre is inside the polygon (at least 3 "
                   "vertices in pixel coordinates; even-odd rule, docs/conventions.md)");
+  CLI::Option* through = cmd->add_flag("--through", opts->through,
+               "Count every triangle and object a pixel's ray hits at any depth (each once per "
+               "pixel), not only the nearest");
+  cmd->add_option("--max-hits", opts->max_hits,
+                  "With --through: the hits kept per pixel, 1..1023 (default 64); the answer's "
+                  "truncated counts the pixels with more")
+      ->needs(through);
   cmd->footer("Exactly one of --rect and --polygon. Prints one JSON object: time, pixels, "
               "background (pixels that hit nothing), objects [{id, name, pixels}] and "
-              "triangles [{triangle, object, pixels}], most pixels first.");
+              "triangles [{triangle, object, pixels}], most pixels first; with --through also "
+              "through, max_hits and truncated.");
   cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_select(*opts); }); });
 }
 

@@ -44,10 +44,14 @@ struct Selection {
   std::uint64_t pixels = 0, background = 0;
   std::vector<Object> objects;
   std::vector<Triangle> triangles;
+  // Select-through: the cap of each pixel's list, and the pixels whose list it cut.
+  bool through = false;
+  std::uint32_t max_hits = 0;
+  std::uint64_t truncated = 0;
 };
 
-// A selection's counts as its pixels arrive: each selected pixel adds what it sees (today
-// its nearest hit; a list of hits per pixel could be added the same way).
+// A selection's counts as its pixels arrive: each selected pixel adds what it sees, its
+// nearest hit or (select-through) its list of hits.
 struct SelectionCounts {
   void add(const gpu::Hit& hit) {
     ++pixels;
@@ -57,8 +61,16 @@ struct SelectionCounts {
       ++by_triangle[static_cast<std::uint32_t>(hit.prim)];
     }
   }
+  // A pixel's list (ray_hits): each of its triangles and each of their objects counts the
+  // pixel once, however many of the object's triangles the ray crosses; an empty list is
+  // background. Objects are counted here, not summed from the triangles, for that reason.
+  void add(const RayHits& list, std::span<const std::uint32_t> triangle_object);
   std::uint64_t pixels = 0, background = 0;
   std::unordered_map<std::uint32_t, std::uint64_t> by_triangle;
+  // Lists only: pixels per object, and the pixels whose list max_hits cut.
+  bool lists = false;
+  std::unordered_map<std::uint32_t, std::uint64_t> by_object;
+  std::uint64_t truncated = 0;
 };
 
 // The counts as a Selection: triangles joined with their objects (triangle_object, the
@@ -70,7 +82,8 @@ Selection sorted_selection(double time, const SelectionCounts& counts,
 inline constexpr std::uint32_t kSelectChunkPixels = std::uint32_t{1} << 20;
 
 // Casts the selected pixels row by row (select_row_span, in chunks of at most chunk_pixels
-// hits through Caster::cast_frame), keeps a polygon's by in_polygon and counts them.
+// hits through Caster::query_frame: a select-through pixel takes max_hits + 1 of them),
+// keeps a polygon's by in_polygon and counts them.
 // `area` is what validate(request, camera) returned. after_chunk, when given, runs between
 // chunks (before a cast once chunk_pixels have been cast since it last ran; never after the
 // last cast): the service serves small requests there. It may throw to abandon the

@@ -105,6 +105,11 @@ nlohmann::json selection_to_json(const Mesh& mesh, const Selection& selection) {
   j["background"] = selection.background;
   j["objects"] = std::move(objects);
   j["triangles"] = std::move(triangles);
+  if (selection.through) {
+    j["through"] = true;
+    j["max_hits"] = selection.max_hits;
+    j["truncated"] = selection.truncated;
+  }
   return j;
 }
 

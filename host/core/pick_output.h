@@ -54,7 +54,8 @@ std::string pick_to_text(const Mesh& mesh, const PickRecord& pick);
 struct Selection;  // core/executors.h
 
 // Fields: time, pixels (selected), background (of them, those that hit nothing), objects
-// [{id, name, pixels}] and triangles [{triangle, object, pixels}], in the selection's order.
+// [{id, name, pixels}] and triangles [{triangle, object, pixels}], in the selection's order;
+// select-through adds through (true), max_hits and truncated (pixels whose list it cut).
 nlohmann::json selection_to_json(const Mesh& mesh, const Selection& selection);
 
 }  // namespace vkpick

@@ -242,6 +242,7 @@ gpu::View validate(const FrameRequest& request, const CameraSpec& camera) {
 }
 
 SelectArea validate(const SelectRequest& request, const CameraSpec& camera) {
+  if (request.through) check_hits(HitsSpec::every(request.max_hits));
   const gpu::View view = validate(FrameRequest{request.time}, camera);
   SelectArea area = std::visit(
       [&](const auto& region) {

@@ -118,11 +118,15 @@ struct SelectRect {
 
 // The objects and triangles seen (the nearest hit) in a region of the camera's viewport at
 // time `time`: a rectangle of pixels or a polygon (docs/conventions.md, "Selection").
+// Select-through (`through`) counts instead every triangle and object a selected pixel's
+// ray hits at any depth (HitsSpec::every(max_hits)), each once per pixel.
 struct SelectRequest {
   using Rect = SelectRect;
   using Polygon = std::vector<glm::dvec2>;  // vertices in pixel coordinates, (0, 0) the top-left corner
   double time = 0.0;
   std::variant<Rect, Polygon> region;
+  bool through = false;
+  std::uint32_t max_hits = kDefaultMaxHits;  // through: the cap of each pixel's list
 };
 
 // What a selection's executor needs: the view and the region's pixel box clipped to the
@@ -188,8 +192,8 @@ std::optional<std::pair<std::uint32_t, std::uint32_t>> select_row_span(const Sel
 //   frame: the time and the camera at that time, as for a pick. Returns the view.
 //   select: the time and the camera at that time, as for a pick; a rect with x0 <= x1 and
 //          y0 <= y1, a polygon of at least 3 finite vertices; the region clipped to the
-//          viewport, RegionOutsideViewport when nothing of it is left. Returns the view and
-//          the clipped box.
+//          viewport, RegionOutsideViewport when nothing of it is left; through: max_hits as
+//          for hits. Returns the view and the clipped box.
 //   hits (of a pick or a cast): K in 1..QUERY_MAX_SLOTS, max_hits in 1..QUERY_MAX_SLOTS - 1.
 gpu::View validate(const PickRequest& request, const CameraSpec& camera);
 void validate(const CastRequest& request);

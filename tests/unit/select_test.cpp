@@ -193,5 +193,100 @@ TEST(Select, TheExecutorCountsTheFramesPixelsInAnyChunks) {
   }
 }
 
+TEST(Select, ThroughCountsEachTriangleAndObjectOncePerPixel) {
+  // Triangles 0, 1 of object 0 (a closed one's front and back); 2 of object 1.
+  const std::vector<std::uint32_t> triangle_object{0, 0, 1};
+  SelectionCounts counts;
+  const std::vector<std::vector<std::int32_t>> pixels{{0, 2, 1}, {}, {2}, {0, 1}};
+  for (const auto& prims : pixels) {
+    std::vector<gpu::Hit> list;
+    for (std::int32_t p : prims) list.push_back(hit(p));
+    counts.add(RayHits{list, false}, triangle_object);
+  }
+  std::vector<gpu::Hit> cut{hit(1)};
+  counts.add(RayHits{cut, true}, triangle_object);
+  const Selection s = sorted_selection(0.5, counts, triangle_object);
+  EXPECT_EQ(s.pixels, 5u);
+  EXPECT_EQ(s.background, 1u);
+  EXPECT_EQ(s.truncated, 1u);
+  // Object 0: pixels 0, 3 and 4 (not 5: pixels 0 and 3 cross it twice); object 1: 0 and 2.
+  ASSERT_EQ(s.objects.size(), 2u);
+  EXPECT_EQ(s.objects[0].id, 0u);
+  EXPECT_EQ(s.objects[0].pixels, 3u);
+  EXPECT_EQ(s.objects[1].id, 1u);
+  EXPECT_EQ(s.objects[1].pixels, 2u);
+  // Triangles: 1 (pixels 0, 3, 4), then 0 and 2 (2 each).
+  const std::vector<std::pair<std::uint32_t, std::uint64_t>> want{{1, 3}, {0, 2}, {2, 2}};
+  ASSERT_EQ(s.triangles.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(s.triangles[i].triangle, want[i].first) << i;
+    EXPECT_EQ(s.triangles[i].pixels, want[i].second) << i;
+  }
+}
+
+TEST(Select, ThroughFindsWhatIsBehindInAnyChunks) {
+  const CameraSpec cam = small_camera(16, 12);
+  // The facing triangle, and a smaller one behind it (object 1), wholly hidden.
+  std::vector<gpu::Triangle> tris = facing_triangle();
+  gpu::Triangle back{};
+  back.v0 = {-0.5, -0.5, -1, 1};
+  back.v1 = {0.5, -0.5, -1, 0};
+  back.v2 = {0, 0.5, -1, 0};
+  tris.push_back(back);
+  auto caster = make_caster(Backend::cpu, DeviceChoice{}, tris);
+  const std::vector<std::uint32_t> triangle_object{0, 1};
+  const gpu::View view = validate(FrameRequest{0.0}, cam);
+  std::vector<gpu::Hit> nearest(16 * 12);
+  caster->cast_frame(view, 0, nearest);
+  // Every pixel's list, by one query of the whole frame: the truth counted by hand here.
+  const std::uint32_t max_hits = 4;
+  const Query q = HitsSpec::every(max_hits).query();
+  std::vector<gpu::Hit> lists(16 * 12 * q.slots);
+  caster->query_frame(q, view, 0, lists);
+  for (SelectRequest r : {rect(0, 0, 15, 11), rect(3, 2, 12, 9), polygon({{1, 1}, {15, 2}, {8, 11.5}})}) {
+    std::uint64_t pixels = 0, background = 0, front = 0, behind = 0;
+    for (const auto& [x, y] : selected(r, cam)) {
+      ++pixels;
+      bool f = false, b = false;
+      for (std::uint32_t k = 0; k < q.slots; ++k) {
+        const gpu::Hit& h = lists[(y * 16 + x) * q.slots + k];
+        f = f || h.prim == 0;
+        b = b || h.prim == 1;
+      }
+      background += !f && !b;
+      front += f;
+      behind += b;
+      EXPECT_NE(nearest[y * 16 + x].prim, 1);  // hidden: never the nearest
+    }
+    ASSERT_GT(behind, 0u);
+    const SelectArea area = validate(r, cam);
+    const Selection plain = execute(*caster, area, r, triangle_object);
+    ASSERT_EQ(plain.objects.size(), 1u);
+    r.through = true;
+    r.max_hits = max_hits;
+    for (std::uint32_t chunk : {1u, 3u, 7u, 50u, kSelectChunkPixels}) {
+      int hooks = 0;
+      const Selection s = execute(*caster, area, r, triangle_object, [&] { ++hooks; }, chunk);
+      EXPECT_TRUE(s.through);
+      EXPECT_EQ(s.max_hits, max_hits);
+      EXPECT_EQ(s.pixels, pixels) << chunk;
+      EXPECT_EQ(s.background, background) << chunk;
+      EXPECT_EQ(s.truncated, 0u) << chunk;
+      ASSERT_EQ(s.objects.size(), 2u) << chunk;
+      EXPECT_EQ(s.objects[0].id, 0u);
+      EXPECT_EQ(s.objects[0].pixels, front) << chunk;
+      EXPECT_EQ(s.objects[1].id, 1u);
+      EXPECT_EQ(s.objects[1].pixels, behind) << chunk;
+      if (chunk <= 7u) {
+        EXPECT_GT(hooks, 0);
+      }
+    }
+    r.max_hits = 1;
+    const Selection cut = execute(*caster, area, r, triangle_object);
+    EXPECT_EQ(cut.truncated, behind);
+    ASSERT_EQ(cut.objects.size(), 1u);
+  }
+}
+
 }  // namespace
 }  // namespace vkpick
