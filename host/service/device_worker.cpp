@@ -24,6 +24,11 @@ std::int64_t now_ns() {
 
 bool same_view(const gpu::View& a, const gpu::View& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
+bool same_spec(const HitsSpec& a, const HitsSpec& b) {
+  return a.mode == b.mode && (a.mode != HitsSpec::Mode::first_k || a.k == b.k) &&
+         (a.mode != HitsSpec::Mode::all || a.max_hits == b.max_hits);
+}
+
 }  // namespace
 
 DeviceWorker::DeviceWorker(CasterFactory factory, const Limits& limits, std::function<void()> on_give_up)
@@ -103,8 +108,8 @@ void DeviceWorker::take_small(std::vector<JobPtr>& batch, std::size_t& rays) {
       ++it;
       continue;
     }
-    if (!batch.empty() && rays + job.ray_count() > limits_.max_batch_rays) break;
-    rays += job.ray_count();
+    if (!batch.empty() && rays + job.hit_count() > limits_.max_batch_rays) break;
+    rays += job.hit_count();
     batch.push_back(std::move(*it));
     it = queue_.erase(it);
   }
@@ -254,12 +259,13 @@ void DeviceWorker::run_small(std::vector<JobPtr> batch) {
   std::size_t largest = largest_batch_;
   while (live.size() > largest && !largest_batch_.compare_exchange_weak(largest, live.size())) {
   }
-  // One dispatch per distinct view (picks at one time of one camera), one for all rays.
+  // One dispatch per distinct view (picks at one time of one camera) and HitsSpec, one per
+  // HitsSpec for all rays.
   std::vector<std::vector<JobPtr*>> groups;
   for (JobPtr& job : live) {
     auto it = std::find_if(groups.begin(), groups.end(), [&](const std::vector<JobPtr*>& g) {
       const DeviceJob& first = **g.front();
-      return first.kind == job->kind &&
+      return first.kind == job->kind && same_spec(first.hits_spec(), job->hits_spec()) &&
              (job->kind == DeviceJob::Kind::rays || same_view(first.view, job->view));
     });
     if (it == groups.end()) {
@@ -280,10 +286,16 @@ void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
     return;
   }
   const bool rays = (*group.front())->kind == DeviceJob::Kind::rays;
-  std::size_t total = 0;
-  for (JobPtr* job : group) total += (*job)->ray_count();
+  const HitsSpec spec = (*group.front())->hits_spec();
+  std::size_t total = 0, total_hits = 0;
+  for (JobPtr* job : group) {
+    total += (*job)->ray_count();
+    total_hits += (*job)->hit_count();
+  }
   try {
-    stage_hits_.resize(total);
+    stage_hits_.resize(total_hits);
+    stage_cast_.hits = spec;
+    stage_pick_.hits = spec;
     std::vector<gpu::Ray>& staged_rays = stage_cast_.rays;
     std::vector<glm::uvec2>& staged_pixels = stage_pick_.pixels;
     if (rays) {
@@ -327,7 +339,7 @@ void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
   std::size_t offset = 0;
   for (JobPtr* job : group) {
     DeviceResult r;
-    const std::size_t n = (*job)->ray_count();
+    const std::size_t n = (*job)->hit_count();
     r.hits.assign(stage_hits_.begin() + static_cast<std::ptrdiff_t>(offset),
                   stage_hits_.begin() + static_cast<std::ptrdiff_t>(offset + n));
     offset += n;

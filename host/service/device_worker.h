@@ -5,6 +5,9 @@
 // Batching: the worker takes every small job queued (up to Limits::max_batch_rays). When
 // the previous batch had company, so requests are arriving together, it waits at most
 // Limits::batch_window for more before dispatching; an idle service dispatches at once.
+// Only requests of one HitsSpec share a dispatch (a cast answers one query for all its
+// rays): a batch is grouped by view and by spec, and Limits::max_batch_rays bounds its
+// hits (a list's rays count their slots).
 // A frame runs alone through the frame executor, tile by tile, and small jobs that arrive
 // meanwhile are served between its tiles; a selection runs alone the same way, through its
 // executor, chunk by chunk.
@@ -48,7 +51,7 @@ namespace vkpick::service {
 using Clock = std::chrono::steady_clock;
 
 struct DeviceResult {
-  std::vector<gpu::Hit> hits;          // pixels, rays: one per input, in order
+  std::vector<gpu::Hit> hits;          // pixels, rays: query().slots per input, in order
   std::uint64_t hit_count = 0;         // frame: pixels with a hit
   Selection selection;                 // select
   std::optional<ServiceError> error;
@@ -70,6 +73,9 @@ struct DeviceJob {
   std::promise<DeviceResult> done;
 
   std::size_t ray_count() const { return kind == Kind::rays ? cast.rays.size() : pick.pixels.size(); }
+  const HitsSpec& hits_spec() const { return kind == Kind::rays ? cast.hits : pick.hits; }
+  // The hits its answer takes (a list's rays take several): what a batch is bounded by.
+  std::size_t hit_count() const { return ray_count() * hits_spec().query().slots; }
   // Frames and selections run alone, in pieces; picks and casts are batched together.
   bool alone() const { return kind == Kind::frame || kind == Kind::select; }
 };

@@ -151,6 +151,57 @@ void check_count(std::size_t n, const char* what, const Limits& limits) {
                                                  std::to_string(limits.max_rays) + " (--max-rays)");
 }
 
+// A list's rays each take query().slots hits of the device's memory, so --max-rays bounds
+// their hits, not only their rays: 64 rays with "hits": 1024 are 65536 hits.
+void check_count(std::size_t n, const char* what, const HitsSpec& spec, const Limits& limits) {
+  const std::size_t slots = spec.query().slots;
+  if (slots == 1) return check_count(n, what, limits);
+  if (n * slots > limits.max_rays)
+    throw ServiceError(ErrorCode::too_large,
+                       std::to_string(n) + " " + what + " of " + std::to_string(slots) +
+                           " hit slots each (hits, or max_hits + 1 for \"all\") are " + std::to_string(n * slots) +
+                           " hits in one request; the limit is " + std::to_string(limits.max_rays) +
+                           " (--max-rays)");
+}
+
+// A count field that must be an integer lo..hi.
+std::uint32_t count_field(const json& j, const std::string& name, std::uint32_t lo, std::uint32_t hi) {
+  if (!j.is_number_integer()) bad(name + " must be an integer, not " + type_of(j));
+  const bool in_range = j.is_number_unsigned() ? j.get<std::uint64_t>() >= lo && j.get<std::uint64_t>() <= hi
+                                               : j.get<std::int64_t>() >= std::int64_t{lo} &&
+                                                     j.get<std::int64_t>() <= std::int64_t{hi};
+  if (!in_range) bad(name + " is " + j.dump() + "; give a count of " + std::to_string(lo) + " to " + std::to_string(hi));
+  return static_cast<std::uint32_t>(j.get<std::uint64_t>());
+}
+
+// What a pick or a cast answers per ray (docs/service.md, "Queries"): "hits": K | "all"
+// with "max_hits" for "all", or "query": "nearest" | "any". Unset, the nearest hit.
+HitsSpec hits_spec(const json& j) {
+  const json* hits = find(j, "hits");
+  const json* max_hits = find(j, "max_hits");
+  const json* query = find(j, "query");
+  bool any = false;
+  if (query) {
+    if (!query->is_string() || (query->get<std::string>() != "nearest" && query->get<std::string>() != "any"))
+      bad("query must be \"nearest\" or \"any\", not " + printable(query->dump().substr(0, 64)));
+    any = query->get<std::string>() == "any";
+  }
+  if (any && hits)
+    bad("\"hits\" and \"query\": \"any\" do not go together: an any-hit query answers whether a ray hits "
+        "anything, not a list");
+  const bool all = hits && hits->is_string() && hits->get<std::string>() == "all";
+  if (max_hits && !all) bad("\"max_hits\" is the cap of \"hits\": \"all\" and goes only with it");
+  if (any) return HitsSpec::any();
+  if (!hits) return {};
+  if (all) {
+    const std::uint32_t cap = max_hits ? count_field(*max_hits, "max_hits", 1, gpu::QUERY_MAX_SLOTS - 1)
+                                       : kDefaultMaxHits;
+    return HitsSpec::every(cap);
+  }
+  if (hits->is_string()) bad("hits must be a count or \"all\", not " + printable(hits->dump().substr(0, 64)));
+  return HitsSpec::first(count_field(*hits, "hits", 1, gpu::QUERY_MAX_SLOTS));
+}
+
 glm::uvec2 pixel(const json& p, std::size_t i) {
   const std::string name = "pixels[" + std::to_string(i) + "]";
   if (!p.is_array() || p.size() != 2) bad(name + " must be [x, y]");
@@ -173,12 +224,13 @@ glm::uvec2 pixel(const json& p, std::size_t i) {
 }
 
 PickRequest pick_body(const json& j, const Limits& limits) {
-  only_keys(j, {"id", "op", "time", "pixels"}, "a pick request");
+  only_keys(j, {"id", "op", "time", "pixels", "hits", "max_hits", "query"}, "a pick request");
   PickRequest r;
   if (const json* t = find(j, "time")) r.time = number(*t, "time");
+  r.hits = hits_spec(j);
   const json& pixels = require(j, "pixels", "a pick request");
   if (!pixels.is_array()) bad("pixels must be an array of [x, y]");
-  check_count(pixels.size(), "pixels", limits);
+  check_count(pixels.size(), "pixels", r.hits, limits);
   r.pixels.reserve(pixels.size());
   for (std::size_t i = 0; i < pixels.size(); ++i) r.pixels.push_back(pixel(pixels[i], i));
   return r;
@@ -194,9 +246,17 @@ std::int64_t rect_coordinate(const json& c, std::size_t k) {
 }
 
 SelectRequest select_body(const json& j, const Limits& limits) {
-  only_keys(j, {"id", "op", "time", "rect", "polygon"}, "a select request");
+  only_keys(j, {"id", "op", "time", "rect", "polygon", "through", "max_hits"}, "a select request");
   SelectRequest r;
   if (const json* t = find(j, "time")) r.time = number(*t, "time");
+  if (const json* through = find(j, "through")) {
+    if (!through->is_boolean()) bad("through must be true or false");
+    r.through = through->get<bool>();
+  }
+  if (const json* max_hits = find(j, "max_hits")) {
+    if (!r.through) bad("\"max_hits\" is the cap of select-through's lists and goes only with \"through\": true");
+    r.max_hits = count_field(*max_hits, "max_hits", 1, gpu::QUERY_MAX_SLOTS - 1);
+  }
   const json* rect = find(j, "rect");
   const json* polygon = find(j, "polygon");
   if ((rect == nullptr) == (polygon == nullptr))
@@ -250,11 +310,12 @@ gpu::Ray ray(const json& r, std::size_t i) {
 }
 
 CastRequest cast_body(const json& j, const Limits& limits) {
-  only_keys(j, {"id", "op", "rays"}, "a cast request");
+  only_keys(j, {"id", "op", "rays", "hits", "max_hits", "query"}, "a cast request");
+  CastRequest r;
+  r.hits = hits_spec(j);
   const json& rays = require(j, "rays", "a cast request");
   if (!rays.is_array()) bad("rays must be an array");
-  check_count(rays.size(), "rays", limits);
-  CastRequest r;
+  check_count(rays.size(), "rays", r.hits, limits);
   r.rays.reserve(rays.size());
   for (std::size_t i = 0; i < rays.size(); ++i) r.rays.push_back(ray(rays[i], i));
   try {

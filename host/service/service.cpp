@@ -19,10 +19,18 @@ using nlohmann::json;
 namespace {
 
 // A pick hit object without the pixel-only fields: what a cast ray answers. It comes from
-// the same code as `vkpick pick`'s lines, so the two never disagree on a field.
-json ray_hit_json(const Mesh& mesh, const gpu::Hit& hit) {
+// the same code as `vkpick pick`'s lines, so the two never disagree on a field: a list
+// adds hits (and truncated), an any-hit query answers only hit. `slots` are the ray's
+// query().slots hits.
+json ray_hit_json(const Mesh& mesh, const HitsSpec& spec, std::span<const gpu::Hit> slots) {
   PickRecord rec{};
-  rec.hit = hit;
+  rec.hit = slots[0];
+  rec.mode = spec.mode;
+  if (spec.lists()) {
+    const RayHits list = ray_hits(spec, slots);
+    rec.hits.assign(list.hits.begin(), list.hits.end());
+    rec.truncated = list.truncated;
+  }
   json j = pick_to_json(mesh, rec);
   j.erase("pixel");
   j.erase("time");
@@ -313,6 +321,7 @@ Pending Service::submit_pick(Pending p, PickRequest& req) {
   job.kind = DeviceJob::Kind::pixels;
   job.view = p.view_;
   job.pick.pixels = req.pixels;
+  job.pick.hits = req.hits;
   job.deadline = p.deadline_;
   p.pick_ = std::move(req);
   p.future_ = p.scene_->worker.submit(std::move(job));
@@ -346,6 +355,7 @@ Pending Service::submit_select(Pending p, SelectRequest& req) {
 Pending Service::submit_cast(Pending p, CastRequest& req) {
   DeviceJob job;
   job.kind = DeviceJob::Kind::rays;
+  p.cast_hits_ = req.hits;
   job.cast = std::move(req);
   job.deadline = p.deadline_;
   p.future_ = p.scene_->worker.submit(std::move(job));
@@ -466,7 +476,11 @@ Response Service::finish(Pending& p) {
         hits.push_back(pick_to_json(scene.mesh, rec));
       return ok({{"id", p.id_}, {"mesh_hash", scene.hash}, {"hits", std::move(hits)}});
     case Op::cast:
-      for (const gpu::Hit& h : r.hits) hits.push_back(ray_hit_json(scene.mesh, h));
+    {
+      const std::size_t slots = p.cast_hits_.query().slots;
+      for (std::size_t i = 0; i + slots <= r.hits.size(); i += slots)
+        hits.push_back(ray_hit_json(scene.mesh, p.cast_hits_, std::span<const gpu::Hit>(r.hits).subspan(i, slots)));
+    }
       return ok({{"id", p.id_}, {"mesh_hash", scene.hash}, {"hits", std::move(hits)}});
     case Op::select: {
       json body = selection_to_json(scene.mesh, r.selection);

@@ -101,6 +101,7 @@ struct ImageAnswer {
   // What formatting the device's hits needs.
   gpu::View view_{};
   PickRequest pick_;  // a pick: its pixels and time
+  HitsSpec cast_hits_;  // a cast: what it asked per ray
   double time_ = 0;   // a frame
 
   std::string path_;

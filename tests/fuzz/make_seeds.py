@@ -155,6 +155,9 @@ write("service_request", "health.line", line('{"op": "health"}'))
 write("service_request", "select_rect.line", line('{"id": 3, "op": "select", "time": 0.5, "rect": [0, 0, 63, 47]}'))
 write("service_request", "select_polygon.body", body(7, '{"polygon": [[0.5, 0], [40, 2.5], [20, 30]]}'))
 write("service_request", "pick.body", body(0, '{"pixels": [[1, 2]]}'))
+write("service_request", "pick_hits.line", line('{"op": "pick", "hits": "all", "max_hits": 8, "pixels": [[3, 4]]}'))
+write("service_request", "cast_any.body", body(1, '{"query": "any", "hits": 3, "rays": [[0, 0, 3, 0, 0, -1, 0, 2]]}'))
+write("service_request", "select_through.line", line('{"op": "select", "rect": [0, 0, 9, 9], "through": true, "max_hits": 2}'))
 write("service_request", "camera.body", body(2, json.dumps(
     {"o0": [0, 0, 3], "o1": [1, 0, 3], "a0": [0, 0, 0], "a1": [0, 0, 0], "duration": 1, "width": 8, "height": 8,
      "frustum": {"l": -1, "r": 1, "b": -1, "t": 1, "n": 1, "f": 10}})))
