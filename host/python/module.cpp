@@ -210,70 +210,88 @@ class Scene {
     return camera_to_json(*camera_).dump();
   }
 
-  // Open3D's RaycastingScene.cast_rays arrays, plus the points, for N rays.
-  nb::tuple cast_rays(In<float, nb::shape<-1, 6>> rays, float tmin, float tmax) {
+  // Open3D's RaycastingScene.cast_rays arrays, plus the points, for N rays: one hit per ray
+  // for the nearest (hits ""), else the K columns of a list ("K", or "all" with max_hits
+  // columns; misses after the last hit) and whether max_hits cut each list.
+  nb::tuple cast_rays(In<float, nb::shape<-1, 6>> rays, float tmin, float tmax, const std::string& hits_text,
+                      std::uint32_t max_hits) {
     const std::size_t n = rays.shape(0);
-    const float* r = rays.data();
-    OutBuffer<float> t_hit(n), uvs(2 * n), normals(3 * n), points(3 * n);
-    OutBuffer<std::uint32_t> prims(n), geometry(n);
+    const HitsSpec spec = hits_text.empty() ? HitsSpec{} : parse_hits(hits_text, max_hits, "hits");
+    const std::size_t columns = spec.mode == HitsSpec::Mode::all ? spec.max_hits : spec.k;
+    const std::size_t slots = spec.query().slots;
+    const std::size_t m = n * columns;
+    OutBuffer<float> t_hit(m), uvs(2 * m), normals(3 * m), points(3 * m);
+    OutBuffer<std::uint32_t> prims(m), geometry(m);
+    OutBuffer<std::uint8_t> truncated(n);
     {
       nb::gil_scoped_release release;
       std::lock_guard lock(mu_);
-      // The request and its hits live in buffers the scene keeps between calls: fresh
-      // memory costs a page fault per 4 KiB, as much as the cast itself for primary rays.
-      CastRequest& request = cast_scratch_;
-      request.rays.clear();
-      request.rays.reserve(n);
-      for (std::size_t i = 0; i < n; ++i) {
-        const float* p = r + 6 * i;
-        request.rays.push_back(make_ray({p[0], p[1], p[2]}, {p[3], p[4], p[5]}, tmin, tmax));
-      }
-      validate(request);
       std::vector<gpu::Hit>& hits = hit_scratch_;
-      hits.resize(n);
-      execute(*caster_, request, hits);
-      check_validation();
+      cast_into(rays, tmin, tmax, spec, hits);
       const float nan = std::numeric_limits<float>::quiet_NaN();
       for (std::size_t i = 0; i < n; ++i) {
-        const gpu::Hit& h = hits[i];
-        if (h.prim < 0) {
-          t_hit[i] = std::numeric_limits<float>::infinity();
-          prims[i] = geometry[i] = kInvalidId;
-          uvs[2 * i] = uvs[2 * i + 1] = 0.0f;  // as Open3D's
-          for (int k = 0; k < 3; ++k) {
-            normals[3 * i + k] = 0.0f;
-            points[3 * i + k] = nan;
+        const std::span<const gpu::Hit> mine = std::span<const gpu::Hit>(hits).subspan(i * slots, slots);
+        const RayHits list = spec.lists() ? ray_hits(spec, mine) : RayHits{mine.first(mine[0].prim >= 0 ? 1 : 0)};
+        truncated[i] = list.truncated;
+        for (std::size_t c = 0; c < columns; ++c) {
+          const std::size_t o = i * columns + c;
+          if (c >= list.hits.size()) {
+            t_hit[o] = std::numeric_limits<float>::infinity();
+            prims[o] = geometry[o] = kInvalidId;
+            uvs[2 * o] = uvs[2 * o + 1] = 0.0f;  // as Open3D's
+            for (int k = 0; k < 3; ++k) {
+              normals[3 * o + k] = 0.0f;
+              points[3 * o + k] = nan;
+            }
+            continue;
           }
-          continue;
-        }
-        const HitDetail d = hit_detail(mesh_, h);
-        t_hit[i] = h.t;
-        prims[i] = static_cast<std::uint32_t>(h.prim);
-        geometry[i] = d.object;
-        uvs[2 * i] = h.a;
-        uvs[2 * i + 1] = h.b;
-        for (int k = 0; k < 3; ++k) {
-          normals[3 * i + k] = d.normal[k];
-          points[3 * i + k] = d.point[k];
+          const gpu::Hit& h = list.hits[c];
+          const HitDetail d = hit_detail(mesh_, h);
+          t_hit[o] = h.t;
+          prims[o] = static_cast<std::uint32_t>(h.prim);
+          geometry[o] = d.object;
+          uvs[2 * o] = h.a;
+          uvs[2 * o + 1] = h.b;
+          for (int k = 0; k < 3; ++k) {
+            normals[3 * o + k] = d.normal[k];
+            points[3 * o + k] = d.point[k];
+          }
         }
       }
     }
-    return nb::make_tuple(t_hit.release({n}), prims.release({n}), geometry.release({n}),
-                          uvs.release({n, 2}), normals.release({n, 3}), points.release({n, 3}));
+    return nb::make_tuple(t_hit.release({m}), prims.release({m}), geometry.release({m}),
+                          uvs.release({m, 2}), normals.release({m, 3}), points.release({m, 3}),
+                          truncated.release({n}));
+  }
+
+  // Open3D's RaycastingScene.test_occlusions: 1 where something is hit in [tmin, tmax].
+  nb::ndarray<nb::numpy, std::uint8_t> test_occlusions(In<float, nb::shape<-1, 6>> rays, float tmin, float tmax) {
+    const std::size_t n = rays.shape(0);
+    OutBuffer<std::uint8_t> occluded(n);
+    {
+      nb::gil_scoped_release release;
+      std::lock_guard lock(mu_);
+      std::vector<gpu::Hit>& hits = hit_scratch_;
+      cast_into(rays, tmin, tmax, HitsSpec::any(), hits);
+      for (std::size_t i = 0; i < n; ++i) occluded[i] = hits[i].prim >= 0;
+    }
+    return occluded.release({n});
   }
 
   // `vkpick pick`'s JSON records, one string each.
   std::vector<std::string> pick(const std::string& camera_text, double time,
-                                In<std::uint32_t, nb::shape<-1, 2>> pixels) {
+                                In<std::uint32_t, nb::shape<-1, 2>> pixels, const std::string& hits_text,
+                                std::uint32_t max_hits) {
     const CameraSpec camera = camera_from_json(camera_text);
     PickRequest request{time, {}, {}};
+    if (!hits_text.empty()) request.hits = parse_hits(hits_text, max_hits, "hits");
     request.pixels.resize(pixels.shape(0));
     for (std::size_t i = 0; i < request.pixels.size(); ++i)
       request.pixels[i] = {pixels.data()[2 * i], pixels.data()[2 * i + 1]};
     std::vector<std::string> out;
     nb::gil_scoped_release release;
     const gpu::View view = validate(request, camera);
-    std::vector<gpu::Hit> hits(request.pixels.size());
+    std::vector<gpu::Hit> hits(request.pixels.size() * request.hits.query().slots);
     {
       std::lock_guard lock(mu_);
       execute(*caster_, view, request, hits);
@@ -287,9 +305,12 @@ class Scene {
   // `vkpick select`'s JSON object. A rect is (x0, y0, x1, y1); a polygon its vertices.
   std::string select(const std::string& camera_text, double time,
                      std::optional<std::vector<std::int64_t>> rect,
-                     std::optional<In<double, nb::shape<-1, 2>>> polygon) {
+                     std::optional<In<double, nb::shape<-1, 2>>> polygon, bool through,
+                     std::uint32_t max_hits) {
     const CameraSpec camera = camera_from_json(camera_text);
     SelectRequest request{time, {}};
+    request.through = through;
+    request.max_hits = max_hits;
     if (rect.has_value() == polygon.has_value()) throw InputError("give exactly one of rect and polygon");
     if (rect) {
       if (rect->size() != 4) throw InputError("rect: expected (x0, y0, x1, y1)");
@@ -381,6 +402,28 @@ class Scene {
   Mesh mesh_;
   std::optional<CameraSpec> builtin_camera_;
   std::optional<CameraSpec> camera_;
+  // Casts the (N, 6) rays with one interval for all of them into `hits` (spec's
+  // query().slots a ray); mu_ held. The request and its hits live in buffers the scene
+  // keeps between calls: fresh memory costs a page fault per 4 KiB, as much as the cast
+  // itself for primary rays.
+  void cast_into(const In<float, nb::shape<-1, 6>>& rays, float tmin, float tmax, const HitsSpec& spec,
+                 std::vector<gpu::Hit>& hits) {
+    const std::size_t n = rays.shape(0);
+    const float* r = rays.data();
+    CastRequest& request = cast_scratch_;
+    request.hits = spec;
+    request.rays.clear();
+    request.rays.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const float* p = r + 6 * i;
+      request.rays.push_back(make_ray({p[0], p[1], p[2]}, {p[3], p[4], p[5]}, tmin, tmax));
+    }
+    validate(request);
+    hits.resize(n * spec.query().slots);
+    execute(*caster_, request, hits);
+    check_validation();
+  }
+
   std::unique_ptr<Caster> caster_;
   std::mutex mu_;  // one request at a time; guards the caster and the scratch buffers
   CastRequest cast_scratch_;
@@ -456,10 +499,13 @@ NB_MODULE(_vkpick, m) {
                   nb::arg("object_ids").none(), nb::arg("object_names"), nb::arg("backend"),
                   nb::arg("accel"), nb::arg("device"))
       .def("camera_json", &Scene::camera_json)
-      .def("cast_rays", &Scene::cast_rays, nb::arg("rays"), nb::arg("tmin"), nb::arg("tmax"))
-      .def("pick", &Scene::pick, nb::arg("camera"), nb::arg("time"), nb::arg("pixels"))
+      .def("cast_rays", &Scene::cast_rays, nb::arg("rays"), nb::arg("tmin"), nb::arg("tmax"),
+           nb::arg("hits"), nb::arg("max_hits"))
+      .def("test_occlusions", &Scene::test_occlusions, nb::arg("rays"), nb::arg("tmin"), nb::arg("tmax"))
+      .def("pick", &Scene::pick, nb::arg("camera"), nb::arg("time"), nb::arg("pixels"), nb::arg("hits"),
+           nb::arg("max_hits"))
       .def("select", &Scene::select, nb::arg("camera"), nb::arg("time"), nb::arg("rect").none(),
-           nb::arg("polygon").none())
+           nb::arg("polygon").none(), nb::arg("through"), nb::arg("max_hits"))
       .def("frame", &Scene::frame, nb::arg("camera"), nb::arg("time"))
       .def("render_frames", &Scene::render_frames, nb::arg("camera"), nb::arg("fps"),
            nb::arg("frames"), nb::arg("out"), nb::arg("images"))

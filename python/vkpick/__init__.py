@@ -208,45 +208,103 @@ class Scene:
         """What `vkpick info` prints for the mesh."""
         return json.loads(self._native.info())
 
-    def cast_rays(self, rays: Any, *, tmin: float = 0.0, tmax: float = float("inf")) -> dict:
+    def cast_rays(self, rays: Any, *, tmin: float = 0.0, tmax: float = float("inf"),
+                  hits: int | str | None = None, max_hits: int = 64) -> dict:
         """Nearest hits of rays of shape (..., 6): origin xyz, direction xyz (any float
         dtype; the direction need not be unit, t is in its units). A hit counts for
         tmin <= t <= tmax and t > 0. Returns numpy arrays of shape rays.shape[:-1] named as
         Open3D's RaycastingScene.cast_rays: t_hit (inf on a miss), primitive_ids and
         geometry_ids (INVALID_ID on a miss), primitive_uvs (..., 2) (barycentrics a, b),
         primitive_normals (..., 3) (unit geometric normals; 0 on a miss), and points
-        (..., 3) (on the triangle; NaN on a miss)."""
+        (..., 3) (on the triangle; NaN on a miss).
+
+        ``hits=K`` (1..1024) answers each ray's first K accepted hits in (t, triangle)
+        order instead (docs/conventions.md, "Queries"): every array gains a K axis after
+        the ray's, t_hit (..., K), primitive_uvs (..., K, 2) and so on, column 0 the nearest
+        hit; a ray with fewer hits has misses (inf, INVALID_ID) in the columns after its
+        last. ``hits="all"`` answers every accepted hit up to ``max_hits`` (1..1023) in
+        max_hits columns, and adds truncated (...,) bool: the ray had more."""
         r = _float32(rays, "rays", 6)
         lead = r.shape[:-1]
-        t, prim, geom, uv, nrm, pts = self._native.cast_rays(r.reshape(-1, 6), float(tmin),
-                                                             float(tmax))
-        return {
-            "t_hit": t.reshape(lead),
-            "primitive_ids": prim.reshape(lead),
-            "geometry_ids": geom.reshape(lead),
-            "primitive_uvs": uv.reshape(lead + (2,)),
-            "primitive_normals": nrm.reshape(lead + (3,)),
-            "points": pts.reshape(lead + (3,)),
+        if hits is None:
+            text, tail = "", ()
+        elif hits == "all":
+            text, tail = "all", (int(max_hits),)
+        elif isinstance(hits, (int, np.integer)) and not isinstance(hits, bool):
+            text, tail = str(int(hits)), (int(hits),)
+        else:
+            raise ValueError(f"hits: expected None, a count or \"all\", got {hits!r}")
+        if max_hits != 64 and hits != "all":
+            raise ValueError('max_hits is the cap of hits="all" and goes only with it')
+        if int(max_hits) < 0 or (tail and tail[0] < 0):
+            raise ValueError(f"hits {hits!r} / max_hits {max_hits!r}: counts are positive")
+        t, prim, geom, uv, nrm, pts, cut = self._native.cast_rays(
+            r.reshape(-1, 6), float(tmin), float(tmax), text, int(max_hits))
+        shape = lead + tail
+        out = {
+            "t_hit": t.reshape(shape),
+            "primitive_ids": prim.reshape(shape),
+            "geometry_ids": geom.reshape(shape),
+            "primitive_uvs": uv.reshape(shape + (2,)),
+            "primitive_normals": nrm.reshape(shape + (3,)),
+            "points": pts.reshape(shape + (3,)),
         }
+        if hits == "all":
+            out["truncated"] = cut.reshape(lead).astype(bool)
+        return out
 
-    def pick(self, camera: Camera, time: float, pixels: Any) -> list[dict]:
+    def test_occlusions(self, rays: Any, tnear: float = 0.0, tfar: float = float("inf"),
+                        nthreads: int = 0) -> np.ndarray:
+        """Open3D's RaycastingScene.test_occlusions: a bool array of shape rays.shape[:-1],
+        True where the ray (..., 6) hits something with tnear <= t <= tfar (and t > 0), t in
+        units of the direction: a segment from origin to origin + tfar * direction. An
+        any-hit query (docs/conventions.md, "Queries"): it stops at the first hit it finds.
+        ``nthreads`` is Open3D's and ignored (the device decides)."""
+        del nthreads
+        r = _float32(rays, "rays", 6)
+        lead = r.shape[:-1]
+        return self._native.test_occlusions(r.reshape(-1, 6), float(tnear), float(tfar)) \
+            .reshape(lead).astype(bool)
+
+    def pick(self, camera: Camera, time: float, pixels: Any, *, hits: int | str | None = None,
+             max_hits: int = 64) -> list[dict]:
         """The records `vkpick pick --format json` prints for the (N, 2) pixels (x, y;
-        (0, 0) is the top-left) at ``time``."""
+        (0, 0) is the top-left) at ``time``. ``hits=K`` or ``hits="all"`` (with
+        ``max_hits``) adds each record's "hits" list (and "truncated" for "all"), as
+        `vkpick pick --hits`."""
         p = _as_array(pixels, "pixels")
         if p.ndim == 1 and p.shape == (2,):
             p = p.reshape(1, 2)
         p = _indices(p, "pixels", (2,))
-        return [json.loads(s) for s in self._native.pick(_camera(camera)._json, float(time), p)]
+        if hits is None:
+            text = ""
+        elif hits == "all" or (isinstance(hits, (int, np.integer)) and not isinstance(hits, bool)):
+            text = str(hits if hits == "all" else int(hits))
+        else:
+            raise ValueError(f"hits: expected None, a count or \"all\", got {hits!r}")
+        if max_hits != 64 and hits != "all":
+            raise ValueError('max_hits is the cap of hits="all" and goes only with it')
+        if int(max_hits) < 0:
+            raise ValueError(f"max_hits {max_hits!r}: a count is positive")
+        return [json.loads(s) for s in self._native.pick(_camera(camera)._json, float(time), p,
+                                                         text, int(max_hits))]
 
     def select(self, *, rect: Any = None, polygon: Any = None, time: float = 0.0,
-               camera: Camera | None = None) -> dict:
+               camera: Camera | None = None, through: bool = False, max_hits: int = 64) -> dict:
         """The object `vkpick select` prints for a pixel rectangle ``rect`` (x0, y0, x1, y1,
         inclusive integers) or a ``polygon`` (V, 2) of vertices in pixel coordinates (a
         pixel is in it when its centre is, by the even-odd rule; docs/conventions.md,
         "Selection"), exactly one of them, at ``time`` of ``camera`` (default: the scene's
         camera). Keys: time, pixels, background (pixels that hit nothing), objects (a list
         of {"id", "name", "pixels"}) and triangles (a list of {"triangle", "object",
-        "pixels"}), most pixels first."""
+        "pixels"}), most pixels first. ``through=True`` counts every triangle and object
+        a pixel's ray hits at any depth, each once per pixel, up to ``max_hits`` hits a
+        pixel, and adds through, max_hits and truncated (pixels with more hits), as
+        `vkpick select --through`."""
+        if max_hits != 64 and not through:
+            raise ValueError("select: max_hits is the cap of through=True and goes only with it")
+        if int(max_hits) < 0:
+            raise ValueError(f"select: max_hits {max_hits!r}: a count is positive")
         if (rect is None) == (polygon is None):
             raise ValueError("select: give exactly one of rect and polygon")
         cam = self.camera if camera is None else _camera(camera)
@@ -263,7 +321,8 @@ class Scene:
             if a.dtype.kind not in "fiu" or a.ndim != 2 or a.shape[1] != 2:
                 raise ValueError(f"polygon: expected shape (V, 2) of numbers, got {a.dtype} {a.shape}")
             p = np.ascontiguousarray(a, dtype=np.float64)
-        return json.loads(self._native.select(cam._json, float(time), r, p))
+        return json.loads(self._native.select(cam._json, float(time), r, p, bool(through),
+                                              int(max_hits)))
 
     def frame(self, camera: Camera, time: float) -> np.ndarray:
         """Every pixel's hit at ``time``: a (height, width) array of HIT_DTYPE, the same
