@@ -174,7 +174,7 @@ std::uint32_t count_field(const json& j, const std::string& name, std::uint32_t 
   return static_cast<std::uint32_t>(j.get<std::uint64_t>());
 }
 
-// What a pick or a cast answers per ray (docs/service.md, "Queries"): "hits": K | "all"
+// What a pick or a cast answers per ray (docs/service.md, "Requests and responses"): "hits": K | "all"
 // with "max_hits" for "all", or "query": "nearest" | "any". Unset, the nearest hit.
 HitsSpec hits_spec(const json& j) {
   const json* hits = find(j, "hits");
