@@ -109,7 +109,8 @@ QUERIES = [{"hits": 3}, {"hits": "all"}, {"hits": "all", "max_hits": 2}, {"query
 def test_room_equals_cpu_reference_stdio_and_http():
     rays = random_rays(300, 15)
     asked = [({"op": "pick", "time": 1.5, "pixels": ROOM_PIXELS}, q) for q in QUERIES] + \
-            [({"op": "cast", "rays": rays}, q) for q in QUERIES]
+            [({"op": "cast", "rays": rays}, q) for q in QUERIES + [{}]] + \
+            [({"op": "select", "time": 1.5, "rect": [300, 190, 379, 269]}, {"through": True, "max_hits": 2})]
     with StdioServer(["--mesh", "builtin:room", *CPU]) as ref:
         expect = [ref.request({**body, **q}) for body, q in asked]
         assert ref.close() == 0
@@ -120,9 +121,11 @@ def test_room_equals_cpu_reference_stdio_and_http():
     assert any(h["truncated"] for h in expect[2]["hits"])
     assert {h["hit"] for h in expect[3]["hits"]} == {True}
     assert {h["hit"] for h in expect[8]["hits"]} == {True, False}
-    # hits 1 is the nearest hit, in a list of one.
-    nearest_cast = [h["t"] for h in expect[9]["hits"]]
-    assert nearest_cast == [h["hits"][0]["t"] if h["hits"] else None for h in expect[9]["hits"]]
+    assert expect[11]["through"] is True and expect[11]["truncated"] > 0
+    # hits 1 is the nearest cast's answer, with it in a list of one.
+    assert [{k: v for k, v in h.items() if k != "hits"} for h in expect[9]["hits"]] == expect[10]["hits"]
+    assert [[h["t"] for h in r["hits"]] for r in expect[9]["hits"]] == \
+        [[h["t"]] if h["hit"] else [] for h in expect[10]["hits"]]
     with StdioServer(["--mesh", "builtin:room"]) as s:
         for (body, q), e in zip(asked, expect):
             assert s.request({**body, **q}) == e, q
