@@ -394,6 +394,12 @@ def test_8k_frame_in_bounded_memory(tmp_path, write):
     cam = write("cam.json", dict(STATIC_CAMERA, width=7680, height=4320,
                                  frustum={"l": -0.32, "r": 0.32, "b": -0.18, "t": 0.18, "n": 1, "f": 100}))
     out = tmp_path / "out"
+    # The bound is on the frame's buffers, not on llvmpipe compiling the shader (about
+    # 70 MB, transient, once a machine): a small pick first fills this test's pipeline
+    # cache, so the measured run loads the pipeline instead of compiling it.
+    warm = subprocess.run([VKPICK, "pick", "--mesh", mesh, "--camera", cam, "--pixel", "0,0"],
+                          capture_output=True, text=True, timeout=300)
+    assert warm.returncode == 0, warm.stderr
     # The peak is measured from a small parent of its own: a child forked straight from
     # pytest starts with pytest's resident pages, which ru_maxrss would count.
     proc = subprocess.run([sys.executable, "-c", PEAK_RSS, VKPICK, "frames", "--mesh", mesh,
