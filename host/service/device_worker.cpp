@@ -361,13 +361,34 @@ void DeviceWorker::between_pieces(const DeviceJob& job, const std::string& timeo
   busy_since_ns_ = now_ns();
 }
 
-void DeviceWorker::run_select(JobPtr job) {
-  if (!device_ok()) return fail(*job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
-  if (Clock::now() > job->deadline)
-    return fail(*job, ErrorCode::timeout, "waited for the device past the per-request time (--request-timeout-ms)");
-  DeviceResult result;
+bool DeviceWorker::run_alone(DeviceJob& job, const std::function<void()>& work) {
+  if (!device_ok()) {
+    fail(job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
+    return false;
+  }
+  if (Clock::now() > job.deadline) {
+    fail(job, ErrorCode::timeout, "waited for the device past the per-request time (--request-timeout-ms)");
+    return false;
+  }
   try {
     busy_since_ns_ = now_ns();
+    work();
+    return true;
+  } catch (const ServiceError& e) {
+    busy_since_ns_ = 0;
+    fail(job, e.code, e.what());
+  } catch (const std::exception& e) {
+    busy_since_ns_ = 0;
+    std::string message;
+    const ErrorCode code = note_failure(e, message);
+    fail(job, code, message);
+  }
+  return false;
+}
+
+void DeviceWorker::run_select(JobPtr job) {
+  DeviceResult result;
+  const bool done = run_alone(*job, [&] {
     result.selection = execute(*caster_, job->area, job->select, job->triangle_object, [&] {
       busy_since_ns_ = 0;
       ++dispatches_;
@@ -376,22 +397,11 @@ void DeviceWorker::run_select(JobPtr job) {
     busy_since_ns_ = 0;
     ++dispatches_;
     rays_ += result.selection.pixels;
-  } catch (const ServiceError& e) {
-    busy_since_ns_ = 0;
-    return fail(*job, e.code, e.what());
-  } catch (const std::exception& e) {
-    busy_since_ns_ = 0;
-    std::string message;
-    const ErrorCode code = note_failure(e, message);
-    return fail(*job, code, message);
-  }
-  job->done.set_value(std::move(result));
+  });
+  if (done) job->done.set_value(std::move(result));
 }
 
 void DeviceWorker::run_frame(JobPtr job) {
-  if (!device_ok()) return fail(*job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
-  if (Clock::now() > job->deadline)
-    return fail(*job, ErrorCode::timeout, "waited for the device past the per-request time (--request-timeout-ms)");
   FrameWork work;
   work.count = 1;
   work.size = glm::uvec2(job->view.size);
@@ -405,18 +415,10 @@ void DeviceWorker::run_frame(JobPtr job) {
     between_pieces(*job, "the frame did not finish within the per-request time (--request-timeout-ms); nothing was written");
   };
   DeviceResult result;
-  try {
-    busy_since_ns_ = now_ns();
+  const bool done = run_alone(*job, [&] {
     result.hit_count = execute_frames(*caster_, kFrameTile, work).hits;
-  } catch (const ServiceError& e) {
-    busy_since_ns_ = 0;
-    return fail(*job, e.code, e.what());
-  } catch (const std::exception& e) {
-    busy_since_ns_ = 0;
-    std::string message;
-    const ErrorCode code = note_failure(e, message);
-    return fail(*job, code, message);
-  }
+  });
+  if (!done) return;
   ++frames_;
   job->done.set_value(std::move(result));
 }

@@ -131,6 +131,9 @@ class DeviceWorker {
   // Between the pieces of a job that runs alone: its deadline, then the small jobs that
   // queued up behind it. Throws ServiceError to abandon it.
   void between_pieces(const DeviceJob& job, const std::string& timeout_message);
+  // Runs `work` for a job that runs alone (a frame, a selection) once the device is up and
+  // the job's deadline not past; fails the job and returns false when it throws.
+  bool run_alone(DeviceJob& job, const std::function<void()>& work);
   void fail(DeviceJob& job, ErrorCode code, const std::string& message);
   // Maps a failed dispatch to the code its requests get, noting device state.
   ErrorCode note_failure(const std::exception& e, std::string& message);

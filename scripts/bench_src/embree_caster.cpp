@@ -30,6 +30,18 @@ void pixel_ray(const gpu::View& v, uint32_t x, uint32_t y, glm::vec3& o, glm::ve
   tfar = v.depth.y / depth_scale;
 }
 
+// That ray as Embree's single-ray hit record, with no hit yet.
+RTCRayHit pixel_ray_hit(const gpu::View& v, uint32_t x, uint32_t y) {
+  glm::vec3 o, d;
+  float tn, tf;
+  pixel_ray(v, x, y, o, d, tn, tf);
+  RTCRayHit rh{};
+  rh.ray = {o.x, o.y, o.z, tn, d.x, d.y, d.z, 0.0f, tf, 0xffffffffu, 0, 0};
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+  return rh;
+}
+
 gpu::Hit to_hit(float tfar, unsigned prim, float u, float v) {
   if (prim == RTC_INVALID_GEOMETRY_ID) return gpu::Hit{INFINITY, -1, 0.0f, 0.0f};
   return gpu::Hit{tfar, int32_t(prim), u, v};
@@ -118,13 +130,7 @@ void EmbreeScene::rows(const gpu::View& view, bool packet8, uint32_t y0, uint32_
   if (!packet8) {
     for (uint32_t y = y0; y < y1; ++y)
       for (uint32_t x = 0; x < w; ++x) {
-        glm::vec3 o, d;
-        float tn, tf;
-        pixel_ray(view, x, y, o, d, tn, tf);
-        RTCRayHit rh{};
-        rh.ray = {o.x, o.y, o.z, tn, d.x, d.y, d.z, 0.0f, tf, 0xffffffffu, 0, 0};
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+        RTCRayHit rh = pixel_ray_hit(view, x, y);
         rtcIntersect1(scene_, &ctx, &rh);
         hits[size_t(y) * w + x] = to_hit(rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v);
       }
@@ -194,10 +200,7 @@ void EmbreeScene::occluded_frame(const gpu::View& view, std::vector<uint8_t>& oc
     rtcInitIntersectContext(&ctx);
     for (uint32_t y = y0; y < y1; ++y)
       for (uint32_t x = 0; x < w; ++x) {
-        glm::vec3 o, d;
-        float tn, tf;
-        pixel_ray(view, x, y, o, d, tn, tf);
-        RTCRay ray{o.x, o.y, o.z, tn, d.x, d.y, d.z, 0.0f, tf, 0xffffffffu, 0, 0};
+        RTCRay ray = pixel_ray_hit(view, x, y).ray;
         rtcOccluded1(scene_, &ctx, &ray);
         // rtcOccluded1 sets tfar to -inf where it found something.
         occluded[size_t(y) * w + x] = ray.tfar < 0 ? 1 : 0;
@@ -217,13 +220,7 @@ void EmbreeScene::hits_frame(const gpu::View& view, uint32_t k,
     ctx.k = k;
     for (uint32_t y = y0; y < y1; ++y)
       for (uint32_t x = 0; x < w; ++x) {
-        glm::vec3 o, d;
-        float tn, tf;
-        pixel_ray(view, x, y, o, d, tn, tf);
-        RTCRayHit rh{};
-        rh.ray = {o.x, o.y, o.z, tn, d.x, d.y, d.z, 0.0f, tf, 0xffffffffu, 0, 0};
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+        RTCRayHit rh = pixel_ray_hit(view, x, y);
         ctx.list = hits.data() + (size_t(y) * w + x) * k;
         ctx.count = 0;
         rtcIntersect1(scene_, &ctx.base, &rh);
