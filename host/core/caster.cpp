@@ -13,6 +13,8 @@ const char* name_in(const std::pair<const char*, E> (&names)[N], E value) {
   return "?";
 }
 
+VkpQuery abi(const Query& query) { return {query.kind, query.slots}; }
+
 class VulkanCaster final : public Caster {
  public:
   VulkanCaster(const DeviceChoice& device, std::span<const gpu::Triangle> triangles,
@@ -20,15 +22,15 @@ class VulkanCaster final : public Caster {
       : ctx_(device), scene_(ctx_, triangles, accel), name_(ctx_.device_info().name) {}
   void query_pixels(const Query& query, const gpu::View& view,
                     std::span<const glm::uvec2> pixels, std::span<gpu::Hit> hits) override {
-    scene_.query_pixels(query.abi(), view, pixels, hits);
+    scene_.query_pixels(abi(query), view, pixels, hits);
   }
   void query_frame(const Query& query, const gpu::View& view, uint32_t first,
                    std::span<gpu::Hit> hits) override {
-    scene_.query_frame(query.abi(), view, first, hits);
+    scene_.query_frame(abi(query), view, first, hits);
   }
   void query_rays(const Query& query, std::span<const gpu::Ray> rays,
                   std::span<gpu::Hit> hits) override {
-    scene_.query_rays(query.abi(), rays, hits);
+    scene_.query_rays(abi(query), rays, hits);
   }
   std::string describe() const override { return name_; }
   uint32_t validation_messages() const override { return ctx_.validation_messages(); }

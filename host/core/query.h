@@ -1,12 +1,12 @@
 // What a cast answers per ray, for every backend (docs/conventions.md, "Queries"): the
-// host's form of the engine's VkpQuery.
+// host's form of the engine's VkpQuery, free of the engine's header (the CPU reference and
+// the fuzz targets build without it).
 #ifndef VKPICK_HOST_QUERY_H
 #define VKPICK_HOST_QUERY_H
 
 #include <cstdint>
 
 #include "shared/types.h"
-#include "vkpick_engine.h"
 
 namespace vkpick {
 
@@ -19,7 +19,6 @@ struct Query {
   static Query nearest() { return {}; }
   static Query hits(uint32_t k) { return {gpu::QUERY_HITS, k}; }
   static Query any() { return {gpu::QUERY_ANY, 1}; }
-  VkpQuery abi() const { return {kind, slots}; }
 };
 
 }  // namespace vkpick
