@@ -57,20 +57,31 @@ gpu::Hit pixel_hit(std::span<const gpu::Triangle> tris, const gpu::View& view, g
 
 }  // namespace
 
+namespace {
+
+// Whether triangle k is hit in range, into hit (the shader's accepted() in cast.glsl).
+bool accepted(std::span<const gpu::Triangle> tris, std::size_t k, glm::vec3 o, glm::vec3 d,
+              float depth_scale, float lo, float hi, gpu::Hit& hit) {
+  const gpu::Triangle& tri = tris[k];
+  if (tri.v0.w == 0.0f) return false;  // zero-area: never hit
+  float t, a, b;
+  if (!gpu::intersect_triangle(o, d, glm::vec3(tri.v0), glm::vec3(tri.v1), glm::vec3(tri.v2), t,
+                               a, b) ||
+      !gpu::in_range(t, depth_scale, lo, hi))
+    return false;
+  hit = {t, static_cast<int>(k), a, b};
+  return true;
+}
+
+}  // namespace
+
 gpu::Hit reference_nearest(std::span<const gpu::Triangle> tris, glm::vec3 o, glm::vec3 d,
                            float depth_scale, float lo, float hi) {
   gpu::Hit best{std::numeric_limits<float>::infinity(), -1, 0.0f, 0.0f};
-  for (std::size_t k = 0; k < tris.size(); ++k) {
-    const gpu::Triangle& tri = tris[k];
-    if (tri.v0.w == 0.0f) continue;  // zero-area: never hit
-    float t, a, b;
-    const int prim = static_cast<int>(k);
-    if (gpu::intersect_triangle(o, d, glm::vec3(tri.v0), glm::vec3(tri.v1), glm::vec3(tri.v2), t,
-                                a, b) &&
-        gpu::in_range(t, depth_scale, lo, hi) && gpu::hit_closer(t, prim, best.t, best.prim)) {
-      best = {t, prim, a, b};
-    }
-  }
+  gpu::Hit h;
+  for (std::size_t k = 0; k < tris.size(); ++k)
+    if (accepted(tris, k, o, d, depth_scale, lo, hi, h) && gpu::hit_closer(h.t, h.prim, best.t, best.prim))
+      best = h;
   return best;
 }
 
@@ -83,22 +94,17 @@ void reference_answer(std::span<const gpu::Triangle> tris, const Query& query, g
     return;
   }
   // Every accepted hit, in index order; QUERY_ANY stops at the first.
-  std::vector<gpu::Hit> accepted;
+  std::vector<gpu::Hit> list;
+  gpu::Hit h;
   for (std::size_t k = 0; k < tris.size(); ++k) {
-    const gpu::Triangle& tri = tris[k];
-    if (tri.v0.w == 0.0f) continue;
-    float t, a, b;
-    if (gpu::intersect_triangle(o, d, glm::vec3(tri.v0), glm::vec3(tri.v1), glm::vec3(tri.v2), t,
-                                a, b) &&
-        gpu::in_range(t, depth_scale, lo, hi)) {
-      accepted.push_back({t, static_cast<int>(k), a, b});
-      if (query.kind == gpu::QUERY_ANY) break;
-    }
+    if (!accepted(tris, k, o, d, depth_scale, lo, hi, h)) continue;
+    list.push_back(h);
+    if (query.kind == gpu::QUERY_ANY) break;
   }
-  std::sort(accepted.begin(), accepted.end(), [](const gpu::Hit& x, const gpu::Hit& y) {
+  std::sort(list.begin(), list.end(), [](const gpu::Hit& x, const gpu::Hit& y) {
     return gpu::hit_closer(x.t, x.prim, y.t, y.prim);
   });
-  for (std::size_t j = 0; j < out.size(); ++j) out[j] = j < accepted.size() ? accepted[j] : miss;
+  for (std::size_t j = 0; j < out.size(); ++j) out[j] = j < list.size() ? list[j] : miss;
 }
 
 void reference_query_pixels(std::span<const gpu::Triangle> tris, const Query& query,
