@@ -19,6 +19,12 @@ set(test_env "VKPICK_VALIDATION=1" "VKPICK_SHARED_MESHES=${VKPICK_SHARED_MESHES}
 set(test_cache "${CMAKE_BINARY_DIR}/test-cache")
 add_test(NAME test_cache.clean COMMAND "${CMAKE_COMMAND}" -E rm -rf "${test_cache}")
 set_tests_properties(test_cache.clean PROPERTIES FIXTURES_SETUP test_cache)
+# One pick warms Mesa's own shader cache (mesa_shader_cache_db in XDG_CACHE_HOME); each GPU
+# test process starts from a copy of it (VKPICK_TEST_DRIVER_CACHE_DIR), so llvmpipe does not
+# compile the shader again in each of them. vkpick's pipeline cache stays per test.
+add_test(NAME test_cache.driver COMMAND $<TARGET_FILE:vkpick> pick --mesh builtin:tri --pixel 1,1)
+set_tests_properties(test_cache.driver PROPERTIES ENVIRONMENT "XDG_CACHE_HOME=${test_cache}/driver"
+                     FIXTURES_REQUIRED test_cache FIXTURES_SETUP test_driver_cache)
 
 # The second run of the cast and BVH suites takes a discrete GPU's memory paths on
 # whatever device this is (lavapipe's memory is unified and coherent, so they would
@@ -30,19 +36,26 @@ file(GLOB unit_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/unit/*_tes
 add_executable(vkpick_unit_tests ${unit_sources})
 target_link_libraries(vkpick_unit_tests PRIVATE vkpick_host GTest::gtest_main)
 # They never touch the device or its pipeline cache.
+# (One environment variable: see the GPU tests below.)
 gtest_discover_tests(vkpick_unit_tests TEST_PREFIX "unit." PROPERTIES ENVIRONMENT
-                     "${test_env};XDG_CACHE_HOME=${test_cache}/unit" DISCOVERY_TIMEOUT 60)
+                     "XDG_CACHE_HOME=${test_cache}/unit" DISCOVERY_TIMEOUT 60)
 
 # The Vulkan engine against the CPU reference, ray by ray.
 file(GLOB gpu_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/gpu/*_test.cpp")
 add_executable(vkpick_gpu_tests ${gpu_sources})
 target_link_libraries(vkpick_gpu_tests PRIVATE vkpick_host GTest::gtest_main)
-gtest_discover_tests(vkpick_gpu_tests TEST_PREFIX "gpu." PROPERTIES ENVIRONMENT "${test_env}"
-                     TIMEOUT 600 DISCOVERY_TIMEOUT 60)
+target_compile_definitions(vkpick_gpu_tests PRIVATE
+                           VKPICK_TEST_DRIVER_CACHE_DIR="${test_cache}/driver/mesa_shader_cache_db")
+# CMake 3.25's gtest_discover_tests writes a list-valued property's entries as separate
+# arguments, so only the first would reach ENVIRONMENT: each run gets one variable. (The
+# harness turns validation on itself and finds ../shared/meshes on its own.)
+gtest_discover_tests(vkpick_gpu_tests TEST_PREFIX "gpu."
+                     PROPERTIES ENVIRONMENT "VKPICK_VALIDATION=1"
+                     FIXTURES_REQUIRED test_driver_cache TIMEOUT 600 DISCOVERY_TIMEOUT 60)
 gtest_discover_tests(vkpick_gpu_tests TEST_PREFIX "gpu.staged."
                      TEST_FILTER "BvhVsBrute.*:GpuVsReference.*"
-                     PROPERTIES ENVIRONMENT "${test_env};${staged_env}"
-                     TIMEOUT 600 DISCOVERY_TIMEOUT 60)
+                     PROPERTIES ENVIRONMENT "${staged_env}"
+                     FIXTURES_REQUIRED test_driver_cache TIMEOUT 600 DISCOVERY_TIMEOUT 60)
 
 # The engine's own cargo tests, and its cast and BVH suites again on the staged paths.
 vkpick_add_engine_tests(engine.cargo_test "${test_cache}" "")

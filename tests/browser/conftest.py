@@ -14,7 +14,7 @@ TESTS = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(TESTS))
 sys.path.insert(0, str(TESTS / "e2e"))  # serve_support: the HTTP server of the e2e tests
 from suite_support import (IN_CI, own_cache, pytest_runtest_makereport,  # noqa: E402,F401
-                           session_cache, shared_meshes)
+                           session_cache, shared_meshes, warm_driver_cache)
 
 os.environ.setdefault("VKPICK_VALIDATION", "1")
 VALIDATION = os.environ["VKPICK_VALIDATION"] not in ("", "0")

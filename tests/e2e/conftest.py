@@ -9,7 +9,7 @@ import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 from suite_support import (IN_CI, own_cache, pytest_runtest_makereport,  # noqa: E402,F401
-                           session_cache, shared_meshes)
+                           session_cache, shared_meshes, warm_driver_cache)
 
 # Set by scripts/sanitize: ASan's shadow memory and quarantine inflate the resident set, so
 # the memory-bound assertions hold only for the normal build (the main ctest run checks them).

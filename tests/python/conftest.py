@@ -13,7 +13,7 @@ TESTS = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(TESTS))
 sys.path.insert(0, str(TESTS / "e2e"))  # float64_oracle: numpy only, no vkpick code
 from suite_support import (IN_CI, own_cache, pytest_runtest_makereport,  # noqa: E402,F401
-                           session_cache, shared_meshes)
+                           session_cache, shared_meshes, warm_driver_cache)
 
 # Validation is on unless turned off explicitly (VKPICK_VALIDATION=0), as in tests/e2e.
 os.environ.setdefault("VKPICK_VALIDATION", "1")
