@@ -13,9 +13,9 @@ constexpr float kRel = 1e-4f;
 
 bool close(float a, float b) { return std::abs(a - b) <= kRel * std::max(std::abs(a), std::abs(b)); }
 
-// Whether a hit sits where another tracer may round it into a miss.
-bool borderline(const gpu::View& view, std::span<const gpu::Triangle> tris, uint32_t pixel,
-                const gpu::Hit& h) {
+// Whether a hit lies within 1e-4 of its triangle's border (barycentrics, or world units
+// relative to t).
+bool at_border(std::span<const gpu::Triangle> tris, const gpu::Hit& h) {
   const float c = 1.0f - h.a - h.b;
   if (std::min({h.a, h.b, c}) <= kRel) return true;
   // Distance to the border in world units: barycentric lambda_i times the triangle's
@@ -27,6 +27,13 @@ bool borderline(const gpu::View& view, std::span<const gpu::Triangle> tris, uint
   const glm::vec3 opposite[3] = {v2 - v1, v2 - v0, v1 - v0};
   for (int i = 0; i < 3; ++i)
     if (lambda[i] * area2 / glm::length(opposite[i]) <= kRel * h.t) return true;
+  return false;
+}
+
+// Whether a hit sits where another tracer may round it into a miss.
+bool borderline(const gpu::View& view, std::span<const gpu::Triangle> tris, uint32_t pixel,
+                const gpu::Hit& h) {
+  if (at_border(tris, h)) return true;
   glm::vec3 o, d;
   float depth_scale;
   gpu::pixel_ray(view, pixel % view.size.x, pixel / view.size.x, o, d, depth_scale);
@@ -76,6 +83,66 @@ Agreement compare_hits(const gpu::View& view, std::span<const gpu::Triangle> tri
         ++g.bad;
         if (g.examples.size() < 5) g.examples.push_back(describe(p, view, a, b));
         break;
+    }
+  }
+  return g;
+}
+
+namespace {
+
+// A ray's hit at its border or at the ray's tmin/tmax (an infinite tmax is no clip:
+// close() would call every t close to it).
+bool ray_borderline(const gpu::Ray& ray, std::span<const gpu::Triangle> tris, const gpu::Hit& h) {
+  return at_border(tris, h) || close(h.t, ray.origin.w) ||
+         (std::isfinite(ray.direction.w) && close(h.t, ray.direction.w));
+}
+
+// t of two hits of one ray within 1e-4 relative, or within 1e-6 times the origin's
+// largest coordinate: a secondary ray's hit can lie much closer to its origin than the
+// origin's coordinates are large (a bounce in a corner), and there the float rounding of
+// vertex minus origin, about 1e-7 of those coordinates, is more than 1e-4 of t.
+bool ray_close(const gpu::Ray& ray, float a, float b) {
+  const float scale = std::max({std::abs(ray.origin.x), std::abs(ray.origin.y), std::abs(ray.origin.z)});
+  return close(a, b) || std::abs(a - b) <= 1e-6f * scale;
+}
+
+}  // namespace
+
+Verdict compare_ray_hit(const gpu::Ray& ray, std::span<const gpu::Triangle> tris,
+                        const gpu::Hit& a, const gpu::Hit& b) {
+  const bool ha = a.prim >= 0, hb = b.prim >= 0;
+  if (!ha && !hb) return Verdict::same;
+  if (ha && hb) {
+    if (ray_close(ray, a.t, b.t)) return a.prim == b.prim ? Verdict::same : Verdict::tie;
+    return ray_borderline(ray, tris, a.t < b.t ? a : b) ? Verdict::edge : Verdict::bad;
+  }
+  return ray_borderline(ray, tris, ha ? a : b) ? Verdict::edge : Verdict::bad;
+}
+
+Agreement compare_ray_hits(std::span<const gpu::Ray> rays, std::span<const gpu::Triangle> tris,
+                           std::span<const gpu::Hit> ours, std::span<const gpu::Hit> theirs) {
+  Agreement g;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const gpu::Hit& a = ours[i];
+    const gpu::Hit& b = theirs[i];
+    ++g.rays;
+    switch (compare_ray_hit(rays[i], tris, a, b)) {
+      case Verdict::same: ++g.same; break;
+      case Verdict::tie: ++g.ties; break;
+      case Verdict::edge: ++g.edges; break;
+      case Verdict::bad: {
+        ++g.bad;
+        if (g.examples.size() < 5) {
+          std::ostringstream s;
+          const gpu::Ray& r = rays[i];
+          s << "ray " << i << " (origin " << r.origin.x << " " << r.origin.y << " " << r.origin.z
+            << ", direction " << r.direction.x << " " << r.direction.y << " " << r.direction.z
+            << "): (t " << a.t << ", prim " << a.prim << ") vs (t " << b.t << ", prim "
+            << b.prim << ")";
+          g.examples.push_back(s.str());
+        }
+        break;
+      }
     }
   }
   return g;

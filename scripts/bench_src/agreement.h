@@ -39,6 +39,16 @@ Agreement compare_hits(const gpu::View& view, std::span<const gpu::Triangle> tri
                        std::span<const gpu::Hit> ours,
                        std::span<const gpu::Hit> theirs, std::span<const uint32_t> pixel = {});
 
+// Hits of arbitrary rays (unit directions, tmin in origin.w, tmax in direction.w),
+// ours[i] against theirs[i], by the same rules, with two differences: the clip is the
+// ray's tmin/tmax (an infinite tmax none), and two t are also the same within 1e-6 of
+// the origin's largest coordinate (about 8 float ulps of it), since a secondary ray's hit
+// may lie far closer to its origin than 1e-4 of the origin's coordinates.
+Verdict compare_ray_hit(const gpu::Ray& ray, std::span<const gpu::Triangle> tris,
+                        const gpu::Hit& ours, const gpu::Hit& theirs);
+Agreement compare_ray_hits(std::span<const gpu::Ray> rays, std::span<const gpu::Triangle> tris,
+                           std::span<const gpu::Hit> ours, std::span<const gpu::Hit> theirs);
+
 // Occlusion (any hit) flags of every pixel of the frame. Where they agree the pixel is
 // `same`. Where they differ it is an `edge` only when a nearest hit of that pixel, ours
 // or theirs, is borderline as above (the occlusion query runs the same triangle test as

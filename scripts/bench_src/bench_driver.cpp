@@ -4,7 +4,17 @@
 //
 //   vkpick_bench --mesh SPEC [--size WxH ...] [--frames N] [--warmup N] [--threads N]
 //                [--brute-budget TESTS] [--reference-budget TESTS] [--no-embree]
-//                [--no-queries]
+//                [--no-queries] [--framing far|close|both] [--no-incoherent]
+//                [--rays-dir DIR] [--seed N]
+//
+// Framings: far (a builtin scene's own camera; a mesh's bounding sphere fitted in a
+// 40-degree camera) and close (the far camera narrowed and re-aimed, step by step, until
+// a low-resolution cast at every size's aspect hits at least 60% of the pixels; a camera
+// that already does is kept). Each framing gets its own rows; the queries run on the far
+// one only. On the close frames the incoherent workload: one cosine-distributed bounce
+// ray from each hit (fixed seed), cast by vkpick's arbitrary-ray path (cast_rays, as
+// `vkpick cast`) and Embree rtcIntersect1; with --rays-dir they are also written there
+// as the (N, 8) float32 NPY `vkpick cast --rays` reads.
 //
 // Contenders: vkpick's Vulkan BVH path (whole frames, cast_frame), its brute-force path
 // and the CPU reference (both brute force, so on an even sample of the frame's pixels
@@ -18,8 +28,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <iostream>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -32,6 +45,7 @@
 #include "core/engine_client.h"
 #include "core/mesh.h"
 #include "core/reference.h"
+#include "shared/raytrace.h"
 
 namespace vkpick::bench {
 namespace {
@@ -66,7 +80,10 @@ struct Options {
   int frames = 5, warmup = 1;
   unsigned threads = 2;
   double brute_budget = 3e8, reference_budget = 1.5e8;
-  bool embree = true, queries = true;
+  bool embree = true, queries = true, incoherent = true;
+  std::vector<std::string> framings = {"far", "close"};
+  std::string rays_dir;
+  uint32_t seed = 1;
 };
 
 // The K of the first-K-hits rows.
@@ -93,6 +110,15 @@ Options parse(int argc, char** argv) {
     else if (a == "--reference-budget") o.reference_budget = std::stod(value());
     else if (a == "--no-embree") o.embree = false;
     else if (a == "--no-queries") o.queries = false;
+    else if (a == "--no-incoherent") o.incoherent = false;
+    else if (a == "--rays-dir") o.rays_dir = value();
+    else if (a == "--seed") o.seed = uint32_t(std::stoul(value()));
+    else if (a == "--framing") {
+      const std::string v = value();
+      if (v == "both") o.framings = {"far", "close"};
+      else if (v == "far" || v == "close") o.framings = {v};
+      else throw std::invalid_argument("--framing takes far, close or both");
+    }
     else throw std::invalid_argument("unknown argument " + a);
   }
   if (o.mesh.empty()) throw std::invalid_argument("--mesh is required");
@@ -118,6 +144,131 @@ gpu::View view_at(json cam, uint32_t w, uint32_t h) {
   cam["height"] = h;
   const CameraSpec spec = parse_camera(cam, "bench camera");
   return make_gpu_view(view_frame_at(spec, 0.0), spec);
+}
+
+// The close framing's target: at least this fraction of the pixels hit.
+constexpr double kCloseHitFraction = 0.6;
+
+// Hit fraction of a low-resolution cast (width 192, the size's aspect) of `cam`; adds the
+// unit directions of the hit pixels' rays to dir_sum.
+double probe(const json& cam, EngineScene& bvh, uint32_t w, uint32_t h, glm::dvec3& dir_sum) {
+  const uint32_t pw = 192, ph = std::max<uint32_t>(1, uint32_t(std::lround(192.0 * h / w)));
+  const gpu::View v = view_at(cam, pw, ph);
+  std::vector<gpu::Hit> f(size_t(pw) * ph);
+  bvh.cast_frame(v, 0, f);
+  uint64_t hits = 0;
+  for (uint32_t y = 0; y < ph; ++y)
+    for (uint32_t x = 0; x < pw; ++x) {
+      if (f[size_t(y) * pw + x].prim < 0) continue;
+      ++hits;
+      glm::vec3 o, d;
+      float ds;
+      gpu::pixel_ray(v, x, y, o, d, ds);
+      dir_sum += glm::dvec3(d);
+    }
+  return double(hits) / double(f.size());
+}
+
+// The close framing: from the far camera, while a probe at some size's aspect hits fewer
+// than kCloseHitFraction of the pixels, aim at the mean direction of the hit pixels' rays
+// (the eye stays, the look-at point keeps its distance) and narrow the field of view to
+// 0.85 of it. Deterministic: the same scene gives the same camera. steps: how many.
+json close_camera(json cam, EngineScene& bvh,
+                  const std::vector<std::pair<uint32_t, uint32_t>>& sizes, int& steps) {
+  const bool animated = cam.contains("a0");
+  for (steps = 0; steps < 60; ++steps) {
+    glm::dvec3 dir_sum(0);
+    double worst = 1;
+    for (const auto& [w, h] : sizes) worst = std::min(worst, probe(cam, bvh, w, h, dir_sum));
+    if (worst >= kCloseHitFraction) return cam;
+    if (glm::length(dir_sum) == 0) throw std::runtime_error("close framing: the camera sees nothing");
+    const auto vec = [](const json& j) { return glm::dvec3(j[0], j[1], j[2]); };
+    const glm::dvec3 eye = vec(cam[animated ? "o0" : "eye"]);
+    const glm::dvec3 at = vec(cam[animated ? "a0" : "at"]);
+    const glm::dvec3 aim = eye + glm::length(at - eye) * glm::normalize(dir_sum);
+    const json a = {aim.x, aim.y, aim.z};
+    if (animated) cam["a0"] = cam["a1"] = a;
+    else cam["at"] = a;
+    if (cam.contains("fovy_deg")) {
+      cam["fovy_deg"] = 0.85 * cam["fovy_deg"].get<double>();
+    } else {
+      for (const char* k : {"l", "r", "b", "t"})
+        cam["frustum"][k] = 0.85 * cam["frustum"][k].get<double>();
+    }
+  }
+  throw std::runtime_error("close framing: no camera hits 60% of the pixels after 60 steps");
+}
+
+// The incoherent workload: from each hit of the frame (row-major pixel order), one
+// bounce ray. Origin: the hit point (from the barycentrics) pushed off the surface along
+// the triangle's geometric normal, turned to face the incoming ray, by 1e-4 times the
+// point's largest coordinate or its distance t, whichever is larger. Direction: cosine-
+// distributed around that normal, unit length, from a Mersenne twister seeded with
+// `seed` (its raw 32-bit outputs turned into floats here, so any standard library makes
+// the same rays). tmin 0, tmax +inf.
+std::vector<gpu::Ray> bounce_rays(const gpu::View& view, std::span<const gpu::Triangle> tris,
+                                  const std::vector<gpu::Hit>& frame, uint32_t seed) {
+  std::mt19937 rng(seed);
+  auto uniform = [&] { return float(rng() >> 8) * 0x1p-24f; };
+  std::vector<gpu::Ray> rays;
+  const uint32_t w = view.size.x;
+  for (size_t i = 0; i < frame.size(); ++i) {
+    const gpu::Hit& hit = frame[i];
+    if (hit.prim < 0) continue;
+    glm::vec3 o, d;
+    float ds;
+    gpu::pixel_ray(view, uint32_t(i % w), uint32_t(i / w), o, d, ds);
+    const gpu::Triangle& tri = tris[size_t(hit.prim)];
+    const glm::vec3 v0(tri.v0), v1(tri.v1), v2(tri.v2);
+    const glm::vec3 p = v0 + hit.a * (v1 - v0) + hit.b * (v2 - v0);
+    glm::vec3 n = glm::normalize(glm::cross(v1 - v0, v2 - v0));
+    if (glm::dot(n, d) > 0) n = -n;
+    const float scale = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z), hit.t});
+    const glm::vec3 origin = p + 1e-4f * scale * n;
+    // An orthonormal basis around n (Duff et al. 2017).
+    const float sign = std::copysign(1.0f, n.z);
+    const float a = -1.0f / (sign + n.z), b = n.x * n.y * a;
+    const glm::vec3 b1(1.0f + sign * n.x * n.x * a, sign * b, -sign * n.x);
+    const glm::vec3 b2(b, sign + n.y * n.y * a, -n.y);
+    const float u1 = uniform(), u2 = uniform();
+    const float r = std::sqrt(u1), phi = 6.2831853f * u2;
+    const glm::vec3 dir = glm::normalize(r * std::cos(phi) * b1 + r * std::sin(phi) * b2 +
+                                         std::sqrt(std::max(0.0f, 1.0f - u1)) * n);
+    rays.push_back(gpu::Ray{glm::vec4(origin, 0.0f), glm::vec4(dir, INFINITY)});
+  }
+  return rays;
+}
+
+// The rays as the (N, 8) little-endian float32 NPY `vkpick cast --rays` reads: origin,
+// direction, tmin, tmax.
+void write_rays_npy(const std::string& path, std::span<const gpu::Ray> rays) {
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" +
+                       std::to_string(rays.size()) + ", 8), }";
+  const size_t total = (10 + header.size() + 1 + 63) / 64 * 64;
+  header.append(total - 10 - header.size() - 1, ' ');
+  header += '\n';
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  const uint16_t len = uint16_t(header.size());
+  f.write("\x93NUMPY\x01\x00", 8);
+  const char len_le[2] = {char(len & 0xff), char(len >> 8)};
+  f.write(len_le, 2);
+  f << header;
+  std::vector<float> row(8);
+  for (const gpu::Ray& r : rays) {
+    const float v[8] = {r.origin.x,    r.origin.y,    r.origin.z, r.direction.x,
+                        r.direction.y, r.direction.z, r.origin.w, r.direction.w};
+    f.write(reinterpret_cast<const char*>(v), sizeof v);
+  }
+  if (!f.flush()) throw std::runtime_error("writing " + path + " failed");
+}
+
+// A scene spec as a file name: its last path component, other characters than [A-Za-z0-9.-]
+// as '_'.
+std::string file_stem(const std::string& spec) {
+  std::string s = spec.substr(spec.find_last_of('/') == std::string::npos ? 0 : spec.find_last_of('/') + 1);
+  for (char& c : s)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '.' && c != '-') c = '_';
+  return s;
 }
 
 // Every k-th pixel of the frame, about n of them.
@@ -176,6 +327,7 @@ json run(const Options& o) {
   if (o.embree) {
     embree = std::make_unique<EmbreeScene>(mesh, o.threads);
     out["embree_build_ms"] = embree->build_ms();
+    out["embree_build_mtris_s"] = embree->build_ms() > 0 ? double(n) / embree->build_ms() / 1e3 : 0;
     out["embree_bytes_per_triangle"] = double(embree->bytes()) / double(n);
     if (o.queries) embree_collect = std::make_unique<EmbreeScene>(mesh, o.threads, true);
   }
@@ -188,10 +340,25 @@ json run(const Options& o) {
     out["pick_latency_ms"] = timed(5, 51, [&] { bvh.cast_pixels(v, px, h); });
   }
 
+  std::vector<std::pair<std::string, json>> framings;
+  for (const std::string& f : o.framings) {
+    if (f == "far") {
+      framings.emplace_back(f, cam);
+    } else {
+      int steps = 0;
+      framings.emplace_back(f, close_camera(cam, bvh, o.sizes, steps));
+      out["close_steps"] = steps;
+    }
+    out["cameras"][f] = framings.back().second;
+  }
+  if (!o.rays_dir.empty()) std::filesystem::create_directories(o.rays_dir);
+
+  for (const auto& [framing, fcam] : framings)
   for (const auto& [w, h] : o.sizes) {
     json r;
-    const gpu::View view = view_at(cam, w, h);
+    const gpu::View view = view_at(fcam, w, h);
     const uint64_t pixels = uint64_t(w) * h;
+    r["framing"] = framing;
     r["width"] = w;
     r["height"] = h;
     std::vector<gpu::Hit> frame(pixels);
@@ -239,7 +406,37 @@ json run(const Options& o) {
       agree["embree1"] = compare_hits(view, tris, frame, e1).to_json();
       agree["embree8"] = compare_hits(view, tris, frame, e8).to_json();
     }
-    if (o.queries) {
+    if (o.incoherent && framing == "close") {
+      const auto rays = bounce_rays(view, tris, frame, o.seed);
+      json inc;
+      inc["rays"] = rays.size();
+      inc["seed"] = o.seed;
+      if (!o.rays_dir.empty()) {
+        const std::string path = (std::filesystem::path(o.rays_dir) /
+                                  (file_stem(o.mesh) + "-" + std::to_string(w) + "x" +
+                                   std::to_string(h) + "-bounce.npy")).string();
+        write_rays_npy(path, rays);
+        inc["rays_npy"] = path;
+      }
+      std::vector<gpu::Hit> vk_hits(rays.size());
+      const double inc_ms = timed(o.warmup, o.frames, [&] { bvh.cast_rays(rays, vk_hits); });
+      inc["vk_ms"] = inc_ms;
+      inc["vk_mrays"] = mrays(rays.size(), inc_ms);
+      inc["hit_fraction"] =
+          rays.empty() ? 0.0
+                       : double(std::count_if(vk_hits.begin(), vk_hits.end(),
+                                              [](auto& x) { return x.prim >= 0; })) /
+                             double(rays.size());
+      if (embree) {
+        std::vector<gpu::Hit> e_hits;
+        const double e_ms = timed(o.warmup, o.frames, [&] { embree->cast_rays(rays, e_hits); });
+        inc["embree1_mrays"] = mrays(rays.size(), e_ms);
+        inc["ratio_vs_embree1"] = e_ms > 0 ? e_ms / inc_ms : 0;
+        agree["incoherent_embree1"] = compare_ray_hits(rays, tris, vk_hits, e_hits).to_json();
+      }
+      r["incoherent"] = inc;
+    }
+    if (o.queries && framing == "far") {
       // Occlusion: one slot a pixel, a hit (prim >= 0) where anything is in the interval.
       std::vector<gpu::Hit> any(pixels);
       const VkpQuery any_query{gpu::QUERY_ANY, 1};

@@ -192,6 +192,28 @@ void EmbreeScene::cast_frame(const gpu::View& view, bool packet8,
   bands(view.size.y, [&](uint32_t y0, uint32_t y1) { rows(view, packet8, y0, y1, hits); });
 }
 
+void EmbreeScene::cast_rays(std::span<const gpu::Ray> rays, std::vector<gpu::Hit>& hits) const {
+  hits.assign(rays.size(), gpu::Hit{});
+  // bands() hands out 16 "rows" at a time: a row here is kChunk consecutive rays.
+  constexpr size_t kChunk = 256;
+  const size_t n = rays.size();
+  bands(uint32_t((n + kChunk - 1) / kChunk), [&](uint32_t c0, uint32_t c1) {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    for (size_t i = c0 * kChunk, end = std::min(n, c1 * kChunk); i < end; ++i) {
+      const gpu::Ray& r = rays[i];
+      RTCRayHit rh{};
+      rh.ray = {r.origin.x,    r.origin.y,    r.origin.z,    r.origin.w, r.direction.x,
+                r.direction.y, r.direction.z, 0.0f,          r.direction.w, 0xffffffffu,
+                0,             0};
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect1(scene_, &ctx, &rh);
+      hits[i] = to_hit(rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v);
+    }
+  });
+}
+
 void EmbreeScene::occluded_frame(const gpu::View& view, std::vector<uint8_t>& occluded) const {
   const uint32_t w = view.size.x;
   occluded.assign(size_t(w) * view.size.y, 0);

@@ -1,6 +1,6 @@
 // Embree 3 as a contender in scripts/bench: the mesh as one triangle geometry, and the
 // same primary rays vkpick casts (origin, unit direction, near/far clip as tnear/tfar),
-// through rtcIntersect1 or coherent rtcIntersect8 packets of 4x2 pixels, rtcOccluded1,
+// or the same arbitrary rays, through rtcIntersect1 or coherent rtcIntersect8 packets of 4x2 pixels, rtcOccluded1,
 // or rtcIntersect1 with an intersection filter that collects the first K hits, on N
 // threads.
 #ifndef VKPICK_BENCH_EMBREE_CASTER_H
@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <vector>
 
 #include "core/mesh.h"
@@ -34,6 +35,10 @@ class EmbreeScene {
   // Every pixel of the view, row-major, as gpu::Hit (t along the unit direction, prim,
   // barycentrics a = u, b = v). packet8: rtcIntersect8 with the coherent flag.
   void cast_frame(const gpu::View& view, bool packet8, std::vector<gpu::Hit>& hits) const;
+  // Arbitrary rays (origin, direction, tmin in origin.w and tmax in direction.w as
+  // tnear/tfar) through rtcIntersect1, in chunks of consecutive rays handed out to the
+  // threads; hits[i] is ray i's, as cast_frame's.
+  void cast_rays(std::span<const gpu::Ray> rays, std::vector<gpu::Hit>& hits) const;
   // Every pixel: 1 where rtcOccluded1 finds anything within tnear..tfar, else 0.
   void occluded_frame(const gpu::View& view, std::vector<uint8_t>& occluded) const;
   // Every pixel's first k hits, k slots a pixel (pixel i's at i * k) as vkpick's
