@@ -24,6 +24,7 @@
 // first 4 hits (QUERY_HITS with 4 slots against rtcIntersect1 with a collecting
 // intersection filter). Times are medians of --frames runs after --warmup runs.
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -253,7 +254,6 @@ void write_rays_npy(const std::string& path, std::span<const gpu::Ray> rays) {
   const char len_le[2] = {char(len & 0xff), char(len >> 8)};
   f.write(len_le, 2);
   f << header;
-  std::vector<float> row(8);
   for (const gpu::Ray& r : rays) {
     const float v[8] = {r.origin.x,    r.origin.y,    r.origin.z, r.direction.x,
                         r.direction.y, r.direction.z, r.origin.w, r.direction.w};
