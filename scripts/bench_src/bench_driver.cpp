@@ -362,7 +362,16 @@ json run(const Options& o) {
     r["width"] = w;
     r["height"] = h;
     std::vector<gpu::Hit> frame(pixels);
-    const double vk_ms = timed(o.warmup, o.frames, [&] { bvh.cast_frame(view, 0, frame); });
+    // Every run casts a view the engine has not seen, as each frame of an animation is, so
+    // per-view work (the screen-tile bins) is in every time: eye.w, which no shader reads,
+    // is the run's number.
+    float run = 0.0f;
+    auto fresh = [&] {
+      gpu::View v = view;
+      v.eye.w = ++run;
+      return v;
+    };
+    const double vk_ms = timed(o.warmup, o.frames, [&] { bvh.cast_frame(fresh(), 0, frame); });
     r["vk_bvh_ms"] = vk_ms;
     r["vk_bvh_mrays"] = mrays(pixels, vk_ms);
     r["hit_fraction"] =
@@ -441,7 +450,7 @@ json run(const Options& o) {
       std::vector<gpu::Hit> any(pixels);
       const VkpQuery any_query{gpu::QUERY_ANY, 1};
       const double any_ms =
-          timed(o.warmup, o.frames, [&] { bvh.query_frame(any_query, view, 0, any); });
+          timed(o.warmup, o.frames, [&] { bvh.query_frame(any_query, fresh(), 0, any); });
       r["vk_any_mrays"] = mrays(pixels, any_ms);
       std::vector<uint8_t> vk_occluded(pixels);
       for (uint64_t i = 0; i < pixels; ++i) vk_occluded[i] = any[i].prim >= 0;
