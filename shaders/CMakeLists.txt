@@ -5,7 +5,7 @@ set(VKPICK_SPIRV_DIR "${CMAKE_BINARY_DIR}/spirv" CACHE INTERNAL "Compiled SPIR-V
 file(GLOB VKPICK_SHADER_HEADERS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/shared/*.h"
      "${CMAKE_CURRENT_SOURCE_DIR}/shared/*.glsl"
      "${CMAKE_CURRENT_SOURCE_DIR}/*.glsl")
-set(VKPICK_SHADERS pick_bvh.comp)
+set(VKPICK_SHADERS pick_bvh.comp pick_tiles.comp)
 
 set(spirv_outputs "")
 foreach(shader IN LISTS VKPICK_SHADERS)

@@ -30,6 +30,9 @@ set_tests_properties(test_cache.driver PROPERTIES ENVIRONMENT "XDG_CACHE_HOME=${
 # whatever device this is (lavapipe's memory is unified and coherent, so they would
 # never run): scene data staged through a copy, every mapping flushed and invalidated.
 set(staged_env "VKPICK_FORCE_STAGED=1")
+# Frames through the screen-tile bins whenever the view allows (not only when they look
+# cheaper): the bins' answers against the same oracles.
+set(tiles_env "VKPICK_TILES=always")
 
 # C++ unit tests of the host (camera, rays, intersection, OBJ reader, scenes, reference).
 file(GLOB unit_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp")
@@ -56,6 +59,12 @@ gtest_discover_tests(vkpick_gpu_tests TEST_PREFIX "gpu.staged."
                      TEST_FILTER "BvhVsBrute.*:GpuVsReference.*"
                      PROPERTIES ENVIRONMENT "${staged_env}"
                      FIXTURES_REQUIRED test_driver_cache TIMEOUT 600 DISCOVERY_TIMEOUT 60)
+# And with every frame the bins can serve cast through them (by default they take only the
+# frames whose lists look short; engine/src/accel/tiles.rs).
+gtest_discover_tests(vkpick_gpu_tests TEST_PREFIX "gpu.tiles."
+                     TEST_FILTER "BvhVsBrute.*:GpuVsReference.*:DeterminismGpu.*:WatertightGpu.*"
+                     PROPERTIES ENVIRONMENT "${tiles_env}"
+                     FIXTURES_REQUIRED test_driver_cache TIMEOUT 600 DISCOVERY_TIMEOUT 60)
 
 # The engine's own cargo tests, and its cast and BVH suites again on the staged paths.
 vkpick_add_engine_tests(engine.cargo_test "${test_cache}" "")
@@ -77,6 +86,14 @@ add_test(NAME e2e.staged
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_real_mesh.py"
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_serve_stdio.py")
 set_tests_properties(e2e.staged PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env};${staged_env}")
+# Frames, the float64 oracle and the accelerations again with every frame through the bins.
+add_test(NAME e2e.tiles
+         COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
+                 "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_float64_oracle.py"
+                 "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_accel.py"
+                 "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_frames.py"
+                 "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_golden.py")
+set_tests_properties(e2e.tiles PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env};${tiles_env}")
 
 # The Python package (tests/python, pytest under the .venv's python that built the module):
 # its API against the CLI and the float64 oracle, the Dask example, and (python.wheel) the

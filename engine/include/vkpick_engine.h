@@ -141,6 +141,8 @@ typedef struct VkpSceneStats {
   uint32_t non_coherent;
   // Rays whose traversal ran out of iterations and were cast again by brute force.
   uint64_t retried_rays;
+  // Frame views cast through screen-tile bins rather than the BVH traversal.
+  uint64_t tile_frames;
 } VkpSceneStats;
 
 // What a cast answers per ray (docs/conventions.md, "Queries"). A NULL query means the

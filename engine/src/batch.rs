@@ -40,6 +40,8 @@ pub struct Loaded<'a> {
     pub count: u32,
     /// The view's width (1 without a view): frame pixel k is (k % width, k / width).
     pub width: u32,
+    /// The view of pixel rays (None for arbitrary rays).
+    pub view: Option<&'a View>,
     pub query: Query,
 }
 
@@ -153,7 +155,8 @@ impl Batch {
 
     /// Device bytes of the batch buffers.
     pub fn bytes(&self) -> u64 {
-        u64::from(self.capacity) * (PIXEL_BYTES + RAY_BYTES) + u64::from(self.hit_capacity) * HIT_BYTES
+        u64::from(self.capacity) * (PIXEL_BYTES + RAY_BYTES)
+            + u64::from(self.hit_capacity) * HIT_BYTES
     }
 
     /// Rays per batch of a query: as many as the hit buffer has room for (at least one).
@@ -202,10 +205,10 @@ impl Batch {
     /// Casts every ray of `source` (hits.len() / query.slots() of them), as many at a
     /// time as the buffers hold: loads each batch's rays and has `cast_batch` write their
     /// answers, `query.slots()` hits per ray. Arguments must have been checked (cast.rs).
-    pub fn cast(
+    pub fn cast<'a>(
         &mut self,
-        view: Option<&View>,
-        source: Source<'_>,
+        view: Option<&'a View>,
+        source: Source<'a>,
         query: Query,
         hits: &mut [Hit],
         mut cast_batch: impl FnMut(&mut Batch, &Loaded<'_>, &mut [Hit]) -> Result<()>,
@@ -235,6 +238,7 @@ impl Batch {
                 start,
                 count: n as u32,
                 width,
+                view,
                 query,
             };
             cast_batch(self, &loaded, &mut hits[start * slots..(start + n) * slots])?;

@@ -10,7 +10,10 @@ use crate::gpu_types::{Ray, View};
 fn check_floats(what: impl Fn() -> String, names: &[&str], values: &[[f32; 4]]) -> Result<()> {
     for (name, v) in names.iter().zip(values) {
         if let Some(i) = v.iter().position(|x| x.is_nan()) {
-            return Err(Error::InvalidArgument(format!("{}.{name}[{i}] is NaN", what())));
+            return Err(Error::InvalidArgument(format!(
+                "{}.{name}[{i}] is NaN",
+                what()
+            )));
         }
     }
     Ok(())

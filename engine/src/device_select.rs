@@ -273,7 +273,9 @@ mod tests {
         c.has_float64 = false;
         assert_eq!(
             unsuitable_reason(&c).as_deref(),
-            Some("no 64-bit floats in shaders (shaderFloat64), which the exact triangle test needs")
+            Some(
+                "no 64-bit floats in shaders (shaderFloat64), which the exact triangle test needs"
+            )
         );
     }
 

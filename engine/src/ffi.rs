@@ -146,6 +146,8 @@ pub struct VkpSceneStats {
     pub non_coherent: u32,
     /// Rays whose traversal ran out of iterations and were cast again by brute force.
     pub retried_rays: u64,
+    /// Frame views cast through screen-tile bins rather than the BVH traversal.
+    pub tile_frames: u64,
 }
 
 /// A device with the pick pipeline (opaque).
@@ -610,6 +612,7 @@ pub unsafe extern "C" fn vkp_scene_stats(
             max_stack: bvh.max_stack,
             non_coherent: u32::from(s.non_coherent),
             retried_rays: s.retried_rays,
+            tile_frames: s.tile_frames,
         };
         // SAFETY: checked non-null; the caller guarantees a writable VkpSceneStats.
         unsafe { out.write(stats) };

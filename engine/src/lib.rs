@@ -26,6 +26,7 @@ mod submit;
 
 use std::sync::{Arc, Mutex, MutexGuard};
 
+pub use accel::tiles::TileMode;
 pub use accel::{Accel, BvhStats, SceneStats};
 pub use device_select::DeviceOverride;
 pub use error::{Error, Result};
@@ -223,6 +224,14 @@ impl Scene {
         Ok(())
     }
 
+    /// Which way a BVH scene casts frames: through screen-tile bins, the traversal, or
+    /// whichever looks cheaper per view (the default, or VKPICK_TILES at creation). All
+    /// answer the same.
+    pub fn set_tile_mode(&self, mode: TileMode) -> Result<()> {
+        self.lock()?.accel.set_tile_mode(mode);
+        Ok(())
+    }
+
     fn cast(
         &self,
         view: Option<&View>,
@@ -232,9 +241,10 @@ impl Scene {
     ) -> Result<()> {
         let core = &mut *self.lock()?;
         let accel = &mut core.accel;
-        core.batch.cast(view, source, query, hits, |batch, loaded, out| {
-            accel.cast_batch(batch, loaded, out)
-        })
+        core.batch
+            .cast(view, source, query, hits, |batch, loaded, out| {
+                accel.cast_batch(batch, loaded, out)
+            })
     }
 
     fn lock(&self) -> Result<MutexGuard<'_, SceneCore>> {
@@ -289,7 +299,12 @@ impl Scene {
         same_len(count, query, hits.len())?;
         cast::check_view(view)?;
         cast::check_frame(view, first_pixel, count)?;
-        self.cast(Some(view), Source::Frame { first: first_pixel }, query, hits)
+        self.cast(
+            Some(view),
+            Source::Frame { first: first_pixel },
+            query,
+            hits,
+        )
     }
 
     /// `query`'s answers for arbitrary rays.

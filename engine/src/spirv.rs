@@ -537,9 +537,9 @@ mod tests {
                 scene_hi_z,
                 query,
                 slots,
-                pad1,
-                pad2,
-                pad3,
+                bin_shift_x,
+                bin_shift_y,
+                pad,
             }
         );
     }

@@ -8,7 +8,7 @@
 mod common;
 
 use common::*;
-use vkpick_engine::{Accel, Context, Hit, Query, Ray, Triangle, View};
+use vkpick_engine::{Accel, Context, Hit, Query, Ray, TileMode, Triangle, View};
 
 /// Fixed-seed xorshift: a failure reproduces.
 struct Rng(u64);
@@ -534,13 +534,20 @@ fn assert_lists(lists: &[Hit], nearest: &[Hit], k: usize, what: &str) {
         }
         multi += usize::from(n > 1);
     }
-    assert!(k == 1 || multi > 0, "{what}: no ray has two hits; the lists prove little");
+    assert!(
+        k == 1 || multi > 0,
+        "{what}: no ray has two hits; the lists prove little"
+    );
 }
 
 /// Any-hit answers: hit exactly where the nearest query hits.
 fn assert_any(any: &[Hit], nearest: &[Hit], what: &str) {
     for (i, (a, n)) in any.iter().zip(nearest).enumerate() {
-        assert_eq!(a.prim >= 0, n.prim >= 0, "{what}: ray {i}: any {a:?} nearest {n:?}");
+        assert_eq!(
+            a.prim >= 0,
+            n.prim >= 0,
+            "{what}: ray {i}: any {a:?} nearest {n:?}"
+        );
         assert!(a.prim >= -1, "{what}: ray {i}: {a:?}");
     }
 }
@@ -575,7 +582,10 @@ fn a_shorter_list_is_the_start_of_a_longer_one() {
     let long = frame_query(&brute, Query::Hits(32), &view);
     for scene in [&bvh, &brute] {
         let short = frame_query(scene, Query::Hits(3), &view);
-        let prefix: Vec<Hit> = long.chunks_exact(32).flat_map(|l| l[..3].to_vec()).collect();
+        let prefix: Vec<Hit> = long
+            .chunks_exact(32)
+            .flat_map(|l| l[..3].to_vec())
+            .collect();
         assert_same(&short, &prefix, "K = 3 against the first 3 of K = 32");
     }
     assert_same(&frame_query(&bvh, Query::Hits(32), &view), &long, "K = 32");
@@ -590,7 +600,11 @@ fn k_hit_rays_agree_including_intervals() {
     let mut r = Rng::new(12);
     let rays: Vec<Ray> = (0..6000)
         .map(|i| {
-            let o = [r.range(-30.0, 30.0), r.range(-30.0, 30.0), r.range(-30.0, 30.0)];
+            let o = [
+                r.range(-30.0, 30.0),
+                r.range(-30.0, 30.0),
+                r.range(-30.0, 30.0),
+            ];
             let a = [r.range(-8.0, 8.0), r.range(-8.0, 8.0), r.range(-8.0, 8.0)];
             let mut d = [a[0] - o[0], a[1] - o[1], a[2] - o[2]];
             if i % 3 == 0 {
@@ -624,8 +638,16 @@ fn rays_along_shared_edges_report_every_triangle_of_the_edge() {
     for i in 0..8 {
         for j in 0..8 {
             let (x, y) = (i as f32 - 4.0, j as f32 - 4.0);
-            tris.push(tri([x, y, -10.0], [x + 1.0, y, -10.0], [x + 1.0, y + 1.0, -10.0]));
-            tris.push(tri([x, y, -10.0], [x + 1.0, y + 1.0, -10.0], [x, y + 1.0, -10.0]));
+            tris.push(tri(
+                [x, y, -10.0],
+                [x + 1.0, y, -10.0],
+                [x + 1.0, y + 1.0, -10.0],
+            ));
+            tris.push(tri(
+                [x, y, -10.0],
+                [x + 1.0, y + 1.0, -10.0],
+                [x, y + 1.0, -10.0],
+            ));
         }
     }
     let (bvh, brute) = both(&ctx, &tris);
@@ -637,7 +659,10 @@ fn rays_along_shared_edges_report_every_triangle_of_the_edge() {
     assert_same(&rays_query(&bvh, Query::Hits(8), &rays), &lists, "edges");
     for (i, list) in lists.chunks_exact(8).enumerate() {
         let n = list.iter().take_while(|h| h.prim >= 0).count();
-        assert!(n >= 2, "ray {i} through a grid vertex or edge: {n} hits {list:?}");
+        assert!(
+            n >= 2,
+            "ray {i} through a grid vertex or edge: {n} hits {list:?}"
+        );
         assert!(list[..n].iter().all(|h| h.t == list[0].t), "ray {i}: one t");
     }
     assert_no_validation_messages(&ctx);
@@ -651,8 +676,16 @@ fn k_hit_and_any_rays_out_of_iterations_are_recast_by_brute_force() {
     bvh.set_max_iterations(3).unwrap();
     let view = view_of(1.0, 40, 30, 9);
     let b = frame_query(&brute, Query::Hits(5), &view);
-    assert_same(&frame_query(&bvh, Query::Hits(5), &view), &b, "retry, K = 5");
-    assert_any(&frame_query(&bvh, Query::Any, &view), &frame(&brute, &view), "retry any");
+    assert_same(
+        &frame_query(&bvh, Query::Hits(5), &view),
+        &b,
+        "retry, K = 5",
+    );
+    assert_any(
+        &frame_query(&bvh, Query::Any, &view),
+        &frame(&brute, &view),
+        "retry any",
+    );
     assert!(bvh.stats().unwrap().retried_rays > 100);
     assert_no_validation_messages(&ctx);
 }
@@ -684,7 +717,11 @@ fn bad_queries_are_refused() {
     for (q, n, says) in [
         (Query::Hits(0), 0, "1 to 1024 hits per ray, not 0"),
         (Query::Hits(1025), 1025, "not 1025"),
-        (Query::Hits(4), 3, "1 inputs of 4 hits each but room for 3 hits"),
+        (
+            Query::Hits(4),
+            3,
+            "1 inputs of 4 hits each but room for 3 hits",
+        ),
     ] {
         let mut h = vec![Hit::MISS; n];
         let e = scene.query_rays(q, &rays, &mut h).unwrap_err();
@@ -693,5 +730,190 @@ fn bad_queries_are_refused() {
     scene.query_rays(Query::Hits(4), &rays, &mut hits).unwrap();
     assert_eq!(hits[0].prim, 0);
     assert_eq!(hits[1], Hit::MISS);
+    assert_no_validation_messages(&ctx);
+}
+
+// Screen-tile bins (tiles.rs): the same frames through the bins, bit for bit brute force's.
+
+/// A BVH scene that casts every frame it can through the bins.
+fn tiled(ctx: &Context, tris: &[Triangle]) -> vkpick_engine::Scene {
+    let scene = ctx.create_scene_with(tris, Accel::Bvh).unwrap();
+    scene.set_tile_mode(TileMode::Always).unwrap();
+    scene
+}
+
+fn tile_frames(scene: &vkpick_engine::Scene) -> u64 {
+    scene.stats().unwrap().tile_frames
+}
+
+#[test]
+fn tiled_frames_agree_with_brute_force_over_many_magnitudes() {
+    let ctx = context();
+    for (i, &scale) in [1e-6f32, 1e-2, 1.0, 1e3, 1e7].iter().enumerate() {
+        let tris = soup(3000, scale, 100 + i as u64);
+        let (bins, brute) = (
+            tiled(&ctx, &tris),
+            ctx.create_scene_with(&tris, Accel::Brute).unwrap(),
+        );
+        let view = view_of(scale, 64, 48, 7 + i as u64);
+        let what = format!("tiles, scale {scale}");
+        assert_same(&frame(&bins, &view), &frame(&brute, &view), &what);
+        assert_eq!(
+            tile_frames(&bins),
+            1,
+            "{what}: the frame did not go through the bins"
+        );
+        let any = frame_query(&bins, Query::Any, &view);
+        assert_any(&any, &frame(&brute, &view), &what);
+    }
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn tiled_frames_agree_with_the_eye_inside_the_soup_and_on_shared_edges() {
+    let ctx = context();
+    // Triangles all around the eye, some crossing its plane and the near plane.
+    let tris = soup(4000, 1.0, 31);
+    let (bins, brute) = (
+        tiled(&ctx, &tris),
+        ctx.create_scene_with(&tris, Accel::Brute).unwrap(),
+    );
+    let mut view = view_of(1.0, 72, 40, 3);
+    view.eye = [0.05, -0.02, 0.1, 0.0];
+    view.depth = [0.01, 50.0, 0.0, 0.0];
+    view.frustum = [-0.012, 0.009, -0.006, 0.007];
+    assert_same(
+        &frame(&bins, &view),
+        &frame(&brute, &view),
+        "tiles, eye inside",
+    );
+    // An axis-aligned grid seen head-on: pixel rays along shared edges and vertices.
+    let mut grid = Vec::new();
+    for i in 0..40 {
+        for j in 0..40 {
+            let (x, y) = (i as f32 - 20.0, j as f32 - 20.0);
+            grid.push(tri(
+                [x, y, -10.0],
+                [x + 1.0, y, -10.0],
+                [x + 1.0, y + 1.0, -10.0],
+            ));
+            grid.push(tri(
+                [x, y, -10.0],
+                [x + 1.0, y + 1.0, -10.0],
+                [x, y + 1.0, -10.0],
+            ));
+        }
+    }
+    let (bins, brute) = (
+        tiled(&ctx, &grid),
+        ctx.create_scene_with(&grid, Accel::Brute).unwrap(),
+    );
+    let mut view = simple_view(80, 80);
+    view.frustum = [-2.0, 2.0, -2.0, 2.0];
+    assert_same(&frame(&bins, &view), &frame(&brute, &view), "tiles, grid");
+    // Shifted by half a pixel, so that grid lines run through pixel centres, and every
+    // fourth through the first column and row of a tile: a tile's bin must keep the
+    // triangles whose edge meets its border.
+    view.frustum = [-2.025, 1.975, -1.975, 2.025];
+    assert_same(
+        &frame(&bins, &view),
+        &frame(&brute, &view),
+        "tiles, grid on pixel centres",
+    );
+    assert_eq!(tile_frames(&bins), 2);
+
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn tiled_partial_frames_start_mid_row_and_span_batches() {
+    let ctx = context_with(vkpick_engine::Limits {
+        batch_rays: 1000,
+        ..Default::default()
+    });
+    let tris = soup(2000, 1.0, 8);
+    let (bins, brute) = (
+        tiled(&ctx, &tris),
+        ctx.create_scene_with(&tris, Accel::Brute).unwrap(),
+    );
+    let view = view_of(1.0, 77, 53, 4);
+    let full = frame(&brute, &view);
+    let (first, count) = (123u32, 77 * 53 - 123 - 45);
+    let mut part = vec![Hit::MISS; count];
+    bins.cast_frame(&view, first, &mut part).unwrap();
+    let range = first as usize..first as usize + count;
+    assert_same(&part, &full[range], "tiles, partial frame");
+    // One view binned once, for all its batches.
+    assert_eq!(tile_frames(&bins), 1);
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn a_tile_over_its_cap_is_traversed_and_auto_keeps_long_lists_off_the_bins() {
+    let ctx = context();
+    // 50,000 overlapping triangles in front of the frame's four middle tiles: more than
+    // TILE_MAX_ENTRIES (49,152) each, so those tiles' rays come back for the traversal.
+    let mut r = Rng::new(77);
+    let tris: Vec<Triangle> = (0..50_000)
+        .map(|_| {
+            let (x, y, z) = (
+                r.range(-0.5, -0.4),
+                r.range(-0.5, -0.4),
+                r.range(-11.0, -9.0),
+            );
+            flagged(tri([x, y, z], [x + 1.0, y, z], [x, y + 1.0, z + 0.01]))
+        })
+        .collect();
+    let (bins, brute) = (
+        tiled(&ctx, &tris),
+        ctx.create_scene_with(&tris, Accel::Brute).unwrap(),
+    );
+    // 32x32 pixels: the triangles cover pixel centres 15 and 16 and are binned to columns
+    // and rows 14 .. 17, tiles 1 and 2 of each axis; the tiles around them have empty lists.
+    let view = simple_view(32, 32);
+    assert_same(
+        &frame(&bins, &view),
+        &frame(&brute, &view),
+        "tiles, overflowing tile",
+    );
+    assert_eq!(tile_frames(&bins), 1);
+    // The same frame under Auto: the lists are far too long, so it is traversed.
+    let auto = ctx.create_scene_with(&tris, Accel::Bvh).unwrap();
+    auto.set_tile_mode(TileMode::Auto).unwrap();
+    assert_same(
+        &frame(&auto, &view),
+        &frame(&brute, &view),
+        "auto, long lists",
+    );
+    assert_eq!(
+        tile_frames(&auto),
+        0,
+        "auto took the bins for lists of ~50,000"
+    );
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn views_the_bins_cannot_serve_are_traversed() {
+    let ctx = context();
+    let tris = soup(500, 1.0, 12);
+    let (bins, brute) = (
+        tiled(&ctx, &tris),
+        ctx.create_scene_with(&tris, Accel::Brute).unwrap(),
+    );
+    let mut view = view_of(1.0, 32, 24, 5);
+    view.frustum[0] = 0.0; // l == r: every column the centre ray
+    view.frustum[1] = 0.0;
+    assert_same(&frame(&bins, &view), &frame(&brute, &view), "l == r");
+    assert_eq!(tile_frames(&bins), 0);
+    // Pixel lists and hit lists are traversed too.
+    let view = view_of(1.0, 32, 24, 5);
+    let pixels: Vec<[u32; 2]> = (0..24).flat_map(|y| (0..32).map(move |x| [x, y])).collect();
+    let mut a = vec![Hit::MISS; pixels.len()];
+    bins.cast_pixels(&view, &pixels, &mut a).unwrap();
+    assert_same(&a, &frame(&brute, &view), "pixels");
+    let lists = frame_query(&bins, Query::Hits(3), &view);
+    assert_eq!(lists, frame_query(&brute, Query::Hits(3), &view));
+    assert_eq!(tile_frames(&bins), 0);
     assert_no_validation_messages(&ctx);
 }

@@ -34,6 +34,10 @@ VKP_CONST uint BVH_BINDING_TRIANGLES = 2;  // usamplerBuffer, RGBA32UI, BVH_TRI_
 VKP_CONST uint BVH_BINDING_PIXELS = 3;     // readonly uvec2[] (MODE_PIXELS)
 VKP_CONST uint BVH_BINDING_RAYS = 4;       // readonly Ray[] (MODE_RAYS)
 VKP_CONST uint BVH_BINDING_HITS = 5;       // Hit[]
+// The tile pipeline (pick_tiles.comp) binds the view, triangles and batch buffers at the
+// same numbers, and its screen-tile bins here (no nodes).
+VKP_CONST uint TILE_BINDING_RANGES = 6;    // readonly uvec2[] per tile: first entry, count
+VKP_CONST uint TILE_BINDING_ENTRIES = 7;   // readonly uvec2[]: triangle, depth key (float bits)
 
 VKP_CONST uint BVH_NODE_TEXELS = 8u;
 VKP_CONST uint BVH_TRI_TEXELS = 3u;
@@ -60,6 +64,15 @@ VKP_CONST int HIT_RETRY = -2;
 // Pixels of MODE_FRAME go to workgroups in BVH_TILE x BVH_TILE tiles, so the rays of one
 // workgroup are neighbours and traverse the same nodes.
 VKP_CONST uint BVH_TILE = 8u;
+
+// Screen-tile bins (pick_tiles.comp, engine/src/accel/tiles.rs): the frame is cut into
+// bins of 2^bin_shift_x x 2^bin_shift_y pixels (push constants), row-major, tiles_x a row,
+// each inside one BVH_TILE x BVH_TILE workgroup (the engine bins whole tiles). A bin's range names its entries, sorted by depth key; a bin with
+// more than TILE_MAX_ENTRIES has the count TILE_OVERFLOW and its rays come back as
+// HIT_RETRY (the engine casts them through the BVH). The cap keeps a bin's loop inside
+// llvmpipe's iteration limit.
+VKP_CONST uint TILE_MAX_ENTRIES = 49152u;
+VKP_CONST uint TILE_OVERFLOW = 0xffffffffu;
 
 // Box tests are made conservative by growing every child box, per ray, by
 // BVH_MARGIN * max(scene_extent, |origin|_inf) * amplification in each axis. The watertight
@@ -102,9 +115,9 @@ struct BvhDispatch {
   float scene_hi_z;
   uint query;           // QUERY_*
   uint slots;           // Hit slots per ray in the hit buffer: 1, or QUERY_HITS' list length
-  uint pad1;
-  uint pad2;
-  uint pad3;
+  uint bin_shift_x;     // pick_tiles.comp: a bin is 2^bin_shift_x x 2^bin_shift_y pixels
+  uint bin_shift_y;
+  uint pad;
 };
 
 #ifdef __cplusplus

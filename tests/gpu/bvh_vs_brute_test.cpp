@@ -77,6 +77,10 @@ size_t compare(const Mesh& mesh, const CameraSpec& cam, const std::string& what,
   expect_memory_paths(brute, what + " brute");
   const gpu::View view = make_gpu_view(view_frame_at(cam, 0.0), cam);
   const size_t hits = expect_identical(frame(bvh, view), frame(brute, view), what + " frame");
+  // Under ctest's gpu.tiles.* run (VKPICK_TILES=always) the frame went through the bins.
+  if (tiles_always_env()) {
+    EXPECT_EQ(bvh.stats().tile_frames, 1u) << what;
+  }
   const auto rays = rays_through(mesh, ray_count, 17);
   std::vector<gpu::Hit> a(rays.size()), b(rays.size());
   bvh.cast_rays(rays, a);

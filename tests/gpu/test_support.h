@@ -50,6 +50,13 @@ inline bool force_staged_env() {
   return v && *v && std::string(v) != "0";
 }
 
+// Whether frames go through the screen-tile bins whenever they can (VKPICK_TILES=always,
+// as ctest's gpu.tiles.* run sets).
+inline bool tiles_always_env() {
+  const char* v = std::getenv("VKPICK_TILES");
+  return v && std::string(v) == "always";
+}
+
 // The harness of every GPU test process (one test per process under ctest):
 // - its own pipeline cache folder (XDG_CACHE_HOME), made fresh and removed at the end, so
 //   no cache left by another test or run changes this one; it starts with a copy of the

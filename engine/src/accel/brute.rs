@@ -289,6 +289,7 @@ impl Acceleration for Brute {
             device_bytes: u64::from(self.hittable) * TRIANGLE_BYTES,
             bvh: None,
             retried_rays: 0,
+            tile_frames: 0,
             staged: self.triangle_buffer.staged(),
             non_coherent: false,
         }

@@ -8,6 +8,10 @@
 //! iterations comes back as HIT_RETRY and is cast again by brute force over the
 //! leaf-ordered triangles (the pipeline's brute mode), in brute.rs's chunks and
 //! submissions, so a pathological ray is slow, never wrong.
+//!
+//! The nearest and any-hit queries of a frame may instead go through screen-tile bins of
+//! the same leaf-ordered triangles (tiles.rs, chosen per view); the rays of a tile over
+//! its cap come back as HIT_RETRY from there and are traversed.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -15,6 +19,7 @@ use std::time::Instant;
 use ash::vk;
 
 use super::brute::{self, Window};
+use super::tiles::{self, TileMode, TileScene, Tiles};
 use super::{texel_write, Accel, Acceleration, SceneStats, TexelView, PICK};
 use crate::batch::{Batch, Loaded, Source};
 use crate::bvh::gpu::{
@@ -52,7 +57,9 @@ pub struct Bvh {
     max_iterations: u32,
     /// Rays cast again by brute force so far (traversal ran out of iterations).
     retried: u64,
-    // Field order is drop order: the set and views go before the buffers they name.
+    // Field order is drop order: the sets and views go before the buffers they name.
+    /// Screen-tile bins for frames (None: too many triangles to keep their boxes).
+    tiles: Option<Tiles>,
     descriptors: DescriptorPool,
     _node_view: TexelView,
     _tri_view: TexelView,
@@ -62,7 +69,13 @@ pub struct Bvh {
 }
 
 impl Bvh {
-    pub fn new(pipeline: &Arc<Pipeline>, batch: &mut Batch, triangles: &[Triangle]) -> Result<Bvh> {
+    pub fn new(
+        pipeline: &Arc<Pipeline>,
+        tile_pipeline: &Arc<Pipeline>,
+        batch: &mut Batch,
+        triangles: &[Triangle],
+    ) -> Result<Bvh> {
+        let tile_mode = TileMode::from_env()?;
         let device = &pipeline.device;
         let start = Instant::now();
         let bvh: GpuBvh = build_bvh(triangles, &BuildConfig::default())?;
@@ -93,6 +106,13 @@ impl Bvh {
             device_bytes: bvh.bytes(),
             max_stack: bvh.max_stack,
         };
+        let tiles = if tile_mode != TileMode::Never && bvh.triangle_count() <= tiles::MAX_TRIANGLES
+        {
+            let host = TileScene::new(&bvh.triangles, bvh.scene_extent);
+            Some(Tiles::new(tile_pipeline, host, tri_view.raw, tile_mode)?)
+        } else {
+            None
+        };
         Ok(Bvh {
             stats,
             scene: BvhDispatch {
@@ -109,6 +129,7 @@ impl Bvh {
             tri_count: bvh.triangle_count() as u32,
             max_iterations: BVH_MAX_ITERATIONS,
             retried: 0,
+            tiles,
             descriptors,
             _node_view: node_view,
             _tri_view: tri_view,
@@ -194,6 +215,69 @@ impl Bvh {
     }
 }
 
+impl Bvh {
+    /// Casts the HIT_RETRY rays of a batch that the bins left (their tile is over its cap)
+    /// through the traversal.
+    fn traverse_retries(
+        &mut self,
+        batch: &mut Batch,
+        loaded: &Loaded<'_>,
+        out: &mut [Hit],
+    ) -> Result<()> {
+        let failed: Vec<usize> = (0..loaded.count as usize)
+            .filter(|&i| out[i].prim == HIT_RETRY)
+            .collect();
+        if failed.is_empty() {
+            return Ok(());
+        }
+        let mode = batch.load_selected(loaded, &failed)?;
+        let count = failed.len() as u32;
+        let push = BvhDispatch {
+            mode,
+            count,
+            max_iterations: self.max_iterations,
+            query: loaded.query.kind(),
+            slots: 1,
+            ..self.scene
+        };
+        let set = self.descriptors.sets[0];
+        batch.submitter.submit_and_wait(|rec| {
+            rec.bind(&self.pipeline, set);
+            rec.dispatch(&push, [count.div_ceil(GROUP), 1]);
+            Ok(())
+        })?;
+        let mut results = vec![Hit::MISS; failed.len()];
+        batch.read_hits_map(&mut results, miss_record)?;
+        for (&i, h) in failed.iter().zip(results) {
+            out[i] = h;
+        }
+        Ok(())
+    }
+
+    /// Whether this batch goes through the tile bins (prepared for its view).
+    fn through_tiles(&mut self, batch: &mut Batch, loaded: &Loaded<'_>) -> Result<bool> {
+        let (Some(tiles), Some(view)) = (self.tiles.as_mut(), loaded.view) else {
+            return Ok(false);
+        };
+        if !matches!(loaded.source, Source::Frame { .. })
+            || !matches!(loaded.query, Query::Nearest | Query::Any)
+        {
+            return Ok(false);
+        }
+        tiles.prepare(batch, view)
+    }
+}
+
+/// A traversal or tile miss writes only its prim (bvh.h); the rest of the record is the
+/// engine's to fill in.
+fn miss_record(h: Hit) -> Hit {
+    if h.prim == Hit::MISS.prim {
+        Hit::MISS
+    } else {
+        h
+    }
+}
+
 impl Acceleration for Bvh {
     fn cast_batch(
         &mut self,
@@ -201,6 +285,13 @@ impl Acceleration for Bvh {
         loaded: &Loaded<'_>,
         out: &mut [Hit],
     ) -> Result<()> {
+        if self.through_tiles(batch, loaded)? {
+            let tiles = self.tiles.as_ref().expect("bins were prepared");
+            tiles.cast(batch, loaded, &self.scene)?;
+            batch.read_hits_map(out, miss_record)?;
+            self.traverse_retries(batch, loaded, out)?;
+            return self.retry(batch, loaded, out);
+        }
         let (push, groups) = self.traversal(loaded);
         let set = self.descriptors.sets[0];
         batch.submitter.submit_and_wait(|rec| {
@@ -208,19 +299,12 @@ impl Acceleration for Bvh {
             rec.dispatch(&push, groups);
             Ok(())
         })?;
-        // A traversal miss writes only its prim (bvh.h); the rest of the record is the
-        // engine's to fill in. (A hits query writes whole records.)
+        // (A hits query writes whole records.)
         if matches!(loaded.query, Query::Hits(_)) {
             batch.read_hits(out)?;
             return self.retry(batch, loaded, out);
         }
-        batch.read_hits_map(out, |h| {
-            if h.prim == Hit::MISS.prim {
-                Hit::MISS
-            } else {
-                h
-            }
-        })?;
+        batch.read_hits_map(out, miss_record)?;
         self.retry(batch, loaded, out)
     }
 
@@ -231,6 +315,7 @@ impl Acceleration for Bvh {
             device_bytes: self.stats.device_bytes,
             bvh: Some(self.stats.clone()),
             retried_rays: self.retried,
+            tile_frames: self.tiles.as_ref().map_or(0, |t| t.frames),
             staged: self.nodes.staged() || self.tris.staged(),
             non_coherent: false,
         }
@@ -238,5 +323,11 @@ impl Acceleration for Bvh {
 
     fn set_max_iterations(&mut self, n: u32) {
         self.max_iterations = n.clamp(1, BVH_MAX_ITERATIONS);
+    }
+
+    fn set_tile_mode(&mut self, mode: TileMode) {
+        if let Some(t) = self.tiles.as_mut() {
+            t.set_mode(mode);
+        }
     }
 }

@@ -8,6 +8,7 @@
 
 pub mod brute;
 pub mod bvh;
+pub mod tiles;
 
 use std::sync::Arc;
 
@@ -47,6 +48,8 @@ pub struct SceneStats {
     pub bvh: Option<BvhStats>,
     /// Rays the BVH traversal gave up on and brute force answered, so far.
     pub retried_rays: u64,
+    /// Frame views cast through screen-tile bins (tiles.rs) rather than the traversal.
+    pub tile_frames: u64,
     /// Whether the scene data went through a staging buffer and a copy (a discrete GPU
     /// without resizable BAR, or `force_staged`) rather than a mapping.
     pub staged: bool,
@@ -68,23 +71,31 @@ pub trait Acceleration: Send {
     /// Caps the BVH traversal loop (tests force the brute-force re-cast with it); no
     /// effect on an acceleration without one.
     fn set_max_iterations(&mut self, _n: u32) {}
+
+    /// Which way frames are cast (tiles.rs); no effect on an acceleration without bins.
+    fn set_tile_mode(&mut self, _mode: tiles::TileMode) {}
 }
 
-/// The pick pipeline, made once per context and shared by every acceleration.
+/// The pick and tile pipelines, made once per context and shared by every acceleration.
 pub struct Pipelines {
     pick: Arc<Pipeline>,
+    tiles: Arc<Pipeline>,
 }
 
 impl Pipelines {
     pub fn new(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result<Pipelines> {
         Ok(Pipelines {
             pick: PICK.pipeline(device, cache)?,
+            tiles: tiles::TILES.pipeline(device, cache)?,
         })
     }
 
-    /// A hash of the shader the pipeline compiles: part of the pipeline cache's key.
+    /// A hash of the shaders the pipelines compile: part of the pipeline cache's key.
     pub fn shader_hash() -> Result<u64> {
-        let bytes: Vec<u8> = PICK.words()?.iter().flat_map(|w| w.to_le_bytes()).collect();
+        let mut bytes: Vec<u8> = Vec::new();
+        for shader in [&PICK, &tiles::TILES] {
+            bytes.extend(shader.words()?.iter().flat_map(|w| w.to_le_bytes()));
+        }
         Ok(pipeline_cache::fnv1a(&bytes))
     }
 
@@ -98,7 +109,7 @@ impl Pipelines {
         triangle_count(triangles.len())?;
         Ok(match accel {
             Accel::Brute => Box::new(brute::Brute::new(&self.pick, batch, triangles)?),
-            Accel::Bvh => Box::new(bvh::Bvh::new(&self.pick, batch, triangles)?),
+            Accel::Bvh => Box::new(bvh::Bvh::new(&self.pick, &self.tiles, batch, triangles)?),
         })
     }
 }
