@@ -125,6 +125,10 @@ pub const MAX_TRIANGLES: usize = 4 << 20;
 pub const AUTO_MAX_TESTS_PER_PIXEL: f64 = 16.0;
 /// More entries than this in all are never binned (the traversal casts the frame).
 const MAX_ENTRIES: u64 = 1 << 25;
+/// Under a limit, scenes of at least SAMPLE_MIN triangles are first sampled, one triangle
+/// in SAMPLE.
+const SAMPLE: usize = 16;
+const SAMPLE_MIN: usize = 16 * 1024;
 
 /// One triangle's data for binning, in the BVH's leaf order: its box and amplification.
 #[derive(Debug, Clone, Copy)]
@@ -341,31 +345,67 @@ pub fn bin(
     let origin = proj.eye.iter().fold(0.0f64, |m, c| m.max(c.abs()));
     // Twice the traversal's margin for a ray from the eye (pick_bvh.comp's delta).
     let grow = 2.0 * f64::from(BVH_MARGIN) * f64::from(scene.extent).max(origin).max(7.888609e-31);
+    let [bw, bh] = shape.size();
+    let pixels = f64::from(proj.size[0]) * f64::from(proj.size[1]);
+    let tile_pixels = f64::from(bw * bh);
+    let area = |r: &[u32; 4]| u64::from(r[2] - r[0] + 1) * u64::from(r[3] - r[1] + 1);
+    // Under a limit, every SAMPLE-th triangle first: a frame whose lists are too long by the
+    // estimate is given up for the price of a sixteenth of the binning.
+    if let Some(limit) = limit_tests {
+        if scene.boxes.len() >= SAMPLE_MIN {
+            let sampled: u64 = scene
+                .boxes
+                .par_iter()
+                .step_by(SAMPLE)
+                .filter_map(|t| proj.place(t, grow, shape).map(|p| area(&p.0)))
+                .sum();
+            if (sampled * SAMPLE as u64) as f64 * tile_pixels / pixels > limit {
+                return None;
+            }
+        }
+    }
     let placed: Vec<Option<([u32; 4], f32)>> = scene
         .boxes
         .par_iter()
         .map(|t| proj.place(t, grow, shape))
         .collect();
-    let [bw, bh] = shape.size();
     let tiles_x = proj.size[0].div_ceil(bw);
     let tiles_y = proj.size[1].div_ceil(bh);
     let tiles = tiles_x as usize * tiles_y as usize;
-    let mut counts = vec![0u32; tiles];
-    let mut total = 0u64;
-    for r in placed.iter().flatten().map(|p| p.0) {
-        total += u64::from(r[2] - r[0] + 1) * u64::from(r[3] - r[1] + 1);
-        if total > MAX_ENTRIES {
-            return None;
-        }
-        for ty in r[1]..=r[3] {
-            let row = &mut counts[(ty * tiles_x) as usize..][r[0] as usize..=r[2] as usize];
-            for c in row {
-                *c = c.saturating_add(1);
-            }
-        }
+    // Entries past which the limit (or MAX_ENTRIES) is exceeded (over-full bins counted
+    // whole: they are rare, and this only decides which way is faster).
+    let give_up = limit_tests.map_or(MAX_ENTRIES, |limit| {
+        MAX_ENTRIES.min((limit * pixels / tile_pixels) as u64)
+    });
+    let total: u64 = placed.par_iter().flatten().map(|p| area(&p.0)).sum();
+    if total > give_up {
+        return None;
     }
-    let pixels = f64::from(proj.size[0]) * f64::from(proj.size[1]);
-    let tile_pixels = f64::from(bw * bh);
+    // Counting, filling and sorting go by bands of bin rows, in parallel: a band touches
+    // only its own counts and its own run of entries.
+    let band_rows = tiles_y
+        .div_ceil(4 * rayon::current_num_threads().max(1) as u32)
+        .max(1);
+    let band_tiles = (band_rows * tiles_x) as usize;
+    let rows_of = |band: usize| {
+        let y0 = band as u32 * band_rows;
+        (y0, (y0 + band_rows).min(tiles_y) - 1)
+    };
+    let mut counts = vec![0u32; tiles];
+    counts
+        .par_chunks_mut(band_tiles)
+        .enumerate()
+        .for_each(|(band, chunk)| {
+            let (y0, y1) = rows_of(band);
+            for r in placed.iter().flatten().map(|p| p.0) {
+                for ty in r[1].max(y0)..=r[3].min(y1) {
+                    let row = &mut chunk[((ty - y0) * tiles_x) as usize..];
+                    for c in &mut row[r[0] as usize..=r[2] as usize] {
+                        *c = c.saturating_add(1);
+                    }
+                }
+            }
+        });
     let kept = |c: u32| c <= TILE_MAX_ENTRIES;
     let tests: f64 = counts
         .iter()
@@ -376,8 +416,11 @@ pub fn bin(
         return None;
     }
     let mut ranges = Vec::with_capacity(tiles);
+    // starts[t]: the first entry of bin t or of the next kept bin; one more at the end.
+    let mut starts = Vec::with_capacity(tiles + 1);
     let mut first = 0u32;
     for &c in &counts {
+        starts.push(first);
         if kept(c) {
             ranges.push([first, c]);
             first += c;
@@ -385,38 +428,45 @@ pub fn bin(
             ranges.push([0, TILE_OVERFLOW]);
         }
     }
+    starts.push(first);
     let mut entries = vec![[0u32; 2]; first as usize];
-    let mut fill: Vec<u32> = ranges.iter().map(|r| r[0]).collect();
-    for (j, p) in placed.iter().enumerate() {
-        let Some((r, key)) = p else { continue };
-        for ty in r[1]..=r[3] {
-            for tx in r[0]..=r[2] {
-                let tile = (ty * tiles_x + tx) as usize;
-                if kept(counts[tile]) {
-                    entries[fill[tile] as usize] = [j as u32, key.to_bits()];
-                    fill[tile] += 1;
+    let mut bands = Vec::new();
+    let mut rest: &mut [[u32; 2]] = &mut entries;
+    for band in 0..tiles.div_ceil(band_tiles) {
+        let (t0, t1) = (band * band_tiles, ((band + 1) * band_tiles).min(tiles));
+        let len = (starts[t1] - starts[t0]) as usize;
+        let (mine, tail) = std::mem::take(&mut rest).split_at_mut(len);
+        bands.push((band, t0, mine));
+        rest = tail;
+    }
+    bands.into_par_iter().for_each(|(band, t0, mine)| {
+        let (y0, y1) = rows_of(band);
+        let base = starts[t0];
+        let mut fill: Vec<u32> = (t0..t0 + band_tiles.min(tiles - t0))
+            .map(|t| starts[t] - base)
+            .collect();
+        for (j, p) in placed.iter().enumerate() {
+            let Some((r, key)) = p else { continue };
+            for ty in r[1].max(y0)..=r[3].min(y1) {
+                for tx in r[0]..=r[2] {
+                    let tile = (ty * tiles_x + tx) as usize;
+                    if kept(counts[tile]) {
+                        let at = &mut fill[tile - t0];
+                        mine[*at as usize] = [j as u32, key.to_bits()];
+                        *at += 1;
+                    }
                 }
             }
         }
-    }
-    // Each tile's list nearest first (key, then triangle: a fixed order).
-    let mut rest: &mut [[u32; 2]] = &mut entries;
-    let mut lists = Vec::with_capacity(tiles);
-    for r in &ranges {
-        if r[1] != TILE_OVERFLOW && r[1] > 1 {
-            let (list, tail) = std::mem::take(&mut rest).split_at_mut(r[1] as usize);
-            lists.push(list);
-            rest = tail;
-        } else if r[1] == 1 {
-            rest = &mut std::mem::take(&mut rest)[1..];
+        // Each bin's list nearest first (key, then triangle: a fixed order).
+        for t in t0..t0 + band_tiles.min(tiles - t0) {
+            let list = &mut mine[(starts[t] - base) as usize..(starts[t + 1] - base) as usize];
+            list.sort_unstable_by(|a, b| {
+                f32::from_bits(a[1])
+                    .total_cmp(&f32::from_bits(b[1]))
+                    .then(a[0].cmp(&b[0]))
+            });
         }
-    }
-    lists.par_iter_mut().for_each(|list| {
-        list.sort_unstable_by(|a, b| {
-            f32::from_bits(a[1])
-                .total_cmp(&f32::from_bits(b[1]))
-                .then(a[0].cmp(&b[0]))
-        })
     });
     Some(Bins {
         shape,
