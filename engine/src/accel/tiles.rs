@@ -119,9 +119,9 @@ impl BinShape {
 pub const MAX_TRIANGLES: usize = 4 << 20;
 /// Auto takes the bins when the tiles' lists hold at most this many entries per pixel of
 /// the frame on average (each pixel tests its tile's list until its early exit). Measured
-/// at 1920x1080 on lavapipe (docs/benchmarks.md): the bins won at 4 to 15 (the room, the
-/// bunny, the armadillo, near and far, 1.2x to 2.7x) and lost at 20 (builtin:spheres
-/// framed far, 0.8x).
+/// at 1920x1080 on lavapipe with the binning in every frame (docs/benchmarks.md): the bins
+/// won or drew at 4 to 15 (the room; the bunny, the armadillo and the teapot framed far and
+/// close, up to 2x framed close) and lost at 20 (builtin:spheres framed far, 0.8x).
 pub const AUTO_MAX_TESTS_PER_PIXEL: f64 = 16.0;
 /// More entries than this in all are never binned (the traversal casts the frame).
 const MAX_ENTRIES: u64 = 1 << 25;
