@@ -68,3 +68,21 @@ def test_every_scene_command_offers_accel(vk):
         h = vk(c, "--help").out
         if "--backend" in h:
             assert "--accel" in h, c
+
+
+def test_frames_through_the_tile_bins_and_the_traversal_are_the_same_bytes(vk, tmp_path):
+    # The room's frames: auto takes the bins for them (short lists), never the traversal.
+    out = {}
+    for mode in ["always", "never", "auto"]:
+        r = vk("frames", "--mesh", "builtin:room", "--fps", "2", "--out", tmp_path / mode,
+               "--quiet", env={"VKPICK_TILES": mode})
+        assert r.code == 0, r.err
+        out[mode] = sorted((p.name, p.read_bytes()) for p in (tmp_path / mode).glob("*.npy"))
+    assert len(out["never"]) > 3
+    assert out["always"] == out["never"] == out["auto"]
+
+
+def test_a_bad_tiles_mode_is_refused_with_its_name(vk):
+    r = vk("pick", "--mesh", "builtin:tri", "--pixel", "1,1", env={"VKPICK_TILES": "sometimes"})
+    assert r.code == 1
+    assert 'VKPICK_TILES is "sometimes"' in r.err and "auto, always or never" in r.err

@@ -95,8 +95,8 @@ impl TileMode {
 
 /// The pixels of one bin: 2^shift_x x 2^shift_y (pick_tiles.comp reads them from the push
 /// constants). The engine bins whole 8x8 tiles: bins of 4x2 pixels, one per subgroup of 8
-/// lanes on llvmpipe, shortened the lists 5x but doubled the binning, and frames measured
-/// 10-15% slower (docs/benchmarks.md).
+/// lanes on llvmpipe, gave shorter lists but more binning, and frames measured up to 13%
+/// slower (docs/benchmarks.md, "Screen-tile bins").
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct BinShape {
     pub shift_x: u32,
