@@ -13,14 +13,31 @@ set(VKPICK_ENGINE_LIB "${VKPICK_CARGO_TARGET_DIR}/release/libvkpick_engine.a")
 # build.rs generates the engine's GPU types from the shared headers (bindgen).
 file(GLOB_RECURSE engine_sources CONFIGURE_DEPENDS "${VKPICK_ENGINE_DIR}/src/*.rs"
      "${CMAKE_SOURCE_DIR}/shaders/shared/*.h")
-set(cargo_env ${CMAKE_COMMAND} -E env "VKPICK_SPIRV_DIR=${VKPICK_SPIRV_DIR}"
+# The engine embeds the SPIR-V from a folder inside cargo's target folder, copied there only
+# when it differs: every build tree sharing that target folder (the sanitizer build, the
+# wheel's) then passes cargo the same VKPICK_SPIRV_DIR and the same files, and the engine
+# is not compiled again for a folder name.
+set(VKPICK_ENGINE_SPIRV_DIR "${VKPICK_CARGO_TARGET_DIR}/spirv")
+set(engine_spirv "")
+foreach(spv IN LISTS VKPICK_SPIRV_FILES)
+  get_filename_component(name "${spv}" NAME)
+  list(APPEND engine_spirv "${VKPICK_ENGINE_SPIRV_DIR}/${name}")
+endforeach()
+add_custom_command(
+  OUTPUT ${engine_spirv}
+  COMMAND "${CMAKE_COMMAND}" -E make_directory "${VKPICK_ENGINE_SPIRV_DIR}"
+  COMMAND "${CMAKE_COMMAND}" -E copy_if_different ${VKPICK_SPIRV_FILES} "${VKPICK_ENGINE_SPIRV_DIR}"
+  DEPENDS ${VKPICK_SPIRV_FILES}
+  COMMENT "SPIR-V for the engine"
+  VERBATIM)
+set(cargo_env ${CMAKE_COMMAND} -E env "VKPICK_SPIRV_DIR=${VKPICK_ENGINE_SPIRV_DIR}"
     "CARGO_TARGET_DIR=${VKPICK_CARGO_TARGET_DIR}")
 
 add_custom_command(
   OUTPUT "${VKPICK_ENGINE_LIB}"
   COMMAND ${cargo_env} "${CARGO}" build --locked --release --quiet
           --manifest-path "${VKPICK_ENGINE_DIR}/Cargo.toml"
-  DEPENDS ${engine_sources} ${VKPICK_SPIRV_FILES} "${VKPICK_ENGINE_DIR}/Cargo.toml"
+  DEPENDS ${engine_sources} ${engine_spirv} "${VKPICK_ENGINE_DIR}/Cargo.toml"
           "${VKPICK_ENGINE_DIR}/Cargo.lock" "${VKPICK_ENGINE_DIR}/build.rs"
   COMMENT "cargo: vkpick engine"
   USES_TERMINAL

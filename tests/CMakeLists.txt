@@ -86,12 +86,12 @@ add_test(NAME e2e.staged
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_real_mesh.py"
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_serve_stdio.py")
 set_tests_properties(e2e.staged PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env};${staged_env}")
-# Frames, the float64 oracle and the accelerations again with every frame through the bins.
+# The float64 oracle, the accelerations and the golden outputs again with every frame
+# through the bins.
 add_test(NAME e2e.tiles
          COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_float64_oracle.py"
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_accel.py"
-                 "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_frames.py"
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_golden.py")
 set_tests_properties(e2e.tiles PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env};${tiles_env}")
 

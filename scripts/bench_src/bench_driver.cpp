@@ -436,6 +436,20 @@ json run(const Options& o) {
                        : double(std::count_if(vk_hits.begin(), vk_hits.end(),
                                               [](auto& x) { return x.prim >= 0; })) /
                              double(rays.size());
+      if (brute && !rays.empty()) {
+        // Brute force on an even sample of the bounce rays (the frame's brute budget): the
+        // BVH's answers must be its bits.
+        const auto idx = sample(rays.size(), uint64_t(o.brute_budget / double(n)));
+        std::vector<gpu::Ray> some(idx.size());
+        for (size_t i = 0; i < idx.size(); ++i) some[i] = rays[idx[i]];
+        std::vector<gpu::Hit> bh(some.size());
+        brute->cast_rays(some, bh);
+        json b;
+        b["rays"] = some.size();
+        b["bit_mismatches"] = bit_mismatches(vk_hits, bh, idx);
+        b["ok"] = b["bit_mismatches"].get<uint64_t>() == 0;
+        agree["incoherent_vk_brute"] = b;
+      }
       if (embree) {
         std::vector<gpu::Hit> e_hits;
         const double e_ms = timed(o.warmup, o.frames, [&] { embree->cast_rays(rays, e_hits); });

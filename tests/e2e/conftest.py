@@ -15,6 +15,25 @@ from suite_support import (IN_CI, own_cache, pytest_runtest_makereport,  # noqa:
 # the memory-bound assertions hold only for the normal build (the main ctest run checks them).
 SANITIZED = os.environ.get("VKPICK_SANITIZED") == "1"
 
+# Left out of the sanitized run (scripts/sanitize), where they took a quarter of its time:
+# their time goes to the engine and numpy, not to host code the other tests leave
+# unexercised. The float64 oracle checks the shader's arithmetic (the engine is the same
+# library in both builds), and the 8K frame checks a memory bound that only the main run
+# measures (the sanitizers' shadow memory would swamp it). They run in the main ctest.
+SANITIZED_LEAVES_OUT = ("test_float64_oracle.py::", "test_frames.py::test_8k_frame_in_bounded_memory")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under the sanitizers, deselect SANITIZED_LEAVES_OUT (deselected, not skipped)."""
+    if not SANITIZED:
+        return
+    keep, drop = [], []
+    for item in items:
+        (drop if any(s in item.nodeid for s in SANITIZED_LEAVES_OUT) else keep).append(item)
+    if drop:
+        config.hook.pytest_deselected(items=drop)
+        items[:] = keep
+
 VKPICK = os.environ.get("VKPICK_BIN", str(pathlib.Path(__file__).resolve().parents[2] / "build/host/vkpick"))
 
 # Validation is on unless a run turns it off explicitly (VKPICK_VALIDATION=0): pytest run

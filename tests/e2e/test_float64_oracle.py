@@ -29,11 +29,8 @@ POINT_REL = 2e-6
 MIN_CERTAIN = 0.9
 SIZE = (32, 24)
 # 20 cameras with `scripts/test --long` (VKPICK_LONG=1), 10 in a normal run (CI's 20-minute
-# budget), 6 under the sanitizers (the same checks, a slower binary).
-if os.environ.get("VKPICK_SANITIZED") == "1":
-    CAMERAS = 6
-else:
-    CAMERAS = 20 if os.environ.get("VKPICK_LONG") == "1" else 10
+# budget). (The sanitized run leaves this file out: conftest.py, SANITIZED_LEAVES_OUT.)
+CAMERAS = 20 if os.environ.get("VKPICK_LONG") == "1" else 10
 CONFIGS = [("vulkan", "bvh"), ("vulkan", "brute"), ("cpu", "bvh")]
 
 

@@ -54,8 +54,13 @@ def test_the_wheel_installs_into_a_fresh_venv_and_runs_from_elsewhere(tmp_path):
     wheels = tmp_path / "wheels"
     cargo = os.environ.get("VKPICK_CARGO_TARGET_DIR")
     cargo_define = [f"--config-settings=cmake.define.VKPICK_CARGO_TARGET_DIR={cargo}"] if cargo else []
+    # Built without optimization (CMake build type None: no -O flags), which compiles the
+    # host in a fraction of Release's time; the engine is cargo's release build either way.
+    # What is tested is the packaging, and the frame must still equal the Release build's
+    # bit for bit (the host rounds alike at every level: -ffp-contract=off, SSE2).
     run([sys.executable, "-m", "pip", "wheel", SOURCE, "--no-deps", "--no-build-isolation",
-         "--disable-pip-version-check", "-q", "-w", wheels, *cargo_define], cwd=tmp_path)
+         "--disable-pip-version-check", "-q", "-w", wheels, "--config-settings=cmake.build-type=None",
+         *cargo_define], cwd=tmp_path)
     (wheel,) = wheels.glob("vkpick-*.whl")
 
     venv = tmp_path / "venv"
