@@ -281,10 +281,8 @@ fn rays_grazing_the_scene_box_agree() {
     assert_no_validation_messages(&ctx);
 }
 
-#[test]
-fn grid_of_shared_edges_agrees() {
-    // An axis-aligned grid of quads: pixel rays run exactly along shared edges and box faces.
-    let ctx = context();
+/// A 40x40 grid of axis-aligned unit quads at z = -10, two triangles each.
+fn grid_quads() -> Vec<Triangle> {
     let mut tris = Vec::new();
     for i in 0..40 {
         for j in 0..40 {
@@ -301,6 +299,14 @@ fn grid_of_shared_edges_agrees() {
             ));
         }
     }
+    tris
+}
+
+#[test]
+fn grid_of_shared_edges_agrees() {
+    // An axis-aligned grid of quads: pixel rays run exactly along shared edges and box faces.
+    let ctx = context();
+    let tris = grid_quads();
     let (bvh, brute) = both(&ctx, &tris);
     let mut view = simple_view(80, 80);
     view.frustum = [-2.0, 2.0, -2.0, 2.0];
@@ -742,6 +748,15 @@ fn tiled(ctx: &Context, tris: &[Triangle]) -> vkpick_engine::Scene {
     scene
 }
 
+/// A scene through the bins (Always) and its brute-force oracle.
+fn tiled_and_brute(
+    ctx: &Context,
+    tris: &[Triangle],
+) -> (vkpick_engine::Scene, vkpick_engine::Scene) {
+    let brute = ctx.create_scene_with(tris, Accel::Brute).unwrap();
+    (tiled(ctx, tris), brute)
+}
+
 fn tile_frames(scene: &vkpick_engine::Scene) -> u64 {
     scene.stats().unwrap().tile_frames
 }
@@ -774,10 +789,7 @@ fn tiled_frames_agree_with_the_eye_inside_the_soup_and_on_shared_edges() {
     let ctx = context();
     // Triangles all around the eye, some crossing its plane and the near plane.
     let tris = soup(4000, 1.0, 31);
-    let (bins, brute) = (
-        tiled(&ctx, &tris),
-        ctx.create_scene_with(&tris, Accel::Brute).unwrap(),
-    );
+    let (bins, brute) = tiled_and_brute(&ctx, &tris);
     let mut view = view_of(1.0, 72, 40, 3);
     view.eye = [0.05, -0.02, 0.1, 0.0];
     view.depth = [0.01, 50.0, 0.0, 0.0];
@@ -788,26 +800,8 @@ fn tiled_frames_agree_with_the_eye_inside_the_soup_and_on_shared_edges() {
         "tiles, eye inside",
     );
     // An axis-aligned grid seen head-on: pixel rays along shared edges and vertices.
-    let mut grid = Vec::new();
-    for i in 0..40 {
-        for j in 0..40 {
-            let (x, y) = (i as f32 - 20.0, j as f32 - 20.0);
-            grid.push(tri(
-                [x, y, -10.0],
-                [x + 1.0, y, -10.0],
-                [x + 1.0, y + 1.0, -10.0],
-            ));
-            grid.push(tri(
-                [x, y, -10.0],
-                [x + 1.0, y + 1.0, -10.0],
-                [x, y + 1.0, -10.0],
-            ));
-        }
-    }
-    let (bins, brute) = (
-        tiled(&ctx, &grid),
-        ctx.create_scene_with(&grid, Accel::Brute).unwrap(),
-    );
+    let grid = grid_quads();
+    let (bins, brute) = tiled_and_brute(&ctx, &grid);
     let mut view = simple_view(80, 80);
     view.frustum = [-2.0, 2.0, -2.0, 2.0];
     assert_same(&frame(&bins, &view), &frame(&brute, &view), "tiles, grid");
@@ -832,10 +826,7 @@ fn tiled_partial_frames_start_mid_row_and_span_batches() {
         ..Default::default()
     });
     let tris = soup(2000, 1.0, 8);
-    let (bins, brute) = (
-        tiled(&ctx, &tris),
-        ctx.create_scene_with(&tris, Accel::Brute).unwrap(),
-    );
+    let (bins, brute) = tiled_and_brute(&ctx, &tris);
     let view = view_of(1.0, 77, 53, 4);
     let full = frame(&brute, &view);
     let (first, count) = (123u32, 77 * 53 - 123 - 45);
@@ -864,10 +855,7 @@ fn a_tile_over_its_cap_is_traversed_and_auto_keeps_long_lists_off_the_bins() {
             flagged(tri([x, y, z], [x + 1.0, y, z], [x, y + 1.0, z + 0.01]))
         })
         .collect();
-    let (bins, brute) = (
-        tiled(&ctx, &tris),
-        ctx.create_scene_with(&tris, Accel::Brute).unwrap(),
-    );
+    let (bins, brute) = tiled_and_brute(&ctx, &tris);
     // 32x32 pixels: the triangles cover pixel centres 15 and 16 and are binned to columns
     // and rows 14 .. 17, tiles 1 and 2 of each axis; the tiles around them have empty lists.
     let view = simple_view(32, 32);
@@ -897,10 +885,7 @@ fn a_tile_over_its_cap_is_traversed_and_auto_keeps_long_lists_off_the_bins() {
 fn views_the_bins_cannot_serve_are_traversed() {
     let ctx = context();
     let tris = soup(500, 1.0, 12);
-    let (bins, brute) = (
-        tiled(&ctx, &tris),
-        ctx.create_scene_with(&tris, Accel::Brute).unwrap(),
-    );
+    let (bins, brute) = tiled_and_brute(&ctx, &tris);
     let mut view = view_of(1.0, 32, 24, 5);
     view.frustum[0] = 0.0; // l == r: every column the centre ray
     view.frustum[1] = 0.0;

@@ -114,18 +114,21 @@ impl Pipelines {
     }
 }
 
+/// Where both shaders bind the batch buffers (shared/bvh.h).
+pub(crate) const BATCH: BatchBindings = BatchBindings {
+    view: BVH_BINDING_VIEW,
+    pixels: BVH_BINDING_PIXELS,
+    rays: BVH_BINDING_RAYS,
+    hits: BVH_BINDING_HITS,
+};
+
 /// shaders/pick_bvh.comp (compiled by CMake, see build.rs), the one pick shader: BVH
 /// traversal, or brute force over a triangle window (`brute = 1`). Nodes and triangles are
 /// uniform texel buffers.
 pub const PICK: Shader = Shader {
     name: "pick_bvh.comp.spv",
     spirv: include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_bvh.comp.spv")),
-    batch: BatchBindings {
-        view: BVH_BINDING_VIEW,
-        pixels: BVH_BINDING_PIXELS,
-        rays: BVH_BINDING_RAYS,
-        hits: BVH_BINDING_HITS,
-    },
+    batch: BATCH,
     data: &[
         (BVH_BINDING_NODES, vk::DescriptorType::UNIFORM_TEXEL_BUFFER),
         (

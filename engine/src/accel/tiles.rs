@@ -29,13 +29,12 @@ use std::sync::Arc;
 use ash::vk;
 use rayon::prelude::*;
 
-use super::{texel_write, Shader};
-use crate::batch::{Batch, BatchBindings, Loaded};
+use super::{texel_write, Shader, BATCH};
+use crate::batch::{Batch, Loaded};
 use crate::bvh::amplification;
 use crate::bvh::gpu::{
-    BvhDispatch, BVH_BINDING_HITS, BVH_BINDING_PIXELS, BVH_BINDING_RAYS, BVH_BINDING_TRIANGLES,
-    BVH_BINDING_VIEW, BVH_MARGIN, BVH_TILE, TILE_BINDING_ENTRIES, TILE_BINDING_RANGES,
-    TILE_MAX_ENTRIES, TILE_OVERFLOW,
+    BvhDispatch, BVH_BINDING_TRIANGLES, BVH_MARGIN, BVH_TILE, TILE_BINDING_ENTRIES,
+    TILE_BINDING_RANGES, TILE_MAX_ENTRIES, TILE_OVERFLOW,
 };
 use crate::error::Result;
 use crate::gpu_types::{Triangle, View, MODE_FRAME};
@@ -47,12 +46,7 @@ use crate::pipeline::{DescriptorPool, Pipeline};
 pub const TILES: Shader = Shader {
     name: "pick_tiles.comp.spv",
     spirv: include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_tiles.comp.spv")),
-    batch: BatchBindings {
-        view: BVH_BINDING_VIEW,
-        pixels: BVH_BINDING_PIXELS,
-        rays: BVH_BINDING_RAYS,
-        hits: BVH_BINDING_HITS,
-    },
+    batch: BATCH,
     data: &[
         (
             BVH_BINDING_TRIANGLES,
