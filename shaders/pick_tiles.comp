@@ -13,9 +13,10 @@
 // ray leaves its list at the first entry whose key lies beyond its best hit's depth by
 // more than rounding: no later triangle can be nearer or tie.
 //
-// Modes: MODE_FRAME (frame pixels first .. first + count - 1; the workgroup grid starts at
-// a tile row, so a workgroup's pixels are one bin) and MODE_PIXELS (listed pixels, each
-// reading its own bin's list). Queries: QUERY_NEAREST and QUERY_ANY.
+// Mode: MODE_FRAME only (frame pixels first .. first + count - 1; the workgroup grid starts
+// at a tile row, so a workgroup's pixels are one bin). The pixel and ray buffers are
+// declared because the batch layer binds them for every pipeline; pixel lists and rays are
+// traversed. Queries: QUERY_NEAREST and QUERY_ANY.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
 
@@ -56,23 +57,15 @@ bool load_triangle(uint j, out vec3 p0, out vec3 p1, out vec3 p2, out int prim) 
 }
 
 void main() {
-  uint i;
-  uvec2 p;
-  if (pc.mode == MODE_FRAME) {
-    // The same 4x2 blocks per SIMD batch as pick_bvh.comp's frames.
-    uint li = gl_LocalInvocationIndex;
-    uvec2 lq = uvec2((li & 3u) | ((li >> 3u) & 1u) << 2u, ((li >> 2u) & 1u) | (li >> 4u) << 1u);
-    uvec2 q = gl_WorkGroupID.xy * BVH_TILE + lq;
-    p = uvec2(q.x, pc.first_row + q.y);
-    if (p.x >= view.size.x) return;
-    uint k = p.y * view.size.x + p.x;
-    if (k < pc.first || k - pc.first >= pc.count) return;
-    i = k - pc.first;
-  } else {
-    i = gl_WorkGroupID.x * (BVH_TILE * BVH_TILE) + gl_LocalInvocationIndex;
-    if (i >= pc.count) return;
-    p = pixels[i];
-  }
+  // MODE_FRAME, in the same 4x2 blocks per SIMD batch as pick_bvh.comp's frames.
+  uint li = gl_LocalInvocationIndex;
+  uvec2 lq = uvec2((li & 3u) | ((li >> 3u) & 1u) << 2u, ((li >> 2u) & 1u) | (li >> 4u) << 1u);
+  uvec2 q = gl_WorkGroupID.xy * BVH_TILE + lq;
+  uvec2 p = uvec2(q.x, pc.first_row + q.y);
+  if (p.x >= view.size.x) return;
+  uint k = p.y * view.size.x + p.x;
+  if (k < pc.first || k - pc.first >= pc.count) return;
+  uint i = k - pc.first;
 
   vec3 o;
   vec3 d;

@@ -69,6 +69,22 @@ impl Submitter {
         Ok(())
     }
 
+    /// One dispatch of `pipeline` over `groups` with descriptor set `set` and push
+    /// constants `push`, submitted and waited for (`submit_and_wait`).
+    pub fn submit_dispatch<P: Pod>(
+        &mut self,
+        pipeline: &Pipeline,
+        set: vk::DescriptorSet,
+        push: &P,
+        groups: [u32; 2],
+    ) -> Result<()> {
+        self.submit_and_wait(|rec| {
+            rec.bind(pipeline, set);
+            rec.dispatch(push, groups);
+            Ok(())
+        })
+    }
+
     /// Records the commands `record` adds, submits them and waits for them (at most the
     /// timeout; then `Error::Timeout`, and the next call waits for them first). When it
     /// returns Ok, the host sees every buffer write the commands made.

@@ -174,83 +174,84 @@ impl Bvh {
         }
     }
 
-    /// Casts the HIT_RETRY rays of a batch (their first slot says so) again by brute
-    /// force.
-    fn retry(&mut self, batch: &mut Batch, loaded: &Loaded<'_>, out: &mut [Hit]) -> Result<()> {
+    /// Loads the rays of a batch whose first slot says HIT_RETRY as a batch of their own,
+    /// has `cast` answer them (the batch holds them; the push constants name their mode,
+    /// count and query; `cast` fills their slots) and puts the answers back in `out`.
+    /// Returns how many there were.
+    fn recast(
+        &self,
+        batch: &mut Batch,
+        loaded: &Loaded<'_>,
+        out: &mut [Hit],
+        cast: impl FnOnce(&mut Batch, BvhDispatch, &mut [Hit]) -> Result<()>,
+    ) -> Result<usize> {
         let slots = loaded.query.slots() as usize;
         let failed: Vec<usize> = (0..loaded.count as usize)
             .filter(|&i| out[i * slots].prim == HIT_RETRY)
             .collect();
         if failed.is_empty() {
-            return Ok(());
+            return Ok(0);
         }
-        self.retried += failed.len() as u64;
         let mode = batch.load_selected(loaded, &failed)?;
-        let count = failed.len() as u32;
+        let push = BvhDispatch {
+            mode,
+            count: failed.len() as u32,
+            query: loaded.query.kind(),
+            slots: loaded.query.slots(),
+            ..self.scene
+        };
         let mut results = vec![Hit::MISS; failed.len() * slots];
-        if self.tri_count > 0 {
-            let windows = [Window {
-                base: 0,
-                count: self.tri_count,
-            }];
+        cast(batch, push, &mut results)?;
+        for (&i, h) in failed.iter().zip(results.chunks_exact(slots)) {
+            out[i * slots..(i + 1) * slots].copy_from_slice(h);
+        }
+        Ok(failed.len())
+    }
+
+    /// Casts the HIT_RETRY rays of a batch (the traversal gave up on them) again by brute
+    /// force.
+    fn retry(&mut self, batch: &mut Batch, loaded: &Loaded<'_>, out: &mut [Hit]) -> Result<()> {
+        let windows = [Window {
+            base: 0,
+            count: self.tri_count,
+        }];
+        let retried = self.recast(batch, loaded, out, |batch, push, results| {
+            if self.tri_count == 0 {
+                return Ok(());
+            }
             brute::cast_chunks(
                 batch,
                 &self.pipeline,
                 &windows,
                 &self.descriptors.sets,
-                BvhDispatch {
-                    mode,
-                    count,
-                    query: loaded.query.kind(),
-                    slots: loaded.query.slots(),
-                    ..self.scene
-                },
+                push,
             )?;
-            batch.read_hits(&mut results)?;
-        }
-        for (&i, h) in failed.iter().zip(results.chunks_exact(slots)) {
-            out[i * slots..(i + 1) * slots].copy_from_slice(h);
-        }
+            batch.read_hits(results)
+        })?;
+        self.retried += retried as u64;
         Ok(())
     }
-}
 
-impl Bvh {
     /// Casts the HIT_RETRY rays of a batch that the bins left (their tile is over its cap)
     /// through the traversal.
     fn traverse_retries(
-        &mut self,
+        &self,
         batch: &mut Batch,
         loaded: &Loaded<'_>,
         out: &mut [Hit],
     ) -> Result<()> {
-        let failed: Vec<usize> = (0..loaded.count as usize)
-            .filter(|&i| out[i].prim == HIT_RETRY)
-            .collect();
-        if failed.is_empty() {
-            return Ok(());
-        }
-        let mode = batch.load_selected(loaded, &failed)?;
-        let count = failed.len() as u32;
-        let push = BvhDispatch {
-            mode,
-            count,
-            max_iterations: self.max_iterations,
-            query: loaded.query.kind(),
-            slots: 1,
-            ..self.scene
-        };
-        let set = self.descriptors.sets[0];
-        batch.submitter.submit_and_wait(|rec| {
-            rec.bind(&self.pipeline, set);
-            rec.dispatch(&push, [count.div_ceil(GROUP), 1]);
-            Ok(())
+        self.recast(batch, loaded, out, |batch, push, results| {
+            let push = BvhDispatch {
+                max_iterations: self.max_iterations,
+                ..push
+            };
+            let groups = [push.count.div_ceil(GROUP), 1];
+            let set = self.descriptors.sets[0];
+            batch
+                .submitter
+                .submit_dispatch(&self.pipeline, set, &push, groups)?;
+            batch.read_hits_map(results, miss_record)
         })?;
-        let mut results = vec![Hit::MISS; failed.len()];
-        batch.read_hits_map(&mut results, miss_record)?;
-        for (&i, h) in failed.iter().zip(results) {
-            out[i] = h;
-        }
         Ok(())
     }
 
@@ -294,11 +295,9 @@ impl Acceleration for Bvh {
         }
         let (push, groups) = self.traversal(loaded);
         let set = self.descriptors.sets[0];
-        batch.submitter.submit_and_wait(|rec| {
-            rec.bind(&self.pipeline, set);
-            rec.dispatch(&push, groups);
-            Ok(())
-        })?;
+        batch
+            .submitter
+            .submit_dispatch(&self.pipeline, set, &push, groups)?;
         // (A hits query writes whole records.)
         if matches!(loaded.query, Query::Hits(_)) {
             batch.read_hits(out)?;

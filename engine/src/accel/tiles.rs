@@ -168,7 +168,6 @@ impl TileScene {
 /// are (leaf-order triangle, depth key bits), sorted by key within a bin.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bins {
-    pub shape: BinShape,
     pub tiles_x: u32,
     pub tiles_y: u32,
     pub ranges: Vec<[u32; 2]>,
@@ -463,7 +462,6 @@ pub fn bin(
         }
     });
     Some(Bins {
-        shape,
         tiles_x,
         tiles_y,
         ranges,
@@ -618,11 +616,9 @@ impl Tiles {
         };
         let groups = [width.div_ceil(BVH_TILE), (r1 - r0 + 1).div_ceil(BVH_TILE)];
         let set = self.descriptors.sets[0];
-        batch.submitter.submit_and_wait(|rec| {
-            rec.bind(&self.pipeline, set);
-            rec.dispatch(&push, groups);
-            Ok(())
-        })
+        batch
+            .submitter
+            .submit_dispatch(&self.pipeline, set, &push, groups)
     }
 }
 
@@ -658,6 +654,13 @@ mod tests {
         TileScene::new(&texels, 10.0)
     }
 
+    /// The bins whose list is one entry long, in order.
+    fn holding_one(bins: &Bins) -> Vec<usize> {
+        (0..bins.ranges.len())
+            .filter(|&t| bins.ranges[t][1] == 1)
+            .collect()
+    }
+
     #[test]
     fn a_small_triangle_lands_in_the_tiles_around_its_projection() {
         // The view maps x in [-1, 1] at depth 1 (z = 4) to 64 pixels: 32 px per unit.
@@ -666,9 +669,7 @@ mod tests {
         assert_eq!((bins.tiles_x, bins.tiles_y), (8, 6));
         // x from 0 to 0.1 is pixel centres 31.5 .. 34.7, grown by a pixel: columns 31 .. 35,
         // tiles 3 and 4; y from 0.1 to 0 is rows 20.3 .. 23.5 -> 20 .. 24: tile rows 2, 3.
-        let holding: Vec<usize> = (0..bins.ranges.len())
-            .filter(|&t| bins.ranges[t][1] == 1)
-            .collect();
+        let holding = holding_one(&bins);
         assert_eq!(holding, vec![2 * 8 + 3, 2 * 8 + 4, 3 * 8 + 3, 3 * 8 + 4]);
         assert!(bins
             .entries
@@ -687,9 +688,7 @@ mod tests {
         let s = scene(&[[[0.0, 0.0, 4.0], [0.1, 0.0, 4.0], [0.0, 0.1, 4.0]]]);
         let bins = bin(&s, &view(64, 48), shape, None).unwrap();
         assert_eq!((bins.tiles_x, bins.tiles_y), (16, 24));
-        let holding: Vec<usize> = (0..bins.ranges.len())
-            .filter(|&t| bins.ranges[t][1] == 1)
-            .collect();
+        let holding = holding_one(&bins);
         let expected: Vec<usize> = (10..=12)
             .flat_map(|y| (7..=8).map(move |x| y * 16 + x))
             .collect();
