@@ -157,19 +157,39 @@ fn assert_same(bvh: &[Hit], brute: &[Hit], what: &str) {
 }
 
 fn both(ctx: &Context, tris: &[Triangle]) -> (vkpick_engine::Scene, vkpick_engine::Scene) {
+    both_in(ctx, tris, TileMode::Auto)
+}
+
+/// A BVH scene casting frames the `mode` way (tiles.rs) and its brute-force oracle.
+fn both_in(
+    ctx: &Context,
+    tris: &[Triangle],
+    mode: TileMode,
+) -> (vkpick_engine::Scene, vkpick_engine::Scene) {
     let bvh = ctx.create_scene_with(tris, Accel::Bvh).unwrap();
+    bvh.set_tile_mode(mode).unwrap();
     let brute = ctx.create_scene_with(tris, Accel::Brute).unwrap();
     assert_eq!(bvh.accel(), Accel::Bvh);
     (bvh, brute)
 }
 
+/// Soups over 1e-6 .. 1e7 with a view of each: (scale, triangles, view).
+fn magnitude_cases() -> Vec<(f32, Vec<Triangle>, View)> {
+    [1e-6f32, 1e-2, 1.0, 1e3, 1e7]
+        .iter()
+        .enumerate()
+        .map(|(i, &scale)| {
+            let view = view_of(scale, 64, 48, 7 + i as u64);
+            (scale, soup(3000, scale, 100 + i as u64), view)
+        })
+        .collect()
+}
+
 #[test]
 fn soups_over_many_magnitudes_agree_pixel_for_pixel() {
     let ctx = context();
-    for (i, &scale) in [1e-6f32, 1e-2, 1.0, 1e3, 1e7].iter().enumerate() {
-        let tris = soup(3000, scale, 100 + i as u64);
+    for (scale, tris, view) in magnitude_cases() {
         let (bvh, brute) = both(&ctx, &tris);
-        let view = view_of(scale, 64, 48, 7 + i as u64);
         assert_same(
             &frame(&bvh, &view),
             &frame(&brute, &view),
@@ -302,14 +322,20 @@ fn grid_quads() -> Vec<Triangle> {
     tris
 }
 
+/// The grid head-on from the origin: the frustum [-2, 2]^2 at n = 1, 80x80 pixels.
+fn grid_view() -> View {
+    let mut view = simple_view(80, 80);
+    view.frustum = [-2.0, 2.0, -2.0, 2.0];
+    view
+}
+
 #[test]
 fn grid_of_shared_edges_agrees() {
     // An axis-aligned grid of quads: pixel rays run exactly along shared edges and box faces.
     let ctx = context();
     let tris = grid_quads();
     let (bvh, brute) = both(&ctx, &tris);
-    let mut view = simple_view(80, 80);
-    view.frustum = [-2.0, 2.0, -2.0, 2.0];
+    let view = grid_view();
     assert_same(&frame(&bvh, &view), &frame(&brute, &view), "grid");
     let pixels: Vec<[u32; 2]> = (0..80)
         .flat_map(|y| (0..80).map(move |x| [x, y]))
@@ -339,25 +365,28 @@ fn rays_out_of_iterations_are_recast_by_brute_force() {
     assert_no_validation_messages(&ctx);
 }
 
-#[test]
-fn frame_ranges_that_start_mid_row_and_span_batches() {
+/// Frame pixels 123 .. w*h - 45 of a 77x53 view in batches of 1,000 rays, against the
+/// brute-force frame; returns the BVH scene (cast the `mode` way).
+fn partial_frame_agrees(mode: TileMode, what: &str) -> vkpick_engine::Scene {
     let ctx = context_with(vkpick_engine::Limits {
         batch_rays: 1000,
         ..Default::default()
     });
     let tris = soup(2000, 1.0, 8);
-    let (bvh, brute) = both(&ctx, &tris);
+    let (bvh, brute) = both_in(&ctx, &tris, mode);
     let view = view_of(1.0, 77, 53, 4);
     let full = frame(&brute, &view);
     let (first, count) = (123u32, 77 * 53 - 123 - 45);
     let mut part = vec![Hit::MISS; count];
     bvh.cast_frame(&view, first, &mut part).unwrap();
-    assert_same(
-        &part,
-        &full[first as usize..first as usize + count],
-        "partial frame",
-    );
+    assert_same(&part, &full[first as usize..first as usize + count], what);
     assert_no_validation_messages(&ctx);
+    bvh
+}
+
+#[test]
+fn frame_ranges_that_start_mid_row_and_span_batches() {
+    partial_frame_agrees(TileMode::Auto, "partial frame");
 }
 
 #[test]
@@ -741,22 +770,6 @@ fn bad_queries_are_refused() {
 
 // Screen-tile bins (tiles.rs): the same frames through the bins, bit for bit brute force's.
 
-/// A BVH scene that casts every frame it can through the bins.
-fn tiled(ctx: &Context, tris: &[Triangle]) -> vkpick_engine::Scene {
-    let scene = ctx.create_scene_with(tris, Accel::Bvh).unwrap();
-    scene.set_tile_mode(TileMode::Always).unwrap();
-    scene
-}
-
-/// A scene through the bins (Always) and its brute-force oracle.
-fn tiled_and_brute(
-    ctx: &Context,
-    tris: &[Triangle],
-) -> (vkpick_engine::Scene, vkpick_engine::Scene) {
-    let brute = ctx.create_scene_with(tris, Accel::Brute).unwrap();
-    (tiled(ctx, tris), brute)
-}
-
 fn tile_frames(scene: &vkpick_engine::Scene) -> u64 {
     scene.stats().unwrap().tile_frames
 }
@@ -764,13 +777,8 @@ fn tile_frames(scene: &vkpick_engine::Scene) -> u64 {
 #[test]
 fn tiled_frames_agree_with_brute_force_over_many_magnitudes() {
     let ctx = context();
-    for (i, &scale) in [1e-6f32, 1e-2, 1.0, 1e3, 1e7].iter().enumerate() {
-        let tris = soup(3000, scale, 100 + i as u64);
-        let (bins, brute) = (
-            tiled(&ctx, &tris),
-            ctx.create_scene_with(&tris, Accel::Brute).unwrap(),
-        );
-        let view = view_of(scale, 64, 48, 7 + i as u64);
+    for (scale, tris, view) in magnitude_cases() {
+        let (bins, brute) = both_in(&ctx, &tris, TileMode::Always);
         let what = format!("tiles, scale {scale}");
         assert_same(&frame(&bins, &view), &frame(&brute, &view), &what);
         assert_eq!(
@@ -789,7 +797,7 @@ fn tiled_frames_agree_with_the_eye_inside_the_soup_and_on_shared_edges() {
     let ctx = context();
     // Triangles all around the eye, some crossing its plane and the near plane.
     let tris = soup(4000, 1.0, 31);
-    let (bins, brute) = tiled_and_brute(&ctx, &tris);
+    let (bins, brute) = both_in(&ctx, &tris, TileMode::Always);
     let mut view = view_of(1.0, 72, 40, 3);
     view.eye = [0.05, -0.02, 0.1, 0.0];
     view.depth = [0.01, 50.0, 0.0, 0.0];
@@ -801,9 +809,8 @@ fn tiled_frames_agree_with_the_eye_inside_the_soup_and_on_shared_edges() {
     );
     // An axis-aligned grid seen head-on: pixel rays along shared edges and vertices.
     let grid = grid_quads();
-    let (bins, brute) = tiled_and_brute(&ctx, &grid);
-    let mut view = simple_view(80, 80);
-    view.frustum = [-2.0, 2.0, -2.0, 2.0];
+    let (bins, brute) = both_in(&ctx, &grid, TileMode::Always);
+    let mut view = grid_view();
     assert_same(&frame(&bins, &view), &frame(&brute, &view), "tiles, grid");
     // Shifted by half a pixel, so that grid lines run through pixel centres, and every
     // fourth through the first column and row of a tile: a tile's bin must keep the
@@ -821,22 +828,9 @@ fn tiled_frames_agree_with_the_eye_inside_the_soup_and_on_shared_edges() {
 
 #[test]
 fn tiled_partial_frames_start_mid_row_and_span_batches() {
-    let ctx = context_with(vkpick_engine::Limits {
-        batch_rays: 1000,
-        ..Default::default()
-    });
-    let tris = soup(2000, 1.0, 8);
-    let (bins, brute) = tiled_and_brute(&ctx, &tris);
-    let view = view_of(1.0, 77, 53, 4);
-    let full = frame(&brute, &view);
-    let (first, count) = (123u32, 77 * 53 - 123 - 45);
-    let mut part = vec![Hit::MISS; count];
-    bins.cast_frame(&view, first, &mut part).unwrap();
-    let range = first as usize..first as usize + count;
-    assert_same(&part, &full[range], "tiles, partial frame");
+    let bins = partial_frame_agrees(TileMode::Always, "tiles, partial frame");
     // One view binned once, for all its batches.
     assert_eq!(tile_frames(&bins), 1);
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -855,7 +849,7 @@ fn a_tile_over_its_cap_is_traversed_and_auto_keeps_long_lists_off_the_bins() {
             flagged(tri([x, y, z], [x + 1.0, y, z], [x, y + 1.0, z + 0.01]))
         })
         .collect();
-    let (bins, brute) = tiled_and_brute(&ctx, &tris);
+    let (bins, brute) = both_in(&ctx, &tris, TileMode::Always);
     // 32x32 pixels: the triangles cover pixel centres 15 and 16 and are binned to columns
     // and rows 14 .. 17, tiles 1 and 2 of each axis; the tiles around them have empty lists.
     let view = simple_view(32, 32);
@@ -885,7 +879,7 @@ fn a_tile_over_its_cap_is_traversed_and_auto_keeps_long_lists_off_the_bins() {
 fn views_the_bins_cannot_serve_are_traversed() {
     let ctx = context();
     let tris = soup(500, 1.0, 12);
-    let (bins, brute) = tiled_and_brute(&ctx, &tris);
+    let (bins, brute) = both_in(&ctx, &tris, TileMode::Always);
     let mut view = view_of(1.0, 32, 24, 5);
     view.frustum[0] = 0.0; // l == r: every column the centre ray
     view.frustum[1] = 0.0;

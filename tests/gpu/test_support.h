@@ -60,10 +60,9 @@ inline bool tiles_always_env() {
 // The harness of every GPU test process (one test per process under ctest):
 // - its own pipeline cache folder (XDG_CACHE_HOME), made fresh and removed at the end, so
 //   no cache left by another test or run changes this one; it starts with a copy of the
-//   warm Mesa shader cache that ctest's test_cache.driver leaves (VKPICK_TEST_DRIVER_CACHE, or
-//   the build's VKPICK_TEST_DRIVER_CACHE_DIR),
-//   so llvmpipe does not compile the shader anew in every process (about a second each),
-//   while vkpick's own pipeline cache still starts empty;
+//   warm Mesa shader cache that ctest's test_cache.driver leaves (the build's
+//   VKPICK_TEST_DRIVER_CACHE_DIR), so llvmpipe does not compile the shader anew in every
+//   process (about a second each), while vkpick's own pipeline cache still starts empty;
 // - validation must really be on, and the knob VKPICK_FORCE_STAGED must reach the engine;
 // - after the last test the context is destroyed and any validation message of the whole
 //   process, those of device and instance destruction included, fails the run.
@@ -74,15 +73,13 @@ class GpuHarness : public ::testing::Environment {
     std::string pattern = (fs::temp_directory_path() / "vkpick-gpu-test-XXXXXX").string();
     ASSERT_NE(mkdtemp(pattern.data()), nullptr) << "cannot make a pipeline cache folder";
     cache_ = pattern;
-    const char* warm = std::getenv("VKPICK_TEST_DRIVER_CACHE");
 #ifdef VKPICK_TEST_DRIVER_CACHE_DIR
-    if (!warm) warm = VKPICK_TEST_DRIVER_CACHE_DIR;
-#endif
-    if (warm && fs::is_directory(warm)) {
+    if (const char* warm = VKPICK_TEST_DRIVER_CACHE_DIR; fs::is_directory(warm)) {
       std::error_code error;
       fs::copy(warm, fs::path(cache_) / "mesa_shader_cache_db", fs::copy_options::recursive, error);
       ASSERT_FALSE(error) << "cannot copy the warm driver cache " << warm << ": " << error.message();
     }
+#endif
     ASSERT_EQ(setenv("XDG_CACHE_HOME", cache_.c_str(), 1), 0);
     ASSERT_TRUE(context().validation_enabled()) << "validation was asked for but is off";
     ASSERT_EQ(context().force_staged(), force_staged_env())
