@@ -70,13 +70,22 @@ gtest_discover_tests(vkpick_gpu_tests TEST_PREFIX "gpu.tiles."
 vkpick_add_engine_tests(engine.cargo_test "${test_cache}" "")
 vkpick_add_engine_tests(engine.cargo_test.staged "${test_cache}" "${staged_env}"
                         --test cast --test bvh --test ffi)
+set_tests_properties(engine.cargo_test PROPERTIES COST 100)
 
 # End-to-end tests of the vkpick binary (pytest).
-set(e2e_env "${test_env};VKPICK_BIN=$<TARGET_FILE:vkpick>;VKPICK_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
-add_test(NAME e2e.cli
-         COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
-                 "${CMAKE_CURRENT_SOURCE_DIR}/e2e")
-set_tests_properties(e2e.cli PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env}")
+# One ctest entry per file (e2e/test_NAME.py is e2e.NAME), so ctest runs them side by side
+# (scripts/test: --parallel); every pytest session copies the driver cache the
+# test_cache.driver fixture warmed instead of warming its own.
+set(e2e_env "${test_env};VKPICK_BIN=$<TARGET_FILE:vkpick>;VKPICK_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+    "VKPICK_TEST_DRIVER_CACHE_DIR=${test_cache}/driver/mesa_shader_cache_db")
+file(GLOB e2e_files CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_*.py")
+foreach(file IN LISTS e2e_files)
+  get_filename_component(stem "${file}" NAME_WE)
+  string(REGEX REPLACE "^test_" "" name "${stem}")
+  add_test(NAME e2e.${name} COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider "${file}")
+  set_tests_properties(e2e.${name} PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env}"
+                       FIXTURES_REQUIRED test_driver_cache)
+endforeach()
 # The casting end-to-end tests again on the staged paths: rays, both accelerations, the
 # real meshes, the service over stdio.
 add_test(NAME e2e.staged
@@ -85,7 +94,8 @@ add_test(NAME e2e.staged
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_accel.py"
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_real_mesh.py"
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_serve_stdio.py")
-set_tests_properties(e2e.staged PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env};${staged_env}")
+set_tests_properties(e2e.staged PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED test_driver_cache
+                     ENVIRONMENT "${e2e_env};${staged_env}")
 # The float64 oracle, the accelerations and the golden outputs again with every frame
 # through the bins.
 add_test(NAME e2e.tiles
@@ -93,15 +103,22 @@ add_test(NAME e2e.tiles
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_float64_oracle.py"
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_accel.py"
                  "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_golden.py")
-set_tests_properties(e2e.tiles PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env};${tiles_env}")
+set_tests_properties(e2e.tiles PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED test_driver_cache
+                     ENVIRONMENT "${e2e_env};${tiles_env}")
 
 # The Python package (tests/python, pytest under the .venv's python that built the module):
 # its API against the CLI and the float64 oracle, the Dask example, and (python.wheel) the
 # wheel installed into a fresh virtual environment. In CI the package must be built: the
 # tests are never silently absent there.
+# With --parallel, ctest starts the tests with the highest COST first (after a run, it uses
+# the times it measured instead): the longest ones, in seconds on two cores, so no long
+# test starts last and runs alone.
+set_tests_properties(e2e.float64_oracle e2e.tiles PROPERTIES COST 120)
+set_tests_properties(e2e.frames e2e.queries e2e.pipeline_cache PROPERTIES COST 40)
 if(VKPICK_PYTHON)
   set(python_env "${test_env};PYTHONPATH=${CMAKE_BINARY_DIR}/python;VKPICK_BIN=$<TARGET_FILE:vkpick>"
-      "VKPICK_SOURCE_DIR=${CMAKE_SOURCE_DIR};VKPICK_CARGO_TARGET_DIR=${VKPICK_CARGO_TARGET_DIR}")
+      "VKPICK_SOURCE_DIR=${CMAKE_SOURCE_DIR};VKPICK_CARGO_TARGET_DIR=${VKPICK_CARGO_TARGET_DIR}"
+      "VKPICK_TEST_DRIVER_CACHE_DIR=${test_cache}/driver/mesa_shader_cache_db")
   add_test(NAME python.api
            COMMAND "${VKPICK_PYTHON_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
                    --ignore "${CMAKE_CURRENT_SOURCE_DIR}/python/test_wheel.py"
@@ -109,13 +126,16 @@ if(VKPICK_PYTHON)
   add_test(NAME python.wheel
            COMMAND "${VKPICK_PYTHON_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
                    "${CMAKE_CURRENT_SOURCE_DIR}/python/test_wheel.py")
-  set_tests_properties(python.api python.wheel PROPERTIES TIMEOUT 1200 ENVIRONMENT "${python_env}")
+  set_tests_properties(python.api python.wheel PROPERTIES TIMEOUT 1200 ENVIRONMENT "${python_env}"
+                       FIXTURES_REQUIRED test_driver_cache)
+  set_tests_properties(python.wheel PROPERTIES COST 150)
   # The viewer page of `vkpick serve` in headless Chromium (Debian's chromium, driven by
   # Playwright from the .venv); without them it skips, which in CI is a failure.
   add_test(NAME browser.viewer
            COMMAND "${VKPICK_PYTHON_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
                    "${CMAKE_CURRENT_SOURCE_DIR}/browser")
-  set_tests_properties(browser.viewer PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env}")
+  set_tests_properties(browser.viewer PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env}"
+                       FIXTURES_REQUIRED test_driver_cache)
 elseif("$ENV{CI}" STREQUAL "true")
   add_test(NAME python.api COMMAND sh -c
            "echo 'CI=true but the Python package was not built (no .venv: run scripts/setup)' >&2; exit 1")

@@ -41,12 +41,16 @@ MESA_CACHE = "mesa_shader_cache_db"
 
 @pytest.fixture(scope="session")
 def warm_driver_cache(tmp_path_factory):
-    """Mesa's shader cache after one vkpick run (VKPICK_BIN), or None without the binary.
+    """Mesa's shader cache after one vkpick run (VKPICK_BIN), or None without the binary;
+    under ctest, the one its test_cache.driver fixture warmed (VKPICK_TEST_DRIVER_CACHE_DIR).
 
     llvmpipe compiles vkpick's shader in about a second, each process anew unless Mesa's
     cache has it, and the suites start hundreds of processes. Each test's cache folder gets
     a copy of this one: the driver's compile is warm, while vkpick's own pipeline cache
     ($XDG_CACHE_HOME/vkpick, what test_pipeline_cache.py tests) still starts empty."""
+    ready = os.environ.get("VKPICK_TEST_DRIVER_CACHE_DIR")
+    if ready and pathlib.Path(ready).is_dir():
+        return pathlib.Path(ready)  # warmed once for the whole ctest run (tests/CMakeLists.txt)
     binary = os.environ.get("VKPICK_BIN")
     if not binary or not os.access(binary, os.X_OK):
         return None
