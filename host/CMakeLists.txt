@@ -71,6 +71,9 @@ add_executable(vkpick
   cli/cli_frames.cpp
   cli/cli_merge_manifests.cpp)
 target_link_libraries(vkpick PRIVATE vkpick_host vkpick_service CLI11::CLI11)
+# Every command's file includes CLI11, which is header-only here (Debian's 2.1) and costs
+# about 5 s of compile per file: the commands compile as two unity files instead of ten.
+set_target_properties(vkpick PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 5)
 # `cmake --install build --prefix /usr/local` (scripts/demo) puts the command in
 # PREFIX/bin; it is self-contained (SPIR-V embedded, engine linked in).
 # (A wheel installs it into the environment's scripts instead: host/python/CMakeLists.txt.)

@@ -38,6 +38,8 @@ set(tiles_env "VKPICK_TILES=always")
 file(GLOB unit_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp")
 add_executable(vkpick_unit_tests ${unit_sources})
 target_link_libraries(vkpick_unit_tests PRIVATE vkpick_host GTest::gtest_main)
+# Unity files of several tests each: googletest's headers are parsed once per batch.
+set_target_properties(vkpick_unit_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 # They never touch the device or its pipeline cache.
 # (One environment variable: see the GPU tests below.)
 gtest_discover_tests(vkpick_unit_tests TEST_PREFIX "unit." PROPERTIES ENVIRONMENT
@@ -47,6 +49,7 @@ gtest_discover_tests(vkpick_unit_tests TEST_PREFIX "unit." PROPERTIES ENVIRONMEN
 file(GLOB gpu_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/gpu/*_test.cpp")
 add_executable(vkpick_gpu_tests ${gpu_sources})
 target_link_libraries(vkpick_gpu_tests PRIVATE vkpick_host GTest::gtest_main)
+set_target_properties(vkpick_gpu_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 target_compile_definitions(vkpick_gpu_tests PRIVATE
                            VKPICK_TEST_DRIVER_CACHE_DIR="${test_cache}/driver/mesa_shader_cache_db")
 # CMake 3.25's gtest_discover_tests writes a list-valued property's entries as separate

@@ -10,6 +10,7 @@
 
 #include "core/caster.h"
 #include "core/requests.h"
+#include "test_support.h"
 #include "frames/frame_executor.h"
 
 namespace vkpick {
@@ -20,15 +21,6 @@ CameraSpec small_camera(int w, int h) {
                        {"duration", 1}, {"width", w}, {"height", h},
                        {"fovy_deg", 60}, {"near", 0.1}, {"far", 100}},
                       "test");
-}
-
-// One triangle facing the camera, covering the middle of the view.
-std::vector<gpu::Triangle> facing_triangle() {
-  gpu::Triangle t{};
-  t.v0 = {-1, -1, 0, 1};  // w = 1: hittable
-  t.v1 = {1, -1, 0, 0};
-  t.v2 = {0, 1, 0, 0};
-  return {t};
 }
 
 std::string failure_of(const CastRequest& r) {
@@ -112,7 +104,7 @@ FrameWork capture_work(const gpu::View& view, std::vector<Capture>& frames) {
 
 TEST(FrameExecutor, TilesOfWholeRowsInOrderMatchOneCast) {
   const CameraSpec cam = small_camera(7, 5);
-  auto caster = make_caster(Backend::cpu, DeviceChoice{}, facing_triangle());
+  auto caster = make_caster(Backend::cpu, DeviceChoice{}, test::facing_triangle());
   const gpu::View view = validate(FrameRequest{0.25}, cam);
   std::vector<gpu::Hit> whole(7 * 5);
   caster->cast_frame(view, 0, whole);
@@ -139,7 +131,7 @@ TEST(FrameExecutor, TilesOfWholeRowsInOrderMatchOneCast) {
 
 TEST(FrameExecutor, KSlotsAPixelInTilesOfFewerRowsMatchOneQuery) {
   const CameraSpec cam = small_camera(7, 5);
-  auto caster = make_caster(Backend::cpu, DeviceChoice{}, facing_triangle());
+  auto caster = make_caster(Backend::cpu, DeviceChoice{}, test::facing_triangle());
   const gpu::View view = validate(FrameRequest{0.25}, cam);
   const Query query = Query::hits(3);
   std::vector<gpu::Hit> whole(7 * 5 * 3);
@@ -167,7 +159,7 @@ TEST(FrameExecutor, KSlotsAPixelInTilesOfFewerRowsMatchOneQuery) {
 
 TEST(FrameExecutor, AFailingHookDropsTheFrameUncommitted) {
   const CameraSpec cam = small_camera(4, 4);
-  auto caster = make_caster(Backend::cpu, DeviceChoice{}, facing_triangle());
+  auto caster = make_caster(Backend::cpu, DeviceChoice{}, test::facing_triangle());
   const gpu::View view = validate(FrameRequest{0}, cam);
   std::vector<Capture> frames(1);
   const Capture& capture = frames[0];
@@ -183,7 +175,7 @@ TEST(FrameExecutor, AFailingHookDropsTheFrameUncommitted) {
 
 TEST(FrameExecutor, StopIsAskedBeforeEachFrame) {
   const CameraSpec cam = small_camera(4, 4);
-  auto caster = make_caster(Backend::cpu, DeviceChoice{}, facing_triangle());
+  auto caster = make_caster(Backend::cpu, DeviceChoice{}, test::facing_triangle());
   const gpu::View view = validate(FrameRequest{0}, cam);
   std::vector<Capture> frames(3);
   FrameWork work = capture_work(view, frames);

@@ -13,13 +13,14 @@
 #include "core/caster.h"
 #include "core/executors.h"
 #include "core/requests.h"
+#include "test_support.h"
 
 namespace vkpick {
 namespace {
 
 using Pixels = std::set<std::pair<std::uint32_t, std::uint32_t>>;  // (x, y)
 
-CameraSpec small_camera(int w, int h) {
+CameraSpec small_static_camera(int w, int h) {
   return parse_camera({{"eye", {0, 0, 3}}, {"at", {0, 0, 0}}, {"width", w}, {"height", h},
                        {"fovy_deg", 60}, {"near", 0.1}, {"far", 100}},
                       "test");
@@ -58,13 +59,13 @@ TEST(Select, ATriangleSelectsTheCentresInsideIt) {
   // The hypotenuse x + y = 4 is the right edge of every row: the centres on it
   // ((2.5, 1.5), (1.5, 2.5), ...) are outside.
   const Pixels want{{0, 0}, {1, 0}, {2, 0}, {0, 1}, {1, 1}, {0, 2}};
-  EXPECT_EQ(selected(polygon({{0, 0}, {4, 0}, {0, 4}}), small_camera(8, 6)), want);
+  EXPECT_EQ(selected(polygon({{0, 0}, {4, 0}, {0, 4}}), small_static_camera(8, 6)), want);
 }
 
 TEST(Select, AConcaveLShape) {
   const Pixels want{{0, 0}, {1, 0}, {2, 0}, {3, 0}, {0, 1}, {1, 1}, {2, 1},
                     {3, 1}, {0, 2}, {1, 2}, {0, 3}, {1, 3}};
-  EXPECT_EQ(selected(polygon({{0, 0}, {4, 0}, {4, 2}, {2, 2}, {2, 4}, {0, 4}}), small_camera(8, 6)),
+  EXPECT_EQ(selected(polygon({{0, 0}, {4, 0}, {4, 2}, {2, 2}, {2, 4}, {0, 4}}), small_static_camera(8, 6)),
             want);
 }
 
@@ -78,17 +79,17 @@ TEST(Select, ACentreOnALeftEdgeIsInsideOnARightEdgeOutside) {
   EXPECT_TRUE(in_polygon(reversed, 0.5, 0.5));
   EXPECT_FALSE(in_polygon(reversed, 2.5, 0.5));
   const Pixels want{{0, 0}, {1, 0}, {0, 1}, {1, 1}};
-  EXPECT_EQ(selected(polygon(square), small_camera(8, 6)), want);
+  EXPECT_EQ(selected(polygon(square), small_static_camera(8, 6)), want);
 }
 
 TEST(Select, APolygonIsClippedToTheViewport) {
   // A triangle reaching far outside on every side keeps only the viewport's pixels.
-  const Pixels all = selected(polygon({{-100, -100}, {100, -100}, {0, 100}}), small_camera(4, 3));
+  const Pixels all = selected(polygon({{-100, -100}, {100, -100}, {0, 100}}), small_static_camera(4, 3));
   EXPECT_EQ(all.size(), 12u);
 }
 
 TEST(Select, ARectIsClippedToTheViewport) {
-  const CameraSpec cam = small_camera(8, 6);
+  const CameraSpec cam = small_static_camera(8, 6);
   const SelectArea area = validate(rect(-3, -2, 100, 1), cam);
   EXPECT_EQ(area.lo, glm::uvec2(0, 0));
   EXPECT_EQ(area.hi, glm::uvec2(7, 1));
@@ -97,7 +98,7 @@ TEST(Select, ARectIsClippedToTheViewport) {
 }
 
 TEST(Select, BadRegionsAreNamed) {
-  const CameraSpec cam = small_camera(8, 6);
+  const CameraSpec cam = small_static_camera(8, 6);
   EXPECT_EQ(failure_of(rect(5, 0, 3, 1), cam), "rect (5, 0, 3, 1): x0 5 > x1 3");
   EXPECT_EQ(failure_of(rect(0, 2, 3, 1), cam), "rect (0, 2, 3, 1): y0 2 > y1 1");
   EXPECT_THROW(validate(rect(8, 0, 9, 1), cam), RegionOutsideViewport);
@@ -148,18 +149,9 @@ TEST(Select, CountsSortedByPixelsThenId) {
   }
 }
 
-// One triangle facing the camera, covering the middle of the view.
-std::vector<gpu::Triangle> facing_triangle() {
-  gpu::Triangle t{};
-  t.v0 = {-1, -1, 0, 1};  // w = 1: hittable
-  t.v1 = {1, -1, 0, 0};
-  t.v2 = {0, 1, 0, 0};
-  return {t};
-}
-
 TEST(Select, TheExecutorCountsTheFramesPixelsInAnyChunks) {
-  const CameraSpec cam = small_camera(16, 12);
-  auto caster = make_caster(Backend::cpu, DeviceChoice{}, facing_triangle());
+  const CameraSpec cam = small_static_camera(16, 12);
+  auto caster = make_caster(Backend::cpu, DeviceChoice{}, test::facing_triangle());
   const std::vector<std::uint32_t> triangle_object{0};
   const gpu::View view = validate(FrameRequest{0.0}, cam);
   std::vector<gpu::Hit> frame(16 * 12);
@@ -225,9 +217,9 @@ TEST(Select, ThroughCountsEachTriangleAndObjectOncePerPixel) {
 }
 
 TEST(Select, ThroughFindsWhatIsBehindInAnyChunks) {
-  const CameraSpec cam = small_camera(16, 12);
+  const CameraSpec cam = small_static_camera(16, 12);
   // The facing triangle, and a smaller one behind it (object 1), wholly hidden.
-  std::vector<gpu::Triangle> tris = facing_triangle();
+  std::vector<gpu::Triangle> tris = test::facing_triangle();
   gpu::Triangle back{};
   back.v0 = {-0.5, -0.5, -1, 1};
   back.v1 = {0.5, -0.5, -1, 0};

@@ -1,5 +1,5 @@
-// Helpers shared by the unit tests: where the real meshes are, temporary files, and
-// vector comparisons.
+// Helpers shared by the unit tests: where the real meshes are, temporary files,
+// vector comparisons and a triangle facing the camera.
 #ifndef VKPICK_TESTS_UNIT_TEST_SUPPORT_H
 #define VKPICK_TESTS_UNIT_TEST_SUPPORT_H
 
@@ -11,6 +11,7 @@
 #include <fstream>
 #include <unistd.h>
 #include <string>
+#include <vector>
 
 #include <glm/glm.hpp>
 
@@ -19,6 +20,15 @@
 #include "shared/types.h"
 
 namespace vkpick::test {
+
+// One triangle facing the camera, covering the middle of the view.
+inline std::vector<gpu::Triangle> facing_triangle() {
+  gpu::Triangle t{};
+  t.v0 = {-1, -1, 0, 1};  // w = 1: hittable
+  t.v1 = {1, -1, 0, 0};
+  t.v2 = {0, 1, 0, 0};
+  return {t};
+}
 
 // The shared test meshes live beside the checkout (../shared/meshes); the build passes
 // VKPICK_SHARED_MESHES to override that. Empty when neither folder exists.
