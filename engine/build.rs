@@ -10,7 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
-const SHADERS: [&str; 2] = ["pick_bvh.comp", "pick_tiles.comp"];
+const SHADERS: [&str; 3] = ["pick_bvh.comp", "pick_tiles.comp", "pick_inst.comp"];
 
 /// (header in shaders/shared/, Rust file in OUT_DIR).
 const SHARED_HEADERS: [(&str, &str); 2] = [("types.h", "types.rs"), ("bvh.h", "bvh.rs")];

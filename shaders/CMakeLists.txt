@@ -20,5 +20,18 @@ foreach(shader IN LISTS VKPICK_SHADERS)
     VERBATIM)
   list(APPEND spirv_outputs "${out}")
 endforeach()
+# pick_bvh.comp a second time with INSTANCED: the two-level traversal of instanced scenes
+# (docs/architecture.md, "Two-level BVH"), a pipeline of its own so the flat one is the
+# same SPIR-V as without it.
+set(out "${VKPICK_SPIRV_DIR}/pick_inst.comp.spv")
+add_custom_command(
+  OUTPUT "${out}"
+  COMMAND "${CMAKE_COMMAND}" -DGLSLANG=${GLSLANG_VALIDATOR}
+          -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/pick_bvh.comp -DOUT=${out} -DDEFINE=INSTANCED
+          -P "${CMAKE_CURRENT_SOURCE_DIR}/compile_shader.cmake"
+  DEPENDS pick_bvh.comp ${VKPICK_SHADER_HEADERS} compile_shader.cmake
+  COMMENT "glslang: pick_bvh.comp (INSTANCED)"
+  VERBATIM)
+list(APPEND spirv_outputs "${out}")
 add_custom_target(vkpick_shaders DEPENDS ${spirv_outputs})
 set(VKPICK_SPIRV_FILES ${spirv_outputs} CACHE INTERNAL "")

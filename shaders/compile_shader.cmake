@@ -1,9 +1,14 @@
 # Compiles one shader; fails on errors and on any warning glslang prints.
-# Arguments: -DGLSLANG=<glslangValidator> -DSRC=<shader> -DOUT=<spv>
+# Arguments: -DGLSLANG=<glslangValidator> -DSRC=<shader> -DOUT=<spv> [-DDEFINE=<NAME>]
+# (DEFINE: one preprocessor symbol, set to 1, for a variant of the shader)
 get_filename_component(out_dir "${OUT}" DIRECTORY)
 file(MAKE_DIRECTORY "${out_dir}")
+set(define_arg "")
+if(DEFINE)
+  set(define_arg "-D${DEFINE}=1")
+endif()
 execute_process(
-  COMMAND "${GLSLANG}" --target-env vulkan1.2 -o "${OUT}" "${SRC}"
+  COMMAND "${GLSLANG}" --target-env vulkan1.2 ${define_arg} -o "${OUT}" "${SRC}"
   RESULT_VARIABLE rc
   OUTPUT_VARIABLE out
   ERROR_VARIABLE err)

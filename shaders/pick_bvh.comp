@@ -24,9 +24,16 @@
 //   lower index wins the tie;
 // - the accepted interval [lo, hi] is widened by 2^-20 before it is used to cull.
 // The leaf order of the triangles does not matter: hit_closer compares (t, prim).
+//
+// Compiled a second time with INSTANCED (pick_inst.comp.spv, the pipeline of instanced
+// scenes): a top-level BVH over instances, each entered in its local space (pick_inst.glsl;
+// format and margin in shared/bvh.h). Without INSTANCED this file compiles as before.
 #extension GL_GOOGLE_include_directive : require
 // texelFetch on a texture buffer without a sampler: a uniform texel buffer descriptor.
 #extension GL_EXT_samplerless_texture_functions : require
+#ifdef INSTANCED
+#extension GL_ARB_gpu_shader_fp64 : require
+#endif
 
 #include "shared/types.h"
 #include "shared/raytrace.h"
@@ -41,6 +48,10 @@ layout(std430, set = 0, binding = BVH_BINDING_PIXELS) readonly buffer Pixels { u
 layout(std430, set = 0, binding = BVH_BINDING_RAYS) readonly buffer Rays { Ray rays[]; };
 layout(std430, set = 0, binding = BVH_BINDING_HITS) buffer Hits { Hit hits[]; };
 layout(push_constant) uniform Push { BvhDispatch pc; };
+#ifdef INSTANCED
+layout(set = 0, binding = BVH_BINDING_INSTANCES) uniform utextureBuffer instances;
+layout(set = 0, binding = BVH_BINDING_TOP) uniform utextureBuffer top;
+#endif
 
 // The answer so far of this invocation's ray (shared/cast.glsl says what each means).
 Hit best;
@@ -51,6 +62,9 @@ uint spent;
 
 #include "shared/cast.glsl"
 
+#ifdef INSTANCED
+#include "pick_inst.glsl"
+#else
 // Triangle j of the triangle buffer (the leaf order, or the index order for brute force),
 // at j - tri_base in the bound window; it carries its original index (zero-area triangles
 // are left out).
@@ -65,6 +79,7 @@ bool load_triangle(uint j, out vec3 p0, out vec3 p1, out vec3 p2, out int prim) 
   prim = int(t0.w);
   return true;
 }
+#endif
 
 // Compare-and-swap of two (distance, child) pairs, nearer first.
 void order(inout float ta, inout uint ca, inout float tb, inout uint cb) {
@@ -78,6 +93,7 @@ void order(inout float ta, inout uint ca, inout float tb, inout uint cb) {
   }
 }
 
+#ifndef INSTANCED
 // Returns false when the traversal ran out of iterations (the ray must be cast again).
 bool traverse(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
   // Direction components of (nearly) zero are replaced by a tiny one of the same sign so
@@ -215,6 +231,7 @@ bool traverse(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
   }
   return cur == BVH_EMPTY && sp == 0u;
 }
+#endif
 
 void main() {
   uint i;
@@ -273,7 +290,10 @@ void main() {
   }
   if (pc.brute != 0u) {
     // Triangles tri_begin .. tri_end (all of them for --accel brute, the leaf order for the
-    // rays the traversal gave up on).
+    // rays the traversal gave up on; of instance pc.instance in the instanced variant).
+#ifdef INSTANCED
+    load_instance(pc.instance);
+#endif
     brute_range(pc.tri_begin, pc.tri_end, o, d, depth_scale, lo, hi);
   } else if (!traverse(o, d, depth_scale, lo, hi)) {
     best = miss_hit();

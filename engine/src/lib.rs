@@ -15,6 +15,7 @@ mod error;
 pub mod ffi;
 pub mod gpu_types;
 mod instance;
+pub mod instances;
 mod limits;
 mod memory;
 mod physical_device;
@@ -31,6 +32,7 @@ pub use accel::{Accel, BvhStats, SceneStats};
 pub use device_select::DeviceOverride;
 pub use error::{Error, Result};
 pub use gpu_types::{Hit, Ray, Triangle, View};
+pub use instances::MeshInstance;
 pub use limits::{Limits, MAX_CHUNK_TRIANGLES};
 pub use physical_device::DeviceInfo;
 pub use query::Query;
@@ -176,6 +178,37 @@ impl Context {
     }
 }
 
+impl Context {
+    /// Uploads an instanced scene: `meshes` stored once each (one bottom-level BVH per
+    /// mesh, built once), placed by `instances` (a top-level BVH over them), cast with
+    /// `accel`. Instance i's triangle j is prim `instances[i].first_triangle + j`; ranges
+    /// must come in increasing order without overlap (triangles in gaps never hit). Every
+    /// query answers exactly what brute force answers on the flattened soup
+    /// ([`instances::flatten`]: each local vertex through the instance's matrix in double,
+    /// row r `float((M[r][0] x + M[r][1] y) + (M[r][2] z + M[r][3]))`, and the zero-area
+    /// rule on the world vertices), which `Accel::Brute` casts. Non-finite, singular and
+    /// ill-conditioned matrices are refused. Screen-tile bins do not serve instanced
+    /// scenes. docs/architecture.md, "Two-level BVH (instances)".
+    pub fn create_instanced_scene(
+        &self,
+        meshes: &[&[Triangle]],
+        instances: &[MeshInstance],
+        accel: Accel,
+    ) -> Result<Scene> {
+        let total = instances::check(meshes, instances)?;
+        let mut batch = Batch::new(&self.device, &self.limits)?;
+        let data = self
+            .pipelines
+            .create_instanced(accel, &mut batch, meshes, instances)?;
+        Ok(Scene {
+            core: Mutex::new(SceneCore { batch, accel: data }),
+            triangle_count: total as usize,
+            accel,
+            device: self.device.clone(),
+        })
+    }
+}
+
 /// What a scene casts with: its batch buffers and its acceleration's data. The batch goes
 /// first, so a submission still running is waited for before anything is freed.
 struct SceneCore {
@@ -230,6 +263,15 @@ impl Scene {
     pub fn set_tile_mode(&self, mode: TileMode) -> Result<()> {
         self.lock()?.accel.set_tile_mode(mode);
         Ok(())
+    }
+
+    /// Replaces every instance's world matrix (an instanced scene's; `worlds[i]` for
+    /// instance i, row-major 3x4). The BVH refits its top level on the host and rewrites
+    /// only the instance table and the top-level nodes; the meshes and their BVHs stay as
+    /// they are. Checked like the scene's matrices; on an error nothing changes.
+    pub fn set_instance_transforms(&self, worlds: &[[f64; 12]]) -> Result<()> {
+        let core = &mut *self.lock()?;
+        core.accel.set_instance_transforms(&mut core.batch, worlds)
     }
 
     fn cast(

@@ -539,7 +539,7 @@ mod tests {
                 slots,
                 bin_shift_x,
                 bin_shift_y,
-                pad,
+                instance,
             }
         );
     }

@@ -38,6 +38,11 @@ VKP_CONST uint BVH_BINDING_HITS = 5;       // Hit[]
 // same numbers, and its screen-tile bins here (no nodes).
 VKP_CONST uint TILE_BINDING_RANGES = 6;    // readonly uvec2[] per tile: first entry, count
 VKP_CONST uint TILE_BINDING_ENTRIES = 7;   // readonly uvec2[]: triangle, depth key (float bits)
+// The instanced variant (pick_bvh.comp compiled with INSTANCED, an instanced scene's
+// pipeline) binds every mesh's bottom-level nodes at BVH_BINDING_NODES and their
+// leaf-ordered triangles at BVH_BINDING_TRIANGLES, one after another, and here:
+VKP_CONST uint BVH_BINDING_INSTANCES = 8;  // usamplerBuffer, RGBA32UI, INST_TEXELS per instance
+VKP_CONST uint BVH_BINDING_TOP = 9;        // usamplerBuffer: the top-level nodes (node format)
 
 VKP_CONST uint BVH_NODE_TEXELS = 8u;
 VKP_CONST uint BVH_TRI_TEXELS = 3u;
@@ -84,6 +89,39 @@ VKP_CONST uint TILE_OVERFLOW = 0xffffffffu;
 // test hits is never culled with its box.
 VKP_CONST float BVH_MARGIN = 1.52587890625e-05f;  // 2^-16
 
+// Two-level BVH (instancing; docs/architecture.md, "Two-level BVH (instances)"). The
+// top-level tree is in the node format above, in world space, one instance a leaf (a leaf's
+// first is the instance's slot in the instance table, which is in the top level's leaf
+// order). An instance is INST_TEXELS texels:
+//   texels 0..5:  the world matrix M, row-major 3x4, as 12 doubles (uvec2 halves, low
+//                 word first: packDouble2x32)
+//   texels 6..11: its inverse, the same way: local = Minv * (world, 1)
+//   texel 12:     uint: the mesh's first node, its first triangle (both in the bound
+//                 buffers), the instance's first_triangle (its triangle j reports
+//                 first_triangle + j), the mesh's triangle count
+//   texel 13:     float: the mesh's local extent E_l (max |local coordinate|), INST_C0,
+//                 INST_C1, the instance's world extent E_i (max |world coordinate| of its
+//                 world box)
+// A triangle of an instance is tested by the flat path's unchanged test, on world vertices
+// computed in double in the host's operation order and rounded once to float:
+//   w_r = float((M[r][0] x + M[r][1] y) + (M[r][2] z + M[r][3])),
+// with the host's zero-area rule (an exactly zero float cross product never hits) applied
+// to those. Only the culling runs in local space, on the ray Minv * (o, 1), Minv * (d, 0)
+// computed in double and rounded once, with each child box grown by D * amplification:
+//   D = BVH_MARGIN * max(E_l, |o_local|) + c1 * max(E_i, |o_world|) + c0,
+// c1 = 4 kappa^2 BVH_MARGIN |Minv|_inf and c0 = |Minv|_inf * eps_v, where kappa =
+// |A|_F |A^-1|_F bounds the 3x3 part's condition number and eps_v = 2^-23 E_i + the double
+// rounding bounds how far a rounded world vertex lies from the exact image. The first term
+// is the flat rule for the local slab test (and covers the rounding of the local ray); the
+// second is the flat rule for the WORLD triangle test mapped into local space (a linear map
+// shrinks a triangle's smallest sine by at most kappa^2, the vertex rounding by at most
+// 1.32x); the third the world vertices' rounding. Where the rounding bound does not hold
+// (eps_v above 1/32 of the image's smallest altitude) or the mesh has a triangle without
+// area (whose image may get one), the instance is exhaustive: c0 = +inf and its top-level
+// amplification +inf, so every ray that reaches it tests all its triangles. The engine
+// refuses non-finite, singular and ill-conditioned matrices (kappa > 2^20).
+VKP_CONST uint INST_TEXELS = 14u;
+
 // A triangle window starts at triangle tri_base of the triangle buffer (texel
 // tri_base * BVH_TRI_TEXELS); the traversal binds the whole buffer (tri_base = 0).
 //
@@ -117,7 +155,8 @@ struct BvhDispatch {
   uint slots;           // Hit slots per ray in the hit buffer: 1, or QUERY_HITS' list length
   uint bin_shift_x;     // pick_tiles.comp: a bin is 2^bin_shift_x x 2^bin_shift_y pixels
   uint bin_shift_y;
-  uint pad;
+  uint instance;        // pick_inst brute mode: the instance (table slot) whose triangles
+                        // tri_begin .. tri_end (in the bound buffer) are cast
 };
 
 #ifdef __cplusplus

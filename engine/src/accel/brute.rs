@@ -292,6 +292,8 @@ impl Acceleration for Brute {
             tile_frames: 0,
             staged: self.triangle_buffer.staged(),
             non_coherent: false,
+            instances: 0,
+            exhaustive_instances: 0,
         }
     }
 }

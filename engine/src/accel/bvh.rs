@@ -141,43 +141,10 @@ impl Bvh {
 
     /// The traversal's push constants and workgroup grid for a loaded batch.
     fn traversal(&self, loaded: &Loaded<'_>) -> (BvhDispatch, [u32; 2]) {
-        let n = loaded.count;
-        let base = BvhDispatch {
-            mode: loaded.mode(),
-            count: n,
-            max_iterations: self.max_iterations,
-            query: loaded.query.kind(),
-            slots: loaded.query.slots(),
-            ..self.scene
-        };
-        match loaded.source {
-            Source::Pixels(_) | Source::Rays(_) => (base, [n.div_ceil(GROUP), 1]),
-            Source::Frame { .. } => {
-                // Tiles cover the rows from the batch's first pixel to its last.
-                let width = loaded.width;
-                let k0 = u64::from(loaded.first_pixel());
-                let k1 = k0 + u64::from(n) - 1;
-                let (r0, r1) = (k0 / u64::from(width), k1 / u64::from(width));
-                let push = BvhDispatch {
-                    mode: MODE_FRAME,
-                    first: k0 as u32,
-                    first_row: r0 as u32,
-                    tiles_x: width.div_ceil(BVH_TILE),
-                    ..base
-                };
-                let tiles = [
-                    width.div_ceil(BVH_TILE),
-                    ((r1 - r0 + 1) as u32).div_ceil(BVH_TILE),
-                ];
-                (push, tiles)
-            }
-        }
+        traversal(&self.scene, self.max_iterations, loaded)
     }
 
-    /// Loads the rays of a batch whose first slot says HIT_RETRY as a batch of their own,
-    /// has `cast` answer them (the batch holds them; the push constants name their mode,
-    /// count and query; `cast` fills their slots) and puts the answers back in `out`.
-    /// Returns how many there were.
+    /// [`recast`] with this scene's push constants.
     fn recast(
         &self,
         batch: &mut Batch,
@@ -185,27 +152,7 @@ impl Bvh {
         out: &mut [Hit],
         cast: impl FnOnce(&mut Batch, BvhDispatch, &mut [Hit]) -> Result<()>,
     ) -> Result<usize> {
-        let slots = loaded.query.slots() as usize;
-        let failed: Vec<usize> = (0..loaded.count as usize)
-            .filter(|&i| out[i * slots].prim == HIT_RETRY)
-            .collect();
-        if failed.is_empty() {
-            return Ok(0);
-        }
-        let mode = batch.load_selected(loaded, &failed)?;
-        let push = BvhDispatch {
-            mode,
-            count: failed.len() as u32,
-            query: loaded.query.kind(),
-            slots: loaded.query.slots(),
-            ..self.scene
-        };
-        let mut results = vec![Hit::MISS; failed.len() * slots];
-        cast(batch, push, &mut results)?;
-        for (&i, h) in failed.iter().zip(results.chunks_exact(slots)) {
-            out[i * slots..(i + 1) * slots].copy_from_slice(h);
-        }
-        Ok(failed.len())
+        recast(&self.scene, batch, loaded, out, cast)
     }
 
     /// Casts the HIT_RETRY rays of a batch (the traversal gave up on them) again by brute
@@ -269,9 +216,83 @@ impl Bvh {
     }
 }
 
+/// The traversal's push constants and workgroup grid for a loaded batch.
+/// (`scene`: the scene fields of the push constants.)
+pub(super) fn traversal(
+    scene: &BvhDispatch,
+    max_iterations: u32,
+    loaded: &Loaded<'_>,
+) -> (BvhDispatch, [u32; 2]) {
+    let n = loaded.count;
+    let base = BvhDispatch {
+        mode: loaded.mode(),
+        count: n,
+        max_iterations,
+        query: loaded.query.kind(),
+        slots: loaded.query.slots(),
+        ..*scene
+    };
+    match loaded.source {
+        Source::Pixels(_) | Source::Rays(_) => (base, [n.div_ceil(GROUP), 1]),
+        Source::Frame { .. } => {
+            // Tiles cover the rows from the batch's first pixel to its last.
+            let width = loaded.width;
+            let k0 = u64::from(loaded.first_pixel());
+            let k1 = k0 + u64::from(n) - 1;
+            let (r0, r1) = (k0 / u64::from(width), k1 / u64::from(width));
+            let push = BvhDispatch {
+                mode: MODE_FRAME,
+                first: k0 as u32,
+                first_row: r0 as u32,
+                tiles_x: width.div_ceil(BVH_TILE),
+                ..base
+            };
+            let tiles = [
+                width.div_ceil(BVH_TILE),
+                ((r1 - r0 + 1) as u32).div_ceil(BVH_TILE),
+            ];
+            (push, tiles)
+        }
+    }
+}
+
+/// Loads the rays of a batch whose first slot says HIT_RETRY as a batch of their own,
+/// has `cast` answer them (the batch holds them; the push constants name their mode,
+/// count and query; `cast` fills their slots) and puts the answers back in `out`.
+/// Returns how many there were.
+pub(super) fn recast(
+    scene: &BvhDispatch,
+    batch: &mut Batch,
+    loaded: &Loaded<'_>,
+    out: &mut [Hit],
+    cast: impl FnOnce(&mut Batch, BvhDispatch, &mut [Hit]) -> Result<()>,
+) -> Result<usize> {
+    let slots = loaded.query.slots() as usize;
+    let failed: Vec<usize> = (0..loaded.count as usize)
+        .filter(|&i| out[i * slots].prim == HIT_RETRY)
+        .collect();
+    if failed.is_empty() {
+        return Ok(0);
+    }
+    let mode = batch.load_selected(loaded, &failed)?;
+    let push = BvhDispatch {
+        mode,
+        count: failed.len() as u32,
+        query: loaded.query.kind(),
+        slots: loaded.query.slots(),
+        ..*scene
+    };
+    let mut results = vec![Hit::MISS; failed.len() * slots];
+    cast(batch, push, &mut results)?;
+    for (&i, h) in failed.iter().zip(results.chunks_exact(slots)) {
+        out[i * slots..(i + 1) * slots].copy_from_slice(h);
+    }
+    Ok(failed.len())
+}
+
 /// A traversal or tile miss writes only its prim (bvh.h); the rest of the record is the
 /// engine's to fill in.
-fn miss_record(h: Hit) -> Hit {
+pub(super) fn miss_record(h: Hit) -> Hit {
     if h.prim == Hit::MISS.prim {
         Hit::MISS
     } else {
@@ -317,6 +338,8 @@ impl Acceleration for Bvh {
             tile_frames: self.tiles.as_ref().map_or(0, |t| t.frames),
             staged: self.nodes.staged() || self.tris.staged(),
             non_coherent: false,
+            instances: 0,
+            exhaustive_instances: 0,
         }
     }
 

@@ -8,6 +8,7 @@
 
 pub mod brute;
 pub mod bvh;
+pub mod instanced;
 pub mod tiles;
 
 use std::sync::Arc;
@@ -56,6 +57,11 @@ pub struct SceneStats {
     /// Whether the scene's mapped ray and hit buffers are non-coherent, so every host
     /// write is flushed and every read invalidated (set by `Scene::stats`).
     pub non_coherent: bool,
+    /// Instances of an instanced scene (0 for a scene of triangles).
+    pub instances: u64,
+    /// Instances whose margin bound does not hold, so every ray reaching them tests all
+    /// their triangles (docs/architecture.md, "Two-level BVH (instances)"); BVH only.
+    pub exhaustive_instances: u64,
 }
 
 /// One acceleration's scene data on the device, cast through a [`Batch`].
@@ -74,12 +80,20 @@ pub trait Acceleration: Send {
 
     /// Which way frames are cast (tiles.rs); no effect on an acceleration without bins.
     fn set_tile_mode(&mut self, _mode: tiles::TileMode) {}
+
+    /// Replaces every instance's world matrix (instanced scenes only).
+    fn set_instance_transforms(&mut self, _batch: &mut Batch, _worlds: &[[f64; 12]]) -> Result<()> {
+        Err(Error::InvalidArgument(
+            "the scene has no instances (it was made from triangles)".to_owned(),
+        ))
+    }
 }
 
 /// The pick and tile pipelines, made once per context and shared by every acceleration.
 pub struct Pipelines {
     pick: Arc<Pipeline>,
     tiles: Arc<Pipeline>,
+    inst: Arc<Pipeline>,
 }
 
 impl Pipelines {
@@ -87,13 +101,14 @@ impl Pipelines {
         Ok(Pipelines {
             pick: PICK.pipeline(device, cache)?,
             tiles: tiles::TILES.pipeline(device, cache)?,
+            inst: instanced::INST.pipeline(device, cache)?,
         })
     }
 
     /// A hash of the shaders the pipelines compile: part of the pipeline cache's key.
     pub fn shader_hash() -> Result<u64> {
         let mut bytes: Vec<u8> = Vec::new();
-        for shader in [&PICK, &tiles::TILES] {
+        for shader in [&PICK, &tiles::TILES, &instanced::INST] {
             bytes.extend(shader.words()?.iter().flat_map(|w| w.to_le_bytes()));
         }
         Ok(pipeline_cache::fnv1a(&bytes))
@@ -110,6 +125,24 @@ impl Pipelines {
         Ok(match accel {
             Accel::Brute => Box::new(brute::Brute::new(&self.pick, batch, triangles)?),
             Accel::Bvh => Box::new(bvh::Bvh::new(&self.pick, &self.tiles, batch, triangles)?),
+        })
+    }
+
+    /// Uploads an instanced scene for `accel` (instances.rs checks it).
+    pub fn create_instanced(
+        &self,
+        accel: Accel,
+        batch: &mut Batch,
+        meshes: &[&[Triangle]],
+        instances: &[crate::instances::MeshInstance],
+    ) -> Result<Box<dyn Acceleration>> {
+        Ok(match accel {
+            Accel::Brute => Box::new(instanced::FlatInstances::new(
+                &self.pick, batch, meshes, instances,
+            )?),
+            Accel::Bvh => Box::new(instanced::Instanced::new(
+                &self.inst, batch, meshes, instances,
+            )?),
         })
     }
 }

@@ -8,6 +8,7 @@ pub mod builder;
 pub mod gpu;
 pub mod layout;
 mod parallel;
+pub mod top;
 
 pub use aabb::Aabb;
 pub use builder::{build, BuildConfig, Bvh2};
