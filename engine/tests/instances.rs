@@ -276,6 +276,35 @@ fn random_rays(r: &mut Rng, centre: [f64; 3], s: f64, n: usize) -> Vec<Ray> {
         .collect()
 }
 
+/// Rays aimed exactly at world vertices and edge points of the soup (where a triangle's box
+/// is tight: its corners and faces), from near and far, some along an axis: the rays the
+/// margin exists for.
+fn grazing_rays(r: &mut Rng, soup: &[Triangle], centre: [f64; 3], s: f64, n: usize) -> Vec<Ray> {
+    let hittable: Vec<&Triangle> = soup.iter().filter(|t| t.v0[3] != 0.0).collect();
+    (0..n)
+        .map(|i| {
+            let t = hittable[(r.u() * hittable.len() as f64) as usize % hittable.len()];
+            let v = [t.v0, t.v1, t.v2][i % 3];
+            let w = [t.v0, t.v1, t.v2][(i + 1) % 3];
+            // A vertex, or a point of an edge (rounded to float, so on it up to rounding).
+            let f = if i % 2 == 0 { 0.0 } else { r.u() as f32 };
+            let p = [0, 1, 2].map(|k| v[k] + f * (w[k] - v[k]));
+            let dist = s * [0.01, 1.0, 3.0, 100.0][i % 4];
+            let mut d = [r.range(-1.0, 1.0), r.range(-1.0, 1.0), r.range(-1.0, 1.0)];
+            if i % 5 == 0 {
+                d = [0.0, 0.0, -1.0]; // axis-parallel
+            }
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-9);
+            let o = [0, 1, 2].map(|k| (f64::from(p[k]) - dist * d[k] / len) as f32);
+            let _ = centre;
+            Ray {
+                origin: [o[0], o[1], o[2], 0.0],
+                direction: [p[0] - o[0], p[1] - o[1], p[2] - o[2], f32::INFINITY],
+            }
+        })
+        .collect()
+}
+
 /// Every query on a frame, pixels and rays: the instanced BVH and the instanced brute force
 /// against brute force over the soup flattened here.
 #[allow(clippy::too_many_arguments)]
@@ -304,7 +333,8 @@ fn check_all(
         36,
     );
     let mut r = Rng::new(seed);
-    let rs = random_rays(&mut r, centre, s, 300);
+    let mut rs = random_rays(&mut r, centre, s, 300);
+    rs.extend(grazing_rays(&mut r, &soup, centre, s, 300));
     let px: Vec<[u32; 2]> = (0..200).map(|i| [(i * 7) % 48, (i * 13) % 36]).collect();
     for query in [Query::Nearest, Query::Hits(4)] {
         let want = frame(&oracle, query, &v);
