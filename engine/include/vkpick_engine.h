@@ -115,6 +115,21 @@ typedef struct VkpSceneDesc {
   uint32_t accel;
 } VkpSceneDesc;
 
+// One mesh of an instanced scene: count triangles in its local space (v0.w is ignored:
+// the zero-area rule is applied to each instance's world triangles).
+typedef struct VkpMesh {
+  const VkpTriangle *triangles;
+  uint32_t count;
+} VkpMesh;
+
+// One placement of a mesh: world is the row-major 3x4 matrix from the mesh's local
+// space to world space; its triangle j is reported as prim first_triangle + j.
+typedef struct VkpInstance {
+  uint32_t mesh;
+  uint32_t first_triangle;
+  double world[12];
+} VkpInstance;
+
 // What a scene holds on the device, and what building it took.
 typedef struct VkpSceneStats {
   // The scene's VkpAccel value.
@@ -143,6 +158,11 @@ typedef struct VkpSceneStats {
   uint64_t retried_rays;
   // Frame views cast through screen-tile bins rather than the BVH traversal.
   uint64_t tile_frames;
+  // Instances of an instanced scene (0 for a scene of triangles).
+  uint64_t instances;
+  // Instances the BVH casts exhaustively (their margin bound does not hold; see
+  // vkp_scene_create_instanced).
+  uint64_t exhaustive_instances;
 } VkpSceneStats;
 
 // What a cast answers per ray (docs/conventions.md, "Queries"). A NULL query means the
@@ -250,6 +270,40 @@ VkpStatus vkp_scene_create_ex(struct VkpContext *ctx,
                               const VkpTriangle *triangles,
                               uint32_t count,
                               struct VkpScene **out);
+
+// Uploads an instanced scene: mesh_count meshes, each stored once on the device with one
+// BVH built once, placed by instance_count instances (a top-level BVH over them), cast
+// with accel (a VkpAccel value). Instance i's triangle j is prim
+// instances[i].first_triangle + j; the ranges must come in increasing order without
+// overlap and end below 2^31 (triangles in gaps never hit). Every query answers exactly
+// what brute force answers on the flattened soup: each local vertex through the
+// instance's matrix in double, row r float((M[r][0] x + M[r][1] y) + (M[r][2] z +
+// M[r][3])), with the zero-area rule on the world vertices (docs/architecture.md,
+// "Two-level BVH (instances)"). Non-finite, singular and ill-conditioned matrices are
+// refused (VKP_INVALID_ARGUMENT naming the instance). Frames are always traversed (no
+// screen-tile bins).
+//
+// # Safety
+// ctx is a live context; meshes points to mesh_count VkpMesh, each's triangles to its
+// count VkpTriangle; instances points to instance_count VkpInstance; out is writable.
+VkpStatus vkp_scene_create_instanced(struct VkpContext *ctx,
+                                     const struct VkpMesh *meshes,
+                                     uint32_t mesh_count,
+                                     const struct VkpInstance *instances,
+                                     uint32_t instance_count,
+                                     uint32_t accel,
+                                     struct VkpScene **out);
+
+// Replaces every instance's world matrix: worlds holds count row-major 3x4 matrices (12
+// doubles each), count the scene's instance count. The BVH refits its top level on the
+// host and uploads only the instance table and the top-level nodes. Checked as at
+// creation; on an error nothing changes.
+//
+// # Safety
+// scene is a live scene; worlds points to 12 * count doubles.
+VkpStatus vkp_scene_set_instance_transforms(struct VkpScene *scene,
+                                            const double *worlds,
+                                            uint32_t count);
 
 // The scene's figures (memory, BVH build) into *out.
 //

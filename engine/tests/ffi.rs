@@ -383,3 +383,147 @@ fn scene_description_chooses_the_acceleration_and_stats_report_it() {
         vkp_context_destroy(ctx);
     }
 }
+
+#[test]
+fn instanced_scenes_through_the_c_abi() {
+    let mut ctx: *mut VkpContext = null_mut();
+    let mut scene: *mut VkpScene = null_mut();
+    let mut flat: *mut VkpScene = null_mut();
+    // The triangle at z = -5 as a mesh, placed twice: as it is and moved 10 along x.
+    let mesh = VkpMesh {
+        triangles: &TRIANGLE,
+        count: 1,
+    };
+    let at = |x: f64| [1.0, 0.0, 0.0, x, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+    let instances = [
+        VkpInstance {
+            mesh: 0,
+            first_triangle: 0,
+            world: at(0.0),
+        },
+        VkpInstance {
+            mesh: 0,
+            first_triangle: 3,
+            world: at(10.0),
+        },
+    ];
+    let rays = [
+        DOWN,
+        VkpRay {
+            origin: [10.0, 0.0, 0.0, 0.0],
+            ..DOWN
+        },
+    ];
+    let mut hits = [NO_HIT; 2];
+    let bvh = VkpAccel::VKP_ACCEL_BVH as u32;
+    // SAFETY: valid pointers throughout, except where the test passes invalid ones on
+    // purpose (the engine must refuse them without touching them).
+    unsafe {
+        assert_eq!(
+            vkp_context_create(&desc(-1, None), &mut ctx),
+            VkpStatus::VKP_OK
+        );
+        let create = |instances: &[VkpInstance], out: *mut *mut VkpScene| {
+            vkp_scene_create_instanced(
+                ctx,
+                &mesh,
+                1,
+                instances.as_ptr(),
+                instances.len() as u32,
+                bvh,
+                out,
+            )
+        };
+        let mut bad = instances;
+        bad[1].mesh = 4;
+        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_INVALID_ARGUMENT);
+        assert!(
+            last_error().contains("instance 1: mesh 4 is out of range"),
+            "{}",
+            last_error()
+        );
+        let mut bad = instances;
+        bad[1].first_triangle = 0;
+        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_INVALID_ARGUMENT);
+        assert!(
+            last_error().contains("instance 1: first_triangle 0"),
+            "{}",
+            last_error()
+        );
+        let mut bad = instances;
+        bad[0].world[3] = f64::NAN;
+        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_INVALID_ARGUMENT);
+        assert!(last_error().contains("instance 0: the world matrix has a non-finite entry"));
+        let mut bad = instances;
+        bad[1].first_triangle = i32::MAX as u32;
+        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_TOO_LARGE);
+        assert!(
+            last_error().contains("at most 2147483647"),
+            "{}",
+            last_error()
+        );
+        assert_eq!(
+            vkp_scene_create_instanced(ctx, &mesh, 0, instances.as_ptr(), 2, bvh, &mut scene),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(
+            vkp_scene_create_instanced(ctx, &mesh, 1, instances.as_ptr(), 2, 7, &mut scene),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(create(&instances, &mut scene), VkpStatus::VKP_OK);
+        assert_eq!(
+            vkp_scene_create_instanced(
+                ctx,
+                &mesh,
+                1,
+                instances.as_ptr(),
+                2,
+                VkpAccel::VKP_ACCEL_BRUTE as u32,
+                &mut flat
+            ),
+            VkpStatus::VKP_OK
+        );
+        for s in [scene, flat] {
+            assert_eq!(
+                vkp_cast_rays(s, rays.as_ptr(), 2, hits.as_mut_ptr()),
+                VkpStatus::VKP_OK
+            );
+            assert_eq!((hits[0].prim, hits[1].prim), (0, 3));
+            assert_eq!(hits[0].t, 5.0);
+        }
+        let mut stats: VkpSceneStats = std::mem::zeroed();
+        assert_eq!(vkp_scene_stats(scene, &mut stats), VkpStatus::VKP_OK);
+        assert_eq!((stats.instances, stats.triangles), (2, 4));
+        // Swap them: the ray at x = 10 now meets instance 0 (prim 0), and the one at 0
+        // instance 1 (prim 3), 2 nearer.
+        let moved = [
+            at(10.0),
+            [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 2.0],
+        ];
+        for s in [scene, flat] {
+            assert_eq!(
+                vkp_scene_set_instance_transforms(s, moved.as_ptr().cast(), 2),
+                VkpStatus::VKP_OK
+            );
+            assert_eq!(
+                vkp_cast_rays(s, rays.as_ptr(), 2, hits.as_mut_ptr()),
+                VkpStatus::VKP_OK
+            );
+            assert_eq!((hits[0].prim, hits[1].prim), (3, 0));
+            assert_eq!(hits[0].t, 3.0);
+        }
+        assert_eq!(
+            vkp_scene_set_instance_transforms(scene, moved.as_ptr().cast(), 1),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert!(last_error().contains("1 world matrices for 2 instances"));
+        assert_eq!(
+            vkp_scene_set_instance_transforms(scene, null(), 2),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(vkp_context_validation_messages(ctx), 0);
+        vkp_scene_destroy(scene);
+        vkp_scene_destroy(flat);
+        vkp_context_destroy(ctx);
+    }
+}
