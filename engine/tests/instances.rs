@@ -548,6 +548,83 @@ fn many_instances_of_one_mesh_and_exhaustive_ones_agree() {
 }
 
 #[test]
+fn world_triangles_without_area_never_hit() {
+    let ctx = context();
+    // Collinear triangles with exact coordinates, placed by exact matrices (power-of-two
+    // scales, axis swaps, integer translations), stay collinear: their world cross product
+    // is exactly zero, and brute force over the soup skips them. Rays aimed at points of
+    // their lines from every side; a few triangles with area so something is hit.
+    let mut r = Rng::new(31);
+    let mut mesh = Vec::new();
+    let mut aims = Vec::new();
+    for k in 0..200 {
+        let p = [0, 1, 2].map(|_| (r.range(-8.0, 8.0) as i32) as f32 * 0.125);
+        let d = [0, 1, 2].map(|_| (r.range(-4.0, 4.0) as i32) as f32 * 0.0625);
+        let at = |s: f32| [p[0] + s * d[0], p[1] + s * d[1], p[2] + s * d[2]];
+        mesh.push(if k % 10 == 0 {
+            tri(at(0.0), at(1.0), [p[0], p[1] + 0.25, p[2]])
+        } else {
+            tri(at(0.0), at(1.0), at(3.0))
+        });
+        aims.push((k, [at(0.5), at(2.0), at(0.0)]));
+    }
+    let m0 = [2.0, 0.0, 0.0, 3.0, 0.0, 0.5, 0.0, -1.0, 0.0, 0.0, 1.0, 2.0];
+    let m1 = [0.0, 1.0, 0.0, -2.0, 0.0, 0.0, 4.0, 0.0, -1.0, 0.0, 0.0, 1.0];
+    let instances = vec![
+        MeshInstance {
+            mesh: 0,
+            world: m0,
+            first_triangle: 0,
+        },
+        MeshInstance {
+            mesh: 0,
+            world: m1,
+            first_triangle: 200,
+        },
+    ];
+    let meshes = vec![mesh];
+    let (inst, brute) = scene_pair(&ctx, &meshes, &instances);
+    let soup = flatten(&meshes, &instances);
+    assert!(
+        soup.iter().filter(|t| t.v0[3] == 0.0).count() >= 300,
+        "the placements keep them collinear"
+    );
+    let oracle = ctx.create_scene_with(&soup, Accel::Brute).unwrap();
+    let mut rs = Vec::new();
+    for inst_m in [&m0, &m1] {
+        for (k, pts) in &aims {
+            for (i, p) in pts.iter().enumerate() {
+                let w = to_world(inst_m, &[p[0], p[1], p[2], 0.0]);
+                let dir = [[1.0, 0.3, -0.2], [-0.1, 1.0, 0.7], [0.0, 0.0, -1.0]][(k + i) % 3];
+                let o = [
+                    w[0] - 3.0 * dir[0],
+                    w[1] - 3.0 * dir[1],
+                    w[2] - 3.0 * dir[2],
+                ];
+                rs.push(Ray {
+                    origin: [o[0], o[1], o[2], 0.0],
+                    direction: [w[0] - o[0], w[1] - o[1], w[2] - o[2], f32::INFINITY],
+                });
+            }
+        }
+    }
+    for query in [Query::Nearest, Query::Hits(4)] {
+        let want = rays(&oracle, query, &rs);
+        assert_same(
+            &rays(&inst, query, &rs),
+            &want,
+            &format!("zero area, {query:?}"),
+        );
+        assert_same(
+            &rays(&brute, query, &rs),
+            &want,
+            &format!("zero area, brute {query:?}"),
+        );
+    }
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
 fn seams_between_instances_are_watertight() {
     let ctx = context();
     // Two halves of one grid as two meshes under the same matrix: their shared column of
