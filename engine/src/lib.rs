@@ -124,11 +124,10 @@ impl Context {
             }
         }
         let cache = PipelineCache::open(&device, Pipelines::shader_hash()?)?;
-        let pipelines = Pipelines::new(&device, &cache)?;
-        cache.save();
+        let pipelines = Pipelines::new(&device, cache)?;
         Ok(Context {
+            pipeline_cache_warm: pipelines.cache_warm(),
             pipelines,
-            pipeline_cache_warm: cache.warm,
             device,
             info,
             limits: desc.limits.clone(),

@@ -202,10 +202,16 @@ impl PipelineCache {
     /// Saves the cache's current data (after the pipelines were created). Failures are
     /// warnings.
     pub fn save(&self) {
-        let Some(path) = &self.path else { return };
         if self.warm {
             return; // nothing new was compiled
         }
+        self.save_now();
+    }
+
+    /// Saves the cache's current data even when it was loaded warm (a pipeline made later
+    /// than the others may be new to it).
+    pub fn save_now(&self) {
+        let Some(path) = &self.path else { return };
         // SAFETY: the cache belongs to this device and is not used concurrently here.
         match unsafe { self.device.raw.get_pipeline_cache_data(self.raw) } {
             Ok(data) if !data.is_empty() => {

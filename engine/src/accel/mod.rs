@@ -11,7 +11,7 @@ pub mod bvh;
 pub mod instanced;
 pub mod tiles;
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use ash::vk;
 
@@ -89,20 +89,47 @@ pub trait Acceleration: Send {
     }
 }
 
-/// The pick and tile pipelines, made once per context and shared by every acceleration.
+/// The pick and tile pipelines, made once per context and shared by every acceleration,
+/// and the instanced pipeline, made with the context's pipeline cache when the first
+/// instanced scene needs it (so a context that casts only triangles never compiles it).
 pub struct Pipelines {
     pick: Arc<Pipeline>,
     tiles: Arc<Pipeline>,
-    inst: Arc<Pipeline>,
+    inst: Mutex<Option<Arc<Pipeline>>>,
+    cache: PipelineCache,
 }
 
 impl Pipelines {
-    pub fn new(device: &Arc<DeviceShared>, cache: &PipelineCache) -> Result<Pipelines> {
-        Ok(Pipelines {
-            pick: PICK.pipeline(device, cache)?,
-            tiles: tiles::TILES.pipeline(device, cache)?,
-            inst: instanced::INST.pipeline(device, cache)?,
-        })
+    /// The flat pipelines from `cache`, which is saved and kept for the instanced one.
+    pub fn new(device: &Arc<DeviceShared>, cache: PipelineCache) -> Result<Pipelines> {
+        let pipelines = Pipelines {
+            pick: PICK.pipeline(device, &cache)?,
+            tiles: tiles::TILES.pipeline(device, &cache)?,
+            inst: Mutex::new(None),
+            cache,
+        };
+        pipelines.cache.save();
+        Ok(pipelines)
+    }
+
+    /// Whether the flat pipelines came from a saved cache.
+    pub fn cache_warm(&self) -> bool {
+        self.cache.warm
+    }
+
+    /// The instanced pipeline, made on first use (and the cache saved with it).
+    fn inst(&self) -> Result<Arc<Pipeline>> {
+        let mut inst = self
+            .inst
+            .lock()
+            .map_err(|_| Error::Panic("an earlier pipeline creation panicked".into()))?;
+        if let Some(p) = inst.as_ref() {
+            return Ok(p.clone());
+        }
+        let p = instanced::INST.pipeline(&self.pick.device, &self.cache)?;
+        self.cache.save_now();
+        *inst = Some(p.clone());
+        Ok(p)
     }
 
     /// A hash of the shaders the pipelines compile: part of the pipeline cache's key.
@@ -141,7 +168,10 @@ impl Pipelines {
                 &self.pick, batch, meshes, instances,
             )?),
             Accel::Bvh => Box::new(instanced::Instanced::new(
-                &self.inst, batch, meshes, instances,
+                &self.inst()?,
+                batch,
+                meshes,
+                instances,
             )?),
         })
     }
