@@ -460,10 +460,13 @@ fn move_to(scenes: &[&Scene], instances: &[MeshInstance]) {
 fn instanced_scenes_agree_with_brute_force_over_the_flattened_soup_at_several_times() {
     let ctx = context();
     let meshes = vec![mesh_soup(200, 1), grid(6, 0, 6)];
+    // Unit size at the origin, small meshes far out (exhaustive), tiny scales, and large
+    // meshes far out (the bound holds for the grid's instances there).
     for (case, (centre, s)) in [
         ([0.0, 0.0, 0.0], 1.0),
         ([3e5, -2e5, 1e5], 10.0),
         ([0.0, 0.0, 0.0], 1e-3),
+        ([1e6, 5e5, -2e6], 3e3),
     ]
     .into_iter()
     .enumerate()
@@ -483,6 +486,12 @@ fn instanced_scenes_agree_with_brute_force_over_the_flattened_soup_at_several_ti
                 s,
                 100 + time,
                 &what,
+            );
+            // Small meshes far out are exhaustive; elsewhere the bound holds for the grid.
+            let exhaustive = inst.stats().unwrap().exhaustive_instances;
+            assert!(
+                case == 1 || exhaustive < 12,
+                "{what}: {exhaustive} exhaustive"
             );
             instances = moved(&mut r, &instances, centre, s);
             move_to(&[&inst, &brute], &instances);
