@@ -66,10 +66,11 @@ gtest_discover_tests(vkpick_gpu_tests TEST_PREFIX "gpu.tiles."
                      PROPERTIES ENVIRONMENT "${tiles_env}"
                      FIXTURES_REQUIRED test_driver_cache TIMEOUT 600 DISCOVERY_TIMEOUT 60)
 
-# The engine's own cargo tests, and its cast and BVH suites again on the staged paths.
+# The engine's own cargo tests, and its cast, BVH and instanced suites again on the staged
+# paths (an instanced scene rewrites its instance table and top level through mappings).
 vkpick_add_engine_tests(engine.cargo_test "${test_cache}" "")
 vkpick_add_engine_tests(engine.cargo_test.staged "${test_cache}" "${staged_env}"
-                        --test cast --test bvh --test ffi)
+                        --test cast --test bvh --test ffi --test instances)
 
 # End-to-end tests of the vkpick binary (pytest).
 set(e2e_env "${test_env};VKPICK_BIN=$<TARGET_FILE:vkpick>;VKPICK_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
