@@ -29,6 +29,8 @@ add_library(vkpick_host STATIC
   core/requests.cpp
   core/executors.cpp
   core/mesh_info.cpp
+  core/animation.cpp
+  core/scene_graph.cpp
   io/mesh_io.cpp
   io/obj_reader.cpp
   io/ply_reader.cpp

@@ -9,6 +9,7 @@
 // error naming the ray.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <iostream>
 
 #include "cli/cli_commands.h"
@@ -26,6 +27,7 @@ struct CastOptions {
   std::string rays, out, truncated;
   bool quiet = false;
   QueryOptions query;
+  double time = 0.0;
 };
 
 CastRequest read_rays(const std::string& path, const HitsSpec& spec) {
@@ -59,7 +61,10 @@ void run_cast(const CastOptions& opts) {
   if (!opts.truncated.empty() && spec.mode != HitsSpec::Mode::all)
     throw InputError("--truncated applies to --hits all only");
   const CastRequest request = read_rays(opts.rays, spec);
-  Mesh mesh = load_mesh(opts.scene.mesh);
+  if (!std::isfinite(opts.time)) throw InputError("--time must be a finite number of seconds");
+  // An animated scene is cast as its triangles at --time.
+  const SceneSetup scene = open_mesh(opts.scene.mesh, opts.scene.animation);
+  const Mesh mesh = scene.mesh_at(opts.time);
   auto caster = start_caster(opts.scene, mesh);
   const std::size_t n = request.rays.size();
   const std::size_t slots = spec.query().slots;
@@ -111,7 +116,12 @@ void run_cast(const CastOptions& opts) {
 void add_cast_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<CastOptions>();
   CLI::App* cmd = app.add_subcommand("cast", "Nearest hits (or K, all, any) of arbitrary rays (NPY in, NPY out)");
-  cmd->add_option("--mesh", opts->scene.mesh, "Mesh file (.obj) or builtin:NAME")->required();
+  cmd->add_option("--mesh", opts->scene.mesh, "Mesh file (.obj, .ply, .stl, .gltf, .glb) or builtin:NAME")
+      ->required();
+  add_animation_option(*cmd, opts->scene.animation);
+  cmd->add_option("--time", opts->time,
+                  "The time tau in seconds the animated scene (--animation) is cast at (default 0; "
+                  "a static scene is the same at every time)");
   cmd->add_option("--rays", opts->rays,
                   "float32 NPY of shape (N, 6): origin, direction (need not be unit); or (N, 8) with tmin, tmax")
       ->required();

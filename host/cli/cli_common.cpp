@@ -28,10 +28,19 @@ void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) 
       ->required();
   auto* cam = cmd.add_option("--camera", opts.camera, kCameraHelp);
   if (camera_required) cam->required();
+  add_animation_option(cmd, opts.animation);
   add_backend_options(cmd, opts,
                       "bvh (default) or brute: how the Vulkan backend finds the nearest triangle; "
                       "both give the same answer (brute force is the oracle)");
   add_device_option(cmd, opts.device);
+}
+
+void add_animation_option(CLI::App& cmd, std::string& animation) {
+  cmd.add_option("--animation", animation,
+                 "The glTF animation the scene moves by, by index or name, or none for the rest "
+                 "pose (default: the file's first animation, if any); its time is the pick or "
+                 "frame time tau, in seconds (docs/conventions.md, \"Animated glTF\")")
+      ->type_name("INDEX|NAME|none");
 }
 
 void add_backend_options(CLI::App& cmd, SceneOptions& opts, const std::string& accel_help) {
@@ -92,7 +101,7 @@ std::string default_camera_notice(const std::string& mesh_spec, const CameraSpec
 }
 
 Scene load_scene(const SceneOptions& opts) {
-  Scene scene = open_scene(opts.mesh, opts.camera);
+  Scene scene = open_scene(opts.mesh, opts.camera, opts.animation);
   if (scene.camera_origin == Scene::CameraOrigin::mesh_default)
     std::cerr << default_camera_notice(opts.mesh, scene.camera) << std::endl;
   return scene;

@@ -34,10 +34,13 @@ struct SceneOptions {
   Backend backend = Backend::vulkan;
   Accel accel = Accel::bvh;  // --accel bvh|brute: the Vulkan backend's search
   std::string device;   // --device INDEX|NAME (else VKPICK_DEVICE)
+  std::string animation;  // --animation INDEX|NAME|none ("": the first, if any)
 };
 
 void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required);
 void add_device_option(CLI::App& cmd, std::string& device);
+// --animation INDEX|NAME|none (add_scene_options adds it; cast and info add it alone).
+void add_animation_option(CLI::App& cmd, std::string& animation);
 // --backend and --accel (every command that casts against a scene has both).
 void add_backend_options(CLI::App& cmd, SceneOptions& opts, const std::string& accel_help);
 

@@ -88,14 +88,49 @@ bool frame_is_complete(const fs::path& dir, const json& entry, std::span<const s
   return true;
 }
 
+// The chosen animation, in the manifest's header: --resume and merge-manifests refuse
+// another choice like another camera.
+json animation_json(const AnimatedScene& motion) {
+  const Animation* a = motion.animation();
+  return {{"index", *motion.animation_index()}, {"name", a->name}, {"duration", a->duration},
+          {"channels", a->channels.size()}};
+}
+
+// Each moving node's world matrix at the frame's time: 16 numbers, column-major (as glTF's
+// "matrix"), written so that they read back to the same doubles.
+json node_matrices_json(const std::vector<AnimatedScene::NodeMatrix>& nodes) {
+  json out = json::array();
+  for (const auto& n : nodes) {
+    json m = json::array();
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) m.push_back(n.world[c][r]);
+    out.push_back({{"node", n.node}, {"name", n.name}, {"world", m}});
+  }
+  return out;
+}
+
 std::string fixed(double v, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
   return buf;
 }
 
+void add_totals(RunTotals& sum, const RunTotals& t) {
+  sum.frames += t.frames;
+  sum.rays += t.rays;
+  sum.wall_s += t.wall_s;
+  sum.cast_s += t.cast_s;
+  sum.npy_s += t.npy_s;
+  sum.png_s += t.png_s;
+  sum.wait_s += t.wait_s;
+}
+
 void run_frames(const FramesOptions& opts) {
   Scene scene = load_scene(opts.scene);
+  // A moving scene seen by a static camera runs as long as its animation (a camera
+  // animation's duration, when there is one, is the clock's range).
+  if (scene.moves() && scene.camera.is_static && !(scene.camera.duration > 0))
+    scene.camera.duration = scene.motion->duration();
   const CameraSpec& camera = scene.camera;
   const std::uint64_t count = animation_frame_count(camera, opts.fps);
   const FrameRange range = opts.frames.empty() ? FrameRange{0, count} : parse_frame_range(opts.frames, count);
@@ -117,6 +152,7 @@ void run_frames(const FramesOptions& opts) {
   const std::vector<std::size_t> shape = frame_npy_shape(camera, layers);
 
   json header = manifest_header(opts.scene.mesh, scene.mesh, camera, opts.fps, layers);
+  if (scene.motion) header["animation"] = animation_json(*scene.motion);
   header["selection"] = {{"frames", json::array({range.begin, range.end})},
                          {"shard", json::array({shard.index, shard.count})}};
   FramesManifest manifest(header);
@@ -150,24 +186,45 @@ void run_frames(const FramesOptions& opts) {
     throw InputError(std::string("--out ") + opts.out + " is not writable: " + e.what());
   }
 
-  auto caster = start_caster(opts.scene, scene.mesh);
   Progress progress(Progress::mode_for_stderr(opts.quiet), todo.size());
   auto last_manifest = std::chrono::steady_clock::now();
   StopSignals signals;
-  FrameRenderer renderer(*caster, scene.mesh, camera, opts.fps, FramesConfig{dir, kinds, opts.tile_pixels, layers});
-  const RunTotals totals = renderer.render(
-      todo,
-      [&](const RenderedFrame& f) {
-        manifest.set_frame(frame_entry(f.k, f.frame, f.hits, f.files, f.timing));
-        const auto now = std::chrono::steady_clock::now();
-        if (manifest.frames().size() <= kManifestEveryFrameUpTo ||
-            std::chrono::duration<double>(now - last_manifest).count() >= kManifestMinInterval_s) {
-          manifest.write(manifest_path);
-          last_manifest = now;
-        }
-        progress.frame_done(f.k);
-      },
-      [&] { return signals.requested(); });
+  const FramesConfig config{dir, kinds, opts.tile_pixels, layers};
+  const auto on_frame = [&](const RenderedFrame& f) {
+    json entry = frame_entry(f.k, f.frame, f.hits, f.files, f.timing);
+    if (scene.motion) entry["nodes"] = node_matrices_json(scene.motion->moving_matrices(f.frame.tau));
+    manifest.set_frame(std::move(entry));
+    const auto now = std::chrono::steady_clock::now();
+    if (manifest.frames().size() <= kManifestEveryFrameUpTo ||
+        std::chrono::duration<double>(now - last_manifest).count() >= kManifestMinInterval_s) {
+      manifest.write(manifest_path);
+      last_manifest = now;
+    }
+    progress.frame_done(f.k);
+  };
+  const auto stop = [&] { return signals.requested(); };
+  RunTotals totals;
+  std::unique_ptr<Caster> caster;
+  if (!scene.moves()) {
+    caster = start_caster(opts.scene, scene.mesh);
+    FrameRenderer renderer(*caster, scene.mesh, camera, opts.fps, config);
+    totals = renderer.render(todo, on_frame, stop);
+  } else {
+    // Each frame casts the scene at its own time: the triangles flattened at tau, a new
+    // engine scene on the same device (docs/conventions.md, "Animated glTF").
+    for (const std::uint64_t k : todo) {
+      if (stop()) break;
+      const Mesh mesh = scene.mesh_at(frame_time(k, opts.fps));
+      if (!caster) {
+        caster = start_caster(opts.scene, mesh);
+      } else {
+        caster->replace_triangles(to_gpu_triangles(mesh));
+      }
+      FrameRenderer renderer(*caster, mesh, camera, opts.fps, config);
+      add_totals(totals, renderer.render(std::span(&k, 1), on_frame, stop));
+    }
+    if (!caster) caster = start_caster(opts.scene, scene.mesh);  // for the run's device
+  }
   progress.finish();
   manifest.set_run({{"frames_rendered", totals.frames},
                     {"frames_skipped", skipped},
@@ -210,7 +267,8 @@ void add_frames_command(CLI::App& app, int& exit_code) {
       "frames", "Nearest hit under every pixel of every frame: NPY files, frames.json, PNG pictures");
   add_scene_options(*cmd, opts->scene, false);
   cmd->add_option("--fps", opts->fps, "Frames per second: frame k is at tau = k / fps, "
-                  "k = 0 .. floor(duration * fps); a static camera has one frame")->required();
+                  "k = 0 .. floor(duration * fps), the duration the camera's or, for a static "
+                  "camera, the --animation's; a static camera of a static scene has one frame")->required();
   cmd->add_option("--out", opts->out, "Output folder (created; must be empty unless --resume)")->required();
   cmd->add_option("--frames", opts->frames, "Only frames A .. B-1 (A:B; A or B may be left out)");
   cmd->add_option("--shard", opts->shard, "Only frames k with k mod N == K (K/N, 0 <= K < N)");

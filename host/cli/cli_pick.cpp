@@ -44,6 +44,8 @@ void run_pick(const PickOptions& opts) {
   for (const auto& p : opts.pixels) request.pixels.push_back(parse_pixel(p));
   Scene scene = load_scene(opts.scene);
   const gpu::View view = validate(request, scene.camera);
+  // An animated scene is cast as its triangles at the pick's time.
+  if (scene.moves()) scene.mesh = scene.mesh_at(request.time);
   auto caster = start_caster(opts.scene, scene.mesh);
   std::vector<gpu::Hit> hits(request.pixels.size() * request.hits.query().slots);
   execute(*caster, view, request, hits);
@@ -63,7 +65,8 @@ void add_pick_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<PickOptions>();
   CLI::App* cmd = app.add_subcommand("pick", "Nearest hit (or K, all, any) under pixels at one time");
   add_scene_options(*cmd, opts->scene, false);
-  cmd->add_option("--time", opts->time, "Animation time tau in [0, duration] (default 0)");
+  cmd->add_option("--time", opts->time, "Time tau in seconds (default 0): of the camera's animation, in [0, duration], "
+                  "and of the scene's (--animation)");
   cmd->add_option("--pixel", opts->pixels, "Pixel X,Y; (0,0) is the top-left (repeatable)")
       ->required()
       ->allow_extra_args(false);

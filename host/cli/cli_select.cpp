@@ -75,6 +75,8 @@ void run_select(const SelectOptions& opts) {
   }
   Scene scene = load_scene(opts.scene);
   const SelectArea area = validate(request, scene.camera);
+  // An animated scene is cast as its triangles at the selection's time.
+  if (scene.moves()) scene.mesh = scene.mesh_at(request.time);
   auto caster = start_caster(opts.scene, scene.mesh);
   const Selection selection = execute(*caster, area, request, scene.mesh.triangle_object);
   check_validation(*caster);
@@ -88,7 +90,8 @@ void add_select_command(CLI::App& app, int& exit_code) {
   CLI::App* cmd = app.add_subcommand(
       "select", "Objects and triangles seen in a pixel rectangle or polygon at one time, by pixel count");
   add_scene_options(*cmd, opts->scene, false);
-  cmd->add_option("--time", opts->time, "Animation time tau in [0, duration] (default 0)");
+  cmd->add_option("--time", opts->time, "Time tau in seconds (default 0): of the camera's animation, in [0, duration], "
+                  "and of the scene's (--animation)");
   cmd->add_option("--rect", opts->rect,
                   "X0,Y0,X1,Y1: the pixels X0..X1 x Y0..Y1, inclusive, clipped to the viewport");
   cmd->add_option("--polygon", opts->polygon,

@@ -90,6 +90,8 @@ int run_serve(ServeOptions& opts) {
   if (!opts.scene_root.empty() && !std::filesystem::is_directory(opts.scene_root))
     throw InputError("--scene-root " + opts.scene_root + " is not an existing folder");
   Scene scene = load_scene(opts.scene);
+  // The service's requests carry no scene time: a moving scene is refused, not served at rest.
+  require_static(scene, "vkpick serve");
   const char* fault = std::getenv("VKPICK_FAULT");
   auto faults = service::parse_faults(fault ? fault : "");
   if (faults) std::cerr << "vkpick serve: VKPICK_FAULT=" << fault << ": injecting device faults\n";
@@ -107,6 +109,7 @@ int run_serve(ServeOptions& opts) {
   so.limits = opts.limits;
   so.out_root = opts.out_root;
   so.scene_root = opts.scene_root;
+  so.animation = opts.scene.animation;
   so.backend = opts.scene.backend;
   so.accel = opts.scene.accel;
   so.on_shutdown = [&shutdown] { shutdown.request("shutdown request"); };
@@ -122,10 +125,11 @@ int run_serve(ServeOptions& opts) {
     ~HangupReset() { s.on_hangup({}); }
   } hangup_reset{signals};
   // SIGHUP: the mesh (and camera) files the service was started with, read again.
-  signals.on_hangup([&svc, mesh = opts.scene.mesh, camera = opts.scene.camera] {
+  signals.on_hangup([&svc, mesh = opts.scene.mesh, camera = opts.scene.camera, animation = opts.scene.animation] {
     std::cerr << "vkpick serve: SIGHUP: reloading " << mesh << (camera.empty() ? "" : " and " + camera) << "\n";
     try {
-      SceneSetup setup = open_scene(mesh, camera);
+      SceneSetup setup = open_scene(mesh, camera, animation);
+      require_static(setup, "vkpick serve");
       std::optional<CameraSpec> cam;
       if (!camera.empty()) cam = std::move(setup.camera);
       svc.reload(std::move(setup.mesh), std::move(cam));

@@ -3,11 +3,16 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <array>
 #include <cstdint>
+#include <cstring>
+#include <initializer_list>
+#include <memory>
 #include <numbers>
 #include <string_view>
 
 #include "core/errors.h"
+#include "io/gltf_scene.h"
 
 namespace vkpick {
 namespace {
@@ -15,7 +20,7 @@ namespace {
 constexpr std::uint32_t kMaxSpheres = 100000;
 constexpr std::uint32_t kDefaultSpheres = 1000;
 constexpr const char* kValid =
-    "valid: room, spheres?n=N (N in 1..100000, default 1000), tri";
+    "valid: orbit, room, spheres?n=N (N in 1..100000, default 1000), tri";
 
 // The shapes the scenes are made of, added to a MeshBuilder.
 class Shapes {
@@ -120,7 +125,7 @@ BuiltinScene room() {
                         {"width", 640},            {"height", 480},
                         {"fovy_deg", 60.0},        {"near", 0.05},
                         {"far", 50.0}};
-  return {m.take(), parse_camera(cam, "builtin:room")};
+  return {m.take(), parse_camera(cam, "builtin:room"), nullptr};
 }
 
 BuiltinScene spheres(std::uint32_t n) {
@@ -143,7 +148,7 @@ BuiltinScene spheres(std::uint32_t n) {
                         {"fovy_deg", 60.0},
                         {"near", 0.1},
                         {"far", 4 * half + 20}};
-  return {m.take(), parse_camera(cam, "builtin:spheres")};
+  return {m.take(), parse_camera(cam, "builtin:spheres"), nullptr};
 }
 
 BuiltinScene tri() {
@@ -153,7 +158,152 @@ BuiltinScene tri() {
   nlohmann::json cam = {{"eye", vec(0, 0, 3)}, {"at", vec(0, 0, 0)}, {"width", 160},
                         {"height", 120},       {"fovy_deg", 50.0},  {"near", 0.1},
                         {"far", 10.0}};
-  return {m.take(), parse_camera(cam, "builtin:tri")};
+  return {m.take(), parse_camera(cam, "builtin:tri"), nullptr};
+}
+
+
+// builtin:orbit as a glTF document, read by the glTF reader like any file (so the scene
+// exercises the animation path): one cube mesh used by four nodes and a ground quad; a
+// pivot spinning about +y (LINEAR rotation, keys every second, the last at 360 degrees:
+// w goes negative on the way) carries the planet, which spins about its own +y (LINEAR
+// rotation) and carries the moon (STEP scale); the comet crosses the scene (CUBICSPLINE
+// translation). The buffer is built from float32 values in a fixed order: deterministic.
+class GltfBuffer {
+ public:
+  // Appends floats (or u16 indices), returns the byte offset.
+  std::size_t floats(std::initializer_list<double> values) {
+    const std::size_t at = bytes_.size();
+    for (double v : values) {
+      const auto f = static_cast<float>(v);
+      unsigned char b[4];
+      std::memcpy(b, &f, 4);  // little-endian hosts, as the reader
+      bytes_.insert(bytes_.end(), b, b + 4);
+    }
+    return at;
+  }
+  std::size_t u16(std::initializer_list<int> values) {
+    const std::size_t at = bytes_.size();
+    for (int v : values) {
+      bytes_.push_back(static_cast<unsigned char>(v & 0xff));
+      bytes_.push_back(static_cast<unsigned char>(v >> 8));
+    }
+    while (bytes_.size() % 4) bytes_.push_back(0);
+    return at;
+  }
+  std::size_t size() const { return bytes_.size(); }
+  std::string data_uri() const {
+    static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out = "data:application/octet-stream;base64,";
+    for (std::size_t i = 0; i < bytes_.size(); i += 3) {
+      const std::uint32_t n = (std::uint32_t{bytes_[i]} << 16) |
+                              (i + 1 < bytes_.size() ? std::uint32_t{bytes_[i + 1]} << 8 : 0) |
+                              (i + 2 < bytes_.size() ? std::uint32_t{bytes_[i + 2]} : 0);
+      out += k[(n >> 18) & 63];
+      out += k[(n >> 12) & 63];
+      out += i + 1 < bytes_.size() ? k[(n >> 6) & 63] : '=';
+      out += i + 2 < bytes_.size() ? k[n & 63] : '=';
+    }
+    return out;
+  }
+
+ private:
+  std::vector<unsigned char> bytes_;
+};
+
+std::string orbit_gltf() {
+  using nlohmann::json;
+  GltfBuffer buf;
+  json views = json::array(), accessors = json::array();
+  // One buffer view and one accessor per array.
+  auto add = [&](std::size_t offset, std::size_t bytes, int component, std::size_t count,
+                 const char* type) {
+    views.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bytes}});
+    accessors.push_back({{"bufferView", views.size() - 1}, {"componentType", component},
+                         {"count", count}, {"type", type}});
+    return accessors.size() - 1;
+  };
+  constexpr int kFloat = 5126, kU16 = 5123;
+  const std::size_t cube_pos = add(buf.floats({-0.5, -0.5, -0.5, 0.5, -0.5, -0.5, 0.5, 0.5, -0.5, -0.5, 0.5, -0.5,
+                                               -0.5, -0.5, 0.5, 0.5, -0.5, 0.5, 0.5, 0.5, 0.5, -0.5, 0.5, 0.5}),
+                                   96, kFloat, 8, "VEC3");
+  const std::size_t cube_idx = add(buf.u16({0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4,
+                                            3, 7, 6, 3, 6, 2, 0, 4, 7, 0, 7, 3, 1, 2, 6, 1, 6, 5}),
+                                   72, kU16, 36, "SCALAR");
+  const std::size_t ground_pos = add(buf.floats({-8, 0, -8, -8, 0, 8, 8, 0, 8, 8, 0, -8}), 48, kFloat, 4, "VEC3");
+  const std::size_t ground_idx = add(buf.u16({0, 1, 2, 0, 2, 3}), 12, kU16, 6, "SCALAR");
+  const std::size_t times = add(buf.floats({0, 1, 2, 3, 4}), 20, kFloat, 5, "SCALAR");
+  // Rotations about +y by the angle a: (0, sin(a / 2), 0, cos(a / 2)).
+  auto yrot = [](double deg) {
+    const double h = deg * std::numbers::pi / 360.0;
+    return std::array<double, 4>{0.0, std::sin(h), 0.0, std::cos(h)};
+  };
+  auto quats = [&](std::initializer_list<double> degs) {
+    std::size_t at = buf.size();
+    for (double d : degs) {
+      const auto q = yrot(d);
+      buf.floats({q[0], q[1], q[2], q[3]});
+    }
+    return at;
+  };
+  const std::size_t pivot_rot = add(quats({0, 90, 180, 270, 360}), 80, kFloat, 5, "VEC4");
+  const std::size_t spin_rot = add(quats({0, 120, 240, 360, 480}), 80, kFloat, 5, "VEC4");
+  const std::size_t moon_scale =
+      add(buf.floats({0.3, 0.3, 0.3, 0.5, 0.5, 0.5, 0.3, 0.3, 0.3, 0.5, 0.5, 0.5, 0.3, 0.3, 0.3}), 60, kFloat, 5,
+          "VEC3");
+  const std::size_t comet_times = add(buf.floats({0, 4}), 8, kFloat, 2, "SCALAR");
+  // (in-tangent, value, out-tangent) per key.
+  const std::size_t comet_tr = add(buf.floats({0, 0, 0, -6, 1.5, -3, 3, 2, 0,  //
+                                               3, -2, 0, 6, 1.5, -3, 0, 0, 0}),
+                                   72, kFloat, 6, "VEC3");
+  auto mesh_prim = [](std::size_t pos, std::size_t idx) {
+    return json{{"attributes", {{"POSITION", pos}}}, {"indices", idx}};
+  };
+  json doc = {
+      {"asset", {{"version", "2.0"}, {"generator", "vkpick builtin:orbit"}}},
+      {"scene", 0},
+      {"scenes", json::array({{{"nodes", json::array({0, 1, 2, 5})}}})},
+      {"nodes", json::array({
+                    {{"name", "ground"}, {"mesh", 1}},
+                    {{"name", "sun"}, {"mesh", 0}, {"translation", {0, 1, 0}}, {"scale", {2, 2, 2}}},
+                    {{"name", "pivot"}, {"children", {3}}},
+                    {{"name", "planet"}, {"mesh", 0}, {"translation", {4, 1, 0}}, {"children", {4}}},
+                    {{"name", "moon"}, {"mesh", 0}, {"translation", {1.2, 0, 0}}, {"scale", {0.3, 0.3, 0.3}}},
+                    {{"name", "comet"}, {"mesh", 0}, {"translation", {-6, 1.5, -3}}, {"scale", {0.6, 0.6, 0.6}}},
+                })},
+      {"meshes", json::array({{{"name", "cube"}, {"primitives", json::array({mesh_prim(cube_pos, cube_idx)})}},
+                              {{"name", "ground"}, {"primitives", json::array({mesh_prim(ground_pos, ground_idx)})}}})},
+      {"animations",
+       json::array({{{"name", "orbit"},
+                     {"samplers", json::array({
+                                      {{"input", times}, {"output", pivot_rot}, {"interpolation", "LINEAR"}},
+                                      {{"input", times}, {"output", spin_rot}, {"interpolation", "LINEAR"}},
+                                      {{"input", times}, {"output", moon_scale}, {"interpolation", "STEP"}},
+                                      {{"input", comet_times}, {"output", comet_tr}, {"interpolation", "CUBICSPLINE"}},
+                                  })},
+                     {"channels", json::array({
+                                      {{"sampler", 0}, {"target", {{"node", 2}, {"path", "rotation"}}}},
+                                      {{"sampler", 1}, {"target", {{"node", 3}, {"path", "rotation"}}}},
+                                      {{"sampler", 2}, {"target", {{"node", 4}, {"path", "scale"}}}},
+                                      {{"sampler", 3}, {"target", {{"node", 5}, {"path", "translation"}}}},
+                                  })}}})},
+      {"buffers", json::array({{{"byteLength", buf.size()}, {"uri", buf.data_uri()}}})},
+      {"bufferViews", views},
+      {"accessors", accessors},
+  };
+  return doc.dump();
+}
+
+BuiltinScene orbit() {
+  auto graph = std::make_shared<const SceneGraph>(
+      parse_gltf_scene(orbit_gltf(), "builtin:orbit", false, ""));
+  nlohmann::json cam = {{"o0", vec(-3, 7, 13)}, {"o1", vec(9, 6, 10)},
+                        {"a0", vec(0, 1, 0)},   {"a1", vec(0, 1, 0)},
+                        {"duration", 4.0},      {"up", vec(0, 1, 0)},
+                        {"width", 320},         {"height", 240},
+                        {"fovy_deg", 50.0},     {"near", 0.1},
+                        {"far", 100.0}};
+  // The mesh at rest; front ends take the scene at their time from the graph.
+  return {flatten(*graph, rest_pose(*graph)), parse_camera(cam, "builtin:orbit"), graph};
 }
 
 std::uint32_t parse_count(std::string_view value, const std::string& name) {
@@ -194,15 +344,15 @@ BuiltinScene make_builtin(const std::string& full_name) {
     }
     return spheres(n);
   }
-  if (base == "room" || base == "tri") {
+  if (base == "room" || base == "tri" || base == "orbit") {
     if (q != std::string_view::npos)
       throw InputError("builtin scene '" + std::string(base) + "' takes no parameters (" +
                        kValid + ")");
-    return base == "room" ? room() : tri();
+    return base == "room" ? room() : base == "tri" ? tri() : orbit();
   }
   throw InputError("unknown builtin scene '" + shown + "' (" + kValid + ")");
 }
 
-std::vector<std::string> builtin_names() { return {"room", "spheres", "tri"}; }
+std::vector<std::string> builtin_names() { return {"orbit", "room", "spheres", "tri"}; }
 
 }  // namespace vkpick

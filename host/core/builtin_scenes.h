@@ -10,18 +10,22 @@
 #ifndef VKPICK_HOST_BUILTIN_SCENES_H
 #define VKPICK_HOST_BUILTIN_SCENES_H
 
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "core/camera.h"
 #include "core/mesh.h"
+#include "core/scene_graph.h"
 
 namespace vkpick {
 
 struct BuiltinScene {
   Mesh mesh;
   CameraSpec camera;
+  // The scene graph of a scene made as a glTF document (orbit), null for the others.
+  std::shared_ptr<const SceneGraph> graph = nullptr;
 };
 
 // The prefix that makes a mesh spec a builtin scene rather than a file path.

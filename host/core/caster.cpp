@@ -2,6 +2,9 @@
 
 #include "core/reference.h"
 
+#include <memory>
+#include <stdexcept>
+
 namespace vkpick {
 
 namespace {
@@ -19,25 +22,36 @@ class VulkanCaster final : public Caster {
  public:
   VulkanCaster(const DeviceChoice& device, std::span<const gpu::Triangle> triangles,
                Accel accel)
-      : ctx_(device), scene_(ctx_, triangles, accel), name_(ctx_.device_info().name) {}
+      : ctx_(device), scene_(std::make_unique<EngineScene>(ctx_, triangles, accel)),
+        accel_(accel), name_(ctx_.device_info().name) {}
   void query_pixels(const Query& query, const gpu::View& view,
                     std::span<const glm::uvec2> pixels, std::span<gpu::Hit> hits) override {
-    scene_.query_pixels(abi(query), view, pixels, hits);
+    scene().query_pixels(abi(query), view, pixels, hits);
   }
   void query_frame(const Query& query, const gpu::View& view, uint32_t first,
                    std::span<gpu::Hit> hits) override {
-    scene_.query_frame(abi(query), view, first, hits);
+    scene().query_frame(abi(query), view, first, hits);
   }
   void query_rays(const Query& query, std::span<const gpu::Ray> rays,
                   std::span<gpu::Hit> hits) override {
-    scene_.query_rays(abi(query), rays, hits);
+    scene().query_rays(abi(query), rays, hits);
+  }
+  void replace_triangles(std::vector<gpu::Triangle> triangles) override {
+    scene_.reset();  // the old scene's memory is free before the new one is made
+    scene_ = std::make_unique<EngineScene>(ctx_, triangles, accel_);
   }
   std::string describe() const override { return name_; }
   uint32_t validation_messages() const override { return ctx_.validation_messages(); }
 
  private:
+  EngineScene& scene() {
+    if (!scene_) throw std::runtime_error("the scene could not be made on the device");
+    return *scene_;
+  }
+
   EngineContext ctx_;
-  EngineScene scene_;
+  std::unique_ptr<EngineScene> scene_;  // null after a failed replace_triangles
+  Accel accel_;
   std::string name_;
 };
 
@@ -61,6 +75,7 @@ class CpuCaster final : public Caster {
                   std::span<gpu::Hit> hits) override {
     reference_query_rays(tris_, query, rays, hits.first(rays.size() * query.slots));
   }
+  void replace_triangles(std::vector<gpu::Triangle> triangles) override { tris_ = std::move(triangles); }
   std::string describe() const override { return "cpu reference"; }
 
  private:
@@ -68,6 +83,10 @@ class CpuCaster final : public Caster {
 };
 
 }  // namespace
+
+void Caster::replace_triangles(std::vector<gpu::Triangle>) {
+  throw std::logic_error(describe() + ": this caster cannot change its triangles");
+}
 
 const char* name_of(Backend backend) { return name_in(kBackendNames, backend); }
 const char* name_of(Accel accel) { return name_in(kAccelNames, accel); }

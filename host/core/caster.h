@@ -49,6 +49,10 @@ class Caster {
   void cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) {
     query_rays(Query::nearest(), rays, hits);
   }
+  // Casts against other triangles from now on (an animated scene at another time): a new
+  // engine scene on the same device, its old one destroyed first. Casters that cannot
+  // (wrappers) throw std::logic_error.
+  virtual void replace_triangles(std::vector<gpu::Triangle> triangles);
   // What answers: the device name, or "cpu reference".
   virtual std::string describe() const = 0;
   // Validation messages seen so far (the CLI fails when any were seen).

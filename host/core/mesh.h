@@ -99,7 +99,12 @@ void validate_mesh(const Mesh& mesh);
 // Loads "builtin:NAME[?params]" (see builtin_scenes.h) or a mesh file chosen by its
 // extension, in any letter case: .obj, .ply, .stl, .gltf and .glb (io/mesh_readers.h);
 // validated (see MeshBuilder::finish). Throws InputError.
+// A glTF file with animations (or an animated builtin scene) is refused: it is read with
+// open_scene (core/requests.h), which chooses the animation and the time.
 Mesh load_mesh(const std::string& spec);
+
+// Whether a mesh spec is a glTF file (.gltf or .glb, any letter case).
+bool is_gltf_path(const std::string& spec);
 
 }  // namespace vkpick
 

@@ -5,6 +5,7 @@
 #include <type_traits>
 
 #include "core/builtin_scenes.h"
+#include "io/gltf_scene.h"
 #include "io/json_text.h"
 
 namespace vkpick {
@@ -134,17 +135,42 @@ std::optional<std::pair<std::uint32_t, std::uint32_t>> select_row_span(const Sel
   return std::pair{static_cast<std::uint32_t>(xa), static_cast<std::uint32_t>(xb)};
 }
 
-SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_path) {
+SceneSetup open_mesh(const std::string& mesh_spec, const std::string& animation) {
   SceneSetup scene;
+  std::shared_ptr<const SceneGraph> graph;
   if (is_builtin_spec(mesh_spec)) {
     BuiltinScene builtin = make_builtin(mesh_spec);
     scene.mesh = std::move(builtin.mesh);
     scene.camera = std::move(builtin.camera);
     scene.camera_origin = SceneSetup::CameraOrigin::builtin;
+    graph = std::move(builtin.graph);
   } else {
-    scene.mesh = load_mesh(mesh_spec);
+    if (is_gltf_path(mesh_spec)) {
+      graph = std::make_shared<const SceneGraph>(load_gltf_scene(mesh_spec));
+    } else {
+      scene.mesh = load_mesh(mesh_spec);
+    }
     scene.camera_origin = SceneSetup::CameraOrigin::mesh_default;
   }
+  if (graph) {
+    const std::optional<std::size_t> chosen = choose_animation(*graph, animation);
+    if (chosen) {
+      scene.motion = std::make_shared<const AnimatedScene>(graph, chosen);
+      scene.mesh = scene.motion->mesh_at(0.0);
+    } else if (scene.camera_origin != SceneSetup::CameraOrigin::builtin) {
+      scene.mesh = flatten(*graph, rest_pose(*graph));  // (a builtin's mesh is already this)
+    }
+    scene.graph = std::move(graph);
+  } else if (!animation.empty() && animation != "none") {
+    throw InputError(mesh_spec + ": --animation " + printable(animation) +
+                     ": the mesh has no animations (only glTF files and builtin:orbit animate)");
+  }
+  return scene;
+}
+
+SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_path,
+                      const std::string& animation) {
+  SceneSetup scene = open_mesh(mesh_spec, animation);
   if (!camera_path.empty()) {
     scene.camera = load_camera_file(camera_path);
     scene.camera_origin = SceneSetup::CameraOrigin::given;
@@ -152,6 +178,16 @@ SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_pa
     scene.camera = default_camera(scene.mesh);
   }
   return scene;
+}
+
+Mesh SceneSetup::mesh_at(double tau) const { return moves() ? motion->mesh_at(tau) : mesh; }
+
+void require_static(const SceneSetup& scene, const std::string& front_end) {
+  if (!scene.moves()) return;
+  const std::size_t i = *scene.motion->animation_index();
+  throw InputError(scene.mesh.source + " is animated (animation " + std::to_string(i) + " '" +
+                   printable(scene.motion->animation()->name) + "'); " + front_end +
+                   " casts static scenes only: pass --animation none for the rest pose");
 }
 
 gpu::Ray make_ray(glm::vec3 origin, glm::vec3 direction, float tmin, float tmax) {

@@ -28,6 +28,7 @@
 #include "core/errors.h"
 #include "core/mesh.h"
 #include "core/query.h"
+#include "core/scene_graph.h"
 #include "shared/types.h"
 
 namespace vkpick {
@@ -43,15 +44,40 @@ struct SceneSetup {
     builtin,       // a builtin scene's own camera (builtin_scenes.h)
     mesh_default,  // default_camera(mesh) (camera.h): a mesh file given without a camera
   };
-  Mesh mesh;
+  Mesh mesh;  // a moving scene's at time 0
   CameraSpec camera;
   CameraOrigin camera_origin = CameraOrigin::given;
+  // The animated scene when an animation is chosen (a glTF file with animations, or
+  // builtin:orbit), else null: the scene is `mesh` at every time.
+  std::shared_ptr<const AnimatedScene> motion;
+  // The scene graph of a glTF file or builtin:orbit (animations, cameras), else null.
+  std::shared_ptr<const SceneGraph> graph;
+
+  // Whether the triangles depend on the time.
+  bool moves() const { return motion && motion->moves(); }
+  // The triangles at time tau: `mesh` for a static scene, else motion->mesh_at(tau).
+  Mesh mesh_at(double tau) const;
 };
 
-// Loads the mesh of `mesh_spec` ("builtin:NAME" or a mesh file, as load_mesh) and the
-// camera: the file camera_path when it is not empty, else the builtin scene's camera,
-// else default_camera(mesh). Throws InputError.
-SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_path);
+// Loads the mesh of `mesh_spec` ("builtin:NAME" or a mesh file) and the camera: the file
+// camera_path when it is not empty, else the builtin scene's camera, else
+// default_camera(mesh) of the mesh at time 0. A glTF file (or builtin:orbit) is read as a
+// scene graph (io/gltf_scene.h) with the animation `animation` chosen by
+// choose_animation ("" the first, if any; "none" the rest pose, which is the file's
+// triangles as load_mesh flattens them). Any other mesh has no animations: an `animation`
+// other than "" or "none" is an InputError. Throws InputError.
+SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_path,
+                      const std::string& animation = "");
+
+// The mesh part of open_scene: the mesh, the animation and a builtin scene's camera (a mesh
+// file's camera is left empty, camera_origin mesh_default), for front ends that cast
+// arbitrary rays or only describe the mesh (vkpick cast, info).
+SceneSetup open_mesh(const std::string& mesh_spec, const std::string& animation = "");
+
+// For the front ends that cast static scenes only (the service, the Python package):
+// InputError when the scene moves, saying which animation was chosen and that
+// `--animation none` gives the rest pose.
+void require_static(const SceneSetup& scene, const std::string& front_end);
 
 // What a pick or a cast answers per ray (docs/conventions.md, "Queries"): the nearest hit
 // (the default), the first K accepted hits, every accepted hit up to max_hits, or whether

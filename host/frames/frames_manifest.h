@@ -3,7 +3,9 @@
 //    "npy": {"dtype", "shape"}, "layers" (--layers K > 1 only), "selection": {...}, "frames": [...], "run": {...}}
 // with one entry per written frame, ascending k: k, tau, eye, at, x, y, z, view (4x4,
 // row-major), hits, npy (the file, relative to the manifest's folder), images, ms and
-// ms_parts. Everything but the timings (ms, ms_parts, run) is deterministic.
+// ms_parts. An animated scene adds "animation" {index, name, duration, channels} to the
+// header and "nodes" [{node, name, world}] (each moving node's world matrix) to each frame
+// (cli_frames.cpp). Everything but the timings (ms, ms_parts, run) is deterministic.
 #ifndef VKPICK_HOST_FRAMES_MANIFEST_H
 #define VKPICK_HOST_FRAMES_MANIFEST_H
 
@@ -71,7 +73,7 @@ class FramesManifest {
   nlohmann::json run_;
 };
 
-// Why two manifests do not describe the same animation (mesh, camera, fps) with frames of
+// Why two manifests do not describe the same animation (mesh, camera, --animation, fps) with frames of
 // the same NPY shape (--layers), or "" when they do: what --resume and merging require.
 std::string header_mismatch(const nlohmann::json& a, const nlohmann::json& b);
 

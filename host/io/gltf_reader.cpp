@@ -1,8 +1,10 @@
+#include "io/gltf_scene.h"
 #include "io/mesh_readers.h"
 
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <algorithm>
 #include <filesystem>
 #include <vector>
 
@@ -20,6 +22,7 @@
 
 #include "core/errors.h"
 #include "io/json_input.h"
+#include "io/json_text.h"
 #include "io/mesh_io.h"
 
 namespace vkpick {
@@ -88,71 +91,101 @@ struct AccessorView {
   int component_type = 0;
 };
 
+int components_of(int type) {
+  switch (type) {
+    case TINYGLTF_TYPE_SCALAR: return 1;
+    case TINYGLTF_TYPE_VEC2: return 2;
+    case TINYGLTF_TYPE_VEC3: return 3;
+    case TINYGLTF_TYPE_VEC4: return 4;
+    default: return 0;
+  }
+}
+
+// Reads the file's scene into a SceneGraph (core/scene_graph.h): the traversal, the meshes
+// its nodes use (in local space), cameras and animations, everything checked.
 class SceneReader {
  public:
-  SceneReader(const tinygltf::Model& model, const std::string& name)
-      : m_(model), name_(name), mesh_(name) {}
+  SceneReader(const tinygltf::Model& model, const std::string& name) : m_(model), name_(name) {}
 
-  Mesh run() {
+  SceneGraph run() {
     // A required extension changes what the data means (Draco compression, quantized
     // positions...); reading the file without it would give wrong triangles.
     for (const std::string& ext : m_.extensionsRequired)
       fail("requires the glTF extension " + printable(ext) + ", which vkpick does not support");
-    collect_instances();
+    g_.source = name_;
+    read_nodes();
+    collect_visits();
     // Instancing lets a small file name a huge scene: count before allocating.
     std::uint64_t vertices = 0, triangles = 0;
-    for (const Instance& inst : instances_)
-      for (const tinygltf::Primitive& prim : m_.meshes[static_cast<std::size_t>(m_.nodes[inst.node].mesh)].primitives) {
-        Counts c = count(prim, inst.node);
+    for (const SceneVisit& v : g_.visits) {
+      const int mesh = g_.nodes[v.node].mesh;
+      if (mesh < 0) continue;
+      for (const tinygltf::Primitive& prim : m_.meshes[static_cast<std::size_t>(mesh)].primitives) {
+        Counts c = count(prim, v.node);
         vertices = sat_add(vertices, c.vertices);
         triangles = sat_add(triangles, c.triangles);
       }
+    }
     check_host_memory(name_, vertices, triangles);
     if (vertices > UINT32_MAX) fail(std::to_string(vertices) + " vertices; at most 2^32 - 1 fit");
-    mesh_.reserve(vertices, triangles);
-    for (const Instance& inst : instances_) emit(inst);
-    return std::move(mesh_).finish();
+    g_.vertex_total = vertices;
+    g_.triangle_total = triangles;
+    g_.meshes.resize(m_.meshes.size());
+    for (std::size_t i = 0; i < m_.meshes.size(); ++i) g_.meshes[i].name = m_.meshes[i].name;
+    for (const SceneVisit& v : g_.visits)
+      if (g_.nodes[v.node].mesh >= 0) read_mesh(v.node);
+    read_cameras();
+    read_animations();
+    return std::move(g_);
   }
 
  private:
-  struct Instance {
-    std::size_t node;
-    glm::dmat4 world;
-  };
   struct Counts {
     std::uint64_t vertices = 0, triangles = 0;
   };
 
   [[noreturn]] void fail(const std::string& msg) const { throw InputError(name_ + ": " + msg); }
 
-  glm::dmat4 local_matrix(const tinygltf::Node& n, std::size_t index) const {
+  NodeTransform rest_transform(const tinygltf::Node& n, std::size_t index) const {
     const std::string what = "node " + std::to_string(index);
+    NodeTransform t;
     if (!n.matrix.empty()) {
       if (n.matrix.size() != 16) fail(what + ": matrix needs 16 numbers");
       if (!n.translation.empty() || !n.rotation.empty() || !n.scale.empty())
         fail(what + ": has both matrix and translation/rotation/scale");
-      glm::dmat4 m = glm::make_mat4(n.matrix.data());  // glTF and GLM are column-major
-      return m;
+      t.has_matrix = true;
+      t.matrix = glm::make_mat4(n.matrix.data());  // glTF and GLM are column-major
+      return t;
     }
-    glm::dmat4 t(1.0), r(1.0), s(1.0);
     if (!n.translation.empty()) {
       if (n.translation.size() != 3) fail(what + ": translation needs 3 numbers");
-      t = glm::translate(glm::dmat4(1.0), glm::dvec3(n.translation[0], n.translation[1], n.translation[2]));
+      t.translation = glm::dvec3(n.translation[0], n.translation[1], n.translation[2]);
     }
     if (!n.rotation.empty()) {
       if (n.rotation.size() != 4) fail(what + ": rotation needs 4 numbers (x, y, z, w)");
-      r = glm::mat4_cast(glm::dquat(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]));
+      t.rotation = glm::dvec4(n.rotation[0], n.rotation[1], n.rotation[2], n.rotation[3]);
     }
     if (!n.scale.empty()) {
       if (n.scale.size() != 3) fail(what + ": scale needs 3 numbers");
-      s = glm::scale(glm::dmat4(1.0), glm::dvec3(n.scale[0], n.scale[1], n.scale[2]));
+      t.scale = glm::dvec3(n.scale[0], n.scale[1], n.scale[2]);
     }
-    return t * r * s;
+    return t;
+  }
+
+  // Every node's name, mesh, camera and rest transform (the indices are checked where
+  // the scene reaches the node).
+  void read_nodes() {
+    g_.nodes.resize(m_.nodes.size());
+    for (std::size_t i = 0; i < m_.nodes.size(); ++i) {
+      g_.nodes[i].name = m_.nodes[i].name;
+      g_.nodes[i].mesh = m_.nodes[i].mesh;
+      g_.nodes[i].camera = m_.nodes[i].camera;
+    }
   }
 
   // Depth-first pre-order with an explicit stack (a long chain of nodes must not
   // exhaust the call stack); each node at most once.
-  void collect_instances() {
+  void collect_visits() {
     std::vector<int> roots;
     if (!m_.scenes.empty()) {
       const int s = m_.defaultScene >= 0 ? m_.defaultScene : 0;
@@ -168,8 +201,8 @@ class SceneReader {
         if (!is_child[i]) roots.push_back(static_cast<int>(i));
     }
     std::vector<bool> seen(m_.nodes.size(), false);
-    std::vector<std::pair<int, glm::dmat4>> stack;
-    for (auto it = roots.rbegin(); it != roots.rend(); ++it) stack.emplace_back(*it, glm::dmat4(1.0));
+    std::vector<std::pair<int, std::ptrdiff_t>> stack;  // node, parent visit
+    for (auto it = roots.rbegin(); it != roots.rend(); ++it) stack.emplace_back(*it, -1);
     while (!stack.empty()) {
       auto [index, parent] = stack.back();
       stack.pop_back();
@@ -179,16 +212,27 @@ class SceneReader {
       if (seen[i]) fail("node " + std::to_string(i) + " is reached twice (a cycle, or two parents)");
       seen[i] = true;
       const tinygltf::Node& n = m_.nodes[i];
-      const glm::dmat4 world = parent * local_matrix(n, i);
+      g_.nodes[i].rest = rest_transform(n, i);
+      if (n.skin >= 0)
+        fail("node " + std::to_string(i) + describe_name(n.name) +
+             " is skinned (skin " + std::to_string(n.skin) + "); skins are not supported");
       if (n.mesh >= 0) {
         if (static_cast<std::size_t>(n.mesh) >= m_.meshes.size())
           fail("node " + std::to_string(i) + " uses mesh " + std::to_string(n.mesh) + " of " + std::to_string(m_.meshes.size()));
-        instances_.push_back({i, world});
       } else if (n.mesh < -1) {
         fail("node " + std::to_string(i) + " has mesh index " + std::to_string(n.mesh));
       }
-      for (auto c = n.children.rbegin(); c != n.children.rend(); ++c) stack.emplace_back(*c, world);
+      if (n.camera >= 0 && static_cast<std::size_t>(n.camera) >= m_.cameras.size())
+        fail("node " + std::to_string(i) + " uses camera " + std::to_string(n.camera) + " of " +
+             std::to_string(m_.cameras.size()));
+      const auto visit = static_cast<std::ptrdiff_t>(g_.visits.size());
+      g_.visits.push_back({i, parent});
+      for (auto c = n.children.rbegin(); c != n.children.rend(); ++c) stack.emplace_back(*c, visit);
     }
+  }
+
+  static std::string describe_name(const std::string& name) {
+    return name.empty() ? std::string() : " '" + printable(name) + "'";
   }
 
   AccessorView accessor(int index, const std::string& what, int want_type) const {
@@ -215,7 +259,7 @@ class SceneReader {
       case TINYGLTF_COMPONENT_TYPE_FLOAT: component = 4; break;
       default: fail(where + ": unsupported component type " + std::to_string(a.componentType));
     }
-    const std::uint64_t elem = component * (want_type == TINYGLTF_TYPE_VEC3 ? 3 : 1);
+    const std::uint64_t elem = component * static_cast<std::uint64_t>(components_of(want_type));
     const std::uint64_t stride = v.byteStride ? v.byteStride : elem;
     if (stride < elem) fail(where + ": byteStride is smaller than an element");
     const std::uint64_t off = a.byteOffset, count = a.count;
@@ -246,6 +290,10 @@ class SceneReader {
     }
     if (p.mode != TINYGLTF_MODE_TRIANGLES && p.mode != -1)
       fail(what + ": mode " + std::to_string(p.mode) + " is not supported (only TRIANGLES)");
+    // Morph targets move positions by weights vkpick does not evaluate.
+    if (!p.targets.empty())
+      fail(what + " of mesh " + std::to_string(m_.nodes[node].mesh) +
+           " has morph targets; morph targets are not supported");
     const auto pos = p.attributes.find("POSITION");
     if (pos == p.attributes.end()) fail(what + ": no POSITION attribute");
     d.positions = accessor(pos->second, what + " POSITION", TINYGLTF_TYPE_VEC3);
@@ -279,33 +327,27 @@ class SceneReader {
     }
   }
 
-  // A node's object: its name, else its mesh's, else "node N".
-  std::string object_name(std::size_t node) const {
-    const tinygltf::Node& n = m_.nodes[node];
-    std::string name = n.name;
-    if (name.empty()) name = m_.meshes[static_cast<std::size_t>(n.mesh)].name;
-    if (name.empty()) name = "node " + std::to_string(node);
-    return name;
+  static float load_float(const unsigned char* p) {
+    float f;
+    std::memcpy(&f, p, sizeof f);  // little-endian hosts
+    return f;
   }
 
-  void emit(const Instance& inst) {
-    const tinygltf::Mesh& gm = m_.meshes[static_cast<std::size_t>(m_.nodes[inst.node].mesh)];
-    bool named = false;  // the object is numbered at the instance's first triangle primitive
+  // The mesh of `node` in its own space, read once (messages name the first node using it).
+  void read_mesh(std::size_t node) {
+    LocalMesh& mesh = g_.meshes[static_cast<std::size_t>(g_.nodes[node].mesh)];
+    if (mesh.read) return;
+    mesh.read = true;
+    const tinygltf::Mesh& gm = m_.meshes[static_cast<std::size_t>(g_.nodes[node].mesh)];
     for (const tinygltf::Primitive& p : gm.primitives) {
-      const PrimitiveData d = primitive(p, inst.node);
+      const PrimitiveData d = primitive(p, node);
       if (d.skip) continue;
-      if (!named) mesh_.object(object_name(inst.node));
-      named = true;
-      const auto base = static_cast<std::uint32_t>(mesh_.vertex_count());
+      mesh.has_triangles = true;
+      const auto base = static_cast<std::uint32_t>(mesh.positions.size());
+      mesh.primitive_first.push_back(base);
       for (std::uint64_t i = 0; i < d.positions.count; ++i) {
-        float xyz[3];
-        std::memcpy(xyz, d.positions.data + i * d.positions.stride, sizeof xyz);  // little-endian hosts
-        const glm::dvec4 w = inst.world * glm::dvec4(xyz[0], xyz[1], xyz[2], 1.0);
-        const glm::vec3 v(static_cast<float>(w.x), static_cast<float>(w.y), static_cast<float>(w.z));
-        if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
-          fail("node " + std::to_string(inst.node) + ": position " + std::to_string(i) +
-               " is not finite (after its node transform)");
-        mesh_.vertex(v);
+        const unsigned char* v = d.positions.data + i * d.positions.stride;
+        mesh.positions.emplace_back(load_float(v), load_float(v + 4), load_float(v + 8));
       }
       for (std::uint64_t t = 0; t < d.triangles; ++t) {
         std::uint32_t c[3];
@@ -313,24 +355,147 @@ class SceneReader {
           const std::uint64_t j = 3 * t + static_cast<std::uint64_t>(k);
           c[k] = d.indexed ? load_index(d.indices, j) : static_cast<std::uint32_t>(j);
           if (c[k] >= d.positions.count)
-            fail("node " + std::to_string(inst.node) + ": index " + std::to_string(c[k]) +
+            fail("node " + std::to_string(node) + ": index " + std::to_string(c[k]) +
                  " is out of range (" + std::to_string(d.positions.count) + " positions)");
         }
-        mesh_.triangle(base + c[0], base + c[1], base + c[2]);
+        mesh.triangles.emplace_back(base + c[0], base + c[1], base + c[2]);
       }
+    }
+  }
+
+  void read_cameras() {
+    for (std::size_t i = 0; i < m_.cameras.size(); ++i) {
+      const tinygltf::Camera& c = m_.cameras[i];
+      SceneCamera cam;
+      cam.name = c.name;
+      cam.type = c.type;
+      if (c.type == "perspective") {
+        cam.yfov = c.perspective.yfov;
+        cam.znear = c.perspective.znear;
+        if (c.perspective.zfar > 0) cam.zfar = c.perspective.zfar;  // tinygltf: 0 = absent
+      }
+      g_.cameras.push_back(cam);
+    }
+  }
+
+  // A sampler's key times and values, checked (the glTF 2.0 specification, 3.11).
+  AnimationSampler read_sampler(const tinygltf::AnimationSampler& s, AnimatedPath path,
+                                const std::string& what) const {
+    AnimationSampler out;
+    if (s.interpolation == "LINEAR") {
+      out.interpolation = Interpolation::linear;
+    } else if (s.interpolation == "STEP") {
+      out.interpolation = Interpolation::step;
+    } else if (s.interpolation == "CUBICSPLINE") {
+      out.interpolation = Interpolation::cubic_spline;
+    } else {
+      fail(what + ": interpolation '" + printable(s.interpolation) +
+           "' is not one of LINEAR, STEP, CUBICSPLINE");
+    }
+    const AccessorView in = accessor(s.input, what + " input", TINYGLTF_TYPE_SCALAR);
+    if (in.component_type != TINYGLTF_COMPONENT_TYPE_FLOAT) fail(what + " input: key times must be float");
+    if (in.count == 0) fail(what + " input: no key times");
+    for (std::uint64_t k = 0; k < in.count; ++k) {
+      const double t = load_float(in.data + k * in.stride);
+      if (!std::isfinite(t)) fail(what + " input: key " + std::to_string(k) + " time is not finite");
+      if (k > 0 && !(t > out.times.back()))
+        fail(what + " input: key " + std::to_string(k) + " time " + shortest_text(t) +
+             " is not after key " + std::to_string(k - 1) + " time " + shortest_text(out.times.back()) +
+             " (key times must increase strictly)");
+      out.times.push_back(t);
+    }
+    const bool rotation = path == AnimatedPath::rotation;
+    const int type = rotation ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3;
+    const std::string out_what = what + " output";
+    if (s.output >= 0 && static_cast<std::size_t>(s.output) < m_.accessors.size() &&
+        m_.accessors[static_cast<std::size_t>(s.output)].type != type)
+      fail(out_what + " (accessor " + std::to_string(s.output) + "): " + name_of(path) + " needs " +
+           (rotation ? "VEC4" : "VEC3") + " values");
+    const AccessorView outv = accessor(s.output, out_what, type);
+    if (outv.component_type != TINYGLTF_COMPONENT_TYPE_FLOAT)
+      fail(out_what + ": " + name_of(path) + " values must be float" +
+           (rotation ? " (normalized integer rotations are not supported)" : ""));
+    const std::uint64_t per_key = out.interpolation == Interpolation::cubic_spline ? 3 : 1;
+    if (outv.count != in.count * per_key)
+      fail(out_what + ": " + std::to_string(outv.count) + " values for " + std::to_string(in.count) +
+           " key times; " + name_of(out.interpolation) + " needs " + std::to_string(in.count * per_key) +
+           (per_key == 3 ? " (in-tangent, value, out-tangent per key)" : ""));
+    for (std::uint64_t k = 0; k < outv.count; ++k) {
+      const unsigned char* p = outv.data + k * outv.stride;
+      glm::dvec4 v(load_float(p), load_float(p + 4), load_float(p + 8), rotation ? load_float(p + 12) : 0.0f);
+      if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z) || !std::isfinite(v.w))
+        fail(out_what + ": value " + std::to_string(k) + " is not finite");
+      out.values.push_back(v);
+    }
+    return out;
+  }
+
+  void read_animations() {
+    for (std::size_t ai = 0; ai < m_.animations.size(); ++ai) {
+      const tinygltf::Animation& a = m_.animations[ai];
+      const std::string what_a = "animation " + std::to_string(ai) + describe_name(a.name);
+      Animation anim;
+      anim.name = a.name;
+      // Samplers are read for the path the first channel using them targets.
+      std::vector<int> sampler_of(a.samplers.size(), -1);
+      for (std::size_t ci = 0; ci < a.channels.size(); ++ci) {
+        const tinygltf::AnimationChannel& c = a.channels[ci];
+        const std::string what = what_a + " channel " + std::to_string(ci);
+        if (c.target_node < 0) continue;  // no target: the specification says to ignore it
+        if (static_cast<std::size_t>(c.target_node) >= m_.nodes.size())
+          fail(what + ": target node " + std::to_string(c.target_node) + " of " +
+               std::to_string(m_.nodes.size()));
+        const auto node = static_cast<std::size_t>(c.target_node);
+        const std::string node_what = "node " + std::to_string(node) + describe_name(m_.nodes[node].name);
+        AnimatedPath path;
+        if (c.target_path == "translation") {
+          path = AnimatedPath::translation;
+        } else if (c.target_path == "rotation") {
+          path = AnimatedPath::rotation;
+        } else if (c.target_path == "scale") {
+          path = AnimatedPath::scale;
+        } else if (c.target_path == "weights") {
+          fail(what + " animates the morph target weights of " + node_what +
+               "; weights animations (morph targets) are not supported");
+        } else {
+          fail(what + ": target path '" + printable(c.target_path) +
+               "' is not one of translation, rotation, scale");
+        }
+        if (!m_.nodes[node].matrix.empty())
+          fail(what + " animates the " + c.target_path + " of " + node_what +
+               ", which has a matrix (an animated node must use translation/rotation/scale)");
+        if (c.sampler < 0 || static_cast<std::size_t>(c.sampler) >= a.samplers.size())
+          fail(what + ": sampler " + std::to_string(c.sampler) + " of " + std::to_string(a.samplers.size()));
+        const auto si = static_cast<std::size_t>(c.sampler);
+        if (sampler_of[si] < 0) {
+          sampler_of[si] = static_cast<int>(anim.samplers.size());
+          anim.samplers.push_back(
+              read_sampler(a.samplers[si], path, what_a + " sampler " + std::to_string(si)));
+        } else {
+          // A sampler shared by channels of paths with other value types would be read wrong.
+          const std::size_t first = static_cast<std::size_t>(sampler_of[si]);
+          const bool rot = path == AnimatedPath::rotation;
+          for (const AnimationChannel& earlier : anim.channels)
+            if (earlier.sampler == first && (earlier.path == AnimatedPath::rotation) != rot)
+              fail(what + ": sampler " + std::to_string(si) + " is shared by a rotation and a " +
+                   "translation or scale channel");
+        }
+        anim.channels.push_back({node, path, static_cast<std::size_t>(sampler_of[si])});
+        anim.duration = std::max(anim.duration, anim.samplers[static_cast<std::size_t>(sampler_of[si])].times.back());
+      }
+      g_.animations.push_back(std::move(anim));
     }
   }
 
   const tinygltf::Model& m_;
   const std::string& name_;
-  std::vector<Instance> instances_;
-  MeshBuilder mesh_;
+  SceneGraph g_;
 };
 
 }  // namespace
 
-Mesh parse_gltf(std::string_view bytes, const std::string& name, bool binary,
-                const std::string& base_dir) {
+SceneGraph parse_gltf_scene(std::string_view bytes, const std::string& name, bool binary,
+                            const std::string& base_dir) {
   if (bytes.size() > UINT32_MAX) throw InputError(name + ": larger than 4 GiB");
   std::string_view json = bytes;
   if (binary && bytes.size() >= 20) {
@@ -360,12 +525,28 @@ Mesh parse_gltf(std::string_view bytes, const std::string& name, bool binary,
   return SceneReader(model, name).run();
 }
 
-Mesh load_gltf(const std::string& path) {
+SceneGraph load_gltf_scene(const std::string& path) {
   const std::string bytes = read_mesh_file(path);
   const bool binary = bytes.size() >= 4 && bytes.compare(0, 4, "glTF") == 0;
   std::string dir = std::filesystem::path(path).parent_path().string();
   if (dir.empty()) dir = ".";
-  return parse_gltf(bytes, path, binary, dir);
+  return parse_gltf_scene(bytes, path, binary, dir);
+}
+
+Mesh parse_gltf(std::string_view bytes, const std::string& name, bool binary,
+                const std::string& base_dir) {
+  const SceneGraph graph = parse_gltf_scene(bytes, name, binary, base_dir);
+  return flatten(graph, rest_pose(graph));
+}
+
+Mesh load_gltf(const std::string& path) {
+  const SceneGraph graph = load_gltf_scene(path);
+  if (!graph.animations.empty())
+    throw InputError(path + ": has " + std::to_string(graph.animations.size()) +
+                     " animation(s); it is read animated where a time is given (vkpick pick, "
+                     "frames, select, cast --time with --animation), or at rest with "
+                     "--animation none");
+  return flatten(graph, rest_pose(graph));
 }
 
 }  // namespace vkpick

@@ -150,6 +150,10 @@ class Scene {
                     const std::string& device) {
     if (is_builtin_spec(spec)) {
       BuiltinScene builtin = make_builtin(spec);
+      // Requests here carry no scene time: an animated scene is refused, not cast at rest
+      // (load_mesh refuses animated glTF files the same way).
+      if (builtin.graph && !builtin.graph->animations.empty())
+        throw InputError(spec + " is animated; the Python package casts static scenes only");
       return std::make_unique<Scene>(std::move(builtin.mesh), std::move(builtin.camera), backend,
                                      accel, device);
     }

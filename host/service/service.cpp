@@ -211,10 +211,12 @@ Response Service::reload_request(std::string_view body) {
     try {
       if (j.contains("camera") && j["camera"].is_string()) {
         const std::string cam_path = under_scene_root(root, "camera", j["camera"].get<std::string>()).string();
-        setup = open_scene(mesh_path, cam_path);
+        setup = open_scene(mesh_path, cam_path, options_.animation);
+        require_static(setup, "the service");
         cam = std::move(setup.camera);
       } else {
-        setup = open_scene(mesh_path, "");
+        setup = open_scene(mesh_path, "", options_.animation);
+        require_static(setup, "the service");
         if (j.contains("camera") && !j["camera"].is_null()) {
           if (!j["camera"].is_object())
             throw ServiceError(ErrorCode::bad_request, "\"camera\" must be a camera object or a path under --scene-root");

@@ -41,6 +41,9 @@ struct ServiceOptions {
   std::function<void()> on_device_gone;
   // PUT /v1/scene reads meshes and camera files only under this folder; empty: refused.
   std::string scene_root;
+  // --animation of `vkpick serve`, also for reloaded scenes: the service casts static
+  // scenes only, so a scene that moves under it is refused (require_static).
+  std::string animation;
 };
 
 // Makes the caster factory of a mesh: the device worker of a scene calls it once, and

@@ -21,7 +21,7 @@ std::size_t zero_area(const Mesh& m) {
 }
 
 TEST(BuiltinScenes, NamesListed) {
-  EXPECT_EQ(builtin_names(), (std::vector<std::string>{"room", "spheres", "tri"}));
+  EXPECT_EQ(builtin_names(), (std::vector<std::string>{"orbit", "room", "spheres", "tri"}));
   for (const std::string& name : builtin_names()) {
     const BuiltinScene s = make_builtin(name == "spheres" ? "spheres?n=3" : name);
     EXPECT_NO_THROW(validate_mesh(s.mesh)) << name;
