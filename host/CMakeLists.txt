@@ -31,6 +31,7 @@ add_library(vkpick_host STATIC
   core/mesh_info.cpp
   core/animation.cpp
   core/scene_graph.cpp
+  core/gltf_camera.cpp
   io/mesh_io.cpp
   io/obj_reader.cpp
   io/ply_reader.cpp

@@ -28,6 +28,10 @@ void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) 
       ->required();
   auto* cam = cmd.add_option("--camera", opts.camera, kCameraHelp);
   if (camera_required) cam->required();
+  cmd.add_option("--size", opts.size,
+                 "The viewport of --camera gltf, W x H pixels (default 640x480; the aspect is "
+                 "W / H)")
+      ->type_name("WxH");
   add_animation_option(cmd, opts.animation);
   add_backend_options(cmd, opts,
                       "bvh (default) or brute: how the Vulkan backend finds the nearest triangle; "
@@ -89,7 +93,8 @@ HitsSpec hits_spec(const QueryOptions& opts) {
 }
 
 const char* const kCameraHelp =
-    "Camera file (JSON; docs/conventions.md). Without it a builtin scene uses its own camera "
+    "Camera file (JSON; docs/conventions.md), or gltf / gltf:NAME: the glTF file's first "
+    "perspective camera node (or the one named NAME), moved by --animation, with --size. Without it a builtin scene uses its own camera "
     "and a mesh file its default camera: static, looking along -z at the centre of its "
     "bounding sphere, which fills a 60 degree vertical field of view, 640x480 "
     "(`vkpick info --mesh FILE --format camera` prints it)";
@@ -100,8 +105,25 @@ std::string default_camera_notice(const std::string& mesh_spec, const CameraSpec
          printable(mesh_spec) + " --format camera` prints it as a camera file";
 }
 
+glm::uvec2 parse_size(const std::string& text) {
+  const auto x = text.find('x');
+  auto number = [&](std::string_view t) -> std::uint64_t {
+    if (t.empty() || t.size() > 6 || !std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      return 0;
+    return std::stoull(std::string(t));
+  };
+  const std::uint64_t w = x == std::string::npos ? 0 : number(std::string_view(text).substr(0, x));
+  const std::uint64_t h = x == std::string::npos ? 0 : number(std::string_view(text).substr(x + 1));
+  if (w == 0 || h == 0 || w > kMaxViewportSide || h > kMaxViewportSide || w * h > kMaxViewportPixels)
+    throw InputError("--size is \"" + printable(text) + "\"; give WxH, each side 1 to " +
+                     std::to_string(kMaxViewportSide) + " and at most 2^28 pixels in all");
+  return {static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(h)};
+}
+
 Scene load_scene(const SceneOptions& opts) {
-  Scene scene = open_scene(opts.mesh, opts.camera, opts.animation);
+  std::optional<glm::uvec2> size;
+  if (!opts.size.empty()) size = parse_size(opts.size);
+  Scene scene = open_scene(opts.mesh, opts.camera, opts.animation, size);
   if (scene.camera_origin == Scene::CameraOrigin::mesh_default)
     std::cerr << default_camera_notice(opts.mesh, scene.camera) << std::endl;
   return scene;

@@ -35,6 +35,7 @@ struct SceneOptions {
   Accel accel = Accel::bvh;  // --accel bvh|brute: the Vulkan backend's search
   std::string device;   // --device INDEX|NAME (else VKPICK_DEVICE)
   std::string animation;  // --animation INDEX|NAME|none ("": the first, if any)
+  std::string size;       // --size WxH (--camera gltf only)
 };
 
 void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required);
@@ -82,6 +83,9 @@ void add_query_options(CLI::App& cmd, QueryOptions& opts);
 // The request's HitsSpec; InputError naming the bad option (a bad count, --hits with
 // --query any, --max-hits without --hits all).
 HitsSpec hits_spec(const QueryOptions& opts);
+
+// --size WxH; InputError naming it when it is not two sides in range.
+glm::uvec2 parse_size(const std::string& text);
 
 using Scene = SceneSetup;
 // Loads the mesh and the camera by open_scene (core/requests.h): the --camera file, else a

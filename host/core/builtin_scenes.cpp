@@ -167,7 +167,8 @@ BuiltinScene tri() {
 // pivot spinning about +y (LINEAR rotation, keys every second, the last at 360 degrees:
 // w goes negative on the way) carries the planet, which spins about its own +y (LINEAR
 // rotation) and carries the moon (STEP scale); the comet crosses the scene (CUBICSPLINE
-// translation). The buffer is built from float32 values in a fixed order: deterministic.
+// translation); a perspective camera node "rider" rides on the pivot (--camera gltf). The
+// buffer is built from float32 values in a fixed order: deterministic.
 class GltfBuffer {
  public:
   // Appends floats (or u16 indices), returns the byte offset.
@@ -265,11 +266,16 @@ std::string orbit_gltf() {
       {"nodes", json::array({
                     {{"name", "ground"}, {"mesh", 1}},
                     {{"name", "sun"}, {"mesh", 0}, {"translation", {0, 1, 0}}, {"scale", {2, 2, 2}}},
-                    {{"name", "pivot"}, {"children", {3}}},
+                    {{"name", "pivot"}, {"children", {3, 6}}},
                     {{"name", "planet"}, {"mesh", 0}, {"translation", {4, 1, 0}}, {"children", {4}}},
                     {{"name", "moon"}, {"mesh", 0}, {"translation", {1.2, 0, 0}}, {"scale", {0.3, 0.3, 0.3}}},
                     {{"name", "comet"}, {"mesh", 0}, {"translation", {-6, 1.5, -3}}, {"scale", {0.6, 0.6, 0.6}}},
+                    // Riding on the pivot, looking down at the sun 25 degrees below the horizon.
+                    {{"name", "rider"}, {"camera", 0}, {"translation", {0, 6, 12}},
+                     {"rotation", {std::sin(-25.0 * std::numbers::pi / 360.0), 0, 0, std::cos(-25.0 * std::numbers::pi / 360.0)}}},
                 })},
+      {"cameras", json::array({{{"name", "rider"}, {"type", "perspective"},
+                                {"perspective", {{"yfov", 0.9}, {"znear", 0.1}, {"zfar", 100.0}}}}})},
       {"meshes", json::array({{{"name", "cube"}, {"primitives", json::array({mesh_prim(cube_pos, cube_idx)})}},
                               {{"name", "ground"}, {"primitives", json::array({mesh_prim(ground_pos, ground_idx)})}}})},
       {"animations",

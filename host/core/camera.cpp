@@ -235,13 +235,20 @@ ViewFrame view_frame_at(const CameraSpec& c, double tau) {
   fr.tau = tau;
   fr.eye = lerp(c.o0, c.o1);
   fr.at = lerp(c.a0, c.a1);
+  glm::vec3 up = c.up;
+  if (c.motion) {
+    const CameraPose p = c.motion->pose_at(tau);
+    fr.eye = glm::vec3(p.eye);
+    fr.at = glm::vec3(p.at);
+    up = glm::vec3(p.up);
+  }
 
   const glm::vec3 n = fr.eye - fr.at;
   const float n_len = std::sqrt(glm::dot(n, n));
   if (!(n_len > 0))
     throw InputError("camera: at tau=" + shortest_text(tau) +
                      " the view is degenerate: the eye coincides with the look-at point");
-  const glm::vec3 un = glm::cross(c.up, n);
+  const glm::vec3 un = glm::cross(up, n);
   const float un_len = std::sqrt(glm::dot(un, un));
   if (!(un_len > 0))
     throw InputError("camera: at tau=" + shortest_text(tau) +
@@ -279,7 +286,10 @@ gpu::View make_gpu_view(const ViewFrame& f, const CameraSpec& c) {
 
 json camera_to_json(const CameraSpec& c) {
   json j = json::object();
-  if (c.is_static) {
+  if (c.motion) {
+    j["gltf_camera"] = c.motion->describe();
+    j["duration"] = c.duration;
+  } else if (c.is_static) {
     j["eye"] = vec_json(c.o0);
     j["at"] = vec_json(c.a0);
     if (c.duration > 0) j["duration"] = c.duration;
@@ -290,7 +300,7 @@ json camera_to_json(const CameraSpec& c) {
     j["a1"] = vec_json(c.a1);
     j["duration"] = c.duration;
   }
-  j["up"] = vec_json(c.up);
+  if (!c.motion) j["up"] = vec_json(c.up);
   j["width"] = c.width;
   j["height"] = c.height;
   const Frustum& f = c.frustum;

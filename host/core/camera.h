@@ -18,6 +18,7 @@
 #define VKPICK_HOST_CAMERA_H
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -38,6 +39,20 @@ struct Frustum {
   float l, r, b, t, n, f;
 };
 
+// A camera whose eye, look-at point and up vector come from elsewhere at each time (a
+// glTF camera node: core/gltf_camera.h), in double; the view frame at tau is then made
+// from them as from a static camera's eye, at and up (each rounded once to float).
+struct CameraPose {
+  glm::dvec3 eye, at, up;
+};
+class CameraMotion {
+ public:
+  virtual ~CameraMotion() = default;
+  virtual CameraPose pose_at(double tau) const = 0;
+  // What camera_to_json writes for it (with width, height and duration beside).
+  virtual nlohmann::json describe() const = 0;
+};
+
 struct CameraSpec {
   glm::vec3 o0{}, o1{}, a0{}, a1{}, up{0, 1, 0};
   double duration = 0;     // s > 0; 0 for a static camera given without one
@@ -46,6 +61,10 @@ struct CameraSpec {
   Frustum frustum{};       // always filled; computed from fovy_deg when that was given
   std::optional<double> fovy_deg;
   nlohmann::json source;   // the camera as given
+  // Set for a camera from a glTF file: is_static is true (any finite time is valid; the
+  // animation holds its ends), o0/a0/up are its pose at time 0, and duration is the
+  // animation's (for `vkpick frames`).
+  std::shared_ptr<const CameraMotion> motion;
 };
 
 // Validates a camera given as JSON. origin names it in error messages (a file name).
@@ -71,7 +90,10 @@ ViewFrame view_frame_at(const CameraSpec& camera, double tau);
 gpu::View make_gpu_view(const ViewFrame& frame, const CameraSpec& camera);
 
 // The camera in the file schema (static cameras as eye/at, fovy cameras as fovy_deg/near/
-// far), for output files; parse_camera reads it back to the same CameraSpec values.
+// far), for output files; parse_camera reads it back to the same CameraSpec values. A
+// camera with a motion (a glTF camera) is written {"gltf_camera": motion->describe(),
+// "width", "height", "duration", "fovy_deg", "near", "far"}, which parse_camera refuses
+// (frames.json records it; merge-manifests reads only its size and duration).
 nlohmann::json camera_to_json(const CameraSpec& camera);
 
 // The default camera of a mesh, for a mesh given without a camera (docs/conventions.md,

@@ -5,6 +5,7 @@
 #include <type_traits>
 
 #include "core/builtin_scenes.h"
+#include "core/gltf_camera.h"
 #include "io/gltf_scene.h"
 #include "io/json_text.h"
 
@@ -169,9 +170,16 @@ SceneSetup open_mesh(const std::string& mesh_spec, const std::string& animation)
 }
 
 SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_path,
-                      const std::string& animation) {
+                      const std::string& animation, std::optional<glm::uvec2> size) {
   SceneSetup scene = open_mesh(mesh_spec, animation);
-  if (!camera_path.empty()) {
+  if (size && !is_gltf_camera_spec(camera_path))
+    throw InputError("--size applies to --camera gltf only (a camera file, a builtin scene's camera "
+                     "and the default camera give their own width and height)");
+  if (is_gltf_camera_spec(camera_path)) {
+    const glm::uvec2 wh = size.value_or(glm::uvec2(kDefaultCameraWidth, kDefaultCameraHeight));
+    scene.camera = gltf_camera(scene.graph, scene.motion, camera_path, wh.x, wh.y);
+    scene.camera_origin = SceneSetup::CameraOrigin::given;
+  } else if (!camera_path.empty()) {
     scene.camera = load_camera_file(camera_path);
     scene.camera_origin = SceneSetup::CameraOrigin::given;
   } else if (scene.camera_origin == SceneSetup::CameraOrigin::mesh_default) {

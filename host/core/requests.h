@@ -66,8 +66,13 @@ struct SceneSetup {
 // choose_animation ("" the first, if any; "none" the rest pose, which is the file's
 // triangles as load_mesh flattens them). Any other mesh has no animations: an `animation`
 // other than "" or "none" is an InputError. Throws InputError.
+//
+// camera_path "gltf" or "gltf:NAME" is a camera of the glTF file (core/gltf_camera.h),
+// moved by the chosen animation, with the viewport `size` (default 640x480); `size` with a
+// camera file is an InputError (the file gives its own).
 SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_path,
-                      const std::string& animation = "");
+                      const std::string& animation = "",
+                      std::optional<glm::uvec2> size = std::nullopt);
 
 // The mesh part of open_scene: the mesh, the animation and a builtin scene's camera (a mesh
 // file's camera is left empty, camera_origin mesh_default), for front ends that cast

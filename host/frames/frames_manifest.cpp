@@ -155,8 +155,33 @@ std::string header_mismatch(const json& a, const json& b) {
   return "";
 }
 
+namespace {
+
+// The header's camera, as far as merging needs it (size and duration). A glTF camera
+// ("gltf_camera", camera_to_json) is not a camera file: its size and duration are read alone.
+CameraSpec manifest_camera(const json& header, const std::string& origin) {
+  const json& j = header.at("camera");
+  if (!j.is_object() || !j.contains("gltf_camera")) return parse_camera(j, origin);
+  auto number = [&](const char* key) {
+    if (!j.contains(key) || !j[key].is_number())
+      throw InputError(origin + ": the glTF camera has no number \"" + key + "\"");
+    return j[key].get<double>();
+  };
+  CameraSpec c;
+  c.is_static = true;
+  c.duration = number("duration");
+  const double w = number("width"), h = number("height");
+  if (!(w >= 1 && w <= kMaxViewportSide && h >= 1 && h <= kMaxViewportSide) || w != std::floor(w) || h != std::floor(h))
+    throw InputError(origin + ": the glTF camera's width and height are not a viewport");
+  c.width = static_cast<std::uint32_t>(w);
+  c.height = static_cast<std::uint32_t>(h);
+  return c;
+}
+
+}  // namespace
+
 std::vector<std::size_t> manifest_frame_shape(const json& header, const std::string& origin) {
-  const CameraSpec camera = parse_camera(header.at("camera"), origin);
+  const CameraSpec camera = manifest_camera(header, origin);
   std::vector<std::size_t> shape{camera.height, camera.width};
   // A run with --layers K records it (and the (h, w, K) shape).
   if (header.contains("layers")) {
@@ -202,7 +227,7 @@ MergeResult merge_manifests(std::span<const std::string> paths, const std::strin
     }
   }
   MergeResult result{std::move(merged), 0, {}};
-  const CameraSpec camera = parse_camera(first.at("camera"), paths.front());
+  const CameraSpec camera = manifest_camera(first, paths.front());
   result.animation_frames = animation_frame_count(camera, first.at("fps").get<double>());
   for (std::uint64_t k = 0; k < result.animation_frames; ++k)
     if (!origin.count(k)) result.missing.push_back(k);
