@@ -137,15 +137,15 @@ std::string header_mismatch(const json& a, const json& b) {
     if (!sub) return v;
     return v.is_object() && v.contains(sub) ? v[sub] : json();
   };
+  // --animation first: the same file moved by another animation (or none) is another scene.
+  if (get(a, "animation", nullptr) != get(b, "animation", nullptr))
+    return "another --animation (" + get(a, "animation", nullptr).dump() + " vs " +
+           get(b, "animation", nullptr).dump() + ")";
   if (get(a, "mesh", "hash") != get(b, "mesh", "hash") ||
       get(a, "mesh", "triangles") != get(b, "mesh", "triangles"))
     return "another mesh (hash " + get(a, "mesh", "hash").dump() + " vs " +
            get(b, "mesh", "hash").dump() + ")";
   if (get(a, "camera", nullptr) != get(b, "camera", nullptr)) return "another camera";
-  // --animation: the same file moved by another animation (or none) is another scene.
-  if (get(a, "animation", nullptr) != get(b, "animation", nullptr))
-    return "another --animation (" + get(a, "animation", nullptr).dump() + " vs " +
-           get(b, "animation", nullptr).dump() + ")";
   if (get(a, "fps", nullptr) != get(b, "fps", nullptr))
     return "another fps (" + get(a, "fps", nullptr).dump() + " vs " + get(b, "fps", nullptr).dump() + ")";
   // --layers: frames of (h, w) and of (h, w, K) hits are not the same files.
