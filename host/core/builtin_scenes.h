@@ -6,6 +6,13 @@
 //                  the y = 0 plane, each its own object "sphere_<i>"; n = 1..100000,
 //                  default 1000 (224,000 triangles); a static camera over the grid
 //   tri            one triangle (-1,-1,0), (1,-1,0), (0,1,0) seen from (0,0,3), 160x120
+//   orbit          an animated scene, made as an in-memory glTF document and read by the
+//                  glTF reader (so it takes the animation path of any file): a ground
+//                  quad and a sun (static), a planet orbiting the sun and spinning, its
+//                  moon (a STEP scale), a comet (a CUBICSPLINE translation), 50 triangles,
+//                  objects ground, sun, planet, moon, comet; animation "orbit", 4 s; an
+//                  animated camera file (320x240) and a glTF camera node "rider" on the
+//                  orbit's pivot (--camera gltf). The mesh is the rest pose; `graph` the scene.
 // Every scene is deterministic: the same name gives the same bytes.
 #ifndef VKPICK_HOST_BUILTIN_SCENES_H
 #define VKPICK_HOST_BUILTIN_SCENES_H
@@ -34,11 +41,11 @@ inline constexpr std::string_view kBuiltinPrefix = "builtin:";
 // Whether a mesh spec names a builtin scene ("builtin:NAME[?params]").
 bool is_builtin_spec(std::string_view spec);
 
-// name is "room", "tri" or "spheres[?n=N]", with or without the "builtin:" prefix.
+// name is "orbit", "room", "tri" or "spheres[?n=N]", with or without the "builtin:" prefix.
 // Unknown names or bad parameters throw InputError listing the valid ones.
 BuiltinScene make_builtin(const std::string& name);
 
-// The scene names, without parameters: "room", "spheres", "tri".
+// The scene names, without parameters: "orbit", "room", "spheres", "tri".
 std::vector<std::string> builtin_names();
 
 }  // namespace vkpick

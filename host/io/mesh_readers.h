@@ -111,13 +111,19 @@ Mesh load_stl(const std::string& path);
 // or buffer, and scenes whose instanced triangle total exceeds the host-memory budget
 // (counted before allocating).
 
+// The file is read as a scene graph (io/gltf_scene.h: also skins, morph targets and
+// animations are checked there) and flattened in its rest pose (core/scene_graph.h).
+
 // Parses glTF JSON (binary = false) or a GLB container (binary = true). External buffer
 // files are read relative to base_dir; with an empty base_dir any external file is an
-// error (what the fuzz target uses). name is used in messages and as Mesh::source.
+// error (what the fuzz target uses). name is used in messages and as Mesh::source. The
+// rest pose, also of a file with animations.
 Mesh parse_gltf(std::string_view bytes, const std::string& name, bool binary,
                 const std::string& base_dir);
 
-// Reads a .gltf or .glb file (binary when the file starts with the GLB magic "glTF").
+// Reads a .gltf or .glb file (binary when the file starts with the GLB magic "glTF"). A
+// file with animations is refused (its scene depends on the time: open_scene in
+// core/requests.h reads it, with the animation chosen).
 Mesh load_gltf(const std::string& path);
 
 }  // namespace vkpick
