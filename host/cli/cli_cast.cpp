@@ -63,8 +63,9 @@ void run_cast(const CastOptions& opts) {
   const CastRequest request = read_rays(opts.rays, spec);
   if (!std::isfinite(opts.time)) throw InputError("--time must be a finite number of seconds");
   // An animated scene is cast as its triangles at --time.
-  const SceneSetup scene = open_mesh(opts.scene.mesh, opts.scene.animation);
-  const Mesh mesh = scene.mesh_at(opts.time);
+  SceneSetup scene = open_mesh(opts.scene.mesh, opts.scene.animation);
+  if (scene.moves()) scene.mesh = scene.mesh_at(opts.time);
+  const Mesh& mesh = scene.mesh;
   auto caster = start_caster(opts.scene, mesh);
   const std::size_t n = request.rays.size();
   const std::size_t slots = spec.query().slots;

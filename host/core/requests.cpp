@@ -185,6 +185,9 @@ SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_pa
   } else if (scene.camera_origin == SceneSetup::CameraOrigin::mesh_default) {
     scene.camera = default_camera(scene.mesh);
   }
+  // The graph's local meshes are needed only while the scene moves (a glTF camera keeps
+  // its own reference).
+  if (!scene.motion) scene.graph.reset();
   return scene;
 }
 

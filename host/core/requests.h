@@ -50,10 +50,11 @@ struct SceneSetup {
   // The animated scene when an animation is chosen (a glTF file with animations, or
   // builtin:orbit), else null: the scene is `mesh` at every time.
   std::shared_ptr<const AnimatedScene> motion;
-  // The scene graph of a glTF file or builtin:orbit (animations, cameras), else null.
+  // The scene graph of a glTF file or builtin:orbit (animations, cameras), else null;
+  // open_scene keeps it only with an animation chosen.
   std::shared_ptr<const SceneGraph> graph;
 
-  // Whether the triangles depend on the time.
+  // Whether the triangles depend on the time (AnimatedScene::moves).
   bool moves() const { return motion && motion->moves(); }
   // The triangles at time tau: `mesh` for a static scene, else motion->mesh_at(tau).
   Mesh mesh_at(double tau) const;

@@ -143,15 +143,14 @@ std::optional<std::size_t> choose_animation(const SceneGraph& graph, const std::
 AnimatedScene::AnimatedScene(std::shared_ptr<const SceneGraph> graph, std::optional<std::size_t> animation)
     : graph_(std::move(graph)), animation_(animation) {
   if (const Animation* a = this->animation()) moving_ = moving_visits(*graph_, *a);
+  for (std::size_t vi : moving_) {
+    const int mesh = graph_->nodes[graph_->visits[vi].node].mesh;
+    if (mesh >= 0 && graph_->meshes[static_cast<std::size_t>(mesh)].has_triangles) moves_ = true;
+  }
 }
 
 const Animation* AnimatedScene::animation() const {
   return animation_ ? &graph_->animations[*animation_] : nullptr;
-}
-
-bool AnimatedScene::moves() const {
-  const Animation* a = animation();
-  return a && !a->channels.empty();
 }
 
 double AnimatedScene::duration() const {

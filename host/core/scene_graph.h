@@ -122,8 +122,9 @@ class AnimatedScene {
   // The chosen animation (null for none).
   const Animation* animation() const;
   std::optional<std::size_t> animation_index() const { return animation_; }
-  // Whether anything moves: an animation with at least one channel is chosen.
-  bool moves() const;
+  // Whether the triangles move: a node with triangles is among the moving ones (an
+  // animation that moves only cameras, or nothing, leaves the triangles as at rest).
+  bool moves() const { return moves_; }
   double duration() const;  // the chosen animation's, 0 for none
 
   Pose pose(double tau) const;
@@ -141,6 +142,7 @@ class AnimatedScene {
   std::shared_ptr<const SceneGraph> graph_;
   std::optional<std::size_t> animation_;
   std::vector<std::size_t> moving_;
+  bool moves_ = false;
 };
 
 }  // namespace vkpick

@@ -346,6 +346,21 @@ def test_picks_equal_the_flattened_file(vk, animated, tmp_path):
     assert len(moved) >= 5
 
 
+def test_select_equals_the_flattened_file(vk, animated, tmp_path):
+    doc, path, cam = animated
+    tau = 1.5
+    m = run_frames(vk, path, cam, tmp_path / "rec", "--backend", "cpu", "--frames", "6:7")
+    assert m["frames"][0]["tau"] == tau
+    static = tmp_path / "static.gltf"
+    static.write_text(json.dumps(flattened(doc.json(), {n["node"]: n["world"] for n in m["frames"][0]["nodes"]})))
+    for extra in ([], ["--through"]):
+        a = vk("select", "--mesh", path, "--camera", cam, "--time", tau, "--rect", "0,0,47,35", *extra)
+        s = vk("select", "--mesh", static, "--camera", cam, "--time", tau, "--rect", "0,0,47,35", *extra)
+        assert a.code == 0 and a.out == s.out, (a.err, s.err)
+    at0 = vk("select", "--mesh", path, "--camera", cam, "--rect", "0,0,47,35")
+    assert at0.out != a.out
+
+
 def test_nested_hierarchy_moves_a_static_child(vk, animated, tmp_path):
     """The hand has no channel of its own: it moves only with the arm."""
     doc, path, cam = animated
