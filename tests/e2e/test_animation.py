@@ -526,6 +526,10 @@ def test_animated_gltf_camera_over_frames(vk, tmp_path):
         assert (out / f["npy"]).read_bytes() == (s_out / s["npy"]).read_bytes(), tau
     # The camera moved: frames differ.
     assert len({(out / f["npy"]).read_bytes() for f in m["frames"]}) >= 4
+    # Only the camera moves: the triangles are those at rest, so the service takes the scene
+    # (its requests' times move the camera).
+    r = vk("serve", "--mesh", path, "--camera", "gltf", "--backend", "cpu")
+    assert r.code == 0, r.err
 
 
 # ---- refusals ----------------------------------------------------------------------------
