@@ -1,10 +1,10 @@
 #include "io/gltf_scene.h"
 #include "io/mesh_readers.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <algorithm>
 #include <filesystem>
 #include <vector>
 
