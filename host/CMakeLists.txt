@@ -29,6 +29,7 @@ add_library(vkpick_host STATIC
   core/requests.cpp
   core/executors.cpp
   core/mesh_info.cpp
+  core/scene_instances.cpp
   core/animation.cpp
   core/scene_graph.cpp
   core/gltf_camera.cpp

@@ -66,7 +66,7 @@ void run_cast(const CastOptions& opts) {
   SceneSetup scene = open_mesh(opts.scene.mesh, opts.scene.animation);
   if (scene.moves()) scene.mesh = scene.mesh_at(opts.time);
   const Mesh& mesh = scene.mesh;
-  auto caster = start_caster(opts.scene, mesh);
+  auto caster = start_scene_caster(opts.scene, scene, opts.time, mesh);
   const std::size_t n = request.rays.size();
   const std::size_t slots = spec.query().slots;
   std::vector<gpu::Hit> hits(n * slots);

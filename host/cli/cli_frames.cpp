@@ -210,15 +210,17 @@ void run_frames(const FramesOptions& opts) {
     FrameRenderer renderer(*caster, scene.mesh, camera, opts.fps, config);
     totals = renderer.render(todo, on_frame, stop);
   } else {
-    // Each frame casts the scene at its own time: the triangles flattened at tau, a new
-    // engine scene on the same device (docs/conventions.md, "Animated glTF").
+    // Each frame casts the scene at its own time (docs/conventions.md, "Animated glTF"):
+    // on the device its meshes once and their instances moved (a two-level BVH), else the
+    // triangles flattened at tau.
     for (const std::uint64_t k : todo) {
       if (stop()) break;
-      const Mesh mesh = scene.mesh_at(frame_time(k, opts.fps));
+      const double tau = frame_time(k, opts.fps);
+      const Mesh mesh = scene.mesh_at(tau);
       if (!caster) {
-        caster = start_caster(opts.scene, mesh);
+        caster = start_scene_caster(opts.scene, scene, tau, mesh);
       } else {
-        caster->replace_triangles(to_gpu_triangles(mesh));
+        move_scene_to(*caster, scene, tau, mesh);
       }
       FrameRenderer renderer(*caster, mesh, camera, opts.fps, config);
       add_totals(totals, renderer.render(std::span(&k, 1), on_frame, stop));

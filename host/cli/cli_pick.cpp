@@ -46,7 +46,7 @@ void run_pick(const PickOptions& opts) {
   const gpu::View view = validate(request, scene.camera);
   // An animated scene is cast as its triangles at the pick's time.
   if (scene.moves()) scene.mesh = scene.mesh_at(request.time);
-  auto caster = start_caster(opts.scene, scene.mesh);
+  auto caster = start_scene_caster(opts.scene, scene, request.time, scene.mesh);
   std::vector<gpu::Hit> hits(request.pixels.size() * request.hits.query().slots);
   execute(*caster, view, request, hits);
   check_validation(*caster);

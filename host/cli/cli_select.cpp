@@ -77,7 +77,7 @@ void run_select(const SelectOptions& opts) {
   const SelectArea area = validate(request, scene.camera);
   // An animated scene is cast as its triangles at the selection's time.
   if (scene.moves()) scene.mesh = scene.mesh_at(request.time);
-  auto caster = start_caster(opts.scene, scene.mesh);
+  auto caster = start_scene_caster(opts.scene, scene, request.time, scene.mesh);
   const Selection selection = execute(*caster, area, request, scene.mesh.triangle_object);
   check_validation(*caster);
   std::cout << selection_to_json(scene.mesh, selection).dump() << "\n";

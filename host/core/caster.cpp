@@ -24,6 +24,15 @@ class VulkanCaster final : public Caster {
                Accel accel)
       : ctx_(device), scene_(std::make_unique<EngineScene>(ctx_, triangles, accel)),
         accel_(accel), name_(ctx_.device_info().name) {}
+  // Instances of meshes (Accel::bvh only: make_instanced_caster).
+  VulkanCaster(const DeviceChoice& device, const std::vector<std::vector<gpu::Triangle>>& meshes,
+               std::span<const VkpInstance> placements)
+      : ctx_(device), accel_(Accel::bvh), instanced_(true), name_(ctx_.device_info().name) {
+    std::vector<VkpMesh> views;
+    views.reserve(meshes.size());
+    for (const auto& m : meshes) views.push_back({m.data(), static_cast<uint32_t>(m.size())});
+    scene_ = std::make_unique<EngineScene>(ctx_, views, placements, Accel::bvh);
+  }
   void query_pixels(const Query& query, const gpu::View& view,
                     std::span<const glm::uvec2> pixels, std::span<gpu::Hit> hits) override {
     scene().query_pixels(abi(query), view, pixels, hits);
@@ -38,7 +47,12 @@ class VulkanCaster final : public Caster {
   }
   void replace_triangles(std::vector<gpu::Triangle> triangles) override {
     scene_.reset();  // the old scene's memory is free before the new one is made
+    instanced_ = false;
     scene_ = std::make_unique<EngineScene>(ctx_, triangles, accel_);
+  }
+  void move_to(std::span<const VkpInstance> placements, const Mesh& mesh) override {
+    if (!instanced_) return Caster::move_to(placements, mesh);
+    scene().set_instance_transforms(placements);
   }
   std::string describe() const override { return name_; }
   uint32_t validation_messages() const override { return ctx_.validation_messages(); }
@@ -52,6 +66,7 @@ class VulkanCaster final : public Caster {
   EngineContext ctx_;
   std::unique_ptr<EngineScene> scene_;  // null after a failed replace_triangles
   Accel accel_;
+  bool instanced_ = false;  // scene_ holds instances (make_instanced_caster)
   std::string name_;
 };
 
@@ -88,6 +103,10 @@ void Caster::replace_triangles(std::vector<gpu::Triangle>) {
   throw std::logic_error(describe() + ": this caster cannot change its triangles");
 }
 
+void Caster::move_to(std::span<const VkpInstance>, const Mesh& mesh) {
+  replace_triangles(to_gpu_triangles(mesh));
+}
+
 const char* name_of(Backend backend) { return name_in(kBackendNames, backend); }
 const char* name_of(Accel accel) { return name_in(kAccelNames, accel); }
 
@@ -95,6 +114,15 @@ std::unique_ptr<Caster> make_caster(Backend backend, const DeviceChoice& device,
                                     std::vector<gpu::Triangle> triangles, Accel accel) {
   if (backend == Backend::cpu) return std::make_unique<CpuCaster>(std::move(triangles));
   return std::make_unique<VulkanCaster>(device, triangles, accel);
+}
+
+std::unique_ptr<Caster> make_instanced_caster(Backend backend, const DeviceChoice& device,
+                                              const std::vector<std::vector<gpu::Triangle>>& meshes,
+                                              std::span<const VkpInstance> placements,
+                                              const Mesh& mesh, Accel accel) {
+  if (backend == Backend::vulkan && accel == Accel::bvh)
+    return std::make_unique<VulkanCaster>(device, meshes, placements);
+  return make_caster(backend, device, to_gpu_triangles(mesh), accel);
 }
 
 }  // namespace vkpick

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/engine_client.h"
+#include "core/mesh.h"
 #include "core/query.h"
 #include "shared/types.h"
 
@@ -53,6 +54,11 @@ class Caster {
   // engine scene on the same device, its old one destroyed first. Casters that cannot
   // (wrappers) throw std::logic_error.
   virtual void replace_triangles(std::vector<gpu::Triangle> triangles);
+  // Moves a scene made by make_instanced_caster: `placements` are its instances at the
+  // new time (instance_placements; the same meshes and first triangles), `mesh` the soup
+  // flattened with the same world matrices. A Vulkan BVH caster moves its instances (the
+  // meshes and their BVHs stay on the device); the others cast `mesh`'s triangles.
+  virtual void move_to(std::span<const VkpInstance> placements, const Mesh& mesh);
   // What answers: the device name, or "cpu reference".
   virtual std::string describe() const = 0;
   // Validation messages seen so far (the CLI fails when any were seen).
@@ -64,6 +70,15 @@ class Caster {
 std::unique_ptr<Caster> make_caster(Backend backend, const DeviceChoice& device,
                                     std::vector<gpu::Triangle> triangles,
                                     Accel accel = Accel::bvh);
+
+// A scene graph's meshes placed by instances (core/scene_instances.h), `mesh` the soup they
+// flatten to. The Vulkan backend with Accel::bvh uploads the meshes once with a two-level
+// BVH over the instances; brute force and the CPU reference cast `mesh`'s triangles. All
+// answer the same.
+std::unique_ptr<Caster> make_instanced_caster(Backend backend, const DeviceChoice& device,
+                                              const std::vector<std::vector<gpu::Triangle>>& meshes,
+                                              std::span<const VkpInstance> placements,
+                                              const Mesh& mesh, Accel accel = Accel::bvh);
 
 }  // namespace vkpick
 

@@ -109,6 +109,24 @@ EngineScene::EngineScene(EngineContext& ctx, std::span<const gpu::Triangle> tria
   scene_.reset(scene);
 }
 
+EngineScene::EngineScene(EngineContext& ctx, std::span<const VkpMesh> meshes,
+                         std::span<const VkpInstance> instances, Accel accel) {
+  VkpScene* scene = nullptr;
+  check(vkp_scene_create_instanced(ctx.get(), meshes.data(), checked_count(meshes.size()),
+                                   instances.data(), checked_count(instances.size()),
+                                   accel == Accel::brute ? VKP_ACCEL_BRUTE : VKP_ACCEL_BVH, &scene),
+        "uploading the instanced scene");
+  scene_.reset(scene);
+}
+
+void EngineScene::set_instance_transforms(std::span<const VkpInstance> instances) {
+  std::vector<double> worlds;
+  worlds.reserve(instances.size() * 12);
+  for (const VkpInstance& i : instances) worlds.insert(worlds.end(), i.world, i.world + 12);
+  check(vkp_scene_set_instance_transforms(scene_.get(), worlds.data(), checked_count(instances.size())),
+        "moving the instances");
+}
+
 VkpSceneStats EngineScene::stats() const {
   VkpSceneStats stats{};
   check(vkp_scene_stats(scene_.get(), &stats), "reading the scene's figures");

@@ -69,6 +69,14 @@ class EngineScene {
  public:
   EngineScene(EngineContext& ctx, std::span<const gpu::Triangle> triangles,
               Accel accel = Accel::bvh);
+  // An instanced scene (a two-level BVH, docs/architecture.md "Two-level BVH
+  // (instances)"): each mesh stored once, in its own space, placed by the instances; it
+  // answers what the flattened soup answers (vkp_scene_create_instanced).
+  EngineScene(EngineContext& ctx, std::span<const VkpMesh> meshes,
+              std::span<const VkpInstance> instances, Accel accel = Accel::bvh);
+  // An instanced scene's new world matrices, one per instance in order (the instances'
+  // mesh and first_triangle must be the scene's): only the placements change.
+  void set_instance_transforms(std::span<const VkpInstance> instances);
   // Memory, BVH build time and nodes (VkpSceneStats).
   VkpSceneStats stats() const;
   // The nearest hits.

@@ -165,6 +165,10 @@ Pose AnimatedScene::pose(double tau) const {
 
 Mesh AnimatedScene::mesh_at(double tau) const { return flatten(*graph_, pose(tau)); }
 
+std::vector<glm::dmat4> AnimatedScene::world_at(double tau) const {
+  return world_matrices(*graph_, pose(tau));
+}
+
 std::vector<AnimatedScene::NodeMatrix> AnimatedScene::moving_matrices(double tau) const {
   std::vector<NodeMatrix> out;
   if (moving_.empty()) return out;

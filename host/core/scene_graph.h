@@ -129,6 +129,8 @@ class AnimatedScene {
 
   Pose pose(double tau) const;
   Mesh mesh_at(double tau) const;
+  // Each visit's world matrix at tau (world_matrices of pose(tau)).
+  std::vector<glm::dmat4> world_at(double tau) const;
 
   // The moving nodes' world matrices at tau (moving_visits), for frames.json.
   struct NodeMatrix {
