@@ -137,16 +137,16 @@ std::unique_ptr<Caster> start_caster(const SceneOptions& opts, const Mesh& mesh)
 
 std::unique_ptr<Caster> start_scene_caster(const SceneOptions& opts, const SceneSetup& scene,
                                            double tau, const Mesh& mesh) {
-  if (!scene.moves()) return start_caster(opts, mesh);
-  const SceneGraph& graph = scene.motion->graph();
-  return make_instanced_caster(opts.backend, device_choice_from(opts.device), instance_meshes(graph),
-                               instance_placements(graph, scene.motion->world_at(tau)), mesh,
+  if (!scene.instanced()) return start_caster(opts, mesh);
+  return make_instanced_caster(opts.backend, device_choice_from(opts.device),
+                               instance_meshes(*scene.graph),
+                               instance_placements(*scene.graph, scene.world_at(tau)), mesh,
                                opts.accel);
 }
 
 void move_scene_to(Caster& caster, const SceneSetup& scene, double tau, const Mesh& mesh) {
-  if (!scene.moves()) return caster.replace_triangles(to_gpu_triangles(mesh));
-  caster.move_to(instance_placements(scene.motion->graph(), scene.motion->world_at(tau)), mesh);
+  if (!scene.instanced()) return caster.replace_triangles(to_gpu_triangles(mesh));
+  caster.move_to(instance_placements(*scene.graph, scene.world_at(tau)), mesh);
 }
 
 void check_validation(const Caster& caster) {

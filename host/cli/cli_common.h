@@ -102,7 +102,7 @@ extern const char* const kCameraHelp;
 std::unique_ptr<Caster> start_caster(const SceneOptions& opts, const Mesh& mesh);
 
 // Starts the chosen backend on the scene at time tau, `mesh` being its triangles then
-// (scene.mesh_at(tau)). A moving scene is cast as instances of its meshes
+// (scene.mesh_at(tau)). A scene that is instanced() is cast as instances of its meshes
 // (make_instanced_caster: the meshes go to the device once, move_scene_to moves them);
 // any other as `mesh`.
 std::unique_ptr<Caster> start_scene_caster(const SceneOptions& opts, const SceneSetup& scene,

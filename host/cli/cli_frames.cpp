@@ -206,7 +206,7 @@ void run_frames(const FramesOptions& opts) {
   RunTotals totals;
   std::unique_ptr<Caster> caster;
   if (!scene.moves()) {
-    caster = start_caster(opts.scene, scene.mesh);
+    caster = start_scene_caster(opts.scene, scene, 0.0, scene.mesh);
     FrameRenderer renderer(*caster, scene.mesh, camera, opts.fps, config);
     totals = renderer.render(todo, on_frame, stop);
   } else {
@@ -228,16 +228,22 @@ void run_frames(const FramesOptions& opts) {
     if (!caster) caster = start_caster(opts.scene, scene.mesh);  // for the run's device
   }
   progress.finish();
-  manifest.set_run({{"frames_rendered", totals.frames},
-                    {"frames_skipped", skipped},
-                    {"rays", totals.rays},
-                    {"wall_ms", round_ms(totals.wall_s * 1000)},
-                    {"cast_ms", round_ms(totals.cast_s * 1000)},
-                    {"npy_ms", round_ms(totals.npy_s * 1000)},
-                    {"png_ms", round_ms(totals.png_s * 1000)},
-                    {"wait_ms", round_ms(totals.wait_s * 1000)},
-                    {"device", caster->describe()},
-                    {"tile_pixels", opts.tile_pixels}});
+  json run = {{"frames_rendered", totals.frames},
+              {"frames_skipped", skipped},
+              {"rays", totals.rays},
+              {"wall_ms", round_ms(totals.wall_s * 1000)},
+              {"cast_ms", round_ms(totals.cast_s * 1000)},
+              {"npy_ms", round_ms(totals.npy_s * 1000)},
+              {"png_ms", round_ms(totals.png_s * 1000)},
+              {"wait_ms", round_ms(totals.wait_s * 1000)},
+              {"device", caster->describe()},
+              {"tile_pixels", opts.tile_pixels}};
+  if (const auto stats = caster->scene_stats()) {
+    // What the device held for the (last frame's) scene.
+    run["device_bytes"] = stats->device_bytes;
+    run["instances"] = stats->instances;
+  }
+  manifest.set_run(std::move(run));
   manifest.write(manifest_path);
   check_validation(*caster);
 

@@ -56,6 +56,10 @@ class VulkanCaster final : public Caster {
   }
   std::string describe() const override { return name_; }
   uint32_t validation_messages() const override { return ctx_.validation_messages(); }
+  std::optional<VkpSceneStats> scene_stats() const override {
+    if (!scene_) return std::nullopt;
+    return scene_->stats();
+  }
 
  private:
   EngineScene& scene() {

@@ -4,6 +4,7 @@
 #define VKPICK_HOST_CASTER_H
 
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <utility>
@@ -59,6 +60,9 @@ class Caster {
   // flattened with the same world matrices. A Vulkan BVH caster moves its instances (the
   // meshes and their BVHs stay on the device); the others cast `mesh`'s triangles.
   virtual void move_to(std::span<const VkpInstance> placements, const Mesh& mesh);
+  // What the device holds for the scene (memory, instances), or nothing (the CPU
+  // reference).
+  virtual std::optional<VkpSceneStats> scene_stats() const { return std::nullopt; }
   // What answers: the device name, or "cpu reference".
   virtual std::string describe() const = 0;
   // Validation messages seen so far (the CLI fails when any were seen).

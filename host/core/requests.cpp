@@ -6,6 +6,7 @@
 
 #include "core/builtin_scenes.h"
 #include "core/gltf_camera.h"
+#include "core/scene_instances.h"
 #include "io/gltf_scene.h"
 #include "io/json_text.h"
 
@@ -185,13 +186,22 @@ SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_pa
   } else if (scene.camera_origin == SceneSetup::CameraOrigin::mesh_default) {
     scene.camera = default_camera(scene.mesh);
   }
-  // The graph's local meshes are needed only while the scene moves (a glTF camera keeps
-  // its own reference).
-  if (!scene.motion) scene.graph.reset();
+  // The graph's local meshes are needed only while the scene moves or is cast as
+  // instances (a glTF camera keeps its own reference).
+  if (!scene.motion && !(scene.graph && instancing_saves_memory(*scene.graph))) scene.graph.reset();
   return scene;
 }
 
 Mesh SceneSetup::mesh_at(double tau) const { return moves() ? motion->mesh_at(tau) : mesh; }
+
+bool SceneSetup::instanced() const {
+  return moves() || (graph && instancing_saves_memory(*graph));
+}
+
+std::vector<glm::dmat4> SceneSetup::world_at(double tau) const {
+  if (moves()) return motion->world_at(tau);
+  return world_matrices(*graph, motion ? motion->pose(tau) : rest_pose(*graph));
+}
 
 void require_static(const SceneSetup& scene, const std::string& front_end) {
   if (!scene.moves()) return;

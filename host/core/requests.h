@@ -51,11 +51,17 @@ struct SceneSetup {
   // builtin:orbit), else null: the scene is `mesh` at every time.
   std::shared_ptr<const AnimatedScene> motion;
   // The scene graph of a glTF file or builtin:orbit (animations, cameras), else null;
-  // open_scene keeps it only with an animation chosen.
+  // open_scene keeps it only with an animation chosen or when instanced().
   std::shared_ptr<const SceneGraph> graph;
 
   // Whether the triangles depend on the time (AnimatedScene::moves).
   bool moves() const { return motion && motion->moves(); }
+  // Whether the Vulkan BVH backend casts the scene as instances of its meshes (a
+  // two-level BVH, core/scene_instances.h): a moving scene, or a static one whose meshes
+  // repeat (instancing_saves_memory); `graph` is kept for it.
+  bool instanced() const;
+  // Each visit of `graph` and its world matrix at tau (instanced scenes only).
+  std::vector<glm::dmat4> world_at(double tau) const;
   // The triangles at time tau: `mesh` for a static scene, else motion->mesh_at(tau).
   Mesh mesh_at(double tau) const;
 };

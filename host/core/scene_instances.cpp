@@ -9,6 +9,13 @@ bool instanced(const LocalMesh& m) { return m.read && m.has_triangles; }
 
 }  // namespace
 
+bool instancing_saves_memory(const SceneGraph& graph) {
+  std::uint64_t unique = 0;
+  for (const LocalMesh& m : graph.meshes)
+    if (instanced(m)) unique += m.triangles.size();
+  return unique > 0 && graph.triangle_total >= 2 * unique;
+}
+
 std::vector<std::vector<gpu::Triangle>> instance_meshes(const SceneGraph& graph) {
   std::vector<std::vector<gpu::Triangle>> out;
   for (const LocalMesh& m : graph.meshes) {

@@ -17,6 +17,11 @@
 
 namespace vkpick {
 
+// Whether a static scene is cast as instances: when its meshes are repeated enough that
+// the flattened soup has at least twice the triangles of the meshes it places (a mesh
+// used by two nodes or more). A moving scene always is (its meshes stay on the device).
+bool instancing_saves_memory(const SceneGraph& graph);
+
 // The meshes the instances name, by the engine's mesh index: the graph's meshes with
 // triangles, in index order, their positions as the triangles' corners (w unused: the
 // engine flags zero-area triangles on their world vertices).
