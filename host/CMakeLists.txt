@@ -55,6 +55,9 @@ target_include_directories(vkpick_host PUBLIC
   "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_SOURCE_DIR}/shaders"
   "${CMAKE_CURRENT_BINARY_DIR}/generated")
 target_compile_options(vkpick_host PUBLIC ${VKPICK_HOST_FLAGS})
+# Unity files of several sources each: the big headers (nlohmann/json, GLM, tinygltf)
+# are parsed once per batch rather than once per file.
+set_target_properties(vkpick_host PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 if(VKPICK_PYTHON)
   set_target_properties(vkpick_host PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()

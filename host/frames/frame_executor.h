@@ -23,6 +23,11 @@ namespace vkpick {
 
 inline constexpr std::uint64_t kDefaultTilePixels = std::uint64_t{1} << 20;
 
+// Milliseconds since t0 on the steady clock (the frames' timings).
+inline double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
 // What a frame's executor knows when its sink commits.
 struct FrameStats {
   std::uint64_t hits = 0;                           // pixels with a hit (in their first slot)

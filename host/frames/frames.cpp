@@ -12,10 +12,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
 // One frame's files in --out: the NPY file and the pictures, timed apart.
 class FrameFilesSink final : public FrameSink {
  public:

@@ -18,6 +18,7 @@ add_library(vkpick_service STATIC
   http_transport.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/viewer_files.h)
 target_link_libraries(vkpick_service PUBLIC vkpick_host PkgConfig::HTTPLIB)
+set_target_properties(vkpick_service PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
 
 # The viewer page (GET /): the files under viewer/ compiled into the binary as byte arrays,
 # so serving it needs no build step of its own and never reads the filesystem.

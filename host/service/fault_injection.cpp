@@ -10,11 +10,8 @@
 
 namespace vkpick::service {
 
-namespace {
-
+// (Fault is not in the anonymous namespace: FaultPlan, declared in the header, holds one.)
 enum class Fault { device_lost, device_lost_once, out_of_device_memory, slow };
-
-}  // namespace
 
 struct FaultPlan {
   Fault fault{};
