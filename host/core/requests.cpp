@@ -188,14 +188,15 @@ SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_pa
   }
   // The graph's local meshes are needed only while the scene moves or is cast as
   // instances (a glTF camera keeps its own reference).
-  if (!scene.motion && !(scene.graph && instancing_saves_memory(*scene.graph))) scene.graph.reset();
+  if (!scene.motion && !(scene.graph && use_instances(*scene.graph, instancing_mode())))
+    scene.graph.reset();
   return scene;
 }
 
 Mesh SceneSetup::mesh_at(double tau) const { return moves() ? motion->mesh_at(tau) : mesh; }
 
 bool SceneSetup::instanced() const {
-  return moves() || (graph && instancing_saves_memory(*graph));
+  return graph && use_instances(*graph, instancing_mode());
 }
 
 std::vector<glm::dmat4> SceneSetup::world_at(double tau) const {

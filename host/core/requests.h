@@ -57,8 +57,8 @@ struct SceneSetup {
   // Whether the triangles depend on the time (AnimatedScene::moves).
   bool moves() const { return motion && motion->moves(); }
   // Whether the Vulkan BVH backend casts the scene as instances of its meshes (a
-  // two-level BVH, core/scene_instances.h): a moving scene, or a static one whose meshes
-  // repeat (instancing_saves_memory); `graph` is kept for it.
+  // two-level BVH, core/scene_instances.h: use_instances under VKPICK_INSTANCES); `graph`
+  // is kept for it.
   bool instanced() const;
   // Each visit of `graph` and its world matrix at tau (instanced scenes only).
   std::vector<glm::dmat4> world_at(double tau) const;

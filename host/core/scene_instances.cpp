@@ -1,6 +1,10 @@
 #include "core/scene_instances.h"
 
 #include <cstdint>
+#include <cstdlib>
+#include <string_view>
+
+#include "core/errors.h"
 
 namespace vkpick {
 namespace {
@@ -9,11 +13,21 @@ bool instanced(const LocalMesh& m) { return m.read && m.has_triangles; }
 
 }  // namespace
 
-bool instancing_saves_memory(const SceneGraph& graph) {
+InstancingMode instancing_mode() {
+  const char* v = std::getenv("VKPICK_INSTANCES");
+  if (!v || !*v || std::string_view(v) == "auto") return InstancingMode::automatic;
+  if (std::string_view(v) == "always") return InstancingMode::always;
+  if (std::string_view(v) == "never") return InstancingMode::never;
+  throw InputError("VKPICK_INSTANCES=" + printable(v) + ": expected auto, always or never");
+}
+
+bool use_instances(const SceneGraph& graph, InstancingMode mode) {
   std::uint64_t unique = 0;
   for (const LocalMesh& m : graph.meshes)
     if (instanced(m)) unique += m.triangles.size();
-  return unique > 0 && graph.triangle_total >= 2 * unique;
+  if (unique == 0 || mode == InstancingMode::never) return false;
+  if (mode == InstancingMode::always) return true;
+  return graph.triangle_total >= 2 * unique && graph.triangle_total >= kInstancingMinTriangles;
 }
 
 std::vector<std::vector<gpu::Triangle>> instance_meshes(const SceneGraph& graph) {

@@ -7,6 +7,7 @@
 #ifndef VKPICK_HOST_CORE_SCENE_INSTANCES_H
 #define VKPICK_HOST_CORE_SCENE_INSTANCES_H
 
+#include <cstdint>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -17,10 +18,22 @@
 
 namespace vkpick {
 
-// Whether a static scene is cast as instances: when its meshes are repeated enough that
-// the flattened soup has at least twice the triangles of the meshes it places (a mesh
-// used by two nodes or more). A moving scene always is (its meshes stay on the device).
-bool instancing_saves_memory(const SceneGraph& graph);
+// When a glTF scene is cast as instances on the Vulkan BVH backend (VKPICK_INSTANCES):
+//   auto    (the default) when the meshes repeat (the flattened soup has at least twice
+//           the triangles of the meshes it places) and the soup has at least
+//           kInstancingMinTriangles triangles: where one copy of each mesh saves much
+//           device memory. The instanced cast is slower than the flat one (docs/
+//           benchmarks.md, "Instanced scenes"), so smaller scenes, moving or not, are cast
+//           flattened (a moving one flattened and uploaded anew for each time).
+//   always  every glTF scene with triangles (moving or not);
+//   never   none.
+// Any other value is an InputError naming the variable.
+enum class InstancingMode { automatic, always, never };
+InstancingMode instancing_mode();
+inline constexpr std::uint64_t kInstancingMinTriangles = std::uint64_t{4} << 20;
+
+// Whether `graph` is cast as instances under `mode` (see InstancingMode).
+bool use_instances(const SceneGraph& graph, InstancingMode mode);
 
 // The meshes the instances name, by the engine's mesh index: the graph's meshes with
 // triangles, in index order, their positions as the triangles' corners (w unused: the

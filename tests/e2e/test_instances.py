@@ -1,8 +1,10 @@
 """Scenes cast as instances (docs/conventions.md, "Animated glTF"; docs/architecture.md,
-"Two-level BVH (instances)"): on the Vulkan BVH backend a glTF scene whose meshes repeat,
-and every moving scene, keeps each mesh on the device once and places it per node. The
-answers must be the flattened soup's, byte for byte (brute force and the CPU reference
-cast that soup), and the device must hold one copy of the mesh plus the instances."""
+"Two-level BVH (instances)"): on the Vulkan BVH backend a glTF scene cast as instances
+keeps each mesh on the device once and places it per node (VKPICK_INSTANCES=always here,
+or auto on a large scene whose meshes repeat). The answers must be the flattened soup's,
+byte for byte (brute force and the CPU reference cast that soup), and the device must
+hold one copy of the mesh plus the instances. (ctest's e2e.instances also runs
+test_animation.py with every scene as instances.)"""
 import json
 
 import numpy as np
@@ -76,7 +78,8 @@ def frame_bytes(out, manifest):
     return (out / manifest["frames"][0]["npy"]).read_bytes()
 
 
-def test_repeated_meshes_are_instances_and_exact(vk, tmp_path, cam):
+def test_repeated_meshes_are_instances_and_exact(vk, tmp_path, cam, monkeypatch):
+    monkeypatch.setenv("VKPICK_INSTANCES", "always")
     shared = scene_file(tmp_path, "shared.gltf", shared=True)
     runs = {}
     for b in [("--accel", "bvh"), ("--accel", "brute"), ("--backend", "cpu")]:
@@ -94,10 +97,12 @@ def test_repeated_meshes_are_instances_and_exact(vk, tmp_path, cam):
         assert frame_bytes(o, mm) == want, name
 
 
-def test_a_mesh_used_by_many_nodes_is_stored_once(vk, tmp_path, cam):
+def test_a_mesh_used_by_many_nodes_is_stored_once(vk, tmp_path, cam, monkeypatch):
+    monkeypatch.setenv("VKPICK_INSTANCES", "always")
     shared = scene_file(tmp_path, "shared.gltf", shared=True)
     copies = scene_file(tmp_path, "copies.gltf", shared=False)
     a = run_frames(vk, shared, cam, tmp_path / "a", "--frames", "0:1")
+    monkeypatch.setenv("VKPICK_INSTANCES", "never")  # the copies as one flat soup
     b = run_frames(vk, copies, cam, tmp_path / "b", "--frames", "0:1")
     assert a["run"]["instances"] == NODES and b["run"]["instances"] == 0
     # The same triangles, numbered the same, so the same bytes; a quarter of the memory at
@@ -106,8 +111,38 @@ def test_a_mesh_used_by_many_nodes_is_stored_once(vk, tmp_path, cam):
     assert a["run"]["device_bytes"] * 4 < b["run"]["device_bytes"], (a["run"], b["run"])
 
 
-def test_a_moving_scene_is_instances(vk, tmp_path):
+def test_a_moving_scene_is_instances(vk, tmp_path, monkeypatch):
+    monkeypatch.setenv("VKPICK_INSTANCES", "always")
     out = tmp_path / "orbit"
     r = vk("frames", "--mesh", "builtin:orbit", "--fps", "2", "--frames", "0:2", "--out", out, "--quiet")
     assert r.code == 0, r.err
     assert json.loads((out / "frames.json").read_text())["run"]["instances"] > 0
+
+
+def test_auto_casts_small_scenes_flat_and_large_repeated_ones_as_instances(vk, tmp_path, cam,
+                                                                           monkeypatch):
+    shared = scene_file(tmp_path, "shared.gltf", shared=True)
+    monkeypatch.delenv("VKPICK_INSTANCES", raising=False)
+    assert run_frames(vk, shared, cam, tmp_path / "auto", "--frames", "0:1")["run"]["instances"] == 0
+    monkeypatch.setenv("VKPICK_INSTANCES", "never")
+    assert run_frames(vk, shared, cam, tmp_path / "never", "--frames", "0:1")["run"]["instances"] == 0
+    monkeypatch.setenv("VKPICK_INSTANCES", "sometimes")
+    r = vk("frames", "--mesh", shared, "--camera", cam, "--fps", "1", "--out", tmp_path / "bad", "--quiet")
+    assert r.code == 2 and "VKPICK_INSTANCES" in r.err and "auto, always or never" in r.err, r.err
+    # 5,600 placements of the 760-triangle sphere: 4.26M triangles flattened, over
+    # kInstancingMinTriangles (host/core/scene_instances.h), so auto places instances.
+    monkeypatch.setenv("VKPICK_INSTANCES", "auto")
+    doc = Doc()
+    pos, idx = uv_sphere()
+    mesh = doc.mesh("ball", pos, idx)
+    for i in range(5600):
+        doc.gltf["scenes"][0]["nodes"].append(
+            doc.node(name=f"b{i}", mesh=mesh, translation=[(i % 75) * 2.5 - 92, (i // 75) * 2.5 - 92, -150]))
+    big = tmp_path / "big.gltf"
+    big.write_text(json.dumps(doc.json()))
+    small_cam = tmp_path / "small_cam.json"
+    small_cam.write_text(json.dumps(dict(CAMERA, width=24, height=18, eye=[0, 0, 0], at=[0, 0, -1],
+                                         fovy_deg=40, far=400)))
+    m = run_frames(vk, big, small_cam, tmp_path / "big", "--frames", "0:1")
+    assert m["run"]["instances"] == 5600
+    assert m["frames"][0]["hits"] > 0
