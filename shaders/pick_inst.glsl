@@ -120,6 +120,40 @@ void sort2(inout float ta, inout uint ca, inout float tb, inout uint cb) {
   }
 }
 
+// The children of node `base` (its first texel) of `tree` whose boxes, grown by delta
+// times their amplification, the ray (inv, ainv = |inv|, oi = o * inv, near-plane texels
+// nx, ny, nz) enters within [t_lo, limit]: their entry distances and references, nearest
+// first (BVH_EMPTY and +inf for the others). Both levels of the instanced walk use it.
+void enter_children(utextureBuffer tree, int base, float delta, vec3 inv, vec3 ainv, vec3 oi, uint nx,
+                    uint ny, uint nz, float t_lo, float limit, out float t0, out float t1, out float t2,
+                    out float t3, out uint c0, out uint c1, out uint c2, out uint c3) {
+  vec4 g = delta * uintBitsToFloat(texelFetch(tree, base + 7));
+  vec4 t_near_x = uintBitsToFloat(texelFetch(tree, base + int(nx))) * inv.x - (oi.x + g * ainv.x);
+  vec4 t_far_x = uintBitsToFloat(texelFetch(tree, base + int(nx ^ 1u))) * inv.x - (oi.x - g * ainv.x);
+  vec4 t_near_y = uintBitsToFloat(texelFetch(tree, base + int(ny))) * inv.y - (oi.y + g * ainv.y);
+  vec4 t_far_y = uintBitsToFloat(texelFetch(tree, base + int(ny ^ 1u))) * inv.y - (oi.y - g * ainv.y);
+  vec4 t_near_z = uintBitsToFloat(texelFetch(tree, base + int(nz))) * inv.z - (oi.z + g * ainv.z);
+  vec4 t_far_z = uintBitsToFloat(texelFetch(tree, base + int(nz ^ 1u))) * inv.z - (oi.z - g * ainv.z);
+  vec4 t_enter = max(max(t_near_x, t_near_y), max(t_near_z, vec4(t_lo)));
+  vec4 t_exit = min(min(t_far_x, t_far_y), min(t_far_z, vec4(limit)));
+  bvec4 hit = lessThanEqual(t_enter, t_exit);
+  uvec4 child = texelFetch(tree, base + 6);
+  const float INF = uintBitsToFloat(0x7f800000u);
+  t0 = hit.x ? t_enter.x : INF;
+  t1 = hit.y ? t_enter.y : INF;
+  t2 = hit.z ? t_enter.z : INF;
+  t3 = hit.w ? t_enter.w : INF;
+  c0 = hit.x ? child.x : BVH_EMPTY;
+  c1 = hit.y ? child.y : BVH_EMPTY;
+  c2 = hit.z ? child.z : BVH_EMPTY;
+  c3 = hit.w ? child.w : BVH_EMPTY;
+  sort2(t0, c0, t1, c1);
+  sort2(t2, c2, t3, c3);
+  sort2(t0, c0, t2, c2);
+  sort2(t1, c1, t3, c3);
+  sort2(t1, c1, t2, c2);
+}
+
 // The slab test's reciprocal direction, as the flat traversal makes it: components of
 // (nearly) zero become a tiny one of the same sign.
 vec3 safe_inverse(vec3 d) {
@@ -204,31 +238,10 @@ bool traverse_instance(uint k, vec3 o, vec3 d, float depth_scale, float lo, floa
       continue;
     }
     int base = int((cur + inst_node_base) * BVH_NODE_TEXELS);
-    vec4 g = delta * uintBitsToFloat(texelFetch(nodes, base + 7));
-    vec4 t_near_x = uintBitsToFloat(texelFetch(nodes, base + int(nx))) * inv.x - (oi.x + g * ainv.x);
-    vec4 t_far_x = uintBitsToFloat(texelFetch(nodes, base + int(nx ^ 1u))) * inv.x - (oi.x - g * ainv.x);
-    vec4 t_near_y = uintBitsToFloat(texelFetch(nodes, base + int(ny))) * inv.y - (oi.y + g * ainv.y);
-    vec4 t_far_y = uintBitsToFloat(texelFetch(nodes, base + int(ny ^ 1u))) * inv.y - (oi.y - g * ainv.y);
-    vec4 t_near_z = uintBitsToFloat(texelFetch(nodes, base + int(nz))) * inv.z - (oi.z + g * ainv.z);
-    vec4 t_far_z = uintBitsToFloat(texelFetch(nodes, base + int(nz ^ 1u))) * inv.z - (oi.z - g * ainv.z);
-    vec4 t_enter = max(max(t_near_x, t_near_y), max(t_near_z, vec4(t_lo)));
-    vec4 t_exit = min(min(t_far_x, t_far_y), min(t_far_z, vec4(limit)));
-    bvec4 hit = lessThanEqual(t_enter, t_exit);
-    uvec4 child = texelFetch(nodes, base + 6);
-    const float INF = uintBitsToFloat(0x7f800000u);
-    float t0 = hit.x ? t_enter.x : INF;
-    float t1 = hit.y ? t_enter.y : INF;
-    float t2 = hit.z ? t_enter.z : INF;
-    float t3 = hit.w ? t_enter.w : INF;
-    uint c0 = hit.x ? child.x : BVH_EMPTY;
-    uint c1 = hit.y ? child.y : BVH_EMPTY;
-    uint c2 = hit.z ? child.z : BVH_EMPTY;
-    uint c3 = hit.w ? child.w : BVH_EMPTY;
-    sort2(t0, c0, t1, c1);
-    sort2(t2, c2, t3, c3);
-    sort2(t0, c0, t2, c2);
-    sort2(t1, c1, t3, c3);
-    sort2(t1, c1, t2, c2);
+    float t0, t1, t2, t3;
+    uint c0, c1, c2, c3;
+    enter_children(nodes, base, delta, inv, ainv, oi, nx, ny, nz, t_lo, limit, t0, t1, t2, t3, c0, c1, c2,
+                   c3);
     if (c3 != BVH_EMPTY) {
       stack_node[sp] = c3;
       stack_t[sp] = t3;
@@ -312,31 +325,10 @@ bool traverse(vec3 o, vec3 d, float depth_scale, float lo, float hi) {
       continue;
     }
     int base = int(cur * BVH_NODE_TEXELS);
-    vec4 g = delta * uintBitsToFloat(texelFetch(top, base + 7));
-    vec4 t_near_x = uintBitsToFloat(texelFetch(top, base + int(nx))) * inv.x - (oi.x + g * ainv.x);
-    vec4 t_far_x = uintBitsToFloat(texelFetch(top, base + int(nx ^ 1u))) * inv.x - (oi.x - g * ainv.x);
-    vec4 t_near_y = uintBitsToFloat(texelFetch(top, base + int(ny))) * inv.y - (oi.y + g * ainv.y);
-    vec4 t_far_y = uintBitsToFloat(texelFetch(top, base + int(ny ^ 1u))) * inv.y - (oi.y - g * ainv.y);
-    vec4 t_near_z = uintBitsToFloat(texelFetch(top, base + int(nz))) * inv.z - (oi.z + g * ainv.z);
-    vec4 t_far_z = uintBitsToFloat(texelFetch(top, base + int(nz ^ 1u))) * inv.z - (oi.z - g * ainv.z);
-    vec4 t_enter = max(max(t_near_x, t_near_y), max(t_near_z, vec4(t_lo)));
-    vec4 t_exit = min(min(t_far_x, t_far_y), min(t_far_z, vec4(limit)));
-    bvec4 hit = lessThanEqual(t_enter, t_exit);
-    uvec4 child = texelFetch(top, base + 6);
-    const float INF = uintBitsToFloat(0x7f800000u);
-    float t0 = hit.x ? t_enter.x : INF;
-    float t1 = hit.y ? t_enter.y : INF;
-    float t2 = hit.z ? t_enter.z : INF;
-    float t3 = hit.w ? t_enter.w : INF;
-    uint c0 = hit.x ? child.x : BVH_EMPTY;
-    uint c1 = hit.y ? child.y : BVH_EMPTY;
-    uint c2 = hit.z ? child.z : BVH_EMPTY;
-    uint c3 = hit.w ? child.w : BVH_EMPTY;
-    sort2(t0, c0, t1, c1);
-    sort2(t2, c2, t3, c3);
-    sort2(t0, c0, t2, c2);
-    sort2(t1, c1, t3, c3);
-    sort2(t1, c1, t2, c2);
+    float t0, t1, t2, t3;
+    uint c0, c1, c2, c3;
+    enter_children(top, base, delta, inv, ainv, oi, nx, ny, nz, t_lo, limit, t0, t1, t2, t3, c0, c1, c2,
+                   c3);
     if (c3 != BVH_EMPTY) {
       stack_node[sp] = c3;
       stack_t[sp] = t3;
