@@ -15,12 +15,14 @@ from suite_support import (IN_CI, own_cache, pytest_runtest_makereport,  # noqa:
 # the memory-bound assertions hold only for the normal build (the main ctest run checks them).
 SANITIZED = os.environ.get("VKPICK_SANITIZED") == "1"
 
-# Left out of the sanitized run (scripts/sanitize), where they took a quarter of its time:
-# their time goes to the engine and numpy, not to host code the other tests leave
-# unexercised. The float64 oracle checks the shader's arithmetic (the engine is the same
-# library in both builds), and the 8K frame checks a memory bound that only the main run
-# measures (the sanitizers' shadow memory would swamp it). They run in the main ctest.
-SANITIZED_LEAVES_OUT = ("test_float64_oracle.py::", "test_frames.py::test_8k_frame_in_bounded_memory")
+# Left out of the sanitized run (scripts/sanitize), where it took a good part of its time:
+# the 8K frame checks a memory bound that only the main run measures (the sanitizers'
+# shadow memory would swamp it), and its time goes to the engine and numpy, not to host
+# code the other tests leave unexercised. (scripts/sanitize also leaves out the whole
+# float64 oracle file, e2e.float64_oracle, for the same reason: it checks the shader's
+# arithmetic, and the engine is the same library in both builds.) They run in the main
+# ctest.
+SANITIZED_LEAVES_OUT = ("test_frames.py::test_8k_frame_in_bounded_memory",)
 
 
 def pytest_collection_modifyitems(config, items):
