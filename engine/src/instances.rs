@@ -28,6 +28,19 @@ pub struct MeshInstance {
 /// have: past it the double inverse and the margin's kappa^2 stop meaning much.
 pub const MAX_CONDITION: f64 = (1u64 << 20) as f64;
 
+/// An upper bound of the spectral norm |A|_2 of the 3x3 matrix `x(r, c)`: the smaller of
+/// the Frobenius norm and sqrt(|A|_1 |A|_inf) (both bound it from above; the second is 1
+/// for a permutation and at most sqrt(3) for a rotation, where the Frobenius norm is
+/// sqrt(3)), raised by 2^-40 so that the double rounding of the sums cannot take it under.
+fn norm2_bound(x: &dyn Fn(usize, usize) -> f64) -> f64 {
+    let frobenius = (0..9).map(|k| x(k / 3, k % 3).powi(2)).sum::<f64>().sqrt();
+    let row = |r: usize| (0..3).map(|c| x(r, c).abs()).sum::<f64>();
+    let col = |c: usize| (0..3).map(|r| x(r, c).abs()).sum::<f64>();
+    let inf = (0..3).map(row).fold(0.0, f64::max);
+    let one = (0..3).map(col).fold(0.0, f64::max);
+    frobenius.min((one * inf).sqrt()) * (1.0 + f64::powi(2.0, -40))
+}
+
 /// The host's zero-area rule (host/core/mesh.cpp, `to_gpu_triangles`): v0.w is 0 when the
 /// float cross product (p1 - p0) x (p2 - p0) is exactly zero, 1 otherwise.
 pub fn flag_zero_area(mut t: Triangle) -> Triangle {
@@ -276,10 +289,7 @@ pub fn place(index: usize, m: &[f64; 12], mesh: &MeshBound) -> Result<Placement>
     if det == 0.0 || !inv3.iter().flatten().all(|v| v.is_finite()) {
         return bad("the world matrix is singular (its 3x3 part has no inverse)".into());
     }
-    let fro = |x: &dyn Fn(usize, usize) -> f64| {
-        (0..9).map(|k| x(k / 3, k % 3).powi(2)).sum::<f64>().sqrt()
-    };
-    let (na, ni) = (fro(&|r, c| a(r, c)), fro(&|r, c| inv3[r][c]));
+    let (na, ni) = (norm2_bound(&|r, c| a(r, c)), norm2_bound(&|r, c| inv3[r][c]));
     let kappa = na * ni;
     if kappa.is_nan() || kappa > MAX_CONDITION {
         return bad(format!(

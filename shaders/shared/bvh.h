@@ -110,7 +110,8 @@ VKP_CONST float BVH_MARGIN = 1.52587890625e-05f;  // 2^-16
 // computed in double and rounded once, with each child box grown by D * amplification:
 //   D = BVH_MARGIN * max(E_l, |o_local|) + c1 * max(E_i, |o_world|) + c0,
 // c1 = 4 kappa^2 BVH_MARGIN |Minv|_inf and c0 = |Minv|_inf * eps_v, where kappa =
-// |A|_F |A^-1|_F bounds the 3x3 part's condition number and eps_v = 2^-23 E_i + the double
+// n(A) n(A^-1) bounds the 3x3 part's condition number (n: the smaller of the Frobenius norm
+// and sqrt(|A|_1 |A|_inf), each above the spectral norm) and eps_v = 2^-23 E_i + the double
 // rounding bounds how far a rounded world vertex lies from the exact image. The first term
 // is the flat rule for the local slab test (and covers the rounding of the local ray); the
 // second is the flat rule for the WORLD triangle test mapped into local space (a linear map
