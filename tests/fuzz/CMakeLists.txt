@@ -24,8 +24,12 @@ add_library(fuzz_host STATIC
   "${host}/core/mesh.cpp" "${host}/io/mesh_io.cpp" "${host}/io/obj_reader.cpp" "${host}/io/ply_reader.cpp"
   "${host}/io/stl_reader.cpp" "${host}/io/gltf_reader.cpp" "${host}/core/builtin_scenes.cpp"
   "${host}/core/camera.cpp" "${host}/io/json_input.cpp" "${host}/io/json_text.cpp"
-  "${host}/service/protocol.cpp" "${host}/core/requests.cpp" "${host}/core/errors.cpp")
-target_include_directories(fuzz_host PUBLIC "${host}" "${root}/shaders")
+  "${host}/service/protocol.cpp" "${host}/core/requests.cpp" "${host}/core/errors.cpp"
+  "${host}/core/scene_graph.cpp" "${host}/core/animation.cpp" "${host}/core/gltf_camera.cpp"
+  "${host}/core/scene_instances.cpp")
+# (engine/include for the engine's C types that scene_instances.h names; nothing of the
+# engine is linked.)
+target_include_directories(fuzz_host PUBLIC "${host}" "${root}/shaders" "${root}/engine/include")
 target_compile_options(fuzz_host PUBLIC -fsanitize=fuzzer-no-link,address,undefined
                        -fno-sanitize-recover=all -fno-omit-frame-pointer -ffp-contract=off -g -O1
                        -Wall -Wextra -Wpedantic -Werror)
