@@ -31,6 +31,7 @@ struct ServeOptions {
   long long request_timeout_ms = 30000;
   long long batch_window_us = 1000;
   long long recovery_backoff_ms = 100;
+  long long read_deadline_ms = 10000;
 };
 
 constexpr std::size_t kMinTokenLength = 16;
@@ -78,6 +79,8 @@ int run_serve(ServeOptions& opts) {
   if (opts.request_timeout_ms < 1 || opts.batch_window_us < 0)
     throw InputError("--request-timeout-ms must be positive and --batch-window-us not negative");
   opts.limits.request_timeout = std::chrono::milliseconds(opts.request_timeout_ms);
+  if (opts.read_deadline_ms < 1) throw InputError("--read-deadline-ms must be positive");
+  http.read_deadline = std::chrono::milliseconds(opts.read_deadline_ms);
   opts.limits.batch_window = std::chrono::microseconds(opts.batch_window_us);
   opts.limits.max_batch_rays = std::max(opts.limits.max_batch_rays, opts.limits.max_rays);
 
@@ -180,6 +183,9 @@ void add_serve_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--max-pending", l.max_pending, "Requests waiting for the device at once")->capture_default_str();
   cmd->add_option("--request-timeout-ms", opts->request_timeout_ms, "Time from receiving a request to its answer")
+      ->capture_default_str();
+  cmd->add_option("--read-deadline-ms", opts->read_deadline_ms,
+                  "HTTP: time from a request's first byte to its last (headers and body); past it 408")
       ->capture_default_str();
   cmd->add_option("--batch-window-us", opts->batch_window_us,
                   "Longest wait of a batch for company while requests arrive together (0: never wait)")

@@ -14,6 +14,7 @@ add_library(vkpick_service STATIC
   stdio_transport.cpp
   access.cpp
   connection_pool.cpp
+  deadline_server.cpp
   images.cpp
   http_transport.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/viewer_files.h)

@@ -5,6 +5,7 @@
 
 #include "core/errors.h"
 #include "service/connection_pool.h"
+#include "service/deadline_server.h"
 #include "service/httplib_system.h"
 #include "service/images.h"
 #include "viewer_files.h"
@@ -96,7 +97,13 @@ constexpr Route kRoutes[] = {
 
 void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) {
   const Limits& limits = service.limits();
-  httplib::Server server;
+  const std::string late_message = "the request did not arrive whole within " +
+                                   std::to_string(options.read_deadline.count()) +
+                                   " ms of its first byte (--read-deadline-ms)";
+  DeadlineServer server(options.read_deadline, [&service, late_message] {
+    service.count_error(ErrorCode::request_timeout);
+    return dump(error_response(nullptr, ErrorCode::request_timeout, late_message)) + "\n";
+  });
   server.new_task_queue = [&] { return new ConnectionPool(limits.max_connections, kRejectBacklog); };
   server.set_payload_max_length(limits.max_request_bytes);
   server.set_read_timeout(5, 0);
@@ -199,7 +206,13 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
     if (!res.body.empty()) return;
     ErrorCode code = ErrorCode::bad_request;
     std::string message = "malformed HTTP request";
-    if (res.status == 404) {
+    if (DeadlineServer::request_read_expired()) {
+      // httplib says 400 for a request it could not read whole; this one was too slow.
+      code = ErrorCode::request_timeout;
+      message = late_message;
+      res.status = http_status(code);
+      res.set_header("Connection", "close");
+    } else if (res.status == 404) {
       code = ErrorCode::not_found;
       message = "no route " + req.method + " " + req.path +
                 " (GET / the viewer, POST /v1/pick, POST /v1/cast, POST /v1/select, PUT /v1/camera, PUT /v1/scene, "

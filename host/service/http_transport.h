@@ -10,6 +10,7 @@
 #ifndef VKPICK_SERVICE_HTTP_TRANSPORT_H
 #define VKPICK_SERVICE_HTTP_TRANSPORT_H
 
+#include <chrono>
 #include <string>
 
 #include "service/access.h"
@@ -21,6 +22,8 @@ namespace vkpick::service {
 struct HttpOptions {
   ListenAddress listen;
   std::string token;  // empty: none (then the address must be loopback)
+  // From a request's first byte to its last, headers and body (deadline_server.h).
+  std::chrono::milliseconds read_deadline{10000};
 };
 
 // Serves until shutdown is requested, then stops accepting, finishes the requests in

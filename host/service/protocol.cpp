@@ -29,6 +29,7 @@ const char* code_name(ErrorCode code) {
     case ErrorCode::too_many_requests: return "too_many_requests";
     case ErrorCode::overloaded: return "overloaded";
     case ErrorCode::timeout: return "timeout";
+    case ErrorCode::request_timeout: return "request_timeout";
     case ErrorCode::shutting_down: return "shutting_down";
     case ErrorCode::device_lost: return "device_lost";
     case ErrorCode::out_of_device_memory: return "out_of_device_memory";
@@ -51,6 +52,7 @@ int http_status(ErrorCode code) {
     case ErrorCode::forbidden: return 403;
     case ErrorCode::not_found: return 404;
     case ErrorCode::method_not_allowed: return 405;
+    case ErrorCode::request_timeout: return 408;
     case ErrorCode::exists: return 409;
     case ErrorCode::bad_scene: return 422;
     case ErrorCode::too_large: return 413;

@@ -41,6 +41,7 @@ enum class ErrorCode {
   too_many_requests,     // the device queue is full
   overloaded,            // HTTP: too many connections at once
   timeout,               // not answered within the per-request time
+  request_timeout,       // HTTP: the request itself did not arrive whole within the read deadline
   shutting_down,         // arrived after shutdown began
   device_lost,           // the Vulkan device was lost; the service cannot cast any more
   out_of_device_memory,  // the device ran out of memory for this request

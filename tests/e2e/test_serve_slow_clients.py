@@ -1,6 +1,8 @@
 """Slow HTTP clients: headers sent byte by byte and then stalled, and a body that is never
 finished, are cut off by the service's read timeout (5 s without a byte, docs/service.md
 "Limits"; a connection that sends nothing after the keep-alive wait of 2 s) while other clients are served at their usual latency meanwhile."""
+import json
+import select
 import socket
 import threading
 import time
@@ -82,4 +84,84 @@ def test_slow_headers_and_unfinished_bodies_are_cut_off(vk, write):
             assert limit - 0.5 <= r["after"] <= limit + 3, (name, r)
             assert b" 200 " not in r["answer"], (name, r)
         assert served >= 50 and worst < 1.0, (served, worst)
+        assert s.stop() == 0
+
+
+def read_until_closed(s):
+    got = b""
+    try:
+        while True:
+            data = s.recv(4096)
+            if not data:
+                return got
+            got += data
+    except ConnectionResetError:
+        return got
+
+
+def test_a_request_trickled_faster_than_the_read_timeout_meets_the_read_deadline(vk, write):
+    """Each read waits at most 5 s, so a byte every 0.25 s never trips it; the whole request
+    must still arrive within --read-deadline-ms of its first byte, wherever the trickle is
+    (request line, headers, body), or it is answered 408 request_timeout and closed."""
+    mesh, cam = write("square.obj", SQUARE_OBJ), write("cam.json", STATIC_CAMERA)
+    want = pick_lines(vk, mesh, [(50, 50)], camera=cam)
+    deadline, gap = 2.0, 0.25
+    body = b'{"pixels": [[50, 50]]}'
+    request = (b"POST /v1/pick HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+               b"Content-Length: %d\r\n\r\n" % len(body)) + body
+    where = {"request line": 4, "headers": 40, "body": len(request) - 16}
+    with HttpServer(["--mesh", mesh, "--camera", cam, "--read-deadline-ms", str(int(deadline * 1000))]) as s:
+        results = {}
+
+        def trickle(name, fast_part):
+            # The first bytes at once, then one byte every `gap`, forever if let.
+            c = socket.create_connection(("127.0.0.1", s.port), timeout=deadline * 5)
+            t0 = time.monotonic()
+            c.sendall(request[:fast_part])
+            for i in range(fast_part, len(request)):
+                # Wait out the gap unless the service answers first (sending on after it
+                # closed would reset the connection and lose its answer).
+                if select.select([c], [], [], gap)[0]:
+                    results[name] = ("cut off", time.monotonic() - t0, read_until_closed(c))
+                    break
+                c.sendall(request[i:i + 1])
+            else:
+                results[name] = ("sent it all", time.monotonic() - t0, b"")
+            c.close()
+
+        threads = [threading.Thread(target=trickle, args=(n, k)) for n, k in where.items()]
+        for t in threads:
+            t.start()
+        # Meanwhile a request a little slow but within the deadline is answered, and a
+        # keep-alive connection's later requests each get a deadline of their own.
+        c = socket.create_connection(("127.0.0.1", s.port), timeout=10)
+        for _ in range(3):
+            for i in range(0, len(request), 16):
+                c.sendall(request[i:i + 16])
+                time.sleep(deadline / 20)
+            head, _, rest = c.recv(65536).partition(b"\r\n\r\n")
+            assert head.startswith(b"HTTP/1.1 200"), head
+        # Two requests in one write (pipelined): both answered, in order.
+        c.sendall(request + request)
+        got = b""
+        while got.count(b"HTTP/1.1 200") < 2:
+            data = c.recv(65536)
+            assert data, got
+            got += data
+        c.close()
+        status, r, _ = s.call("POST", "/v1/pick", {"pixels": [[50, 50]]})
+        assert status == 200 and r["hits"] == want, (status, r)
+        for t in threads:
+            t.join(timeout=deadline * 6)
+        assert not any(t.is_alive() for t in threads)
+        print(f"\ntrickled requests: {({k: (v[0], round(v[1], 2)) for k, v in results.items()})}")
+        for name, (what, after, answer) in results.items():
+            assert what == "cut off", (name, what, after)
+            # Cut off at the deadline (the trickle itself would take 4 to 30 s).
+            assert deadline - 0.1 <= after <= deadline + 1.5, (name, after)
+            assert answer.startswith(b"HTTP/1.1 408 "), (name, answer)
+            err = json.loads(answer.partition(b"\r\n\r\n")[2])["error"]
+            assert err["code"] == "request_timeout" and "--read-deadline-ms" in err["message"], (name, err)
+        status, info, _ = s.call("GET", "/v1/info")
+        assert info["counters"]["errors"]["request_timeout"] == 3, info["counters"]["errors"]
         assert s.stop() == 0
