@@ -83,6 +83,9 @@ set_tests_properties(engine.cargo_test PROPERTIES COST 100)
 set(e2e_env "${test_env};VKPICK_BIN=$<TARGET_FILE:vkpick>;VKPICK_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
     "VKPICK_TEST_DRIVER_CACHE_DIR=${test_cache}/driver/mesa_shader_cache_db")
 file(GLOB e2e_files CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_*.py")
+# The Kubernetes manifests' schema test needs kubernetes-validate, which only the .venv has:
+# it runs below with the .venv's python (e2e.deploy_kubernetes), not with Debian's.
+list(FILTER e2e_files EXCLUDE REGEX "/test_deploy_kubernetes\\.py$")
 foreach(file IN LISTS e2e_files)
   get_filename_component(stem "${file}" NAME_WE)
   string(REGEX REPLACE "^test_" "" name "${stem}")
@@ -148,6 +151,14 @@ if(VKPICK_PYTHON)
            COMMAND "${VKPICK_PYTHON_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
                    "${CMAKE_CURRENT_SOURCE_DIR}/browser")
   set_tests_properties(browser.viewer PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env}"
+                       FIXTURES_REQUIRED test_driver_cache)
+  # deploy/kubernetes against the Kubernetes API schema (kubernetes-validate from the .venv).
+  # Not in the sanitized build, which has no .venv's python (and no host code to check
+  # here); in CI without a .venv, python.api below fails the run.
+  add_test(NAME e2e.deploy_kubernetes
+           COMMAND "${VKPICK_PYTHON_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
+                   "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_deploy_kubernetes.py")
+  set_tests_properties(e2e.deploy_kubernetes PROPERTIES TIMEOUT 300 ENVIRONMENT "${e2e_env}"
                        FIXTURES_REQUIRED test_driver_cache)
 elseif("$ENV{CI}" STREQUAL "true")
   add_test(NAME python.api COMMAND sh -c
