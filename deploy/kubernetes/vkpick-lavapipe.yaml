@@ -1,25 +1,24 @@
 # vkpick serve on CPU nodes (Mesa's lavapipe, the image installs mesa-vulkan-drivers): the
 # GPU Deployment of vkpick.yaml without the GPU, with more CPU (lavapipe uses every core it
-# is given). Same Service.
+# is given). Its pods carry variant: lavapipe, so the two Deployments never select each
+# other's pods; the Service (the same as vkpick.yaml's) selects app: vkpick, so GPU and CPU
+# replicas may serve behind it together, or either alone.
 # The token comes from a Secret (kubectl create secret generic vkpick-token
 # --from-file=token=./token); the scene from a ConfigMap or volume at /srv/vkpick/scene.
-# The image holds /usr/local/bin/vkpick, the Vulkan loader and curl (for the probes).
-# The GPU is requested as the NVIDIA device plugin exposes it (nvidia.com/gpu); the
-# container runtime then mounts the driver, whose Vulkan ICD the loader finds
-# (NVIDIA_DRIVER_CAPABILITIES must include graphics for Vulkan). For CPU-only nodes see
-# vkpick-lavapipe.yaml.
+# The image holds /usr/local/bin/vkpick, the Vulkan loader, Mesa's lavapipe and curl (for
+# the probes).
 apiVersion: apps/v1
 kind: Deployment
 metadata:
   name: vkpick-lavapipe
-  labels: {app: vkpick}
+  labels: {app: vkpick, variant: lavapipe}
 spec:
   replicas: 3
   selector:
-    matchLabels: {app: vkpick}
+    matchLabels: {app: vkpick, variant: lavapipe}
   template:
     metadata:
-      labels: {app: vkpick}
+      labels: {app: vkpick, variant: lavapipe}
     spec:
       terminationGracePeriodSeconds: 40  # SIGTERM finishes what is in flight (--request-timeout-ms 30000)
       containers:

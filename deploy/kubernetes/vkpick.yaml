@@ -5,19 +5,19 @@
 # The GPU is requested as the NVIDIA device plugin exposes it (nvidia.com/gpu); the
 # container runtime then mounts the driver, whose Vulkan ICD the loader finds
 # (NVIDIA_DRIVER_CAPABILITIES must include graphics for Vulkan). For CPU-only nodes see
-# vkpick-lavapipe.yaml.
+# vkpick-lavapipe.yaml; its pods share this Service (it selects app: vkpick, not the variant).
 apiVersion: apps/v1
 kind: Deployment
 metadata:
   name: vkpick
-  labels: {app: vkpick}
+  labels: {app: vkpick, variant: gpu}
 spec:
   replicas: 3
   selector:
-    matchLabels: {app: vkpick}
+    matchLabels: {app: vkpick, variant: gpu}
   template:
     metadata:
-      labels: {app: vkpick}
+      labels: {app: vkpick, variant: gpu}
     spec:
       terminationGracePeriodSeconds: 40  # SIGTERM finishes what is in flight (--request-timeout-ms 30000)
       containers:

@@ -114,3 +114,25 @@ def test_what_the_deployment_needs(path):
                 have = [p for c in d["spec"]["template"]["spec"]["containers"] for p in c.get("ports", [])]
                 assert any(target in (p["containerPort"], p.get("name")) for p in have), (
                     f"{path.name}: Service port {sp} targets no port of {d['metadata']['name']}")
+
+
+def test_the_variants_can_run_side_by_side():
+    """Applied together in one namespace: no Deployment selects another's pods (they would
+    fight over them), and a Service two files define is the same in both."""
+    deployments, services = [], {}
+    for path in FILES:
+        for doc in documents(path):
+            if doc["kind"] == "Deployment":
+                deployments.append(doc)
+            elif doc["kind"] == "Service":
+                name = doc["metadata"]["name"]
+                assert services.setdefault(name, doc) == doc, f"Service {name} differs between the files"
+    names = [d["metadata"]["name"] for d in deployments]
+    assert len(set(names)) == len(names), names
+    for d in deployments:
+        selector = d["spec"]["selector"]["matchLabels"]
+        for other in deployments:
+            if other is not d:
+                labels = other["spec"]["template"]["metadata"]["labels"]
+                assert not selector.items() <= labels.items(), (
+                    f"Deployment {d['metadata']['name']} selects the pods of {other['metadata']['name']}")
