@@ -41,6 +41,40 @@ fn norm2_bound(x: &dyn Fn(usize, usize) -> f64) -> f64 {
     frobenius.min((one * inf).sqrt()) * (1.0 + f64::powi(2.0, -40))
 }
 
+/// An upper bound of `sigma_max^2 / (sigma_min sigma_mid)` of the 3x3 matrix `x(r, c)`
+/// with determinant `det` (None when the bound cannot be had): how much the map can shrink
+/// a triangle's smallest sine (the sine at a corner is `|e x f| / (|e| |f|)`, and
+/// `|Ae x Af| >= sigma_min sigma_mid |e x f|`, `|Ae| |Af| <= sigma_max^2 |e| |f|`). As
+/// `sigma_max^3 / |det|`, with `sigma_max^2 = lambda_max(A^T A) <= |A^T A|_inf`: 1 for a
+/// rotation or a uniform scale, where `kappa^2` can be 9. The row sums are raised and
+/// `|det|` lowered past their double rounding (2^-48 of the sums of the magnitudes of
+/// their terms, far more than the few roundings each has).
+fn shrink_bound(x: &dyn Fn(usize, usize) -> f64, det: f64) -> Option<f64> {
+    let gram = |r: usize, c: usize| (0..3).map(|k| x(k, r) * x(k, c)).sum::<f64>();
+    let gram_mag = |r: usize, c: usize| (0..3).map(|k| (x(k, r) * x(k, c)).abs()).sum::<f64>();
+    let row = |r: usize| {
+        (0..3)
+            .map(|c| gram(r, c).abs() + gram_mag(r, c) * f64::powi(2.0, -48))
+            .sum::<f64>()
+    };
+    let s_inf = (0..3).map(row).fold(0.0, f64::max);
+    // The six products of the determinant's expansion, in magnitude.
+    let perm: f64 = [
+        (0, 1, 2),
+        (0, 2, 1),
+        (1, 0, 2),
+        (1, 2, 0),
+        (2, 0, 1),
+        (2, 1, 0),
+    ]
+    .iter()
+    .map(|&(i, j, k)| (x(0, i) * x(1, j) * x(2, k)).abs())
+    .sum();
+    let det_lo = det.abs() - perm * f64::powi(2.0, -48);
+    let bound = s_inf.powf(1.5) / det_lo * (1.0 + f64::powi(2.0, -40));
+    (det_lo > 0.0 && bound.is_finite()).then_some(bound)
+}
+
 /// The host's zero-area rule (host/core/mesh.cpp, `to_gpu_triangles`): v0.w is 0 when the
 /// float cross product (p1 - p0) x (p2 - p0) is exactly zero, 1 otherwise.
 pub fn flag_zero_area(mut t: Triangle) -> Triangle {
@@ -289,7 +323,10 @@ pub fn place(index: usize, m: &[f64; 12], mesh: &MeshBound) -> Result<Placement>
     if det == 0.0 || !inv3.iter().flatten().all(|v| v.is_finite()) {
         return bad("the world matrix is singular (its 3x3 part has no inverse)".into());
     }
-    let (na, ni) = (norm2_bound(&|r, c| a(r, c)), norm2_bound(&|r, c| inv3[r][c]));
+    let (na, ni) = (
+        norm2_bound(&|r, c| a(r, c)),
+        norm2_bound(&|r, c| inv3[r][c]),
+    );
     let kappa = na * ni;
     if kappa.is_nan() || kappa > MAX_CONDITION {
         return bad(format!(
@@ -348,14 +385,17 @@ pub fn place(index: usize, m: &[f64; 12], mesh: &MeshBound) -> Result<Placement>
         });
     }
     let margin = f64::from(BVH_MARGIN);
+    // How much the map may raise a triangle's amplification: the smaller of two bounds.
+    let kappa2 = kappa * kappa;
+    let shrink = shrink_bound(&|r, c| a(r, c), det).map_or(kappa2, |s| s.min(kappa2));
     Ok(Placement {
         inverse,
         world_box,
         extent,
-        // 2 kappa^2 bounds a world triangle's amplification over its local one's; doubled.
-        amp: up(4.0 * kappa * kappa * f64::from(mesh.amp)),
+        // 2 shrink bounds a world triangle's amplification over its local one's; doubled.
+        amp: up(4.0 * shrink * f64::from(mesh.amp)),
         c0: up(inv_inf * eps_v),
-        c1: up(4.0 * kappa * kappa * margin * inv_inf),
+        c1: up(4.0 * shrink * margin * inv_inf),
     })
 }
 
@@ -412,6 +452,140 @@ mod tests {
         m[10] = 1e-9;
         let e = place(1, &m, &unit()).unwrap_err().to_string();
         assert!(e.contains("ill-conditioned"), "{e}");
+    }
+
+    /// The eigenvalues of the symmetric 3x3 `s` by cyclic Jacobi rotations (the test's
+    /// own, independent of the bound's Gershgorin row sums).
+    fn eigenvalues(mut s: [[f64; 3]; 3]) -> [f64; 3] {
+        for _ in 0..64 {
+            for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+                if s[p][q].abs() < 1e-300 {
+                    continue;
+                }
+                let theta = (s[q][q] - s[p][p]) / (2.0 * s[p][q]);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let (c, sn) = (1.0 / (t * t + 1.0).sqrt(), t / (t * t + 1.0).sqrt());
+                let mut r = [[0.0; 3]; 3];
+                for i in 0..3 {
+                    r[i][i] = 1.0;
+                }
+                r[p][p] = c;
+                r[q][q] = c;
+                r[p][q] = sn;
+                r[q][p] = -sn;
+                // s = r^T s r
+                let mul = |a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]| {
+                    let mut o = [[0.0; 3]; 3];
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            o[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
+                        }
+                    }
+                    o
+                };
+                let rt: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| r[j][i]));
+                s = mul(&mul(&rt, &s), &r);
+            }
+        }
+        let mut e = [s[0][0], s[1][1], s[2][2]];
+        e.sort_by(f64::total_cmp);
+        e
+    }
+
+    fn rotation(r: &mut impl FnMut() -> f64) -> [[f64; 3]; 3] {
+        // A random unit quaternion's matrix.
+        let q = [r(), r(), r(), r()];
+        let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let [w, x, y, z] = q.map(|v| v / n);
+        [
+            [
+                1.0 - 2.0 * (y * y + z * z),
+                2.0 * (x * y - w * z),
+                2.0 * (x * z + w * y),
+            ],
+            [
+                2.0 * (x * y + w * z),
+                1.0 - 2.0 * (x * x + z * z),
+                2.0 * (y * z - w * x),
+            ],
+            [
+                2.0 * (x * z - w * y),
+                2.0 * (y * z + w * x),
+                1.0 - 2.0 * (x * x + y * y),
+            ],
+        ]
+    }
+
+    fn det3(a: &[[f64; 3]; 3]) -> f64 {
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    }
+
+    #[test]
+    fn the_shrink_bound_holds_and_is_one_for_rotations() {
+        let mut s = 0x2545_F491_4F6C_DD1Du64;
+        let mut r = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for case in 0..2000 {
+            let rot = rotation(&mut r);
+            // Rotations, rotations with a uniform scale, and general maps (shear, mirror).
+            let a: [[f64; 3]; 3] = match case % 3 {
+                0 => rot,
+                1 => rot.map(|row| row.map(|v| v * 7.5e-3)),
+                _ => std::array::from_fn(|i| std::array::from_fn(|j| rot[i][j] + 0.8 * r())),
+            };
+            let det = det3(&a);
+            let Some(bound) = shrink_bound(&|i, j| a[i][j], det) else {
+                assert!(case % 3 == 2, "no bound for a rotation {a:?}");
+                continue;
+            };
+            let gram: [[f64; 3]; 3] = std::array::from_fn(|i| {
+                std::array::from_fn(|j| (0..3).map(|k| a[k][i] * a[k][j]).sum())
+            });
+            let [l_min, l_mid, l_max] = eigenvalues(gram);
+            let exact = l_max / (l_min * l_mid).sqrt();
+            assert!(
+                bound >= exact * (1.0 - 1e-9),
+                "case {case}: {bound} < {exact}"
+            );
+            if case % 3 < 2 {
+                assert!(
+                    bound < 1.0 + 1e-9,
+                    "case {case}: a rotation's bound is {bound}"
+                );
+            }
+            // And what it stands for: no world triangle's amplification beyond it.
+            let p: [[f64; 3]; 3] = std::array::from_fn(|_| [r(), r(), r()]);
+            let t = |v: [f64; 3]| -> [f32; 4] {
+                let w: [f64; 3] = std::array::from_fn(|i| (0..3).map(|k| a[i][k] * v[k]).sum());
+                [w[0] as f32, w[1] as f32, w[2] as f32, 0.0]
+            };
+            let f4 = |v: [f64; 3], w: f32| [v[0] as f32, v[1] as f32, v[2] as f32, w];
+            let local = Triangle {
+                v0: f4(p[0], 1.0),
+                v1: f4(p[1], 0.0),
+                v2: f4(p[2], 0.0),
+            };
+            let pf = [local.v0, local.v1, local.v2].map(|v| [v[0], v[1], v[2]].map(f64::from));
+            let world = Triangle {
+                v0: t(pf[0]),
+                v1: t(pf[1]),
+                v2: t(pf[2]),
+            };
+            let (al, aw) = (amplification(&local), amplification(&world));
+            if al < 1e3 {
+                assert!(
+                    f64::from(aw) <= 1.01 * bound * f64::from(al),
+                    "case {case}: amplification {aw} from {al}, bound {bound}"
+                );
+            }
+        }
     }
 
     #[test]

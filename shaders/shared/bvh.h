@@ -109,13 +109,14 @@ VKP_CONST float BVH_MARGIN = 1.52587890625e-05f;  // 2^-16
 // to those. Only the culling runs in local space, on the ray Minv * (o, 1), Minv * (d, 0)
 // computed in double and rounded once, with each child box grown by D * amplification:
 //   D = BVH_MARGIN * max(E_l, |o_local|) + c1 * max(E_i, |o_world|) + c0,
-// c1 = 4 kappa^2 BVH_MARGIN |Minv|_inf and c0 = |Minv|_inf * eps_v, where kappa =
-// n(A) n(A^-1) bounds the 3x3 part's condition number (n: the smaller of the Frobenius norm
-// and sqrt(|A|_1 |A|_inf), each above the spectral norm) and eps_v = 2^-23 E_i + the double
+// c1 = 4 s BVH_MARGIN |Minv|_inf and c0 = |Minv|_inf * eps_v, where s bounds
+// sigma_max^2 / (sigma_min sigma_mid) of the 3x3 part A (the smaller of kappa^2, kappa =
+// n(A) n(A^-1) with n the smaller of the Frobenius norm and sqrt(|A|_1 |A|_inf), and
+// |A^T A|_inf^1.5 / |det A|; 1 for a rotation) and eps_v = 2^-23 E_i + the double
 // rounding bounds how far a rounded world vertex lies from the exact image. The first term
 // is the flat rule for the local slab test (and covers the rounding of the local ray); the
 // second is the flat rule for the WORLD triangle test mapped into local space (a linear map
-// shrinks a triangle's smallest sine by at most kappa^2, the vertex rounding by at most
+// shrinks a triangle's smallest sine by at most s, the vertex rounding by at most
 // 1.32x); the third the world vertices' rounding. Where the rounding bound does not hold
 // (eps_v above 1/32 of the image's smallest altitude) or the mesh has a triangle without
 // area (whose image may get one), the instance is exhaustive: c0 = +inf and its top-level
