@@ -280,8 +280,9 @@ VkpStatus vkp_scene_create_ex(struct VkpContext *ctx,
 // instance's matrix in double, row r float((M[r][0] x + M[r][1] y) + (M[r][2] z +
 // M[r][3])), with the zero-area rule on the world vertices (docs/architecture.md,
 // "Two-level BVH (instances)"). Non-finite, singular and ill-conditioned matrices are
-// refused (VKP_INVALID_ARGUMENT naming the instance). Frames are always traversed (no
-// screen-tile bins).
+// refused (VKP_INVALID_ARGUMENT naming the instance). Frames may go through screen-tile
+// bins of the flattened soup where the engine keeps it (small soups, or meshes that do not
+// repeat: docs/architecture.md), else they are traversed.
 //
 // # Safety
 // ctx is a live context; meshes points to mesh_count VkpMesh, each's triangles to its

@@ -186,8 +186,9 @@ impl Context {
     /// ([`instances::flatten`]: each local vertex through the instance's matrix in double,
     /// row r `float((M[r][0] x + M[r][1] y) + (M[r][2] z + M[r][3]))`, and the zero-area
     /// rule on the world vertices), which `Accel::Brute` casts. Non-finite, singular and
-    /// ill-conditioned matrices are refused. Screen-tile bins do not serve instanced
-    /// scenes. docs/architecture.md, "Two-level BVH (instances)".
+    /// ill-conditioned matrices are refused. Frames may go through screen-tile bins of the
+    /// flattened soup where the engine keeps it (small soups, or meshes that do not
+    /// repeat). docs/architecture.md, "Two-level BVH (instances)".
     pub fn create_instanced_scene(
         &self,
         meshes: &[&[Triangle]],

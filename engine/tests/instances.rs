@@ -10,7 +10,9 @@
 mod common;
 
 use common::*;
-use vkpick_engine::{Accel, Context, Hit, MeshInstance, Query, Ray, Scene, Triangle, View};
+use vkpick_engine::{
+    Accel, Context, Hit, MeshInstance, Query, Ray, Scene, TileMode, Triangle, View,
+};
 
 struct Rng(u64);
 impl Rng {
@@ -475,18 +477,24 @@ fn instanced_scenes_agree_with_brute_force_over_the_flattened_soup_at_several_ti
         let mut instances = placements(&mut r, &meshes, 12, centre, s);
         let (inst, brute) = scene_pair(&ctx, &meshes, &instances);
         for time in 0..3 {
+            // Frames traversed, and through the bins of the flattened soup (made again
+            // after each move, at the first frame).
+            for mode in [TileMode::Always, TileMode::Never] {
+                inst.set_tile_mode(mode).unwrap();
+                let what = format!("centre {centre:?} size {s}, time {time}, tiles {mode:?}");
+                check_all(
+                    &ctx,
+                    &inst,
+                    &brute,
+                    &meshes,
+                    &instances,
+                    centre,
+                    s,
+                    100 + time,
+                    &what,
+                );
+            }
             let what = format!("centre {centre:?} size {s}, time {time}");
-            check_all(
-                &ctx,
-                &inst,
-                &brute,
-                &meshes,
-                &instances,
-                centre,
-                s,
-                100 + time,
-                &what,
-            );
             // Small meshes far out are exhaustive; elsewhere the bound holds for the grid.
             let exhaustive = inst.stats().unwrap().exhaustive_instances;
             assert!(
@@ -498,10 +506,8 @@ fn instanced_scenes_agree_with_brute_force_over_the_flattened_soup_at_several_ti
         }
         let stats = inst.stats().unwrap();
         assert_eq!(stats.instances, 12);
-        assert_eq!(
-            stats.tile_frames, 0,
-            "the bins do not serve instanced scenes"
-        );
+        // Binned once per time: the nearest and any-hit frames share one view.
+        assert_eq!(stats.tile_frames, 3, "frames through the bins");
     }
     assert_no_validation_messages(&ctx);
 }
@@ -759,6 +765,24 @@ fn ten_thousand_instances_cost_one_mesh_plus_a_record_each() {
         per_instance < 512.0,
         "{per_instance} device bytes per instance ({b1} for one)"
     );
+    // 100 of them (100,000 triangles flattened): under tiles::MAX_TRIANGLES, yet no
+    // flattened soup is kept for the bins, since the mesh repeats (its bytes would be 48
+    // a triangle); a lone instance keeps one (48,000 bytes), which costs nothing saved.
+    let hundred = ctx
+        .create_instanced_scene(&refs, &many[..100], Accel::Bvh)
+        .unwrap();
+    hundred.set_tile_mode(TileMode::Always).unwrap();
+    let b100 = hundred.stats().unwrap().device_bytes;
+    assert!(
+        (b100 as f64) < b1 as f64 + 99.0 * 512.0,
+        "{b100} device bytes for 100 instances, {b1} for one"
+    );
+    let v = view([150.0, 1.5, 60.0], [150.0, 1.5, 0.0], 32, 24);
+    frame(&hundred, Query::Nearest, &v);
+    assert_eq!(hundred.stats().unwrap().tile_frames, 0);
+    small.set_tile_mode(TileMode::Always).unwrap();
+    frame(&small, Query::Nearest, &v);
+    assert_eq!(small.stats().unwrap().tile_frames, 1);
     // Rays down onto a few cells against brute force over those cells' instances (no other
     // instance reaches them), their prims mapped to the scene's numbering.
     let cells = [0usize, 1, 99, 100, 4321, 5050, 9999, 7777];

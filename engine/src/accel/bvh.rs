@@ -201,19 +201,6 @@ impl Bvh {
         })?;
         Ok(())
     }
-
-    /// Whether this batch goes through the tile bins (prepared for its view).
-    fn through_tiles(&mut self, batch: &mut Batch, loaded: &Loaded<'_>) -> Result<bool> {
-        let (Some(tiles), Some(view)) = (self.tiles.as_mut(), loaded.view) else {
-            return Ok(false);
-        };
-        if !matches!(loaded.source, Source::Frame { .. })
-            || !matches!(loaded.query, Query::Nearest | Query::Any)
-        {
-            return Ok(false);
-        }
-        tiles.prepare(batch, view)
-    }
 }
 
 /// The traversal's push constants and workgroup grid for a loaded batch.
@@ -307,7 +294,7 @@ impl Acceleration for Bvh {
         loaded: &Loaded<'_>,
         out: &mut [Hit],
     ) -> Result<()> {
-        if self.through_tiles(batch, loaded)? {
+        if Tiles::take(self.tiles.as_mut(), batch, loaded)? {
             let tiles = self.tiles.as_ref().expect("bins were prepared");
             tiles.cast(batch, loaded, &self.scene)?;
             batch.read_hits_map(out, miss_record)?;

@@ -13,7 +13,11 @@
 //! [`FlatInstances`] (`Accel::Brute`): the oracle, brute force over the flattened soup the
 //! engine makes on the host (instances.rs), made again when the instances move.
 //!
-//! Screen-tile bins do not serve instanced scenes (frames are traversed, as TileMode::Never).
+//! Frames may go through screen-tile bins (tiles.rs) of the flattened soup, which the
+//! engine then keeps on the device beside the meshes ([`WorldTiles`], for scenes of at most
+//! tiles::MAX_TRIANGLES triangles flattened) and makes again on the host when the
+//! instances move; the bins' answers are brute force's over that soup, as the traversal's
+//! are. The tiles over their cap, and the views the bins do not take, are traversed.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -22,16 +26,18 @@ use ash::vk;
 
 use super::brute::{self, Brute, Window};
 use super::bvh::{miss_record, recast, traversal};
+use super::tiles::{self, TileMode, TileScene, Tiles};
 use super::{texel_write, Accel, Acceleration, BvhStats, SceneStats, Shader, TexelView, BATCH};
 use crate::batch::{Batch, Loaded};
 use crate::bvh::gpu::{
     BvhDispatch, BVH_BINDING_INSTANCES, BVH_BINDING_NODES, BVH_BINDING_TOP, BVH_BINDING_TRIANGLES,
     BVH_MAX_ITERATIONS, INST_TEXELS,
 };
+use crate::bvh::layout::triangle_texels;
 use crate::bvh::top::TopLevel;
 use crate::bvh::{build_bvh, BuildConfig};
 use crate::error::{Error, Result};
-use crate::gpu_types::{Hit, Triangle, WORKGROUP_SIZE};
+use crate::gpu_types::{Hit, Triangle, View, WORKGROUP_SIZE};
 use crate::instances::{self, MeshBound, MeshInstance, Placement};
 use crate::memory::{Buffer, Location};
 use crate::pipeline::{DescriptorPool, Pipeline};
@@ -100,6 +106,145 @@ fn double_texels(m: &[f64; 12]) -> [[u32; 4]; 6] {
     })
 }
 
+/// The flattened soup's triangles with area, in order, as the tile shader reads them
+/// (layout.rs's texels, the flattened index as original), and their largest |coordinate|
+/// (the flat BVH's scene extent). Made per instance on the worker threads.
+fn world_texels(meshes: &[Vec<Triangle>], instances: &[MeshInstance]) -> (Vec<[u32; 4]>, f32) {
+    use rayon::prelude::*;
+    let parts: Vec<(Vec<[u32; 4]>, f32)> = instances
+        .par_iter()
+        .map(|inst| {
+            let mesh = &meshes[inst.mesh as usize];
+            let world: Vec<Triangle> = mesh
+                .iter()
+                .map(|t| instances::world_triangle(&inst.world, t))
+                .collect();
+            let mut texels = Vec::with_capacity(3 * world.len());
+            let mut extent = 0f32;
+            for (j, t) in world.iter().enumerate() {
+                if t.v0[3] == 0.0 {
+                    continue; // no area: never hit, left out as the flat BVH leaves it out
+                }
+                for v in [t.v0, t.v1, t.v2] {
+                    extent = extent.max(v[0].abs()).max(v[1].abs()).max(v[2].abs());
+                }
+                let mut tx = triangle_texels(&world, j as u32);
+                tx[0][3] = inst.first_triangle + j as u32;
+                texels.extend_from_slice(&tx);
+            }
+            (texels, extent)
+        })
+        .collect();
+    let extent = parts.iter().map(|p| p.1).fold(0f32, f32::max);
+    (parts.into_iter().flat_map(|p| p.0).collect(), extent)
+}
+
+/// The bins of an instanced scene: the flattened soup on the device (host-written) and the
+/// meshes' local triangles it is made from. A move only marks it stale; the first frame
+/// that may go through the bins makes it again, so moving costs no more than the top
+/// level's refit and picks never pay for the soup.
+struct WorldTiles {
+    tiles: Tiles,
+    meshes: Vec<Vec<Triangle>>,
+    stale: bool,
+    /// While stale: the last view probed with the old soup, and whether the bins would
+    /// take it (a frame comes in several batches).
+    probe: Option<(View, bool)>,
+    // Drop order: the view before the buffer.
+    _view: TexelView,
+    tris: Buffer,
+}
+
+/// Soups of at most this many triangles (3 MiB on the device) may be kept for the bins
+/// even where meshes repeat.
+const WORLD_TILES_SMALL: u32 = 1 << 16;
+
+impl WorldTiles {
+    /// None when the mode is never, or where keeping the soup would cost the memory that
+    /// instancing saves: meshes that repeat (a soup over twice their triangles) in a soup
+    /// over WORLD_TILES_SMALL triangles, or a soup over tiles::MAX_TRIANGLES. So device
+    /// memory still grows with the instances, not with the triangles they repeat.
+    fn new(
+        tile_pipeline: &Arc<Pipeline>,
+        meshes: &[&[Triangle]],
+        instances: &[MeshInstance],
+        total: u32,
+    ) -> Result<Option<WorldTiles>> {
+        let mode = TileMode::from_env()?;
+        let unique: u64 = meshes.iter().map(|m| m.len() as u64).sum();
+        let repeats = u64::from(total) > 2 * unique;
+        if mode == TileMode::Never
+            || total as usize > tiles::MAX_TRIANGLES
+            || (repeats && total > WORLD_TILES_SMALL)
+        {
+            return Ok(None);
+        }
+        let meshes: Vec<Vec<Triangle>> = meshes.iter().map(|m| m.to_vec()).collect();
+        let (texels, extent) = world_texels(&meshes, instances);
+        let device = &tile_pipeline.device;
+        let capacity = (u64::from(total) * 3).max(3);
+        let mut tris = Buffer::new(
+            device,
+            capacity * 16,
+            vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
+            Location::Upload,
+            "flattened triangle buffer",
+        )?;
+        tris.write(0, &texels)?;
+        let view = TexelView::new(device, &tris, 0, capacity, "flattened triangle buffer")?;
+        let tiles = Tiles::new(
+            tile_pipeline,
+            TileScene::new(&texels, extent),
+            view.raw,
+            mode,
+        )?;
+        Ok(Some(WorldTiles {
+            tiles,
+            meshes,
+            stale: false,
+            probe: None,
+            _view: view,
+            tris,
+        }))
+    }
+
+    /// Whether the batch goes through the bins, the soup made again first when the
+    /// instances moved since it was made.
+    fn take(
+        &mut self,
+        batch: &mut Batch,
+        loaded: &Loaded<'_>,
+        instances: &[MeshInstance],
+    ) -> Result<bool> {
+        if !self.tiles.may_take(loaded) {
+            return Ok(false);
+        }
+        if self.stale {
+            // Whether the bins would be taken hangs on how long the tiles' lists are,
+            // which the soup of the last time tells well enough (and only speed hangs on
+            // it): a view they would not serve is traversed without making the soup.
+            let Some(view) = loaded.view else {
+                return Ok(false);
+            };
+            let same = |v: &View| bytemuck::bytes_of(v) == bytemuck::bytes_of(view);
+            let take = match &self.probe {
+                Some((v, take)) if same(v) => *take,
+                _ => self.tiles.would_take(view),
+            };
+            self.probe = Some((*view, take));
+            if !take {
+                return Ok(false);
+            }
+            let (texels, extent) = world_texels(&self.meshes, instances);
+            batch.submitter.settle()?; // nothing in flight reads the old soup
+            self.tris.write(0, &texels)?;
+            self.tiles.set_scene(TileScene::new(&texels, extent));
+            self.stale = false;
+        }
+        Tiles::take(Some(&mut self.tiles), batch, loaded)
+    }
+}
+
 /// An instanced scene's two-level BVH on the device.
 pub struct Instanced {
     meshes: Vec<MeshRecord>,
@@ -112,6 +257,7 @@ pub struct Instanced {
     stats: BvhStats,
     exhaustive: u64,
     // Field order is drop order: the sets and views go before the buffers they name.
+    world: Option<WorldTiles>,
     descriptors: DescriptorPool,
     _views: [TexelView; 4],
     table: Buffer,
@@ -124,11 +270,12 @@ pub struct Instanced {
 impl Instanced {
     pub fn new(
         pipeline: &Arc<Pipeline>,
+        tile_pipeline: &Arc<Pipeline>,
         batch: &mut Batch,
         meshes: &[&[Triangle]],
         instances: &[MeshInstance],
     ) -> Result<Instanced> {
-        instances::check(meshes, instances)?;
+        let total = instances::check(meshes, instances)?;
         let device = &pipeline.device;
         let start = Instant::now();
         // Each mesh's bottom level over ALL its triangles: one without area locally may
@@ -231,12 +378,17 @@ impl Instanced {
                 texel_write(set, BVH_BINDING_TOP, &raw[3]),
             ],
         );
+        // After the placements: the same refusals come first.
+        let world = WorldTiles::new(tile_pipeline, meshes, instances, total)?;
         let static_bytes = 16 * (node_texels.len() + tri_texels.len()) as u64;
         let stats = BvhStats {
             build_seconds,
             nodes: (node_texels.len() / 8 + top.nodes.len() / 8) as u64,
             triangles: (tri_texels.len() / 3) as u64,
-            device_bytes: static_bytes + table.size() + top_nodes.size(),
+            device_bytes: static_bytes
+                + table.size()
+                + top_nodes.size()
+                + world.as_ref().map_or(0, |w| w.tris.size()),
             max_stack,
         };
         let mut scene = Instanced {
@@ -248,6 +400,7 @@ impl Instanced {
             retried: 0,
             stats,
             exhaustive: 0,
+            world,
             descriptors,
             _views: views,
             table,
@@ -357,6 +510,30 @@ impl Acceleration for Instanced {
         loaded: &Loaded<'_>,
         out: &mut [Hit],
     ) -> Result<()> {
+        let binned = match self.world.as_mut() {
+            Some(w) => w.take(batch, loaded, &self.instances)?,
+            None => false,
+        };
+        if binned {
+            let tiles = &self.world.as_ref().expect("bins were prepared").tiles;
+            tiles.cast(batch, loaded, &self.scene)?;
+            batch.read_hits_map(out, miss_record)?;
+            // The rays of tiles over their cap: traversed.
+            let set = self.descriptors.sets[0];
+            let (pipeline, max_iterations) = (&self.pipeline, self.max_iterations);
+            recast(&self.scene, batch, loaded, out, |batch, push, results| {
+                let push = BvhDispatch {
+                    max_iterations,
+                    ..push
+                };
+                let groups = [push.count.div_ceil(WORKGROUP_SIZE), 1];
+                batch
+                    .submitter
+                    .submit_dispatch(pipeline, set, &push, groups)?;
+                batch.read_hits_map(results, miss_record)
+            })?;
+            return self.retry(batch, loaded, out);
+        }
         let (push, groups) = traversal(&self.scene, self.max_iterations, loaded);
         let set = self.descriptors.sets[0];
         batch
@@ -377,7 +554,7 @@ impl Acceleration for Instanced {
             device_bytes: self.stats.device_bytes,
             bvh: Some(self.stats.clone()),
             retried_rays: self.retried,
-            tile_frames: 0,
+            tile_frames: self.world.as_ref().map_or(0, |w| w.tiles.frames),
             staged: self.nodes.staged() || self.tris.staged(),
             non_coherent: false,
             instances: self.instances.len() as u64,
@@ -398,7 +575,18 @@ impl Acceleration for Instanced {
         let boxes: Vec<_> = placements.iter().map(|p| p.world_box).collect();
         let amps: Vec<_> = placements.iter().map(|p| p.amp).collect();
         self.top.refit(&boxes, &amps);
-        self.write(&placements)
+        self.write(&placements)?;
+        if let Some(w) = self.world.as_mut() {
+            w.stale = true;
+            w.probe = None;
+        }
+        Ok(())
+    }
+
+    fn set_tile_mode(&mut self, mode: TileMode) {
+        if let Some(w) = self.world.as_mut() {
+            w.tiles.set_mode(mode);
+        }
     }
 }
 

@@ -169,6 +169,7 @@ impl Pipelines {
             )?),
             Accel::Bvh => Box::new(instanced::Instanced::new(
                 &self.inst()?,
+                &self.tiles,
                 batch,
                 meshes,
                 instances,

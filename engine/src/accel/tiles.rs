@@ -30,7 +30,7 @@ use ash::vk;
 use rayon::prelude::*;
 
 use super::{texel_write, Shader, BATCH};
-use crate::batch::{Batch, Loaded};
+use crate::batch::{Batch, Loaded, Source};
 use crate::bvh::amplification;
 use crate::bvh::gpu::{
     BvhDispatch, BVH_BINDING_TRIANGLES, BVH_MARGIN, BVH_TILE, TILE_BINDING_ENTRIES,
@@ -40,6 +40,7 @@ use crate::error::Result;
 use crate::gpu_types::{Triangle, View, MODE_FRAME};
 use crate::memory::{Buffer, Location};
 use crate::pipeline::{DescriptorPool, Pipeline};
+use crate::query::Query;
 
 /// shaders/pick_tiles.comp: the view, the BVH's leaf-ordered triangles, the batch buffers
 /// and the bins.
@@ -513,6 +514,43 @@ impl Tiles {
     pub fn set_mode(&mut self, mode: TileMode) {
         self.mode = mode;
         self.loaded = None;
+    }
+
+    /// Replaces the triangles binned (the scene moved; their texels, behind `tri_view`,
+    /// were rewritten): the next view is binned again.
+    pub fn set_scene(&mut self, host: TileScene) {
+        self.host = host;
+        self.loaded = None;
+    }
+
+    /// Whether [`Tiles::prepare`] would take the bins for `view` with the triangles binned
+    /// now (binned and dropped; nothing is uploaded).
+    pub fn would_take(&self, view: &View) -> bool {
+        match self.mode {
+            TileMode::Never => false,
+            TileMode::Always => true,
+            TileMode::Auto => {
+                bin(&self.host, view, self.shape, Some(AUTO_MAX_TESTS_PER_PIXEL)).is_some()
+            }
+        }
+    }
+
+    /// Whether bins could serve the batch `loaded`: a frame's nearest or any-hit query,
+    /// with the mode not never.
+    pub fn may_take(&self, loaded: &Loaded<'_>) -> bool {
+        self.mode != TileMode::Never
+            && loaded.view.is_some()
+            && matches!(loaded.source, Source::Frame { .. })
+            && matches!(loaded.query, Query::Nearest | Query::Any)
+    }
+
+    /// Whether the batch `loaded` goes through the bins: [`Tiles::may_take`], binned for
+    /// its view (once per view) and chosen ([`Tiles::prepare`]).
+    pub fn take(tiles: Option<&mut Tiles>, batch: &mut Batch, loaded: &Loaded<'_>) -> Result<bool> {
+        match (tiles, loaded.view) {
+            (Some(tiles), Some(view)) if tiles.may_take(loaded) => tiles.prepare(batch, view),
+            _ => Ok(false),
+        }
     }
 
     /// Whether this batch is cast through the bins: binned (once per view) and chosen.
