@@ -113,14 +113,21 @@ add_test(NAME e2e.tiles
 set_tests_properties(e2e.tiles PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED test_driver_cache
                      ENVIRONMENT "${e2e_env};${tiles_env}")
 
-# The animated glTF tests again with every glTF scene cast as instances (by default only
-# large scenes whose meshes repeat are: host/core/scene_instances.h), against the same
-# flattened files, brute force and the CPU reference.
-add_test(NAME e2e.animation.instanced
-         COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
-                 "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_animation.py")
-set_tests_properties(e2e.animation.instanced PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED test_driver_cache
-                     ENVIRONMENT "${e2e_env};VKPICK_INSTANCES=always")
+# The animated glTF tests again with every glTF scene cast flattened (by default a moving
+# scene is cast as instances: host/core/scene_instances.h), and with every one cast as
+# instances, static ones too; each against the same flattened files, brute force and the
+# CPU reference.
+foreach(mode never always)
+  set(name e2e.animation.flat)
+  if(mode STREQUAL "always")
+    set(name e2e.animation.instanced)
+  endif()
+  add_test(NAME ${name}
+           COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
+                   "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_animation.py")
+  set_tests_properties(${name} PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED test_driver_cache
+                       ENVIRONMENT "${e2e_env};VKPICK_INSTANCES=${mode}")
+endforeach()
 
 # The Python package (tests/python, pytest under the .venv's python that built the module):
 # its API against the CLI and the float64 oracle, the Dask example, and (python.wheel) the

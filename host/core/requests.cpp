@@ -188,7 +188,7 @@ SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_pa
   }
   // The graph's local meshes are needed only while the scene moves or is cast as
   // instances (a glTF camera keeps its own reference).
-  if (!scene.motion && !(scene.graph && use_instances(*scene.graph, instancing_mode())))
+  if (!scene.motion && !(scene.graph && use_instances(*scene.graph, instancing_mode(), false)))
     scene.graph.reset();
   return scene;
 }
@@ -196,7 +196,7 @@ SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_pa
 Mesh SceneSetup::mesh_at(double tau) const { return moves() ? motion->mesh_at(tau) : mesh; }
 
 bool SceneSetup::instanced() const {
-  return graph && use_instances(*graph, instancing_mode());
+  return graph && use_instances(*graph, instancing_mode(), moves());
 }
 
 std::vector<glm::dmat4> SceneSetup::world_at(double tau) const {

@@ -21,12 +21,12 @@ InstancingMode instancing_mode() {
   throw InputError("VKPICK_INSTANCES=" + printable(v) + ": expected auto, always or never");
 }
 
-bool use_instances(const SceneGraph& graph, InstancingMode mode) {
+bool use_instances(const SceneGraph& graph, InstancingMode mode, bool moving) {
   std::uint64_t unique = 0;
   for (const LocalMesh& m : graph.meshes)
     if (instanced(m)) unique += m.triangles.size();
   if (unique == 0 || mode == InstancingMode::never) return false;
-  if (mode == InstancingMode::always) return true;
+  if (mode == InstancingMode::always || moving) return true;
   return graph.triangle_total >= 2 * unique && graph.triangle_total >= kInstancingMinTriangles;
 }
 

@@ -19,21 +19,23 @@
 namespace vkpick {
 
 // When a glTF scene is cast as instances on the Vulkan BVH backend (VKPICK_INSTANCES):
-//   auto    (the default) when the meshes repeat (the flattened soup has at least twice
-//           the triangles of the meshes it places) and the soup has at least
-//           kInstancingMinTriangles triangles: where one copy of each mesh saves much
-//           device memory. The instanced cast is slower than the flat one (docs/
-//           benchmarks.md, "Instanced scenes"), so smaller scenes, moving or not, are cast
-//           flattened (a moving one flattened and uploaded anew for each time).
+//   auto    (the default) when its triangles move (moving instances cost a refit of the
+//           top level, where a flat scene is built again for each time: docs/
+//           benchmarks.md, "Instanced scenes"), and when the meshes repeat (the flattened
+//           soup has at least twice the triangles of the meshes it places) and the soup
+//           has at least kInstancingMinTriangles triangles: where one copy of each mesh
+//           saves much device memory. Other static scenes are cast flattened, which casts
+//           faster.
 //   always  every glTF scene with triangles (moving or not);
-//   never   none.
+//   never   none (a moving scene is flattened and uploaded anew for each time).
 // Any other value is an InputError naming the variable.
 enum class InstancingMode { automatic, always, never };
 InstancingMode instancing_mode();
 inline constexpr std::uint64_t kInstancingMinTriangles = std::uint64_t{4} << 20;
 
-// Whether `graph` is cast as instances under `mode` (see InstancingMode).
-bool use_instances(const SceneGraph& graph, InstancingMode mode);
+// Whether `graph` is cast as instances under `mode` (see InstancingMode); `moving`: an
+// animation moves its triangles.
+bool use_instances(const SceneGraph& graph, InstancingMode mode, bool moving);
 
 // The meshes the instances name, by the engine's mesh index: the graph's meshes with
 // triangles, in index order, their positions as the triangles' corners (w unused: the
