@@ -8,38 +8,11 @@
 #include <thread>
 #include <vector>
 
+#include "core/parallel.h"
 #include "shared/raytrace.h"
 
 namespace vkpick {
 namespace {
-
-// Runs fn(i) for i in [0, count), split into contiguous blocks over the threads.
-template <class Fn>
-void parallel_for(std::size_t count, unsigned threads, const Fn& fn) {
-  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  // Below a few rays per thread, starting threads costs more than it saves.
-  const std::size_t workers = std::min<std::size_t>(threads, std::max<std::size_t>(1, count / 16));
-  if (workers <= 1) {
-    for (std::size_t i = 0; i < count; ++i) fn(i);
-    return;
-  }
-  std::vector<std::thread> pool;
-  std::vector<std::exception_ptr> errors(workers);
-  pool.reserve(workers);
-  for (std::size_t w = 0; w < workers; ++w) {
-    const std::size_t begin = count * w / workers, end = count * (w + 1) / workers;
-    pool.emplace_back([&, begin, end, w] {
-      try {
-        for (std::size_t i = begin; i < end; ++i) fn(i);
-      } catch (...) {
-        errors[w] = std::current_exception();
-      }
-    });
-  }
-  for (std::thread& t : pool) t.join();
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
-}
 
 void check_size(std::size_t rays, std::size_t out, const char* what) {
   if (rays != out)

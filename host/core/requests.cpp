@@ -6,6 +6,7 @@
 
 #include "core/builtin_scenes.h"
 #include "core/gltf_camera.h"
+#include "core/parallel.h"
 #include "core/scene_instances.h"
 #include "io/gltf_scene.h"
 #include "io/json_text.h"
@@ -13,6 +14,9 @@
 namespace vkpick {
 
 namespace {
+
+// Rays per thread below which a check runs on one thread.
+constexpr std::size_t kParallelRays = std::size_t{1} << 15;
 
 bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 bool has_nan(glm::vec3 v) { return std::isnan(v.x) || std::isnan(v.y) || std::isnan(v.z); }
@@ -292,7 +296,9 @@ gpu::View validate(const PickRequest& request, const CameraSpec& camera) {
 
 void validate(const CastRequest& request) {
   check_hits(request.hits);
-  for (std::size_t i = 0; i < request.rays.size(); ++i) check_ray(request.rays[i], i);
+  // On every core for large requests; the first bad ray is still the one named.
+  parallel_for(request.rays.size(), 0, [&](std::size_t i) { check_ray(request.rays[i], i); },
+               kParallelRays);
 }
 
 gpu::View validate(const FrameRequest& request, const CameraSpec& camera) {

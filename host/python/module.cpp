@@ -35,6 +35,7 @@
 #include "core/executors.h"
 #include "core/mesh.h"
 #include "core/mesh_info.h"
+#include "core/parallel.h"
 #include "core/pick_output.h"
 #include "core/requests.h"
 #include "frames/frame_executor.h"
@@ -51,6 +52,9 @@ namespace vkpick::python {
 namespace {
 
 constexpr std::uint32_t kInvalidId = std::numeric_limits<std::uint32_t>::max();
+
+// Rays per thread below which packing rays and filling outputs stay on one thread.
+constexpr std::size_t kParallelRays = std::size_t{1} << 15;
 
 // A C-order CPU array of a fixed element type, any shape checked by the caller.
 template <class T, class Shape>
@@ -233,7 +237,8 @@ class Scene {
       std::vector<gpu::Hit>& hits = hit_scratch_;
       cast_into(rays, tmin, tmax, spec, hits);
       const float nan = std::numeric_limits<float>::quiet_NaN();
-      for (std::size_t i = 0; i < n; ++i) {
+      // Each ray writes only its own elements: the rays split over the cores.
+      parallel_for(n, 0, [&](std::size_t i) {
         const std::span<const gpu::Hit> mine = std::span<const gpu::Hit>(hits).subspan(i * slots, slots);
         const RayHits list = spec.lists() ? ray_hits(spec, mine) : RayHits{mine.first(mine[0].prim >= 0 ? 1 : 0)};
         truncated[i] = list.truncated;
@@ -261,7 +266,7 @@ class Scene {
             points[3 * o + k] = d.point[k];
           }
         }
-      }
+      }, kParallelRays);
     }
     return nb::make_tuple(t_hit.release({m}), prims.release({m}), geometry.release({m}),
                           uvs.release({m, 2}), normals.release({m, 3}), points.release({m, 3}),
@@ -416,12 +421,11 @@ class Scene {
     const float* r = rays.data();
     CastRequest& request = cast_scratch_;
     request.hits = spec;
-    request.rays.clear();
-    request.rays.reserve(n);
-    for (std::size_t i = 0; i < n; ++i) {
+    request.rays.resize(n);
+    parallel_for(n, 0, [&](std::size_t i) {
       const float* p = r + 6 * i;
-      request.rays.push_back(make_ray({p[0], p[1], p[2]}, {p[3], p[4], p[5]}, tmin, tmax));
-    }
+      request.rays[i] = make_ray({p[0], p[1], p[2]}, {p[3], p[4], p[5]}, tmin, tmax);
+    }, kParallelRays);
     validate(request);
     hits.resize(n * spec.query().slots);
     execute(*caster_, request, hits);

@@ -110,6 +110,26 @@ def test_bad_rays_are_value_errors_naming_them(two, rays, message):
         two.cast_rays(rays)
 
 
+@pytest.mark.parametrize("bad, named", [
+    ({60_000: "zero", 150_000: "nan"}, "ray 60000: direction is zero"),
+    ({150_000: "nan", 190_000: "zero"}, "ray 150000: origin has a NaN"),
+    ({199_999: "inf"}, "ray 199999: direction is not finite"),
+])
+def test_in_a_large_cast_the_first_bad_ray_is_named(two, bad, named):
+    # Large enough that rays are packed and checked on several threads, each taking a
+    # block of them: the message still names the lowest bad index, as one thread would.
+    rays = np.tile(np.array([[0.2, 0.2, 1, 0, 0, -1]], np.float32), (200_000, 1))
+    for i, kind in bad.items():
+        if kind == "zero":
+            rays[i, 3:] = 0
+        elif kind == "nan":
+            rays[i, 0] = np.nan
+        else:
+            rays[i, 4] = np.inf
+    with pytest.raises(ValueError, match=named):
+        two.cast_rays(rays)
+
+
 def test_tmin_above_tmax_is_a_value_error(two):
     with pytest.raises(ValueError, match="tmin"):
         two.cast_rays(np.array([[0, 0, 0, 0, 0, -1]], np.float32), tmin=2, tmax=1)
