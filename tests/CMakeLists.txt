@@ -89,7 +89,7 @@ list(FILTER e2e_files EXCLUDE REGEX "/test_deploy_kubernetes\\.py$")
 foreach(file IN LISTS e2e_files)
   get_filename_component(stem "${file}" NAME_WE)
   string(REGEX REPLACE "^test_" "" name "${stem}")
-  add_test(NAME e2e.${name} COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider "${file}")
+  add_test(NAME e2e.${name} COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rsP -p no:cacheprovider "${file}")
   set_tests_properties(e2e.${name} PROPERTIES TIMEOUT 900 ENVIRONMENT "${e2e_env}"
                        FIXTURES_REQUIRED test_driver_cache)
 endforeach()
@@ -137,6 +137,7 @@ endforeach()
 # the times it measured instead): the longest ones, in seconds on two cores, so no long
 # test starts last and runs alone.
 set_tests_properties(e2e.float64_oracle e2e.tiles PROPERTIES COST 120)
+set_tests_properties(e2e.serve_soak PROPERTIES COST 70)  # 60 s in CI
 set_tests_properties(e2e.frames e2e.queries e2e.pipeline_cache PROPERTIES COST 40)
 if(VKPICK_PYTHON)
   set(python_env "${test_env};PYTHONPATH=${CMAKE_BINARY_DIR}/python;VKPICK_BIN=$<TARGET_FILE:vkpick>"

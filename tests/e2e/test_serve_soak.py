@@ -1,7 +1,8 @@
-"""A soak at full rate on stdio and HTTP at once (15 s; 60 s with VKPICK_LONG=1, as
-scripts/test --long sets): every answer equals the CLI's, 0 errors, and resident memory,
-open file descriptors and threads of both servers are reported at start and end and stay
-flat within the bounds below."""
+"""A soak at full rate on stdio and HTTP at once, 60 s in CI (CI=true) and with
+VKPICK_LONG=1 (scripts/test --long), 15 s otherwise and in the sanitized run (which checks
+the same code for memory errors, not for speed): every answer equals the CLI's, 0 errors,
+and resident memory, open file descriptors and threads of both servers are reported at
+start and end and stay flat within the bounds below."""
 import os
 import random
 import threading
@@ -11,7 +12,8 @@ from conftest import SANITIZED, SQUARE_OBJ, STATIC_CAMERA
 from serve_support import HttpServer, StdioServer
 from test_serve_stdio import pick_lines
 
-SECONDS = 60 if os.environ.get("VKPICK_LONG") == "1" else 15
+LONG = os.environ.get("VKPICK_LONG") == "1" or (os.environ.get("CI") == "true" and not SANITIZED)
+SECONDS = 60 if LONG else 15
 WARMUP = 2.0
 HTTP_CLIENTS = 4
 STDIO_PIPELINE = 32
