@@ -67,6 +67,10 @@ typedef uint32_t VkpAccel;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
+// A BVH built on the host, with no device (opaque): vkp_bvh_build makes it, and
+// vkp_scene_create_from_bvh uploads it to any context without building it again.
+typedef struct VkpBvh VkpBvh;
+
 // A device with the pick pipeline (opaque).
 typedef struct VkpContext VkpContext;
 
@@ -147,7 +151,8 @@ typedef struct VkpSceneStats {
   uint64_t device_bytes;
   // device_bytes / triangles.
   double bytes_per_triangle;
-  // Milliseconds the BVH build took on the host (0 for brute force).
+  // Milliseconds the BVH build took on the host when the scene was made (0 for brute
+  // force, and for a scene uploaded from a VkpBvh built before).
   double build_ms;
   // The deepest traversal stack the BVH can need (0 for brute force).
   uint32_t max_stack;
@@ -270,6 +275,29 @@ VkpStatus vkp_scene_create_ex(struct VkpContext *ctx,
                               const VkpTriangle *triangles,
                               uint32_t count,
                               struct VkpScene **out);
+
+// Builds the BVH of count triangles (count > 0) on the host, as vkp_scene_create's BVH
+// scene would (the same tree and answers; triangle i is prim i), with no device or
+// context. Destroy it with vkp_bvh_destroy; scenes made from it do not need it to live.
+//
+// # Safety
+// triangles points to count VkpTriangle; out is writable.
+VkpStatus vkp_bvh_build(const VkpTriangle *triangles, uint32_t count, struct VkpBvh **out);
+
+// Destroys a host BVH (NULL is fine). Scenes made from it stay usable.
+//
+// # Safety
+// bvh is NULL or from vkp_bvh_build, not used afterwards.
+void vkp_bvh_destroy(struct VkpBvh *bvh);
+
+// Uploads a host BVH to ctx's device: a BVH scene (VKP_ACCEL_BVH) answering exactly as
+// vkp_scene_create's of the same triangles, built nowhere here (its stats' build_ms is 0).
+//
+// # Safety
+// ctx is a live context; bvh is a live VkpBvh; out is writable.
+VkpStatus vkp_scene_create_from_bvh(struct VkpContext *ctx,
+                                    const struct VkpBvh *bvh,
+                                    struct VkpScene **out);
 
 // Uploads an instanced scene: mesh_count meshes, each stored once on the device with one
 // BVH built once, placed by instance_count instances (a top-level BVH over them), cast

@@ -8,8 +8,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::gpu_types::{Hit, Ray, Triangle, View};
 use crate::{
-    Accel, Context, ContextDesc, DeviceInfo, DeviceOverride, Error, MeshInstance, Query, Result,
-    Scene,
+    Accel, Context, ContextDesc, DeviceInfo, DeviceOverride, Error, HostBvh, MeshInstance, Query,
+    Result, Scene,
 };
 
 /// Status of every fallible call. VKP_OK is success; anything else leaves a message for
@@ -140,7 +140,8 @@ pub struct VkpSceneStats {
     pub device_bytes: u64,
     /// device_bytes / triangles.
     pub bytes_per_triangle: f64,
-    /// Milliseconds the BVH build took on the host (0 for brute force).
+    /// Milliseconds the BVH build took on the host when the scene was made (0 for brute
+    /// force, and for a scene uploaded from a VkpBvh built before).
     pub build_ms: f64,
     /// The deepest traversal stack the BVH can need (0 for brute force).
     pub max_stack: u32,
@@ -185,6 +186,12 @@ pub struct VkpContext {
 /// Triangles uploaded to a context's device (opaque).
 pub struct VkpScene {
     inner: Scene,
+}
+
+/// A BVH built on the host, with no device (opaque): vkp_bvh_build makes it, and
+/// vkp_scene_create_from_bvh uploads it to any context without building it again.
+pub struct VkpBvh {
+    inner: HostBvh,
 }
 
 thread_local! {
@@ -602,6 +609,70 @@ pub unsafe extern "C" fn vkp_scene_create_ex(
         let triangles = unsafe { as_slice(triangles, count, "triangles") }?;
         let scene = Box::new(VkpScene {
             inner: ctx.inner.create_scene_with(triangles, accel)?,
+        });
+        // SAFETY: checked non-null; the caller guarantees it is writable.
+        unsafe { out.write(Box::into_raw(scene)) };
+        Ok(())
+    })
+}
+
+/// Builds the BVH of count triangles (count > 0) on the host, as vkp_scene_create's BVH
+/// scene would (the same tree and answers; triangle i is prim i), with no device or
+/// context. Destroy it with vkp_bvh_destroy; scenes made from it do not need it to live.
+///
+/// # Safety
+/// triangles points to count VkpTriangle; out is writable.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_bvh_build(
+    triangles: *const VkpTriangle,
+    count: u32,
+    out: *mut *mut VkpBvh,
+) -> VkpStatus {
+    guard(|| {
+        out_param(out, "out")?;
+        if count == 0 {
+            return Err(invalid("count is 0; a BVH needs at least one triangle"));
+        }
+        // SAFETY: the caller's contract.
+        let triangles = unsafe { as_slice(triangles, count, "triangles") }?;
+        let bvh = Box::new(VkpBvh {
+            inner: HostBvh::build(triangles)?,
+        });
+        // SAFETY: checked non-null; the caller guarantees it is writable.
+        unsafe { out.write(Box::into_raw(bvh)) };
+        Ok(())
+    })
+}
+
+/// Destroys a host BVH (NULL is fine). Scenes made from it stay usable.
+///
+/// # Safety
+/// bvh is NULL or from vkp_bvh_build, not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_bvh_destroy(bvh: *mut VkpBvh) {
+    // SAFETY: the pointer came from Box::into_raw in vkp_bvh_build (or is NULL).
+    unsafe { destroy_boxed(bvh) }
+}
+
+/// Uploads a host BVH to ctx's device: a BVH scene (VKP_ACCEL_BVH) answering exactly as
+/// vkp_scene_create's of the same triangles, built nowhere here (its stats' build_ms is 0).
+///
+/// # Safety
+/// ctx is a live context; bvh is a live VkpBvh; out is writable.
+#[no_mangle]
+pub unsafe extern "C" fn vkp_scene_create_from_bvh(
+    ctx: *mut VkpContext,
+    bvh: *const VkpBvh,
+    out: *mut *mut VkpScene,
+) -> VkpStatus {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let ctx = unsafe { as_ref(ctx.cast_const(), "ctx") }?;
+        // SAFETY: the caller's contract.
+        let bvh = unsafe { as_ref(bvh, "bvh") }?;
+        out_param(out, "out")?;
+        let scene = Box::new(VkpScene {
+            inner: ctx.inner.create_scene_from_bvh(&bvh.inner)?,
         });
         // SAFETY: checked non-null; the caller guarantees it is writable.
         unsafe { out.write(Box::into_raw(scene)) };

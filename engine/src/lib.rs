@@ -177,6 +177,59 @@ impl Context {
     }
 }
 
+/// A scene's BVH built on the host, with no device: [`Context::create_scene_from_bvh`]
+/// uploads it to any context without building it again (a service keeps one, so that a
+/// device made again after a loss gets the scene back at the cost of an upload). Cheap to
+/// clone (shared).
+#[derive(Clone)]
+pub struct HostBvh {
+    bvh: Arc<bvh::GpuBvh>,
+    triangle_count: usize,
+    build_seconds: f64,
+}
+
+impl HostBvh {
+    /// Builds the BVH of `triangles` as a BVH scene of them would (the same tree, the
+    /// same answers); triangle i is prim i.
+    pub fn build(triangles: &[Triangle]) -> Result<HostBvh> {
+        accel::triangle_count(triangles.len())?;
+        let start = std::time::Instant::now();
+        let bvh = bvh::build_bvh(triangles, &bvh::BuildConfig::default())?;
+        Ok(HostBvh {
+            bvh: Arc::new(bvh),
+            triangle_count: triangles.len(),
+            build_seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+    /// The triangles it was built from.
+    pub fn triangle_count(&self) -> usize {
+        self.triangle_count
+    }
+    /// What the build took.
+    pub fn build_seconds(&self) -> f64 {
+        self.build_seconds
+    }
+    /// Host bytes of its nodes and triangles (as many as a scene puts on the device).
+    pub fn bytes(&self) -> u64 {
+        self.bvh.bytes()
+    }
+}
+
+impl Context {
+    /// Uploads a BVH built before ([`HostBvh::build`]): a BVH scene answering exactly as
+    /// one made from the triangles, whose stats report no build (`build_seconds` 0).
+    pub fn create_scene_from_bvh(&self, bvh: &HostBvh) -> Result<Scene> {
+        let mut batch = Batch::new(&self.device, &self.limits)?;
+        let data = self.pipelines.create_from_bvh(&mut batch, &bvh.bvh)?;
+        Ok(Scene {
+            core: Mutex::new(SceneCore { batch, accel: data }),
+            triangle_count: bvh.triangle_count,
+            accel: Accel::Bvh,
+            device: self.device.clone(),
+        })
+    }
+}
+
 impl Context {
     /// Uploads an instanced scene: `meshes` stored once each (one bottom-level BVH per
     /// mesh, built once), placed by `instances` (a top-level BVH over them), cast with

@@ -896,3 +896,58 @@ fn views_the_bins_cannot_serve_are_traversed() {
     assert_eq!(tile_frames(&bins), 0);
     assert_no_validation_messages(&ctx);
 }
+
+#[test]
+fn a_bvh_built_on_the_host_uploads_to_new_contexts_without_a_build() {
+    let tris = soup(20_000, 10.0, 77);
+    let view = view_of(10.0, 96, 64, 78);
+    let host = vkpick_engine::HostBvh::build(&tris).unwrap();
+    assert_eq!(host.triangle_count(), tris.len());
+    assert!(host.build_seconds() > 0.0 && host.bytes() > 0);
+    let rays: Vec<Ray> = (0..500)
+        .map(|i| {
+            let x = (i % 25) as f32 * 0.8 - 10.0;
+            let y = (i / 25) as f32 * 0.8 - 8.0;
+            ray([x, y, 40.0], [0.01 * x, -0.02, -1.0], 0.0, f32::INFINITY)
+        })
+        .collect();
+    let mut wants = None;
+    // Two contexts in turn, as a service makes a device again after a loss; the second
+    // after the first is gone, the host copy outliving both.
+    for round in 0..2 {
+        let ctx = context();
+        let brute = ctx.create_scene_with(&tris, Accel::Brute).unwrap();
+        let uploaded = ctx.create_scene_from_bvh(&host).unwrap();
+        assert_eq!(uploaded.accel(), Accel::Bvh);
+        assert_eq!(uploaded.triangle_count(), tris.len());
+        let stats = uploaded.stats().unwrap();
+        assert_eq!(
+            stats.bvh.as_ref().unwrap().build_seconds,
+            0.0,
+            "round {round}: built again"
+        );
+        let built = ctx.create_scene_with(&tris, Accel::Bvh).unwrap();
+        assert!(built.stats().unwrap().bvh.unwrap().build_seconds > 0.0);
+        assert_eq!(stats.device_bytes, built.stats().unwrap().device_bytes);
+        let got = (frame(&uploaded, &view), cast_rays(&uploaded, &rays));
+        assert_same(
+            &got.0,
+            &frame(&brute, &view),
+            &format!("round {round}: frame"),
+        );
+        assert_same(
+            &got.1,
+            &cast_rays(&brute, &rays),
+            &format!("round {round}: rays"),
+        );
+        if let Some(w) = &wants {
+            assert_eq!(&got, w, "round {round}: another device, other answers");
+        }
+        wants = Some(got);
+        assert_no_validation_messages(&ctx);
+    }
+    let e = vkpick_engine::HostBvh::build(&[])
+        .err()
+        .expect("no triangles");
+    assert!(e.to_string().contains("triangle"), "{e}");
+}

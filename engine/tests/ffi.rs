@@ -527,3 +527,52 @@ fn instanced_scenes_through_the_c_abi() {
         vkp_context_destroy(ctx);
     }
 }
+
+#[test]
+fn a_host_bvh_through_the_c_abi() {
+    let mut ctx: *mut VkpContext = null_mut();
+    let mut bvh: *mut VkpBvh = null_mut();
+    let mut scene: *mut VkpScene = null_mut();
+    let mut hits = [NO_HIT; 1];
+    // SAFETY: valid pointers throughout, except where the test passes invalid ones on
+    // purpose (the engine must refuse them without touching them).
+    unsafe {
+        assert_eq!(
+            vkp_bvh_build(&TRIANGLE, 0, &mut bvh),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert!(last_error().contains("count is 0"));
+        assert_eq!(vkp_bvh_build(&TRIANGLE, 1, &mut bvh), VkpStatus::VKP_OK);
+        assert_eq!(
+            vkp_context_create(&desc(-1, None), &mut ctx),
+            VkpStatus::VKP_OK
+        );
+        assert_eq!(
+            vkp_scene_create_from_bvh(ctx, null(), &mut scene),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(last_error(), "invalid argument: bvh is NULL");
+        assert_eq!(
+            vkp_scene_create_from_bvh(ctx, bvh, &mut scene),
+            VkpStatus::VKP_OK
+        );
+        vkp_bvh_destroy(bvh); // the scene does not need it
+        vkp_bvh_destroy(null_mut());
+        assert_eq!(
+            vkp_cast_rays(scene, &DOWN, 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_OK
+        );
+        assert_eq!(
+            (hits[0].t, hits[0].prim, hits[0].a, hits[0].b),
+            (5.0, 0, 0.25, 0.5)
+        );
+        let mut stats = std::mem::zeroed::<VkpSceneStats>();
+        assert_eq!(vkp_scene_stats(scene, &mut stats), VkpStatus::VKP_OK);
+        assert_eq!(
+            (stats.accel, stats.build_ms, stats.triangles),
+            (VkpAccel::VKP_ACCEL_BVH as u32, 0.0, 1)
+        );
+        vkp_scene_destroy(scene);
+        vkp_context_destroy(ctx);
+    }
+}

@@ -75,11 +75,23 @@ impl Bvh {
         batch: &mut Batch,
         triangles: &[Triangle],
     ) -> Result<Bvh> {
-        let tile_mode = TileMode::from_env()?;
-        let device = &pipeline.device;
         let start = Instant::now();
         let bvh: GpuBvh = build_bvh(triangles, &BuildConfig::default())?;
         let build_seconds = start.elapsed().as_secs_f64();
+        Bvh::upload(pipeline, tile_pipeline, batch, &bvh, build_seconds)
+    }
+
+    /// The scene of a BVH built before (`build_seconds`: what building it took here, 0 for
+    /// one built elsewhere and only uploaded).
+    pub fn upload(
+        pipeline: &Arc<Pipeline>,
+        tile_pipeline: &Arc<Pipeline>,
+        batch: &mut Batch,
+        bvh: &GpuBvh,
+        build_seconds: f64,
+    ) -> Result<Bvh> {
+        let tile_mode = TileMode::from_env()?;
+        let device = &pipeline.device;
         let texel = vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER;
         let mut upload = |data: &[[u32; 4]], what| {
             let buffer = Buffer::with_data(device, data, texel, &mut batch.submitter, what)?;

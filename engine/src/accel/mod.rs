@@ -155,6 +155,21 @@ impl Pipelines {
         })
     }
 
+    /// Uploads a BVH built before: the BVH scene, with nothing built here.
+    pub fn create_from_bvh(
+        &self,
+        batch: &mut Batch,
+        bvh: &crate::bvh::GpuBvh,
+    ) -> Result<Box<dyn Acceleration>> {
+        Ok(Box::new(bvh::Bvh::upload(
+            &self.pick,
+            &self.tiles,
+            batch,
+            bvh,
+            0.0,
+        )?))
+    }
+
     /// Uploads an instanced scene for `accel` (instances.rs checks it).
     pub fn create_instanced(
         &self,
