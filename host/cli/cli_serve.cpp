@@ -98,11 +98,16 @@ int run_serve(ServeOptions& opts) {
   const char* fault = std::getenv("VKPICK_FAULT");
   auto faults = service::parse_faults(fault ? fault : "");
   if (faults) std::cerr << "vkpick serve: VKPICK_FAULT=" << fault << ": injecting device faults\n";
-  // The host keeps each scene's triangles: a device made again after a loss gets them from
-  // here, nothing is read from disk again (the engine builds its BVH from them anew).
+  // The host keeps each scene: a device made again after a loss gets it from here, nothing
+  // is read from disk again. On the Vulkan BVH backend the host keeps the BVH itself, built
+  // here once per scene: every device, the first and each one made again, only uploads it.
   service::SceneFactory make = [backend = opts.scene.backend, device = device_choice_from(opts.scene.device),
                                 accel = opts.scene.accel, faults](const Mesh& mesh) -> service::CasterFactory {
     auto triangles = std::make_shared<const std::vector<gpu::Triangle>>(to_gpu_triangles(mesh));
+    if (backend == Backend::vulkan && accel == Accel::bvh) {
+      auto bvh = std::make_shared<const HostBvh>(*triangles);
+      return [device, bvh, faults] { return service::with_faults(make_caster_from_bvh(device, bvh), faults); };
+    }
     return [backend, device, accel, triangles, faults] {
       return service::with_faults(make_caster(backend, device, *triangles, accel), faults);
     };

@@ -24,6 +24,10 @@ class VulkanCaster final : public Caster {
                Accel accel)
       : ctx_(device), scene_(std::make_unique<EngineScene>(ctx_, triangles, accel)),
         accel_(accel), name_(ctx_.device_info().name) {}
+  // A BVH built on the host before (make_caster_from_bvh).
+  VulkanCaster(const DeviceChoice& device, std::shared_ptr<const HostBvh> bvh)
+      : ctx_(device), scene_(std::make_unique<EngineScene>(ctx_, *bvh)), accel_(Accel::bvh),
+        name_(ctx_.device_info().name) {}
   // Instances of meshes (Accel::bvh only: make_instanced_caster).
   VulkanCaster(const DeviceChoice& device, const std::vector<std::vector<gpu::Triangle>>& meshes,
                std::span<const VkpInstance> placements)
@@ -118,6 +122,10 @@ std::unique_ptr<Caster> make_caster(Backend backend, const DeviceChoice& device,
                                     std::vector<gpu::Triangle> triangles, Accel accel) {
   if (backend == Backend::cpu) return std::make_unique<CpuCaster>(std::move(triangles));
   return std::make_unique<VulkanCaster>(device, triangles, accel);
+}
+
+std::unique_ptr<Caster> make_caster_from_bvh(const DeviceChoice& device, std::shared_ptr<const HostBvh> bvh) {
+  return std::make_unique<VulkanCaster>(device, std::move(bvh));
 }
 
 std::unique_ptr<Caster> make_instanced_caster(Backend backend, const DeviceChoice& device,

@@ -75,6 +75,10 @@ std::unique_ptr<Caster> make_caster(Backend backend, const DeviceChoice& device,
                                     std::vector<gpu::Triangle> triangles,
                                     Accel accel = Accel::bvh);
 
+// The Vulkan BVH scene of a BVH built on the host before (HostBvh): only uploaded, so
+// casters made from one HostBvh, one after another on new devices, never build it again.
+std::unique_ptr<Caster> make_caster_from_bvh(const DeviceChoice& device, std::shared_ptr<const HostBvh> bvh);
+
 // A scene graph's meshes placed by instances (core/scene_instances.h), `mesh` the soup they
 // flatten to. The Vulkan backend with Accel::bvh uploads the meshes once with a two-level
 // BVH over the instances; brute force and the CPU reference cast `mesh`'s triangles. All

@@ -109,6 +109,18 @@ EngineScene::EngineScene(EngineContext& ctx, std::span<const gpu::Triangle> tria
   scene_.reset(scene);
 }
 
+HostBvh::HostBvh(std::span<const gpu::Triangle> triangles) {
+  VkpBvh* bvh = nullptr;
+  check(vkp_bvh_build(triangles.data(), checked_count(triangles.size()), &bvh), "building the BVH");
+  bvh_.reset(bvh);
+}
+
+EngineScene::EngineScene(EngineContext& ctx, const HostBvh& bvh) {
+  VkpScene* scene = nullptr;
+  check(vkp_scene_create_from_bvh(ctx.get(), bvh.get(), &scene), "uploading the BVH");
+  scene_.reset(scene);
+}
+
 EngineScene::EngineScene(EngineContext& ctx, std::span<const VkpMesh> meshes,
                          std::span<const VkpInstance> instances, Accel accel) {
   VkpScene* scene = nullptr;

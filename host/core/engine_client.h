@@ -44,6 +44,21 @@ enum class Accel { bvh, brute };
 
 class EngineScene;
 
+// A scene's BVH built on the host with no device (vkp_bvh_build): EngineScene uploads it
+// to any context without building it again, so a device made again after a loss gets the
+// scene at the cost of an upload.
+class HostBvh {
+ public:
+  explicit HostBvh(std::span<const gpu::Triangle> triangles);
+  const VkpBvh* get() const { return bvh_.get(); }
+
+ private:
+  struct Destroy {
+    void operator()(VkpBvh* b) const { vkp_bvh_destroy(b); }
+  };
+  std::unique_ptr<VkpBvh, Destroy> bvh_;
+};
+
 class EngineContext {
  public:
   explicit EngineContext(const DeviceChoice& choice);
@@ -69,6 +84,8 @@ class EngineScene {
  public:
   EngineScene(EngineContext& ctx, std::span<const gpu::Triangle> triangles,
               Accel accel = Accel::bvh);
+  // The BVH scene of a HostBvh, uploaded (nothing built: stats().build_ms is 0).
+  EngineScene(EngineContext& ctx, const HostBvh& bvh);
   // An instanced scene (a two-level BVH, docs/architecture.md "Two-level BVH
   // (instances)"): each mesh stored once, in its own space, placed by the instances; it
   // answers what the flattened soup answers (vkp_scene_create_instanced).

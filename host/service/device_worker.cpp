@@ -37,7 +37,13 @@ DeviceWorker::DeviceWorker(CasterFactory factory, const Limits& limits, std::fun
       caster_(factory_()),
       limits_(limits),
       device_name_(caster_->describe()) {
+  note_scene();
   thread_ = std::thread([this] { run(); });
+}
+
+void DeviceWorker::note_scene() {
+  const std::optional<VkpSceneStats> stats = caster_->scene_stats();
+  scene_build_ms_ = stats ? stats->build_ms : -1.0;
 }
 
 DeviceWorker::~DeviceWorker() { stop(); }
@@ -98,6 +104,7 @@ DeviceStatus DeviceWorker::status() const {
   s.frames = frames_;
   s.largest_batch = largest_batch_;
   s.validation_messages = validation_seen_;
+  s.scene_build_ms = scene_build_ms_;
   return s;
 }
 
@@ -191,6 +198,7 @@ void DeviceWorker::recover() {
       ++dispatches_;
       fresh->cast_rays(std::span<const gpu::Ray>(&probe, 1), std::span<gpu::Hit>(&hit, 1));
       caster_ = std::move(fresh);
+      note_scene();
       ++recoveries_;
       state_ = DeviceState::ok;
       std::cerr << "vkpick serve: device: recovered on " << caster_->describe() << "\n";

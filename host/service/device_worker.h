@@ -96,6 +96,9 @@ struct DeviceStatus {
   std::uint64_t batches = 0, dispatches = 0, batched_jobs = 0, rays = 0, frames = 0;
   std::size_t largest_batch = 0;       // most jobs in one batch so far
   std::uint32_t validation_messages = 0;
+  // Milliseconds the current device's scene took to build its BVH when it was made (0 when
+  // it was uploaded from the host's copy, or is no BVH); -1 when it is not known.
+  double scene_build_ms = -1;
 };
 
 // Makes a caster: a device with the scene on it. Throws when it cannot.
@@ -160,6 +163,8 @@ class DeviceWorker {
   // Read by status() from other threads.
   std::atomic<DeviceState> state_{DeviceState::ok};
   std::atomic<std::uint64_t> recoveries_{0}, failed_recoveries_{0};
+  std::atomic<double> scene_build_ms_{-1};
+  void note_scene();  // scene_build_ms_ of caster_
   std::uint32_t validation_base_ = 0;  // messages of casters already dropped (device thread)
   std::atomic<std::int64_t> busy_since_ns_{0};
   std::atomic<std::uint64_t> batches_{0}, dispatches_{0}, batched_jobs_{0}, rays_{0}, frames_{0};

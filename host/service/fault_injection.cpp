@@ -42,6 +42,7 @@ class FaultyCaster final : public Caster {
   }
   std::string describe() const override { return inner_->describe(); }
   uint32_t validation_messages() const override { return inner_->validation_messages(); }
+  std::optional<VkpSceneStats> scene_stats() const override { return inner_->scene_stats(); }
 
  private:
   void before() {

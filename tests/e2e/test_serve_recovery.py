@@ -110,6 +110,9 @@ def test_recovery_under_load(vk, write, tmp_path):
         status, r, _ = s.call("POST", "/v1/pick", {"pixels": [list(p) for p in chosen]})
         assert status == 200 and r["hits"] == [picks[p] for p in chosen], r
         assert "recovered on" in s.stderr
+        # The new device got the BVH the host kept: uploaded, not built again.
+        status, info, _ = s.call("GET", "/v1/info")
+        assert status == 200 and info["device"]["scene_build_ms"] == 0, info["device"]
         assert s.stop() == 0
 
 
