@@ -261,9 +261,12 @@ Pending Service::submit(Parsed parsed) {
   ++by_op_[static_cast<std::size_t>(req.op)];
   // Liveness and introspection stay answerable during shutdown and when the device hangs.
   if (req.op == Op::health) {
+    // The HTTP status from the same look at the device as the body's: a recovery that
+    // ends in between must not give 200 with "recovering".
     json body = health_json();
+    const bool ok = body["status"] == "ok";
     body["id"] = req.id;
-    return ready(p, {std::move(body), healthy() ? 200 : 503});
+    return ready(p, {std::move(body), ok ? 200 : 503});
   }
   if (req.op == Op::info) {
     json body = info_json();
@@ -501,11 +504,6 @@ Response Service::finish(Pending& p) {
     default:
       return error(p.id_, ErrorCode::internal, "unhandled op");
   }
-}
-
-bool Service::healthy() const {
-  const DeviceStatus d = scene()->worker.status();
-  return !d.lost && d.busy_s * 1000.0 < double(options_.limits.request_timeout.count()) && !shutting_down_;
 }
 
 json Service::health_json() const {

@@ -148,7 +148,6 @@ class Service {
   std::string mesh_hash() const { return scene()->hash; }
 
   nlohmann::json health_json() const;
-  bool healthy() const;
   nlohmann::json info_json() const;
   const Limits& limits() const { return options_.limits; }
 
