@@ -39,6 +39,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bench_common.h"
 #include "agreement.h"
 #include "core/builtin_scenes.h"
 #include "core/camera.h"
@@ -51,17 +52,7 @@
 namespace vkpick::bench {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using json = nlohmann::json;
-
-double ms_since(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
-}
 
 // Median wall milliseconds of `runs` calls after `warmup` calls.
 double timed(int warmup, int runs, const std::function<void()>& f) {
@@ -527,15 +518,5 @@ json run(const Options& o) {
 }  // namespace vkpick::bench
 
 int main(int argc, char** argv) {
-  try {
-    const auto o = vkpick::bench::parse(argc, argv);
-    std::cout << vkpick::bench::run(o).dump() << "\n";
-    return 0;
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "vkpick_bench: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "vkpick_bench: error: " << e.what() << "\n";
-    return 1;
-  }
+  return vkpick::bench::driver_main("vkpick_bench", argc, argv, vkpick::bench::parse, vkpick::bench::run);
 }

@@ -42,6 +42,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bench_common.h"
 #include "core/camera.h"
 #include "core/engine_client.h"
 #include "core/mesh.h"
@@ -52,17 +53,7 @@
 namespace vkpick::bench {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using json = nlohmann::json;
-
-double ms_since(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
-}
 
 struct Options {
   uint32_t update_instances = 1000, updates = 50, update_mesh_tris = 200;
@@ -547,15 +538,5 @@ json run(const Options& o) {
 }  // namespace vkpick::bench
 
 int main(int argc, char** argv) {
-  try {
-    const auto o = vkpick::bench::parse(argc, argv);
-    std::cout << vkpick::bench::run(o).dump() << "\n";
-    return 0;
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "vkpick_bench_instances: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "vkpick_bench_instances: error: " << e.what() << "\n";
-    return 1;
-  }
+  return vkpick::bench::driver_main("vkpick_bench_instances", argc, argv, vkpick::bench::parse, vkpick::bench::run);
 }
