@@ -767,22 +767,30 @@ fn ten_thousand_instances_cost_one_mesh_plus_a_record_each() {
     );
     // 100 of them (100,000 triangles flattened): under tiles::MAX_TRIANGLES, yet no
     // flattened soup is kept for the bins, since the mesh repeats (its bytes would be 48
-    // a triangle); a lone instance keeps one (48,000 bytes), which costs nothing saved.
+    // a triangle), even after a frame asked for the bins. A lone instance keeps one
+    // (48,000 bytes), which costs nothing saved, and only from its first frame on.
     let hundred = ctx
         .create_instanced_scene(&refs, &many[..100], Accel::Bvh)
         .unwrap();
     hundred.set_tile_mode(TileMode::Always).unwrap();
-    let b100 = hundred.stats().unwrap().device_bytes;
-    assert!(
-        (b100 as f64) < b1 as f64 + 99.0 * 512.0,
-        "{b100} device bytes for 100 instances, {b1} for one"
-    );
     let v = view([150.0, 1.5, 60.0], [150.0, 1.5, 0.0], 32, 24);
     frame(&hundred, Query::Nearest, &v);
-    assert_eq!(hundred.stats().unwrap().tile_frames, 0);
+    let b100 = hundred.stats().unwrap();
+    assert!(
+        (b100.device_bytes as f64) < b1 as f64 + 99.0 * 512.0,
+        "{} device bytes for 100 instances, {b1} for one",
+        b100.device_bytes
+    );
+    assert_eq!(b100.tile_frames, 0);
     small.set_tile_mode(TileMode::Always).unwrap();
     frame(&small, Query::Nearest, &v);
-    assert_eq!(small.stats().unwrap().tile_frames, 1);
+    let after = small.stats().unwrap();
+    assert_eq!(after.tile_frames, 1);
+    assert_eq!(
+        after.device_bytes,
+        b1 + 48_000,
+        "the soup, made at the first frame"
+    );
     // Rays down onto a few cells against brute force over those cells' instances (no other
     // instance reaches them), their prims mapped to the scene's numbering.
     let cells = [0usize, 1, 99, 100, 4321, 5050, 9999, 7777];

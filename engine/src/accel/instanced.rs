@@ -140,16 +140,27 @@ fn world_texels(meshes: &[Vec<Triangle>], instances: &[MeshInstance]) -> (Vec<[u
 }
 
 /// The bins of an instanced scene: the flattened soup on the device (host-written) and the
-/// meshes' local triangles it is made from. A move only marks it stale; the first frame
-/// that may go through the bins makes it again, so moving costs no more than the top
-/// level's refit and picks never pay for the soup.
+/// meshes' local triangles it is made from. Nothing is made until the first frame that may
+/// go through the bins, and a move only marks the soup stale, so making and moving a scene
+/// cost no more than without the bins, and picks and rays never pay for the soup.
 struct WorldTiles {
-    tiles: Tiles,
+    mode: TileMode,
     meshes: Vec<Vec<Triangle>>,
+    /// The flattened soup's size (its buffer holds that many triangles).
+    total: u32,
+    /// The soup and its bins, once a frame asked for them.
+    made: Option<Binned>,
+    /// The instances moved since the soup was made.
     stale: bool,
     /// While stale: the last view probed with the old soup, and whether the bins would
     /// take it (a frame comes in several batches).
     probe: Option<(View, bool)>,
+    pipeline: Arc<Pipeline>,
+}
+
+/// The soup on the device and its bins.
+struct Binned {
+    tiles: Tiles,
     // Drop order: the view before the buffer.
     _view: TexelView,
     tris: Buffer,
@@ -167,7 +178,6 @@ impl WorldTiles {
     fn new(
         tile_pipeline: &Arc<Pipeline>,
         meshes: &[&[Triangle]],
-        instances: &[MeshInstance],
         total: u32,
     ) -> Result<Option<WorldTiles>> {
         let mode = TileMode::from_env()?;
@@ -179,10 +189,22 @@ impl WorldTiles {
         {
             return Ok(None);
         }
-        let meshes: Vec<Vec<Triangle>> = meshes.iter().map(|m| m.to_vec()).collect();
-        let (texels, extent) = world_texels(&meshes, instances);
-        let device = &tile_pipeline.device;
-        let capacity = (u64::from(total) * 3).max(3);
+        Ok(Some(WorldTiles {
+            mode,
+            meshes: meshes.iter().map(|m| m.to_vec()).collect(),
+            total,
+            made: None,
+            stale: false,
+            probe: None,
+            pipeline: tile_pipeline.clone(),
+        }))
+    }
+
+    /// The soup for `instances`, on the device, and its bins.
+    fn make(&self, instances: &[MeshInstance]) -> Result<Binned> {
+        let (texels, extent) = world_texels(&self.meshes, instances);
+        let device = &self.pipeline.device;
+        let capacity = (u64::from(self.total) * 3).max(3);
         let mut tris = Buffer::new(
             device,
             capacity * 16,
@@ -192,33 +214,33 @@ impl WorldTiles {
         )?;
         tris.write(0, &texels)?;
         let view = TexelView::new(device, &tris, 0, capacity, "flattened triangle buffer")?;
-        let tiles = Tiles::new(
-            tile_pipeline,
-            TileScene::new(&texels, extent),
-            view.raw,
-            mode,
-        )?;
-        Ok(Some(WorldTiles {
+        let scene = TileScene::new(&texels, extent);
+        let tiles = Tiles::new(&self.pipeline, scene, view.raw, self.mode)?;
+        Ok(Binned {
             tiles,
-            meshes,
-            stale: false,
-            probe: None,
             _view: view,
             tris,
-        }))
+        })
     }
 
-    /// Whether the batch goes through the bins, the soup made again first when the
-    /// instances moved since it was made.
+    /// Whether the batch goes through the bins: the soup made at the first frame that may,
+    /// and made again first when the instances moved since.
     fn take(
         &mut self,
         batch: &mut Batch,
         loaded: &Loaded<'_>,
         instances: &[MeshInstance],
     ) -> Result<bool> {
-        if !self.tiles.may_take(loaded) {
+        if !tiles::may_bin(self.mode, loaded) {
             return Ok(false);
         }
+        let made = match self.made.as_mut() {
+            None => {
+                self.stale = false;
+                self.made.insert(self.make(instances)?)
+            }
+            Some(made) => made,
+        };
         if self.stale {
             // Whether the bins would be taken hangs on how long the tiles' lists are,
             // which the soup of the last time tells well enough (and only speed hangs on
@@ -229,7 +251,7 @@ impl WorldTiles {
             let same = |v: &View| bytemuck::bytes_of(v) == bytemuck::bytes_of(view);
             let take = match &self.probe {
                 Some((v, take)) if same(v) => *take,
-                _ => self.tiles.would_take(view),
+                _ => made.tiles.would_take(view),
             };
             self.probe = Some((*view, take));
             if !take {
@@ -237,11 +259,31 @@ impl WorldTiles {
             }
             let (texels, extent) = world_texels(&self.meshes, instances);
             batch.submitter.settle()?; // nothing in flight reads the old soup
-            self.tris.write(0, &texels)?;
-            self.tiles.set_scene(TileScene::new(&texels, extent));
+            made.tris.write(0, &texels)?;
+            made.tiles.set_scene(TileScene::new(&texels, extent));
             self.stale = false;
         }
-        Tiles::take(Some(&mut self.tiles), batch, loaded)
+        Tiles::take(Some(&mut made.tiles), batch, loaded)
+    }
+
+    fn moved(&mut self) {
+        self.stale = self.made.is_some();
+        self.probe = None;
+    }
+
+    fn set_mode(&mut self, mode: TileMode) {
+        self.mode = mode;
+        if let Some(made) = self.made.as_mut() {
+            made.tiles.set_mode(mode);
+        }
+    }
+
+    fn frames(&self) -> u64 {
+        self.made.as_ref().map_or(0, |m| m.tiles.frames)
+    }
+
+    fn bytes(&self) -> u64 {
+        self.made.as_ref().map_or(0, |m| m.tris.size())
     }
 }
 
@@ -379,16 +421,13 @@ impl Instanced {
             ],
         );
         // After the placements: the same refusals come first.
-        let world = WorldTiles::new(tile_pipeline, meshes, instances, total)?;
+        let world = WorldTiles::new(tile_pipeline, meshes, total)?;
         let static_bytes = 16 * (node_texels.len() + tri_texels.len()) as u64;
         let stats = BvhStats {
             build_seconds,
             nodes: (node_texels.len() / 8 + top.nodes.len() / 8) as u64,
             triangles: (tri_texels.len() / 3) as u64,
-            device_bytes: static_bytes
-                + table.size()
-                + top_nodes.size()
-                + world.as_ref().map_or(0, |w| w.tris.size()),
+            device_bytes: static_bytes + table.size() + top_nodes.size(),
             max_stack,
         };
         let mut scene = Instanced {
@@ -515,7 +554,8 @@ impl Acceleration for Instanced {
             None => false,
         };
         if binned {
-            let tiles = &self.world.as_ref().expect("bins were prepared").tiles;
+            let world = self.world.as_ref().expect("bins were prepared");
+            let tiles = &world.made.as_ref().expect("the soup was made").tiles;
             tiles.cast(batch, loaded, &self.scene)?;
             batch.read_hits_map(out, miss_record)?;
             // The rays of tiles over their cap: traversed.
@@ -548,13 +588,19 @@ impl Acceleration for Instanced {
     }
 
     fn stats(&self, triangles: u64) -> SceneStats {
+        // The soup for the bins, once a frame made it.
+        let soup = self.world.as_ref().map_or(0, WorldTiles::bytes);
+        let stats = BvhStats {
+            device_bytes: self.stats.device_bytes + soup,
+            ..self.stats.clone()
+        };
         SceneStats {
             accel: Accel::Bvh,
             triangles,
-            device_bytes: self.stats.device_bytes,
-            bvh: Some(self.stats.clone()),
+            device_bytes: stats.device_bytes,
+            bvh: Some(stats),
             retried_rays: self.retried,
-            tile_frames: self.world.as_ref().map_or(0, |w| w.tiles.frames),
+            tile_frames: self.world.as_ref().map_or(0, WorldTiles::frames),
             staged: self.nodes.staged() || self.tris.staged(),
             non_coherent: false,
             instances: self.instances.len() as u64,
@@ -577,15 +623,14 @@ impl Acceleration for Instanced {
         self.top.refit(&boxes, &amps);
         self.write(&placements)?;
         if let Some(w) = self.world.as_mut() {
-            w.stale = true;
-            w.probe = None;
+            w.moved();
         }
         Ok(())
     }
 
     fn set_tile_mode(&mut self, mode: TileMode) {
         if let Some(w) = self.world.as_mut() {
-            w.tiles.set_mode(mode);
+            w.set_mode(mode);
         }
     }
 }

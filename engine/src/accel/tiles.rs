@@ -471,6 +471,15 @@ pub fn bin(
     })
 }
 
+/// Whether bins could serve the batch `loaded` in `mode`: a frame's nearest or any-hit
+/// query, with the mode not never.
+pub fn may_bin(mode: TileMode, loaded: &Loaded<'_>) -> bool {
+    mode != TileMode::Never
+        && loaded.view.is_some()
+        && matches!(loaded.source, Source::Frame { .. })
+        && matches!(loaded.query, Query::Nearest | Query::Any)
+}
+
 /// A BVH scene's tile pipeline, its descriptor set and the bins of the last view.
 pub struct Tiles {
     pub mode: TileMode,
@@ -535,13 +544,9 @@ impl Tiles {
         }
     }
 
-    /// Whether bins could serve the batch `loaded`: a frame's nearest or any-hit query,
-    /// with the mode not never.
+    /// Whether bins could serve the batch `loaded` ([`may_bin`] in this mode).
     pub fn may_take(&self, loaded: &Loaded<'_>) -> bool {
-        self.mode != TileMode::Never
-            && loaded.view.is_some()
-            && matches!(loaded.source, Source::Frame { .. })
-            && matches!(loaded.query, Query::Nearest | Query::Any)
+        may_bin(self.mode, loaded)
     }
 
     /// Whether the batch `loaded` goes through the bins: [`Tiles::may_take`], binned for
