@@ -64,9 +64,14 @@ pub fn check_frame(view: &View, first: u32, count: usize) -> Result<()> {
 }
 
 pub fn check_rays(rays: &[Ray]) -> Result<()> {
+    check_rays_from(0, rays)
+}
+
+/// `check_rays` of rays `first ..` of a cast (the error names the ray by its index there).
+pub fn check_rays_from(first: usize, rays: &[Ray]) -> Result<()> {
     for (i, r) in rays.iter().enumerate() {
         check_floats(
-            || format!("ray {i}"),
+            || format!("ray {}", first + i),
             &["origin", "direction"],
             &[r.origin, r.direction],
         )?;

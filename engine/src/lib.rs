@@ -9,6 +9,7 @@ mod accel;
 mod batch;
 pub mod bvh;
 mod cast;
+mod cull;
 mod device;
 pub mod device_select;
 mod error;
@@ -169,7 +170,11 @@ impl Context {
         let mut batch = Batch::new(&self.device, &self.limits)?;
         let data = self.pipelines.create(accel, &mut batch, triangles)?;
         Ok(Scene {
-            core: Mutex::new(SceneCore { batch, accel: data }),
+            core: Mutex::new(SceneCore {
+                batch,
+                accel: data,
+                kept: cull::Kept::default(),
+            }),
             triangle_count: triangles.len(),
             accel,
             device: self.device.clone(),
@@ -222,7 +227,11 @@ impl Context {
         let mut batch = Batch::new(&self.device, &self.limits)?;
         let data = self.pipelines.create_from_bvh(&mut batch, &bvh.bvh)?;
         Ok(Scene {
-            core: Mutex::new(SceneCore { batch, accel: data }),
+            core: Mutex::new(SceneCore {
+                batch,
+                accel: data,
+                kept: cull::Kept::default(),
+            }),
             triangle_count: bvh.triangle_count,
             accel: Accel::Bvh,
             device: self.device.clone(),
@@ -254,7 +263,11 @@ impl Context {
             .pipelines
             .create_instanced(accel, &mut batch, meshes, instances)?;
         Ok(Scene {
-            core: Mutex::new(SceneCore { batch, accel: data }),
+            core: Mutex::new(SceneCore {
+                batch,
+                accel: data,
+                kept: cull::Kept::default(),
+            }),
             triangle_count: total as usize,
             accel,
             device: self.device.clone(),
@@ -267,6 +280,24 @@ impl Context {
 struct SceneCore {
     batch: Batch,
     accel: Box<dyn Acceleration>,
+    /// The arbitrary rays of the last cast that may hit, and their answers (cull.rs).
+    kept: cull::Kept,
+}
+
+impl SceneCore {
+    fn cast(
+        &mut self,
+        view: Option<&View>,
+        source: Source<'_>,
+        query: Query,
+        hits: &mut [Hit],
+    ) -> Result<()> {
+        let accel = &mut self.accel;
+        self.batch
+            .cast(view, source, query, hits, |batch, loaded, out| {
+                accel.cast_batch(batch, loaded, out)
+            })
+    }
 }
 
 /// Triangles on the device, ready to cast against. A scene keeps its device alive, so it
@@ -334,12 +365,7 @@ impl Scene {
         query: Query,
         hits: &mut [Hit],
     ) -> Result<()> {
-        let core = &mut *self.lock()?;
-        let accel = &mut core.accel;
-        core.batch
-            .cast(view, source, query, hits, |batch, loaded, out| {
-                accel.cast_batch(batch, loaded, out)
-            })
+        self.lock()?.cast(view, source, query, hits)
     }
 
     fn lock(&self) -> Result<MutexGuard<'_, SceneCore>> {
@@ -406,8 +432,30 @@ impl Scene {
     pub fn query_rays(&self, query: Query, rays: &[Ray], hits: &mut [Hit]) -> Result<()> {
         query.check()?;
         same_len(rays.len(), query, hits.len())?;
-        cast::check_rays(rays)?;
-        self.cast(None, Source::Rays(rays), query, hits)
+        let core = &mut *self.lock()?;
+        let Some(bounds) = core.accel.ray_cull() else {
+            cast::check_rays(rays)?;
+            return core.cast(None, Source::Rays(rays), query, hits);
+        };
+        // The rays that miss the scene's box are answered here (cull.rs); the check for
+        // NaN is the same pass.
+        let mut kept = std::mem::take(&mut core.kept);
+        let result = (|| {
+            kept.select(rays, &bounds)?;
+            if kept.len() == rays.len() {
+                return core.cast(None, Source::Rays(rays), query, hits);
+            }
+            let slots = query.slots() as usize;
+            let mut answers = std::mem::take(&mut kept.answers);
+            answers.resize(kept.len() * slots, Hit::MISS);
+            let cast = core.cast(None, Source::Rays(kept.rays()), query, &mut answers);
+            kept.answers = answers;
+            cast?;
+            kept.scatter(slots, hits);
+            Ok(())
+        })();
+        core.kept = kept;
+        result
     }
 }
 

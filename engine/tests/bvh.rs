@@ -301,6 +301,132 @@ fn rays_grazing_the_scene_box_agree() {
     assert_no_validation_messages(&ctx);
 }
 
+/// `n` triangles around the origin at scale `s`, each with its corners at about a third
+/// of a turn from each other around its centre, in a random plane.
+fn well_shaped_soup(n: usize, s: f32, seed: u64) -> Vec<Triangle> {
+    let mut r = Rng::new(seed);
+    (0..n)
+        .map(|_| {
+            let c = [r.range(-s, s), r.range(-s, s), r.range(-s, s)];
+            let k = s * 0.05 * (0.2 + r.u());
+            // Two orthonormal vectors of a random plane.
+            let a = normalize([
+                r.range(-1.0, 1.0),
+                r.range(-1.0, 1.0),
+                r.range(-1.0, 1.0) + 0.1,
+            ]);
+            let b = normalize(cross(
+                a,
+                normalize([r.range(-1.0, 1.0), 1.0, r.range(-1.0, 1.0)]),
+            ));
+            let phase = r.range(0.0, std::f32::consts::TAU);
+            let corner = |j: f32, r: &mut Rng| {
+                let angle = phase + j * std::f32::consts::TAU / 3.0 + r.range(-0.3, 0.3);
+                let (u, v) = (k * angle.cos(), k * angle.sin());
+                [
+                    c[0] + u * a[0] + v * b[0],
+                    c[1] + u * a[1] + v * b[1],
+                    c[2] + u * a[2] + v * b[2],
+                ]
+            };
+            tri(
+                corner(0.0, &mut r),
+                corner(1.0, &mut r),
+                corner(2.0, &mut r),
+            )
+        })
+        .collect()
+}
+
+fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn normalize(v: [f32; 3]) -> [f32; 3] {
+    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    [v[0] / l, v[1] / l, v[2] / l]
+}
+
+#[test]
+fn rays_answered_on_the_host_agree_at_the_box_faces_and_interval_ends() {
+    // Arbitrary rays that miss the scene's box are answered on the host without a
+    // dispatch (src/cull.rs). Its test must keep every ray that hits: rays at the vertices
+    // that span the box, from outside, some nearly in a face; each hit again with its
+    // interval ending exactly at the hit (tmax = t, tmin = t: still a hit) and one float
+    // short of it (tmax just below t, tmin just above: that triangle is gone); and rays
+    // that leave the box or stop short of it, which the host answers. The triangles are
+    // well shaped (no angle under about 25 degrees), so the box's margin, which grows with
+    // the thinnest triangle's amplification (bvh.h), stays small and the host culls.
+    let ctx = context();
+    let tris = well_shaped_soup(2000, 50.0, 33);
+    let (bvh, brute) = both(&ctx, &tris);
+    let hittable = tris.iter().filter(|t| t.v0[3] != 0.0);
+    let mut rays = Vec::new();
+    let mut r = Rng::new(9);
+    for k in 0..3 {
+        for pick_max in [false, true] {
+            let key = |v: &[f32; 4]| if pick_max { v[k] } else { -v[k] };
+            let p = hittable
+                .clone()
+                .flat_map(|t| [t.v0, t.v1, t.v2])
+                .max_by(|a, b| key(a).total_cmp(&key(b)))
+                .unwrap();
+            let outward = if pick_max { 1.0 } else { -1.0 };
+            for i in 0..300 {
+                // Into the box through the face at p, steeply or (every other ray) almost
+                // in the face's plane.
+                let mut d = [r.range(-1.0, 1.0), r.range(-1.0, 1.0), r.range(-1.0, 1.0)];
+                d[k] = -outward
+                    * if i % 2 == 0 {
+                        r.range(0.2, 1.0)
+                    } else {
+                        r.range(1e-4, 1e-2)
+                    };
+                let o = [p[0] - 60.0 * d[0], p[1] - 60.0 * d[1], p[2] - 60.0 * d[2]];
+                rays.push(ray(o, d, 0.0, f32::INFINITY));
+                // Leaving the box from just outside the face.
+                let mut o = [p[0], p[1], p[2]];
+                o[k] += outward * 0.5;
+                let mut away = d;
+                away[k] = -d[k];
+                rays.push(ray(o, away, 0.0, f32::INFINITY));
+            }
+        }
+    }
+    let first = cast_rays(&brute, &rays);
+    let below = |t: f32| f32::from_bits(t.to_bits() - 1);
+    let above = |t: f32| f32::from_bits(t.to_bits() + 1);
+    let mut ends = Vec::new();
+    for (base, h) in rays.iter().zip(&first) {
+        if h.prim < 0 {
+            continue;
+        }
+        let (o, d) = (
+            [base.origin[0], base.origin[1], base.origin[2]],
+            [base.direction[0], base.direction[1], base.direction[2]],
+        );
+        ends.push(ray(o, d, 0.0, h.t));
+        ends.push(ray(o, d, h.t, f32::INFINITY));
+        ends.push(ray(o, d, 0.0, below(h.t)));
+        ends.push(ray(o, d, above(h.t), f32::INFINITY));
+        // Stopping well short of the hit.
+        ends.push(ray(o, d, 0.0, 0.5 * h.t));
+    }
+    assert!(
+        ends.len() > 500,
+        "too few hits to end intervals at: {}",
+        ends.len()
+    );
+    rays.extend(ends);
+    let bvh_hits = cast_rays(&bvh, &rays);
+    assert_same(&bvh_hits, &cast_rays(&brute, &rays), "rays at the box");
+    assert_no_validation_messages(&ctx);
+}
+
 /// A 40x40 grid of axis-aligned unit quads at z = -10, two triangles each.
 fn grid_quads() -> Vec<Triangle> {
     let mut tris = Vec::new();

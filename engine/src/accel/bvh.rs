@@ -26,6 +26,7 @@ use crate::bvh::gpu::{
     BvhDispatch, BVH_BINDING_NODES, BVH_BINDING_TRIANGLES, BVH_MAX_ITERATIONS, BVH_TILE, HIT_RETRY,
 };
 use crate::bvh::{build_bvh, BuildConfig, GpuBvh};
+use crate::cull::{self, RayCull};
 use crate::error::{Error, Result};
 use crate::gpu_types::{Hit, Triangle, MODE_FRAME, WORKGROUP_SIZE};
 use crate::memory::Buffer;
@@ -54,6 +55,9 @@ pub struct Bvh {
     /// The scene fields of every dispatch's push constants.
     scene: BvhDispatch,
     tri_count: u32,
+    /// The scene box for answering arbitrary rays that miss it on the host (None when
+    /// VKPICK_CULL=never or the scene is empty).
+    cull: Option<RayCull>,
     max_iterations: u32,
     /// Rays cast again by brute force so far (traversal ran out of iterations).
     retried: u64,
@@ -139,6 +143,11 @@ impl Bvh {
                 ..BvhDispatch::default()
             },
             tri_count: bvh.triangle_count() as u32,
+            cull: if cull::enabled_from_env()? {
+                RayCull::new(&bvh.scene_box, bvh.scene_extent, bvh.root_amp)
+            } else {
+                None
+            },
             max_iterations: BVH_MAX_ITERATIONS,
             retried: 0,
             tiles,
@@ -350,5 +359,9 @@ impl Acceleration for Bvh {
         if let Some(t) = self.tiles.as_mut() {
             t.set_mode(mode);
         }
+    }
+
+    fn ray_cull(&self) -> Option<RayCull> {
+        self.cull
     }
 }

@@ -81,6 +81,13 @@ pub trait Acceleration: Send {
     /// Which way frames are cast (tiles.rs); no effect on an acceleration without bins.
     fn set_tile_mode(&mut self, _mode: tiles::TileMode) {}
 
+    /// The bounds outside which an arbitrary ray hits nothing, for the host to answer such
+    /// rays without a dispatch (cull.rs); None: every ray is cast (brute force, which tests
+    /// every triangle, and instanced scenes).
+    fn ray_cull(&self) -> Option<crate::cull::RayCull> {
+        None
+    }
+
     /// Replaces every instance's world matrix (instanced scenes only).
     fn set_instance_transforms(&mut self, _batch: &mut Batch, _worlds: &[[f64; 12]]) -> Result<()> {
         Err(Error::InvalidArgument(
