@@ -301,6 +301,16 @@ void validate(const CastRequest& request) {
                kParallelRays);
 }
 
+void make_rays_validated(CastRequest& request, std::span<const float> rays6, float tmin, float tmax) {
+  check_hits(request.hits);
+  request.rays.resize(rays6.size() / 6);
+  parallel_for(request.rays.size(), 0, [&](std::size_t i) {
+    const float* p = rays6.data() + 6 * i;
+    request.rays[i] = make_ray({p[0], p[1], p[2]}, {p[3], p[4], p[5]}, tmin, tmax);
+    check_ray(request.rays[i], i);
+  }, kParallelRays);
+}
+
 gpu::View validate(const FrameRequest& request, const CameraSpec& camera) {
   return make_gpu_view(view_frame_at(camera, request.time), camera);
 }

@@ -235,6 +235,10 @@ std::optional<std::pair<std::uint32_t, std::uint32_t>> select_row_span(const Sel
 //   hits (of a pick or a cast): K in 1..QUERY_MAX_SLOTS, max_hits in 1..QUERY_MAX_SLOTS - 1.
 gpu::View validate(const PickRequest& request, const CameraSpec& camera);
 void validate(const CastRequest& request);
+// A cast request from N rays of 6 floats (origin xyz, direction xyz) and one interval, made
+// and validated in one pass over them (the same checks and errors as validate): fills
+// `request.rays` (`request.hits` as given).
+void make_rays_validated(CastRequest& request, std::span<const float> rays6, float tmin, float tmax);
 gpu::View validate(const FrameRequest& request, const CameraSpec& camera);
 SelectArea validate(const SelectRequest& request, const CameraSpec& camera);
 

@@ -12,7 +12,7 @@ if(NOT nanobind_status EQUAL 0)
 endif()
 find_package(nanobind CONFIG REQUIRED PATHS "${nanobind_dir}" NO_DEFAULT_PATH)
 
-nanobind_add_module(_vkpick NB_STATIC module.cpp)
+nanobind_add_module(_vkpick NB_STATIC NOMINSIZE module.cpp)
 target_link_libraries(_vkpick PRIVATE vkpick_host)
 
 set(package_sources "${CMAKE_SOURCE_DIR}/python/vkpick")

@@ -418,15 +418,9 @@ class Scene {
   void cast_into(const In<float, nb::shape<-1, 6>>& rays, float tmin, float tmax, const HitsSpec& spec,
                  std::vector<gpu::Hit>& hits) {
     const std::size_t n = rays.shape(0);
-    const float* r = rays.data();
     CastRequest& request = cast_scratch_;
     request.hits = spec;
-    request.rays.resize(n);
-    parallel_for(n, 0, [&](std::size_t i) {
-      const float* p = r + 6 * i;
-      request.rays[i] = make_ray({p[0], p[1], p[2]}, {p[3], p[4], p[5]}, tmin, tmax);
-    }, kParallelRays);
-    validate(request);
+    make_rays_validated(request, {rays.data(), 6 * n}, tmin, tmax);
     hits.resize(n * spec.query().slots);
     execute(*caster_, request, hits);
     check_validation();
