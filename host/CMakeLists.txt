@@ -30,6 +30,7 @@ add_library(vkpick_host STATIC
   core/executors.cpp
   core/mesh_info.cpp
   core/scene_instances.cpp
+  core/scene_caster.cpp
   core/animation.cpp
   core/scene_graph.cpp
   core/gltf_camera.cpp

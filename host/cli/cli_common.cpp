@@ -8,7 +8,6 @@
 #include "core/builtin_scenes.h"
 #include "core/errors.h"
 #include "core/requests.h"
-#include "core/scene_instances.h"
 
 namespace vkpick::cli {
 
@@ -137,16 +136,7 @@ std::unique_ptr<Caster> start_caster(const SceneOptions& opts, const Mesh& mesh)
 
 std::unique_ptr<Caster> start_scene_caster(const SceneOptions& opts, const SceneSetup& scene,
                                            double tau, const Mesh& mesh) {
-  if (!scene.instanced()) return start_caster(opts, mesh);
-  return make_instanced_caster(opts.backend, device_choice_from(opts.device),
-                               instance_meshes(*scene.graph),
-                               instance_placements(*scene.graph, scene.world_at(tau)), mesh,
-                               opts.accel);
-}
-
-void move_scene_to(Caster& caster, const SceneSetup& scene, double tau, const Mesh& mesh) {
-  if (!scene.instanced()) return caster.replace_triangles(to_gpu_triangles(mesh));
-  caster.move_to(instance_placements(*scene.graph, scene.world_at(tau)), mesh);
+  return make_scene_caster(opts.backend, device_choice_from(opts.device), opts.accel, scene, tau, mesh);
 }
 
 void check_validation(const Caster& caster) {

@@ -13,6 +13,7 @@
 #include "core/caster.h"
 #include "core/mesh.h"
 #include "core/requests.h"
+#include "core/scene_caster.h"
 
 namespace vkpick::cli {
 
@@ -101,15 +102,10 @@ extern const char* const kCameraHelp;
 // Starts the chosen backend with the scene's triangles uploaded.
 std::unique_ptr<Caster> start_caster(const SceneOptions& opts, const Mesh& mesh);
 
-// Starts the chosen backend on the scene at time tau, `mesh` being its triangles then
-// (scene.mesh_at(tau)). A scene that is instanced() is cast as instances of its meshes
-// (make_instanced_caster: the meshes go to the device once, move_scene_to moves them);
-// any other as `mesh`.
+// make_scene_caster (core/scene_caster.h) with the chosen backend, device and accel; the
+// caster moves with move_scene_to.
 std::unique_ptr<Caster> start_scene_caster(const SceneOptions& opts, const SceneSetup& scene,
                                            double tau, const Mesh& mesh);
-// Moves a caster that start_scene_caster made to the scene at time tau (`mesh` its
-// triangles then).
-void move_scene_to(Caster& caster, const SceneSetup& scene, double tau, const Mesh& mesh);
 
 // Runs a command body, printing any failure as one line on stderr and returning the
 // exit code. With VKPICK_VALIDATION set, validation messages fail it: those the caster saw
