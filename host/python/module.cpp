@@ -14,6 +14,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -38,6 +39,7 @@
 #include "core/parallel.h"
 #include "core/pick_output.h"
 #include "core/requests.h"
+#include "core/scene_caster.h"
 #include "frames/frame_executor.h"
 #include "frames/frame_images.h"
 #include "frames/frame_schedule.h"
@@ -139,29 +141,26 @@ class MemorySink final : public FrameSink {
 
 class Scene {
  public:
-  Scene(Mesh mesh, std::optional<CameraSpec> camera, const std::string& backend,
-        const std::string& accel, const std::string& device)
-      : mesh_(std::move(mesh)), builtin_camera_(std::move(camera)),
-        camera_(camera_for(mesh_, builtin_camera_)) {
+  // `setup` as open_mesh gives it: a static mesh, or a scene whose triangles move, cast at
+  // each request's time (move_to).
+  Scene(SceneSetup setup, const std::string& backend, const std::string& accel, const std::string& device)
+      : setup_(std::move(setup)), mesh_(setup_.mesh) {
+    if (setup_.camera_origin == SceneSetup::CameraOrigin::builtin) builtin_camera_ = setup_.camera;
+    camera_ = camera_for(setup_.mesh, builtin_camera_);
     const Backend b = backend_named(backend);
     const Accel a = accel_named(accel);
-    std::vector<gpu::Triangle> triangles = to_gpu_triangles(mesh_);
     nb::gil_scoped_release release;
-    caster_ = make_caster(b, device_choice_from(device), std::move(triangles), a);
+    caster_ = make_scene_caster(b, device_choice_from(device), a, setup_, 0.0, mesh_);
   }
 
+  // `animation` as the CLI's --animation: "" the first, if any; an index or a name; "none"
+  // the rest pose.
   static std::unique_ptr<Scene> load(const std::string& spec, const std::string& backend, const std::string& accel,
-                    const std::string& device) {
-    if (is_builtin_spec(spec)) {
-      BuiltinScene builtin = make_builtin(spec);
-      // Requests here carry no scene time: an animated scene is refused, not cast at rest
-      // (load_mesh refuses animated glTF files the same way).
-      if (builtin.graph && !builtin.graph->animations.empty())
-        throw InputError(spec + " is animated; the Python package casts static scenes only");
-      return std::make_unique<Scene>(std::move(builtin.mesh), std::move(builtin.camera), backend,
-                                     accel, device);
-    }
-    return std::make_unique<Scene>(load_mesh(spec), std::nullopt, backend, accel, device);
+                    const std::string& device, const std::string& animation) {
+    SceneSetup setup = open_mesh(spec, animation);
+    // The scene graph is kept only where it is needed, as open_scene keeps it.
+    if (!setup.motion && !setup.instanced()) setup.graph.reset();
+    return std::make_unique<Scene>(std::move(setup), backend, accel, device);
   }
 
   // The camera the CLI uses without --camera: a builtin scene's own (given), else the
@@ -209,7 +208,10 @@ class Scene {
     }
     mesh.object_names = std::move(object_names);
     validate_mesh(mesh);
-    return std::make_unique<Scene>(std::move(mesh), std::nullopt, backend, accel, device);
+    SceneSetup setup;
+    setup.mesh = std::move(mesh);
+    setup.camera_origin = SceneSetup::CameraOrigin::mesh_default;
+    return std::make_unique<Scene>(std::move(setup), backend, accel, device);
   }
 
   // The camera without a camera file (camera_to_json), or None.
@@ -222,7 +224,7 @@ class Scene {
   // for the nearest (hits ""), else the K columns of a list ("K", or "all" with max_hits
   // columns; misses after the last hit) and whether max_hits cut each list.
   nb::tuple cast_rays(In<float, nb::shape<-1, 6>> rays, float tmin, float tmax, const std::string& hits_text,
-                      std::uint32_t max_hits) {
+                      std::uint32_t max_hits, double time) {
     const std::size_t n = rays.shape(0);
     const HitsSpec spec = hits_text.empty() ? HitsSpec{} : parse_hits(hits_text, max_hits, "hits");
     const std::size_t columns = spec.mode == HitsSpec::Mode::all ? spec.max_hits : spec.k;
@@ -235,6 +237,7 @@ class Scene {
       nb::gil_scoped_release release;
       std::lock_guard lock(mu_);
       std::vector<gpu::Hit>& hits = hit_scratch_;
+      move_to(time);
       cast_into(rays, tmin, tmax, spec, hits);
       const float nan = std::numeric_limits<float>::quiet_NaN();
       // Each ray writes only its own elements: the rays split over the cores.
@@ -274,13 +277,15 @@ class Scene {
   }
 
   // Open3D's RaycastingScene.test_occlusions: 1 where something is hit in [tmin, tmax].
-  nb::ndarray<nb::numpy, std::uint8_t> test_occlusions(In<float, nb::shape<-1, 6>> rays, float tmin, float tmax) {
+  nb::ndarray<nb::numpy, std::uint8_t> test_occlusions(In<float, nb::shape<-1, 6>> rays, float tmin, float tmax,
+                                                       double time) {
     const std::size_t n = rays.shape(0);
     OutBuffer<std::uint8_t> occluded(n);
     {
       nb::gil_scoped_release release;
       std::lock_guard lock(mu_);
       std::vector<gpu::Hit>& hits = hit_scratch_;
+      move_to(time);
       cast_into(rays, tmin, tmax, HitsSpec::any(), hits);
       for (std::size_t i = 0; i < n; ++i) occluded[i] = hits[i].prim >= 0;
     }
@@ -301,11 +306,10 @@ class Scene {
     nb::gil_scoped_release release;
     const gpu::View view = validate(request, camera);
     std::vector<gpu::Hit> hits(request.pixels.size() * request.hits.query().slots);
-    {
-      std::lock_guard lock(mu_);
-      execute(*caster_, view, request, hits);
-      check_validation();
-    }
+    std::lock_guard lock(mu_);  // also for mesh_, the scene at `time`
+    move_to(time);
+    execute(*caster_, view, request, hits);
+    check_validation();
     for (const PickRecord& rec : pick_records(view, request, hits))
       out.push_back(pick_to_json(mesh_, rec).dump());
     return out;
@@ -332,12 +336,10 @@ class Scene {
     }
     nb::gil_scoped_release release;
     const SelectArea area = validate(request, camera);
-    Selection selection;
-    {
-      std::lock_guard lock(mu_);
-      selection = execute(*caster_, area, request, mesh_.triangle_object);
-      check_validation();
-    }
+    std::lock_guard lock(mu_);  // also for mesh_, the scene at `time`
+    move_to(time);
+    const Selection selection = execute(*caster_, area, request, mesh_.triangle_object);
+    check_validation();
     return selection_to_json(mesh_, selection).dump();
   }
 
@@ -357,6 +359,7 @@ class Scene {
         return std::make_unique<MemorySink>(hits.data, camera.width);
       };
       std::lock_guard lock(mu_);
+      move_to(time);
       execute_frames(*caster_, kDefaultTilePixels, work);
       check_validation();
     }
@@ -370,7 +373,7 @@ class Scene {
                                                       std::vector<std::uint64_t> indices,
                                                       const std::string& out,
                                                       const std::string& images) {
-    const CameraSpec camera = camera_from_json(camera_text);
+    const CameraSpec camera = animation_camera(camera_from_json(camera_text));
     const std::uint64_t count = animation_frame_count(camera, fps);
     for (std::uint64_t k : indices)
       if (k >= count)
@@ -382,33 +385,70 @@ class Scene {
     std::vector<std::vector<std::string>> written(indices.size());
     nb::gil_scoped_release release;
     std::lock_guard lock(mu_);
-    FrameRenderer renderer(*caster_, mesh_, camera, fps, config);
     std::size_t done = 0;
-    renderer.render(
-        indices,
-        [&](const RenderedFrame& f) {
-          std::vector<std::string>& names = written[done++];
-          for (const auto& [kind, name] : f.files.images) names.push_back(name);
-          names.push_back(f.files.npy);
-        },
-        [] { return false; });
+    const auto on_frame = [&](const RenderedFrame& f) {
+      std::vector<std::string>& names = written[done++];
+      for (const auto& [kind, name] : f.files.images) names.push_back(name);
+      names.push_back(f.files.npy);
+    };
+    if (!setup_.moves()) {
+      FrameRenderer renderer(*caster_, mesh_, camera, fps, config);
+      renderer.render(indices, on_frame, [] { return false; });
+    } else {
+      // Each frame at its own time, the scene moved there first (as vkpick frames does).
+      for (const std::uint64_t k : indices) {
+        move_to(frame_time(k, fps));
+        FrameRenderer renderer(*caster_, mesh_, camera, fps, config);
+        renderer.render(std::span(&k, 1), on_frame, [] { return false; });
+      }
+    }
     check_validation();
     return written;
   }
 
   std::string info() const {
-    return mesh_info_json(mesh_, info_camera(mesh_, builtin_camera_)).dump();
+    return mesh_info_json(setup_.mesh, info_camera(setup_.mesh, builtin_camera_)).dump();
   }
   std::string device() const { return caster_->describe(); }
-  std::size_t triangle_count() const { return mesh_.triangles.size(); }
+  std::size_t triangle_count() const { return setup_.mesh.triangles.size(); }
+  bool moves() const { return setup_.moves(); }
+  // The frames render_frames renders at `fps` by default (animation_camera's).
+  std::uint64_t frame_count(const std::string& camera_text, double fps) const {
+    return animation_frame_count(animation_camera(camera_from_json(camera_text)), fps);
+  }
+  // The animation's duration in seconds (0 for a static scene).
+  double duration() const { return setup_.moves() ? setup_.motion->duration() : 0.0; }
 
  private:
+  // mu_ held: moves a moving scene to time `tau` (its triangles on the device and mesh_);
+  // nothing for a static one. After a failure the next call moves it again.
+  void move_to(double tau) {
+    if (!setup_.moves() || tau == tau_) return;
+    if (!std::isfinite(tau)) throw InputError("time is not finite");
+    Mesh mesh = setup_.mesh_at(tau);
+    tau_ = std::numeric_limits<double>::quiet_NaN();
+    move_scene_to(*caster_, setup_, tau, mesh);
+    mesh_ = std::move(mesh);
+    tau_ = tau;
+  }
+
+  // A moving scene seen by a static camera is animated for as long as its animation lasts
+  // (a camera's own duration, when it has one, is the clock's range), as in vkpick frames.
+  CameraSpec animation_camera(CameraSpec camera) const {
+    if (setup_.moves() && camera.is_static && !(camera.duration > 0))
+      camera.duration = setup_.motion->duration();
+    return camera;
+  }
+
   void check_validation() const {
     if (std::uint32_t n = caster_->validation_messages(); n > 0)
       throw RuntimeFailure("Vulkan validation reported " + std::to_string(n) + " message(s)");
   }
 
+  // The scene (a moving one's mesh at time 0) and its triangles at time tau_ (mu_ held).
+  SceneSetup setup_;
   Mesh mesh_;
+  double tau_ = 0.0;
   std::optional<CameraSpec> builtin_camera_;
   std::optional<CameraSpec> camera_;
   // Casts the (N, 6) rays with one interval for all of them into `hits` (spec's
@@ -496,14 +536,15 @@ NB_MODULE(_vkpick, m) {
 
   nb::class_<Scene>(m, "Scene")
       .def_static("load", &Scene::load, nb::arg("spec"), nb::arg("backend"), nb::arg("accel"),
-                  nb::arg("device"))
+                  nb::arg("device"), nb::arg("animation"))
       .def_static("from_arrays", &Scene::from_arrays, nb::arg("vertices"), nb::arg("triangles"),
                   nb::arg("object_ids").none(), nb::arg("object_names"), nb::arg("backend"),
                   nb::arg("accel"), nb::arg("device"))
       .def("camera_json", &Scene::camera_json)
       .def("cast_rays", &Scene::cast_rays, nb::arg("rays"), nb::arg("tmin"), nb::arg("tmax"),
-           nb::arg("hits"), nb::arg("max_hits"))
-      .def("test_occlusions", &Scene::test_occlusions, nb::arg("rays"), nb::arg("tmin"), nb::arg("tmax"))
+           nb::arg("hits"), nb::arg("max_hits"), nb::arg("time"))
+      .def("test_occlusions", &Scene::test_occlusions, nb::arg("rays"), nb::arg("tmin"), nb::arg("tmax"),
+           nb::arg("time"))
       .def("pick", &Scene::pick, nb::arg("camera"), nb::arg("time"), nb::arg("pixels"), nb::arg("hits"),
            nb::arg("max_hits"))
       .def("select", &Scene::select, nb::arg("camera"), nb::arg("time"), nb::arg("rect").none(),
@@ -513,7 +554,10 @@ NB_MODULE(_vkpick, m) {
            nb::arg("frames"), nb::arg("out"), nb::arg("images"))
       .def("info", &Scene::info)
       .def("device", &Scene::device)
-      .def("triangle_count", &Scene::triangle_count);
+      .def("triangle_count", &Scene::triangle_count)
+      .def("moves", &Scene::moves)
+      .def("frame_count", &Scene::frame_count, nb::arg("camera"), nb::arg("fps"))
+      .def("duration", &Scene::duration);
 
   // Validation messages of this process so far, those at device and instance teardown
   // included (the tests check it when they finish).

@@ -165,12 +165,20 @@ class Scene:
     ("builtin:room"). ``accel`` is "bvh" or "brute" (the same answers); ``device`` an index
     or a name substring as ``--device`` takes it (None: automatic, or VKPICK_DEVICE).
     A Scene may be used from several threads; it casts one request at a time and releases
-    the GIL while it does."""
+    the GIL while it does.
+
+    A glTF file with animations (and "builtin:orbit") moves: every request is answered at
+    its ``time``, on the same clock as the camera's (seconds), as `vkpick pick --time` and
+    `vkpick frames` answer it (docs/conventions.md, "Animated glTF"). ``animation`` picks one
+    as `--animation` does: None the first, an index or a name, "none" the rest pose."""
 
     def __init__(self, mesh: str | os.PathLike, *, backend: str = "vulkan", accel: str = "bvh",
-                 device: str | int | None = None) -> None:
-        self._args = (os.fspath(mesh), backend, accel, device)
-        self._native = _vkpick.Scene.load(os.fspath(mesh), backend, accel, _device(device))
+                 device: str | int | None = None, animation: int | str | None = None) -> None:
+        if isinstance(animation, bool) or not (animation is None or isinstance(animation, (int, np.integer, str))):
+            raise ValueError(f"animation: expected None, an index or a name, got {animation!r}")
+        choice = "" if animation is None else str(int(animation) if not isinstance(animation, str) else animation)
+        self._args = (os.fspath(mesh), backend, accel, device, animation)
+        self._native = _vkpick.Scene.load(os.fspath(mesh), backend, accel, _device(device), choice)
 
     @classmethod
     def from_arrays(cls, vertices: Any, triangles: Any, *, object_ids: Any = None,
@@ -200,6 +208,16 @@ class Scene:
         return None if text is None else Camera._from_normalized(text)
 
     @property
+    def moves(self) -> bool:
+        """Whether the scene's triangles move with time (an animated glTF file)."""
+        return self._native.moves()
+
+    @property
+    def duration(self) -> float:
+        """How long the scene's animation lasts, in seconds (0 for a static scene)."""
+        return self._native.duration()
+
+    @property
     def device(self) -> str:
         """What answers: the Vulkan device's name, or "cpu reference"."""
         return self._native.device()
@@ -209,7 +227,7 @@ class Scene:
         return json.loads(self._native.info())
 
     def cast_rays(self, rays: Any, *, tmin: float = 0.0, tmax: float = float("inf"),
-                  hits: int | str | None = None, max_hits: int = 64) -> dict:
+                  hits: int | str | None = None, max_hits: int = 64, time: float = 0.0) -> dict:
         """Nearest hits of rays of shape (..., 6): origin xyz, direction xyz (any float
         dtype; the direction need not be unit, t is in its units). A hit counts for
         tmin <= t <= tmax and t > 0. Returns numpy arrays of shape rays.shape[:-1] named as
@@ -223,7 +241,8 @@ class Scene:
         the ray's, t_hit (..., K), primitive_uvs (..., K, 2) and so on, column 0 the nearest
         hit; a ray with fewer hits has misses (inf, INVALID_ID) in the columns after its
         last. ``hits="all"`` answers every accepted hit up to ``max_hits`` (1..1023) in
-        max_hits columns, and adds truncated (...,) bool: the ray had more."""
+        max_hits columns, and adds truncated (...,) bool: the ray had more. A moving scene is
+        cast as it is at ``time`` (`vkpick cast --time`)."""
         r = _float32(rays, "rays", 6)
         lead = r.shape[:-1]
         if hits is None:
@@ -239,7 +258,7 @@ class Scene:
         if int(max_hits) < 0 or (tail and tail[0] < 0):
             raise ValueError(f"hits {hits!r} / max_hits {max_hits!r}: counts are positive")
         t, prim, geom, uv, nrm, pts, cut = self._native.cast_rays(
-            r.reshape(-1, 6), float(tmin), float(tmax), text, int(max_hits))
+            r.reshape(-1, 6), float(tmin), float(tmax), text, int(max_hits), float(time))
         shape = lead + tail
         out = {
             "t_hit": t.reshape(shape),
@@ -254,16 +273,17 @@ class Scene:
         return out
 
     def test_occlusions(self, rays: Any, tnear: float = 0.0, tfar: float = float("inf"),
-                        nthreads: int = 0) -> np.ndarray:
+                        nthreads: int = 0, *, time: float = 0.0) -> np.ndarray:
         """Open3D's RaycastingScene.test_occlusions: a bool array of shape rays.shape[:-1],
         True where the ray (..., 6) hits something with tnear <= t <= tfar (and t > 0), t in
         units of the direction: a segment from origin to origin + tfar * direction. An
         any-hit query (docs/conventions.md, "Queries"): it stops at the first hit it finds.
-        ``nthreads`` is Open3D's and ignored (the device decides)."""
+        ``nthreads`` is Open3D's and ignored (the device decides). A moving scene is cast as
+        it is at ``time``."""
         del nthreads
         r = _float32(rays, "rays", 6)
         lead = r.shape[:-1]
-        return self._native.test_occlusions(r.reshape(-1, 6), float(tnear), float(tfar)) \
+        return self._native.test_occlusions(r.reshape(-1, 6), float(tnear), float(tfar), float(time)) \
             .reshape(lead).astype(bool)
 
     def pick(self, camera: Camera, time: float, pixels: Any, *, hits: int | str | None = None,
@@ -336,9 +356,10 @@ class Scene:
         """Writes frames k of the animation at ``fps`` (default: all) into the folder
         ``out`` exactly as `vkpick frames` names and writes them (frame_KKKKK.npy, and the
         pictures listed in ``images``, e.g. "ids,depth"); no manifest. Returns each frame's
-        file names."""
+        file names. A moving scene seen by a static camera has frames for as long as its
+        animation lasts, as in `vkpick frames`."""
         cam = _camera(camera)
-        ks = (range(len(cam.frame_times(fps))) if frames is None else frames)
+        ks = (range(self._native.frame_count(cam._json, float(fps))) if frames is None else frames)
         ks = [int(k) for k in ks]
         if any(k < 0 for k in ks):
             raise ValueError(f"frames: negative frame index {min(ks)}")
@@ -347,15 +368,14 @@ class Scene:
     def __reduce__(self):  # a Scene travels as its arguments (each process uploads its own)
         if self._args is None:
             raise TypeError("a Scene made from arrays cannot be pickled; send the arrays")
-        mesh, backend, accel, device = self._args
-        return (_rebuild_scene, (mesh, backend, accel, device))
+        return (_rebuild_scene, self._args)
 
     def __repr__(self) -> str:
         return f"<vkpick.Scene {self._native.triangle_count()} triangles on {self.device!r}>"
 
 
-def _rebuild_scene(mesh, backend, accel, device) -> Scene:
-    return Scene(mesh, backend=backend, accel=accel, device=device)
+def _rebuild_scene(mesh, backend, accel, device, animation=None) -> Scene:
+    return Scene(mesh, backend=backend, accel=accel, device=device, animation=animation)
 
 
 def _camera(camera: Any) -> Camera:
