@@ -93,17 +93,23 @@ int run_serve(ServeOptions& opts) {
   if (!opts.scene_root.empty() && !std::filesystem::is_directory(opts.scene_root))
     throw InputError("--scene-root " + opts.scene_root + " is not an existing folder");
   Scene scene = load_scene(opts.scene);
-  // The service's requests carry no scene time: a moving scene is refused, not served at rest.
-  require_static(scene, "vkpick serve");
   const char* fault = std::getenv("VKPICK_FAULT");
   auto faults = service::parse_faults(fault ? fault : "");
   if (faults) std::cerr << "vkpick serve: VKPICK_FAULT=" << fault << ": injecting device faults\n";
   // The host keeps each scene: a device made again after a loss gets it from here, nothing
-  // is read from disk again. On the Vulkan BVH backend the host keeps the BVH itself, built
-  // here once per scene: every device, the first and each one made again, only uploads it.
+  // is read from disk again. On the Vulkan BVH backend the host keeps the BVH of a static
+  // scene itself, built here once per scene: every device, the first and each one made
+  // again, only uploads it. A moving scene is made at time 0 as the CLI makes it (its
+  // meshes as instances on the Vulkan BVH backend) and moved to each request's time.
   service::SceneFactory make = [backend = opts.scene.backend, device = device_choice_from(opts.scene.device),
-                                accel = opts.scene.accel, faults](const Mesh& mesh) -> service::CasterFactory {
-    auto triangles = std::make_shared<const std::vector<gpu::Triangle>>(to_gpu_triangles(mesh));
+                                accel = opts.scene.accel,
+                                faults](std::shared_ptr<const SceneSetup> setup) -> service::CasterFactory {
+    if (setup->moves()) {
+      return [backend, device, accel, setup, faults] {
+        return service::with_faults(make_scene_caster(backend, device, accel, *setup, 0.0, setup->mesh), faults);
+      };
+    }
+    auto triangles = std::make_shared<const std::vector<gpu::Triangle>>(to_gpu_triangles(setup->mesh));
     if (backend == Backend::vulkan && accel == Accel::bvh) {
       auto bvh = std::make_shared<const HostBvh>(*triangles);
       return [device, bvh, faults] { return service::with_faults(make_caster_from_bvh(device, bvh), faults); };
@@ -124,7 +130,8 @@ int run_serve(ServeOptions& opts) {
   so.on_device_gone = [&shutdown] { shutdown.request("the device was lost and could not be made again"); };
   const std::string source = scene.mesh.source;
   const std::size_t triangle_count = scene.mesh.triangles.size();
-  service::Service svc(std::move(scene.mesh), std::move(scene.camera), std::move(make), so);
+  CameraSpec camera = scene.camera;
+  service::Service svc(std::move(scene), std::move(camera), std::move(make), so);
   std::cerr << "vkpick serve: " << source << " (" << triangle_count << " triangles) on " << svc.device_name()
             << "\n";
   // The handler goes before svc does, whichever way this function ends.
@@ -137,10 +144,9 @@ int run_serve(ServeOptions& opts) {
     std::cerr << "vkpick serve: SIGHUP: reloading " << mesh << (camera.empty() ? "" : " and " + camera) << "\n";
     try {
       SceneSetup setup = open_scene(mesh, camera, animation);
-      require_static(setup, "vkpick serve");
       std::optional<CameraSpec> cam;
-      if (!camera.empty()) cam = std::move(setup.camera);
-      svc.reload(std::move(setup.mesh), std::move(cam));
+      if (!camera.empty()) cam = setup.camera;
+      svc.reload(std::move(setup), std::move(cam));
     } catch (const std::exception& e) {
       std::cerr << "vkpick serve: scene reload failed, the old scene serves on: " << e.what() << std::endl;
     }

@@ -208,14 +208,6 @@ std::vector<glm::dmat4> SceneSetup::world_at(double tau) const {
   return world_matrices(*graph, motion ? motion->pose(tau) : rest_pose(*graph));
 }
 
-void require_static(const SceneSetup& scene, const std::string& front_end) {
-  if (!scene.moves()) return;
-  const std::size_t i = *scene.motion->animation_index();
-  throw InputError(scene.mesh.source + " is animated (animation " + std::to_string(i) + " '" +
-                   printable(scene.motion->animation()->name) + "'); " + front_end +
-                   " casts static scenes only: pass --animation none for the rest pose");
-}
-
 gpu::Ray make_ray(glm::vec3 origin, glm::vec3 direction, float tmin, float tmax) {
   gpu::Ray r{};
   r.origin = glm::vec4(origin, tmin);

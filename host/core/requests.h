@@ -86,11 +86,6 @@ SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_pa
 // arbitrary rays or only describe the mesh (vkpick cast, info).
 SceneSetup open_mesh(const std::string& mesh_spec, const std::string& animation = "");
 
-// For the front ends that cast static scenes only (the service, the Python package):
-// InputError when the scene moves, saying which animation was chosen and that
-// `--animation none` gives the rest pose.
-void require_static(const SceneSetup& scene, const std::string& front_end);
-
 // What a pick or a cast answers per ray (docs/conventions.md, "Queries"): the nearest hit
 // (the default), the first K accepted hits, every accepted hit up to max_hits, or whether
 // any triangle is accepted.

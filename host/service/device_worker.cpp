@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <iostream>
+#include <limits>
 #include <new>
 
 #include "core/engine_client.h"
@@ -31,14 +32,23 @@ bool same_spec(const HitsSpec& a, const HitsSpec& b) {
 
 }  // namespace
 
-DeviceWorker::DeviceWorker(CasterFactory factory, const Limits& limits, std::function<void()> on_give_up)
+DeviceWorker::DeviceWorker(CasterFactory factory, const Limits& limits, std::function<void()> on_give_up,
+                           SceneMover mover)
     : factory_(std::move(factory)),
+      mover_(std::move(mover)),
       on_give_up_(std::move(on_give_up)),
       caster_(factory_()),
       limits_(limits),
       device_name_(caster_->describe()) {
   note_scene();
   thread_ = std::thread([this] { run(); });
+}
+
+void DeviceWorker::at(double tau) {
+  if (!mover_ || tau == at_) return;
+  at_ = std::numeric_limits<double>::quiet_NaN();
+  mover_(*caster_, tau);
+  at_ = tau;
 }
 
 void DeviceWorker::note_scene() {
@@ -198,6 +208,7 @@ void DeviceWorker::recover() {
       ++dispatches_;
       fresh->cast_rays(std::span<const gpu::Ray>(&probe, 1), std::span<gpu::Hit>(&hit, 1));
       caster_ = std::move(fresh);
+      at_ = 0;  // a factory makes a moving scene at time 0
       note_scene();
       ++recoveries_;
       state_ = DeviceState::ok;
@@ -274,7 +285,8 @@ void DeviceWorker::run_small(std::vector<JobPtr> batch) {
     auto it = std::find_if(groups.begin(), groups.end(), [&](const std::vector<JobPtr*>& g) {
       const DeviceJob& first = **g.front();
       return first.kind == job->kind && same_spec(first.hits_spec(), job->hits_spec()) &&
-             (job->kind == DeviceJob::Kind::rays || same_view(first.view, job->view));
+             (job->kind == DeviceJob::Kind::rays || same_view(first.view, job->view)) &&
+             (!mover_ || first.scene_time == job->scene_time);
     });
     if (it == groups.end()) {
       groups.push_back({&job});
@@ -315,6 +327,7 @@ void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
         staged_pixels.insert(staged_pixels.end(), (*job)->pick.pixels.begin(), (*job)->pick.pixels.end());
     }
     if (total > 0) {
+      at((*group.front())->scene_time);
       busy_since_ns_ = now_ns();
       ++dispatches_;
       if (rays) {
@@ -366,6 +379,7 @@ void DeviceWorker::between_pieces(const DeviceJob& job, const std::string& timeo
   }
   if (!waiting.empty()) run_small(std::move(waiting));
   if (!device_ok()) throw ServiceError(ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
+  at(job.scene_time);  // they may have moved the scene to their own times
   busy_since_ns_ = now_ns();
 }
 
@@ -379,6 +393,7 @@ bool DeviceWorker::run_alone(DeviceJob& job, const std::function<void()>& work) 
     return false;
   }
   try {
+    at(job.scene_time);
     busy_since_ns_ = now_ns();
     work();
     return true;

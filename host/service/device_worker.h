@@ -12,6 +12,11 @@
 // meanwhile are served between its tiles; a selection runs alone the same way, through its
 // executor, chunk by chunk.
 //
+// A moving scene (a glTF animation) is cast at each job's scene_time: the worker moves the
+// caster there (SceneMover) before the job's dispatch, and again after the small jobs it
+// served between a frame's or a selection's pieces; only jobs of one time share a
+// dispatch. A caster made again after a loss starts at time 0 and is moved the same way.
+//
 // Device failures never hang a request: a lost device answers device_lost for the batch
 // in flight, then the worker recovers: it drops the lost caster, makes a new one with the
 // factory (a new device, the scene uploaded again from the host's copy) and checks it
@@ -70,6 +75,8 @@ struct DeviceJob {
   SelectArea area{};
   std::span<const std::uint32_t> triangle_object;  // select: the scene's mesh's
   Clock::time_point deadline;
+  // A moving scene's time for this job (its request's "time"); unused for a static scene.
+  double scene_time = 0;
   std::promise<DeviceResult> done;
 
   std::size_t ray_count() const { return kind == Kind::rays ? cast.rays.size() : pick.pixels.size(); }
@@ -101,14 +108,18 @@ struct DeviceStatus {
   double scene_build_ms = -1;
 };
 
-// Makes a caster: a device with the scene on it. Throws when it cannot.
+// Makes a caster: a device with the scene on it (a moving scene at time 0). Throws when it
+// cannot.
 using CasterFactory = std::function<std::unique_ptr<Caster>()>;
+// Moves a caster of a moving scene to time tau (move_scene_to); empty for a static scene.
+using SceneMover = std::function<void(Caster&, double tau)>;
 
 class DeviceWorker {
  public:
   // Makes the first caster at once (its errors propagate); on_give_up runs on the
   // worker's thread when recovery gives up.
-  DeviceWorker(CasterFactory factory, const Limits& limits, std::function<void()> on_give_up = {});
+  DeviceWorker(CasterFactory factory, const Limits& limits, std::function<void()> on_give_up = {},
+               SceneMover mover = {});
   ~DeviceWorker();  // stop()
   DeviceWorker(const DeviceWorker&) = delete;
   DeviceWorker& operator=(const DeviceWorker&) = delete;
@@ -146,8 +157,13 @@ class DeviceWorker {
   // Answers device_lost to queued jobs past their deadline (mu_ held).
   void expire_queued_locked(const std::string& why);
   bool device_ok() const { return state_ == DeviceState::ok; }
+  // A moving scene's caster moved to time tau (nothing when it is there, or the scene is
+  // static). After a failure the next call moves it again.
+  void at(double tau);
 
   CasterFactory factory_;
+  SceneMover mover_;
+  double at_ = 0;  // the time the caster's scene is at (device thread; NaN: unknown)
   std::function<void()> on_give_up_;
   std::unique_ptr<Caster> caster_;
   const Limits limits_;

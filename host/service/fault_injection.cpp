@@ -40,6 +40,13 @@ class FaultyCaster final : public Caster {
     before();
     inner_->query_rays(query, rays, hits);
   }
+  // Moving the scene (a moving scene's requests at their times) counts as no dispatch.
+  void replace_triangles(std::vector<gpu::Triangle> triangles) override {
+    inner_->replace_triangles(std::move(triangles));
+  }
+  void move_to(std::span<const VkpInstance> placements, const Mesh& mesh) override {
+    inner_->move_to(placements, mesh);
+  }
   std::string describe() const override { return inner_->describe(); }
   uint32_t validation_messages() const override { return inner_->validation_messages(); }
   std::optional<VkpSceneStats> scene_stats() const override { return inner_->scene_stats(); }

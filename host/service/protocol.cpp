@@ -311,8 +311,9 @@ gpu::Ray ray(const json& r, std::size_t i) {
   return make_ray(o, d, tmin, tmax);
 }
 
-CastRequest cast_body(const json& j, const Limits& limits) {
-  only_keys(j, {"id", "op", "rays", "hits", "max_hits", "query"}, "a cast request");
+CastRequest cast_body(const json& j, const Limits& limits, double& time) {
+  only_keys(j, {"id", "op", "time", "rays", "hits", "max_hits", "query"}, "a cast request");
+  if (const json* t = find(j, "time")) time = number(*t, "time");
   CastRequest r;
   r.hits = hits_spec(j);
   const json& rays = require(j, "rays", "a cast request");
@@ -364,7 +365,7 @@ Request body_for(Op op, const json& j, const Limits& limits, bool http) {
   r.op = op;
   switch (op) {
     case Op::pick: r.body = pick_body(j, limits); break;
-    case Op::cast: r.body = cast_body(j, limits); break;
+    case Op::cast: r.body = cast_body(j, limits, r.cast_time); break;
     case Op::camera: r.body = camera_body(j, http); break;
     case Op::frame: r.body = frame_body(j); break;
     case Op::select: r.body = select_body(j, limits); break;

@@ -85,6 +85,8 @@ struct Request {
   Op op = Op::health;
   nlohmann::json id;                 // null when the request had none
   std::variant<NoBody, PickRequest, CastRequest, CameraRequest, FrameFileRequest, SelectRequest> body;
+  // A cast's "time": when a moving scene is cast (pick, select and frame carry theirs).
+  double cast_time = 0;
 };
 
 // A request line or body: the request, or the error to answer with whatever id could be

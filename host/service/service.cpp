@@ -8,6 +8,7 @@
 #include "core/errors.h"
 #include "core/executors.h"
 #include "core/requests.h"
+#include "core/scene_caster.h"
 #include "io/npy.h"
 #include "core/pick_output.h"
 #include "version.h"
@@ -55,8 +56,10 @@ class OutRootFrameSink final : public FrameSink {
 // A frame's four pictures, made in memory as its rows arrive.
 class PicturesFrameSink final : public FrameSink {
  public:
-  PicturesFrameSink(const ImageScene& scene, const gpu::View& view, std::shared_ptr<FramePictures> pictures)
-      : pictures_(std::move(pictures)) {
+  // `keep` holds what `scene` refers to (a moving scene's triangles at the frame's time).
+  PicturesFrameSink(const ImageScene& scene, const gpu::View& view, std::shared_ptr<FramePictures> pictures,
+                    std::shared_ptr<const void> keep = {})
+      : pictures_(std::move(pictures)), keep_(std::move(keep)) {
     std::array<std::vector<std::uint8_t>*, 4> outputs{};
     for (std::size_t i = 0; i < outputs.size(); ++i) outputs[i] = &pictures_->png[i];
     images_ = std::make_unique<FrameImages>(scene, view, kImageKinds, outputs);
@@ -66,8 +69,19 @@ class PicturesFrameSink final : public FrameSink {
 
  private:
   std::shared_ptr<FramePictures> pictures_;
+  std::shared_ptr<const void> keep_;
   std::unique_ptr<FrameImages> images_;
 };
+
+// A moving scene's pictures' data at one time, with the triangles it refers to.
+struct ImageSceneAt {
+  explicit ImageSceneAt(std::shared_ptr<const Mesh> m) : mesh(std::move(m)), images(*mesh, kImageKinds) {}
+  std::shared_ptr<const Mesh> mesh;
+  ImageScene images;
+};
+
+// The times of a moving scene whose triangles LiveScene::mesh_at keeps.
+constexpr std::size_t kMovedMeshes = 8;
 
 std::string viewport_text(const CameraSpec& c) {
   return std::to_string(c.width) + "x" + std::to_string(c.height);
@@ -75,23 +89,44 @@ std::string viewport_text(const CameraSpec& c) {
 
 }  // namespace
 
-LiveScene::LiveScene(Mesh m, const SceneFactory& factory, const Limits& limits, std::function<void()> on_device_gone)
-    : mesh(std::move(m)),
+LiveScene::LiveScene(std::shared_ptr<const SceneSetup> s, const SceneFactory& factory, const Limits& limits,
+                     std::function<void()> on_device_gone)
+    : setup(std::move(s)),
+      mesh(setup->mesh),
       hash(mesh_hash(mesh)),
       image_scene(mesh, kImageKinds),
-      worker(factory(mesh), limits, std::move(on_device_gone)) {}
+      worker(factory(setup), limits, std::move(on_device_gone),
+             setup->moves() ? SceneMover([this](Caster& caster, double tau) {
+               move_scene_to(caster, *setup, tau, *mesh_at(tau));
+             })
+                            : SceneMover()) {}
+
+std::shared_ptr<const Mesh> LiveScene::mesh_at(double tau) const {
+  if (!setup->moves()) return std::shared_ptr<const Mesh>(setup, &setup->mesh);
+  {
+    std::lock_guard lk(moved_mu_);
+    for (const auto& [t, m] : moved_)
+      if (t == tau) return m;
+  }
+  auto m = std::make_shared<const Mesh>(setup->mesh_at(tau));
+  std::lock_guard lk(moved_mu_);
+  if (moved_.size() >= kMovedMeshes) moved_.erase(moved_.begin());
+  moved_.emplace_back(tau, m);
+  return m;
+}
 
 LiveScene::~LiveScene() {
   worker.stop();
   if (retired) *retired += worker.status().validation_messages;
 }
 
-Service::Service(Mesh mesh, CameraSpec camera, SceneFactory make_scene, ServiceOptions options)
+Service::Service(SceneSetup scene, CameraSpec camera, SceneFactory make_scene, ServiceOptions options)
     : make_scene_(std::move(make_scene)),
       options_(std::move(options)),
       out_root_(options_.out_root.empty() ? nullptr : std::make_unique<OutRoot>(options_.out_root)),
       started_(Clock::now()),
-      scene_(std::make_shared<LiveScene>(std::move(mesh), make_scene_, options_.limits, options_.on_device_gone)),
+      scene_(std::make_shared<LiveScene>(std::make_shared<const SceneSetup>(std::move(scene)), make_scene_,
+                                         options_.limits, options_.on_device_gone)),
       camera_(std::make_shared<const CameraSpec>(std::move(camera))) {
   scene_->retired = retired_validation_;
 }
@@ -119,7 +154,7 @@ std::shared_ptr<LiveScene> Service::scene() const {
   return scene_;
 }
 
-std::string Service::reload(Mesh mesh, std::optional<CameraSpec> camera) {
+std::string Service::reload(SceneSetup scene, std::optional<CameraSpec> camera) {
   std::lock_guard serial(reload_mu_);
   if (shutting_down_) throw ServiceError(ErrorCode::shutting_down, "the service is shutting down");
   std::shared_ptr<const CameraSpec> cam;
@@ -128,7 +163,8 @@ std::string Service::reload(Mesh mesh, std::optional<CameraSpec> camera) {
     if (cam->is_static) view_frame_at(*cam, 0.0);  // throws InputError for a degenerate camera
   }
   // Made and uploaded while the old scene serves; only the swap below is under the lock.
-  auto next = std::make_shared<LiveScene>(std::move(mesh), make_scene_, options_.limits, options_.on_device_gone);
+  auto next = std::make_shared<LiveScene>(std::make_shared<const SceneSetup>(std::move(scene)), make_scene_,
+                                          options_.limits, options_.on_device_gone);
   next->retired = retired_validation_;
   std::shared_ptr<LiveScene> old;
   {
@@ -212,11 +248,9 @@ Response Service::reload_request(std::string_view body) {
       if (j.contains("camera") && j["camera"].is_string()) {
         const std::string cam_path = under_scene_root(root, "camera", j["camera"].get<std::string>()).string();
         setup = open_scene(mesh_path, cam_path, options_.animation);
-        require_static(setup, "the service");
-        cam = std::move(setup.camera);
+        cam = setup.camera;
       } else {
         setup = open_scene(mesh_path, "", options_.animation);
-        require_static(setup, "the service");
         if (j.contains("camera") && !j["camera"].is_null()) {
           if (!j["camera"].is_object())
             throw ServiceError(ErrorCode::bad_request, "\"camera\" must be a camera object or a path under --scene-root");
@@ -228,7 +262,7 @@ Response Service::reload_request(std::string_view body) {
     }
     std::string hash;
     try {
-      hash = reload(std::move(setup.mesh), std::move(cam));
+      hash = reload(std::move(setup), std::move(cam));
     } catch (const InputError& e) {
       throw ServiceError(ErrorCode::bad_scene, e.what());
     } catch (const ServiceError&) {
@@ -276,7 +310,7 @@ Pending Service::submit(Parsed parsed) {
   if (shutting_down_) return ready(p, error(req.id, ErrorCode::shutting_down, "the service is shutting down"));
   switch (req.op) {
     case Op::pick: return submit_pick(std::move(p), std::get<PickRequest>(req.body));
-    case Op::cast: return submit_cast(std::move(p), std::get<CastRequest>(req.body));
+    case Op::cast: return submit_cast(std::move(p), std::get<CastRequest>(req.body), req.cast_time);
     case Op::frame: return submit_frame(std::move(p), std::get<FrameFileRequest>(req.body));
     case Op::select: return submit_select(std::move(p), std::get<SelectRequest>(req.body));
     case Op::camera: {
@@ -328,6 +362,8 @@ Pending Service::submit_pick(Pending p, PickRequest& req) {
   job.pick.pixels = req.pixels;
   job.pick.hits = req.hits;
   job.deadline = p.deadline_;
+  job.scene_time = req.time;
+  p.mesh_ = p.scene_->mesh_at(req.time);
   p.pick_ = std::move(req);
   p.future_ = p.scene_->worker.submit(std::move(job));
   return p;
@@ -350,6 +386,8 @@ Pending Service::submit_select(Pending p, SelectRequest& req) {
   }
   job.kind = DeviceJob::Kind::select;
   job.view = job.area.view;
+  job.scene_time = req.time;
+  p.mesh_ = p.scene_->mesh_at(req.time);
   job.select = std::move(req);
   job.triangle_object = p.scene_->mesh.triangle_object;  // the job's scene outlives it
   job.deadline = p.deadline_;
@@ -357,9 +395,11 @@ Pending Service::submit_select(Pending p, SelectRequest& req) {
   return p;
 }
 
-Pending Service::submit_cast(Pending p, CastRequest& req) {
+Pending Service::submit_cast(Pending p, CastRequest& req, double time) {
   DeviceJob job;
   job.kind = DeviceJob::Kind::rays;
+  job.scene_time = time;
+  p.mesh_ = p.scene_->mesh_at(time);
   p.cast_hits_ = req.hits;
   job.cast = std::move(req);
   job.deadline = p.deadline_;
@@ -401,6 +441,7 @@ Pending Service::submit_frame(Pending p, FrameFileRequest& req) {
   job.kind = DeviceJob::Kind::frame;
   job.view = p.view_;
   job.deadline = p.deadline_;
+  job.scene_time = req.frame.time;
   job.sink = std::move(sink);
   p.future_ = p.scene_->worker.submit(std::move(job));
   return p;
@@ -442,7 +483,13 @@ ImageAnswer Service::image(const ImageQuery& q) {
   job.kind = DeviceJob::Kind::frame;
   job.view = view;
   job.deadline = deadline;
-  job.sink = std::make_unique<PicturesFrameSink>(scene->image_scene, view, pictures);
+  job.scene_time = q.time;
+  if (scene->moves()) {
+    auto at = std::make_shared<const ImageSceneAt>(scene->mesh_at(q.time));
+    job.sink = std::make_unique<PicturesFrameSink>(at->images, view, pictures, at);
+  } else {
+    job.sink = std::make_unique<PicturesFrameSink>(scene->image_scene, view, pictures);
+  }
   std::future<DeviceResult> done = scene->worker.submit(std::move(job));
   if (done.wait_until(deadline + std::chrono::milliseconds(100)) != std::future_status::ready) {
     a.error = error(nullptr, ErrorCode::timeout,
@@ -478,17 +525,17 @@ Response Service::finish(Pending& p) {
   switch (p.op_) {
     case Op::pick:
       for (const PickRecord& rec : pick_records(p.view_, p.pick_, r.hits))
-        hits.push_back(pick_to_json(scene.mesh, rec));
+        hits.push_back(pick_to_json(*p.mesh_, rec));
       return ok({{"id", p.id_}, {"mesh_hash", scene.hash}, {"hits", std::move(hits)}});
     case Op::cast:
     {
       const std::size_t slots = p.cast_hits_.query().slots;
       for (std::size_t i = 0; i + slots <= r.hits.size(); i += slots)
-        hits.push_back(ray_hit_json(scene.mesh, p.cast_hits_, std::span<const gpu::Hit>(r.hits).subspan(i, slots)));
+        hits.push_back(ray_hit_json(*p.mesh_, p.cast_hits_, std::span<const gpu::Hit>(r.hits).subspan(i, slots)));
     }
       return ok({{"id", p.id_}, {"mesh_hash", scene.hash}, {"hits", std::move(hits)}});
     case Op::select: {
-      json body = selection_to_json(scene.mesh, r.selection);
+      json body = selection_to_json(*p.mesh_, r.selection);
       body["id"] = p.id_;
       body["mesh_hash"] = scene.hash;
       return ok(std::move(body));
@@ -558,7 +605,9 @@ json Service::info_json() const {
            {{"source", mesh_.source},
             {"triangles", mesh_.triangles.size()},
             {"objects", objects},
-            {"hash", scene->hash}}},
+            {"hash", scene->hash},
+            {"moves", scene->moves()},
+            {"duration", scene->moves() ? json(scene->setup->motion->duration()) : json(nullptr)}}},
           {"camera", camera_to_json(*cam)},
           {"scene_root", options_.scene_root.empty() ? json(nullptr) : json(options_.scene_root)},
           {"reloads", {{"done", reloads_.load()}, {"failed", failed_reloads_.load()}}},

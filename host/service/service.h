@@ -22,6 +22,7 @@
 #include "core/camera.h"
 #include "core/caster.h"
 #include "core/mesh.h"
+#include "core/requests.h"
 #include "service/device_worker.h"
 #include "service/images.h"
 #include "service/limits.h"
@@ -41,28 +42,41 @@ struct ServiceOptions {
   std::function<void()> on_device_gone;
   // PUT /v1/scene reads meshes and camera files only under this folder; empty: refused.
   std::string scene_root;
-  // --animation of `vkpick serve`, also for reloaded scenes: the service casts static
-  // scenes only, so a scene that moves under it is refused (require_static).
+  // --animation of `vkpick serve`, also for reloaded scenes. A scene that moves is cast at
+  // each request's time (pick, select, frame and image at theirs, cast at its "time").
   std::string animation;
 };
 
-// Makes the caster factory of a mesh: the device worker of a scene calls it once, and
-// again whenever the device is lost. The mesh outlives the factory.
-using SceneFactory = std::function<CasterFactory(const Mesh&)>;
+// Makes the caster factory of a scene: the device worker of a scene calls it once, and
+// again whenever the device is lost (a moving scene's caster at time 0).
+using SceneFactory = std::function<CasterFactory(std::shared_ptr<const SceneSetup>)>;
 
-// One scene as it serves: the mesh, its hash, its pictures' data and the device worker
-// that holds it on the device. A reload makes a new one beside the old; requests hold the
-// scene they were accepted on until they are answered, so the old one lives (and its
-// worker answers its queue) until its last request is done.
+// One scene as it serves: the mesh (a moving scene's at time 0), its hash, its pictures'
+// data and the device worker that holds it on the device. A reload makes a new one beside
+// the old; requests hold the scene they were accepted on until they are answered, so the
+// old one lives (and its worker answers its queue) until its last request is done.
 struct LiveScene {
-  LiveScene(Mesh mesh, const SceneFactory& factory, const Limits& limits, std::function<void()> on_device_gone);
+  LiveScene(std::shared_ptr<const SceneSetup> setup, const SceneFactory& factory, const Limits& limits,
+            std::function<void()> on_device_gone);
   ~LiveScene();  // stops the worker, adding its validation messages to `retired`
+  // The triangles at time tau (for points, normals and pictures): `mesh` for a static
+  // scene; a moving scene's flattened at tau, the latest few times kept.
+  std::shared_ptr<const Mesh> mesh_at(double tau) const;
+  bool moves() const { return setup->moves(); }
+
   std::shared_ptr<std::atomic<std::uint32_t>> retired;
-  const Mesh mesh;
+  const std::shared_ptr<const SceneSetup> setup;
+  const Mesh& mesh;
   const std::string hash;
   const ImageScene image_scene;
   ImageCache image_cache;
-  DeviceWorker worker;
+
+ private:
+  mutable std::mutex moved_mu_;
+  mutable std::vector<std::pair<double, std::shared_ptr<const Mesh>>> moved_;  // newest last
+
+ public:
+  DeviceWorker worker;  // last: its thread may call mesh_at
 };
 
 struct Response {
@@ -104,6 +118,7 @@ struct ImageAnswer {
   // What formatting the device's hits needs.
   gpu::View view_{};
   PickRequest pick_;  // a pick: its pixels and time
+  std::shared_ptr<const Mesh> mesh_;  // pick, cast, select: the triangles at its time
   HitsSpec cast_hits_;  // a cast: what it asked per ray
   double time_ = 0;   // a frame
 
@@ -115,7 +130,7 @@ class Service {
  public:
   // make_caster makes the device's caster from the host's copy of the scene: once now,
   // and again whenever the device is lost (docs/service.md, "Recovery").
-  Service(Mesh mesh, CameraSpec camera, SceneFactory make_scene, ServiceOptions options);
+  Service(SceneSetup scene, CameraSpec camera, SceneFactory make_scene, ServiceOptions options);
   ~Service();
 
   Pending submit(Parsed parsed);
@@ -137,11 +152,11 @@ class Service {
 
   std::uint32_t validation_messages() const;
 
-  // Loads `mesh` beside the scene serving now (a new device worker from the factory) and
+  // Loads `scene` beside the scene serving now (a new device worker from the factory) and
   // swaps it in, with `camera` when given (else the current camera stays). Requests
   // accepted before the swap are answered from the old scene. Throws (the old scene then
   // keeps serving) when the new one cannot be put on the device. Returns the new hash.
-  std::string reload(Mesh mesh, std::optional<CameraSpec> camera);
+  std::string reload(SceneSetup scene, std::optional<CameraSpec> camera);
   // PUT /v1/scene: {"mesh": PATH, "camera": CAMERA or PATH} with paths under
   // --scene-root (docs/service.md, "Reload").
   Response reload_request(std::string_view body);
@@ -162,7 +177,7 @@ class Service {
   Response ok(nlohmann::json body);
   Pending ready(Pending& p, Response r);
   Pending submit_pick(Pending p, PickRequest& req);
-  Pending submit_cast(Pending p, CastRequest& req);
+  Pending submit_cast(Pending p, CastRequest& req, double time);
   Pending submit_frame(Pending p, FrameFileRequest& req);
   Pending submit_select(Pending p, SelectRequest& req);
   std::shared_ptr<const CameraSpec> camera() const;

@@ -656,12 +656,6 @@ def test_gltf_camera_needs_a_camera(vk, animated, tmp_path, write):
                        "--size applies to --camera gltf")
 
 
-def test_serve_refuses_a_moving_scene(vk, animated):
-    doc, path, cam = animated
-    expect_input_error(vk("serve", "--mesh", path, "--camera", cam), "animated.gltf", "animation 0 'wave'",
-                       "static scenes only", "--animation none")
-
-
 # ---- builtin:orbit -----------------------------------------------------------------------
 
 ORBIT_CUBE = [-0.5, -0.5, -0.5, 0.5, -0.5, -0.5, 0.5, 0.5, -0.5, -0.5, 0.5, -0.5,
@@ -714,5 +708,3 @@ def test_orbit_moves_and_equals_its_flattened_scene(vk, tmp_path):
     # Its riding camera.
     r = vk("pick", "--mesh", "builtin:orbit", "--camera", "gltf:rider", "--time", "1.5", "--pixel", "320,240")
     assert r.code == 0 and r.json_lines()[0]["hit"], r.err
-    # The service casts static scenes only.
-    expect_input_error(vk("serve", "--mesh", "builtin:orbit"), "builtin:orbit", "static scenes only")
