@@ -248,15 +248,11 @@ fn arbitrary_rays_agree_including_axis_parallel_ones() {
     assert_no_validation_messages(&ctx);
 }
 
-#[test]
-fn rays_grazing_the_scene_box_agree() {
-    // The shader's scene-box test runs before the root: rays at the vertices that span the
-    // box, and rays lying in its faces, must be kept exactly as the root's test keeps them.
-    let ctx = context();
-    let tris = soup(3000, 50.0, 21);
-    let (bvh, brute) = both(&ctx, &tris);
+/// The vertices of hittable triangles with the least and the greatest coordinate on each
+/// axis (they span the scene box): (vertex, axis, whether the greatest), axis by axis.
+fn extreme_vertices(tris: &[Triangle]) -> Vec<([f32; 3], usize, bool)> {
     let hittable = tris.iter().filter(|t| t.v0[3] != 0.0);
-    let mut extremes: Vec<[f32; 3]> = Vec::new();
+    let mut out = Vec::new();
     for k in 0..3 {
         for pick_max in [false, true] {
             let key = |v: &[f32; 4]| if pick_max { v[k] } else { -v[k] };
@@ -265,9 +261,23 @@ fn rays_grazing_the_scene_box_agree() {
                 .flat_map(|t| [t.v0, t.v1, t.v2])
                 .max_by(|a, b| key(a).total_cmp(&key(b)))
                 .unwrap();
-            extremes.push([v[0], v[1], v[2]]);
+            out.push(([v[0], v[1], v[2]], k, pick_max));
         }
     }
+    out
+}
+
+#[test]
+fn rays_grazing_the_scene_box_agree() {
+    // The shader's scene-box test runs before the root: rays at the vertices that span the
+    // box, and rays lying in its faces, must be kept exactly as the root's test keeps them.
+    let ctx = context();
+    let tris = soup(3000, 50.0, 21);
+    let (bvh, brute) = both(&ctx, &tris);
+    let extremes: Vec<[f32; 3]> = extreme_vertices(&tris)
+        .into_iter()
+        .map(|(p, _, _)| p)
+        .collect();
     let mut rays = Vec::new();
     let mut r = Rng::new(5);
     for p in &extremes {
@@ -364,37 +374,28 @@ fn rays_answered_on_the_host_agree_at_the_box_faces_and_interval_ends() {
     let ctx = context();
     let tris = well_shaped_soup(2000, 50.0, 33);
     let (bvh, brute) = both(&ctx, &tris);
-    let hittable = tris.iter().filter(|t| t.v0[3] != 0.0);
     let mut rays = Vec::new();
     let mut r = Rng::new(9);
-    for k in 0..3 {
-        for pick_max in [false, true] {
-            let key = |v: &[f32; 4]| if pick_max { v[k] } else { -v[k] };
-            let p = hittable
-                .clone()
-                .flat_map(|t| [t.v0, t.v1, t.v2])
-                .max_by(|a, b| key(a).total_cmp(&key(b)))
-                .unwrap();
-            let outward = if pick_max { 1.0 } else { -1.0 };
-            for i in 0..300 {
-                // Into the box through the face at p, steeply or (every other ray) almost
-                // in the face's plane.
-                let mut d = [r.range(-1.0, 1.0), r.range(-1.0, 1.0), r.range(-1.0, 1.0)];
-                d[k] = -outward
-                    * if i % 2 == 0 {
-                        r.range(0.2, 1.0)
-                    } else {
-                        r.range(1e-4, 1e-2)
-                    };
-                let o = [p[0] - 60.0 * d[0], p[1] - 60.0 * d[1], p[2] - 60.0 * d[2]];
-                rays.push(ray(o, d, 0.0, f32::INFINITY));
-                // Leaving the box from just outside the face.
-                let mut o = [p[0], p[1], p[2]];
-                o[k] += outward * 0.5;
-                let mut away = d;
-                away[k] = -d[k];
-                rays.push(ray(o, away, 0.0, f32::INFINITY));
-            }
+    for (p, k, pick_max) in extreme_vertices(&tris) {
+        let outward = if pick_max { 1.0 } else { -1.0 };
+        for i in 0..300 {
+            // Into the box through the face at p, steeply or (every other ray) almost
+            // in the face's plane.
+            let mut d = [r.range(-1.0, 1.0), r.range(-1.0, 1.0), r.range(-1.0, 1.0)];
+            d[k] = -outward
+                * if i % 2 == 0 {
+                    r.range(0.2, 1.0)
+                } else {
+                    r.range(1e-4, 1e-2)
+                };
+            let o = [p[0] - 60.0 * d[0], p[1] - 60.0 * d[1], p[2] - 60.0 * d[2]];
+            rays.push(ray(o, d, 0.0, f32::INFINITY));
+            // Leaving the box from just outside the face.
+            let mut o = [p[0], p[1], p[2]];
+            o[k] += outward * 0.5;
+            let mut away = d;
+            away[k] = -d[k];
+            rays.push(ray(o, away, 0.0, f32::INFINITY));
         }
     }
     let first = cast_rays(&brute, &rays);
