@@ -80,8 +80,12 @@ struct ImageSceneAt {
   ImageScene images;
 };
 
-// The times of a moving scene whose triangles LiveScene::mesh_at keeps.
-constexpr std::size_t kMovedMeshes = 8;
+// The times of a moving scene whose triangles LiveScene::mesh_at keeps: up to 8, as many
+// as fit in 8M triangles, and at least 2 (the time being cast and the next).
+std::size_t moved_meshes_kept(const Mesh& mesh) {
+  const std::size_t fit = (std::size_t{8} << 20) / std::max<std::size_t>(mesh.triangles.size(), 1);
+  return std::clamp<std::size_t>(fit, 2, 8);
+}
 
 std::string viewport_text(const CameraSpec& c) {
   return std::to_string(c.width) + "x" + std::to_string(c.height);
@@ -110,7 +114,7 @@ std::shared_ptr<const Mesh> LiveScene::mesh_at(double tau) const {
   }
   auto m = std::make_shared<const Mesh>(setup->mesh_at(tau));
   std::lock_guard lk(moved_mu_);
-  if (moved_.size() >= kMovedMeshes) moved_.erase(moved_.begin());
+  if (moved_.size() >= moved_meshes_kept(setup->mesh)) moved_.erase(moved_.begin());
   moved_.emplace_back(tau, m);
   return m;
 }

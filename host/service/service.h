@@ -60,7 +60,8 @@ struct LiveScene {
             std::function<void()> on_device_gone);
   ~LiveScene();  // stops the worker, adding its validation messages to `retired`
   // The triangles at time tau (for points, normals and pictures): `mesh` for a static
-  // scene; a moving scene's flattened at tau, the latest few times kept.
+  // scene; a moving scene's flattened at tau, the latest few times kept (up to 8, fewer
+  // for a large scene).
   std::shared_ptr<const Mesh> mesh_at(double tau) const;
   bool moves() const { return setup->moves(); }
 
