@@ -199,29 +199,32 @@ impl Bvh {
         self.retried += retried as u64;
         Ok(())
     }
+}
 
-    /// Casts the HIT_RETRY rays of a batch that the bins left (their tile is over its cap)
-    /// through the traversal.
-    fn traverse_retries(
-        &self,
-        batch: &mut Batch,
-        loaded: &Loaded<'_>,
-        out: &mut [Hit],
-    ) -> Result<()> {
-        self.recast(batch, loaded, out, |batch, push, results| {
-            let push = BvhDispatch {
-                max_iterations: self.max_iterations,
-                ..push
-            };
-            let groups = [push.count.div_ceil(GROUP), 1];
-            let set = self.descriptors.sets[0];
-            batch
-                .submitter
-                .submit_dispatch(&self.pipeline, set, &push, groups)?;
-            batch.read_hits_map(results, miss_record)
-        })?;
-        Ok(())
-    }
+/// Casts the HIT_RETRY rays of a batch that the bins left (their tile is over its cap)
+/// through the traversal of `pipeline` with descriptor set `set` (a BVH scene's, or an
+/// instanced scene's; `scene`: the scene fields of its push constants).
+pub(super) fn traverse_retries(
+    scene: &BvhDispatch,
+    max_iterations: u32,
+    pipeline: &Pipeline,
+    set: vk::DescriptorSet,
+    batch: &mut Batch,
+    loaded: &Loaded<'_>,
+    out: &mut [Hit],
+) -> Result<()> {
+    recast(scene, batch, loaded, out, |batch, push, results| {
+        let push = BvhDispatch {
+            max_iterations,
+            ..push
+        };
+        let groups = [push.count.div_ceil(GROUP), 1];
+        batch
+            .submitter
+            .submit_dispatch(pipeline, set, &push, groups)?;
+        batch.read_hits_map(results, miss_record)
+    })?;
+    Ok(())
 }
 
 /// The traversal's push constants and workgroup grid for a loaded batch.
@@ -319,7 +322,15 @@ impl Acceleration for Bvh {
             let tiles = self.tiles.as_ref().expect("bins were prepared");
             tiles.cast(batch, loaded, &self.scene)?;
             batch.read_hits_map(out, miss_record)?;
-            self.traverse_retries(batch, loaded, out)?;
+            traverse_retries(
+                &self.scene,
+                self.max_iterations,
+                &self.pipeline,
+                self.descriptors.sets[0],
+                batch,
+                loaded,
+                out,
+            )?;
             return self.retry(batch, loaded, out);
         }
         let (push, groups) = self.traversal(loaded);

@@ -25,7 +25,7 @@ use std::time::Instant;
 use ash::vk;
 
 use super::brute::{self, Brute, Window};
-use super::bvh::{miss_record, recast, traversal};
+use super::bvh::{miss_record, recast, traversal, traverse_retries};
 use super::tiles::{self, TileMode, TileScene, Tiles};
 use super::{texel_write, Accel, Acceleration, BvhStats, SceneStats, Shader, TexelView, BATCH};
 use crate::batch::{Batch, Loaded};
@@ -559,19 +559,15 @@ impl Acceleration for Instanced {
             tiles.cast(batch, loaded, &self.scene)?;
             batch.read_hits_map(out, miss_record)?;
             // The rays of tiles over their cap: traversed.
-            let set = self.descriptors.sets[0];
-            let (pipeline, max_iterations) = (&self.pipeline, self.max_iterations);
-            recast(&self.scene, batch, loaded, out, |batch, push, results| {
-                let push = BvhDispatch {
-                    max_iterations,
-                    ..push
-                };
-                let groups = [push.count.div_ceil(WORKGROUP_SIZE), 1];
-                batch
-                    .submitter
-                    .submit_dispatch(pipeline, set, &push, groups)?;
-                batch.read_hits_map(results, miss_record)
-            })?;
+            traverse_retries(
+                &self.scene,
+                self.max_iterations,
+                &self.pipeline,
+                self.descriptors.sets[0],
+                batch,
+                loaded,
+                out,
+            )?;
             return self.retry(batch, loaded, out);
         }
         let (push, groups) = traversal(&self.scene, self.max_iterations, loaded);
