@@ -119,8 +119,8 @@ pub struct Kept {
     count: usize,
     /// The kept rays, unless every ray was kept (then the cast's own rays are cast).
     rays: Vec<Ray>,
-    /// The kept rays' answers, for the caster to fill.
-    pub answers: Vec<Hit>,
+    /// The kept rays' answers, `slots` each ([`Kept::cast_parts`]).
+    answers: Vec<Hit>,
 }
 
 impl Kept {
@@ -185,13 +185,15 @@ impl Kept {
         self.count
     }
 
-    /// The kept rays, in order (empty when every ray was kept).
-    pub fn rays(&self) -> &[Ray] {
-        &self.rays
+    /// The kept rays in order (none when every ray was kept), and room for their answers,
+    /// `slots` each, for the cast to fill before [`Kept::scatter`].
+    pub fn cast_parts(&mut self, slots: usize) -> (&[Ray], &mut [Hit]) {
+        self.answers.resize(self.rays.len() * slots, Hit::MISS);
+        (&self.rays, &mut self.answers)
     }
 
-    /// Writes every ray's `slots` answers into `hits`: the kept rays' from `answers` (in
-    /// the order of [`Kept::rays`]), misses for the rest.
+    /// Writes every ray's `slots` answers into `hits`: the kept rays' from the answers
+    /// the cast wrote ([`Kept::cast_parts`]), misses for the rest.
     pub fn scatter(&self, slots: usize, hits: &mut [Hit]) {
         let answers = &self.answers;
         assert_eq!(
@@ -299,16 +301,19 @@ mod tests {
         kept.select(&rays[..CHUNK + 3], &c).unwrap();
         kept.select(&rays, &c).unwrap();
         assert_eq!(kept.len(), n.div_ceil(3));
-        assert!(kept.rays().iter().all(|r| r.direction[2] == 1.0));
+        let count = kept.len();
         // Answer kept ray k with prim k, two slots each.
-        kept.answers = (0..kept.len() * 2)
-            .map(|j| Hit {
+        let (list, answers) = kept.cast_parts(2);
+        assert!(list.iter().all(|r| r.direction[2] == 1.0));
+        assert_eq!((list.len(), answers.len()), (count, count * 2));
+        for (j, h) in answers.iter_mut().enumerate() {
+            *h = Hit {
                 t: 1.0,
                 prim: (j / 2) as i32,
                 a: (j % 2) as f32,
                 b: 0.0,
-            })
-            .collect();
+            };
+        }
         let mut hits = vec![
             Hit {
                 t: 0.0,

@@ -169,16 +169,27 @@ impl Context {
     pub fn create_scene_with(&self, triangles: &[Triangle], accel: Accel) -> Result<Scene> {
         let mut batch = Batch::new(&self.device, &self.limits)?;
         let data = self.pipelines.create(accel, &mut batch, triangles)?;
-        Ok(Scene {
+        Ok(self.scene(batch, data, triangles.len(), accel))
+    }
+
+    /// A scene of this context's device: its batch buffers and acceleration data, made.
+    fn scene(
+        &self,
+        batch: Batch,
+        accel_data: Box<dyn Acceleration>,
+        triangle_count: usize,
+        accel: Accel,
+    ) -> Scene {
+        Scene {
             core: Mutex::new(SceneCore {
                 batch,
-                accel: data,
+                accel: accel_data,
                 kept: cull::Kept::default(),
             }),
-            triangle_count: triangles.len(),
+            triangle_count,
             accel,
             device: self.device.clone(),
-        })
+        }
     }
 }
 
@@ -226,16 +237,7 @@ impl Context {
     pub fn create_scene_from_bvh(&self, bvh: &HostBvh) -> Result<Scene> {
         let mut batch = Batch::new(&self.device, &self.limits)?;
         let data = self.pipelines.create_from_bvh(&mut batch, &bvh.bvh)?;
-        Ok(Scene {
-            core: Mutex::new(SceneCore {
-                batch,
-                accel: data,
-                kept: cull::Kept::default(),
-            }),
-            triangle_count: bvh.triangle_count,
-            accel: Accel::Bvh,
-            device: self.device.clone(),
-        })
+        Ok(self.scene(batch, data, bvh.triangle_count, Accel::Bvh))
     }
 }
 
@@ -262,16 +264,7 @@ impl Context {
         let data = self
             .pipelines
             .create_instanced(accel, &mut batch, meshes, instances)?;
-        Ok(Scene {
-            core: Mutex::new(SceneCore {
-                batch,
-                accel: data,
-                kept: cull::Kept::default(),
-            }),
-            triangle_count: total as usize,
-            accel,
-            device: self.device.clone(),
-        })
+        Ok(self.scene(batch, data, total as usize, accel))
     }
 }
 
@@ -284,20 +277,18 @@ struct SceneCore {
     kept: cull::Kept,
 }
 
-impl SceneCore {
-    fn cast(
-        &mut self,
-        view: Option<&View>,
-        source: Source<'_>,
-        query: Query,
-        hits: &mut [Hit],
-    ) -> Result<()> {
-        let accel = &mut self.accel;
-        self.batch
-            .cast(view, source, query, hits, |batch, loaded, out| {
-                accel.cast_batch(batch, loaded, out)
-            })
-    }
+/// Casts `source` through `accel` in `batch`'s buffers (the parts of a [`SceneCore`]).
+fn cast_with(
+    batch: &mut Batch,
+    accel: &mut dyn Acceleration,
+    view: Option<&View>,
+    source: Source<'_>,
+    query: Query,
+    hits: &mut [Hit],
+) -> Result<()> {
+    batch.cast(view, source, query, hits, |batch, loaded, out| {
+        accel.cast_batch(batch, loaded, out)
+    })
 }
 
 /// Triangles on the device, ready to cast against. A scene keeps its device alive, so it
@@ -365,7 +356,15 @@ impl Scene {
         query: Query,
         hits: &mut [Hit],
     ) -> Result<()> {
-        self.lock()?.cast(view, source, query, hits)
+        let core = &mut *self.lock()?;
+        cast_with(
+            &mut core.batch,
+            core.accel.as_mut(),
+            view,
+            source,
+            query,
+            hits,
+        )
     }
 
     fn lock(&self) -> Result<MutexGuard<'_, SceneCore>> {
@@ -432,30 +431,30 @@ impl Scene {
     pub fn query_rays(&self, query: Query, rays: &[Ray], hits: &mut [Hit]) -> Result<()> {
         query.check()?;
         same_len(rays.len(), query, hits.len())?;
-        let core = &mut *self.lock()?;
-        let Some(bounds) = core.accel.ray_cull() else {
+        let mut core = self.lock()?;
+        let SceneCore { batch, accel, kept } = &mut *core;
+        let Some(bounds) = accel.ray_cull() else {
             cast::check_rays(rays)?;
-            return core.cast(None, Source::Rays(rays), query, hits);
+            return cast_with(batch, accel.as_mut(), None, Source::Rays(rays), query, hits);
         };
         // The rays that miss the scene's box are answered here (cull.rs); the check for
         // NaN is the same pass.
-        let mut kept = std::mem::take(&mut core.kept);
-        let result = (|| {
-            kept.select(rays, &bounds)?;
-            if kept.len() == rays.len() {
-                return core.cast(None, Source::Rays(rays), query, hits);
-            }
-            let slots = query.slots() as usize;
-            let mut answers = std::mem::take(&mut kept.answers);
-            answers.resize(kept.len() * slots, Hit::MISS);
-            let cast = core.cast(None, Source::Rays(kept.rays()), query, &mut answers);
-            kept.answers = answers;
-            cast?;
-            kept.scatter(slots, hits);
-            Ok(())
-        })();
-        core.kept = kept;
-        result
+        kept.select(rays, &bounds)?;
+        if kept.len() == rays.len() {
+            return cast_with(batch, accel.as_mut(), None, Source::Rays(rays), query, hits);
+        }
+        let slots = query.slots() as usize;
+        let (list, answers) = kept.cast_parts(slots);
+        cast_with(
+            batch,
+            accel.as_mut(),
+            None,
+            Source::Rays(list),
+            query,
+            answers,
+        )?;
+        kept.scatter(slots, hits);
+        Ok(())
     }
 }
 
