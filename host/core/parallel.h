@@ -10,6 +10,10 @@
 
 namespace vkpick {
 
+// Rays (or hits) per thread below which work on each of them stays on one thread: the
+// grain of parallel_for for a request's rays and outputs.
+inline constexpr std::size_t kParallelRays = std::size_t{1} << 15;
+
 // Runs fn(i) for i in [0, count), split into contiguous blocks over `threads` threads (0:
 // std::thread::hardware_concurrency()), each of at least `grain` items (below that,
 // starting a thread costs more than it saves). A block stops at its first exception; the

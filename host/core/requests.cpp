@@ -15,9 +15,6 @@ namespace vkpick {
 
 namespace {
 
-// Rays per thread below which a check runs on one thread.
-constexpr std::size_t kParallelRays = std::size_t{1} << 15;
-
 bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 bool has_nan(glm::vec3 v) { return std::isnan(v.x) || std::isnan(v.y) || std::isnan(v.z); }
 

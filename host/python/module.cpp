@@ -55,9 +55,6 @@ namespace {
 
 constexpr std::uint32_t kInvalidId = std::numeric_limits<std::uint32_t>::max();
 
-// Rays per thread below which packing rays and filling outputs stay on one thread.
-constexpr std::size_t kParallelRays = std::size_t{1} << 15;
-
 // A C-order CPU array of a fixed element type, any shape checked by the caller.
 template <class T, class Shape>
 using In = nb::ndarray<const T, Shape, nb::c_contig, nb::device::cpu>;
