@@ -127,10 +127,7 @@ void add_totals(RunTotals& sum, const RunTotals& t) {
 
 void run_frames(const FramesOptions& opts) {
   Scene scene = load_scene(opts.scene);
-  // A moving scene seen by a static camera runs as long as its animation (a camera
-  // animation's duration, when there is one, is the clock's range).
-  if (scene.moves() && scene.camera.is_static && !(scene.camera.duration > 0))
-    scene.camera.duration = scene.motion->duration();
+  scene.camera = scene.frames_camera(scene.camera);
   const CameraSpec& camera = scene.camera;
   const std::uint64_t count = animation_frame_count(camera, opts.fps);
   const FrameRange range = opts.frames.empty() ? FrameRange{0, count} : parse_frame_range(opts.frames, count);

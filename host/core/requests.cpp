@@ -196,6 +196,11 @@ SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_pa
 
 Mesh SceneSetup::mesh_at(double tau) const { return moves() ? motion->mesh_at(tau) : mesh; }
 
+CameraSpec SceneSetup::frames_camera(CameraSpec c) const {
+  if (moves() && c.is_static && !(c.duration > 0)) c.duration = motion->duration();
+  return c;
+}
+
 bool SceneSetup::instanced() const {
   return graph && use_instances(*graph, instancing_mode(), moves());
 }

@@ -64,6 +64,10 @@ struct SceneSetup {
   std::vector<glm::dmat4> world_at(double tau) const;
   // The triangles at time tau: `mesh` for a static scene, else motion->mesh_at(tau).
   Mesh mesh_at(double tau) const;
+  // `camera` with the clock a run of frames of this scene follows: a moving scene seen by
+  // a static camera is animated for as long as its animation lasts (a camera's own
+  // duration, when it has one, is the clock's range).
+  CameraSpec frames_camera(CameraSpec camera) const;
 };
 
 // Loads the mesh of `mesh_spec` ("builtin:NAME" or a mesh file) and the camera: the file

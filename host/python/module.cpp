@@ -370,7 +370,7 @@ class Scene {
                                                       std::vector<std::uint64_t> indices,
                                                       const std::string& out,
                                                       const std::string& images) {
-    const CameraSpec camera = animation_camera(camera_from_json(camera_text));
+    const CameraSpec camera = setup_.frames_camera(camera_from_json(camera_text));
     const std::uint64_t count = animation_frame_count(camera, fps);
     for (std::uint64_t k : indices)
       if (k >= count)
@@ -409,9 +409,9 @@ class Scene {
   std::string device() const { return caster_->describe(); }
   std::size_t triangle_count() const { return setup_.mesh.triangles.size(); }
   bool moves() const { return setup_.moves(); }
-  // The frames render_frames renders at `fps` by default (animation_camera's).
+  // The frames render_frames renders at `fps` by default (frames_camera's).
   std::uint64_t frame_count(const std::string& camera_text, double fps) const {
-    return animation_frame_count(animation_camera(camera_from_json(camera_text)), fps);
+    return animation_frame_count(setup_.frames_camera(camera_from_json(camera_text)), fps);
   }
   // The animation's duration in seconds (0 for a static scene).
   double duration() const { return setup_.moves() ? setup_.motion->duration() : 0.0; }
@@ -427,14 +427,6 @@ class Scene {
     move_scene_to(*caster_, setup_, tau, mesh);
     mesh_ = std::move(mesh);
     tau_ = tau;
-  }
-
-  // A moving scene seen by a static camera is animated for as long as its animation lasts
-  // (a camera's own duration, when it has one, is the clock's range), as in vkpick frames.
-  CameraSpec animation_camera(CameraSpec camera) const {
-    if (setup_.moves() && camera.is_static && !(camera.duration > 0))
-      camera.duration = setup_.motion->duration();
-    return camera;
   }
 
   void check_validation() const {
