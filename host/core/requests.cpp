@@ -187,10 +187,7 @@ SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_pa
   } else if (scene.camera_origin == SceneSetup::CameraOrigin::mesh_default) {
     scene.camera = default_camera(scene.mesh);
   }
-  // The graph's local meshes are needed only while the scene moves or is cast as
-  // instances (a glTF camera keeps its own reference).
-  if (!scene.motion && !(scene.graph && use_instances(*scene.graph, instancing_mode(), false)))
-    scene.graph.reset();
+  scene.drop_unneeded_graph();
   return scene;
 }
 
@@ -199,6 +196,10 @@ Mesh SceneSetup::mesh_at(double tau) const { return moves() ? motion->mesh_at(ta
 CameraSpec SceneSetup::frames_camera(CameraSpec c) const {
   if (moves() && c.is_static && !(c.duration > 0)) c.duration = motion->duration();
   return c;
+}
+
+void SceneSetup::drop_unneeded_graph() {
+  if (!motion && !instanced()) graph.reset();
 }
 
 bool SceneSetup::instanced() const {

@@ -155,8 +155,7 @@ class Scene {
   static std::unique_ptr<Scene> load(const std::string& spec, const std::string& backend, const std::string& accel,
                     const std::string& device, const std::string& animation) {
     SceneSetup setup = open_mesh(spec, animation);
-    // The scene graph is kept only where it is needed, as open_scene keeps it.
-    if (!setup.motion && !setup.instanced()) setup.graph.reset();
+    setup.drop_unneeded_graph();
     return std::make_unique<Scene>(std::move(setup), backend, accel, device);
   }
 
