@@ -13,6 +13,7 @@ import pytest
 
 from serve_support import HttpServer, StdioServer
 from test_animation import CAMERA, FPS, animated_doc
+from test_serve_image import get as get_image
 
 PIXELS = [[x, y] for y in range(1, 36, 5) for x in range(2, 48, 6)]
 # Back and forth, before the first key, between keys, after the last, and a repeat.
@@ -140,21 +141,10 @@ def test_images_at_their_times_are_the_clis_pictures(vk, animated, tmp_path):
     with HttpServer(["--mesh", path, "--camera", cam]) as s:
         for k in (8, 0, 5):
             for kind in ("shaded", "ids"):
-                status, body = image(s, f"/v1/image?time={k / FPS!r}&kind={kind}")
+                status, body, _ = get_image(s, f"/v1/image?time={k / FPS!r}&kind={kind}")
                 assert status == 200, body
                 assert body == (cli_out / f"frame_{k:05d}.{kind}.png").read_bytes(), (k, kind)
         assert s.stop() == 0
-
-
-def image(server, path):
-    conn = server.connect()
-    try:
-        headers = {"Authorization": f"Bearer {server.token}"} if server.token else {}
-        conn.request("GET", path, headers=headers)
-        resp = conn.getresponse()
-        return resp.status, resp.read()
-    finally:
-        conn.close()
 
 
 def test_a_recovered_device_and_a_reload_move_the_scene_again(vk, animated):
