@@ -201,18 +201,34 @@ impl Bvh {
     }
 }
 
-/// Casts the HIT_RETRY rays of a batch that the bins left (their tile is over its cap)
-/// through the traversal of `pipeline` with descriptor set `set` (a BVH scene's, or an
-/// instanced scene's; `scene`: the scene fields of its push constants).
-pub(super) fn traverse_retries(
-    scene: &BvhDispatch,
-    max_iterations: u32,
-    pipeline: &Pipeline,
-    set: vk::DescriptorSet,
+/// A scene's traversal, as a dispatch needs it: the scene fields of its push constants,
+/// its iteration cap, its pipeline and descriptor set (a BVH scene's or an instanced
+/// scene's).
+pub(super) struct Traversal<'a> {
+    pub scene: &'a BvhDispatch,
+    pub max_iterations: u32,
+    pub pipeline: &'a Pipeline,
+    pub set: vk::DescriptorSet,
+}
+
+/// Casts a batch through the bins `tiles` (prepared for it) into `out`, and the rays of
+/// tiles over their cap (HIT_RETRY from there) through `traversal`. Rays the traversal
+/// then gives up on are left as HIT_RETRY.
+pub(super) fn cast_through_bins(
+    tiles: &Tiles,
+    traversal: Traversal<'_>,
     batch: &mut Batch,
     loaded: &Loaded<'_>,
     out: &mut [Hit],
 ) -> Result<()> {
+    let Traversal {
+        scene,
+        max_iterations,
+        pipeline,
+        set,
+    } = traversal;
+    tiles.cast(batch, loaded, scene)?;
+    batch.read_hits_map(out, miss_record)?;
     recast(scene, batch, loaded, out, |batch, push, results| {
         let push = BvhDispatch {
             max_iterations,
@@ -319,14 +335,14 @@ impl Acceleration for Bvh {
         out: &mut [Hit],
     ) -> Result<()> {
         if Tiles::take(self.tiles.as_mut(), batch, loaded)? {
-            let tiles = self.tiles.as_ref().expect("bins were prepared");
-            tiles.cast(batch, loaded, &self.scene)?;
-            batch.read_hits_map(out, miss_record)?;
-            traverse_retries(
-                &self.scene,
-                self.max_iterations,
-                &self.pipeline,
-                self.descriptors.sets[0],
+            cast_through_bins(
+                self.tiles.as_ref().expect("bins were prepared"),
+                Traversal {
+                    scene: &self.scene,
+                    max_iterations: self.max_iterations,
+                    pipeline: &self.pipeline,
+                    set: self.descriptors.sets[0],
+                },
                 batch,
                 loaded,
                 out,

@@ -25,7 +25,7 @@ use std::time::Instant;
 use ash::vk;
 
 use super::brute::{self, Brute, Window};
-use super::bvh::{miss_record, recast, traversal, traverse_retries};
+use super::bvh::{cast_through_bins, miss_record, recast, traversal, Traversal};
 use super::tiles::{self, TileMode, TileScene, Tiles};
 use super::{texel_write, Accel, Acceleration, BvhStats, SceneStats, Shader, TexelView, BATCH};
 use crate::batch::{Batch, Loaded};
@@ -555,15 +555,14 @@ impl Acceleration for Instanced {
         };
         if binned {
             let world = self.world.as_ref().expect("bins were prepared");
-            let tiles = &world.made.as_ref().expect("the soup was made").tiles;
-            tiles.cast(batch, loaded, &self.scene)?;
-            batch.read_hits_map(out, miss_record)?;
-            // The rays of tiles over their cap: traversed.
-            traverse_retries(
-                &self.scene,
-                self.max_iterations,
-                &self.pipeline,
-                self.descriptors.sets[0],
+            cast_through_bins(
+                &world.made.as_ref().expect("the soup was made").tiles,
+                Traversal {
+                    scene: &self.scene,
+                    max_iterations: self.max_iterations,
+                    pipeline: &self.pipeline,
+                    set: self.descriptors.sets[0],
+                },
                 batch,
                 loaded,
                 out,
