@@ -18,6 +18,16 @@ def run_bytes(*args):
     return proc.returncode, proc.stderr
 
 
+def info_refusal(tmp_path, name, data):
+    """vkpick info's stderr on a file named `name` holding `data`, which it must refuse as bad
+    input (exit 2)."""
+    mesh = tmp_path / name
+    mesh.write_bytes(data)
+    code, err = run_bytes("info", "--mesh", mesh)
+    assert code == 2, err
+    return err
+
+
 def check_escaped(err, *escapes):
     assert err.startswith(b"vkpick: error: "), err
     assert err.count(b"\n") == 1 and err.endswith(b"\n"), err  # one line
@@ -29,53 +39,35 @@ def check_escaped(err, *escapes):
 
 
 def test_obj_face_with_a_raw_byte(tmp_path):
-    mesh = tmp_path / "m.obj"
-    mesh.write_bytes(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 \xad\n")
-    code, err = run_bytes("info", "--mesh", mesh)
-    assert code == 2
+    err = info_refusal(tmp_path, "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 \xad\n")
     check_escaped(err, "m.obj:4:", "'\\xAD'")
 
 
 def test_obj_statement_with_terminal_controls(tmp_path):
-    mesh = tmp_path / "m.obj"
-    mesh.write_bytes(b"\x1b[2J\x9b1m 1 2 3\n")
-    code, err = run_bytes("info", "--mesh", mesh)
-    assert code == 2
+    err = info_refusal(tmp_path, "m.obj", b"\x1b[2J\x9b1m 1 2 3\n")
     check_escaped(err, "m.obj:1:", "\\x1B[2J\\x9B1m")
 
 
 @pytest.mark.parametrize("raw", RAW)
 def test_ply_header_keyword(tmp_path, raw):
-    mesh = tmp_path / "m.ply"
-    mesh.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float" + raw + b" x\nend_header\n")
-    code, err = run_bytes("info", "--mesh", mesh)
-    assert code == 2
+    err = info_refusal(tmp_path, "m.ply", b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float" + raw + b" x\nend_header\n")
     check_escaped(err, "header line 4", "\\x%02X" % raw[0])
 
 
 def test_ply_element_name(tmp_path):
-    mesh = tmp_path / "m.ply"
-    mesh.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                     b"property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
-                     b"element \xad\x1b 1000000\nproperty uchar q\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
-    code, err = run_bytes("info", "--mesh", mesh)
-    assert code == 2
+    err = info_refusal(tmp_path, "m.ply", b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                            b"property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                            b"element \xad\x1b 1000000\nproperty uchar q\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
     check_escaped(err, "element '\\xAD\\x1B' declares 1000000")
 
 
 def test_ascii_stl_solid(tmp_path):
-    mesh = tmp_path / "m.stl"
-    mesh.write_bytes(b"solid a\nfacet normal 0 0 1\n outer loop\n vertex 0 0 \xad1\n")
-    code, err = run_bytes("info", "--mesh", mesh)
-    assert code == 2
+    err = info_refusal(tmp_path, "m.stl", b"solid a\nfacet normal 0 0 1\n outer loop\n vertex 0 0 \xad1\n")
     check_escaped(err, "'\\xAD1'")
 
 
 def test_gltf_parse_error(tmp_path):
-    mesh = tmp_path / "m.gltf"
-    mesh.write_bytes(b'{"asset": {"version": "2.0"}, \xad\x1b}')
-    code, err = run_bytes("info", "--mesh", mesh)
-    assert code == 2
+    err = info_refusal(tmp_path, "m.gltf", b'{"asset": {"version": "2.0"}, \xad\x1b}')
     assert b"\xad" not in err and b"\x1b" not in err, err
     assert err.startswith(b"vkpick: error: ") and err.count(b"\n") == 1, err
 

@@ -229,6 +229,16 @@ def rays_from_outside(rng, centre, radius, target_half, n):
     return rays
 
 
+
+def rays_around(info, margin, seed, count):
+    """rays_from_outside on a sphere around the mesh of `info` (vkpick info's bounds): twice
+    the box's half diagonal plus `margin` from its centre."""
+    lo, hi = info["bounds"]["min"], info["bounds"]["max"]
+    centre = [(a + b) / 2 for a, b in zip(lo, hi)]
+    half = [(b - a) / 2 for a, b in zip(lo, hi)]
+    radius = 2 * math.sqrt(sum(h * h for h in half)) + margin
+    return rays_from_outside(random.Random(seed), centre, radius, half, count)
+
 def obj_is_closed(path):
     """Every edge of the OBJ's fan triangles (by vertex position index) is shared by exactly
     two triangles."""
@@ -282,12 +292,8 @@ def test_builtin_spheres_even_crossings(vk, tmp_path):
     # Closed genus-0 spheres: V - E + F = 2 each, with E = 3F/2 when every edge has two
     # triangles.
     assert info["vertices"] - info["triangles"] / 2 == 2 * 9, info
-    lo, hi = info["bounds"]["min"], info["bounds"]["max"]
-    centre = [(a + b) / 2 for a, b in zip(lo, hi)]
-    half = [(b - a) / 2 for a, b in zip(lo, hi)]
-    radius = 2 * math.sqrt(sum(h * h for h in half)) + 1
-    rng = random.Random(3)
-    check_even_crossings(vk, mesh, rays_from_outside(rng, centre, radius, half, 4000), tmp_path, "spheres")
+    rays = rays_around(info, margin=1, seed=3, count=4000)
+    check_even_crossings(vk, mesh, rays, tmp_path, "spheres")
 
 
 def test_real_closed_mesh_even_crossings(vk, tmp_path):
@@ -298,12 +304,8 @@ def test_real_closed_mesh_even_crossings(vk, tmp_path):
     if not path.exists() or not obj_is_closed(path):
         pytest.skip("spot_triangulated.obj is not there or not closed")
     info = json.loads(vk("info", "--mesh", path).out)
-    lo, hi = info["bounds"]["min"], info["bounds"]["max"]
-    centre = [(a + b) / 2 for a, b in zip(lo, hi)]
-    half = [(b - a) / 2 for a, b in zip(lo, hi)]
-    radius = 2 * math.sqrt(sum(h * h for h in half)) + 0.1
-    rng = random.Random(5)
-    check_even_crossings(vk, path, rays_from_outside(rng, centre, radius, half, 3000), tmp_path, "spot")
+    rays = rays_around(info, margin=0.1, seed=5, count=3000)
+    check_even_crossings(vk, path, rays, tmp_path, "spot")
 
 
 def same_as_cpu(vk):

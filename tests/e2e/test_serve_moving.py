@@ -14,6 +14,7 @@ import pytest
 from serve_support import HttpServer, StdioServer
 from test_animation import CAMERA, FPS, animated_doc
 from test_serve_image import get as get_image
+from test_serve_stdio import pick_lines
 
 PIXELS = [[x, y] for y in range(1, 36, 5) for x in range(2, 48, 6)]
 # Back and forth, before the first key, between keys, after the last, and a repeat.
@@ -31,14 +32,7 @@ def animated(tmp_path):
 
 
 def cli_pick(vk, mesh, cam, tau, pixels, *extra):
-    args = ["pick", "--mesh", mesh, "--time", repr(tau), *extra]
-    if cam:
-        args += ["--camera", cam]
-    for x, y in pixels:
-        args += ["--pixel", f"{x},{y}"]
-    r = vk(*args)
-    assert r.code == 0, r.err
-    return r.json_lines()
+    return pick_lines(vk, mesh, pixels, time=repr(tau), camera=cam, extra=extra)
 
 
 def as_cast(record):

@@ -24,8 +24,9 @@ def square(write):
     return write("square.obj", SQUARE_OBJ), write("cam.json", STATIC_CAMERA)
 
 
-def pick_lines(vk, mesh, pixels, time=None, camera=None, backend=None):
-    args = ["pick", "--mesh", mesh]
+def pick_lines(vk, mesh, pixels, time=None, camera=None, backend=None, extra=()):
+    """`vkpick pick`'s records of the pixels: what the service must answer, byte for byte."""
+    args = ["pick", "--mesh", mesh, *extra]
     if camera:
         args += ["--camera", camera]
     if time is not None:
