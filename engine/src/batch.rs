@@ -8,15 +8,15 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::device::DeviceShared;
+use crate::vulkan::device::DeviceShared;
 use crate::error::Result;
 use crate::gpu_types::{
     Hit, Ray, View, MODE_FRAME, MODE_PIXELS, MODE_RAYS, QUERY_MAX_SLOTS, WORKGROUP_SIZE,
 };
 use crate::limits::Limits;
-use crate::memory::{Buffer, Location};
+use crate::vulkan::memory::{Buffer, Location};
 use crate::query::Query;
-use crate::submit::Submitter;
+use crate::vulkan::submit::Submitter;
 
 /// Bytes per ray of the batch buffers: a pixel, a ray and a hit.
 const PIXEL_BYTES: u64 = size_of::<[u32; 2]>() as u64;

@@ -10,40 +10,33 @@ mod batch;
 pub mod bvh;
 mod cast;
 mod cull;
-mod device;
-pub mod device_select;
 mod error;
 pub mod ffi;
 pub mod gpu_types;
-mod instance;
 pub mod instances;
 mod limits;
-mod memory;
-mod physical_device;
-mod pipeline;
-mod pipeline_cache;
 mod query;
-mod spirv;
-mod submit;
+mod vulkan;
 
 use std::sync::{Arc, Mutex, MutexGuard};
 
 pub use accel::tiles::TileMode;
 pub use accel::{Accel, BvhStats, SceneStats};
-pub use device_select::DeviceOverride;
+pub use vulkan::device_select::DeviceOverride;
 pub use error::{Error, Result};
 pub use gpu_types::{Hit, Ray, Triangle, View};
 pub use instances::MeshInstance;
 pub use limits::{Limits, MAX_CHUNK_TRIANGLES};
-pub use physical_device::DeviceInfo;
+pub use vulkan::physical_device::DeviceInfo;
 pub use query::Query;
 
 use accel::{Acceleration, Pipelines};
 use batch::{Batch, Source};
-use device::DeviceShared;
-pub use device::InvalidCall;
-use instance::Instance;
-use pipeline_cache::PipelineCache;
+pub use vulkan::device::InvalidCall;
+use vulkan::device::DeviceShared;
+use vulkan::pipeline_cache::PipelineCache;
+use vulkan::vulkan_instance::{self, Instance};
+use vulkan::physical_device;
 
 /// How to create a [`Context`].
 #[derive(Debug, Clone, Default)]
@@ -85,7 +78,7 @@ fn env_invalid_call() -> Option<InvalidCall> {
 /// including those reported while a device or instance was being destroyed (after the
 /// context is gone, so that [`Context::validation_messages`] cannot count them).
 pub fn validation_messages_total() -> u32 {
-    instance::messages_total()
+    vulkan_instance::messages_total()
 }
 
 /// Lists every physical device, marking the one `desc` would choose and why the others

@@ -26,8 +26,8 @@ use crate::bvh::gpu::{
 use crate::bvh::layout::triangle_texels;
 use crate::error::{Error, Result};
 use crate::gpu_types::{Hit, Triangle, QUERY_HITS, WORKGROUP_SIZE};
-use crate::memory::{self, Buffer, Location};
-use crate::pipeline::{DescriptorPool, Pipeline};
+use crate::vulkan::memory::{self, Buffer, Location};
+use crate::vulkan::pipeline::{DescriptorPool, Pipeline};
 
 const MIB: f64 = 1024.0 * 1024.0;
 /// Device bytes of one triangle: BVH_TRI_TEXELS texels of 16 bytes, as a Triangle's.

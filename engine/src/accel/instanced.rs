@@ -39,8 +39,8 @@ use crate::bvh::{build_bvh, BuildConfig};
 use crate::error::{Error, Result};
 use crate::gpu_types::{Hit, Triangle, View, WORKGROUP_SIZE};
 use crate::instances::{self, MeshBound, MeshInstance, Placement};
-use crate::memory::{Buffer, Location};
-use crate::pipeline::{DescriptorPool, Pipeline};
+use crate::vulkan::memory::{Buffer, Location};
+use crate::vulkan::pipeline::{DescriptorPool, Pipeline};
 use crate::query::Query;
 
 /// shaders/pick_bvh.comp compiled with INSTANCED: the two-level traversal, and brute force

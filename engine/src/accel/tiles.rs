@@ -38,8 +38,8 @@ use crate::bvh::gpu::{
 };
 use crate::error::Result;
 use crate::gpu_types::{Triangle, View, MODE_FRAME};
-use crate::memory::{Buffer, Location};
-use crate::pipeline::{DescriptorPool, Pipeline};
+use crate::vulkan::memory::{Buffer, Location};
+use crate::vulkan::pipeline::{DescriptorPool, Pipeline};
 use crate::query::Query;
 
 /// shaders/pick_tiles.comp: the view, the BVH's leaf-ordered triangles, the batch buffers

@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::device_select::MIN_API_VERSION;
+use crate::vulkan::device_select::MIN_API_VERSION;
 use crate::error::{Error, Result, VkCall};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";

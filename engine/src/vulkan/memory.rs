@@ -27,11 +27,11 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::device::DeviceShared;
+use crate::vulkan::device::DeviceShared;
 use crate::error::{Error, Result, VkCall};
 use crate::gpu_types::Pod;
-use crate::physical_device::PhysicalDevice;
-use crate::submit::Submitter;
+use crate::vulkan::physical_device::PhysicalDevice;
+use crate::vulkan::submit::Submitter;
 
 const MIB: f64 = 1024.0 * 1024.0;
 /// Staging slice size: large enough that per-copy overhead does not matter.

@@ -7,10 +7,10 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::device::DeviceShared;
+use crate::vulkan::device::DeviceShared;
 use crate::error::{Error, Result, VkCall};
-use crate::pipeline_cache::PipelineCache;
-use crate::spirv;
+use crate::vulkan::pipeline_cache::PipelineCache;
+use crate::vulkan::spirv;
 
 pub struct Pipeline {
     pub device: Arc<DeviceShared>,

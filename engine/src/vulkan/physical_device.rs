@@ -3,9 +3,9 @@
 
 use ash::vk;
 
-use crate::device_select::{self, Candidate, DeviceOverride, Selection};
+use crate::vulkan::device_select::{self, Candidate, DeviceOverride, Selection};
 use crate::error::{Result, VkCall};
-use crate::instance::Instance;
+use crate::vulkan::vulkan_instance::Instance;
 
 /// A physical device as the user sees it in a device listing.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]

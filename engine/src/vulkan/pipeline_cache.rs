@@ -14,7 +14,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::device::DeviceShared;
+use crate::vulkan::device::DeviceShared;
 use crate::error::{Error, Result, VkCall};
 
 const MAGIC: &[u8; 4] = b"VKPC";

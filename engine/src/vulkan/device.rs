@@ -6,8 +6,8 @@ use std::sync::{Arc, Mutex};
 use ash::vk;
 
 use crate::error::{Error, Result, VkCall};
-use crate::instance::Instance;
-use crate::physical_device::PhysicalDevice;
+use crate::vulkan::vulkan_instance::Instance;
+use crate::vulkan::physical_device::PhysicalDevice;
 
 pub struct DeviceShared {
     pub raw: ash::Device,
