@@ -8,14 +8,14 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::vulkan::device::DeviceShared;
 use crate::error::Result;
 use crate::gpu_types::{
     Hit, Ray, View, MODE_FRAME, MODE_PIXELS, MODE_RAYS, QUERY_MAX_SLOTS, WORKGROUP_SIZE,
 };
 use crate::limits::Limits;
-use crate::vulkan::memory::{Buffer, Location};
 use crate::query::Query;
+use crate::vulkan::device::DeviceShared;
+use crate::vulkan::memory::{Buffer, Location};
 use crate::vulkan::submit::Submitter;
 
 /// Bytes per ray of the batch buffers: a pixel, a ray and a hit.

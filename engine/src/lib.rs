@@ -22,21 +22,21 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 pub use accel::tiles::TileMode;
 pub use accel::{Accel, BvhStats, SceneStats};
-pub use vulkan::device_select::DeviceOverride;
 pub use error::{Error, Result};
 pub use gpu_types::{Hit, Ray, Triangle, View};
 pub use instances::MeshInstance;
 pub use limits::{Limits, MAX_CHUNK_TRIANGLES};
-pub use vulkan::physical_device::DeviceInfo;
 pub use query::Query;
+pub use vulkan::device::InvalidCall;
+pub use vulkan::device_select::DeviceOverride;
+pub use vulkan::physical_device::DeviceInfo;
 
 use accel::{Acceleration, Pipelines};
 use batch::{Batch, Source};
-pub use vulkan::device::InvalidCall;
 use vulkan::device::DeviceShared;
-use vulkan::pipeline_cache::PipelineCache;
-use vulkan::vulkan_instance::{self, Instance};
 use vulkan::physical_device;
+use vulkan::pipeline_cache::PipelineCache;
+use vulkan::vulkan_instance::{self, VulkanInstance};
 
 /// How to create a [`Context`].
 #[derive(Debug, Clone, Default)]
@@ -84,7 +84,7 @@ pub fn validation_messages_total() -> u32 {
 /// Lists every physical device, marking the one `desc` would choose and why the others
 /// were not.
 pub fn enumerate_devices(desc: &ContextDesc) -> Result<Vec<DeviceInfo>> {
-    let instance = Instance::new(desc.validation)?;
+    let instance = VulkanInstance::new(desc.validation)?;
     let (devices, _) = physical_device::enumerate(&instance, &desc.device)?;
     Ok(devices.into_iter().map(|d| d.info).collect())
 }
@@ -101,7 +101,7 @@ pub struct Context {
 impl Context {
     pub fn new(desc: &ContextDesc) -> Result<Context> {
         desc.limits.check()?;
-        let instance = Instance::new(desc.validation)?;
+        let instance = VulkanInstance::new(desc.validation)?;
         let (devices, selection) = physical_device::enumerate(&instance, &desc.device)?;
         let Some(chosen) = selection.chosen else {
             let candidates: Vec<_> = devices.iter().map(|d| d.candidate.clone()).collect();

@@ -6,8 +6,8 @@ use std::sync::{Arc, Mutex};
 use ash::vk;
 
 use crate::error::{Error, Result, VkCall};
-use crate::vulkan::vulkan_instance::Instance;
 use crate::vulkan::physical_device::PhysicalDevice;
+use crate::vulkan::vulkan_instance::VulkanInstance;
 
 pub struct DeviceShared {
     pub raw: ash::Device,
@@ -19,12 +19,12 @@ pub struct DeviceShared {
     /// vkQueueSubmit needs the queue externally synchronised; scenes submit from any thread.
     queue: Mutex<vk::Queue>,
     // Dropped after `raw` is destroyed (fields drop after Drop::drop runs).
-    pub instance: Arc<Instance>,
+    pub instance: Arc<VulkanInstance>,
 }
 
 impl DeviceShared {
     pub fn new(
-        instance: Arc<Instance>,
+        instance: Arc<VulkanInstance>,
         physical: PhysicalDevice,
         force_staged: bool,
     ) -> Result<Arc<DeviceShared>> {

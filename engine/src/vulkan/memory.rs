@@ -27,9 +27,9 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::vulkan::device::DeviceShared;
 use crate::error::{Error, Result, VkCall};
 use crate::gpu_types::Pod;
+use crate::vulkan::device::DeviceShared;
 use crate::vulkan::physical_device::PhysicalDevice;
 use crate::vulkan::submit::Submitter;
 

@@ -3,9 +3,9 @@
 
 use ash::vk;
 
-use crate::vulkan::device_select::{self, Candidate, DeviceOverride, Selection};
 use crate::error::{Result, VkCall};
-use crate::vulkan::vulkan_instance::Instance;
+use crate::vulkan::device_select::{self, Candidate, DeviceOverride, Selection};
+use crate::vulkan::vulkan_instance::VulkanInstance;
 
 /// A physical device as the user sees it in a device listing.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -49,7 +49,7 @@ pub struct PhysicalDevice {
 
 /// Queries every physical device and applies the selection rules to them.
 pub fn enumerate(
-    instance: &Instance,
+    instance: &VulkanInstance,
     override_: &DeviceOverride,
 ) -> Result<(Vec<PhysicalDevice>, Selection)> {
     // SAFETY: plain query on a live instance.
@@ -66,7 +66,7 @@ pub fn enumerate(
     Ok((devices, selection))
 }
 
-fn query(instance: &Instance, handle: vk::PhysicalDevice) -> PhysicalDevice {
+fn query(instance: &VulkanInstance, handle: vk::PhysicalDevice) -> PhysicalDevice {
     let raw = &instance.raw;
     // SAFETY: handle was enumerated from this instance.
     let basic = unsafe { raw.get_physical_device_properties(handle) };

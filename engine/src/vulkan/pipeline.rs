@@ -7,8 +7,8 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::vulkan::device::DeviceShared;
 use crate::error::{Error, Result, VkCall};
+use crate::vulkan::device::DeviceShared;
 use crate::vulkan::pipeline_cache::PipelineCache;
 use crate::vulkan::spirv;
 

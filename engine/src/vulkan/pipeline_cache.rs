@@ -14,8 +14,8 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::vulkan::device::DeviceShared;
 use crate::error::{Error, Result, VkCall};
+use crate::vulkan::device::DeviceShared;
 
 const MAGIC: &[u8; 4] = b"VKPC";
 const HEADER_BYTES: usize = 16;

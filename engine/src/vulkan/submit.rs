@@ -8,9 +8,9 @@ use std::time::Duration;
 
 use ash::vk;
 
-use crate::vulkan::device::DeviceShared;
 use crate::error::{Result, VkCall};
 use crate::gpu_types::Pod;
+use crate::vulkan::device::DeviceShared;
 use crate::vulkan::pipeline::Pipeline;
 
 /// One resettable command buffer and a fence, used one submission at a time.

@@ -4,15 +4,15 @@
 //! Every message is also counted process-wide ([`messages_total`]), so those reported
 //! while a device or an instance is destroyed, after its owner could be asked, are seen.
 
-use std::ffi::{c_void, CStr};
+use std::ffi::{c_char, c_void, CStr};
 use std::io::Write;
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 
 use ash::vk;
 
-use crate::vulkan::device_select::MIN_API_VERSION;
 use crate::error::{Error, Result, VkCall};
+use crate::vulkan::device_select::MIN_API_VERSION;
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
@@ -25,7 +25,7 @@ pub fn messages_total() -> u32 {
     TOTAL.load(Ordering::Relaxed)
 }
 
-pub struct Instance {
+pub struct VulkanInstance {
     /// Keeps libvulkan loaded; dropped after the instance (fields drop after Drop::drop).
     _entry: ash::Entry,
     pub raw: ash::Instance,
@@ -34,71 +34,15 @@ pub struct Instance {
     messages: Arc<AtomicU32>,
 }
 
-impl Instance {
-    pub fn new(validation: bool) -> Result<Arc<Instance>> {
-        // SAFETY: loading libvulkan runs its initialisers; the Vulkan loader is designed to
-        // be dlopened, and the Entry keeps the library loaded for as long as it lives.
-        let entry = unsafe { ash::Entry::load() }
-            .map_err(|e| Error::NoDevice(format!("Vulkan loader libvulkan.so.1 not found: {e}")))?;
-        // SAFETY: plain query through a loaded entry.
-        let loader_version = unsafe { entry.try_enumerate_instance_version() }
-            .call("vkEnumerateInstanceVersion")?
-            .unwrap_or(vk::API_VERSION_1_0);
-        if loader_version < MIN_API_VERSION {
-            return Err(Error::NoDevice(format!(
-                "the Vulkan loader supports only Vulkan {}.{}, at least 1.2 is needed",
-                vk::api_version_major(loader_version),
-                vk::api_version_minor(loader_version)
-            )));
-        }
-
+impl VulkanInstance {
+    pub fn new(validation: bool) -> Result<Arc<VulkanInstance>> {
+        let entry = load_entry()?;
         let messages = Arc::new(AtomicU32::new(0));
-        let mut layers: Vec<*const std::ffi::c_char> = Vec::new();
-        let mut extensions: Vec<*const std::ffi::c_char> = Vec::new();
-        let mut sync_validation = false;
-        if validation {
-            // SAFETY: plain query through a loaded entry.
-            let available = unsafe { entry.enumerate_instance_layer_properties() }
-                .call("vkEnumerateInstanceLayerProperties")?;
-            if !available
-                .iter()
-                .any(|l| l.layer_name_as_c_str() == Ok(VALIDATION_LAYER))
-            {
-                return Err(Error::ValidationUnavailable(
-                    "validation was requested but VK_LAYER_KHRONOS_validation is not \
-                     installed (Debian: apt install vulkan-validationlayers)"
-                        .to_owned(),
-                ));
-            }
-            layers.push(VALIDATION_LAYER.as_ptr());
-            let has = |name: &CStr| -> Result<bool> {
-                // SAFETY: plain queries through a loaded entry.
-                let global = unsafe { entry.enumerate_instance_extension_properties(None) }
-                    .call("vkEnumerateInstanceExtensionProperties")?;
-                // SAFETY: as above; the layer name is NUL-terminated.
-                let layer = unsafe {
-                    entry.enumerate_instance_extension_properties(Some(VALIDATION_LAYER))
-                }
-                .call("vkEnumerateInstanceExtensionProperties")?;
-                Ok(global
-                    .iter()
-                    .chain(&layer)
-                    .any(|e| e.extension_name_as_c_str() == Ok(name)))
-            };
-            if !has(ash::ext::debug_utils::NAME)? {
-                return Err(Error::ValidationUnavailable(
-                    "validation was requested but VK_EXT_debug_utils is not available, so \
-                     its messages could not be reported"
-                        .to_owned(),
-                ));
-            }
-            extensions.push(ash::ext::debug_utils::NAME.as_ptr());
-            if has(ash::ext::validation_features::NAME)? {
-                extensions.push(ash::ext::validation_features::NAME.as_ptr());
-                sync_validation = true;
-            }
-        }
-
+        let wanted = if validation {
+            validation_layer(&entry)?
+        } else {
+            Wanted::default()
+        };
         let app = vk::ApplicationInfo::default()
             .application_name(c"vkpick")
             .engine_name(c"vkpick-engine")
@@ -109,13 +53,13 @@ impl Instance {
             vk::ValidationFeaturesEXT::default().enabled_validation_features(&enabled_features);
         let mut create_info = vk::InstanceCreateInfo::default()
             .application_info(&app)
-            .enabled_layer_names(&layers)
-            .enabled_extension_names(&extensions);
+            .enabled_layer_names(&wanted.layers)
+            .enabled_extension_names(&wanted.extensions);
         if validation {
             // Chained as well as created below, so instance creation and destruction are
             // validated too.
             create_info = create_info.push_next(&mut messenger_info);
-            if sync_validation {
+            if wanted.sync_validation {
                 create_info = create_info.push_next(&mut features);
             }
         }
@@ -133,23 +77,12 @@ impl Instance {
             }
             Err(e) => return Err(Error::vulkan("vkCreateInstance", e)),
         };
-
         let messenger = if validation {
-            let loader = ash::ext::debug_utils::Instance::new(&entry, &raw);
-            let info = messenger_create_info(&messages);
-            // SAFETY: the instance was created with VK_EXT_debug_utils enabled.
-            match unsafe { loader.create_debug_utils_messenger(&info, None) } {
-                Ok(m) => Some((loader, m)),
-                Err(e) => {
-                    // SAFETY: nothing else was created from this instance yet.
-                    unsafe { raw.destroy_instance(None) };
-                    return Err(Error::vulkan("vkCreateDebugUtilsMessengerEXT", e));
-                }
-            }
+            Some(create_messenger(&entry, &raw, &messages)?)
         } else {
             None
         };
-        Ok(Arc::new(Instance {
+        Ok(Arc::new(VulkanInstance {
             _entry: entry,
             raw,
             messenger,
@@ -168,7 +101,7 @@ impl Instance {
     }
 }
 
-impl Drop for Instance {
+impl Drop for VulkanInstance {
     fn drop(&mut self) {
         // SAFETY: every child object holds an Arc to this instance, so none is left; the
         // messenger goes before the instance that created it.
@@ -177,6 +110,106 @@ impl Drop for Instance {
                 loader.destroy_debug_utils_messenger(messenger, None);
             }
             self.raw.destroy_instance(None);
+        }
+    }
+}
+
+/// Loads libvulkan and checks that its loader supports [`MIN_API_VERSION`].
+fn load_entry() -> Result<ash::Entry> {
+    // SAFETY: loading libvulkan runs its initialisers; the Vulkan loader is designed to
+    // be dlopened, and the Entry keeps the library loaded for as long as it lives.
+    let entry = unsafe { ash::Entry::load() }
+        .map_err(|e| Error::NoDevice(format!("Vulkan loader libvulkan.so.1 not found: {e}")))?;
+    // SAFETY: plain query through a loaded entry.
+    let loader_version = unsafe { entry.try_enumerate_instance_version() }
+        .call("vkEnumerateInstanceVersion")?
+        .unwrap_or(vk::API_VERSION_1_0);
+    if loader_version < MIN_API_VERSION {
+        return Err(Error::NoDevice(format!(
+            "the Vulkan loader supports only Vulkan {}.{}, at least 1.2 is needed",
+            vk::api_version_major(loader_version),
+            vk::api_version_minor(loader_version)
+        )));
+    }
+    Ok(entry)
+}
+
+/// The layers and extensions an instance enables (static names), and whether
+/// synchronization validation is among them.
+#[derive(Default)]
+struct Wanted {
+    layers: Vec<*const c_char>,
+    extensions: Vec<*const c_char>,
+    sync_validation: bool,
+}
+
+/// What validation needs: the Khronos layer and VK_EXT_debug_utils (an error naming the
+/// missing one), and VK_EXT_validation_features for synchronization validation when the
+/// layer or the loader offers it.
+fn validation_layer(entry: &ash::Entry) -> Result<Wanted> {
+    // SAFETY: plain query through a loaded entry.
+    let available = unsafe { entry.enumerate_instance_layer_properties() }
+        .call("vkEnumerateInstanceLayerProperties")?;
+    if !available
+        .iter()
+        .any(|l| l.layer_name_as_c_str() == Ok(VALIDATION_LAYER))
+    {
+        return Err(Error::ValidationUnavailable(
+            "validation was requested but VK_LAYER_KHRONOS_validation is not \
+             installed (Debian: apt install vulkan-validationlayers)"
+                .to_owned(),
+        ));
+    }
+    let has = |name: &CStr| -> Result<bool> {
+        // SAFETY: plain queries through a loaded entry.
+        let global = unsafe { entry.enumerate_instance_extension_properties(None) }
+            .call("vkEnumerateInstanceExtensionProperties")?;
+        // SAFETY: as above; the layer name is NUL-terminated.
+        let layer =
+            unsafe { entry.enumerate_instance_extension_properties(Some(VALIDATION_LAYER)) }
+                .call("vkEnumerateInstanceExtensionProperties")?;
+        Ok(global
+            .iter()
+            .chain(&layer)
+            .any(|e| e.extension_name_as_c_str() == Ok(name)))
+    };
+    if !has(ash::ext::debug_utils::NAME)? {
+        return Err(Error::ValidationUnavailable(
+            "validation was requested but VK_EXT_debug_utils is not available, so \
+             its messages could not be reported"
+                .to_owned(),
+        ));
+    }
+    let mut wanted = Wanted {
+        layers: vec![VALIDATION_LAYER.as_ptr()],
+        extensions: vec![ash::ext::debug_utils::NAME.as_ptr()],
+        sync_validation: false,
+    };
+    if has(ash::ext::validation_features::NAME)? {
+        wanted
+            .extensions
+            .push(ash::ext::validation_features::NAME.as_ptr());
+        wanted.sync_validation = true;
+    }
+    Ok(wanted)
+}
+
+/// The messenger of an instance made with VK_EXT_debug_utils, counting into `messages`;
+/// on a failure the instance is destroyed.
+fn create_messenger(
+    entry: &ash::Entry,
+    raw: &ash::Instance,
+    messages: &Arc<AtomicU32>,
+) -> Result<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)> {
+    let loader = ash::ext::debug_utils::Instance::new(entry, raw);
+    let info = messenger_create_info(messages);
+    // SAFETY: the instance was created with VK_EXT_debug_utils enabled.
+    match unsafe { loader.create_debug_utils_messenger(&info, None) } {
+        Ok(m) => Ok((loader, m)),
+        Err(e) => {
+            // SAFETY: nothing else was created from this instance yet.
+            unsafe { raw.destroy_instance(None) };
+            Err(Error::vulkan("vkCreateDebugUtilsMessengerEXT", e))
         }
     }
 }
@@ -206,7 +239,7 @@ unsafe extern "system" fn on_message(
     data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
     user_data: *mut c_void,
 ) -> vk::Bool32 {
-    // SAFETY: user_data is the AtomicU32 that the Instance keeps alive for as long as the
+    // SAFETY: user_data is the AtomicU32 that the VulkanInstance keeps alive for as long as the
     // messenger exists (set in messenger_create_info).
     if let Some(counter) = unsafe { (user_data as *const AtomicU32).as_ref() } {
         counter.fetch_add(1, Ordering::Relaxed);
@@ -230,7 +263,7 @@ mod tests {
 
     #[test]
     fn messenger_counts_warnings_and_errors() {
-        let instance = Instance::new(true).unwrap();
+        let instance = VulkanInstance::new(true).unwrap();
         assert!(instance.validation_enabled());
         let total = messages_total();
         let (loader, _) = instance.messenger.as_ref().unwrap();
@@ -251,7 +284,7 @@ mod tests {
 
     #[test]
     fn no_messenger_without_validation() {
-        let instance = Instance::new(false).unwrap();
+        let instance = VulkanInstance::new(false).unwrap();
         assert!(instance.messenger.is_none());
         assert!(!instance.validation_enabled());
         assert_eq!(instance.validation_messages(), 0);
