@@ -204,7 +204,7 @@ impl Batch {
 
     /// Casts every ray of `source` (hits.len() / query.slots() of them), as many at a
     /// time as the buffers hold: loads each batch's rays and has `cast_batch` write their
-    /// answers, `query.slots()` hits per ray. Arguments must have been checked (cast.rs).
+    /// answers, `query.slots()` hits per ray. Arguments must have been checked (checks.rs).
     pub fn cast<'a>(
         &mut self,
         view: Option<&'a View>,

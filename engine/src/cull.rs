@@ -125,7 +125,7 @@ pub struct Kept {
 
 impl Kept {
     /// Checks every ray for NaN (the error names the lowest such ray, as
-    /// `cast::check_rays`) and keeps those `cull` says may hit, on every core.
+    /// `checks::check_rays`) and keeps those `cull` says may hit, on every core.
     pub fn select(&mut self, rays: &[Ray], cull: &RayCull) -> Result<()> {
         let n_chunks = rays.len().div_ceil(CHUNK);
         self.chunks.resize_with(n_chunks, Vec::new);
@@ -134,7 +134,7 @@ impl Kept {
             .zip(self.chunks.par_iter_mut())
             .enumerate()
             .map(|(j, (chunk, index))| {
-                crate::cast::check_rays_from(j * CHUNK, chunk)?;
+                crate::checks::check_rays_from(j * CHUNK, chunk)?;
                 index.clear();
                 index.extend(
                     chunk

@@ -8,7 +8,7 @@
 mod accel;
 mod batch;
 pub mod bvh;
-mod cast;
+mod checks;
 mod cull;
 mod error;
 pub mod ffi;
@@ -392,8 +392,8 @@ impl Scene {
     ) -> Result<()> {
         query.check()?;
         same_len(pixels.len(), query, hits.len())?;
-        cast::check_view(view)?;
-        cast::check_pixels(view, pixels)?;
+        checks::check_view(view)?;
+        checks::check_pixels(view, pixels)?;
         self.cast(Some(view), Source::Pixels(pixels), query, hits)
     }
 
@@ -410,8 +410,8 @@ impl Scene {
         let slots = query.slots() as usize;
         let count = hits.len() / slots;
         same_len(count, query, hits.len())?;
-        cast::check_view(view)?;
-        cast::check_frame(view, first_pixel, count)?;
+        checks::check_view(view)?;
+        checks::check_frame(view, first_pixel, count)?;
         self.cast(
             Some(view),
             Source::Frame { first: first_pixel },
@@ -427,7 +427,7 @@ impl Scene {
         let mut core = self.lock()?;
         let SceneCore { batch, accel, kept } = &mut *core;
         let Some(bounds) = accel.ray_cull() else {
-            cast::check_rays(rays)?;
+            checks::check_rays(rays)?;
             return cast_with(batch, accel.as_mut(), None, Source::Rays(rays), query, hits);
         };
         // The rays that miss the scene's box are answered here (cull.rs); the check for
