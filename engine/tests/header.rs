@@ -1,4 +1,4 @@
-//! The committed C header must be what cbindgen generates from src/ffi.rs today.
+//! The committed C header must be what cbindgen generates from src/ffi/ today.
 
 use std::path::Path;
 
@@ -22,7 +22,7 @@ fn header_matches_cbindgen() {
     let committed = std::fs::read_to_string(&path).unwrap_or_default();
     if committed != generated {
         panic!(
-            "{} is out of date with src/ffi.rs.\nRegenerate it with:\n    cd engine && \
+            "{} is out of date with src/ffi/.\nRegenerate it with:\n    cd engine && \
              VKPICK_BLESS=1 cargo test --test header\nand commit the result.\n\n--- generated:\n{generated}",
             path.display()
         );
