@@ -254,27 +254,17 @@ uint32_t vkp_context_pipeline_cache_warm(const struct VkpContext *ctx);
 // ctx is NULL or a context from vkp_context_create, not used afterwards.
 void vkp_context_destroy(struct VkpContext *ctx);
 
-// Uploads count triangles (count > 0) with the default acceleration (a BVH); triangle i
-// is reported as prim i.
-//
-// # Safety
-// ctx is a live context; triangles points to count VkpTriangle; out is writable.
-VkpStatus vkp_scene_create(struct VkpContext *ctx,
-                           const VkpTriangle *triangles,
-                           uint32_t count,
-                           struct VkpScene **out);
-
-// Uploads count triangles (count > 0) as desc says (NULL: the defaults); triangle i is
-// reported as prim i.
+// Uploads count triangles (count > 0) as desc says (NULL: the defaults, a BVH); triangle
+// i is reported as prim i.
 //
 // # Safety
 // ctx is a live context; desc is NULL or a valid VkpSceneDesc; triangles points to count
 // VkpTriangle; out is writable.
-VkpStatus vkp_scene_create_ex(struct VkpContext *ctx,
-                              const struct VkpSceneDesc *desc,
-                              const VkpTriangle *triangles,
-                              uint32_t count,
-                              struct VkpScene **out);
+VkpStatus vkp_scene_create(struct VkpContext *ctx,
+                           const struct VkpSceneDesc *desc,
+                           const VkpTriangle *triangles,
+                           uint32_t count,
+                           struct VkpScene **out);
 
 // The scene's figures (memory, BVH build) into *out.
 //
@@ -285,7 +275,7 @@ VkpStatus vkp_scene_stats(const struct VkpScene *scene, struct VkpSceneStats *ou
 // Destroys a scene (NULL is fine).
 //
 // # Safety
-// scene is NULL or a scene from vkp_scene_create, not used afterwards.
+// scene is NULL or a scene from a vkp_scene_create function, not used afterwards.
 void vkp_scene_destroy(struct VkpScene *scene);
 
 // Builds the BVH of count triangles (count > 0) on the host, as vkp_scene_create's BVH
@@ -347,35 +337,8 @@ VkpStatus vkp_scene_set_instance_transforms(struct VkpScene *scene,
                                             uint32_t count);
 
 // Casts the rays through the centres of count pixels, given as (x, y) pairs in
-// pixels_xy ((0, 0) is the top-left pixel), into hits[0 .. count).
-//
-// # Safety
-// scene and view are valid; pixels_xy holds 2 * count uint32_t; hits holds count VkpHit.
-VkpStatus vkp_cast_pixels(struct VkpScene *scene,
-                          const VkpView *view,
-                          const uint32_t *pixels_xy,
-                          uint32_t count,
-                          VkpHit *hits);
-
-// Casts row-major frame pixels first_pixel .. first_pixel + count of the view into
-// hits[0 .. count).
-//
-// # Safety
-// scene and view are valid; hits holds count VkpHit.
-VkpStatus vkp_cast_frame(struct VkpScene *scene,
-                         const VkpView *view,
-                         uint32_t first_pixel,
-                         uint32_t count,
-                         VkpHit *hits);
-
-// Casts count arbitrary rays into hits[0 .. count).
-//
-// # Safety
-// scene is valid; rays holds count VkpRay; hits holds count VkpHit.
-VkpStatus vkp_cast_rays(struct VkpScene *scene, const VkpRay *rays, uint32_t count, VkpHit *hits);
-
-// vkp_cast_pixels answering `query` (NULL: the nearest hit): hits holds
-// count * query->slots VkpHit, pixel i's at i * slots.
+// pixels_xy ((0, 0) is the top-left pixel), answering `query` (NULL: the nearest hit):
+// hits holds count * query->slots VkpHit, pixel i's at i * slots.
 //
 // # Safety
 // scene and view are valid; query is NULL or valid; pixels_xy holds 2 * count uint32_t;
@@ -387,8 +350,9 @@ VkpStatus vkp_query_pixels(struct VkpScene *scene,
                            uint32_t count,
                            VkpHit *hits);
 
-// vkp_cast_frame answering `query` (NULL: the nearest hit): hits holds
-// count * query->slots VkpHit, pixel first_pixel + i's at i * slots.
+// Casts row-major frame pixels first_pixel .. first_pixel + count of the view, answering
+// `query` (NULL: the nearest hit): hits holds count * query->slots VkpHit, pixel
+// first_pixel + i's at i * slots.
 //
 // # Safety
 // scene and view are valid; query is NULL or valid; hits holds count * slots VkpHit.
@@ -399,7 +363,7 @@ VkpStatus vkp_query_frame(struct VkpScene *scene,
                           uint32_t count,
                           VkpHit *hits);
 
-// vkp_cast_rays answering `query` (NULL: the nearest hit): hits holds
+// Casts count arbitrary rays, answering `query` (NULL: the nearest hit): hits holds
 // count * query->slots VkpHit, ray i's at i * slots.
 //
 // # Safety

@@ -153,13 +153,9 @@ impl Context {
         self.pipeline_cache_warm
     }
 
-    /// Uploads a scene with a BVH. Triangle `i` is reported as prim `i`.
-    pub fn create_scene(&self, triangles: &[Triangle]) -> Result<Scene> {
-        self.create_scene_with(triangles, Accel::default())
-    }
-
-    /// Uploads a scene cast with `accel`. Both answer exactly the same.
-    pub fn create_scene_with(&self, triangles: &[Triangle], accel: Accel) -> Result<Scene> {
+    /// Uploads a scene cast with `accel` (a BVH by default; both answer exactly the same).
+    /// Triangle `i` is reported as prim `i`.
+    pub fn create_scene(&self, triangles: &[Triangle], accel: Accel) -> Result<Scene> {
         let mut batch = Batch::new(&self.device, &self.limits)?;
         let data = self.pipelines.create(accel, &mut batch, triangles)?;
         Ok(self.scene(batch, data, triangles.len(), accel))
@@ -364,21 +360,6 @@ impl Scene {
         self.core.lock().map_err(|_| {
             Error::Panic("an earlier call on this scene panicked; the scene is unusable".into())
         })
-    }
-
-    /// Nearest hits of the rays through the centres of `pixels` ((x, y), (0, 0) top left).
-    pub fn cast_pixels(&self, view: &View, pixels: &[[u32; 2]], hits: &mut [Hit]) -> Result<()> {
-        self.query_pixels(Query::Nearest, view, pixels, hits)
-    }
-
-    /// Nearest hits of row-major frame pixels `first_pixel .. first_pixel + hits.len()`.
-    pub fn cast_frame(&self, view: &View, first_pixel: u32, hits: &mut [Hit]) -> Result<()> {
-        self.query_frame(Query::Nearest, view, first_pixel, hits)
-    }
-
-    /// Nearest hits of arbitrary rays.
-    pub fn cast_rays(&self, rays: &[Ray], hits: &mut [Hit]) -> Result<()> {
-        self.query_rays(Query::Nearest, rays, hits)
     }
 
     /// `query`'s answers for the rays through the centres of `pixels`: `query.slots()`

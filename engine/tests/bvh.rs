@@ -133,7 +133,9 @@ fn view_of(s: f32, w: u32, h: u32, seed: u64) -> View {
 fn frame(scene: &vkpick_engine::Scene, view: &View) -> Vec<Hit> {
     let n = (view.size[0] * view.size[1]) as usize;
     let mut hits = poisoned_hits(n);
-    scene.cast_frame(view, 0, &mut hits).unwrap();
+    scene
+        .query_frame(Query::Nearest, view, 0, &mut hits)
+        .unwrap();
     hits
 }
 
@@ -166,9 +168,9 @@ fn both_in(
     tris: &[Triangle],
     mode: TileMode,
 ) -> (vkpick_engine::Scene, vkpick_engine::Scene) {
-    let bvh = ctx.create_scene_with(tris, Accel::Bvh).unwrap();
+    let bvh = ctx.create_scene(tris, Accel::Bvh).unwrap();
     bvh.set_tile_mode(mode).unwrap();
-    let brute = ctx.create_scene_with(tris, Accel::Brute).unwrap();
+    let brute = ctx.create_scene(tris, Accel::Brute).unwrap();
     assert_eq!(bvh.accel(), Accel::Bvh);
     (bvh, brute)
 }
@@ -470,8 +472,11 @@ fn grid_of_shared_edges_agrees() {
         .collect();
     let mut a = vec![Hit::MISS; pixels.len()];
     let mut b = vec![Hit::MISS; pixels.len()];
-    bvh.cast_pixels(&view, &pixels, &mut a).unwrap();
-    brute.cast_pixels(&view, &pixels, &mut b).unwrap();
+    bvh.query_pixels(Query::Nearest, &view, &pixels, &mut a)
+        .unwrap();
+    brute
+        .query_pixels(Query::Nearest, &view, &pixels, &mut b)
+        .unwrap();
     assert_same(&a, &b, "grid pixels");
     assert_no_validation_messages(&ctx);
 }
@@ -505,7 +510,8 @@ fn partial_frame_agrees(mode: TileMode, what: &str) -> vkpick_engine::Scene {
     let full = frame(&brute, &view);
     let (first, count) = (123u32, 77 * 53 - 123 - 45);
     let mut part = vec![Hit::MISS; count];
-    bvh.cast_frame(&view, first, &mut part).unwrap();
+    bvh.query_frame(Query::Nearest, &view, first, &mut part)
+        .unwrap();
     assert_same(&part, &full[first as usize..first as usize + count], what);
     assert_no_validation_messages(&ctx);
     bvh
@@ -520,7 +526,7 @@ fn frame_ranges_that_start_mid_row_and_span_batches() {
 fn stats_report_memory_per_triangle() {
     let ctx = context();
     let tris = soup(10_000, 1.0, 2);
-    let scene = ctx.create_scene(&tris).unwrap();
+    let scene = ctx.create_scene(&tris, Accel::Bvh).unwrap();
     let stats = scene.stats().unwrap();
     let bvh = stats.bvh.expect("BVH stats");
     let per_tri = stats.device_bytes as f64 / tris.len() as f64;
@@ -567,8 +573,8 @@ fn forced_staging_and_non_coherent_mappings_answer_the_same() {
         })
         .collect();
     for accel in [Accel::Bvh, Accel::Brute] {
-        let expected = plain.create_scene_with(&tris, accel).unwrap();
-        let scene = forced.create_scene_with(&tris, accel).unwrap();
+        let expected = plain.create_scene(&tris, accel).unwrap();
+        let scene = forced.create_scene(&tris, accel).unwrap();
         assert_memory_paths(&forced, &scene, true);
         let what = format!("{accel:?}, forced staging");
         assert_same(&frame(&scene, &view), &frame(&expected, &view), &what);
@@ -642,7 +648,7 @@ fn a_scene_of_only_zero_area_triangles_is_empty_and_misses() {
         v0: [flat.v0[0], flat.v0[1], flat.v0[2], 0.0],
         ..flat
     };
-    let scene = ctx.create_scene(&[zero, zero]).unwrap();
+    let scene = ctx.create_scene(&[zero, zero], Accel::Bvh).unwrap();
     assert_eq!(scene.stats().unwrap().bvh.unwrap().triangles, 0);
     let hits = cast_rays(
         &scene,
@@ -873,7 +879,7 @@ fn long_lists_span_batches_and_small_chunks() {
 #[test]
 fn bad_queries_are_refused() {
     let ctx = context();
-    let scene = ctx.create_scene(&[unit_tri()]).unwrap();
+    let scene = ctx.create_scene(&[unit_tri()], Accel::Bvh).unwrap();
     let rays = [down_z(0.2, 0.2)];
     let mut hits = vec![Hit::MISS; 4];
     for (q, n, says) in [
@@ -987,7 +993,7 @@ fn a_tile_over_its_cap_is_traversed_and_auto_keeps_long_lists_off_the_bins() {
     );
     assert_eq!(tile_frames(&bins), 1);
     // The same frame under Auto: the lists are far too long, so it is traversed.
-    let auto = ctx.create_scene_with(&tris, Accel::Bvh).unwrap();
+    let auto = ctx.create_scene(&tris, Accel::Bvh).unwrap();
     auto.set_tile_mode(TileMode::Auto).unwrap();
     assert_same(
         &frame(&auto, &view),
@@ -1016,7 +1022,8 @@ fn views_the_bins_cannot_serve_are_traversed() {
     let view = view_of(1.0, 32, 24, 5);
     let pixels: Vec<[u32; 2]> = (0..24).flat_map(|y| (0..32).map(move |x| [x, y])).collect();
     let mut a = vec![Hit::MISS; pixels.len()];
-    bins.cast_pixels(&view, &pixels, &mut a).unwrap();
+    bins.query_pixels(Query::Nearest, &view, &pixels, &mut a)
+        .unwrap();
     assert_same(&a, &frame(&brute, &view), "pixels");
     let lists = frame_query(&bins, Query::Hits(3), &view);
     assert_eq!(lists, frame_query(&brute, Query::Hits(3), &view));
@@ -1043,7 +1050,7 @@ fn a_bvh_built_on_the_host_uploads_to_new_contexts_without_a_build() {
     // after the first is gone, the host copy outliving both.
     for round in 0..2 {
         let ctx = context();
-        let brute = ctx.create_scene_with(&tris, Accel::Brute).unwrap();
+        let brute = ctx.create_scene(&tris, Accel::Brute).unwrap();
         let uploaded = ctx.create_scene_from_bvh(&host).unwrap();
         assert_eq!(uploaded.accel(), Accel::Bvh);
         assert_eq!(uploaded.triangle_count(), tris.len());
@@ -1053,7 +1060,7 @@ fn a_bvh_built_on_the_host_uploads_to_new_contexts_without_a_build() {
             0.0,
             "round {round}: built again"
         );
-        let built = ctx.create_scene_with(&tris, Accel::Bvh).unwrap();
+        let built = ctx.create_scene(&tris, Accel::Bvh).unwrap();
         assert!(built.stats().unwrap().bvh.unwrap().build_seconds > 0.0);
         assert_eq!(stats.device_bytes, built.stats().unwrap().device_bytes);
         let got = (frame(&uploaded, &view), cast_rays(&uploaded, &rays));

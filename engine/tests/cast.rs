@@ -3,12 +3,12 @@
 mod common;
 
 use common::*;
-use vkpick_engine::{Accel, Error, Hit, Limits, Triangle};
+use vkpick_engine::{Accel, Error, Hit, Limits, Query, Triangle};
 
 #[test]
 fn single_triangle_hit_and_misses() {
     let ctx = context();
-    let scene = ctx.create_scene(&[unit_tri()]).unwrap();
+    let scene = ctx.create_scene(&[unit_tri()], Accel::Bvh).unwrap();
     let rays = [
         down_z(0.0, 0.0),
         // Beside the triangle.
@@ -52,7 +52,7 @@ fn zero_area_triangles_are_never_hit_and_ties_go_to_the_lowest_index() {
     // Both searches: the BVH's leaf order must not change the tie winner.
     for accel in [Accel::Bvh, Accel::Brute] {
         let scene = ctx
-            .create_scene_with(&[zero_area, unit_tri(), unit_tri(), zero_area], accel)
+            .create_scene(&[zero_area, unit_tri(), unit_tri(), zero_area], accel)
             .unwrap();
         let hits = cast_rays(&scene, &[down_z(0.0, 0.0), down_z(0.5, -0.5)]);
         assert_eq!(hits[0], unit_tri_hit(1), "{accel:?}");
@@ -77,7 +77,7 @@ fn a_brute_force_scene_of_only_zero_area_triangles_holds_nothing_and_misses() {
     let mut zero_area = unit_tri();
     zero_area.v0[3] = 0.0;
     let scene = ctx
-        .create_scene_with(&[zero_area, zero_area], Accel::Brute)
+        .create_scene(&[zero_area, zero_area], Accel::Brute)
         .unwrap();
     assert_eq!(scene.stats().unwrap().device_bytes, 0);
     assert_eq!(cast_rays(&scene, &[down_z(0.0, 0.0)]), [miss()]);
@@ -90,9 +90,7 @@ fn nearest_of_several() {
     let far = tri([-1.0, -1.0, -9.0], [1.0, -1.0, -9.0], [0.0, 1.0, -9.0]);
     let near = tri([-1.0, -1.0, -2.0], [1.0, -1.0, -2.0], [0.0, 1.0, -2.0]);
     for accel in [Accel::Bvh, Accel::Brute] {
-        let scene = ctx
-            .create_scene_with(&[far, unit_tri(), near], accel)
-            .unwrap();
+        let scene = ctx.create_scene(&[far, unit_tri(), near], accel).unwrap();
         let hits = cast_rays(&scene, &[down_z(0.0, 0.0)]);
         assert_eq!(
             hits[0],
@@ -120,11 +118,15 @@ fn pixel_scene_triangles() -> Vec<Triangle> {
 #[test]
 fn pixels_through_a_view_match_hand_computed_rays() {
     let ctx = context();
-    let scene = ctx.create_scene(&pixel_scene_triangles()).unwrap();
+    let scene = ctx
+        .create_scene(&pixel_scene_triangles(), Accel::Bvh)
+        .unwrap();
     let view = simple_view(2, 2);
     let pixels = [[0u32, 0u32], [1, 1], [1, 0], [0, 1]];
     let mut hits = vec![miss(); 4];
-    scene.cast_pixels(&view, &pixels, &mut hits).unwrap();
+    scene
+        .query_pixels(Query::Nearest, &view, &pixels, &mut hits)
+        .unwrap();
     // Pixel (0, 0): xn = -1 + 2 (0.5 / 2) = -0.5, yn = 1 - 2 (0.5 / 2) = 0.5, so the ray
     // runs along (-0.5, 0.5, -1) / sqrt(1.5) and meets z = -5 at (-2.5, 2.5, -5), at
     // t = 5 sqrt(1.5). From v0 = (-10, -10): (7.5, 12.5) = a (20, 0) + b (10, 20).
@@ -170,16 +172,18 @@ fn pixel_depth_range_is_eye_depth() {
         [10.0, -10.0, -200.0],
         [0.0, 10.0, -200.0],
     );
-    let scene = ctx.create_scene(&[too_near, too_far]).unwrap();
+    let scene = ctx.create_scene(&[too_near, too_far], Accel::Bvh).unwrap();
     let mut hits = vec![miss(); 1];
     scene
-        .cast_pixels(&simple_view(2, 2), &[[0, 0]], &mut hits)
+        .query_pixels(Query::Nearest, &simple_view(2, 2), &[[0, 0]], &mut hits)
         .unwrap();
     assert_eq!(hits[0], miss());
-    let scene = ctx.create_scene(&[too_near, unit_tri(), too_far]).unwrap();
+    let scene = ctx
+        .create_scene(&[too_near, unit_tri(), too_far], Accel::Bvh)
+        .unwrap();
     // A 1x1 view's only pixel looks straight down -z: depth 5 is inside [1, 100].
     scene
-        .cast_pixels(&simple_view(1, 1), &[[0, 0]], &mut hits)
+        .query_pixels(Query::Nearest, &simple_view(1, 1), &[[0, 0]], &mut hits)
         .unwrap();
     assert_eq!(
         hits[0],
@@ -205,21 +209,27 @@ fn frame_mode_equals_pixel_mode() {
         tri([-0.3, -2.0, -3.0], [0.8, -1.0, -3.0], [0.1, 3.0, -4.0]),
     ];
     for accel in [Accel::Bvh, Accel::Brute] {
-        let scene = ctx.create_scene_with(&tris, accel).unwrap();
+        let scene = ctx.create_scene(&tris, accel).unwrap();
         let view = simple_view(7, 5);
         let (first, count) = (3u32, 30usize);
         let mut frame = vec![miss(); count];
-        scene.cast_frame(&view, first, &mut frame).unwrap();
+        scene
+            .query_frame(Query::Nearest, &view, first, &mut frame)
+            .unwrap();
         let pixels: Vec<[u32; 2]> = (first..first + count as u32)
             .map(|k| [k % 7, k / 7])
             .collect();
         let mut by_pixel = vec![miss(); count];
-        scene.cast_pixels(&view, &pixels, &mut by_pixel).unwrap();
+        scene
+            .query_pixels(Query::Nearest, &view, &pixels, &mut by_pixel)
+            .unwrap();
         assert_eq!(frame, by_pixel, "{accel:?}");
         assert!(frame.iter().any(|h| h.prim == 1) && frame.iter().any(|h| h.prim == 0));
         // The whole frame at once too.
         let mut all = vec![miss(); 35];
-        scene.cast_frame(&view, 0, &mut all).unwrap();
+        scene
+            .query_frame(Query::Nearest, &view, 0, &mut all)
+            .unwrap();
         assert_eq!(&all[3..33], &frame[..], "{accel:?}");
     }
     assert_no_validation_messages(&ctx);
@@ -268,9 +278,7 @@ fn check_last_triangle_hits(rays: &[vkpick_engine::Ray], hits: &[Hit], prim: i32
 fn only_the_last_of_70001_triangles_is_hit() {
     let ctx = context();
     for accel in [Accel::Bvh, Accel::Brute] {
-        let scene = ctx
-            .create_scene_with(&last_triangle_scene(), accel)
-            .unwrap();
+        let scene = ctx.create_scene(&last_triangle_scene(), accel).unwrap();
         let rays = grid_rays(64);
         check_last_triangle_hits(&rays, &cast_rays(&scene, &rays), 70_000);
     }
@@ -288,13 +296,13 @@ fn last_triangle_with_more_rays_than_a_batch_and_several_windows() {
         ..Limits::default()
     });
     let mut tris = last_triangle_scene();
-    let scene = ctx.create_scene_with(&tris, Accel::Brute).unwrap();
+    let scene = ctx.create_scene(&tris, Accel::Brute).unwrap();
     let rays = grid_rays(2500);
     check_last_triangle_hits(&rays, &cast_rays(&scene, &rays), 70_000);
     // A copy of the hit triangle in the second window wins the tie: prim is the global
     // index, not the index within its window.
     tris[45_000] = unit_tri();
-    let scene = ctx.create_scene_with(&tris, Accel::Brute).unwrap();
+    let scene = ctx.create_scene(&tris, Accel::Brute).unwrap();
     let rays = grid_rays(100);
     check_last_triangle_hits(&rays, &cast_rays(&scene, &rays), 45_000);
     assert_no_validation_messages(&ctx);
@@ -303,7 +311,7 @@ fn last_triangle_with_more_rays_than_a_batch_and_several_windows() {
 #[test]
 fn more_rays_than_one_default_batch() {
     let ctx = context();
-    let scene = ctx.create_scene(&[unit_tri()]).unwrap();
+    let scene = ctx.create_scene(&[unit_tri()], Accel::Bvh).unwrap();
     let n = 256 * 1024 + 1000;
     let mut rays = grid_rays(n);
     // Every 7th ray misses: beside the triangle.
@@ -328,20 +336,22 @@ fn more_rays_than_one_default_batch() {
 fn invalid_arguments_are_reported() {
     let ctx = context();
     assert!(matches!(
-        ctx.create_scene(&[]),
+        ctx.create_scene(&[], Accel::Bvh),
         Err(Error::InvalidArgument(_))
     ));
-    let scene = ctx.create_scene(&[unit_tri()]).unwrap();
+    let scene = ctx.create_scene(&[unit_tri()], Accel::Bvh).unwrap();
     let view = simple_view(4, 3);
     let mut hits = vec![miss(); 2];
     let err = scene
-        .cast_pixels(&view, &[[0, 0], [4, 0]], &mut hits)
+        .query_pixels(Query::Nearest, &view, &[[0, 0], [4, 0]], &mut hits)
         .unwrap_err();
     assert_eq!(
         err,
         Error::InvalidArgument("pixel 1 is (4, 0), outside the 4x3 view".into())
     );
-    let err = scene.cast_frame(&view, 11, &mut hits).unwrap_err();
+    let err = scene
+        .query_frame(Query::Nearest, &view, 11, &mut hits)
+        .unwrap_err();
     assert!(
         matches!(&err, Error::InvalidArgument(m) if m.contains("11..13")),
         "{err}"
@@ -349,24 +359,24 @@ fn invalid_arguments_are_reported() {
     let mut bad = view;
     bad.size[1] = 0;
     assert!(matches!(
-        scene.cast_frame(&bad, 0, &mut hits),
+        scene.query_frame(Query::Nearest, &bad, 0, &mut hits),
         Err(Error::InvalidArgument(_))
     ));
     let mut bad = view;
     bad.eye[1] = f32::NAN;
     let err = scene
-        .cast_pixels(&bad, &[[0, 0], [1, 1]], &mut hits)
+        .query_pixels(Query::Nearest, &bad, &[[0, 0], [1, 1]], &mut hits)
         .unwrap_err();
     assert_eq!(err, Error::InvalidArgument("view.eye[1] is NaN".into()));
     let mut r = down_z(0.0, 0.0);
     r.origin[3] = f32::NAN;
     let err = scene
-        .cast_rays(&[down_z(0.0, 0.0), r], &mut hits)
+        .query_rays(Query::Nearest, &[down_z(0.0, 0.0), r], &mut hits)
         .unwrap_err();
     assert_eq!(err, Error::InvalidArgument("ray 1.origin[3] is NaN".into()));
     // A length mismatch between inputs and hits.
     assert!(matches!(
-        scene.cast_rays(&[down_z(0.0, 0.0)], &mut hits),
+        scene.query_rays(Query::Nearest, &[down_z(0.0, 0.0)], &mut hits),
         Err(Error::InvalidArgument(_))
     ));
     // The scene still works after refused calls.
@@ -378,7 +388,7 @@ fn invalid_arguments_are_reported() {
 #[test]
 fn scene_outlives_its_context() {
     let ctx = context();
-    let scene = ctx.create_scene(&[unit_tri()]).unwrap();
+    let scene = ctx.create_scene(&[unit_tri()], Accel::Bvh).unwrap();
     drop(ctx);
     let hits = cast_rays(&scene, &[down_z(0.0, 0.0)]);
     assert_eq!(hits[0], unit_tri_hit(0));
@@ -388,9 +398,11 @@ fn scene_outlives_its_context() {
 #[test]
 fn empty_casts_are_fine() {
     let ctx = context();
-    let scene = ctx.create_scene(&[unit_tri()]).unwrap();
-    scene.cast_rays(&[], &mut []).unwrap();
-    scene.cast_frame(&simple_view(2, 2), 4, &mut []).unwrap();
+    let scene = ctx.create_scene(&[unit_tri()], Accel::Bvh).unwrap();
+    scene.query_rays(Query::Nearest, &[], &mut []).unwrap();
+    scene
+        .query_frame(Query::Nearest, &simple_view(2, 2), 4, &mut [])
+        .unwrap();
     assert_no_validation_messages(&ctx);
 }
 
@@ -403,7 +415,7 @@ fn a_wait_that_runs_out_is_a_timeout_and_the_scene_still_drops_cleanly() {
     });
     // Brute force: its 70,001 x 2,500 tests surely outlast a zero wait.
     let staged = ctx.force_staged() || !ctx.device_info().device_local_mappable;
-    let scene = match ctx.create_scene_with(&last_triangle_scene(), Accel::Brute) {
+    let scene = match ctx.create_scene(&last_triangle_scene(), Accel::Brute) {
         Ok(scene) => scene,
         // A staged upload waits for its copy, and that wait is bounded too (a small copy
         // may be done by the time of a zero wait, or not): the scene is not made, and what
@@ -416,10 +428,16 @@ fn a_wait_that_runs_out_is_a_timeout_and_the_scene_still_drops_cleanly() {
     };
     let rays = grid_rays(2500);
     let mut hits = vec![miss(); rays.len()];
-    assert_eq!(scene.cast_rays(&rays, &mut hits), Err(Error::Timeout));
+    assert_eq!(
+        scene.query_rays(Query::Nearest, &rays, &mut hits),
+        Err(Error::Timeout)
+    );
     // The submission is still in flight: the next call waits for it first (and times out
     // again), and dropping the scene waits for the device before freeing its buffers.
-    assert_eq!(scene.cast_rays(&rays, &mut hits), Err(Error::Timeout));
+    assert_eq!(
+        scene.query_rays(Query::Nearest, &rays, &mut hits),
+        Err(Error::Timeout)
+    );
     drop(scene);
     assert_no_validation_messages(&ctx);
 }

@@ -182,21 +182,21 @@ fn scene_and_casts_through_the_c_abi() {
             VkpStatus::VKP_OK
         );
         assert_eq!(
-            vkp_scene_create(ctx, &TRIANGLE, 0, &mut scene),
+            vkp_scene_create(ctx, null(), &TRIANGLE, 0, &mut scene),
             VkpStatus::VKP_INVALID_ARGUMENT
         );
         assert!(last_error().contains("count is 0"));
         assert_eq!(
-            vkp_scene_create(ctx, null(), 1, &mut scene),
+            vkp_scene_create(ctx, null(), null(), 1, &mut scene),
             VkpStatus::VKP_INVALID_ARGUMENT
         );
         assert_eq!(
-            vkp_scene_create(null_mut(), &TRIANGLE, 1, &mut scene),
+            vkp_scene_create(null_mut(), null(), &TRIANGLE, 1, &mut scene),
             VkpStatus::VKP_INVALID_ARGUMENT
         );
         assert_eq!(last_error(), "invalid argument: ctx is NULL");
         assert_eq!(
-            vkp_scene_create(ctx, &TRIANGLE, 1, &mut scene),
+            vkp_scene_create(ctx, null(), &TRIANGLE, 1, &mut scene),
             VkpStatus::VKP_OK
         );
 
@@ -208,7 +208,7 @@ fn scene_and_casts_through_the_c_abi() {
             },
         ];
         assert_eq!(
-            vkp_cast_rays(scene, rays.as_ptr(), 2, hits.as_mut_ptr()),
+            vkp_query_rays(scene, null(), rays.as_ptr(), 2, hits.as_mut_ptr()),
             VkpStatus::VKP_OK
         );
         assert_eq!(
@@ -223,12 +223,12 @@ fn scene_and_casts_through_the_c_abi() {
         // Pixels and frame: the 2x2 view's four pixels, both ways.
         let pixels: [u32; 8] = [0, 0, 1, 0, 0, 1, 1, 1];
         assert_eq!(
-            vkp_cast_pixels(scene, &v, pixels.as_ptr(), 4, hits.as_mut_ptr()),
+            vkp_query_pixels(scene, null(), &v, pixels.as_ptr(), 4, hits.as_mut_ptr()),
             VkpStatus::VKP_OK
         );
         let mut frame = [NO_HIT; 4];
         assert_eq!(
-            vkp_cast_frame(scene, &v, 0, 4, frame.as_mut_ptr()),
+            vkp_query_frame(scene, null(), &v, 0, 4, frame.as_mut_ptr()),
             VkpStatus::VKP_OK
         );
         for (h, f) in hits.iter().zip(&frame) {
@@ -241,7 +241,7 @@ fn scene_and_casts_through_the_c_abi() {
         // Refusals, each with a message naming the problem.
         let outside: [u32; 2] = [2, 0];
         assert_eq!(
-            vkp_cast_pixels(scene, &v, outside.as_ptr(), 1, hits.as_mut_ptr()),
+            vkp_query_pixels(scene, null(), &v, outside.as_ptr(), 1, hits.as_mut_ptr()),
             VkpStatus::VKP_INVALID_ARGUMENT
         );
         assert_eq!(
@@ -249,20 +249,20 @@ fn scene_and_casts_through_the_c_abi() {
             "invalid argument: pixel 0 is (2, 0), outside the 2x2 view"
         );
         assert_eq!(
-            vkp_cast_frame(scene, &v, 1, 4, hits.as_mut_ptr()),
+            vkp_query_frame(scene, null(), &v, 1, 4, hits.as_mut_ptr()),
             VkpStatus::VKP_INVALID_ARGUMENT
         );
         assert!(last_error().contains("1..5"), "{}", last_error());
         let empty = view(0, 2);
         assert_eq!(
-            vkp_cast_frame(scene, &empty, 0, 1, hits.as_mut_ptr()),
+            vkp_query_frame(scene, null(), &empty, 0, 1, hits.as_mut_ptr()),
             VkpStatus::VKP_INVALID_ARGUMENT
         );
         assert!(last_error().contains("0x2"), "{}", last_error());
         let mut nan = v;
         nan.depth[1] = f32::NAN;
         assert_eq!(
-            vkp_cast_frame(scene, &nan, 0, 1, hits.as_mut_ptr()),
+            vkp_query_frame(scene, null(), &nan, 0, 1, hits.as_mut_ptr()),
             VkpStatus::VKP_INVALID_ARGUMENT
         );
         assert_eq!(last_error(), "invalid argument: view.depth[1] is NaN");
@@ -271,38 +271,38 @@ fn scene_and_casts_through_the_c_abi() {
             ..DOWN
         }];
         assert_eq!(
-            vkp_cast_rays(scene, nan_ray.as_ptr(), 1, hits.as_mut_ptr()),
+            vkp_query_rays(scene, null(), nan_ray.as_ptr(), 1, hits.as_mut_ptr()),
             VkpStatus::VKP_INVALID_ARGUMENT
         );
         assert_eq!(last_error(), "invalid argument: ray 0.direction[1] is NaN");
         assert_eq!(
-            vkp_cast_rays(null_mut(), rays.as_ptr(), 1, hits.as_mut_ptr()),
+            vkp_query_rays(null_mut(), null(), rays.as_ptr(), 1, hits.as_mut_ptr()),
             VkpStatus::VKP_INVALID_ARGUMENT
         );
         assert_eq!(last_error(), "invalid argument: scene is NULL");
         assert_eq!(
-            vkp_cast_rays(scene, rays.as_ptr(), 1, null_mut()),
+            vkp_query_rays(scene, null(), rays.as_ptr(), 1, null_mut()),
             VkpStatus::VKP_INVALID_ARGUMENT
         );
         assert_eq!(
-            vkp_cast_rays(scene, null(), 1, hits.as_mut_ptr()),
+            vkp_query_rays(scene, null(), null(), 1, hits.as_mut_ptr()),
             VkpStatus::VKP_INVALID_ARGUMENT
         );
         assert_eq!(
-            vkp_cast_pixels(scene, null(), pixels.as_ptr(), 1, hits.as_mut_ptr()),
+            vkp_query_pixels(scene, null(), null(), pixels.as_ptr(), 1, hits.as_mut_ptr()),
             VkpStatus::VKP_INVALID_ARGUMENT
         );
         // Hits written over the rays they come from.
         let mut both = [DOWN, DOWN];
         let alias = both.as_mut_ptr().cast::<VkpHit>();
         assert_eq!(
-            vkp_cast_rays(scene, both.as_ptr(), 2, alias),
+            vkp_query_rays(scene, null(), both.as_ptr(), 2, alias),
             VkpStatus::VKP_INVALID_ARGUMENT
         );
         assert!(last_error().contains("overlaps"));
         // Zero rays need no pointers.
         assert_eq!(
-            vkp_cast_rays(scene, null(), 0, null_mut()),
+            vkp_query_rays(scene, null(), null(), 0, null_mut()),
             VkpStatus::VKP_OK
         );
 
@@ -310,7 +310,7 @@ fn scene_and_casts_through_the_c_abi() {
         // The scene keeps the device alive after its context is gone.
         vkp_context_destroy(ctx);
         assert_eq!(
-            vkp_cast_rays(scene, rays.as_ptr(), 1, hits.as_mut_ptr()),
+            vkp_query_rays(scene, null(), rays.as_ptr(), 1, hits.as_mut_ptr()),
             VkpStatus::VKP_OK
         );
         assert_eq!(hits[0].prim, 0);
@@ -339,11 +339,11 @@ fn scene_description_chooses_the_acceleration_and_stats_report_it() {
                 accel: accel as u32,
             };
             assert_eq!(
-                vkp_scene_create_ex(ctx, &d, &TRIANGLE, 1, &mut scene),
+                vkp_scene_create(ctx, &d, &TRIANGLE, 1, &mut scene),
                 VkpStatus::VKP_OK
             );
             assert_eq!(
-                vkp_cast_rays(scene, &DOWN, 1, hits.as_mut_ptr()),
+                vkp_query_rays(scene, null(), &DOWN, 1, hits.as_mut_ptr()),
                 VkpStatus::VKP_OK
             );
             assert_eq!((hits[0].t, hits[0].prim), (5.0, 0));
@@ -362,14 +362,14 @@ fn scene_description_chooses_the_acceleration_and_stats_report_it() {
         let mut scene: *mut VkpScene = null_mut();
         let bad = VkpSceneDesc { accel: 7 };
         assert_eq!(
-            vkp_scene_create_ex(ctx, &bad, &TRIANGLE, 1, &mut scene),
+            vkp_scene_create(ctx, &bad, &TRIANGLE, 1, &mut scene),
             VkpStatus::VKP_INVALID_ARGUMENT
         );
         assert!(last_error().contains("desc.accel is 7"), "{}", last_error());
         assert!(scene.is_null(), "no scene on failure");
         // A NULL desc is the default: a BVH.
         assert_eq!(
-            vkp_scene_create_ex(ctx, null(), &TRIANGLE, 1, &mut scene),
+            vkp_scene_create(ctx, null(), &TRIANGLE, 1, &mut scene),
             VkpStatus::VKP_OK
         );
         assert_eq!(vkp_scene_stats(scene, &mut stats), VkpStatus::VKP_OK);
@@ -485,7 +485,7 @@ fn instanced_scenes_through_the_c_abi() {
         );
         for s in [scene, flat] {
             assert_eq!(
-                vkp_cast_rays(s, rays.as_ptr(), 2, hits.as_mut_ptr()),
+                vkp_query_rays(s, null(), rays.as_ptr(), 2, hits.as_mut_ptr()),
                 VkpStatus::VKP_OK
             );
             assert_eq!((hits[0].prim, hits[1].prim), (0, 3));
@@ -506,7 +506,7 @@ fn instanced_scenes_through_the_c_abi() {
                 VkpStatus::VKP_OK
             );
             assert_eq!(
-                vkp_cast_rays(s, rays.as_ptr(), 2, hits.as_mut_ptr()),
+                vkp_query_rays(s, null(), rays.as_ptr(), 2, hits.as_mut_ptr()),
                 VkpStatus::VKP_OK
             );
             assert_eq!((hits[0].prim, hits[1].prim), (3, 0));
@@ -559,7 +559,7 @@ fn a_host_bvh_through_the_c_abi() {
         vkp_bvh_destroy(bvh); // the scene does not need it
         vkp_bvh_destroy(null_mut());
         assert_eq!(
-            vkp_cast_rays(scene, &DOWN, 1, hits.as_mut_ptr()),
+            vkp_query_rays(scene, null(), &DOWN, 1, hits.as_mut_ptr()),
             VkpStatus::VKP_OK
         );
         assert_eq!(

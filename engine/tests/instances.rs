@@ -322,7 +322,7 @@ fn check_all(
     what: &str,
 ) {
     let soup = flatten(meshes, instances);
-    let oracle = ctx.create_scene_with(&soup, Accel::Brute).unwrap();
+    let oracle = ctx.create_scene(&soup, Accel::Brute).unwrap();
     let c = centre.map(|v| v as f32);
     let v = view(
         [
@@ -604,7 +604,7 @@ fn world_triangles_without_area_never_hit() {
         soup.iter().filter(|t| t.v0[3] == 0.0).count() >= 300,
         "the placements keep them collinear"
     );
-    let oracle = ctx.create_scene_with(&soup, Accel::Brute).unwrap();
+    let oracle = ctx.create_scene(&soup, Accel::Brute).unwrap();
     let mut rs = Vec::new();
     for inst_m in [&m0, &m1] {
         for (k, pts) in &aims {
@@ -664,7 +664,7 @@ fn seams_between_instances_are_watertight() {
         ];
         let (inst, brute) = scene_pair(&ctx, &meshes, &instances);
         let soup = flatten(&meshes, &instances);
-        let oracle = ctx.create_scene_with(&soup, Accel::Brute).unwrap();
+        let oracle = ctx.create_scene(&soup, Accel::Brute).unwrap();
         // Rays at points of the seam (local x = 0) and of the grid's shared edges, along
         // the grid's normal, from both sides.
         let mut rs = Vec::new();
@@ -711,7 +711,7 @@ fn rays_out_of_iterations_are_recast_by_brute_force_per_instance() {
     let instances = placements(&mut r, &meshes, 9, [1.0, 2.0, 3.0], 2.0);
     let (inst, _) = scene_pair(&ctx, &meshes, &instances);
     let oracle = ctx
-        .create_scene_with(&flatten(&meshes, &instances), Accel::Brute)
+        .create_scene(&flatten(&meshes, &instances), Accel::Brute)
         .unwrap();
     inst.set_max_iterations(3).unwrap();
     let rs = random_rays(&mut r, [1.0, 2.0, 3.0], 2.0, 200);
@@ -803,7 +803,7 @@ fn ten_thousand_instances_cost_one_mesh_plus_a_record_each() {
         })
         .collect();
     let oracle = ctx
-        .create_scene_with(&flatten(&meshes, &picked), Accel::Brute)
+        .create_scene(&flatten(&meshes, &picked), Accel::Brute)
         .unwrap();
     let mut rs = Vec::new();
     for &c in &cells {
@@ -880,7 +880,7 @@ fn bad_instanced_scenes_are_refused_by_name() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("instance 1"), "{e}");
-    let plain = ctx.create_scene(&mesh).unwrap();
+    let plain = ctx.create_scene(&mesh, Accel::Bvh).unwrap();
     assert!(plain.set_instance_transforms(&[id]).is_err());
     assert_no_validation_messages(&ctx);
 }

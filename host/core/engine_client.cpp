@@ -103,7 +103,7 @@ EngineScene::EngineScene(EngineContext& ctx, std::span<const gpu::Triangle> tria
   VkpSceneDesc desc{};
   desc.accel = accel == Accel::brute ? VKP_ACCEL_BRUTE : VKP_ACCEL_BVH;
   VkpScene* scene = nullptr;
-  check(vkp_scene_create_ex(ctx.get(), &desc, triangles.data(),
+  check(vkp_scene_create(ctx.get(), &desc, triangles.data(),
                             checked_count(triangles.size()), &scene),
         "uploading the mesh");
   scene_.reset(scene);

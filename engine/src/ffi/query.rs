@@ -47,56 +47,8 @@ pub(super) unsafe fn scene_and_view<'a>(
 }
 
 /// Casts the rays through the centres of count pixels, given as (x, y) pairs in
-/// pixels_xy ((0, 0) is the top-left pixel), into hits[0 .. count).
-///
-/// # Safety
-/// scene and view are valid; pixels_xy holds 2 * count uint32_t; hits holds count VkpHit.
-#[no_mangle]
-pub unsafe extern "C" fn vkp_cast_pixels(
-    scene: *mut VkpScene,
-    view: *const VkpView,
-    pixels_xy: *const u32,
-    count: u32,
-    hits: *mut VkpHit,
-) -> VkpStatus {
-    // SAFETY: the caller's contract; a NULL query is the nearest hit.
-    unsafe { vkp_query_pixels(scene, std::ptr::null(), view, pixels_xy, count, hits) }
-}
-
-/// Casts row-major frame pixels first_pixel .. first_pixel + count of the view into
-/// hits[0 .. count).
-///
-/// # Safety
-/// scene and view are valid; hits holds count VkpHit.
-#[no_mangle]
-pub unsafe extern "C" fn vkp_cast_frame(
-    scene: *mut VkpScene,
-    view: *const VkpView,
-    first_pixel: u32,
-    count: u32,
-    hits: *mut VkpHit,
-) -> VkpStatus {
-    // SAFETY: the caller's contract; a NULL query is the nearest hit.
-    unsafe { vkp_query_frame(scene, std::ptr::null(), view, first_pixel, count, hits) }
-}
-
-/// Casts count arbitrary rays into hits[0 .. count).
-///
-/// # Safety
-/// scene is valid; rays holds count VkpRay; hits holds count VkpHit.
-#[no_mangle]
-pub unsafe extern "C" fn vkp_cast_rays(
-    scene: *mut VkpScene,
-    rays: *const VkpRay,
-    count: u32,
-    hits: *mut VkpHit,
-) -> VkpStatus {
-    // SAFETY: the caller's contract; a NULL query is the nearest hit.
-    unsafe { vkp_query_rays(scene, std::ptr::null(), rays, count, hits) }
-}
-
-/// vkp_cast_pixels answering `query` (NULL: the nearest hit): hits holds
-/// count * query->slots VkpHit, pixel i's at i * slots.
+/// pixels_xy ((0, 0) is the top-left pixel), answering `query` (NULL: the nearest hit):
+/// hits holds count * query->slots VkpHit, pixel i's at i * slots.
 ///
 /// # Safety
 /// scene and view are valid; query is NULL or valid; pixels_xy holds 2 * count uint32_t;
@@ -124,8 +76,9 @@ pub unsafe extern "C" fn vkp_query_pixels(
     })
 }
 
-/// vkp_cast_frame answering `query` (NULL: the nearest hit): hits holds
-/// count * query->slots VkpHit, pixel first_pixel + i's at i * slots.
+/// Casts row-major frame pixels first_pixel .. first_pixel + count of the view, answering
+/// `query` (NULL: the nearest hit): hits holds count * query->slots VkpHit, pixel
+/// first_pixel + i's at i * slots.
 ///
 /// # Safety
 /// scene and view are valid; query is NULL or valid; hits holds count * slots VkpHit.
@@ -149,7 +102,7 @@ pub unsafe extern "C" fn vkp_query_frame(
     })
 }
 
-/// vkp_cast_rays answering `query` (NULL: the nearest hit): hits holds
+/// Casts count arbitrary rays, answering `query` (NULL: the nearest hit): hits holds
 /// count * query->slots VkpHit, ray i's at i * slots.
 ///
 /// # Safety

@@ -69,22 +69,6 @@ pub struct VkpScene {
     pub(super) inner: Scene,
 }
 
-/// Uploads count triangles (count > 0) with the default acceleration (a BVH); triangle i
-/// is reported as prim i.
-///
-/// # Safety
-/// ctx is a live context; triangles points to count VkpTriangle; out is writable.
-#[no_mangle]
-pub unsafe extern "C" fn vkp_scene_create(
-    ctx: *mut VkpContext,
-    triangles: *const VkpTriangle,
-    count: u32,
-    out: *mut *mut VkpScene,
-) -> VkpStatus {
-    // SAFETY: forwarded from the caller; a NULL desc means the defaults.
-    unsafe { vkp_scene_create_ex(ctx, std::ptr::null(), triangles, count, out) }
-}
-
 pub(super) fn accel_of(value: u32) -> Result<Accel> {
     match value {
         v if v == VkpAccel::VKP_ACCEL_BVH as u32 => Ok(Accel::Bvh),
@@ -95,14 +79,14 @@ pub(super) fn accel_of(value: u32) -> Result<Accel> {
     }
 }
 
-/// Uploads count triangles (count > 0) as desc says (NULL: the defaults); triangle i is
-/// reported as prim i.
+/// Uploads count triangles (count > 0) as desc says (NULL: the defaults, a BVH); triangle
+/// i is reported as prim i.
 ///
 /// # Safety
 /// ctx is a live context; desc is NULL or a valid VkpSceneDesc; triangles points to count
 /// VkpTriangle; out is writable.
 #[no_mangle]
-pub unsafe extern "C" fn vkp_scene_create_ex(
+pub unsafe extern "C" fn vkp_scene_create(
     ctx: *mut VkpContext,
     desc: *const VkpSceneDesc,
     triangles: *const VkpTriangle,
@@ -125,7 +109,7 @@ pub unsafe extern "C" fn vkp_scene_create_ex(
         // SAFETY: the caller's contract.
         let triangles = unsafe { as_slice(triangles, count, "triangles") }?;
         let scene = Box::new(VkpScene {
-            inner: ctx.inner.create_scene_with(triangles, accel)?,
+            inner: ctx.inner.create_scene(triangles, accel)?,
         });
         // SAFETY: checked non-null; the caller guarantees it is writable.
         unsafe { out.write(Box::into_raw(scene)) };
@@ -176,9 +160,9 @@ pub unsafe extern "C" fn vkp_scene_stats(
 /// Destroys a scene (NULL is fine).
 ///
 /// # Safety
-/// scene is NULL or a scene from vkp_scene_create, not used afterwards.
+/// scene is NULL or a scene from a vkp_scene_create function, not used afterwards.
 #[no_mangle]
 pub unsafe extern "C" fn vkp_scene_destroy(scene: *mut VkpScene) {
-    // SAFETY: the pointer came from Box::into_raw in vkp_scene_create_ex (or is NULL).
+    // SAFETY: the pointer came from Box::into_raw in a vkp_scene_create function (or is NULL).
     unsafe { destroy_boxed(scene) }
 }

@@ -5,7 +5,7 @@
 
 use std::ops::Deref;
 
-use vkpick_engine::{Context, ContextDesc, Hit, Limits, Ray, Scene, Triangle, View};
+use vkpick_engine::{Context, ContextDesc, Hit, Limits, Query, Ray, Scene, Triangle, View};
 
 /// A context for one test. Dropping it destroys the device (once the test's scenes are
 /// gone) and fails the test if validation reported anything in this process, teardown
@@ -146,7 +146,7 @@ pub fn poisoned_hits(n: usize) -> Vec<Hit> {
 
 pub fn cast_rays(scene: &vkpick_engine::Scene, rays: &[Ray]) -> Vec<Hit> {
     let mut hits = poisoned_hits(rays.len());
-    scene.cast_rays(rays, &mut hits).unwrap();
+    scene.query_rays(Query::Nearest, rays, &mut hits).unwrap();
     hits
 }
 
