@@ -4,6 +4,7 @@
 //! shaders/pick_bvh.comp traverses. See docs/architecture.md, "The BVH".
 
 mod aabb;
+mod bins;
 pub mod builder;
 pub mod gpu;
 pub mod layout;
