@@ -281,21 +281,10 @@ fn down(x: f64) -> f32 {
     }
 }
 
-/// Places instance `index` (for messages) with matrix `m` over a mesh bounded by `mesh`:
-/// refuses a non-finite, singular or ill-conditioned matrix; derives the margin (bvh.h,
-/// docs/architecture.md "Two-level BVH (instances)").
-pub fn place(index: usize, m: &[f64; 12], mesh: &MeshBound) -> Result<Placement> {
-    let bad = |why: String| Err(Error::InvalidArgument(format!("instance {index}: {why}")));
-    if let Some(k) = m.iter().position(|v| !v.is_finite()) {
-        return bad(format!(
-            "the world matrix has a non-finite entry (row {}, column {}: {})",
-            k / 4,
-            k % 4,
-            m[k]
-        ));
-    }
+/// The inverse of the 3x3 part of `m` by its adjugate, and the part's determinant (the
+/// inverse is not finite when the determinant is 0).
+fn inverse3(m: &[f64; 12]) -> (f64, [[f64; 3]; 3]) {
     let a = |r: usize, c: usize| m[4 * r + c];
-    // The inverse of the 3x3 part by its adjugate.
     let cof = [
         a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1),
         a(1, 2) * a(2, 0) - a(1, 0) * a(2, 2),
@@ -319,7 +308,51 @@ pub fn place(index: usize, m: &[f64; 12], mesh: &MeshBound) -> Result<Placement>
             a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0),
         ],
     ];
-    let inv3: [[f64; 3]; 3] = adj.map(|row| row.map(|v| v / det));
+    (det, adj.map(|row| row.map(|v| v / det)))
+}
+
+/// The world box of a mesh whose local box is `lb` under `m`: the image of the local box,
+/// widened by the double rounding of the vertex formula (at most 2^-50 of the sum of its
+/// terms' magnitudes, generously), then rounded outwards; float rounding is monotonic, so
+/// every rounded vertex is inside. With it, the largest of the rows' rounding bounds.
+fn world_box(m: &[f64; 12], lb: &Aabb) -> (Aabb, f64) {
+    let a = |r: usize, c: usize| m[4 * r + c];
+    let mut lo = [0f32; 3];
+    let mut hi = [0f32; 3];
+    let mut err_max = 0f64;
+    for r in 0..3 {
+        let mut centre = a(r, 3);
+        let mut half = 0.0;
+        let mut size = a(r, 3).abs();
+        for k in 0..3 {
+            let (l, h) = (f64::from(lb.lo[k]), f64::from(lb.hi[k]));
+            centre += a(r, k) * 0.5 * (l + h);
+            half += a(r, k).abs() * 0.5 * (h - l);
+            size += a(r, k).abs() * l.abs().max(h.abs());
+        }
+        let err = size * f64::powi(2.0, -50);
+        err_max = err_max.max(err);
+        lo[r] = down(centre - half - err - size * f64::powi(2.0, -50));
+        hi[r] = up(centre + half + err + size * f64::powi(2.0, -50));
+    }
+    (Aabb { lo, hi }, err_max)
+}
+
+/// Places instance `index` (for messages) with matrix `m` over a mesh bounded by `mesh`:
+/// refuses a non-finite, singular or ill-conditioned matrix; derives the margin (bvh.h,
+/// docs/architecture.md "Two-level BVH (instances)").
+pub fn place(index: usize, m: &[f64; 12], mesh: &MeshBound) -> Result<Placement> {
+    let bad = |why: String| Err(Error::InvalidArgument(format!("instance {index}: {why}")));
+    if let Some(k) = m.iter().position(|v| !v.is_finite()) {
+        return bad(format!(
+            "the world matrix has a non-finite entry (row {}, column {}: {})",
+            k / 4,
+            k % 4,
+            m[k]
+        ));
+    }
+    let a = |r: usize, c: usize| m[4 * r + c];
+    let (det, inv3) = inverse3(m);
     if det == 0.0 || !inv3.iter().flatten().all(|v| v.is_finite()) {
         return bad("the world matrix is singular (its 3x3 part has no inverse)".into());
     }
@@ -341,29 +374,8 @@ pub fn place(index: usize, m: &[f64; 12], mesh: &MeshBound) -> Result<Placement>
         }
         inverse[4 * r + 3] = -(0..3).map(|c| inv3[r][c] * a(c, 3)).sum::<f64>();
     }
-    // The world box: the image of the local box, widened by the double rounding of the
-    // vertex formula (at most 2^-50 of the sum of its terms' magnitudes, generously), then
-    // rounded outwards; float rounding is monotonic, so every rounded vertex is inside.
-    let lb = &mesh.local_box;
-    let mut lo = [0f32; 3];
-    let mut hi = [0f32; 3];
-    let mut err_max = 0f64;
-    for r in 0..3 {
-        let mut centre = a(r, 3);
-        let mut half = 0.0;
-        let mut size = a(r, 3).abs();
-        for k in 0..3 {
-            let (l, h) = (f64::from(lb.lo[k]), f64::from(lb.hi[k]));
-            centre += a(r, k) * 0.5 * (l + h);
-            half += a(r, k).abs() * 0.5 * (h - l);
-            size += a(r, k).abs() * l.abs().max(h.abs());
-        }
-        let err = size * f64::powi(2.0, -50);
-        err_max = err_max.max(err);
-        lo[r] = down(centre - half - err - size * f64::powi(2.0, -50));
-        hi[r] = up(centre + half + err + size * f64::powi(2.0, -50));
-    }
-    let world_box = Aabb { lo, hi };
+    let (world_box, err_max) = world_box(m, &mesh.local_box);
+    let (lo, hi) = (world_box.lo, world_box.hi);
     let extent = (0..3).fold(0f32, |e, k| e.max(lo[k].abs()).max(hi[k].abs()));
     let inv_inf = (0..3)
         .map(|r| (0..3).map(|c| inv3[r][c].abs()).sum::<f64>())
