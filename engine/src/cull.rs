@@ -10,8 +10,8 @@
 //! interval; the traversal itself culls with twice that margin. Here the box is grown by
 //! four times it and the interval widened by 2^-19 of its ends; the float slab test's
 //! rounding is under 2^-8 of the difference (RayCull::may_hit). A ray
-//! with a NaN, an infinity or a zero direction is never culled: the traversal (and its
-//! brute-force re-cast) answers it as before.
+//! with a NaN, an infinity or a zero direction is never culled: it is uploaded and traversed
+//! (and re-cast by brute force) like every ray that may hit.
 
 use rayon::prelude::*;
 
