@@ -170,3 +170,57 @@ pub fn close(actual: f32, expected: f64, what: &str) {
         "{what}: got {actual}, expected {expected}"
     );
 }
+
+/// A pinhole view from `eye` looking at `at`, +y up, w x h pixels. `depth` gives the near
+/// and far planes from the distance between the two; the frustum is [-0.6, 0.6] x
+/// [-0.45, 0.45] times the near distance (a 4:3 opening).
+pub fn look_at(
+    eye: [f32; 3],
+    at: [f32; 3],
+    w: u32,
+    h: u32,
+    depth: impl FnOnce(f32) -> (f32, f32),
+) -> View {
+    let n = [eye[0] - at[0], eye[1] - at[1], eye[2] - at[2]];
+    let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    let z = [n[0] / len, n[1] / len, n[2] / len];
+    // x = up x z with up = (0, 1, 0); y = z x x.
+    let xl = (z[2] * z[2] + z[0] * z[0]).sqrt();
+    let x = [z[2] / xl, 0.0, -z[0] / xl];
+    let y = [
+        z[1] * x[2] - z[2] * x[1],
+        z[2] * x[0] - z[0] * x[2],
+        z[0] * x[1] - z[1] * x[0],
+    ];
+    let (near, far) = depth(len);
+    View {
+        eye: [eye[0], eye[1], eye[2], 0.0],
+        x: [x[0], x[1], x[2], 0.0],
+        y: [y[0], y[1], y[2], 0.0],
+        z: [z[0], z[1], z[2], 0.0],
+        frustum: [-near * 0.6, near * 0.6, -near * 0.45, near * 0.45],
+        depth: [near, far, 0.0, 0.0],
+        size: [w, h, 0, 0],
+    }
+}
+
+/// The rotation matrix of the unit quaternion `[w, x, y, z]`.
+pub fn quaternion_matrix([w, x, y, z]: [f64; 4]) -> [[f64; 3]; 3] {
+    [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ]
+}
