@@ -4,6 +4,7 @@ use std::ffi::CStr;
 use std::ptr::{null, null_mut};
 
 use vkpick_engine::ffi::*;
+use vkpick_engine::gpu_types::{QUERY_ANY, QUERY_HITS};
 
 mod common;
 
@@ -168,6 +169,118 @@ fn device_overrides() {
     }
 }
 
+/// A query other than the nearest hit through the ABI, on `rays` (ray 0 meets the one
+/// triangle of `scene`, ray 1 misses): two slots a ray, then any hit; an unknown kind is
+/// refused.
+fn assert_other_queries(scene: *mut VkpScene, rays: &[VkpRay; 2]) {
+    // SAFETY: valid pointers; two holds 2 rays * 2 slots.
+    unsafe {
+        // Ray 0 meets the triangle once, so its second slot misses.
+        let mut two = [NO_HIT; 4];
+        let first_two = VkpQuery {
+            kind: QUERY_HITS,
+            slots: 2,
+        };
+        assert_eq!(
+            vkp_query_rays(scene, &first_two, rays.as_ptr(), 2, two.as_mut_ptr()),
+            VkpStatus::VKP_OK
+        );
+        assert_eq!((two[0].t, two[0].prim), (5.0, 0));
+        assert_eq!([two[1].prim, two[2].prim, two[3].prim], [-1, -1, -1]);
+        let any = VkpQuery {
+            kind: QUERY_ANY,
+            slots: 1,
+        };
+        assert_eq!(
+            vkp_query_rays(scene, &any, rays.as_ptr(), 2, two.as_mut_ptr()),
+            VkpStatus::VKP_OK
+        );
+        assert_eq!([two[0].prim >= 0, two[1].prim >= 0], [true, false]);
+        let unknown = VkpQuery { kind: 9, slots: 1 };
+        assert_eq!(
+            vkp_query_rays(scene, &unknown, rays.as_ptr(), 2, two.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+    }
+}
+
+/// The casts' refusals of bad arguments, each with a message naming the problem; the
+/// engine must refuse the invalid pointers without touching them.
+fn assert_casts_refuse_bad_arguments(scene: *mut VkpScene, v: &VkpView) {
+    let rays = [DOWN];
+    let pixels: [u32; 2] = [0, 0];
+    let mut hits = [NO_HIT; 4];
+    // SAFETY: valid pointers, except the invalid ones passed on purpose.
+    unsafe {
+        let outside: [u32; 2] = [2, 0];
+        assert_eq!(
+            vkp_query_pixels(scene, null(), v, outside.as_ptr(), 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(
+            last_error(),
+            "invalid argument: pixel 0 is (2, 0), outside the 2x2 view"
+        );
+        assert_eq!(
+            vkp_query_frame(scene, null(), v, 1, 4, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert!(last_error().contains("1..5"), "{}", last_error());
+        let empty = view(0, 2);
+        assert_eq!(
+            vkp_query_frame(scene, null(), &empty, 0, 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert!(last_error().contains("0x2"), "{}", last_error());
+        let mut nan = *v;
+        nan.depth[1] = f32::NAN;
+        assert_eq!(
+            vkp_query_frame(scene, null(), &nan, 0, 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(last_error(), "invalid argument: view.depth[1] is NaN");
+        let nan_ray = [VkpRay {
+            direction: [0.0, f32::NAN, -1.0, 1.0],
+            ..DOWN
+        }];
+        assert_eq!(
+            vkp_query_rays(scene, null(), nan_ray.as_ptr(), 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(last_error(), "invalid argument: ray 0.direction[1] is NaN");
+        assert_eq!(
+            vkp_query_rays(null_mut(), null(), rays.as_ptr(), 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(last_error(), "invalid argument: scene is NULL");
+        assert_eq!(
+            vkp_query_rays(scene, null(), rays.as_ptr(), 1, null_mut()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(
+            vkp_query_rays(scene, null(), null(), 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(
+            vkp_query_pixels(scene, null(), null(), pixels.as_ptr(), 1, hits.as_mut_ptr()),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        // Hits written over the rays they come from.
+        let mut both = [DOWN, DOWN];
+        let alias = both.as_mut_ptr().cast::<VkpHit>();
+        assert_eq!(
+            vkp_query_rays(scene, null(), both.as_ptr(), 2, alias),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert!(last_error().contains("overlaps"));
+        // Zero rays need no pointers.
+        assert_eq!(
+            vkp_query_rays(scene, null(), null(), 0, null_mut()),
+            VkpStatus::VKP_OK
+        );
+    }
+}
+
 #[test]
 fn scene_and_casts_through_the_c_abi() {
     let mut ctx: *mut VkpContext = null_mut();
@@ -238,73 +351,8 @@ fn scene_and_casts_through_the_c_abi() {
             );
         }
 
-        // Refusals, each with a message naming the problem.
-        let outside: [u32; 2] = [2, 0];
-        assert_eq!(
-            vkp_query_pixels(scene, null(), &v, outside.as_ptr(), 1, hits.as_mut_ptr()),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
-        assert_eq!(
-            last_error(),
-            "invalid argument: pixel 0 is (2, 0), outside the 2x2 view"
-        );
-        assert_eq!(
-            vkp_query_frame(scene, null(), &v, 1, 4, hits.as_mut_ptr()),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
-        assert!(last_error().contains("1..5"), "{}", last_error());
-        let empty = view(0, 2);
-        assert_eq!(
-            vkp_query_frame(scene, null(), &empty, 0, 1, hits.as_mut_ptr()),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
-        assert!(last_error().contains("0x2"), "{}", last_error());
-        let mut nan = v;
-        nan.depth[1] = f32::NAN;
-        assert_eq!(
-            vkp_query_frame(scene, null(), &nan, 0, 1, hits.as_mut_ptr()),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
-        assert_eq!(last_error(), "invalid argument: view.depth[1] is NaN");
-        let nan_ray = [VkpRay {
-            direction: [0.0, f32::NAN, -1.0, 1.0],
-            ..DOWN
-        }];
-        assert_eq!(
-            vkp_query_rays(scene, null(), nan_ray.as_ptr(), 1, hits.as_mut_ptr()),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
-        assert_eq!(last_error(), "invalid argument: ray 0.direction[1] is NaN");
-        assert_eq!(
-            vkp_query_rays(null_mut(), null(), rays.as_ptr(), 1, hits.as_mut_ptr()),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
-        assert_eq!(last_error(), "invalid argument: scene is NULL");
-        assert_eq!(
-            vkp_query_rays(scene, null(), rays.as_ptr(), 1, null_mut()),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
-        assert_eq!(
-            vkp_query_rays(scene, null(), null(), 1, hits.as_mut_ptr()),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
-        assert_eq!(
-            vkp_query_pixels(scene, null(), null(), pixels.as_ptr(), 1, hits.as_mut_ptr()),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
-        // Hits written over the rays they come from.
-        let mut both = [DOWN, DOWN];
-        let alias = both.as_mut_ptr().cast::<VkpHit>();
-        assert_eq!(
-            vkp_query_rays(scene, null(), both.as_ptr(), 2, alias),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
-        assert!(last_error().contains("overlaps"));
-        // Zero rays need no pointers.
-        assert_eq!(
-            vkp_query_rays(scene, null(), null(), 0, null_mut()),
-            VkpStatus::VKP_OK
-        );
+        assert_other_queries(scene, &rays);
+        assert_casts_refuse_bad_arguments(scene, &v);
 
         assert_eq!(vkp_context_validation_messages(ctx), 0);
         // The scene keeps the device alive after its context is gone.
@@ -384,6 +432,110 @@ fn scene_description_chooses_the_acceleration_and_stats_report_it() {
     }
 }
 
+/// The instanced `scene` and its brute-force twin `flat` (the triangle placed at x = 0 as
+/// prims 0.. and at x = 10 as prims 3..) with the two instances swapped, the second 2
+/// nearer, answer `rays` (down from x = 0 and x = 10) swapped; a wrong matrix count and
+/// NULL matrices are refused.
+fn assert_instances_move(scene: *mut VkpScene, flat: *mut VkpScene, rays: &[VkpRay; 2]) {
+    let mut hits = [NO_HIT; 2];
+    // SAFETY: valid pointers, except the NULL matrices passed on purpose.
+    unsafe {
+        let mut stats: VkpSceneStats = std::mem::zeroed();
+        assert_eq!(vkp_scene_stats(scene, &mut stats), VkpStatus::VKP_OK);
+        assert_eq!((stats.instances, stats.triangles), (2, 4));
+        // Swap them: the ray at x = 10 now meets instance 0 (prim 0), and the one at 0
+        // instance 1 (prim 3), 2 nearer.
+        let moved = [
+            [1.0, 0.0, 0.0, 10.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 2.0],
+        ];
+        for s in [scene, flat] {
+            assert_eq!(
+                vkp_scene_set_instance_transforms(s, moved.as_ptr().cast(), 2),
+                VkpStatus::VKP_OK
+            );
+            assert_eq!(
+                vkp_query_rays(s, null(), rays.as_ptr(), 2, hits.as_mut_ptr()),
+                VkpStatus::VKP_OK
+            );
+            assert_eq!((hits[0].prim, hits[1].prim), (3, 0));
+            assert_eq!(hits[0].t, 3.0);
+        }
+        assert_eq!(
+            vkp_scene_set_instance_transforms(scene, moved.as_ptr().cast(), 1),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert!(last_error().contains("1 world matrices for 2 instances"));
+        assert_eq!(
+            vkp_scene_set_instance_transforms(scene, null(), 2),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+    }
+}
+
+/// The refusals of instanced scenes made from `mesh` placed by (valid) `instances`: a
+/// bad mesh index, overlapping triangle ranges, a non-finite matrix, ids past 2^31, no
+/// mesh, an unknown acceleration; each with a message naming the problem.
+fn assert_instanced_scenes_refuse_bad_arguments(
+    ctx: *mut VkpContext,
+    mesh: &VkpMesh,
+    instances: [VkpInstance; 2],
+) {
+    let mut scene: *mut VkpScene = null_mut();
+    let bvh = VkpAccel::VKP_ACCEL_BVH as u32;
+    // SAFETY: valid pointers, except the invalid ones passed on purpose.
+    unsafe {
+        let create = |instances: &[VkpInstance], out: *mut *mut VkpScene| {
+            vkp_scene_create_instanced(
+                ctx,
+                mesh,
+                1,
+                instances.as_ptr(),
+                instances.len() as u32,
+                bvh,
+                out,
+            )
+        };
+        let mut bad = instances;
+        bad[1].mesh = 4;
+        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_INVALID_ARGUMENT);
+        assert!(
+            last_error().contains("instance 1: mesh 4 is out of range"),
+            "{}",
+            last_error()
+        );
+        let mut bad = instances;
+        bad[1].first_triangle = 0;
+        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_INVALID_ARGUMENT);
+        assert!(
+            last_error().contains("instance 1: first_triangle 0"),
+            "{}",
+            last_error()
+        );
+        let mut bad = instances;
+        bad[0].world[3] = f64::NAN;
+        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_INVALID_ARGUMENT);
+        assert!(last_error().contains("instance 0: the world matrix has a non-finite entry"));
+        let mut bad = instances;
+        bad[1].first_triangle = i32::MAX as u32;
+        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_TOO_LARGE);
+        assert!(
+            last_error().contains("at most 2147483647"),
+            "{}",
+            last_error()
+        );
+        assert_eq!(
+            vkp_scene_create_instanced(ctx, mesh, 0, instances.as_ptr(), 2, bvh, &mut scene),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+        assert_eq!(
+            vkp_scene_create_instanced(ctx, mesh, 1, instances.as_ptr(), 2, 7, &mut scene),
+            VkpStatus::VKP_INVALID_ARGUMENT
+        );
+    }
+    assert!(scene.is_null(), "a refused scene was made");
+}
+
 #[test]
 fn instanced_scenes_through_the_c_abi() {
     let mut ctx: *mut VkpContext = null_mut();
@@ -423,6 +575,7 @@ fn instanced_scenes_through_the_c_abi() {
             vkp_context_create(&desc(-1, None), &mut ctx),
             VkpStatus::VKP_OK
         );
+        assert_instanced_scenes_refuse_bad_arguments(ctx, &mesh, instances);
         let create = |instances: &[VkpInstance], out: *mut *mut VkpScene| {
             vkp_scene_create_instanced(
                 ctx,
@@ -434,42 +587,6 @@ fn instanced_scenes_through_the_c_abi() {
                 out,
             )
         };
-        let mut bad = instances;
-        bad[1].mesh = 4;
-        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_INVALID_ARGUMENT);
-        assert!(
-            last_error().contains("instance 1: mesh 4 is out of range"),
-            "{}",
-            last_error()
-        );
-        let mut bad = instances;
-        bad[1].first_triangle = 0;
-        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_INVALID_ARGUMENT);
-        assert!(
-            last_error().contains("instance 1: first_triangle 0"),
-            "{}",
-            last_error()
-        );
-        let mut bad = instances;
-        bad[0].world[3] = f64::NAN;
-        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_INVALID_ARGUMENT);
-        assert!(last_error().contains("instance 0: the world matrix has a non-finite entry"));
-        let mut bad = instances;
-        bad[1].first_triangle = i32::MAX as u32;
-        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_TOO_LARGE);
-        assert!(
-            last_error().contains("at most 2147483647"),
-            "{}",
-            last_error()
-        );
-        assert_eq!(
-            vkp_scene_create_instanced(ctx, &mesh, 0, instances.as_ptr(), 2, bvh, &mut scene),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
-        assert_eq!(
-            vkp_scene_create_instanced(ctx, &mesh, 1, instances.as_ptr(), 2, 7, &mut scene),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
         assert_eq!(create(&instances, &mut scene), VkpStatus::VKP_OK);
         assert_eq!(
             vkp_scene_create_instanced(
@@ -491,36 +608,7 @@ fn instanced_scenes_through_the_c_abi() {
             assert_eq!((hits[0].prim, hits[1].prim), (0, 3));
             assert_eq!(hits[0].t, 5.0);
         }
-        let mut stats: VkpSceneStats = std::mem::zeroed();
-        assert_eq!(vkp_scene_stats(scene, &mut stats), VkpStatus::VKP_OK);
-        assert_eq!((stats.instances, stats.triangles), (2, 4));
-        // Swap them: the ray at x = 10 now meets instance 0 (prim 0), and the one at 0
-        // instance 1 (prim 3), 2 nearer.
-        let moved = [
-            at(10.0),
-            [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 2.0],
-        ];
-        for s in [scene, flat] {
-            assert_eq!(
-                vkp_scene_set_instance_transforms(s, moved.as_ptr().cast(), 2),
-                VkpStatus::VKP_OK
-            );
-            assert_eq!(
-                vkp_query_rays(s, null(), rays.as_ptr(), 2, hits.as_mut_ptr()),
-                VkpStatus::VKP_OK
-            );
-            assert_eq!((hits[0].prim, hits[1].prim), (3, 0));
-            assert_eq!(hits[0].t, 3.0);
-        }
-        assert_eq!(
-            vkp_scene_set_instance_transforms(scene, moved.as_ptr().cast(), 1),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
-        assert!(last_error().contains("1 world matrices for 2 instances"));
-        assert_eq!(
-            vkp_scene_set_instance_transforms(scene, null(), 2),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
+        assert_instances_move(scene, flat, &rays);
         assert_eq!(vkp_context_validation_messages(ctx), 0);
         vkp_scene_destroy(scene);
         vkp_scene_destroy(flat);

@@ -286,6 +286,30 @@ fn rays_out_of_iterations_are_recast_by_brute_force_per_instance() {
     assert_no_validation_messages(&ctx);
 }
 
+/// 24 rays a cell of the 100 x 100 grid of cells 3 apart, nearly straight down from z = 5
+/// onto the middle of the cell.
+fn rays_down_onto_cells(r: &mut Rng, cells: &[usize]) -> Vec<Ray> {
+    let mut rs = Vec::new();
+    for &c in cells {
+        for _ in 0..24 {
+            let (x, y) = (
+                3.0 * (c % 100) as f64 + r.range(-1.2, 1.2),
+                3.0 * (c / 100) as f64 + r.range(-1.2, 1.2),
+            );
+            rs.push(Ray {
+                origin: [x as f32, y as f32, 5.0, 0.0],
+                direction: [
+                    r.range(-0.01, 0.01) as f32,
+                    r.range(-0.01, 0.01) as f32,
+                    -1.0,
+                    f32::INFINITY,
+                ],
+            });
+        }
+    }
+    rs
+}
+
 #[test]
 fn ten_thousand_instances_cost_one_mesh_plus_a_record_each() {
     let ctx = context();
@@ -363,24 +387,7 @@ fn ten_thousand_instances_cost_one_mesh_plus_a_record_each() {
     let oracle = ctx
         .create_scene(&flatten(&meshes, &picked), Accel::Brute)
         .unwrap();
-    let mut rs = Vec::new();
-    for &c in &cells {
-        for _ in 0..24 {
-            let (x, y) = (
-                3.0 * (c % 100) as f64 + r.range(-1.2, 1.2),
-                3.0 * (c / 100) as f64 + r.range(-1.2, 1.2),
-            );
-            rs.push(Ray {
-                origin: [x as f32, y as f32, 5.0, 0.0],
-                direction: [
-                    r.range(-0.01, 0.01) as f32,
-                    r.range(-0.01, 0.01) as f32,
-                    -1.0,
-                    f32::INFINITY,
-                ],
-            });
-        }
-    }
+    let rs = rays_down_onto_cells(&mut r, &cells);
     let got = rays(&big, Query::Nearest, &rs);
     let mut want = rays(&oracle, Query::Nearest, &rs);
     for h in &mut want {
