@@ -259,27 +259,6 @@ fn rays_answered_on_the_host_agree_at_the_box_faces_and_interval_ends() {
     assert_no_validation_messages(&ctx);
 }
 
-/// A 40x40 grid of axis-aligned unit quads at z = -10, two triangles each.
-fn grid_quads() -> Vec<Triangle> {
-    let mut tris = Vec::new();
-    for i in 0..40 {
-        for j in 0..40 {
-            let (x, y) = (i as f32 - 20.0, j as f32 - 20.0);
-            tris.push(tri(
-                [x, y, -10.0],
-                [x + 1.0, y, -10.0],
-                [x + 1.0, y + 1.0, -10.0],
-            ));
-            tris.push(tri(
-                [x, y, -10.0],
-                [x + 1.0, y + 1.0, -10.0],
-                [x, y + 1.0, -10.0],
-            ));
-        }
-    }
-    tris
-}
-
 /// The grid head-on from the origin: the frustum [-2, 2]^2 at n = 1, 80x80 pixels.
 fn grid_view() -> View {
     let mut view = simple_view(80, 80);
@@ -291,7 +270,7 @@ fn grid_view() -> View {
 fn grid_of_shared_edges_agrees() {
     // An axis-aligned grid of quads: pixel rays run exactly along shared edges and box faces.
     let ctx = context();
-    let tris = grid_quads();
+    let tris = grid_quads(40);
     let (bvh, brute) = both(&ctx, &tris);
     let view = grid_view();
     assert_same(&frame(&bvh, &view), &frame(&brute, &view), "grid");

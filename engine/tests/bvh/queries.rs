@@ -128,22 +128,7 @@ fn rays_along_shared_edges_report_every_triangle_of_the_edge() {
     // The grid of quads: a ray straight down a shared vertex of four quads is accepted by
     // up to six triangles, all at the same t; each is reported, lowest index first.
     let ctx = context();
-    let mut tris = Vec::new();
-    for i in 0..8 {
-        for j in 0..8 {
-            let (x, y) = (i as f32 - 4.0, j as f32 - 4.0);
-            tris.push(tri(
-                [x, y, -10.0],
-                [x + 1.0, y, -10.0],
-                [x + 1.0, y + 1.0, -10.0],
-            ));
-            tris.push(tri(
-                [x, y, -10.0],
-                [x + 1.0, y + 1.0, -10.0],
-                [x, y + 1.0, -10.0],
-            ));
-        }
-    }
+    let tris = grid_quads(8);
     let (bvh, brute) = both(&ctx, &tris);
     let rays: Vec<Ray> = (-3..4)
         .flat_map(|x| (-3..4).map(move |y| down_z(x as f32, y as f32)))

@@ -111,22 +111,7 @@ pub fn frame(scene: &vkpick_engine::Scene, view: &View) -> Vec<Hit> {
 }
 
 pub fn assert_same(bvh: &[Hit], brute: &[Hit], what: &str) {
-    assert_eq!(bvh.len(), brute.len());
-    let mut hit_count = 0;
-    for (i, (a, b)) in bvh.iter().zip(brute).enumerate() {
-        assert!(
-            a.prim == b.prim
-                && a.t.to_bits() == b.t.to_bits()
-                && a.a.to_bits() == b.a.to_bits()
-                && a.b.to_bits() == b.b.to_bits(),
-            "{what}: ray {i}: bvh {a:?} brute {b:?}"
-        );
-        hit_count += usize::from(a.prim >= 0);
-    }
-    assert!(
-        hit_count > 0,
-        "{what}: nothing was hit; the comparison proves little"
-    );
+    assert_bit_same(bvh, brute, what, ["bvh", "brute"]);
 }
 
 pub fn both(ctx: &Context, tris: &[Triangle]) -> (vkpick_engine::Scene, vkpick_engine::Scene) {
@@ -176,4 +161,27 @@ pub fn assert_any(any: &[Hit], nearest: &[Hit], what: &str) {
         );
         assert!(a.prim >= -1, "{what}: ray {i}: {a:?}");
     }
+}
+
+/// An n x n grid of axis-aligned unit quads at z = -10 centred on the z axis, two
+/// triangles each.
+pub fn grid_quads(n: usize) -> Vec<Triangle> {
+    let half = (n / 2) as f32;
+    let mut tris = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            let (x, y) = (i as f32 - half, j as f32 - half);
+            tris.push(tri(
+                [x, y, -10.0],
+                [x + 1.0, y, -10.0],
+                [x + 1.0, y + 1.0, -10.0],
+            ));
+            tris.push(tri(
+                [x, y, -10.0],
+                [x + 1.0, y + 1.0, -10.0],
+                [x, y + 1.0, -10.0],
+            ));
+        }
+    }
+    tris
 }

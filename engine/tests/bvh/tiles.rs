@@ -3,7 +3,7 @@
 
 use crate::common::*;
 use crate::soups::*;
-use crate::{grid_quads, grid_view, partial_frame_agrees};
+use crate::{grid_view, partial_frame_agrees};
 use vkpick_engine::{Accel, Hit, Query, TileMode, Triangle};
 
 fn tile_frames(scene: &vkpick_engine::Scene) -> u64 {
@@ -44,7 +44,7 @@ fn tiled_frames_agree_with_the_eye_inside_the_soup_and_on_shared_edges() {
         "tiles, eye inside",
     );
     // An axis-aligned grid seen head-on: pixel rays along shared edges and vertices.
-    let grid = grid_quads();
+    let grid = grid_quads(40);
     let (bins, brute) = both_in(&ctx, &grid, TileMode::Always);
     let mut view = grid_view();
     assert_same(&frame(&bins, &view), &frame(&brute, &view), "tiles, grid");

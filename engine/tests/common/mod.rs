@@ -224,3 +224,27 @@ pub fn quaternion_matrix([w, x, y, z]: [f64; 4]) -> [[f64; 3]; 3] {
         ],
     ]
 }
+
+/// Asserts that `got` and `want` (answers of the scenes `names`) are the same hit for hit,
+/// bit for bit, and that something was hit (a comparison of misses proves little); returns
+/// how many hit.
+pub fn assert_bit_same(got: &[Hit], want: &[Hit], what: &str, names: [&str; 2]) -> usize {
+    assert_eq!(got.len(), want.len());
+    let [got_name, want_name] = names;
+    let mut hits = 0;
+    for (i, (a, b)) in got.iter().zip(want).enumerate() {
+        assert!(
+            a.prim == b.prim
+                && a.t.to_bits() == b.t.to_bits()
+                && a.a.to_bits() == b.a.to_bits()
+                && a.b.to_bits() == b.b.to_bits(),
+            "{what}: ray {i}: {got_name} {a:?} {want_name} {b:?}"
+        );
+        hits += usize::from(a.prim >= 0);
+    }
+    assert!(
+        hits > 0,
+        "{what}: nothing was hit; the comparison proves little"
+    );
+    hits
+}

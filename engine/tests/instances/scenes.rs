@@ -148,23 +148,7 @@ pub fn view(eye: [f32; 3], at: [f32; 3], w: u32, h: u32) -> View {
 }
 
 pub fn assert_same(got: &[Hit], want: &[Hit], what: &str) -> usize {
-    assert_eq!(got.len(), want.len());
-    let mut hits = 0;
-    for (i, (a, b)) in got.iter().zip(want).enumerate() {
-        assert!(
-            a.prim == b.prim
-                && a.t.to_bits() == b.t.to_bits()
-                && a.a.to_bits() == b.a.to_bits()
-                && a.b.to_bits() == b.b.to_bits(),
-            "{what}: ray {i}: instanced {a:?} brute {b:?}"
-        );
-        hits += usize::from(a.prim >= 0);
-    }
-    assert!(
-        hits > 0,
-        "{what}: nothing was hit; the comparison proves little"
-    );
-    hits
+    assert_bit_same(got, want, what, ["instanced", "brute"])
 }
 
 /// Any-hit answers: some hit exactly where the nearest query hits.
