@@ -8,15 +8,15 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::device::DeviceShared;
 use crate::error::Result;
 use crate::gpu_types::{
     Hit, Ray, View, MODE_FRAME, MODE_PIXELS, MODE_RAYS, QUERY_MAX_SLOTS, WORKGROUP_SIZE,
 };
 use crate::limits::Limits;
-use crate::memory::{Buffer, Location};
 use crate::query::Query;
-use crate::submit::Submitter;
+use crate::vulkan::device::DeviceShared;
+use crate::vulkan::memory::{Buffer, Location};
+use crate::vulkan::submit::Submitter;
 
 /// Bytes per ray of the batch buffers: a pixel, a ray and a hit.
 const PIXEL_BYTES: u64 = size_of::<[u32; 2]>() as u64;
@@ -204,7 +204,7 @@ impl Batch {
 
     /// Casts every ray of `source` (hits.len() / query.slots() of them), as many at a
     /// time as the buffers hold: loads each batch's rays and has `cast_batch` write their
-    /// answers, `query.slots()` hits per ray. Arguments must have been checked (cast.rs).
+    /// answers, `query.slots()` hits per ray. Arguments must have been checked (checks.rs).
     pub fn cast<'a>(
         &mut self,
         view: Option<&'a View>,

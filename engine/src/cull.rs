@@ -10,8 +10,8 @@
 //! interval; the traversal itself culls with twice that margin. Here the box is grown by
 //! four times it and the interval widened by 2^-19 of its ends; the float slab test's
 //! rounding is under 2^-8 of the difference (RayCull::may_hit). A ray
-//! with a NaN, an infinity or a zero direction is never culled: the traversal (and its
-//! brute-force re-cast) answers it as before.
+//! with a NaN, an infinity or a zero direction is never culled: it is uploaded and traversed
+//! (and re-cast by brute force) like every ray that may hit.
 
 use rayon::prelude::*;
 
@@ -125,7 +125,7 @@ pub struct Kept {
 
 impl Kept {
     /// Checks every ray for NaN (the error names the lowest such ray, as
-    /// `cast::check_rays`) and keeps those `cull` says may hit, on every core.
+    /// `checks::check_rays`) and keeps those `cull` says may hit, on every core.
     pub fn select(&mut self, rays: &[Ray], cull: &RayCull) -> Result<()> {
         let n_chunks = rays.len().div_ceil(CHUNK);
         self.chunks.resize_with(n_chunks, Vec::new);
@@ -134,7 +134,7 @@ impl Kept {
             .zip(self.chunks.par_iter_mut())
             .enumerate()
             .map(|(j, (chunk, index))| {
-                crate::cast::check_rays_from(j * CHUNK, chunk)?;
+                crate::checks::check_rays_from(j * CHUNK, chunk)?;
                 index.clear();
                 index.extend(
                     chunk

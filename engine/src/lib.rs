@@ -8,42 +8,35 @@
 mod accel;
 mod batch;
 pub mod bvh;
-mod cast;
+mod checks;
 mod cull;
-mod device;
-pub mod device_select;
 mod error;
 pub mod ffi;
 pub mod gpu_types;
-mod instance;
 pub mod instances;
 mod limits;
-mod memory;
-mod physical_device;
-mod pipeline;
-mod pipeline_cache;
 mod query;
-mod spirv;
-mod submit;
+mod vulkan;
 
 use std::sync::{Arc, Mutex, MutexGuard};
 
 pub use accel::tiles::TileMode;
 pub use accel::{Accel, BvhStats, SceneStats};
-pub use device_select::DeviceOverride;
 pub use error::{Error, Result};
 pub use gpu_types::{Hit, Ray, Triangle, View};
 pub use instances::MeshInstance;
 pub use limits::{Limits, MAX_CHUNK_TRIANGLES};
-pub use physical_device::DeviceInfo;
 pub use query::Query;
+pub use vulkan::device::InvalidCall;
+pub use vulkan::device_select::DeviceOverride;
+pub use vulkan::physical_device::DeviceInfo;
 
 use accel::{Acceleration, Pipelines};
 use batch::{Batch, Source};
-use device::DeviceShared;
-pub use device::InvalidCall;
-use instance::Instance;
-use pipeline_cache::PipelineCache;
+use vulkan::device::DeviceShared;
+use vulkan::physical_device;
+use vulkan::pipeline_cache::PipelineCache;
+use vulkan::vulkan_instance::{self, VulkanInstance};
 
 /// How to create a [`Context`].
 #[derive(Debug, Clone, Default)]
@@ -85,13 +78,13 @@ fn env_invalid_call() -> Option<InvalidCall> {
 /// including those reported while a device or instance was being destroyed (after the
 /// context is gone, so that [`Context::validation_messages`] cannot count them).
 pub fn validation_messages_total() -> u32 {
-    instance::messages_total()
+    vulkan_instance::messages_total()
 }
 
 /// Lists every physical device, marking the one `desc` would choose and why the others
 /// were not.
 pub fn enumerate_devices(desc: &ContextDesc) -> Result<Vec<DeviceInfo>> {
-    let instance = Instance::new(desc.validation)?;
+    let instance = VulkanInstance::new(desc.validation)?;
     let (devices, _) = physical_device::enumerate(&instance, &desc.device)?;
     Ok(devices.into_iter().map(|d| d.info).collect())
 }
@@ -108,7 +101,7 @@ pub struct Context {
 impl Context {
     pub fn new(desc: &ContextDesc) -> Result<Context> {
         desc.limits.check()?;
-        let instance = Instance::new(desc.validation)?;
+        let instance = VulkanInstance::new(desc.validation)?;
         let (devices, selection) = physical_device::enumerate(&instance, &desc.device)?;
         let Some(chosen) = selection.chosen else {
             let candidates: Vec<_> = devices.iter().map(|d| d.candidate.clone()).collect();
@@ -160,13 +153,9 @@ impl Context {
         self.pipeline_cache_warm
     }
 
-    /// Uploads a scene with a BVH. Triangle `i` is reported as prim `i`.
-    pub fn create_scene(&self, triangles: &[Triangle]) -> Result<Scene> {
-        self.create_scene_with(triangles, Accel::default())
-    }
-
-    /// Uploads a scene cast with `accel`. Both answer exactly the same.
-    pub fn create_scene_with(&self, triangles: &[Triangle], accel: Accel) -> Result<Scene> {
+    /// Uploads a scene cast with `accel` (a BVH by default; both answer exactly the same).
+    /// Triangle `i` is reported as prim `i`.
+    pub fn create_scene(&self, triangles: &[Triangle], accel: Accel) -> Result<Scene> {
         let mut batch = Batch::new(&self.device, &self.limits)?;
         let data = self.pipelines.create(accel, &mut batch, triangles)?;
         Ok(self.scene(batch, data, triangles.len(), accel))
@@ -373,21 +362,6 @@ impl Scene {
         })
     }
 
-    /// Nearest hits of the rays through the centres of `pixels` ((x, y), (0, 0) top left).
-    pub fn cast_pixels(&self, view: &View, pixels: &[[u32; 2]], hits: &mut [Hit]) -> Result<()> {
-        self.query_pixels(Query::Nearest, view, pixels, hits)
-    }
-
-    /// Nearest hits of row-major frame pixels `first_pixel .. first_pixel + hits.len()`.
-    pub fn cast_frame(&self, view: &View, first_pixel: u32, hits: &mut [Hit]) -> Result<()> {
-        self.query_frame(Query::Nearest, view, first_pixel, hits)
-    }
-
-    /// Nearest hits of arbitrary rays.
-    pub fn cast_rays(&self, rays: &[Ray], hits: &mut [Hit]) -> Result<()> {
-        self.query_rays(Query::Nearest, rays, hits)
-    }
-
     /// `query`'s answers for the rays through the centres of `pixels`: `query.slots()`
     /// hits per pixel, pixel i's at `i * slots ..`.
     pub fn query_pixels(
@@ -399,8 +373,8 @@ impl Scene {
     ) -> Result<()> {
         query.check()?;
         same_len(pixels.len(), query, hits.len())?;
-        cast::check_view(view)?;
-        cast::check_pixels(view, pixels)?;
+        checks::check_view(view)?;
+        checks::check_pixels(view, pixels)?;
         self.cast(Some(view), Source::Pixels(pixels), query, hits)
     }
 
@@ -417,8 +391,8 @@ impl Scene {
         let slots = query.slots() as usize;
         let count = hits.len() / slots;
         same_len(count, query, hits.len())?;
-        cast::check_view(view)?;
-        cast::check_frame(view, first_pixel, count)?;
+        checks::check_view(view)?;
+        checks::check_frame(view, first_pixel, count)?;
         self.cast(
             Some(view),
             Source::Frame { first: first_pixel },
@@ -434,7 +408,7 @@ impl Scene {
         let mut core = self.lock()?;
         let SceneCore { batch, accel, kept } = &mut *core;
         let Some(bounds) = accel.ray_cull() else {
-            cast::check_rays(rays)?;
+            checks::check_rays(rays)?;
             return cast_with(batch, accel.as_mut(), None, Source::Rays(rays), query, hits);
         };
         // The rays that miss the scene's box are answered here (cull.rs); the check for

@@ -5,7 +5,7 @@
 
 use std::ops::Deref;
 
-use vkpick_engine::{Context, ContextDesc, Hit, Limits, Ray, Scene, Triangle, View};
+use vkpick_engine::{Context, ContextDesc, Hit, Limits, Query, Ray, Scene, Triangle, View};
 
 /// A context for one test. Dropping it destroys the device (once the test's scenes are
 /// gone) and fails the test if validation reported anything in this process, teardown
@@ -146,7 +146,7 @@ pub fn poisoned_hits(n: usize) -> Vec<Hit> {
 
 pub fn cast_rays(scene: &vkpick_engine::Scene, rays: &[Ray]) -> Vec<Hit> {
     let mut hits = poisoned_hits(rays.len());
-    scene.cast_rays(rays, &mut hits).unwrap();
+    scene.query_rays(Query::Nearest, rays, &mut hits).unwrap();
     hits
 }
 
@@ -169,4 +169,82 @@ pub fn close(actual: f32, expected: f64, what: &str) {
         (f64::from(actual) - expected).abs() <= tol,
         "{what}: got {actual}, expected {expected}"
     );
+}
+
+/// A pinhole view from `eye` looking at `at`, +y up, w x h pixels. `depth` gives the near
+/// and far planes from the distance between the two; the frustum is [-0.6, 0.6] x
+/// [-0.45, 0.45] times the near distance (a 4:3 opening).
+pub fn look_at(
+    eye: [f32; 3],
+    at: [f32; 3],
+    w: u32,
+    h: u32,
+    depth: impl FnOnce(f32) -> (f32, f32),
+) -> View {
+    let n = [eye[0] - at[0], eye[1] - at[1], eye[2] - at[2]];
+    let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    let z = [n[0] / len, n[1] / len, n[2] / len];
+    // x = up x z with up = (0, 1, 0); y = z x x.
+    let xl = (z[2] * z[2] + z[0] * z[0]).sqrt();
+    let x = [z[2] / xl, 0.0, -z[0] / xl];
+    let y = [
+        z[1] * x[2] - z[2] * x[1],
+        z[2] * x[0] - z[0] * x[2],
+        z[0] * x[1] - z[1] * x[0],
+    ];
+    let (near, far) = depth(len);
+    View {
+        eye: [eye[0], eye[1], eye[2], 0.0],
+        x: [x[0], x[1], x[2], 0.0],
+        y: [y[0], y[1], y[2], 0.0],
+        z: [z[0], z[1], z[2], 0.0],
+        frustum: [-near * 0.6, near * 0.6, -near * 0.45, near * 0.45],
+        depth: [near, far, 0.0, 0.0],
+        size: [w, h, 0, 0],
+    }
+}
+
+/// The rotation matrix of the unit quaternion `[w, x, y, z]`.
+pub fn quaternion_matrix([w, x, y, z]: [f64; 4]) -> [[f64; 3]; 3] {
+    [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ]
+}
+
+/// Asserts that `got` and `want` (answers of the scenes `names`) are the same hit for hit,
+/// bit for bit, and that something was hit (a comparison of misses proves little); returns
+/// how many hit.
+pub fn assert_bit_same(got: &[Hit], want: &[Hit], what: &str, names: [&str; 2]) -> usize {
+    assert_eq!(got.len(), want.len());
+    let [got_name, want_name] = names;
+    let mut hits = 0;
+    for (i, (a, b)) in got.iter().zip(want).enumerate() {
+        assert!(
+            a.prim == b.prim
+                && a.t.to_bits() == b.t.to_bits()
+                && a.a.to_bits() == b.a.to_bits()
+                && a.b.to_bits() == b.b.to_bits(),
+            "{what}: ray {i}: {got_name} {a:?} {want_name} {b:?}"
+        );
+        hits += usize::from(a.prim >= 0);
+    }
+    assert!(
+        hits > 0,
+        "{what}: nothing was hit; the comparison proves little"
+    );
+    hits
 }
