@@ -59,15 +59,16 @@ uint list_base;
 uint list_n;
 float cull_t;
 uint spent;
+// The traversal's loop iterations, both levels of an instanced walk together (against
+// pc.max_iterations, llvmpipe's limit; shared/walk.glsl).
+uint steps;
 
 #include "shared/cast.glsl"
+#include "shared/traverse.glsl"
 
 #ifdef INSTANCED
 #include "pick_inst.glsl"
 #else
-uint steps;  // the traversal's loop iterations (shared/walk.glsl)
-#include "shared/traverse.glsl"
-
 // Triangle j of the triangle buffer (the leaf order, or the index order for brute force),
 // at j - tri_base in the bound window; it carries its original index (zero-area triangles
 // are left out).
