@@ -1,12 +1,18 @@
-# The C++ host, one folder a concern (docs/architecture.md, "Who owns what"):
-#   core/     camera animation, meshes and built-in scenes, the casters (engine, CPU reference),
-#             the request layer (requests, their validators and executors), hit records
-#   io/       mesh readers, NPY and PNG writers, atomic files
+# The C++ host, one folder a concept (docs/architecture.md, "The host's folders"). Includes
+# run one way, down this list and never back up (scripts/include-graph, the
+# lint.include_graph test, checks it):
+#   cli/, service/, python/   the front ends: the `vkpick` command (one file a subcommand),
+#             `vkpick serve` (its own CMakeLists.txt), the Python package's native module
 #   frames/   the tiled frame executor; `vkpick frames`: schedule, pictures, manifest, progress,
 #             signals
-#   service/  `vkpick serve`: protocol, device worker, transports (its own CMakeLists.txt)
-#   cli/      the `vkpick` command: one file a subcommand
-# Includes name the folder: #include "core/camera.h".
+#   requests/ the request layer: requests, their validators and executors, hit records,
+#             what `vkpick info` reports
+#   load/     opening a scene: mesh readers, builtin scenes, mesh specs, camera files
+#   cast/     the casters (engine client, CPU reference), queries, a moving scene's caster
+#   scene/    what is seen: meshes, scene graphs and animation, placed instances, cameras
+#   io/       bytes in and out: JSON input rules, NPY and PNG writers, atomic files
+#   base/     what everything needs: errors, the shortest-number text, parallel loops
+# Includes name the folder: #include "scene/camera.h".
 configure_file(cli/version.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/version.h" @ONLY)
 
 # Shared by the CLI and the tests. -ffp-contract=off: the CPU reference must round like
@@ -18,32 +24,35 @@ set(VKPICK_HOST_FLAGS -Wall -Wextra -Wpedantic -Werror -Wno-restrict -ffp-contra
 find_package(ZLIB REQUIRED)  # deflate for the PNG pictures of `vkpick frames`
 
 add_library(vkpick_host STATIC
-  core/errors.cpp
-  core/camera.cpp
-  core/mesh.cpp
-  core/builtin_scenes.cpp
-  core/reference.cpp
-  core/engine_client.cpp
-  core/caster.cpp
-  core/pick_output.cpp
-  core/requests.cpp
-  core/executors.cpp
-  core/mesh_info.cpp
-  core/scene_instances.cpp
-  core/scene_caster.cpp
-  core/animation.cpp
-  core/scene_graph.cpp
-  core/gltf_camera.cpp
-  io/mesh_io.cpp
-  io/obj_reader.cpp
-  io/ply_reader.cpp
-  io/stl_reader.cpp
-  io/gltf_reader.cpp  # tinygltf
+  base/errors.cpp
+  base/json_text.cpp
+  io/json_input.cpp
   io/npy.cpp
   io/png_writer.cpp
   io/atomic_file.cpp
-  io/json_input.cpp
-  io/json_text.cpp
+  scene/mesh.cpp
+  scene/camera.cpp
+  scene/gltf_camera.cpp
+  scene/animation.cpp
+  scene/scene_graph.cpp
+  scene/scene_instances.cpp
+  scene/scene_setup.cpp
+  cast/reference.cpp
+  cast/engine_client.cpp
+  cast/caster.cpp
+  cast/scene_caster.cpp
+  load/builtin_scenes.cpp
+  load/load_mesh.cpp
+  load/open_scene.cpp
+  load/camera_file.cpp
+  load/mesh_io.cpp
+  load/obj_reader.cpp
+  load/ply_reader.cpp
+  load/stl_reader.cpp
+  requests/requests.cpp
+  requests/executors.cpp
+  requests/pick_output.cpp
+  requests/mesh_info.cpp
   frames/false_color.cpp
   frames/frame_images.cpp
   frames/frame_schedule.cpp
@@ -51,7 +60,10 @@ add_library(vkpick_host STATIC
   frames/frame_executor.cpp
   frames/frames.cpp
   frames/progress.cpp
-  frames/signals.cpp)
+  frames/signals.cpp
+  # Last, so that no source follows it in its unity file: after tiny_gltf.h, gcc takes
+  # types holding an nlohmann::json (CameraSpec) as less visible than their fields.
+  load/gltf_reader.cpp)
 target_include_directories(vkpick_host PUBLIC
   "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_SOURCE_DIR}/shaders"
   "${CMAKE_CURRENT_BINARY_DIR}/generated")

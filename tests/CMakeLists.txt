@@ -114,7 +114,7 @@ set_tests_properties(e2e.tiles PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED test_dri
                      ENVIRONMENT "${e2e_env};${tiles_env}")
 
 # The animated glTF tests again with every glTF scene cast flattened (by default a moving
-# scene is cast as instances: host/core/scene_instances.h), and with every one cast as
+# scene is cast as instances: host/scene/scene_instances.h), and with every one cast as
 # instances, static ones too; each against the same flattened files, brute force and the
 # CPU reference.
 foreach(mode never always)

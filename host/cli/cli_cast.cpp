@@ -12,11 +12,12 @@
 #include <cmath>
 #include <iostream>
 
+#include "base/errors.h"
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
-#include "core/errors.h"
-#include "core/executors.h"
 #include "io/npy.h"
+#include "load/open_scene.h"
+#include "requests/executors.h"
 
 namespace vkpick::cli {
 

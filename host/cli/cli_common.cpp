@@ -5,9 +5,10 @@
 #include <exception>
 #include <iostream>
 
-#include "core/builtin_scenes.h"
-#include "core/errors.h"
-#include "core/requests.h"
+#include "base/errors.h"
+#include "load/builtin_scenes.h"
+#include "load/open_scene.h"
+#include "requests/requests.h"
 
 namespace vkpick::cli {
 

@@ -9,11 +9,12 @@
 #include <optional>
 #include <string>
 
-#include "core/camera.h"
-#include "core/caster.h"
-#include "core/mesh.h"
-#include "core/requests.h"
-#include "core/scene_caster.h"
+#include "cast/caster.h"
+#include "cast/scene_caster.h"
+#include "requests/requests.h"
+#include "scene/camera.h"
+#include "scene/mesh.h"
+#include "scene/scene_setup.h"
 
 namespace vkpick::cli {
 
@@ -89,7 +90,7 @@ HitsSpec hits_spec(const QueryOptions& opts);
 glm::uvec2 parse_size(const std::string& text);
 
 using Scene = SceneSetup;
-// Loads the mesh and the camera by open_scene (core/requests.h): the --camera file, else a
+// Loads the mesh and the camera by open_scene (load/open_scene.h): the --camera file, else a
 // builtin scene's camera, else the mesh's default camera, which one line on stderr names.
 Scene load_scene(const SceneOptions& opts);
 
@@ -102,7 +103,7 @@ extern const char* const kCameraHelp;
 // Starts the chosen backend with the scene's triangles uploaded.
 std::unique_ptr<Caster> start_caster(const SceneOptions& opts, const Mesh& mesh);
 
-// make_scene_caster (core/scene_caster.h) with the chosen backend, device and accel; the
+// make_scene_caster (cast/scene_caster.h) with the chosen backend, device and accel; the
 // caster moves with move_scene_to.
 std::unique_ptr<Caster> start_scene_caster(const SceneOptions& opts, const SceneSetup& scene,
                                            double tau, const Mesh& mesh);

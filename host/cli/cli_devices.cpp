@@ -1,9 +1,9 @@
 // `vkpick devices`: the Vulkan physical devices, the limits that matter, and the choice.
 #include <iostream>
 
+#include "cast/engine_client.h"
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
-#include "core/engine_client.h"
 
 namespace vkpick::cli {
 

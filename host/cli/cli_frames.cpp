@@ -8,17 +8,17 @@
 #include <filesystem>
 #include <iostream>
 
-#include "io/atomic_file.h"
+#include "base/errors.h"
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
-#include "core/errors.h"
-#include "core/requests.h"
 #include "frames/frame_schedule.h"
 #include "frames/frames.h"
 #include "frames/frames_manifest.h"
-#include "io/npy.h"
 #include "frames/progress.h"
 #include "frames/signals.h"
+#include "io/atomic_file.h"
+#include "io/npy.h"
+#include "requests/requests.h"
 
 namespace vkpick::cli {
 

@@ -1,18 +1,19 @@
 // `vkpick info`: what vkpick reads from a mesh: counts, objects, bounds, zero-area
 // triangles, the content hash and the camera used without --camera (a builtin scene's
 // own, else the mesh's default camera, camera.h), without touching the device
-// (core/mesh_info.h).
+// (requests/mesh_info.h).
 #include <iostream>
 #include <memory>
 #include <optional>
 
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
-#include "core/builtin_scenes.h"
-#include "core/camera.h"
-#include "core/mesh.h"
-#include "core/mesh_info.h"
-#include "core/requests.h"
+#include "load/builtin_scenes.h"
+#include "load/open_scene.h"
+#include "requests/mesh_info.h"
+#include "requests/requests.h"
+#include "scene/camera.h"
+#include "scene/mesh.h"
 
 namespace vkpick::cli {
 

@@ -3,9 +3,9 @@
 // names are relative to where it is written.
 #include <iostream>
 
+#include "base/errors.h"
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
-#include "core/errors.h"
 #include "frames/frames_manifest.h"
 
 namespace vkpick::cli {

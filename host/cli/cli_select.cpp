@@ -6,11 +6,11 @@
 #include <string>
 #include <vector>
 
+#include "base/errors.h"
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
-#include "core/errors.h"
-#include "core/executors.h"
-#include "core/pick_output.h"
+#include "requests/executors.h"
+#include "requests/pick_output.h"
 
 namespace vkpick::cli {
 

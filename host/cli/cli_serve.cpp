@@ -7,9 +7,10 @@
 #include <iostream>
 #include <sstream>
 
+#include "base/errors.h"
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
-#include "core/errors.h"
+#include "load/open_scene.h"
 #include "service/fault_injection.h"
 #include "service/http_transport.h"
 #include "service/service.h"

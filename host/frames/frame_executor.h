@@ -15,8 +15,8 @@
 #include <memory>
 #include <span>
 
-#include "core/caster.h"
-#include "core/query.h"
+#include "cast/caster.h"
+#include "cast/query.h"
 #include "shared/types.h"
 
 namespace vkpick {

@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "core/mesh.h"
 #include "io/png_writer.h"
+#include "scene/mesh.h"
 #include "shared/types.h"
 
 namespace vkpick {

@@ -3,8 +3,8 @@
 #include <charconv>
 #include <cmath>
 
-#include "core/errors.h"
-#include "io/json_text.h"
+#include "base/errors.h"
+#include "base/json_text.h"
 
 namespace vkpick {
 

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "core/camera.h"
+#include "scene/camera.h"
 
 namespace vkpick {
 

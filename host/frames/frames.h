@@ -11,12 +11,12 @@
 #include <span>
 #include <vector>
 
-#include "core/camera.h"
-#include "core/caster.h"
-#include "core/mesh.h"
+#include "cast/caster.h"
 #include "frames/frame_executor.h"
 #include "frames/frame_images.h"
 #include "frames/frames_manifest.h"
+#include "scene/camera.h"
+#include "scene/mesh.h"
 
 namespace vkpick {
 

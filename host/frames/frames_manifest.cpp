@@ -5,10 +5,10 @@
 #include <filesystem>
 #include <fstream>
 
-#include "io/atomic_file.h"
-#include "core/errors.h"
+#include "base/errors.h"
+#include "base/json_text.h"
 #include "frames/frame_schedule.h"
-#include "io/json_text.h"
+#include "io/atomic_file.h"
 #include "io/npy.h"
 
 namespace vkpick {

@@ -18,9 +18,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core/camera.h"
 #include "frames/frame_images.h"
-#include "core/mesh.h"
+#include "scene/camera.h"
+#include "scene/mesh.h"
 
 namespace vkpick {
 

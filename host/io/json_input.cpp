@@ -6,7 +6,7 @@
 #include <set>
 #include <vector>
 
-#include "core/errors.h"
+#include "base/errors.h"
 
 namespace vkpick {
 namespace {

@@ -37,7 +37,7 @@ class JsonInputError : public std::runtime_error {
   // not_json, number_range: the parser's message without its "[json.exception...] " tag
   // ("parse error at line 1, column 2: ..."); duplicate_key: the key (the last one
   // repeated when several are); too_deep: "JSON nested deeper than 32 levels". what() and
-  // detail quote the text only through printable() (core/errors.h): the parser echoes the
+  // detail quote the text only through printable() (base/errors.h): the parser echoes the
   // bytes it stopped at, which may be invalid UTF-8 or control bytes.
   std::string detail;
 };

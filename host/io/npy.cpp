@@ -7,7 +7,7 @@
 #include <fstream>
 #include <regex>
 
-#include "core/errors.h"
+#include "base/errors.h"
 
 namespace vkpick::npy {
 

@@ -1,5 +1,5 @@
 // `vkpick._vkpick`, the native half of the Python package (python/vkpick/): a third front
-// end over the request layer (core/requests.h, core/executors.h), beside the CLI and the
+// end over the request layer (requests/requests.h, requests/executors.h), beside the CLI and the
 // service. It maps arrays onto requests, runs them through the same validators and
 // executors, and hands back arrays; python/vkpick/__init__.py shapes the public API
 // (docs/python.md). InputError becomes ValueError, everything else RuntimeError (MemoryError
@@ -29,21 +29,22 @@
 #include <nanobind/stl/unique_ptr.h>
 #include <nanobind/stl/vector.h>
 
-#include "core/builtin_scenes.h"
-#include "core/camera.h"
-#include "core/caster.h"
-#include "core/errors.h"
-#include "core/executors.h"
-#include "core/mesh.h"
-#include "core/mesh_info.h"
-#include "core/parallel.h"
-#include "core/pick_output.h"
-#include "core/requests.h"
-#include "core/scene_caster.h"
+#include "base/errors.h"
+#include "base/parallel.h"
+#include "cast/caster.h"
+#include "cast/scene_caster.h"
 #include "frames/frame_executor.h"
 #include "frames/frame_images.h"
 #include "frames/frame_schedule.h"
 #include "frames/frames.h"
+#include "load/builtin_scenes.h"
+#include "load/open_scene.h"
+#include "requests/executors.h"
+#include "requests/mesh_info.h"
+#include "requests/pick_output.h"
+#include "requests/requests.h"
+#include "scene/camera.h"
+#include "scene/mesh.h"
 #include "shared/raytrace.h"
 #include "version.h"
 

@@ -5,7 +5,7 @@
 #include <charconv>
 #include <cstring>
 
-#include "core/errors.h"
+#include "base/errors.h"
 
 namespace vkpick::service {
 

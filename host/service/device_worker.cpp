@@ -6,8 +6,8 @@
 #include <limits>
 #include <new>
 
-#include "core/engine_client.h"
-#include "core/executors.h"
+#include "cast/engine_client.h"
+#include "requests/executors.h"
 
 namespace vkpick::service {
 

@@ -44,10 +44,10 @@
 #include <thread>
 #include <vector>
 
-#include "core/caster.h"
-#include "core/executors.h"
-#include "core/requests.h"
+#include "cast/caster.h"
 #include "frames/frame_executor.h"
+#include "requests/executors.h"
+#include "requests/requests.h"
 #include "service/limits.h"
 #include "service/protocol.h"
 

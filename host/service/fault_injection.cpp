@@ -5,8 +5,8 @@
 #include <chrono>
 #include <thread>
 
-#include "core/engine_client.h"
-#include "core/errors.h"
+#include "base/errors.h"
+#include "cast/engine_client.h"
 
 namespace vkpick::service {
 

@@ -14,7 +14,7 @@
 #include <memory>
 #include <string>
 
-#include "core/caster.h"
+#include "cast/caster.h"
 
 namespace vkpick::service {
 

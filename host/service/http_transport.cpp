@@ -3,7 +3,7 @@
 #include <iostream>
 #include <thread>
 
-#include "core/errors.h"
+#include "base/errors.h"
 #include "service/connection_pool.h"
 #include "service/deadline_server.h"
 #include "service/httplib_system.h"

@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "core/camera.h"
 #include "frames/frame_images.h"
+#include "scene/camera.h"
 
 namespace vkpick::service {
 

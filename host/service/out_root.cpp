@@ -8,7 +8,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "core/errors.h"
+#include "base/errors.h"
 #include "service/protocol.h"
 
 namespace vkpick::service {

@@ -5,9 +5,9 @@
 #include <limits>
 #include <set>
 
-#include "core/errors.h"
-#include "core/requests.h"
+#include "base/errors.h"
 #include "io/json_input.h"
+#include "requests/requests.h"
 
 namespace vkpick::service {
 

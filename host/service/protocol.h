@@ -19,8 +19,8 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
-#include "core/camera.h"
-#include "core/requests.h"
+#include "requests/requests.h"
+#include "scene/camera.h"
 #include "service/limits.h"
 #include "shared/types.h"
 
@@ -68,7 +68,7 @@ inline constexpr std::size_t kOps = static_cast<std::size_t>(Op::select) + 1;
 const char* op_name(Op op);
 std::optional<Op> op_from_name(std::string_view name);
 
-// Picks, casts and selections are the request layer's own requests (core/requests.h); the
+// Picks, casts and selections are the request layer's own requests (requests/requests.h); the
 // protocol maps JSON onto them. Casts are validated here (they need no camera); picks,
 // selections and frames by the service against the camera current when they arrive.
 struct CameraRequest {

@@ -5,12 +5,13 @@
 #include <filesystem>
 #include <iostream>
 
-#include "core/errors.h"
-#include "core/executors.h"
-#include "core/requests.h"
-#include "core/scene_caster.h"
+#include "base/errors.h"
+#include "cast/scene_caster.h"
 #include "io/npy.h"
-#include "core/pick_output.h"
+#include "load/open_scene.h"
+#include "requests/executors.h"
+#include "requests/pick_output.h"
+#include "requests/requests.h"
 #include "version.h"
 
 namespace vkpick::service {

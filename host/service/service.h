@@ -19,10 +19,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core/camera.h"
-#include "core/caster.h"
-#include "core/mesh.h"
-#include "core/requests.h"
+#include "cast/caster.h"
+#include "requests/requests.h"
+#include "scene/camera.h"
+#include "scene/mesh.h"
+#include "scene/scene_setup.h"
 #include "service/device_worker.h"
 #include "service/images.h"
 #include "service/limits.h"

@@ -10,7 +10,7 @@
 #include <ctime>
 #include <iostream>
 
-#include "core/errors.h"
+#include "base/errors.h"
 
 namespace vkpick::service {
 

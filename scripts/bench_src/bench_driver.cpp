@@ -39,14 +39,15 @@
 
 #include <nlohmann/json.hpp>
 
-#include "bench_common.h"
 #include "agreement.h"
-#include "core/builtin_scenes.h"
-#include "core/camera.h"
+#include "bench_common.h"
+#include "cast/engine_client.h"
+#include "cast/reference.h"
 #include "embree_caster.h"
-#include "core/engine_client.h"
-#include "core/mesh.h"
-#include "core/reference.h"
+#include "load/builtin_scenes.h"
+#include "load/load_mesh.h"
+#include "scene/camera.h"
+#include "scene/mesh.h"
 #include "shared/raytrace.h"
 
 namespace vkpick::bench {

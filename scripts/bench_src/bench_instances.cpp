@@ -43,11 +43,12 @@
 #include <nlohmann/json.hpp>
 
 #include "bench_common.h"
-#include "core/camera.h"
-#include "core/engine_client.h"
-#include "core/mesh.h"
-#include "core/requests.h"
-#include "core/scene_instances.h"
+#include "cast/engine_client.h"
+#include "load/open_scene.h"
+#include "requests/requests.h"
+#include "scene/camera.h"
+#include "scene/mesh.h"
+#include "scene/scene_instances.h"
 #include "shared/raytrace.h"
 
 namespace vkpick::bench {

@@ -13,7 +13,7 @@
 #include <span>
 #include <vector>
 
-#include "core/mesh.h"
+#include "scene/mesh.h"
 #include "shared/types.h"
 
 namespace vkpick::bench {

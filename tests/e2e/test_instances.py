@@ -130,7 +130,7 @@ def test_auto_casts_small_scenes_flat_and_large_repeated_ones_as_instances(vk, t
     r = vk("frames", "--mesh", shared, "--camera", cam, "--fps", "1", "--out", tmp_path / "bad", "--quiet")
     assert r.code == 2 and "VKPICK_INSTANCES" in r.err and "auto, always or never" in r.err, r.err
     # 5,600 placements of the 760-triangle sphere: 4.26M triangles flattened, over
-    # kInstancingMinTriangles (host/core/scene_instances.h), so auto places instances.
+    # kInstancingMinTriangles (host/scene/scene_instances.h), so auto places instances.
     monkeypatch.setenv("VKPICK_INSTANCES", "auto")
     doc = Doc()
     pos, idx = uv_sphere()

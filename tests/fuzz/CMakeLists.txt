@@ -21,12 +21,14 @@ set(sanitize -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 
 # The readers and what they need, once, without libFuzzer's main.
 add_library(fuzz_host STATIC
-  "${host}/core/mesh.cpp" "${host}/io/mesh_io.cpp" "${host}/io/obj_reader.cpp" "${host}/io/ply_reader.cpp"
-  "${host}/io/stl_reader.cpp" "${host}/io/gltf_reader.cpp" "${host}/core/builtin_scenes.cpp"
-  "${host}/core/camera.cpp" "${host}/io/json_input.cpp" "${host}/io/json_text.cpp"
-  "${host}/service/protocol.cpp" "${host}/core/requests.cpp" "${host}/core/errors.cpp"
-  "${host}/core/scene_graph.cpp" "${host}/core/animation.cpp" "${host}/core/gltf_camera.cpp"
-  "${host}/core/scene_instances.cpp")
+  "${host}/base/errors.cpp" "${host}/base/json_text.cpp" "${host}/io/json_input.cpp"
+  "${host}/scene/mesh.cpp" "${host}/scene/camera.cpp" "${host}/scene/scene_graph.cpp"
+  "${host}/scene/animation.cpp" "${host}/scene/gltf_camera.cpp" "${host}/scene/scene_instances.cpp"
+  "${host}/scene/scene_setup.cpp" "${host}/load/mesh_io.cpp" "${host}/load/obj_reader.cpp"
+  "${host}/load/ply_reader.cpp" "${host}/load/stl_reader.cpp" "${host}/load/gltf_reader.cpp"
+  "${host}/load/builtin_scenes.cpp" "${host}/load/load_mesh.cpp" "${host}/load/open_scene.cpp"
+  "${host}/load/camera_file.cpp"
+  "${host}/requests/requests.cpp" "${host}/service/protocol.cpp")
 # (engine/include for the engine's C types that scene_instances.h names; nothing of the
 # engine is linked.)
 target_include_directories(fuzz_host PUBLIC "${host}" "${root}/shaders" "${root}/engine/include")

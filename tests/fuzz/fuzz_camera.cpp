@@ -6,8 +6,9 @@
 
 #include <string>
 
-#include "core/camera.h"
 #include "fuzz_support.h"
+#include "load/camera_file.h"
+#include "scene/camera.h"
 
 namespace {
 

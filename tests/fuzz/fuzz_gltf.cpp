@@ -3,7 +3,7 @@
 // No base folder: a buffer naming an external file is an error, so nothing is read from
 // disk.
 #include "fuzz_support.h"
-#include "io/mesh_readers.h"
+#include "load/mesh_readers.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view bytes = vkpick::fuzz::as_text(data, size);

@@ -1,6 +1,6 @@
 // libFuzzer target: the STL reader on arbitrary bytes.
-#include "io/mesh_readers.h"
 #include "fuzz_support.h"
+#include "load/mesh_readers.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   try {

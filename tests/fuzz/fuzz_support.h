@@ -9,8 +9,8 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "core/errors.h"
-#include "core/mesh.h"
+#include "base/errors.h"
+#include "scene/mesh.h"
 
 namespace vkpick::fuzz {
 

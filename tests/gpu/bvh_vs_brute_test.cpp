@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <cstring>
 
-#include "core/builtin_scenes.h"
-#include "io/mesh_readers.h"
+#include "load/builtin_scenes.h"
+#include "load/mesh_readers.h"
 #include "test_support.h"
 
 namespace vkpick::test {

@@ -3,7 +3,7 @@
 // CPU reference the triangle ids are exactly equal and t agrees within 1e-5 relative.
 #include <cstring>
 
-#include "core/builtin_scenes.h"
+#include "load/builtin_scenes.h"
 #include "test_support.h"
 
 namespace vkpick::test {

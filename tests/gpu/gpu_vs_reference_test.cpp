@@ -1,8 +1,8 @@
 // The Vulkan compute shader against the CPU reference, every pixel, ray by ray.
 #include <algorithm>
 
-#include "core/builtin_scenes.h"
-#include "io/mesh_readers.h"
+#include "load/builtin_scenes.h"
+#include "load/mesh_readers.h"
 #include "test_support.h"
 
 namespace vkpick::test {

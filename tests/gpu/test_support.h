@@ -17,11 +17,11 @@
 
 #include <stdlib.h>
 
-#include "core/camera.h"
-#include "core/engine_client.h"
-#include "core/mesh.h"
-#include "core/reference.h"
 #include "../unit/test_support.h"
+#include "cast/engine_client.h"
+#include "cast/reference.h"
+#include "scene/camera.h"
+#include "scene/mesh.h"
 
 namespace vkpick::test {
 

@@ -1,6 +1,6 @@
-// glTF animation sampling (core/animation.h) against values computed by hand from the
+// glTF animation sampling (scene/animation.h) against values computed by hand from the
 // glTF 2.0 specification's formulas, and poses, world matrices and the choice of
-// animation (core/scene_graph.h), read from small documents these tests write.
+// animation (scene/scene_graph.h), read from small documents these tests write.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,12 +9,12 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <nlohmann/json.hpp>
 
-#include "core/animation.h"
-#include "core/errors.h"
-#include "core/scene_graph.h"
+#include "base/errors.h"
 #include "format_test_support.h"
-#include "io/gltf_scene.h"
-#include "io/mesh_readers.h"
+#include "load/gltf_scene.h"
+#include "load/mesh_readers.h"
+#include "scene/animation.h"
+#include "scene/scene_graph.h"
 #include "test_support.h"
 
 namespace vkpick::test {

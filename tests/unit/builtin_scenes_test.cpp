@@ -1,12 +1,13 @@
-#include "core/builtin_scenes.h"
+#include "load/builtin_scenes.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <set>
 
-#include "core/errors.h"
-#include "core/reference.h"
+#include "base/errors.h"
+#include "cast/reference.h"
+#include "load/load_mesh.h"
 #include "test_support.h"
 
 namespace vkpick {

@@ -1,4 +1,4 @@
-#include "core/camera.h"
+#include "scene/camera.h"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +7,8 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
-#include "core/errors.h"
+#include "base/errors.h"
+#include "load/camera_file.h"
 #include "test_support.h"
 
 namespace vkpick {

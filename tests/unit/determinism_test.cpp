@@ -6,12 +6,12 @@
 #include <cstring>
 #include <sstream>
 
-#include "core/builtin_scenes.h"
-#include "core/camera.h"
+#include "cast/reference.h"
 #include "format_test_support.h"
+#include "load/builtin_scenes.h"
+#include "load/mesh_readers.h"
+#include "scene/camera.h"
 #include "test_support.h"
-#include "io/mesh_readers.h"
-#include "core/reference.h"
 
 namespace vkpick::test {
 namespace {

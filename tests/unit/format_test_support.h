@@ -15,7 +15,7 @@
 
 #include <glm/glm.hpp>
 
-#include "core/mesh.h"
+#include "scene/mesh.h"
 
 namespace vkpick::test {
 

@@ -5,7 +5,7 @@
 #include <limits>
 #include <set>
 
-#include "core/errors.h"
+#include "base/errors.h"
 #include "frames/frame_schedule.h"
 
 namespace vkpick {

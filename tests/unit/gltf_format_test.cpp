@@ -11,9 +11,9 @@
 #include <glm/gtc/quaternion.hpp>
 #include <nlohmann/json.hpp>
 
-#include "core/errors.h"
+#include "base/errors.h"
 #include "format_test_support.h"
-#include "io/mesh_readers.h"
+#include "load/mesh_readers.h"
 #include "test_support.h"
 
 namespace vkpick::test {

@@ -5,8 +5,8 @@
 #include <limits>
 #include <vector>
 
-#include "core/mesh.h"
-#include "core/reference.h"
+#include "cast/reference.h"
+#include "scene/mesh.h"
 #include "shared/raytrace.h"
 #include "test_support.h"
 

@@ -1,11 +1,12 @@
-#include "core/mesh.h"
+#include "scene/mesh.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 
-#include "core/errors.h"
+#include "base/errors.h"
+#include "load/load_mesh.h"
 #include "test_support.h"
 
 namespace vkpick {

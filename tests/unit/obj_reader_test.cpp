@@ -1,11 +1,11 @@
-#include "io/mesh_readers.h"
+#include "load/mesh_readers.h"
 
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cmath>
 
-#include "core/errors.h"
+#include "base/errors.h"
 #include "test_support.h"
 
 namespace vkpick {

@@ -4,10 +4,10 @@
 
 #include <sstream>
 
-#include "core/errors.h"
+#include "base/errors.h"
 #include "format_test_support.h"
-#include "io/mesh_io.h"
-#include "io/mesh_readers.h"
+#include "load/mesh_io.h"
+#include "load/mesh_readers.h"
 #include "test_support.h"
 
 namespace vkpick::test {

@@ -1,15 +1,15 @@
-// printable() (core/errors.h): file content in messages, escaped; and the readers and the
+// printable() (base/errors.h): file content in messages, escaped; and the readers and the
 // JSON input quoting file content through it.
-#include "core/errors.h"
+#include "base/errors.h"
 
 #include <gtest/gtest.h>
 
 #include <string>
 
-#include "core/camera.h"
 #include "io/json_input.h"
-#include "io/mesh_io.h"
-#include "io/mesh_readers.h"
+#include "load/mesh_io.h"
+#include "load/mesh_readers.h"
+#include "scene/camera.h"
 #include "test_support.h"
 
 namespace vkpick {

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "core/camera.h"
+#include "scene/camera.h"
 #include "shared/raytrace.h"
 #include "test_support.h"
 

@@ -1,4 +1,4 @@
-#include "core/reference.h"
+#include "cast/reference.h"
 
 #include <gtest/gtest.h>
 
@@ -10,10 +10,10 @@
 #include <utility>
 #include <vector>
 
-#include "core/builtin_scenes.h"
-#include "core/camera.h"
-#include "core/requests.h"
-#include "io/mesh_readers.h"
+#include "load/builtin_scenes.h"
+#include "load/mesh_readers.h"
+#include "requests/requests.h"
+#include "scene/camera.h"
 #include "shared/raytrace.h"
 #include "test_support.h"
 

@@ -1,4 +1,4 @@
-// The request layer's validators (core/requests.h) and the tiled frame executor
+// The request layer's validators (requests/requests.h) and the tiled frame executor
 // (frames/frame_executor.h) over the CPU reference caster.
 #include <gtest/gtest.h>
 
@@ -8,10 +8,10 @@
 #include <stdexcept>
 #include <vector>
 
-#include "core/caster.h"
-#include "core/requests.h"
-#include "test_support.h"
+#include "cast/caster.h"
 #include "frames/frame_executor.h"
+#include "requests/requests.h"
+#include "test_support.h"
 
 namespace vkpick {
 namespace {

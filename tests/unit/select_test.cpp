@@ -1,4 +1,4 @@
-// Selections (core/requests.h, core/executors.h): which pixels a rect or polygon selects
+// Selections (requests/requests.h, requests/executors.h): which pixels a rect or polygon selects
 // (docs/conventions.md, "Selection"), drawn by hand; the counts and their order on
 // hand-made hits; and the executor over the CPU reference against a whole frame.
 #include <gtest/gtest.h>
@@ -10,9 +10,9 @@
 #include <utility>
 #include <vector>
 
-#include "core/caster.h"
-#include "core/executors.h"
-#include "core/requests.h"
+#include "cast/caster.h"
+#include "requests/executors.h"
+#include "requests/requests.h"
 #include "test_support.h"
 
 namespace vkpick {

@@ -4,9 +4,9 @@
 
 #include <sstream>
 
-#include "core/errors.h"
+#include "base/errors.h"
 #include "format_test_support.h"
-#include "io/mesh_readers.h"
+#include "load/mesh_readers.h"
 #include "test_support.h"
 
 namespace vkpick::test {

@@ -15,8 +15,8 @@
 
 #include <glm/glm.hpp>
 
-#include "core/builtin_scenes.h"
-#include "core/camera.h"
+#include "load/builtin_scenes.h"
+#include "scene/camera.h"
 #include "shared/types.h"
 
 namespace vkpick::test {

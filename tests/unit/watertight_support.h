@@ -16,7 +16,7 @@
 
 #include <glm/glm.hpp>
 
-#include "core/mesh.h"
+#include "scene/mesh.h"
 #include "shared/types.h"
 
 namespace vkpick::test {

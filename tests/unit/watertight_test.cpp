@@ -2,7 +2,7 @@
 // of a closed mesh may pass through it (docs/conventions.md, "Intersection").
 #include <gtest/gtest.h>
 
-#include "core/reference.h"
+#include "cast/reference.h"
 #include "watertight_support.h"
 
 namespace vkpick::test {

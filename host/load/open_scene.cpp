@@ -1,0 +1,67 @@
+#include "load/open_scene.h"
+
+#include <memory>
+
+#include "base/errors.h"
+#include "load/builtin_scenes.h"
+#include "load/camera_file.h"
+#include "load/gltf_scene.h"
+#include "load/load_mesh.h"
+#include "scene/gltf_camera.h"
+
+namespace vkpick {
+
+SceneSetup open_mesh(const std::string& mesh_spec, const std::string& animation) {
+  SceneSetup scene;
+  std::shared_ptr<const SceneGraph> graph;
+  if (is_builtin_spec(mesh_spec)) {
+    BuiltinScene builtin = make_builtin(mesh_spec);
+    scene.mesh = std::move(builtin.mesh);
+    scene.camera = std::move(builtin.camera);
+    scene.camera_origin = SceneSetup::CameraOrigin::builtin;
+    graph = std::move(builtin.graph);
+  } else {
+    if (is_gltf_path(mesh_spec)) {
+      graph = std::make_shared<const SceneGraph>(load_gltf_scene(mesh_spec));
+    } else {
+      scene.mesh = load_mesh(mesh_spec);
+    }
+    scene.camera_origin = SceneSetup::CameraOrigin::mesh_default;
+  }
+  if (graph) {
+    const std::optional<std::size_t> chosen = choose_animation(*graph, animation);
+    if (chosen) {
+      scene.motion = std::make_shared<const AnimatedScene>(graph, chosen);
+      scene.mesh = scene.motion->mesh_at(0.0);
+    } else if (scene.camera_origin != SceneSetup::CameraOrigin::builtin) {
+      scene.mesh = flatten(*graph, rest_pose(*graph));  // (a builtin's mesh is already this)
+    }
+    scene.graph = std::move(graph);
+  } else if (!animation.empty() && animation != "none") {
+    throw InputError(mesh_spec + ": --animation " + printable(animation) +
+                     ": the mesh has no animations (only glTF files and builtin:orbit animate)");
+  }
+  return scene;
+}
+
+SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_path,
+                      const std::string& animation, std::optional<glm::uvec2> size) {
+  SceneSetup scene = open_mesh(mesh_spec, animation);
+  if (size && !is_gltf_camera_spec(camera_path))
+    throw InputError("--size applies to --camera gltf only (a camera file, a builtin scene's camera "
+                     "and the default camera give their own width and height)");
+  if (is_gltf_camera_spec(camera_path)) {
+    const glm::uvec2 wh = size.value_or(glm::uvec2(kDefaultCameraWidth, kDefaultCameraHeight));
+    scene.camera = gltf_camera(scene.graph, scene.motion, camera_path, wh.x, wh.y);
+    scene.camera_origin = SceneSetup::CameraOrigin::given;
+  } else if (!camera_path.empty()) {
+    scene.camera = load_camera_file(camera_path);
+    scene.camera_origin = SceneSetup::CameraOrigin::given;
+  } else if (scene.camera_origin == SceneSetup::CameraOrigin::mesh_default) {
+    scene.camera = default_camera(scene.mesh);
+  }
+  scene.drop_unneeded_graph();
+  return scene;
+}
+
+}  // namespace vkpick

@@ -1,0 +1,183 @@
+#include "scene/scene_graph.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
+
+#include "base/errors.h"
+
+namespace vkpick {
+
+glm::dmat4 trs_matrix(const glm::dvec3& t, const glm::dvec4& r, const glm::dvec3& s) {
+  const glm::dmat4 tm = glm::translate(glm::dmat4(1.0), t);
+  const glm::dmat4 rm = glm::mat4_cast(glm::dquat(r.w, r.x, r.y, r.z));
+  const glm::dmat4 sm = glm::scale(glm::dmat4(1.0), s);
+  return tm * rm * sm;
+}
+
+namespace {
+
+glm::dmat4 rest_matrix(const NodeTransform& n) {
+  return n.has_matrix ? n.matrix : trs_matrix(n.translation, n.rotation, n.scale);
+}
+
+// A node's object: its name, else its mesh's, else "node N".
+std::string object_name(const SceneGraph& g, std::size_t node) {
+  const SceneNode& n = g.nodes[node];
+  std::string name = n.name;
+  if (name.empty()) name = g.meshes[static_cast<std::size_t>(n.mesh)].name;
+  if (name.empty()) name = "node " + std::to_string(node);
+  return name;
+}
+
+}  // namespace
+
+Pose rest_pose(const SceneGraph& graph) {
+  Pose pose;
+  pose.reserve(graph.nodes.size());
+  for (const SceneNode& n : graph.nodes) pose.push_back(rest_matrix(n.rest));
+  return pose;
+}
+
+Pose pose_at(const SceneGraph& graph, const Animation& animation, double tau) {
+  // The rest values of the animated nodes, overridden path by path.
+  std::vector<NodeTransform> trs(graph.nodes.size());
+  std::vector<bool> animated(graph.nodes.size(), false);
+  for (const AnimationChannel& c : animation.channels) {
+    if (!animated[c.node]) trs[c.node] = graph.nodes[c.node].rest;
+    animated[c.node] = true;
+    const glm::dvec4 v = sample(animation.samplers[c.sampler], c.path, tau);
+    switch (c.path) {
+      case AnimatedPath::translation: trs[c.node].translation = glm::dvec3(v); break;
+      case AnimatedPath::rotation: trs[c.node].rotation = v; break;
+      case AnimatedPath::scale: trs[c.node].scale = glm::dvec3(v); break;
+    }
+  }
+  Pose pose = rest_pose(graph);
+  for (std::size_t i = 0; i < pose.size(); ++i)
+    if (animated[i]) pose[i] = trs_matrix(trs[i].translation, trs[i].rotation, trs[i].scale);
+  return pose;
+}
+
+std::vector<glm::dmat4> world_matrices(const SceneGraph& graph, const Pose& pose) {
+  std::vector<glm::dmat4> world;
+  world.reserve(graph.visits.size());
+  for (const SceneVisit& v : graph.visits) {
+    const glm::dmat4 parent = v.parent < 0 ? glm::dmat4(1.0) : world[static_cast<std::size_t>(v.parent)];
+    world.push_back(parent * pose[v.node]);
+  }
+  return world;
+}
+
+Mesh flatten(const SceneGraph& graph, const Pose& pose) {
+  const std::vector<glm::dmat4> world = world_matrices(graph, pose);
+  MeshBuilder mesh(graph.source);
+  mesh.reserve(graph.vertex_total, graph.triangle_total);
+  for (std::size_t vi = 0; vi < graph.visits.size(); ++vi) {
+    const std::size_t node = graph.visits[vi].node;
+    const int mesh_index = graph.nodes[node].mesh;
+    if (mesh_index < 0) continue;
+    const LocalMesh& local = graph.meshes[static_cast<std::size_t>(mesh_index)];
+    if (!local.has_triangles) continue;
+    // The object is numbered at the node's first triangle primitive.
+    mesh.object(object_name(graph, node));
+    const auto base = static_cast<std::uint32_t>(mesh.vertex_count());
+    const glm::dmat4& w = world[vi];
+    for (std::size_t i = 0; i < local.positions.size(); ++i) {
+      const glm::vec3& p = local.positions[i];
+      const glm::dvec4 q = w * glm::dvec4(p.x, p.y, p.z, 1.0);
+      const glm::vec3 v(static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z));
+      if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) {
+        // Named as the primitive numbers it.
+        const auto prim = std::upper_bound(local.primitive_first.begin(), local.primitive_first.end(), i) - 1;
+        throw InputError(graph.source + ": node " + std::to_string(node) + ": position " +
+                         std::to_string(i - *prim) + " is not finite (after its node transform)");
+      }
+      mesh.vertex(v);
+    }
+    for (const glm::uvec3& t : local.triangles) mesh.triangle(base + t.x, base + t.y, base + t.z);
+  }
+  return std::move(mesh).finish();
+}
+
+std::vector<std::size_t> moving_visits(const SceneGraph& graph, const Animation& animation) {
+  std::vector<bool> targeted(graph.nodes.size(), false);
+  for (const AnimationChannel& c : animation.channels) targeted[c.node] = true;
+  std::vector<bool> moving(graph.visits.size(), false);
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < graph.visits.size(); ++i) {
+    const SceneVisit& v = graph.visits[i];
+    // Pre-order: a parent's visit comes before its children's.
+    moving[i] = targeted[v.node] || (v.parent >= 0 && moving[static_cast<std::size_t>(v.parent)]);
+    if (moving[i]) out.push_back(i);
+  }
+  return out;
+}
+
+std::optional<std::size_t> choose_animation(const SceneGraph& graph, const std::string& choice) {
+  const std::size_t n = graph.animations.size();
+  if (choice.empty()) return n ? std::optional<std::size_t>(0) : std::nullopt;
+  if (choice == "none") return std::nullopt;
+  auto listing = [&] {
+    if (n == 0) return std::string(" (it has no animations)");
+    std::string s = " (it has " + std::to_string(n) + ": ";
+    for (std::size_t i = 0; i < n; ++i)
+      s += (i ? ", " : "") + std::to_string(i) + " '" + printable(graph.animations[i].name) + "'";
+    return s + "; or none)";
+  };
+  const bool digits = choice.size() <= 9 && std::all_of(choice.begin(), choice.end(),
+                                                         [](char c) { return c >= '0' && c <= '9'; });
+  if (digits) {
+    const std::size_t i = std::stoul(choice);
+    if (i >= n)
+      throw InputError(graph.source + ": --animation " + choice + " does not exist" + listing());
+    return i;
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (graph.animations[i].name == choice) return i;
+  throw InputError(graph.source + ": no animation named '" + printable(choice) + "'" + listing());
+}
+
+AnimatedScene::AnimatedScene(std::shared_ptr<const SceneGraph> graph, std::optional<std::size_t> animation)
+    : graph_(std::move(graph)), animation_(animation) {
+  if (const Animation* a = this->animation()) moving_ = moving_visits(*graph_, *a);
+  for (std::size_t vi : moving_) {
+    const int mesh = graph_->nodes[graph_->visits[vi].node].mesh;
+    if (mesh >= 0 && graph_->meshes[static_cast<std::size_t>(mesh)].has_triangles) moves_ = true;
+  }
+}
+
+const Animation* AnimatedScene::animation() const {
+  return animation_ ? &graph_->animations[*animation_] : nullptr;
+}
+
+double AnimatedScene::duration() const {
+  const Animation* a = animation();
+  return a ? a->duration : 0.0;
+}
+
+Pose AnimatedScene::pose(double tau) const {
+  const Animation* a = animation();
+  return a ? pose_at(*graph_, *a, tau) : rest_pose(*graph_);
+}
+
+Mesh AnimatedScene::mesh_at(double tau) const { return flatten(*graph_, pose(tau)); }
+
+std::vector<glm::dmat4> AnimatedScene::world_at(double tau) const {
+  return world_matrices(*graph_, pose(tau));
+}
+
+std::vector<AnimatedScene::NodeMatrix> AnimatedScene::moving_matrices(double tau) const {
+  std::vector<NodeMatrix> out;
+  if (moving_.empty()) return out;
+  const std::vector<glm::dmat4> world = world_matrices(*graph_, pose(tau));
+  for (std::size_t vi : moving_) {
+    const std::size_t node = graph_->visits[vi].node;
+    out.push_back({node, graph_->nodes[node].name, world[vi]});
+  }
+  return out;
+}
+
+}  // namespace vkpick
