@@ -11,6 +11,13 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
 set(test_env "VKPICK_VALIDATION=1" "VKPICK_SHARED_MESHES=${VKPICK_SHARED_MESHES}")
 
+# The host's includes run one way: scripts/include-graph fails when two folders of host/
+# include each other, directly or around a circle (docs/architecture.md, "The host's
+# folders").
+add_test(NAME lint.include_graph
+         COMMAND "${Python3_EXECUTABLE}" "${CMAKE_SOURCE_DIR}/scripts/include-graph"
+                 --root "${CMAKE_SOURCE_DIR}")
+
 # Every test has a pipeline cache folder (XDG_CACHE_HOME) of its own, never the user's
 # ~/.cache, so no cache left by another test or an earlier run changes it: each GPU test
 # process makes a fresh one and removes it (tests/gpu/test_support.h), each pytest case has
