@@ -6,6 +6,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 
 #include "base/errors.h"
@@ -125,6 +126,103 @@ void add_totals(RunTotals& sum, const RunTotals& t) {
   sum.wait_s += t.wait_s;
 }
 
+// The frames of the selection that --resume leaves to render, `manifest` keeping the
+// entries of an earlier run whose files are intact (also of frames outside the selection);
+// `skipped` counts the selected frames already complete. Without --resume, all of them.
+std::vector<std::uint64_t> frames_to_render(const FramesOptions& opts, const fs::path& dir,
+                                            const std::string& manifest_path, const json& header,
+                                            FramesManifest& manifest,
+                                            const std::vector<std::uint64_t>& selected,
+                                            std::span<const std::size_t> shape,
+                                            std::span<const ImageKind> kinds, std::uint64_t& skipped) {
+  if (!opts.resume) return selected;
+  std::vector<std::uint64_t> todo;
+  remove_stale_temporaries(dir);
+  std::error_code ec;
+  if (fs::exists(manifest_path, ec)) {
+    FramesManifest earlier = FramesManifest::read(manifest_path);
+    if (std::string why = header_mismatch(header, earlier.header()); !why.empty())
+      throw InputError("--resume: " + manifest_path + " is from another animation: " + why);
+    for (const auto& [k, entry] : earlier.frames())
+      if (frame_is_complete(dir, entry, shape, {})) manifest.set_frame(entry);
+  }
+  for (const std::uint64_t k : selected) {
+    const json* entry = manifest.frame(k);
+    if (entry && frame_is_complete(dir, *entry, shape, kinds)) {
+      ++skipped;
+    } else {
+      todo.push_back(k);
+    }
+  }
+  return todo;
+}
+
+// Renders the frames `todo`, `caster` the one it made (for the run's device and scene
+// statistics). A static scene is cast by one caster for every frame; a moving one at each
+// frame's own time (docs/conventions.md, "Animated glTF"): on the device its meshes once
+// and their instances moved (a two-level BVH), else the triangles flattened at tau.
+RunTotals render_frames(const FramesOptions& opts, const Scene& scene, const FramesConfig& config,
+                        std::span<const std::uint64_t> todo,
+                        const std::function<void(const RenderedFrame&)>& on_frame,
+                        const std::function<bool()>& stop, std::unique_ptr<Caster>& caster) {
+  RunTotals totals;
+  if (!scene.moves()) {
+    caster = start_scene_caster(opts.scene, scene, 0.0, scene.mesh);
+    FrameRenderer renderer(*caster, scene.mesh, scene.camera, opts.fps, config);
+    return renderer.render(todo, on_frame, stop);
+  }
+  for (const std::uint64_t k : todo) {
+    if (stop()) break;
+    const double tau = frame_time(k, opts.fps);
+    const Mesh mesh = scene.mesh_at(tau);
+    if (!caster) {
+      caster = start_scene_caster(opts.scene, scene, tau, mesh);
+    } else {
+      move_scene_to(*caster, scene, tau, mesh);
+    }
+    FrameRenderer renderer(*caster, mesh, scene.camera, opts.fps, config);
+    add_totals(totals, renderer.render(std::span(&k, 1), on_frame, stop));
+  }
+  if (!caster) caster = start_caster(opts.scene, scene.mesh);  // for the run's device
+  return totals;
+}
+
+// The manifest's "run": counts, times and the device.
+json run_json(const RunTotals& totals, std::uint64_t skipped, const Caster& caster,
+              std::uint64_t tile_pixels) {
+  json run = {{"frames_rendered", totals.frames},
+              {"frames_skipped", skipped},
+              {"rays", totals.rays},
+              {"wall_ms", round_ms(totals.wall_s * 1000)},
+              {"cast_ms", round_ms(totals.cast_s * 1000)},
+              {"npy_ms", round_ms(totals.npy_s * 1000)},
+              {"png_ms", round_ms(totals.png_s * 1000)},
+              {"wait_ms", round_ms(totals.wait_s * 1000)},
+              {"device", caster.describe()},
+              {"tile_pixels", tile_pixels}};
+  if (const auto stats = caster.scene_stats()) {
+    // What the device held for the (last frame's) scene.
+    run["device_bytes"] = stats->device_bytes;
+    run["instances"] = stats->instances;
+  }
+  return run;
+}
+
+// The two summary lines on stderr: frames, rays and rates; device and host times.
+void print_summary(const RunTotals& totals, std::uint64_t skipped, const CameraSpec& camera,
+                   const Caster& caster) {
+  const double mrays = totals.wall_s > 0 ? double(totals.rays) / totals.wall_s / 1e6 : 0.0;
+  const double fps = totals.wall_s > 0 ? double(totals.frames) / totals.wall_s : 0.0;
+  std::cerr << "vkpick: " << totals.frames << " frames of " << camera.width << "x" << camera.height
+            << (skipped ? " (" + std::to_string(skipped) + " already done)" : std::string())
+            << ", " << totals.rays << " rays in " << format_duration(totals.wall_s) << ": "
+            << fixed(mrays, 2) << " Mrays/s, " << fixed(fps, 2) << " frames/s on "
+            << caster.describe() << "\n"
+            << "vkpick: device " << fixed(totals.cast_s, 2) << " s; host " << fixed(totals.npy_s + totals.png_s, 2)
+            << " s (npy " << fixed(totals.npy_s, 2) << " s, png " << fixed(totals.png_s, 2)
+            << " s), overlapped with the device but for " << fixed(totals.wait_s, 2) << " s\n";
+}
+
 void run_frames(const FramesOptions& opts) {
   Scene scene = load_scene(opts.scene);
   scene.camera = scene.frames_camera(scene.camera);
@@ -153,30 +251,9 @@ void run_frames(const FramesOptions& opts) {
   header["selection"] = {{"frames", json::array({range.begin, range.end})},
                          {"shard", json::array({shard.index, shard.count})}};
   FramesManifest manifest(header);
-  std::vector<std::uint64_t> todo;
   std::uint64_t skipped = 0;
-  if (opts.resume) {
-    remove_stale_temporaries(dir);
-    std::error_code ec;
-    if (fs::exists(manifest_path, ec)) {
-      FramesManifest earlier = FramesManifest::read(manifest_path);
-      if (std::string why = header_mismatch(header, earlier.header()); !why.empty())
-        throw InputError("--resume: " + manifest_path + " is from another animation: " + why);
-      // Entries whose files are intact stay (also frames outside this selection).
-      for (const auto& [k, entry] : earlier.frames())
-        if (frame_is_complete(dir, entry, shape, {})) manifest.set_frame(entry);
-    }
-    for (const std::uint64_t k : selected) {
-      const json* entry = manifest.frame(k);
-      if (entry && frame_is_complete(dir, *entry, shape, kinds)) {
-        ++skipped;
-      } else {
-        todo.push_back(k);
-      }
-    }
-  } else {
-    todo = selected;
-  }
+  const std::vector<std::uint64_t> todo =
+      frames_to_render(opts, dir, manifest_path, header, manifest, selected, shape, kinds, skipped);
   try {
     manifest.write(manifest_path);
   } catch (const RuntimeFailure& e) {
@@ -200,62 +277,14 @@ void run_frames(const FramesOptions& opts) {
     progress.frame_done(f.k);
   };
   const auto stop = [&] { return signals.requested(); };
-  RunTotals totals;
   std::unique_ptr<Caster> caster;
-  if (!scene.moves()) {
-    caster = start_scene_caster(opts.scene, scene, 0.0, scene.mesh);
-    FrameRenderer renderer(*caster, scene.mesh, camera, opts.fps, config);
-    totals = renderer.render(todo, on_frame, stop);
-  } else {
-    // Each frame casts the scene at its own time (docs/conventions.md, "Animated glTF"):
-    // on the device its meshes once and their instances moved (a two-level BVH), else the
-    // triangles flattened at tau.
-    for (const std::uint64_t k : todo) {
-      if (stop()) break;
-      const double tau = frame_time(k, opts.fps);
-      const Mesh mesh = scene.mesh_at(tau);
-      if (!caster) {
-        caster = start_scene_caster(opts.scene, scene, tau, mesh);
-      } else {
-        move_scene_to(*caster, scene, tau, mesh);
-      }
-      FrameRenderer renderer(*caster, mesh, camera, opts.fps, config);
-      add_totals(totals, renderer.render(std::span(&k, 1), on_frame, stop));
-    }
-    if (!caster) caster = start_caster(opts.scene, scene.mesh);  // for the run's device
-  }
+  const RunTotals totals = render_frames(opts, scene, config, todo, on_frame, stop, caster);
   progress.finish();
-  json run = {{"frames_rendered", totals.frames},
-              {"frames_skipped", skipped},
-              {"rays", totals.rays},
-              {"wall_ms", round_ms(totals.wall_s * 1000)},
-              {"cast_ms", round_ms(totals.cast_s * 1000)},
-              {"npy_ms", round_ms(totals.npy_s * 1000)},
-              {"png_ms", round_ms(totals.png_s * 1000)},
-              {"wait_ms", round_ms(totals.wait_s * 1000)},
-              {"device", caster->describe()},
-              {"tile_pixels", opts.tile_pixels}};
-  if (const auto stats = caster->scene_stats()) {
-    // What the device held for the (last frame's) scene.
-    run["device_bytes"] = stats->device_bytes;
-    run["instances"] = stats->instances;
-  }
-  manifest.set_run(std::move(run));
+  manifest.set_run(run_json(totals, skipped, *caster, opts.tile_pixels));
   manifest.write(manifest_path);
   check_validation(*caster);
 
-  if (!opts.quiet) {
-    const double mrays = totals.wall_s > 0 ? double(totals.rays) / totals.wall_s / 1e6 : 0.0;
-    const double fps = totals.wall_s > 0 ? double(totals.frames) / totals.wall_s : 0.0;
-    std::cerr << "vkpick: " << totals.frames << " frames of " << camera.width << "x" << camera.height
-              << (skipped ? " (" + std::to_string(skipped) + " already done)" : std::string())
-              << ", " << totals.rays << " rays in " << format_duration(totals.wall_s) << ": "
-              << fixed(mrays, 2) << " Mrays/s, " << fixed(fps, 2) << " frames/s on "
-              << caster->describe() << "\n"
-              << "vkpick: device " << fixed(totals.cast_s, 2) << " s; host " << fixed(totals.npy_s + totals.png_s, 2)
-              << " s (npy " << fixed(totals.npy_s, 2) << " s, png " << fixed(totals.png_s, 2)
-              << " s), overlapped with the device but for " << fixed(totals.wait_s, 2) << " s\n";
-  }
+  if (!opts.quiet) print_summary(totals, skipped, camera, *caster);
   if (signals.requested()) {
     throw RuntimeFailure(std::string("interrupted by ") + signal_name(signals.signal()) + ": " +
                          std::to_string(skipped + totals.frames) + " of " +
