@@ -47,13 +47,9 @@ std::string read_token_file(const std::string& path) {
   return t;
 }
 
-// The exit status: kExitOk, or kExitDeviceGone after a lost device that could not be made
-// again; other failures throw.
-int run_serve(ServeOptions& opts) {
-  // Before any thread starts, so that every thread inherits the blocked signals.
-  service::Shutdown shutdown;
-  service::SignalWatcher signals(shutdown);
-
+// Checks the options and fills in the limits they give; returns the HTTP transport's
+// options. Runs before the slow device start-up: a typo in a folder name fails at once.
+service::HttpOptions check_serve_options(ServeOptions& opts) {
   std::string token = opts.token;
   if (!opts.token_file.empty()) {
     if (!token.empty()) throw InputError("give --token or --token-file, not both");
@@ -85,7 +81,6 @@ int run_serve(ServeOptions& opts) {
   opts.limits.batch_window = std::chrono::microseconds(opts.batch_window_us);
   opts.limits.max_batch_rays = std::max(opts.limits.max_batch_rays, opts.limits.max_rays);
 
-  // Before the slow device start-up: a typo in a folder name should fail at once.
   if (!opts.out_root.empty() && !std::filesystem::is_directory(opts.out_root))
     throw InputError("--out-root " + opts.out_root + " is not an existing folder");
   if (opts.limits.recovery_attempts < 1 || opts.recovery_backoff_ms < 1)
@@ -93,7 +88,12 @@ int run_serve(ServeOptions& opts) {
   opts.limits.recovery_backoff = std::chrono::milliseconds(opts.recovery_backoff_ms);
   if (!opts.scene_root.empty() && !std::filesystem::is_directory(opts.scene_root))
     throw InputError("--scene-root " + opts.scene_root + " is not an existing folder");
-  Scene scene = load_scene(opts.scene);
+  return http;
+}
+
+// How the service makes a caster for each scene it serves (with the device faults that
+// VKPICK_FAULT asks for, announced on stderr).
+service::SceneFactory scene_factory(const ServeOptions& opts) {
   const char* fault = std::getenv("VKPICK_FAULT");
   auto faults = service::parse_faults(fault ? fault : "");
   if (faults) std::cerr << "vkpick serve: VKPICK_FAULT=" << fault << ": injecting device faults\n";
@@ -119,7 +119,10 @@ int run_serve(ServeOptions& opts) {
       return service::with_faults(make_caster(backend, device, *triangles, accel), faults);
     };
   };
+  return make;
+}
 
+service::ServiceOptions service_options(const ServeOptions& opts, service::Shutdown& shutdown) {
   service::ServiceOptions so;
   so.limits = opts.limits;
   so.out_root = opts.out_root;
@@ -129,6 +132,35 @@ int run_serve(ServeOptions& opts) {
   so.accel = opts.scene.accel;
   so.on_shutdown = [&shutdown] { shutdown.request("shutdown request"); };
   so.on_device_gone = [&shutdown] { shutdown.request("the device was lost and could not be made again"); };
+  return so;
+}
+
+// SIGHUP: the mesh (and camera) files the service was started with, read again.
+void reload_on_hangup(service::SignalWatcher& signals, service::Service& svc, const SceneOptions& scene) {
+  signals.on_hangup([&svc, mesh = scene.mesh, camera = scene.camera, animation = scene.animation] {
+    std::cerr << "vkpick serve: SIGHUP: reloading " << mesh << (camera.empty() ? "" : " and " + camera) << "\n";
+    try {
+      SceneSetup setup = open_scene(mesh, camera, animation);
+      std::optional<CameraSpec> cam;
+      if (!camera.empty()) cam = setup.camera;
+      svc.reload(std::move(setup), std::move(cam));
+    } catch (const std::exception& e) {
+      std::cerr << "vkpick serve: scene reload failed, the old scene serves on: " << e.what() << std::endl;
+    }
+  });
+}
+
+// The exit status: kExitOk, or kExitDeviceGone after a lost device that could not be made
+// again; other failures throw.
+int run_serve(ServeOptions& opts) {
+  // Before any thread starts, so that every thread inherits the blocked signals.
+  service::Shutdown shutdown;
+  service::SignalWatcher signals(shutdown);
+
+  const service::HttpOptions http = check_serve_options(opts);
+  Scene scene = load_scene(opts.scene);
+  service::SceneFactory make = scene_factory(opts);
+  const service::ServiceOptions so = service_options(opts, shutdown);
   const std::string source = scene.mesh.source;
   const std::size_t triangle_count = scene.mesh.triangles.size();
   CameraSpec camera = scene.camera;
@@ -140,18 +172,7 @@ int run_serve(ServeOptions& opts) {
     service::SignalWatcher& s;
     ~HangupReset() { s.on_hangup({}); }
   } hangup_reset{signals};
-  // SIGHUP: the mesh (and camera) files the service was started with, read again.
-  signals.on_hangup([&svc, mesh = opts.scene.mesh, camera = opts.scene.camera, animation = opts.scene.animation] {
-    std::cerr << "vkpick serve: SIGHUP: reloading " << mesh << (camera.empty() ? "" : " and " + camera) << "\n";
-    try {
-      SceneSetup setup = open_scene(mesh, camera, animation);
-      std::optional<CameraSpec> cam;
-      if (!camera.empty()) cam = setup.camera;
-      svc.reload(std::move(setup), std::move(cam));
-    } catch (const std::exception& e) {
-      std::cerr << "vkpick serve: scene reload failed, the old scene serves on: " << e.what() << std::endl;
-    }
-  });
+  reload_on_hangup(signals, svc, opts.scene);
 
   if (opts.listen.empty()) {
     std::cerr << "vkpick serve: ready: JSON Lines on stdin/stdout" << std::endl;
