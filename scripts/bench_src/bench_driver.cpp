@@ -287,6 +287,223 @@ uint64_t bit_mismatches(const std::vector<gpu::Hit>& frame, const std::vector<gp
   return n;
 }
 
+// What every framing and size of one scene is cast by: vkpick's scenes and Embree's, on the
+// same triangles.
+struct Contenders {
+  const std::vector<gpu::Triangle>& tris;
+  EngineScene& bvh;
+  EngineScene* brute;           // null without a brute-force budget
+  EmbreeScene* embree;          // null with --no-embree
+  EmbreeScene* embree_collect;  // null with --no-embree or --no-queries
+};
+
+// Every run casts a view the engine has not seen, as each frame of an animation is, so
+// per-view work (the screen-tile bins) is in every time: eye.w, which no shader reads,
+// is the run's number.
+struct FreshViews {
+  gpu::View view;
+  float run = 0.0f;
+  gpu::View operator()() {
+    gpu::View v = view;
+    v.eye.w = ++run;
+    return v;
+  }
+};
+
+// vkpick's brute-force path on an even sample of the frame's pixels (the brute budget): the
+// BVH's answers must be its bits.
+void sampled_brute(const Options& o, const Contenders& c, const gpu::View& view,
+                   const std::vector<gpu::Hit>& frame, uint32_t w, json& r, json& agree) {
+  const uint64_t pixels = frame.size();
+  const auto idx = sample(pixels, uint64_t(o.brute_budget / double(c.tris.size())));
+  const auto xy = as_xy(idx, w);
+  std::vector<gpu::Hit> hits(xy.size());
+  std::vector<glm::uvec2> warm(xy.begin(), xy.begin() + std::min<size_t>(xy.size(), 64));
+  std::vector<gpu::Hit> warm_hits(warm.size());
+  c.brute->cast_pixels(view, warm, warm_hits);
+  const double ms = timed(0, 1, [&] { c.brute->cast_pixels(view, xy, hits); });
+  r["vk_brute_rays"] = xy.size();
+  r["vk_brute_mrays"] = mrays(xy.size(), ms);
+  agree["vk_brute"] = compare_hits(view, c.tris, frame, hits, idx).to_json();
+  agree["vk_brute"]["bit_mismatches"] = bit_mismatches(frame, hits, idx);
+  agree["vk_brute"]["ok"] = bit_mismatches(frame, hits, idx) == 0;
+}
+
+// The CPU reference on an even sample of the frame's pixels (the reference budget).
+void sampled_reference(const Options& o, const Contenders& c, const gpu::View& view,
+                       const std::vector<gpu::Hit>& frame, uint32_t w, json& r, json& agree) {
+  const uint64_t pixels = frame.size();
+  const auto idx = sample(pixels, uint64_t(o.reference_budget / double(c.tris.size())));
+  const auto xy = as_xy(idx, w);
+  std::vector<gpu::Hit> hits(xy.size());
+  const double ms =
+      timed(0, 1, [&] { reference_cast_pixels(c.tris, view, xy, hits, o.threads); });
+  r["cpu_reference_rays"] = xy.size();
+  r["cpu_reference_mrays"] = mrays(xy.size(), ms);
+  agree["cpu_reference"] = compare_hits(view, c.tris, frame, hits, idx).to_json();
+}
+
+// Embree's rtcIntersect1 and coherent rtcIntersect8 on the whole frame; returns the
+// rtcIntersect1 hits (the occlusion query compares against them).
+std::vector<gpu::Hit> embree_frames(const Options& o, const Contenders& c, const gpu::View& view,
+                                    const std::vector<gpu::Hit>& frame, double vk_ms, json& r,
+                                    json& agree) {
+  const uint64_t pixels = frame.size();
+  std::vector<gpu::Hit> e1, e8;
+  const double ms1 = timed(o.warmup, o.frames, [&] { c.embree->cast_frame(view, false, e1); });
+  const double ms8 = timed(o.warmup, o.frames, [&] { c.embree->cast_frame(view, true, e8); });
+  r["embree1_mrays"] = mrays(pixels, ms1);
+  r["embree8_mrays"] = mrays(pixels, ms8);
+  r["ratio_vs_embree1"] = ms1 > 0 ? ms1 / vk_ms : 0;
+  r["ratio_vs_embree8"] = ms8 > 0 ? ms8 / vk_ms : 0;
+  agree["embree1"] = compare_hits(view, c.tris, frame, e1).to_json();
+  agree["embree8"] = compare_hits(view, c.tris, frame, e8).to_json();
+  return e1;
+}
+
+// The incoherent workload: one bounce ray from each hit of the frame, cast by vkpick's
+// arbitrary-ray path, brute force (a sample) and Embree rtcIntersect1.
+json incoherent(const Options& o, const Contenders& c, const gpu::View& view,
+                const std::vector<gpu::Hit>& frame, uint32_t w, uint32_t h, json& agree) {
+  const auto rays = bounce_rays(view, c.tris, frame, o.seed);
+  json inc;
+  inc["rays"] = rays.size();
+  inc["seed"] = o.seed;
+  if (!o.rays_dir.empty()) {
+    const std::string path = (std::filesystem::path(o.rays_dir) /
+                              (file_stem(o.mesh) + "-" + std::to_string(w) + "x" +
+                               std::to_string(h) + "-bounce.npy")).string();
+    write_rays_npy(path, rays);
+    inc["rays_npy"] = path;
+  }
+  std::vector<gpu::Hit> vk_hits(rays.size());
+  const double inc_ms = timed(o.warmup, o.frames, [&] { c.bvh.cast_rays(rays, vk_hits); });
+  inc["vk_ms"] = inc_ms;
+  inc["vk_mrays"] = mrays(rays.size(), inc_ms);
+  inc["hit_fraction"] =
+      rays.empty() ? 0.0
+                   : double(std::count_if(vk_hits.begin(), vk_hits.end(),
+                                          [](auto& x) { return x.prim >= 0; })) /
+                         double(rays.size());
+  if (c.brute && !rays.empty()) {
+    // Brute force on an even sample of the bounce rays (the frame's brute budget): the
+    // BVH's answers must be its bits.
+    const auto idx = sample(rays.size(), uint64_t(o.brute_budget / double(c.tris.size())));
+    std::vector<gpu::Ray> some(idx.size());
+    for (size_t i = 0; i < idx.size(); ++i) some[i] = rays[idx[i]];
+    std::vector<gpu::Hit> bh(some.size());
+    c.brute->cast_rays(some, bh);
+    json b;
+    b["rays"] = some.size();
+    b["bit_mismatches"] = bit_mismatches(vk_hits, bh, idx);
+    b["ok"] = b["bit_mismatches"].get<uint64_t>() == 0;
+    agree["incoherent_vk_brute"] = b;
+  }
+  if (c.embree) {
+    std::vector<gpu::Hit> e_hits;
+    const double e_ms = timed(o.warmup, o.frames, [&] { c.embree->cast_rays(rays, e_hits); });
+    inc["embree1_mrays"] = mrays(rays.size(), e_ms);
+    inc["ratio_vs_embree1"] = e_ms > 0 ? e_ms / inc_ms : 0;
+    agree["incoherent_embree1"] = compare_ray_hits(rays, c.tris, vk_hits, e_hits).to_json();
+  }
+  return inc;
+}
+
+// The queries beyond the nearest hit on the frame: occlusion (any hit) and the first kHits
+// hits, each against the nearest hit and Embree's (`e1` its rtcIntersect1 frame).
+void queries(const Options& o, const Contenders& c, FreshViews& fresh,
+             const std::vector<gpu::Hit>& frame, const std::vector<gpu::Hit>& e1, json& r,
+             json& agree) {
+  const gpu::View& view = fresh.view;
+  const uint64_t pixels = frame.size();
+  // Occlusion: one slot a pixel, a hit (prim >= 0) where anything is in the interval.
+  std::vector<gpu::Hit> any(pixels);
+  const VkpQuery any_query{gpu::QUERY_ANY, 1};
+  const double any_ms =
+      timed(o.warmup, o.frames, [&] { c.bvh.query_frame(any_query, fresh(), 0, any); });
+  r["vk_any_mrays"] = mrays(pixels, any_ms);
+  std::vector<uint8_t> vk_occluded(pixels);
+  for (uint64_t i = 0; i < pixels; ++i) vk_occluded[i] = any[i].prim >= 0;
+  // The same triangle test decides both: occluded exactly where the nearest hit is.
+  {
+    Agreement self;
+    for (uint64_t i = 0; i < pixels; ++i) {
+      ++self.rays;
+      if (bool(vk_occluded[i]) == (frame[i].prim >= 0)) ++self.same;
+      else ++self.bad;
+    }
+    agree["vk_any_vs_nearest"] = self.to_json();
+  }
+  // The first kHits hits, kHits slots a pixel.
+  std::vector<gpu::Hit> list(pixels * kHits);
+  const VkpQuery hits_query{gpu::QUERY_HITS, kHits};
+  const double hits_ms =
+      timed(o.warmup, o.frames, [&] { c.bvh.query_frame(hits_query, view, 0, list); });
+  r["hits_k"] = kHits;
+  r["vk_hits_mrays"] = mrays(pixels, hits_ms);
+  uint64_t listed = 0;
+  for (const gpu::Hit& x : list) listed += x.prim >= 0;
+  r["hits_per_ray"] = double(listed) / double(pixels);
+  // Slot 0 of the list is the nearest hit.
+  {
+    Agreement first;
+    for (uint64_t i = 0; i < pixels; ++i) {
+      ++first.rays;
+      if (std::memcmp(&list[i * kHits], &frame[i], sizeof(gpu::Hit)) == 0) ++first.same;
+      else ++first.bad;
+    }
+    agree["vk_hits_first_vs_nearest"] = first.to_json();
+  }
+  if (c.embree) {
+    std::vector<uint8_t> e_occluded;
+    const double occ_ms =
+        timed(o.warmup, o.frames, [&] { c.embree->occluded_frame(view, e_occluded); });
+    r["embree_occluded1_mrays"] = mrays(pixels, occ_ms);
+    r["ratio_any_vs_embree"] = occ_ms > 0 ? occ_ms / any_ms : 0;
+    agree["embree_occluded1"] =
+        compare_occlusion(view, c.tris, frame, e1, vk_occluded, e_occluded).to_json();
+    std::vector<gpu::Hit> e_list;
+    const double ek_ms = timed(o.warmup, o.frames,
+                               [&] { c.embree_collect->hits_frame(view, kHits, e_list); });
+    r["embree_hits_mrays"] = mrays(pixels, ek_ms);
+    r["ratio_hits_vs_embree"] = ek_ms > 0 ? ek_ms / hits_ms : 0;
+    agree["embree_hits"] = compare_hit_lists(view, c.tris, kHits, list, e_list).to_json();
+  }
+}
+
+// One framing at one size: vkpick's BVH path on whole frames, then every other contender
+// and query against its answers.
+json run_size(const Options& o, const Contenders& c, const std::string& framing, const json& fcam,
+              uint32_t w, uint32_t h) {
+  json r;
+  const gpu::View view = view_at(fcam, w, h);
+  const uint64_t pixels = uint64_t(w) * h;
+  r["framing"] = framing;
+  r["width"] = w;
+  r["height"] = h;
+  std::vector<gpu::Hit> frame(pixels);
+  FreshViews fresh{view};
+  const double vk_ms = timed(o.warmup, o.frames, [&] { c.bvh.cast_frame(fresh(), 0, frame); });
+  r["vk_bvh_ms"] = vk_ms;
+  r["vk_bvh_mrays"] = mrays(pixels, vk_ms);
+  r["hit_fraction"] =
+      double(std::count_if(frame.begin(), frame.end(), [](auto& x) { return x.prim >= 0; })) /
+      double(pixels);
+  r["retried_rays"] = c.bvh.stats().retried_rays;
+  json agree;
+  if (c.brute) sampled_brute(o, c, view, frame, w, r, agree);
+  if (o.reference_budget > 0) sampled_reference(o, c, view, frame, w, r, agree);
+  std::vector<gpu::Hit> e1;
+  if (c.embree) e1 = embree_frames(o, c, view, frame, vk_ms, r, agree);
+  if (o.incoherent && framing == "close") r["incoherent"] = incoherent(o, c, view, frame, w, h, agree);
+  if (o.queries && framing == "far") queries(o, c, fresh, frame, e1, r, agree);
+  bool ok = true;
+  for (auto& [k, v] : agree.items()) ok = ok && v["ok"].get<bool>();
+  r["agreement"] = agree;
+  r["agree"] = ok;
+  return r;
+}
+
 json run(const Options& o) {
   json out;
   const auto load_start = Clock::now();
@@ -345,173 +562,9 @@ json run(const Options& o) {
   }
   if (!o.rays_dir.empty()) std::filesystem::create_directories(o.rays_dir);
 
+  const Contenders contenders{tris, bvh, brute.get(), embree.get(), embree_collect.get()};
   for (const auto& [framing, fcam] : framings)
-  for (const auto& [w, h] : o.sizes) {
-    json r;
-    const gpu::View view = view_at(fcam, w, h);
-    const uint64_t pixels = uint64_t(w) * h;
-    r["framing"] = framing;
-    r["width"] = w;
-    r["height"] = h;
-    std::vector<gpu::Hit> frame(pixels);
-    // Every run casts a view the engine has not seen, as each frame of an animation is, so
-    // per-view work (the screen-tile bins) is in every time: eye.w, which no shader reads,
-    // is the run's number.
-    float run = 0.0f;
-    auto fresh = [&] {
-      gpu::View v = view;
-      v.eye.w = ++run;
-      return v;
-    };
-    const double vk_ms = timed(o.warmup, o.frames, [&] { bvh.cast_frame(fresh(), 0, frame); });
-    r["vk_bvh_ms"] = vk_ms;
-    r["vk_bvh_mrays"] = mrays(pixels, vk_ms);
-    r["hit_fraction"] =
-        double(std::count_if(frame.begin(), frame.end(), [](auto& x) { return x.prim >= 0; })) /
-        double(pixels);
-    r["retried_rays"] = bvh.stats().retried_rays;
-    json agree;
-
-    if (brute) {
-      const auto idx = sample(pixels, uint64_t(o.brute_budget / double(n)));
-      const auto xy = as_xy(idx, w);
-      std::vector<gpu::Hit> hits(xy.size());
-      std::vector<glm::uvec2> warm(xy.begin(), xy.begin() + std::min<size_t>(xy.size(), 64));
-      std::vector<gpu::Hit> warm_hits(warm.size());
-      brute->cast_pixels(view, warm, warm_hits);
-      const double ms = timed(0, 1, [&] { brute->cast_pixels(view, xy, hits); });
-      r["vk_brute_rays"] = xy.size();
-      r["vk_brute_mrays"] = mrays(xy.size(), ms);
-      agree["vk_brute"] = compare_hits(view, tris, frame, hits, idx).to_json();
-      agree["vk_brute"]["bit_mismatches"] = bit_mismatches(frame, hits, idx);
-      agree["vk_brute"]["ok"] = bit_mismatches(frame, hits, idx) == 0;
-    }
-    if (o.reference_budget > 0) {
-      const auto idx = sample(pixels, uint64_t(o.reference_budget / double(n)));
-      const auto xy = as_xy(idx, w);
-      std::vector<gpu::Hit> hits(xy.size());
-      const double ms =
-          timed(0, 1, [&] { reference_cast_pixels(tris, view, xy, hits, o.threads); });
-      r["cpu_reference_rays"] = xy.size();
-      r["cpu_reference_mrays"] = mrays(xy.size(), ms);
-      agree["cpu_reference"] = compare_hits(view, tris, frame, hits, idx).to_json();
-    }
-    std::vector<gpu::Hit> e1, e8;
-    if (embree) {
-      const double ms1 = timed(o.warmup, o.frames, [&] { embree->cast_frame(view, false, e1); });
-      const double ms8 = timed(o.warmup, o.frames, [&] { embree->cast_frame(view, true, e8); });
-      r["embree1_mrays"] = mrays(pixels, ms1);
-      r["embree8_mrays"] = mrays(pixels, ms8);
-      r["ratio_vs_embree1"] = ms1 > 0 ? ms1 / vk_ms : 0;
-      r["ratio_vs_embree8"] = ms8 > 0 ? ms8 / vk_ms : 0;
-      agree["embree1"] = compare_hits(view, tris, frame, e1).to_json();
-      agree["embree8"] = compare_hits(view, tris, frame, e8).to_json();
-    }
-    if (o.incoherent && framing == "close") {
-      const auto rays = bounce_rays(view, tris, frame, o.seed);
-      json inc;
-      inc["rays"] = rays.size();
-      inc["seed"] = o.seed;
-      if (!o.rays_dir.empty()) {
-        const std::string path = (std::filesystem::path(o.rays_dir) /
-                                  (file_stem(o.mesh) + "-" + std::to_string(w) + "x" +
-                                   std::to_string(h) + "-bounce.npy")).string();
-        write_rays_npy(path, rays);
-        inc["rays_npy"] = path;
-      }
-      std::vector<gpu::Hit> vk_hits(rays.size());
-      const double inc_ms = timed(o.warmup, o.frames, [&] { bvh.cast_rays(rays, vk_hits); });
-      inc["vk_ms"] = inc_ms;
-      inc["vk_mrays"] = mrays(rays.size(), inc_ms);
-      inc["hit_fraction"] =
-          rays.empty() ? 0.0
-                       : double(std::count_if(vk_hits.begin(), vk_hits.end(),
-                                              [](auto& x) { return x.prim >= 0; })) /
-                             double(rays.size());
-      if (brute && !rays.empty()) {
-        // Brute force on an even sample of the bounce rays (the frame's brute budget): the
-        // BVH's answers must be its bits.
-        const auto idx = sample(rays.size(), uint64_t(o.brute_budget / double(n)));
-        std::vector<gpu::Ray> some(idx.size());
-        for (size_t i = 0; i < idx.size(); ++i) some[i] = rays[idx[i]];
-        std::vector<gpu::Hit> bh(some.size());
-        brute->cast_rays(some, bh);
-        json b;
-        b["rays"] = some.size();
-        b["bit_mismatches"] = bit_mismatches(vk_hits, bh, idx);
-        b["ok"] = b["bit_mismatches"].get<uint64_t>() == 0;
-        agree["incoherent_vk_brute"] = b;
-      }
-      if (embree) {
-        std::vector<gpu::Hit> e_hits;
-        const double e_ms = timed(o.warmup, o.frames, [&] { embree->cast_rays(rays, e_hits); });
-        inc["embree1_mrays"] = mrays(rays.size(), e_ms);
-        inc["ratio_vs_embree1"] = e_ms > 0 ? e_ms / inc_ms : 0;
-        agree["incoherent_embree1"] = compare_ray_hits(rays, tris, vk_hits, e_hits).to_json();
-      }
-      r["incoherent"] = inc;
-    }
-    if (o.queries && framing == "far") {
-      // Occlusion: one slot a pixel, a hit (prim >= 0) where anything is in the interval.
-      std::vector<gpu::Hit> any(pixels);
-      const VkpQuery any_query{gpu::QUERY_ANY, 1};
-      const double any_ms =
-          timed(o.warmup, o.frames, [&] { bvh.query_frame(any_query, fresh(), 0, any); });
-      r["vk_any_mrays"] = mrays(pixels, any_ms);
-      std::vector<uint8_t> vk_occluded(pixels);
-      for (uint64_t i = 0; i < pixels; ++i) vk_occluded[i] = any[i].prim >= 0;
-      // The same triangle test decides both: occluded exactly where the nearest hit is.
-      {
-        Agreement self;
-        for (uint64_t i = 0; i < pixels; ++i) {
-          ++self.rays;
-          if (bool(vk_occluded[i]) == (frame[i].prim >= 0)) ++self.same;
-          else ++self.bad;
-        }
-        agree["vk_any_vs_nearest"] = self.to_json();
-      }
-      // The first kHits hits, kHits slots a pixel.
-      std::vector<gpu::Hit> list(pixels * kHits);
-      const VkpQuery hits_query{gpu::QUERY_HITS, kHits};
-      const double hits_ms =
-          timed(o.warmup, o.frames, [&] { bvh.query_frame(hits_query, view, 0, list); });
-      r["hits_k"] = kHits;
-      r["vk_hits_mrays"] = mrays(pixels, hits_ms);
-      uint64_t listed = 0;
-      for (const gpu::Hit& x : list) listed += x.prim >= 0;
-      r["hits_per_ray"] = double(listed) / double(pixels);
-      // Slot 0 of the list is the nearest hit.
-      {
-        Agreement first;
-        for (uint64_t i = 0; i < pixels; ++i) {
-          ++first.rays;
-          if (std::memcmp(&list[i * kHits], &frame[i], sizeof(gpu::Hit)) == 0) ++first.same;
-          else ++first.bad;
-        }
-        agree["vk_hits_first_vs_nearest"] = first.to_json();
-      }
-      if (embree) {
-        std::vector<uint8_t> e_occluded;
-        const double occ_ms =
-            timed(o.warmup, o.frames, [&] { embree->occluded_frame(view, e_occluded); });
-        r["embree_occluded1_mrays"] = mrays(pixels, occ_ms);
-        r["ratio_any_vs_embree"] = occ_ms > 0 ? occ_ms / any_ms : 0;
-        agree["embree_occluded1"] =
-            compare_occlusion(view, tris, frame, e1, vk_occluded, e_occluded).to_json();
-        std::vector<gpu::Hit> e_list;
-        const double ek_ms = timed(o.warmup, o.frames,
-                                   [&] { embree_collect->hits_frame(view, kHits, e_list); });
-        r["embree_hits_mrays"] = mrays(pixels, ek_ms);
-        r["ratio_hits_vs_embree"] = ek_ms > 0 ? ek_ms / hits_ms : 0;
-        agree["embree_hits"] = compare_hit_lists(view, tris, kHits, list, e_list).to_json();
-      }
-    }
-    bool ok = true;
-    for (auto& [k, v] : agree.items()) ok = ok && v["ok"].get<bool>();
-    r["agreement"] = agree;
-    r["agree"] = ok;
-    out["runs"].push_back(r);
-  }
+    for (const auto& [w, h] : o.sizes) out["runs"].push_back(run_size(o, contenders, framing, fcam, w, h));
   return out;
 }
 
