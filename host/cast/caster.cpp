@@ -24,7 +24,7 @@ class VulkanCaster final : public Caster {
                Accel accel)
       : ctx_(device), scene_(std::make_unique<EngineScene>(ctx_, triangles, accel)),
         accel_(accel), name_(ctx_.device_info().name) {}
-  // A BVH built on the host before (make_caster_from_bvh).
+  // A BVH the host has built already (make_caster_from_bvh).
   VulkanCaster(const DeviceChoice& device, std::shared_ptr<const HostBvh> bvh)
       : ctx_(device), scene_(std::make_unique<EngineScene>(ctx_, *bvh)), accel_(Accel::bvh),
         name_(ctx_.device_info().name) {}

@@ -51,8 +51,8 @@ class Caster {
   void cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) {
     query_rays(Query::nearest(), rays, hits);
   }
-  // Casts against other triangles from now on (an animated scene at another time): a new
-  // engine scene on the same device, its old one destroyed first. Casters that cannot
+  // Casts against other triangles from this call on (an animated scene at another time): a
+  // new engine scene on the same device, its old one destroyed first. Casters that cannot
   // (wrappers) throw std::logic_error.
   virtual void replace_triangles(std::vector<gpu::Triangle> triangles);
   // Moves a scene made by make_instanced_caster: `placements` are its instances at the
@@ -75,7 +75,7 @@ std::unique_ptr<Caster> make_caster(Backend backend, const DeviceChoice& device,
                                     std::vector<gpu::Triangle> triangles,
                                     Accel accel = Accel::bvh);
 
-// The Vulkan BVH scene of a BVH built on the host before (HostBvh): only uploaded, so
+// The Vulkan BVH scene of a BVH the host has built already (HostBvh): only uploaded, so
 // casters made from one HostBvh, one after another on new devices, never build it again.
 std::unique_ptr<Caster> make_caster_from_bvh(const DeviceChoice& device, std::shared_ptr<const HostBvh> bvh);
 

@@ -11,7 +11,7 @@
 namespace vkpick {
 
 // Host bytes a loaded mesh costs per vertex and per triangle: the Mesh arrays plus the
-// gpu::Triangle copy the casters upload (an upper bound, used to refuse early).
+// gpu::Triangle copy the casters upload (an upper bound, for refusing early).
 inline constexpr std::uint64_t kHostBytesPerVertex = 12;
 inline constexpr std::uint64_t kHostBytesPerTriangle = 12 + 4 + 48;
 

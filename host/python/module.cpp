@@ -62,7 +62,7 @@ using In = nb::ndarray<const T, Shape, nb::c_contig, nb::device::cpu>;
 
 // Host memory for a large output array, uninitialised (every element is written) and, past
 // 2 MiB, asked for in transparent huge pages: fresh memory costs a page fault per page,
-// and with 4 KiB pages that was as much as the cast of a frame of primary rays.
+// and with 4 KiB pages that costs as much as the cast of a frame of primary rays.
 template <class T>
 struct OutBuffer {
   explicit OutBuffer(std::size_t count) {

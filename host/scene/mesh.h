@@ -39,8 +39,8 @@ class MeshBuilder {
   // against the host-memory budget).
   void reserve(std::uint64_t vertices, std::uint64_t triangles);
 
-  // Makes `name` the object of the triangles that follow. A name used before gets its
-  // first id back; a new one is numbered next (ids follow first use).
+  // Makes `name` the object of the triangles that follow. A name already used gets
+  // its first id back; a new one is numbered next (ids follow first use).
   void object(std::string_view name);
 
   // Appends a vertex; returns its index.

@@ -2,11 +2,11 @@
 // space, cameras and animations, read once (load/gltf_scene.h) and flattened into the
 // triangle soup every backend casts against for one pose (a local matrix per node).
 //
-// The split keeps two things apart that the single pass of the reader used to do at once:
-// what the file says (SceneGraph: meshes stored once, in local space; the visit order of
-// the scene's nodes) and where things are at a time tau (a Pose, and the world matrices
-// it gives). flatten() is the only place a Mesh is made from a graph, so a file without
-// animations, or with `--animation none`, gives today's triangles bit for bit, and the
+// Two things stay apart: what the file says (SceneGraph: meshes stored once, in local
+// space; the visit order of the scene's nodes) and where things are at a time tau (a
+// Pose, and the world matrices it gives). flatten() is the only place a Mesh is made from
+// a graph, so a file without animations, or with `--animation none`, gives the same
+// triangles bit for bit whichever way it is read (load_mesh or open_scene), and the
 // scene at tau is by construction the same file with every local transform replaced by
 // its value at tau. A two-level BVH can take the same description: meshes (local space)
 // plus instances (SceneGraph::visits with a mesh, and their world matrices).

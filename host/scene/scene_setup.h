@@ -37,8 +37,8 @@ struct SceneSetup {
   // two-level BVH, scene/scene_instances.h: use_instances under VKPICK_INSTANCES); `graph`
   // is kept for it.
   bool instanced() const;
-  // Drops `graph` where nothing needs its local meshes any more: the scene does not move
-  // and is not instanced() (a glTF camera made from it keeps its own reference).
+  // Drops `graph` where nothing needs its local meshes: the scene does not move and is
+  // not instanced() (a glTF camera made from it keeps its own reference).
   void drop_unneeded_graph();
   // Each visit of `graph` and its world matrix at tau (instanced scenes only).
   std::vector<glm::dmat4> world_at(double tau) const;

@@ -183,7 +183,8 @@ TEST(GltfFormat, WithoutScenesEveryRootNodeInIndexOrder) {
   w.gltf.erase("scene");
   w.gltf.erase("scenes");
   const Mesh m = parse_gltf(data_uri_gltf(w), "noscene.gltf", false, "");
-  // Node 0's subtree as before, then node 4 (a root outside any scene), untransformed.
+  // Node 0's subtree (w.want, as with the scene), then node 4 (a root outside any scene),
+  // untransformed.
   const std::vector<Tri> fan = fan_triangles(reference_polygons());
   std::vector<Tri> want = w.want;
   want.insert(want.end(), fan.begin(), fan.end());

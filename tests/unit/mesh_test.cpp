@@ -130,7 +130,7 @@ TEST(MeshBuilder, NumbersObjectsByFirstUseAndTriangulatesFans) {
   b.face(pentagon);  // three triangles, fanned from corner 0
   b.object("second");
   b.triangle(4, 3, 2);
-  b.object("first");  // used before: its id comes back
+  b.object("first");  // already used: its id comes back
   b.triangle(1, 2, 3);
   const std::uint32_t two[2] = {0, 1};
   b.face(two);  // too few corners: nothing
