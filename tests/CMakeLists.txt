@@ -11,6 +11,13 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
 set(test_env "VKPICK_VALIDATION=1" "VKPICK_SHARED_MESHES=${VKPICK_SHARED_MESHES}")
 
+# The host's includes run one way: scripts/include-graph fails when two folders of host/
+# include each other, directly or around a circle (docs/architecture.md, "The host's
+# folders").
+add_test(NAME lint.include_graph
+         COMMAND "${Python3_EXECUTABLE}" "${CMAKE_SOURCE_DIR}/scripts/include-graph"
+                 --root "${CMAKE_SOURCE_DIR}")
+
 # Every test has a pipeline cache folder (XDG_CACHE_HOME) of its own, never the user's
 # ~/.cache, so no cache left by another test or an earlier run changes it: each GPU test
 # process makes a fresh one and removes it (tests/gpu/test_support.h), each pytest case has
@@ -114,7 +121,7 @@ set_tests_properties(e2e.tiles PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED test_dri
                      ENVIRONMENT "${e2e_env};${tiles_env}")
 
 # The animated glTF tests again with every glTF scene cast flattened (by default a moving
-# scene is cast as instances: host/core/scene_instances.h), and with every one cast as
+# scene is cast as instances: host/scene/scene_instances.h), and with every one cast as
 # instances, static ones too; each against the same flattened files, brute force and the
 # CPU reference.
 foreach(mode never always)
