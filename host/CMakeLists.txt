@@ -77,7 +77,9 @@ add_executable(vkpick
   cli/cli_cast.cpp
   cli/cli_info.cpp
   cli/cli_frames.cpp
-  cli/cli_merge_manifests.cpp)
+  cli/cli_merge_manifests.cpp
+  cli/cli_definition.cpp
+  cli/cli_suggest.cpp)
 target_link_libraries(vkpick PRIVATE vkpick_host vkpick_service CLI11::CLI11)
 # Every command's file includes CLI11, which is header-only here (Debian's 2.1) and costs
 # about 5 s of compile per file: the commands compile as two unity files instead of ten.

@@ -4,6 +4,7 @@
 
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
+#include "cli/cli_suggest.h"
 #include "version.h"
 #include "vkpick_engine.h"
 
@@ -25,8 +26,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);  // prints help, version or the parse error
-    return rc == 0 ? vkpick::cli::kExitOk : vkpick::cli::kExitInput;
+    return vkpick::cli::answer_parse_error(app, e, argc);  // help, version or what is wrong
   }
   return exit_code;
 }
