@@ -29,7 +29,7 @@ using nlohmann::json;
 
 struct FramesOptions {
   SceneOptions scene;
-  double fps = 0;
+  double fps = kDefaultFps;
   std::string out;
   std::string frames;
   std::string shard = "0/1";
@@ -271,9 +271,10 @@ void add_frames_command(CLI::App& app, int& exit_code) {
   CLI::App* cmd = app.add_subcommand(
       "frames", "Nearest hit under every pixel of every frame: NPY files, frames.json, PNG pictures");
   add_scene_options(*cmd, opts->scene, false);
-  cmd->add_option("--fps", opts->fps, "Frames per second: frame k is at tau = k / fps, "
+  cmd->add_option("--fps", opts->fps, "Frames per second (default " + std::to_string(kDefaultFps) +
+                  "): frame k is at tau = k / fps, "
                   "k = 0 .. floor(duration * fps), the duration the camera's or, for a static "
-                  "camera, the --animation's; a static camera of a static scene has one frame")->required();
+                  "camera, the --animation's; a static camera of a static scene has one frame");
   cmd->add_option("--out", opts->out, "Output folder (created; must be empty unless --resume)")->required();
   cmd->add_option("--frames", opts->frames, "Only frames A .. B-1 (A:B; A or B may be left out)");
   cmd->add_option("--shard", opts->shard, "Only frames k with k mod N == K (K/N, 0 <= K < N)");

@@ -14,6 +14,10 @@
 
 namespace vkpick {
 
+// The frame rate of `vkpick frames` without --fps (docs/frames.md): a common video rate,
+// the same for every scene (a glTF animation stores key times, not a rate).
+inline constexpr int kDefaultFps = 30;
+
 // More frames than this is taken as a typo (fps in frames per millisecond, say).
 inline constexpr std::uint64_t kMaxAnimationFrames = 10'000'000;
 

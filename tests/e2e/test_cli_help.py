@@ -86,3 +86,45 @@ def test_bare_command_prints_the_usage(vk):
     assert subcommands_listed(r.err) == COMMANDS  # every command, the hidden `manpage` not
     h = vk("--help")
     assert h.code == 0 and subcommands_listed(h.out) == COMMANDS
+
+
+def manifest(folder):
+    return json.loads((pathlib.Path(folder) / "frames.json").read_text())
+
+
+def test_frames_without_fps_runs_at_30(vk, write, tmp_path):
+    cam = write("cam.json", ROOM_CAMERA)
+    base = ["frames", "--mesh", "builtin:room", "--camera", cam, "--quiet"]
+    # A 2 s camera at 30 frames/s has the frames 0 .. 60; frame 60 is at tau = 2.
+    r = vk(*base, "--out", tmp_path / "default", "--frames", "59:")
+    assert r.code == 0, r.err
+    m = manifest(tmp_path / "default")
+    assert m["fps"] == 30
+    assert [(f["k"], f["tau"]) for f in m["frames"]] == [(59, 59 / 30), (60, 2.0)]
+    past = vk(*base, "--out", tmp_path / "past", "--frames", "61:")
+    assert past.code == 2 and "--frames" in past.err, past.err
+    # The default is --fps 30 given: the same files, byte for byte.
+    given = vk(*base, "--out", tmp_path / "given", "--frames", "59:", "--fps", "30")
+    assert given.code == 0, given.err
+    for name in ("frame_00059.npy", "frame_00060.npy"):
+        assert (tmp_path / "default" / name).read_bytes() == (tmp_path / "given" / name).read_bytes()
+    strip = lambda m: {**{k: v for k, v in m.items() if k not in ("run", "frames")},  # noqa: E731
+                       "frames": [{k: v for k, v in f.items() if k not in ("ms", "ms_parts")}
+                                  for f in m["frames"]]}
+    assert strip(manifest(tmp_path / "given")) == strip(m)
+    h = vk("frames", "--help")
+    assert "Frames per second (default 30)" in h.out
+
+
+def test_frames_of_a_gltf_animation_without_fps(vk, tmp_path):
+    # builtin:orbit is an animated glTF scene with its own moving camera: 30 frames/s too.
+    info = vk("info", "--mesh", "builtin:orbit", "--format", "camera")
+    assert info.code == 0, info.err
+    duration = json.loads(info.out)["duration"]
+    last = int(duration * 30)  # floor(duration * fps)
+    r = vk("frames", "--mesh", "builtin:orbit", "--out", tmp_path / "o", "--frames", f"{last}:",
+           "--quiet")
+    assert r.code == 0, r.err
+    m = manifest(tmp_path / "o")
+    assert m["fps"] == 30 and [f["k"] for f in m["frames"]] == [last]
+    assert m["frames"][0]["tau"] == last / 30
