@@ -11,8 +11,10 @@
 #include "io/atomic_file.h"
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
+#include "cli/cli_definition.h"
 #include "core/errors.h"
 #include "core/requests.h"
+#include "frames/frame_images.h"
 #include "frames/frame_schedule.h"
 #include "frames/frames.h"
 #include "frames/frames_manifest.h"
@@ -278,8 +280,11 @@ void add_frames_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--out", opts->out, "Output folder (created; must be empty unless --resume)")->required();
   cmd->add_option("--frames", opts->frames, "Only frames A .. B-1 (A:B; A or B may be left out)");
   cmd->add_option("--shard", opts->shard, "Only frames k with k mod N == K (K/N, 0 <= K < N)");
-  cmd->add_option("--images", opts->images, "PNG pictures per frame: a comma-separated list of "
-                  "ids, objects, depth, shaded, or all");
+  std::vector<std::string> kinds;
+  for (const ImageKind kind : kImageKinds) kinds.push_back(image_kind_name(kind));
+  kinds.push_back("all");
+  add_choice_list_option(*cmd, "--images", opts->images, kinds, "PNG pictures per frame, "
+                         "a comma-separated list of kinds (all: every kind)");
   cmd->add_option("--layers", opts->layers,
                   "The first K hits of each pixel (by t, then triangle): frame_*.npy of shape "
                   "(h, w, K), layer 0 the nearest hit; 1 (default): (h, w)")

@@ -4,6 +4,7 @@
 
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
+#include "cli/cli_completion.h"
 #include "cli/cli_suggest.h"
 #include "version.h"
 #include "vkpick_engine.h"
@@ -23,6 +24,7 @@ int main(int argc, char** argv) {
   vkpick::cli::add_frames_command(app, exit_code);
   vkpick::cli::add_merge_manifests_command(app, exit_code);
   vkpick::cli::add_info_command(app, exit_code);
+  vkpick::cli::add_completion_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

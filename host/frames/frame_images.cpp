@@ -11,9 +11,6 @@ namespace vkpick {
 
 namespace {
 
-constexpr ImageKind kAllKinds[] = {ImageKind::ids, ImageKind::objects, ImageKind::depth,
-                                   ImageKind::shaded};
-
 PngFormat format_of(ImageKind kind) {
   return kind == ImageKind::depth ? PngFormat::gray16 : PngFormat::rgb8;
 }
@@ -47,14 +44,14 @@ std::string image_suffix(ImageKind kind) {
 
 std::vector<ImageKind> parse_image_kinds(const std::string& list) {
   if (list.empty()) return {};
-  std::vector<bool> wanted(std::size(kAllKinds), false);
+  std::vector<bool> wanted(std::size(kImageKinds), false);
   std::size_t start = 0;
   while (start <= list.size()) {
     const std::size_t comma = std::min(list.find(',', start), list.size());
     const std::string name = list.substr(start, comma - start);
     bool known = false;
-    for (std::size_t i = 0; i < std::size(kAllKinds); ++i) {
-      if (name == image_kind_name(kAllKinds[i]) || name == "all") {
+    for (std::size_t i = 0; i < std::size(kImageKinds); ++i) {
+      if (name == image_kind_name(kImageKinds[i]) || name == "all") {
         wanted[i] = true;
         known = true;
       }
@@ -65,8 +62,8 @@ std::vector<ImageKind> parse_image_kinds(const std::string& list) {
     start = comma + 1;
   }
   std::vector<ImageKind> kinds;
-  for (std::size_t i = 0; i < std::size(kAllKinds); ++i)
-    if (wanted[i]) kinds.push_back(kAllKinds[i]);
+  for (std::size_t i = 0; i < std::size(kImageKinds); ++i)
+    if (wanted[i]) kinds.push_back(kImageKinds[i]);
   return kinds;
 }
 

@@ -18,6 +18,8 @@
 namespace vkpick {
 
 enum class ImageKind { ids, objects, depth, shaded };
+inline constexpr ImageKind kImageKinds[] = {ImageKind::ids, ImageKind::objects, ImageKind::depth,
+                                            ImageKind::shaded};
 
 // A comma-separated list of kinds ("ids,depth"; "all" for every kind; "" for none); duplicates are
 // dropped and the result is in the order above. Throws InputError naming an unknown kind.

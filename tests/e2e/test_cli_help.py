@@ -128,3 +128,80 @@ def test_frames_of_a_gltf_animation_without_fps(vk, tmp_path):
     m = manifest(tmp_path / "o")
     assert m["fps"] == 30 and [f["k"] for f in m["frames"]] == [last]
     assert m["frames"][0]["tau"] == last / 30
+
+
+def bash_complete(script, *words):
+    """COMPREPLY of the completion function for the command line `words`, the last of them
+    the word being completed."""
+    code = ('source "$1"; shift; COMP_WORDS=("$@"); COMP_CWORD=$(($# - 1)); _vkpick; '
+            'printf "%s\\n" "${COMPREPLY[@]}"')
+    p = subprocess.run(["bash", "-c", code, "bash", str(script), *words], capture_output=True,
+                       text=True, timeout=60)
+    assert p.returncode == 0 and p.stderr == "", p.stderr
+    return [w for w in p.stdout.splitlines() if w]
+
+
+@pytest.fixture(scope="module")
+def bash_script(tmp_path_factory):
+    r = subprocess.run([VKPICK, "completion", "bash"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    path = tmp_path_factory.mktemp("completion") / "vkpick.bash"
+    path.write_text(r.stdout)
+    return path
+
+
+def test_bash_completion(bash_script):
+    p = subprocess.run(["bash", "-n", str(bash_script)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "complete -o default -F _vkpick vkpick" in bash_script.read_text()
+    assert bash_complete(bash_script, "vkpick", "pi") == ["pick"]
+    assert bash_complete(bash_script, "vkpick", "") == COMMANDS
+    assert bash_complete(bash_script, "vkpick", "pick", "--backend", "") == ["vulkan", "cpu"]
+    assert bash_complete(bash_script, "vkpick", "pick", "--backend", "=", "c") == ["cpu"]
+    assert bash_complete(bash_script, "vkpick", "cast", "--accel", "") == ["bvh", "brute"]
+    assert bash_complete(bash_script, "vkpick", "pick", "--query", "") == ["nearest", "any"]
+    assert bash_complete(bash_script, "vkpick", "info", "--format", "") == ["json", "text", "camera"]
+    assert bash_complete(bash_script, "vkpick", "frames", "--images", "ids,d") == ["ids,depth"]
+    assert bash_complete(bash_script, "vkpick", "frames", "--images", "") == [
+        "ids", "objects", "depth", "shaded", "all"]
+    assert bash_complete(bash_script, "vkpick", "frames", "--qu") == ["--quiet"]
+    assert bash_complete(bash_script, "vkpick", "completion", "") == ["bash", "zsh", "fish"]
+    assert bash_complete(bash_script, "vkpick", "pick", "--mesh", "") == []  # file names: bash's own
+
+
+def test_bash_completion_offers_every_option_of_every_command(vk, bash_script):
+    for cmd in COMMANDS:
+        h = vk(cmd, "--help")
+        assert h.code == 0, h.err
+        # The long options its help lists (the first word of each option line: "-h,--help").
+        listed = {name for line in h.out.splitlines() if line.startswith("  ")
+                  and line.strip().startswith("-") for name in line.split()[0].split(",")
+                  if name.startswith("--")}
+        offered = set(bash_complete(bash_script, "vkpick", cmd, "--"))
+        assert listed and listed <= offered, (cmd, listed - offered)
+
+
+@pytest.mark.parametrize("shell", ["zsh", "fish"])
+def test_zsh_and_fish_completions(vk, tmp_path, shell):
+    r = vk("completion", shell)
+    assert r.code == 0, r.err
+    text = r.out
+    for cmd in COMMANDS:
+        assert (f"'{cmd}:" in text) if shell == "zsh" else (f" -a {cmd} -d " in text), cmd
+    if shell == "zsh":
+        assert text.startswith("#compdef vkpick\n")
+        assert "'--backend=[vulkan (default) or cpu (the reference caster)]:TEXT:(vulkan cpu)'" in text
+        assert "_values -s , LIST ids objects depth shaded all" in text
+    else:
+        assert "-l backend -x -a 'vulkan cpu'" in text
+        assert "string split , ids,objects,depth,shaded,all" in text
+    if shutil.which(shell):
+        path = tmp_path / f"vkpick.{shell}"
+        path.write_text(text)
+        p = subprocess.run([shell, "-n", str(path)], capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+
+
+def test_completion_refuses_an_unknown_shell(vk):
+    r = vk("completion", "tcsh")
+    assert r.code == 2 and "tcsh not in {bash,zsh,fish}" in r.err, r.err
