@@ -80,7 +80,8 @@ add_executable(vkpick
   cli/cli_merge_manifests.cpp
   cli/cli_definition.cpp
   cli/cli_suggest.cpp
-  cli/cli_completion.cpp)
+  cli/cli_completion.cpp
+  cli/cli_manpage.cpp)
 target_link_libraries(vkpick PRIVATE vkpick_host vkpick_service CLI11::CLI11)
 # Every command's file includes CLI11, which is header-only here (Debian's 2.1) and costs
 # about 5 s of compile per file: the commands compile as two unity files instead of ten.
@@ -91,11 +92,12 @@ set_target_properties(vkpick PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 5)
 if(NOT SKBUILD)
   include(GNUInstallDirs)
   install(TARGETS vkpick RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
-  # The bash, zsh and fish completions, which the built command writes from its own command
-  # definitions (`vkpick completion SHELL`; docs/cli.md), next to it; installed where the
-  # shells look.
+  # The manual page vkpick(1) and the bash, zsh and fish completions, which the built command
+  # writes from its own command definitions (`vkpick manpage`, `vkpick completion SHELL`;
+  # docs/cli.md), next to it; installed where man and the shells look.
   set(cli_generated "")
-  foreach(pair "vkpick.bash=completion;bash" "vkpick.zsh=completion;zsh" "vkpick.fish=completion;fish")
+  foreach(pair "vkpick.1=manpage" "vkpick.bash=completion;bash" "vkpick.zsh=completion;zsh"
+               "vkpick.fish=completion;fish")
     string(REPLACE "=" ";" pair "${pair}")
     list(POP_FRONT pair file)
     add_custom_command(
@@ -106,7 +108,8 @@ if(NOT SKBUILD)
       COMMENT "Writing ${file} (vkpick ${pair})" VERBATIM)
     list(APPEND cli_generated "${CMAKE_CURRENT_BINARY_DIR}/${file}")
   endforeach()
-  add_custom_target(vkpick_completions ALL DEPENDS ${cli_generated})
+  add_custom_target(vkpick_manpage_completions ALL DEPENDS ${cli_generated})
+  install(FILES "${CMAKE_CURRENT_BINARY_DIR}/vkpick.1" DESTINATION "${CMAKE_INSTALL_MANDIR}/man1")
   install(FILES "${CMAKE_CURRENT_BINARY_DIR}/vkpick.bash" RENAME vkpick
           DESTINATION "${CMAKE_INSTALL_DATADIR}/bash-completion/completions")
   install(FILES "${CMAKE_CURRENT_BINARY_DIR}/vkpick.zsh" RENAME _vkpick

@@ -205,3 +205,62 @@ def test_zsh_and_fish_completions(vk, tmp_path, shell):
 def test_completion_refuses_an_unknown_shell(vk):
     r = vk("completion", "tcsh")
     assert r.code == 2 and "tcsh not in {bash,zsh,fish}" in r.err, r.err
+
+
+def test_built_files_are_the_commands_output(vk):
+    for name, args in [("vkpick.1", ["manpage"]), ("vkpick.bash", ["completion", "bash"]),
+                       ("vkpick.zsh", ["completion", "zsh"]), ("vkpick.fish", ["completion", "fish"])]:
+        built = BUILD_HOST / name
+        assert built.is_file(), f"{built} was not built"
+        r = vk(*args)
+        assert r.code == 0, r.err
+        assert built.read_text() == r.out, name
+
+
+def render_man(*args, env=None):
+    if shutil.which("man") is None:
+        if IN_CI:
+            pytest.fail("man is not installed (scripts/setup installs man-db)")
+        pytest.skip("man is not installed (scripts/setup installs man-db)")
+    full_env = dict(os.environ, MANWIDTH="100", MANPAGER="cat", PAGER="cat", **(env or {}))
+    p = subprocess.run(["man", *args], capture_output=True, text=True, env=full_env, timeout=60)
+    assert p.returncode == 0, p.stderr
+    return p
+
+
+def test_manual_page_renders_every_command(vk):
+    page = BUILD_HOST / "vkpick.1"
+    p = render_man("--warnings", "-l", str(page))
+    assert p.stderr == "", p.stderr  # no roff warnings
+    text = p.stdout
+    headings = [line for line in text.splitlines() if line and not line[0].isspace()]
+    assert headings[0].startswith("VKPICK(1)")
+    for section in ["NAME", "SYNOPSIS", "DESCRIPTION", "COMMANDS", "OPTIONS", "EXIT STATUS", "SEE ALSO"]:
+        assert section in headings, section
+    assert [h for h in headings if h.startswith("VKPICK ")] == ["VKPICK " + c.upper() for c in COMMANDS]
+    commands = text.split("\nCOMMANDS\n")[1].split("\nVKPICK PICK\n")[0]
+    named = [line.split()[0] for line in commands.splitlines()
+             if line.startswith(" " * 7) and not line.startswith(" " * 8)]
+    assert named == COMMANDS
+    pick = text.split("\nVKPICK PICK\n")[1].split("\nVKPICK SELECT\n")[0]
+    assert "vkpick pick --mesh TEXT --pixel TEXT [OPTIONS]" in pick
+    assert "--backend vulkan|cpu" in pick and "--query nearest|any" in pick
+    frames = text.split("\nVKPICK FRAMES\n")[1]
+    assert "--images LIST" in frames and "Frames per second (default 30)" in frames
+
+
+def test_installed_manual_page_and_completion(tmp_path):
+    build = BUILD_HOST.parent
+    if not (build / "cmake_install.cmake").is_file():
+        if IN_CI:
+            pytest.fail(f"{build} is not a build folder")
+        pytest.skip(f"{VKPICK} is not in a build folder")
+    p = subprocess.run(["cmake", "--install", str(build), "--prefix", str(tmp_path)],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    completion = tmp_path / "share/bash-completion/completions/vkpick"
+    assert bash_complete(completion, "vkpick", "pi") == ["pick"]
+    assert (tmp_path / "share/zsh/site-functions/_vkpick").is_file()
+    assert (tmp_path / "share/fish/vendor_completions.d/vkpick.fish").is_file()
+    man = render_man("vkpick", env={"MANPATH": str(tmp_path / "share/man")})
+    assert "VKPICK MERGE-MANIFESTS" in man.stdout
