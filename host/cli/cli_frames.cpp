@@ -12,6 +12,8 @@
 #include "base/errors.h"
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
+#include "cli/cli_definition.h"
+#include "frames/frame_images.h"
 #include "frames/frame_schedule.h"
 #include "frames/frames.h"
 #include "frames/frames_manifest.h"
@@ -30,7 +32,7 @@ using nlohmann::json;
 
 struct FramesOptions {
   SceneOptions scene;
-  double fps = 0;
+  double fps = kDefaultFps;
   std::string out;
   std::string frames;
   std::string shard = "0/1";
@@ -300,14 +302,18 @@ void add_frames_command(CLI::App& app, int& exit_code) {
   CLI::App* cmd = app.add_subcommand(
       "frames", "Nearest hit under every pixel of every frame: NPY files, frames.json, PNG pictures");
   add_scene_options(*cmd, opts->scene, false);
-  cmd->add_option("--fps", opts->fps, "Frames per second: frame k is at tau = k / fps, "
+  cmd->add_option("--fps", opts->fps, "Frames per second (default " + std::to_string(kDefaultFps) +
+                  "): frame k is at tau = k / fps, "
                   "k = 0 .. floor(duration * fps), the duration the camera's or, for a static "
-                  "camera, the --animation's; a static camera of a static scene has one frame")->required();
+                  "camera, the --animation's; a static camera of a static scene has one frame");
   cmd->add_option("--out", opts->out, "Output folder (created; must be empty unless --resume)")->required();
   cmd->add_option("--frames", opts->frames, "Only frames A .. B-1 (A:B; A or B may be left out)");
   cmd->add_option("--shard", opts->shard, "Only frames k with k mod N == K (K/N, 0 <= K < N)");
-  cmd->add_option("--images", opts->images, "PNG pictures per frame: a comma-separated list of "
-                  "ids, objects, depth, shaded, or all");
+  std::vector<std::string> kinds;
+  for (const ImageKind kind : kImageKinds) kinds.push_back(image_kind_name(kind));
+  kinds.push_back("all");
+  add_choice_list_option(*cmd, "--images", opts->images, kinds, "PNG pictures per frame, "
+                         "a comma-separated list of kinds (all: every kind)");
   cmd->add_option("--layers", opts->layers,
                   "The first K hits of each pixel (by t, then triangle): frame_*.npy of shape "
                   "(h, w, K), layer 0 the nearest hit; 1 (default): (h, w)")
