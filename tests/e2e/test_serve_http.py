@@ -230,11 +230,26 @@ def test_device_lost_in_health(square):
 def test_timeout(square):
     mesh, cam = square
     with HttpServer(["--mesh", mesh, "--camera", cam, "--request-timeout-ms", "100"],
-                    env={"VKPICK_FAULT": "slow@400"}) as s:
+                    env={"VKPICK_FAULT": "slow@3000"}) as s:
         expect_error(s, "POST", "/v1/pick", {"pixels": [[50, 50]]}, 503, "timeout")
-        # Health answers even while the device is busy.
-        status, r, _ = s.call("GET", "/v1/health")
-        assert status in (200, 503) and r["status"] in ("ok", "stalled")
+        # Health answers even while the device is busy, and each answer is decided by its own
+        # busy_s: `stalled` (503) once the dispatch has run past the 100 ms per-request time,
+        # `ok` (200) before and after. The timed-out pick's dispatch sleeps 3 s: health must
+        # say `stalled` while it runs, then `ok` once it is done.
+        def health():
+            status, r, _ = s.call("GET", "/v1/health")
+            busy = r["device"]["busy_s"]
+            if busy >= 0.1:
+                assert (status, r["status"]) == (503, "stalled"), (status, r)
+            else:
+                assert (status, r["status"]) == (200, "ok"), (status, r)
+            return r["status"]
+
+        for wanted in ("stalled", "ok"):
+            deadline = time.monotonic() + 30
+            while health() != wanted:
+                assert time.monotonic() < deadline, f"health never said {wanted}"
+                time.sleep(0.02)
         assert s.stop() == 0
 
 
