@@ -15,6 +15,7 @@ add_library(vkpick_service STATIC
   access.cpp
   connection_pool.cpp
   deadline_server.cpp
+  http_framing.cpp
   images.cpp
   http_transport.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/viewer_files.h)

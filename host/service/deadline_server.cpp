@@ -165,6 +165,7 @@ class DeadlineStream final : public httplib::Stream {
 };
 
 thread_local const DeadlineStream* current_stream = nullptr;
+thread_local bool close_requested = false;
 
 std::string late_response(const std::string& body) {
   return "HTTP/1.1 408 Request Timeout\r\nContent-Type: application/json\r\nConnection: close\r\n"
@@ -179,6 +180,8 @@ DeadlineServer::DeadlineServer(std::chrono::milliseconds read_deadline, std::fun
 
 bool DeadlineServer::request_read_expired() { return current_stream != nullptr && current_stream->expired(); }
 
+void DeadlineServer::close_after_response() { close_requested = true; }
+
 bool DeadlineServer::process_and_close_socket(socket_t sock) {
   using std::chrono::microseconds;
   using std::chrono::seconds;
@@ -189,6 +192,7 @@ bool DeadlineServer::process_and_close_socket(socket_t sock) {
   for (std::size_t count = keep_alive_max_count_; count > 0; --count) {
     if (!strm.wait_for_request(seconds(keep_alive_timeout_sec_), svr_sock_)) break;
     strm.arm(Clock::now() + read_deadline_);
+    close_requested = false;
     bool connection_closed = false;
     ret = process_request(strm, count == 1, connection_closed, nullptr);
     strm.disarm();
@@ -206,7 +210,7 @@ bool DeadlineServer::process_and_close_socket(socket_t sock) {
       ret = false;
       break;
     }
-    if (!ret || connection_closed || strm.read_failed()) break;
+    if (!ret || connection_closed || close_requested || strm.read_failed()) break;
   }
   current_stream = nullptr;
   ::shutdown(sock, SHUT_RDWR);

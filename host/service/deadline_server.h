@@ -25,6 +25,11 @@ class DeadlineServer final : public httplib::Server {
   // the error handler, which then answers request_timeout instead of httplib's 400.
   static bool request_read_expired();
 
+  // Called on a connection worker while it answers a request: the connection is closed
+  // once the answer is written (a request whose framing was refused, or whose end
+  // cannot be trusted: docs/service.md, "HTTP framing").
+  static void close_after_response();
+
  private:
   bool process_and_close_socket(socket_t sock) override;
 

@@ -6,6 +6,7 @@
 #include "core/errors.h"
 #include "service/connection_pool.h"
 #include "service/deadline_server.h"
+#include "service/http_framing.h"
 #include "service/httplib_system.h"
 #include "service/images.h"
 #include "viewer_files.h"
@@ -93,6 +94,17 @@ constexpr Route kRoutes[] = {
     {"/v1/shutdown", "POST", Op::shutdown},
 };
 
+// A request whose framing check_framing refuses: its status and reason, and the connection
+// closed after the answer (where its body ends is unknown, so no further request is read).
+void refuse_framing(Service& service, httplib::Response& res, const FramingVerdict& v) {
+  send_error(service, res, v.status == 413 ? ErrorCode::too_large : ErrorCode::bad_request, v.reason);
+  res.status = v.status;
+  res.set_header("Connection", "close");
+  DeadlineServer::close_after_response();
+}
+
+HeaderFields header_fields(const httplib::Headers& headers) { return {headers.begin(), headers.end()}; }
+
 }  // namespace
 
 void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) {
@@ -112,10 +124,21 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
   server.set_keep_alive_max_count(10000);
   server.set_tcp_nodelay(true);
 
+  const FramingLimits framing{limits.max_request_bytes};
   server.set_pre_routing_handler([&](const httplib::Request& req, httplib::Response& res) {
     using H = httplib::Server::HandlerResponse;
     res.set_header("Content-Security-Policy", kContentSecurityPolicy);
     res.set_header("X-Content-Type-Options", "nosniff");
+    // Before any body byte is read (httplib reads it after this handler).
+    const FramingVerdict v = check_framing(req.method, req.version, header_fields(req.headers), framing);
+    if (!v.ok()) {
+      refuse_framing(service, res, v);
+      return H::Handled;
+    }
+    if (v.close_after) {
+      res.set_header("Connection", "close");
+      DeadlineServer::close_after_response();
+    }
     // The viewer's static files hold no data of the service: a browser loads them without
     // the token (it cannot send one for a page load), and the page then asks for it.
     const bool page = req.method == "GET" && viewer_file(req.path) != nullptr;
@@ -217,6 +240,12 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
       message = "no route " + req.method + " " + req.path +
                 " (GET / the viewer, POST /v1/pick, POST /v1/cast, POST /v1/select, PUT /v1/camera, PUT /v1/scene, "
                 "POST /v1/frame, GET /v1/image, GET /v1/info, GET /v1/health, POST /v1/shutdown)";
+    } else if (res.status == 400 || res.status == 414) {
+      // httplib's own: a request line past 8 KiB (414), a header line past 8 KiB or a
+      // malformed request line or chunk (400). Where the request ends is unknown.
+      if (res.status == 414) message = "request line past 8192 bytes";
+      res.set_header("Connection", "close");
+      DeadlineServer::close_after_response();
     } else if (res.status == 413) {
       code = ErrorCode::too_large;
       message = "request body past " + std::to_string(limits.max_request_bytes) + " bytes (--max-request-bytes)";
