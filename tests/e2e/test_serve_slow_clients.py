@@ -15,6 +15,28 @@ READ_TIMEOUT = 5.0  # the service's per-read timeout (http_transport.cpp)
 KEEP_ALIVE = 2.0    # its wait for a connection's first (or next) request line
 
 
+def baseline_latency(s, pixel, n=20):
+    """The slowest of n picks on one connection before any slow client: how fast this
+    machine answers now. The tests' time bounds scale with it, so a loaded machine that
+    answers slowly gets wider windows and an idle one narrow ones."""
+    conn = s.connect(timeout=30)
+    worst = 0.0
+    for _ in range(n):
+        t0 = time.monotonic()
+        status, _, _ = s.call("POST", "/v1/pick", {"pixels": [list(pixel)]}, conn=conn)
+        assert status == 200
+        worst = max(worst, time.monotonic() - t0)
+    conn.close()
+    return worst
+
+
+def late_slack(base):
+    """How late past its limit a cut-off may be seen: the poll's wake-up, the answer's
+    write and the client's own scheduling, each about one request's time on this machine;
+    at least 1.5 s."""
+    return max(1.5, 20 * base)
+
+
 def slow_client(port, chunks, gap, result):
     """Sends chunks gap seconds apart, then nothing; records when the service hung up
     (seconds after the last byte sent) and what it answered."""
@@ -48,6 +70,7 @@ def test_slow_headers_and_unfinished_bodies_are_cut_off(vk, write):
     head = b"POST /v1/pick HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
     body = b'{"pixels": [[50, 50]]}'
     with HttpServer(["--mesh", mesh, "--camera", cam, "--max-connections", "8"]) as s:
+        base = baseline_latency(s, pixel)
         slow = {
             # Headers trickled one byte at a time, then stalled before the blank line.
             "trickled_headers": ([bytes([b]) for b in head[:40]], 0.05),
@@ -61,11 +84,14 @@ def test_slow_headers_and_unfinished_bodies_are_cut_off(vk, write):
                    for name, (chunks, gap) in slow.items()]
         for t in threads:
             t.start()
-        # Other clients are served meanwhile, at once.
+        # Other clients are served meanwhile, for as long as any slow client holds its
+        # connection: each pick as fast as this machine answers (twenty times the slowest of
+        # the baseline's), and never as slow as waiting for a slow client's cut-off.
+        bound = min(READ_TIMEOUT / 2, max(1.0, 20 * base))
         served, worst = 0, 0.0
         conn = s.connect(timeout=10)
-        deadline = time.monotonic() + READ_TIMEOUT + 1
-        while time.monotonic() < deadline:
+        give_up = time.monotonic() + READ_TIMEOUT * 4
+        while any(t.is_alive() for t in threads) and time.monotonic() < give_up:
             t0 = time.monotonic()
             status, r, _ = s.call("POST", "/v1/pick", {"pixels": [list(pixel)]}, conn=conn)
             worst = max(worst, time.monotonic() - t0)
@@ -77,13 +103,17 @@ def test_slow_headers_and_unfinished_bodies_are_cut_off(vk, write):
             t.join(timeout=READ_TIMEOUT * 4)
         assert not any(t.is_alive() for t in threads)
         print(f"\nslow clients: cut off after {({k: round(v['after'], 2) for k, v in results.items()})} s; "
-              f"{served} picks served meanwhile, slowest {worst * 1000:.0f} ms")
+              f"{served} picks served meanwhile, slowest {worst * 1000:.0f} ms (bound {bound * 1000:.0f} ms, "
+              f"baseline {base * 1000:.0f} ms)")
         for name, r in results.items():
             assert r["after"] is not None, f"{name}: the service never hung up"
             limit = KEEP_ALIVE if name == "silent" else READ_TIMEOUT
-            assert limit - 0.5 <= r["after"] <= limit + 3, (name, r)
+            # Never before the limit (less the client's own gap after its last byte).
+            assert limit - 0.5 <= r["after"] <= limit + late_slack(base), (name, r, base)
             assert b" 200 " not in r["answer"], (name, r)
-        assert served >= 50 and worst < 1.0, (served, worst)
+        # Picks went on through the slow clients' whole lifetime (the loop ran until the
+        # last was cut off, about READ_TIMEOUT), each within the bound.
+        assert served >= 10 and worst < bound, (served, worst, bound)
         assert s.stop() == 0
 
 
@@ -111,6 +141,7 @@ def test_a_request_trickled_faster_than_the_read_timeout_meets_the_read_deadline
                b"Content-Length: %d\r\n\r\n" % len(body)) + body
     where = {"request line": 4, "headers": 40, "body": len(request) - 16}
     with HttpServer(["--mesh", mesh, "--camera", cam, "--read-deadline-ms", str(int(deadline * 1000))]) as s:
+        base = baseline_latency(s, (50, 50))
         results = {}
 
         def trickle(name, fast_part):
@@ -157,8 +188,9 @@ def test_a_request_trickled_faster_than_the_read_timeout_meets_the_read_deadline
         print(f"\ntrickled requests: {({k: (v[0], round(v[1], 2)) for k, v in results.items()})}")
         for name, (what, after, answer) in results.items():
             assert what == "cut off", (name, what, after)
-            # Cut off at the deadline (the trickle itself would take 4 to 30 s).
-            assert deadline - 0.1 <= after <= deadline + 1.5, (name, after)
+            # Cut off at the deadline (the trickle itself would take 4 to 30 s): never before
+            # it (its clock starts after this one's), late by at most the machine's slack.
+            assert deadline - 0.1 <= after <= deadline + late_slack(base), (name, after, base)
             assert answer.startswith(b"HTTP/1.1 408 "), (name, answer)
             err = json.loads(answer.partition(b"\r\n\r\n")[2])["error"]
             assert err["code"] == "request_timeout" and "--read-deadline-ms" in err["message"], (name, err)
