@@ -7,7 +7,12 @@ clip [n, f], and the tie rule (lowest index on equal t).
 Where float64 cannot tell what a float32 caster must answer (a hit point within EDGE_EPS of
 a triangle's edge, two hits within TIE_REL of the same t, a hit within CLIP_REL of the
 clip bounds), the ray is "uncertain" and any of the candidate answers is accepted; every
-other ray has exactly one right answer."""
+other ray has exactly one right answer.
+
+Two hits at the same t are an exact tie, decided by the lowest index alone, where the docs
+make the float32 t's provably equal: the same triangle again (identical vertices in the
+same order: any caster computes the same t from the same operands), or two triangles whose
+every step of the documented test is exact in float32 (exactly_computed)."""
 import numpy as np
 
 # A hit point closer than this to an edge (in units of max(t, |origin|, scene extent)) may
@@ -135,15 +140,60 @@ def intersect(orig, dirs, tris):
     return np.where(ok, t, np.nan), a, b, np.where(ok, margin, -np.inf)
 
 
-def nearest(orig, dirs, tris, pairs, extent, lo_bound, hi_bound, measure):
+def first_copies(tris):
+    """For each triangle the lowest index of a triangle with identical vertices in the same
+    order (itself when it has no earlier copy)."""
+    _, first, inverse = np.unique(tris.reshape(len(tris), 9), axis=0, return_index=True,
+                                  return_inverse=True)
+    return first[inverse.reshape(-1)]
+
+
+def _power_of_two(x):
+    return (x != 0) & (np.frexp(np.abs(x))[0] == 0.5)
+
+
+def _on_grid(x):
+    """Multiples of 1/16 below 32 in magnitude: 10 significant bits once translated."""
+    return (np.abs(x) < 32) & (x * 16 == np.round(x * 16))
+
+
+def exactly_computed(orig, dirs, tris):
+    """Per (ray, triangle) row: whether every step of the documented watertight test is
+    exact in float32, so that its t is the true one. So when the direction has one nonzero
+    component d_k, a power of two (the shear is zero, the scale 1/d_k exact); the triangle
+    lies in a plane p_k = c with (c - o_k) / d_k a power of two (every vertex's scaled z
+    is that power of two); the origin and the vertices are multiples of 1/16 below 32 in
+    magnitude (translated coordinates have 10 significant bits, so the edge functions'
+    products have 20 and their sums at most 23: exact); and the projected doubled area, the
+    determinant, is a power of two (its reciprocal is exact). Then t = (c - o_k) / d_k and
+    the barycentrics are exact, in float32 and in float64 alike."""
+    n = len(dirs)
+    nz = dirs != 0
+    k = np.argmax(nz, axis=1)
+    rows = np.arange(n)
+    dk = dirs[rows, k]
+    pk = tris[rows, :, k]
+    flat = (pk == pk[:, :1]).all(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dist = (pk[:, 0] - orig[rows, k]) / dk
+    area2 = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])[rows, k]
+    return ((nz.sum(axis=1) == 1) & _power_of_two(dk) & flat & _power_of_two(dist) & (dist > 0)
+            & _on_grid(orig).all(axis=1) & _on_grid(tris).all(axis=(1, 2)) & _power_of_two(area2))
+
+
+def nearest(orig, dirs, tris, pairs, extent, lo_bound, hi_bound, measure, exact=None):
     """The nearest hit of each ray among the given (ray, triangle) pairs.
 
     measure(t, ray) -> the quantity clipped to [lo_bound[ray], hi_bound[ray]] (eye depth for
-    pixel rays, t itself for cast rays). Returns prim (-1: miss), t, a, b, certain (one right
-    answer) and accept (per ray, the answers a float32 caster may give when not certain)."""
+    pixel rays, t itself for cast rays); exact (per pair, optional): exactly_computed.
+    Returns prim (-1: miss), t, a, b, certain (one right answer), accept (per ray, the
+    answers a float32 caster may give when not certain) and tied (per ray: the answer was
+    decided by the tie rule over an exact tie)."""
     R = len(dirs)
     ray, tri = pairs
     t, a, b, margin = intersect(orig[ray], dirs[ray], tris[tri])
+    first = first_copies(tris)[tri]
+    exact = np.zeros(len(tri), dtype=bool) if exact is None else exact
     scale = EDGE_EPS * np.maximum(np.maximum(np.nan_to_num(t) * np.linalg.norm(dirs[ray], axis=1),
                                              np.linalg.norm(orig[ray], axis=1)), extent)
     m = measure(np.nan_to_num(t), ray)
@@ -158,21 +208,27 @@ def nearest(orig, dirs, tris, pairs, extent, lo_bound, hi_bound, measure):
     prim = np.full(R, -1)
     best_t, best_a, best_b = np.full(R, np.inf), np.zeros(R), np.zeros(R)
     certain = np.ones(R, dtype=bool)
+    tied = np.zeros(R, dtype=bool)
     accept = [[-1] for _ in range(R)]
     starts = np.searchsorted(ray[order], np.arange(R + 1))
     for r in np.nonzero(np.diff(starts))[0]:
         group = order[starts[r]:starts[r + 1]]
         sure = group[certain_hit[group]]
-        if len(sure) == 0:  # only uncertain hits: a miss, or any of them
-            certain[r] = False
-            accept[r] = [-1] + tri[group].tolist()
+        if len(sure) == 0:  # only uncertain hits: a miss, or any of them (a later copy of
+            certain[r] = False  # a triangle hits only where its first copy does, and loses)
+            accept[r] = [-1] + sorted(set(first[group].tolist()))
             continue
-        s = sure[0]
+        s = sure[0]  # the nearest sure hit, the lowest index among equal t (lexsort)
         prim[r], best_t[r], best_a[r], best_b[r] = tri[s], t[s], a[s], b[s]
-        rivals = group[(t[group] <= t[s] * (1 + TIE_REL)) & (group != s)]
+        near = group[(t[group] <= t[s] * (1 + TIE_REL)) & (group != s)]
+        # A later index exactly tied with the winner loses by the tie rule: decided.
+        lost = (tri[near] > tri[s]) & ((first[near] == first[s])
+                                       | (exact[near] & exact[s] & (t[near] == t[s])))
+        rivals = near[~lost]
+        tied[r] = lost.any()
         certain[r] = len(rivals) == 0
-        accept[r] = [int(tri[s])] + tri[rivals].tolist()
-    return prim, best_t, best_a, best_b, certain, accept
+        accept[r] = [int(tri[s])] + sorted(set(first[rivals].tolist()) - {int(tri[s])})
+    return prim, best_t, best_a, best_b, certain, accept, tied
 
 
 def cast_pixels(cam, tau, tris, extent):
@@ -192,7 +248,12 @@ def cast_rays(orig, dirs, tris, extent, tmin, tmax, chunk_rays=64):
     for lo in range(0, len(dirs), chunk_rays):
         sl = slice(lo, lo + chunk_rays)
         ray, tri = all_pairs(len(dirs[sl]), len(tris))
+        # Only rays along an axis can be exactly computed: the others skip the test.
+        exact = np.zeros(len(ray), dtype=bool)
+        along = ((dirs[sl] != 0).sum(axis=1) == 1)[ray]
+        if along.any():
+            exact[along] = exactly_computed(orig[sl][ray[along]], dirs[sl][ray[along]], tris[tri[along]])
         parts.append(nearest(orig[sl], dirs[sl], tris, (ray, tri), extent, tmin[sl], tmax[sl],
-                             lambda t, ray: t))
-    return tuple(np.concatenate([p[i] for p in parts]) if i < 5 else sum((p[5] for p in parts), [])
-                 for i in range(6))
+                             lambda t, ray: t, exact))
+    return tuple(sum((p[5] for p in parts), []) if i == 5 else np.concatenate([p[i] for p in parts])
+                 for i in range(7))

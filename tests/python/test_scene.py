@@ -185,8 +185,8 @@ def test_random_rays_agree_with_the_float64_oracle(accel):
     o32, d32 = rays[:, :3].astype(np.float64), rays[:, 3:].astype(np.float64)
     extent = np.abs(tris).max()
     n = len(rays)
-    prim, t, a, b, certain, accept = oracle.cast_rays(o32, d32, tris, extent, np.zeros(n),
-                                                      np.full(n, np.inf))
+    prim, t, a, b, certain, accept, _ = oracle.cast_rays(o32, d32, tris, extent, np.zeros(n),
+                                                         np.full(n, np.inf))
     h = vkpick.Scene(path, accel=accel).cast_rays(rays)
     got = np.where(h["primitive_ids"] == vkpick.INVALID_ID, -1, h["primitive_ids"].astype(np.int64))
     assert certain.sum() > 0.9 * n and (prim >= 0).sum() > 0.3 * n
