@@ -401,25 +401,36 @@ fn a_wait_that_runs_out_is_a_timeout_and_the_scene_still_drops_cleanly() {
         fence_timeout: std::time::Duration::ZERO,
         ..Limits::default()
     });
-    // Brute force: its 70,001 x 2,500 tests surely outlast a zero wait.
     let staged = ctx.force_staged() || !ctx.device_info().device_local_mappable;
-    let scene = match ctx.create_scene_with(&last_triangle_scene(), Accel::Brute) {
-        Ok(scene) => scene,
-        // A staged upload waits for its copy, and that wait is bounded too (a small copy
-        // may be done by the time of a zero wait, or not): the scene is not made, and what
-        // the upload made is freed cleanly.
-        Err(Error::Timeout) if staged => {
-            assert_no_validation_messages(&ctx);
-            return;
+    if staged {
+        // A staged upload waits for its copy, and that wait is bounded too: a copy of a
+        // million triangles (48 MB, tens of milliseconds) surely outlasts a zero wait. The
+        // scene is not made, and what the upload made is freed cleanly. (The cast's wait
+        // below is the same bounded wait, submit.rs, which the unstaged run checks.)
+        let big: Vec<Triangle> = (0..1_000_000)
+            .map(|i| {
+                let (x, y) = ((i % 1000) as f32 * 3.0, (i / 1000) as f32 * 3.0);
+                tri([x, y, -5.0], [x + 2.0, y, -5.0], [x + 1.0, y + 2.0, -5.0])
+            })
+            .collect();
+        match ctx.create_scene_with(&big, Accel::Brute) {
+            Err(Error::Timeout) => {}
+            Ok(_) => panic!("a staged upload of 48 MB met a zero wait: the wait is not bounded"),
+            Err(e) => panic!("creating the scene: {e}"),
         }
-        Err(e) => panic!("creating the scene: {e}"),
-    };
-    let rays = grid_rays(2500);
-    let mut hits = vec![miss(); rays.len()];
-    assert_eq!(scene.cast_rays(&rays, &mut hits), Err(Error::Timeout));
-    // The submission is still in flight: the next call waits for it first (and times out
-    // again), and dropping the scene waits for the device before freeing its buffers.
-    assert_eq!(scene.cast_rays(&rays, &mut hits), Err(Error::Timeout));
-    drop(scene);
+    } else {
+        // In place: no upload wait. Brute force: its 70,001 x 2,500 tests surely outlast a
+        // zero wait.
+        let scene = ctx
+            .create_scene_with(&last_triangle_scene(), Accel::Brute)
+            .expect("an unstaged scene is written in place, with no wait to run out");
+        let rays = grid_rays(2500);
+        let mut hits = vec![miss(); rays.len()];
+        assert_eq!(scene.cast_rays(&rays, &mut hits), Err(Error::Timeout));
+        // The submission is still in flight: the next call waits for it first (and times
+        // out again), and dropping the scene waits for the device before freeing its buffers.
+        assert_eq!(scene.cast_rays(&rays, &mut hits), Err(Error::Timeout));
+        drop(scene);
+    }
     assert_no_validation_messages(&ctx);
 }
