@@ -37,7 +37,7 @@ set(tiles_env "VKPICK_TILES=always")
 # C++ unit tests of the host (camera, rays, intersection, OBJ reader, scenes, reference).
 file(GLOB unit_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp")
 add_executable(vkpick_unit_tests ${unit_sources})
-target_link_libraries(vkpick_unit_tests PRIVATE vkpick_host GTest::gtest_main)
+target_link_libraries(vkpick_unit_tests PRIVATE vkpick_host vkpick_service GTest::gtest_main)
 # Unity files of several tests each: googletest's headers are parsed once per batch.
 set_target_properties(vkpick_unit_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 # They never touch the device or its pipeline cache.

@@ -16,6 +16,7 @@ add_library(vkpick_service STATIC
   connection_pool.cpp
   deadline_server.cpp
   images.cpp
+  scene_listing.cpp
   http_transport.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/viewer_files.h)
 target_link_libraries(vkpick_service PUBLIC vkpick_host PkgConfig::HTTPLIB)

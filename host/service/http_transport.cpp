@@ -8,6 +8,7 @@
 #include "service/deadline_server.h"
 #include "service/httplib_system.h"
 #include "service/images.h"
+#include "service/scene_listing.h"
 #include "viewer_files.h"
 
 namespace vkpick::service {
@@ -172,6 +173,19 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
   });
   refuse_other_methods(server, service, "/v1/scene", "PUT");
 
+  // GET /v1/scenes: the mesh files under --scene-root, for the viewer's scene chooser.
+  server.Get("/v1/scenes", [&service](const httplib::Request&, httplib::Response& res) {
+    if (service.scene_root().empty())
+      return send_error(service, res, ErrorCode::forbidden,
+                        "no --scene-root: this service lists and reloads no scenes");
+    try {
+      res.set_content(dump(scene_listing_json(service.scene_root())) + "\n", "application/json");
+    } catch (const std::filesystem::filesystem_error& e) {
+      send_error(service, res, ErrorCode::io_error, "--scene-root " + service.scene_root() + ": " + e.what());
+    }
+  });
+  refuse_other_methods(server, service, "/v1/scenes", "GET");
+
   // GET /v1/image: the PNG of a frame (docs/service.md).
   server.Get("/v1/image", [&service](const httplib::Request& req, httplib::Response& res) {
     ImageQuery q;
@@ -216,7 +230,7 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
       code = ErrorCode::not_found;
       message = "no route " + req.method + " " + req.path +
                 " (GET / the viewer, POST /v1/pick, POST /v1/cast, POST /v1/select, PUT /v1/camera, PUT /v1/scene, "
-                "POST /v1/frame, GET /v1/image, GET /v1/info, GET /v1/health, POST /v1/shutdown)";
+                "GET /v1/scenes, POST /v1/frame, GET /v1/image, GET /v1/info, GET /v1/health, POST /v1/shutdown)";
     } else if (res.status == 413) {
       code = ErrorCode::too_large;
       message = "request body past " + std::to_string(limits.max_request_bytes) + " bytes (--max-request-bytes)";

@@ -166,6 +166,7 @@ class Service {
   nlohmann::json health_json() const;
   nlohmann::json info_json() const;
   const Limits& limits() const { return options_.limits; }
+  const std::string& scene_root() const { return options_.scene_root; }
 
   // Errors a transport answers by itself (HTTP: unknown route, bad token, too many
   // connections), so info counts them too.
