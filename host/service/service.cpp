@@ -597,6 +597,16 @@ json Service::info_json() const {
   for (std::size_t c = 0; c < kErrorCodes; ++c)
     if (const auto n = by_error_[c].load(); n > 0) errors[code_name(static_cast<ErrorCode>(c))] = n;
   std::size_t objects = mesh_.object_names.size();
+  const Bounds& b = scene->bounds;
+  // The animation --animation chose (null for none, or a mesh without animations) among
+  // the file's: what the scene plays; a reload keeps the choice.
+  json animation = nullptr, animations = json::array();
+  if (const auto& motion = scene->setup->motion) {
+    const auto& all = motion->graph().animations;
+    for (std::size_t i = 0; i < all.size(); ++i)
+      animations.push_back({{"index", i}, {"name", all[i].name}, {"duration", all[i].duration}});
+    if (motion->animation_index()) animation = *motion->animation_index();
+  }
   return {{"version", VKPICK_VERSION},
           {"mesh_hash", scene->hash},
           {"device",
@@ -611,7 +621,10 @@ json Service::info_json() const {
             {"objects", objects},
             {"hash", scene->hash},
             {"moves", scene->moves()},
-            {"duration", scene->moves() ? json(scene->setup->motion->duration()) : json(nullptr)}}},
+            {"duration", scene->moves() ? json(scene->setup->motion->duration()) : json(nullptr)},
+            {"bounds", {{"min", {b.lo.x, b.lo.y, b.lo.z}}, {"max", {b.hi.x, b.hi.y, b.hi.z}}}},
+            {"animation", animation},
+            {"animations", animations}}},
           {"camera", camera_to_json(*cam)},
           {"scene_root", options_.scene_root.empty() ? json(nullptr) : json(options_.scene_root)},
           {"reloads", {{"done", reloads_.load()}, {"failed", failed_reloads_.load()}}},

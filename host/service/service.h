@@ -69,6 +69,7 @@ struct LiveScene {
   const std::shared_ptr<const SceneSetup> setup;
   const Mesh& mesh;
   const std::string hash;
+  const Bounds bounds = mesh_bounds(mesh);  // info's, for the viewer's orbit centre
   const ImageScene image_scene;
   ImageCache image_cache;
 
