@@ -24,7 +24,8 @@ set_target_properties(vkpick_service PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH
 
 # The viewer page (GET /): the files under viewer/ compiled into the binary as byte arrays,
 # so serving it needs no build step of its own and never reads the filesystem.
-set(viewer_files index.html viewer.js viewer.css favicon.svg)
+set(viewer_files index.html viewer.css favicon.svg viewer.js api.js camera.js input.js measure.js picture.js
+                 scenes.js select.js)
 list(TRANSFORM viewer_files PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/viewer/" OUTPUT_VARIABLE viewer_paths)
 string(REPLACE ";" "," viewer_list "${viewer_files}")
 add_custom_command(

@@ -1,7 +1,7 @@
 """The viewer page of `vkpick serve --listen`, in a real headless Chromium: a click on the
 frame sends a /v1/pick for the pixel under the cursor (the picture plain or scaled) at the
 current time, #pick shows the hit `vkpick pick` gives for that pixel and time, the slider
-and the arrow keys change the picture and the pick, hover names the object, the picked
+and the arrow keys on the slider change the picture and the pick, hover names the object, the picked
 object is highlighted, and the page logs no console error. Screenshots go to the test's
 tmp dir (VKPICK_VIEWER_SCREENSHOT=PATH also writes the bunny's there, for the README)."""
 import json
@@ -9,9 +9,9 @@ import os
 
 import pytest
 
-from conftest import run_cli
 from serve_support import HttpServer
 from suite_support import shared_meshes
+from viewer_support import TIMEOUT_MS, Viewer, check_click, cli_pick
 
 # An animated camera over the room, small so that lavapipe renders a frame quickly.
 ROOM_CAMERA = {"o0": [-2.5, 1.6, 4.0], "o1": [2.0, 1.2, 3.0], "a0": [0, 0.9, -1], "a1": [0.5, 1.0, -1],
@@ -20,86 +20,6 @@ ROOM_CAMERA = {"o0": [-2.5, 1.6, 4.0], "o1": [2.0, 1.2, 3.0], "a0": [0, 0.9, -1]
 # The bunny from the front, a static camera.
 BUNNY_CAMERA = {"eye": [-0.02, 0.11, 0.25], "at": [-0.02, 0.1, 0.0], "width": 320, "height": 240,
                 "fovy_deg": 40, "near": 0.01, "far": 10}
-TIMEOUT_MS = 120_000  # a frame under validation layers on lavapipe
-
-
-class Viewer:
-    """A page on the viewer, recording its /v1/pick requests and console errors."""
-
-    def __init__(self, browser, server, tmp_path, **context):
-        self.context = browser.new_context(**context)
-        self.page = self.context.new_page()
-        self.page.set_default_timeout(TIMEOUT_MS)
-        self.errors = []
-        self.picks = []  # the JSON bodies of the page's /v1/pick requests, in order
-        self.tmp_path = tmp_path
-        self.page.on("console", lambda m: m.type == "error" and self.errors.append(m.text))
-        self.page.on("pageerror", lambda e: self.errors.append(str(e)))
-        self.page.on("request", self._request)
-        self.page.goto(f"http://127.0.0.1:{server.port}/")
-        self.page.wait_for_selector("body[data-ready='1']", state="attached")
-
-    def _request(self, request):
-        if request.url.endswith("/v1/pick") and request.method == "POST":
-            self.picks.append(json.loads(request.post_data))
-
-    def frame_box(self):
-        return self.page.locator("#frame").bounding_box()
-
-    def size(self):
-        return self.page.evaluate("() => [document.getElementById('frame').width, "
-                                  "document.getElementById('frame').height]")
-
-    def picture(self):
-        """The canvas's pixels, as a data URL, once no render is running."""
-        return self.page.evaluate("() => document.getElementById('frame').toDataURL()")
-
-    def click_pixel(self, px, py):
-        """Clicks the middle of viewport pixel (px, py) as the page shows it; returns the
-        click's /v1/pick request body and the hit #pick shows."""
-        box = self.frame_box()
-        w, h = self.size()
-        x = box["x"] + (px + 0.5) * box["width"] / w
-        y = box["y"] + (py + 0.5) * box["height"] / h
-        before = len(self.clicks())
-        self.page.evaluate("() => { document.getElementById('pick').textContent = '' }")
-        self.page.mouse.click(x, y)
-        self.page.wait_for_function(
-            "() => document.getElementById('pick').textContent.trim().startsWith('{')")
-        clicks = self.clicks()
-        assert len(clicks) == before + 1, clicks
-        return clicks[-1], json.loads(self.page.inner_text("#pick"))
-
-    def clicks(self):
-        return [p for p in self.picks if p.get("id") == "click"]
-
-    def wait_rendered(self, time):
-        self.page.wait_for_function(f"() => Number(document.getElementById('frame').dataset.time) === {time!r}")
-
-    def screenshot(self, name):
-        self.page.screenshot(path=str(self.tmp_path / name), full_page=True)
-
-    def close(self):
-        self.context.close()
-
-
-def cli_pick(mesh, camera_file, pixel, time):
-    out = run_cli("pick", "--mesh", mesh, "--camera", camera_file, "--pixel", f"{pixel[0]},{pixel[1]}",
-                  "--time", repr(time))
-    return json.loads(out.splitlines()[0])
-
-
-def check_click(viewer, mesh, camera_file, pixel):
-    """Clicks pixel; the request carries it and the current time, and #pick is what
-    `vkpick pick` answers for them."""
-    request, shown = viewer.click_pixel(*pixel)
-    assert request["pixels"] == [list(pixel)], request
-    time = request["time"]
-    truth = cli_pick(mesh, camera_file, pixel, time)
-    assert shown["pixel"] == list(pixel)
-    assert shown["hit"] == truth["hit"] and shown["triangle"] == truth["triangle"], (shown, truth)
-    assert shown["object"] == truth["object"]
-    return time, shown
 
 
 @pytest.fixture(scope="module")
@@ -184,8 +104,8 @@ def test_time_slider_and_keys_change_picture_and_pick(browser, room, tmp_path):
         assert t1 == ROOM_CAMERA["duration"]
         assert pick1["ray"] != pick0["ray"] and pick1["t"] != pick0["t"], (pick0, pick1)
         v.screenshot("room-end.png")
-        # One frame back with the left arrow key.
-        v.page.focus("#frame")
+        # One frame back with the left arrow key on the slider (on the picture arrows orbit).
+        v.page.focus("#time")
         v.page.keyboard.press("ArrowLeft")
         step_time = ROOM_CAMERA["duration"] - 1 / 30
         v.page.wait_for_function(

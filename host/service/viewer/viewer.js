@@ -1,179 +1,144 @@
-// The vkpick viewer: the frame at the current time (GET /v1/image), click to pick
-// (POST /v1/pick), time slider and play/pause, hover, the mesh and camera panels
-// (GET /v1/info, PUT /v1/camera). Everything goes to this page's own origin; with a
-// --token service the page asks for the token once and sends it as "Authorization: Bearer".
-"use strict";
+// The vkpick viewer: the frame at the current time (GET /v1/image) that the mouse, touch
+// and keys orbit, pan and zoom (PUT /v1/camera), click to pick (POST /v1/pick), hover
+// readout, box and lasso selection (POST /v1/select), measuring, the scene chooser and the
+// time slider. Everything goes to this page's own origin (api.js).
 
-const STEP = 1 / 30;  // what the arrow keys move: one frame at 30 fps
-const HOVER_MS = 50;  // at most one hover pick in flight, and at most one per this long
+import { apiJson, send } from "./api.js";
+import * as cam from "./camera.js";
+import { Measure } from "./measure.js";
+import { fetchPicture, highlight } from "./picture.js";
+import { initScenes, showAnimation } from "./scenes.js";
+import { select, showSelection } from "./select.js";
+import { initInput, refreshHover } from "./input.js";
+
+const PROGRESSIVE_MS = 100;    // a full frame slower than this is preceded by a quarter-size one
+const PICKED = [255, 213, 79];     // the picked object's tint
+const SELECTED = [79, 195, 247];   // the selected objects' tint
 
 const $ = (id) => document.getElementById(id);
 const frame = $("frame");
 const ctx = frame.getContext("2d", { willReadFrequently: true });
+const base = document.createElement("canvas");  // the picture without the overlays
+const bctx = base.getContext("2d", { willReadFrequently: true });
 
-const state = {
-  token: sessionStorage.getItem("vkpick-token") || "",
+export const state = {
   info: null,
   camera: null,      // the camera as the service holds it
+  pose: null,        // the static pose the page moved the camera to, else null
+  pending: null,     // a camera to PUT before the next frame
   duration: 0,
-  isStatic: true,
   time: 0,
   kind: "shaded",
+  mode: "navigate",
   playing: false,
-  picked: null,      // {pixel, object id} of the last click
-  bitmap: null,      // the picture on show
-  shownKey: "",
+  picked: null,      // {pixel, object, point} of the last click
+  selection: null,   // the last select answer
+  measure: new Measure(),
+  overlay: null,     // {rect} or {path}: the region being drawn, or the last selected
   rendering: false,
-  wanted: null,      // a render asked for while one was running
+  wanted: false,
+  fullMs: 0,         // how long the last full frame took, request to picture
   fpsTimes: [],
-  hoverBusy: false,
-  hoverLast: 0,
-  hoverNext: null,
 };
 
-class ApiError extends Error {
-  constructor(status, body) {
-    const e = body && body.error ? body.error : { code: String(status), message: "HTTP " + status };
-    super(e.code + ": " + e.message);
-    this.status = status;
-    this.code = e.code;
-  }
-}
-
 function setStatus(text, error) {
-  const s = $("status");
-  s.textContent = text;
-  s.classList.toggle("error", !!error);
-}
-
-let tokenWaiters = [];
-function askToken(message) {
-  $("token-form").hidden = false;
-  $("token-error").textContent = message || "";
-  $("token").focus();
-  return new Promise((resolve) => tokenWaiters.push(resolve));
-}
-$("token-form").addEventListener("submit", (ev) => {
-  ev.preventDefault();
-  state.token = $("token").value;
-  sessionStorage.setItem("vkpick-token", state.token);
-  $("token-form").hidden = true;
-  const waiters = tokenWaiters;
-  tokenWaiters = [];
-  waiters.forEach((w) => w());
-});
-
-// fetch() to the service, with the token when there is one; a 401 asks for it and retries.
-async function api(path, options = {}) {
-  for (;;) {
-    const headers = Object.assign({}, options.headers || {});
-    if (state.token) headers["Authorization"] = "Bearer " + state.token;
-    const res = await fetch(path, Object.assign({}, options, { headers }));
-    if (res.status === 401) {
-      await askToken(state.token ? "that token was refused" : "");
-      continue;
-    }
-    if (!res.ok) {
-      let body = null;
-      try { body = await res.json(); } catch (e) { /* not JSON */ }
-      throw new ApiError(res.status, body);
-    }
-    return res;
-  }
-}
-
-async function apiJson(path, options) {
-  return (await api(path, options)).json();
+  $("status").textContent = text;
+  $("status").classList.toggle("error", !!error);
 }
 
 // --- the picture ---------------------------------------------------------------------
 
-// vkpick's false colour (host/frames/false_color.cpp): SplitMix64 of (family << 32 | id)
-// spread over [48, 255] per channel. The objects picture draws object k in
-// idColor(OBJECT, k), which is how the picked object is found in it.
-const OBJECT = 0x6f62n;
-const M64 = (1n << 64n) - 1n;
-function idColor(family, id) {
-  let z = (((family << 32n) | BigInt(id)) + 0x9e3779b97f4a7c15n) & M64;
-  z = ((z ^ (z >> 30n)) * 0xbf58476d1ce4e5b9n) & M64;
-  z = ((z ^ (z >> 27n)) * 0x94d049bb133111ebn) & M64;
-  z ^= z >> 31n;
-  const c = [];
-  for (let i = 0; i < 3; i++) c.push(48 + Math.floor((Number((z >> BigInt(16 * i)) & 0xffn) * 207) / 255));
-  return c;
+function tints() {
+  const m = new Map();
+  if (state.selection) for (const o of state.selection.objects) m.set(o.id, SELECTED);
+  if (state.picked && state.picked.object !== null) m.set(state.picked.object, PICKED);
+  return m;
 }
 
-async function fetchPicture(time, kind) {
-  const res = await api("/v1/image?time=" + encodeURIComponent(String(time)) + "&kind=" + kind);
-  return createImageBitmap(await res.blob());
-}
-
-// Tints the picked object and outlines it, from the objects picture of the same frame.
-function drawHighlight(objects, objectId) {
-  const w = frame.width, h = frame.height;
-  const off = new OffscreenCanvas(w, h);
-  const octx = off.getContext("2d", { willReadFrequently: true });
-  octx.drawImage(objects, 0, 0);
-  const src = octx.getImageData(0, 0, w, h).data;
-  const [r, g, b] = idColor(OBJECT, objectId);
-  const mask = new Uint8Array(w * h);
-  for (let i = 0, p = 0; i < mask.length; i++, p += 4)
-    mask[i] = src[p] === r && src[p + 1] === g && src[p + 2] === b ? 1 : 0;
-  const img = ctx.getImageData(0, 0, w, h);
-  const d = img.data;
-  let count = 0;
-  for (let y = 0; y < h; y++) {
-    for (let x = 0; x < w; x++) {
-      const i = y * w + x;
-      if (!mask[i]) continue;
-      count++;
-      const edge = x === 0 || y === 0 || x === w - 1 || y === h - 1 ||
-        !mask[i - 1] || !mask[i + 1] || !mask[i - w] || !mask[i + w];
-      const p = 4 * i;
-      if (edge) {
-        d[p] = 255; d[p + 1] = 213; d[p + 2] = 79;
-      } else {
-        d[p] = (d[p] + 255) >> 1; d[p + 1] = (d[p + 1] + 213) >> 1; d[p + 2] = (d[p + 2] + 79) >> 1;
-      }
-    }
+function drawBase(picture, objects) {
+  if (base.width !== frame.width || base.height !== frame.height) {
+    base.width = frame.width;
+    base.height = frame.height;
   }
-  ctx.putImageData(img, 0, 0);
-  return count;
+  bctx.imageSmoothingEnabled = false;
+  bctx.drawImage(picture, 0, 0, base.width, base.height);
+  return objects ? highlight(bctx, objects, tints()) : 0;
 }
 
-// Shows the frame at state.time; asked again while running, it renders the latest after.
-async function render() {
+// The picture with the region being drawn and the measured points over it.
+export function compose() {
+  ctx.drawImage(base, 0, 0);
+  ctx.lineWidth = Math.max(1, frame.width / 320);
+  const o = state.overlay;
+  if (o && o.rect) {
+    const [x0, y0, x1, y1] = o.rect;
+    ctx.strokeStyle = "#4fc3f7";
+    ctx.strokeRect(x0 + 0.5, y0 + 0.5, x1 - x0, y1 - y0);
+  } else if (o && o.path && o.path.length > 1) {
+    ctx.strokeStyle = "#4fc3f7";
+    ctx.beginPath();
+    o.path.forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
+    ctx.closePath();
+    ctx.stroke();
+  }
+  const pose = currentPose();
+  const at = state.measure.points.map((q) => pose && cam.project(state.camera, pose, q.point));
+  ctx.strokeStyle = ctx.fillStyle = "#ff5252";
+  ctx.beginPath();
+  at.forEach((p, i) => p && (i && at[i - 1] ? ctx.lineTo(...p) : ctx.moveTo(...p)));
+  ctx.stroke();
+  for (const p of at) if (p) ctx.fillRect(p[0] - 2, p[1] - 2, 4, 4);
+}
+
+// Shows the frame at state.time, after PUTting a camera the page moved to; asked again
+// while running, it renders the latest after. `progressive`: a slow frame is preceded by
+// a quarter-size one.
+export async function render(progressive) {
   if (state.rendering) {
-    state.wanted = true;
+    state.wanted = state.wanted || (progressive ? "progressive" : true);
     return;
   }
   state.rendering = true;
+  frame.dataset.busy = "1";
   try {
     do {
+      const quick = progressive || state.wanted === "progressive";
       state.wanted = false;
+      progressive = false;
+      if (state.pending) await putCamera();
       const time = state.time, kind = state.kind;
+      if (quick && state.fullMs > PROGRESSIVE_MS) {
+        const small = [Math.max(1, Math.round(frame.width / 4)), Math.max(1, Math.round(frame.height / 4))];
+        drawBase(await fetchPicture(time, kind, small), null);
+        compose();
+        frame.dataset.small = String(Number(frame.dataset.small || 0) + 1);
+        if (state.wanted || state.pending) continue;
+      }
+      const started = performance.now();
       const picture = await fetchPicture(time, kind);
-      const picked = state.picked;
-      const objects = picked && picked.object !== null ? await fetchPicture(time, "objects") : null;
+      state.fullMs = performance.now() - started;
+      const objects = tints().size ? await fetchPicture(time, "objects") : null;
       if (frame.width !== picture.width || frame.height !== picture.height) {
         frame.width = picture.width;
         frame.height = picture.height;
+        applyScale();
       }
-      ctx.drawImage(picture, 0, 0);
-      let highlighted = 0;
-      if (objects) highlighted = drawHighlight(objects, picked.object);
+      frame.dataset.highlight = String(drawBase(picture, objects));
+      compose();
       frame.dataset.time = String(time);
       frame.dataset.kind = kind;
-      frame.dataset.highlight = String(highlighted);
+      frame.dataset.frameMs = String(Math.round(state.fullMs));
       frame.dataset.frames = String(Number(frame.dataset.frames || 0) + 1);
       countFps();
-      setStatus(state.isStatic ? "static camera" : "t = " + time.toFixed(3) + " s");
-    } while (state.wanted);
+      setStatus((state.duration ? "t = " + time.toFixed(3) + " s, " : "") + "frame " + Math.round(state.fullMs) + " ms");
+    } while (state.wanted || state.pending);
   } catch (e) {
     setStatus(e.message, true);
   } finally {
     state.rendering = false;
+    frame.dataset.busy = "0";
   }
+  refreshHover();  // the readout of the picture on show
 }
 
 function countFps() {
@@ -183,164 +148,175 @@ function countFps() {
   if (state.playing) $("fps").textContent = state.fpsTimes.length + " fps";
 }
 
+// --- the camera ----------------------------------------------------------------------
+
+// The pose on show: the page's, else the service camera's at the current time (a glTF
+// node's camera, which the page cannot follow, starts from the view that frames the scene).
+export function currentPose() {
+  if (state.pose) return state.pose;
+  if (!state.camera) return null;
+  return cam.poseAt(state.camera, state.time) || cam.framing(state.camera, state.info.mesh.bounds);
+}
+
+// Where orbit and zoom turn: the last picked point, else the scene's centre.
+export function pivot() {
+  if (state.picked && state.picked.point) return state.picked.point;
+  return cam.centre(state.info.mesh.bounds);
+}
+
+// Moves the camera to pose: PUT before the next frame, the latest pose winning.
+export function moveTo(pose, progressive = true) {
+  state.pose = pose;
+  state.pending = cam.staticCamera(state.camera, pose);
+  state.overlay = null;  // a selected region is of the picture it was drawn on
+  if (state.playing) setPlaying(false);
+  render(progressive);
+}
+
+async function putCamera() {
+  const camera = state.pending;
+  state.pending = null;
+  const answer = await send("PUT", "/v1/camera", { camera });
+  showCamera(answer.camera);
+  frame.dataset.cameras = String(Number(frame.dataset.cameras || 0) + 1);
+}
+
+// The camera the service holds: its panel and the time range (a camera's own duration,
+// else a moving scene's, as the service's clock).
+function showCamera(camera) {
+  state.camera = camera;
+  $("camera").value = JSON.stringify(camera, null, 2);
+  const mesh = state.info.mesh;
+  state.duration = camera.duration !== undefined ? Number(camera.duration) : mesh.moves ? Number(mesh.duration) : 0;
+  $("time-box").hidden = !(state.duration > 0);
+  $("time").max = String(state.duration);
+  setTime(Math.min(state.time, state.duration));
+}
+
+export function home() {
+  moveTo(cam.framing(state.camera, state.info.mesh.bounds), false);
+}
+
 // --- time ----------------------------------------------------------------------------
 
-function setTime(t) {
+export function setTime(t) {
   state.time = Math.min(Math.max(t, 0), state.duration);
   $("time").value = String(state.time);
   $("time-value").textContent = state.time.toFixed(3) + " s";
 }
 
-$("time").addEventListener("input", () => {
-  setTime(Number($("time").value));
+export function stepTime(dt) {
+  if (!(state.duration > 0)) return;
+  setPlaying(false);
+  setTime(state.time + dt);
   render();
-});
+}
 
-function setPlaying(on) {
-  state.playing = on && !state.isStatic;
+export function setPlaying(on) {
+  state.playing = on && state.duration > 0;
   $("play").textContent = state.playing ? "Pause" : "Play";
   if (state.playing) requestAnimationFrame(playLoop);
   else $("fps").textContent = "";
 }
-$("play").addEventListener("click", () => setPlaying(!state.playing));
 
 // Plays in real time at whatever rate the service sustains: the next frame is asked for
 // when the last one is on screen, at the time that has passed meanwhile.
-let lastTick = null;
 async function playLoop() {
-  lastTick = performance.now();
+  let last = performance.now();
   while (state.playing) {
     await render();
     const now = performance.now();
-    let t = state.time + (now - lastTick) / 1000;
-    lastTick = now;
+    let t = state.time + (now - last) / 1000;
+    last = now;
     if (t > state.duration) t = 0;
     setTime(t);
     await new Promise((r) => requestAnimationFrame(r));
   }
 }
 
-document.addEventListener("keydown", (ev) => {
-  if (ev.target instanceof HTMLInputElement && ev.target.type !== "range") return;
-  if (ev.target instanceof HTMLTextAreaElement || ev.target instanceof HTMLSelectElement) return;
-  if (ev.key === " ") {
-    ev.preventDefault();
-    setPlaying(!state.playing);
-  } else if ((ev.key === "ArrowRight" || ev.key === "ArrowLeft") && !state.isStatic) {
-    ev.preventDefault();
-    setPlaying(false);
-    setTime(state.time + (ev.key === "ArrowRight" ? STEP : -STEP));
-    render();
-  }
-});
+// --- picking, selecting, measuring ---------------------------------------------------
 
-// --- picking -------------------------------------------------------------------------
-
-// The viewport pixel under a mouse event: CSS pixels of the (maybe scaled) canvas mapped
-// to its width x height.
-function pixelAt(ev) {
-  const r = frame.getBoundingClientRect();
-  const x = Math.floor(((ev.clientX - r.left) * frame.width) / r.width);
-  const y = Math.floor(((ev.clientY - r.top) * frame.height) / r.height);
-  return [Math.min(Math.max(x, 0), frame.width - 1), Math.min(Math.max(y, 0), frame.height - 1)];
-}
-
-async function pick(id, pixel) {
-  const body = await apiJson("/v1/pick", {
-    method: "POST",
-    headers: { "Content-Type": "application/json" },
-    body: JSON.stringify({ id, time: state.time, pixels: [pixel] }),
-  });
+export async function pick(id, pixel) {
+  const body = await send("POST", "/v1/pick", { id, time: state.time, pixels: [pixel] });
   return body.hits[0];
 }
 
-// A click is a press and release without a drag. Pointer events carry the cursor's
-// fractional CSS position (a click event's is rounded to whole CSS pixels, which on a page
-// laid out at fractions of a pixel can name the neighbouring viewport pixel).
-let pressed = null;
-frame.addEventListener("pointerdown", (ev) => {
-  if (ev.button === 0) pressed = [ev.clientX, ev.clientY];
-});
-frame.addEventListener("pointerup", async (ev) => {
-  if (ev.button !== 0 || !pressed) return;
-  const moved = Math.hypot(ev.clientX - pressed[0], ev.clientY - pressed[1]);
-  pressed = null;
-  if (moved > 4) return;
-  const pixel = pixelAt(ev);
+// A click: a pick (and in measure mode a measured point).
+export async function click(pixel) {
   try {
     const hit = await pick("click", pixel);
     $("pick").textContent = JSON.stringify(hit, null, 2);
-    state.picked = { pixel, object: hit.hit ? hit.object.id : null };
+    state.picked = { pixel, object: hit.hit ? hit.object.id : null, point: hit.hit ? hit.point : null };
+    if (state.mode === "measure") state.measure.show(state.measure.add(hit) ? "" : "(that click hit nothing)");
     render();
   } catch (e) {
     $("pick").textContent = e.message;
   }
-});
+}
 
-frame.addEventListener("pointermove", (ev) => {
-  state.hoverNext = pixelAt(ev);
-  hover();
-});
-frame.addEventListener("pointerleave", () => {
-  state.hoverNext = null;
-  $("hover").textContent = "\u00a0";
-});
-
-async function hover() {
-  if (state.hoverBusy || !state.hoverNext) return;
-  const wait = state.hoverLast + HOVER_MS - performance.now();
-  if (wait > 0) {
-    state.hoverBusy = true;
-    setTimeout(() => { state.hoverBusy = false; hover(); }, wait);
-    return;
-  }
-  const pixel = state.hoverNext;
-  state.hoverNext = null;
-  state.hoverBusy = true;
-  state.hoverLast = performance.now();
+// A region drawn in select mode: {rect: [..]} or {polygon: [..]}.
+export async function selectRegion(region) {
   try {
-    const hit = await pick("hover", pixel);
-    $("hover").textContent = "(" + pixel.join(", ") + ") " +
-      (hit.hit ? hit.object.name + " (object " + hit.object.id + "), triangle " + hit.triangle : "nothing");
+    state.selection = await select(region, state.time, $("through").checked);
+    showSelection(state.selection, SELECTED);
   } catch (e) {
-    $("hover").textContent = e.message;
-  } finally {
-    state.hoverBusy = false;
+    $("selection").textContent = e.message;
   }
-  if (state.hoverNext) hover();
+  render();  // the region stays drawn until the next one or Escape
 }
 
-// --- scale ---------------------------------------------------------------------------
-
-function applyScale() {
-  const s = $("scale").value;
-  frame.classList.toggle("fit", s === "fit");
-  frame.style.width = s === "fit" ? "" : frame.width * Number(s) + "px";
-}
-$("scale").addEventListener("change", applyScale);
-$("kind").addEventListener("change", () => {
-  state.kind = $("kind").value;
+export function clearAll() {
+  state.overlay = null;
+  state.selection = null;
+  state.picked = null;
+  state.measure.clear();
+  state.measure.show();
+  showSelection(null);
+  $("pick").textContent = "click the picture";
   render();
-});
+}
 
-// --- info and camera -----------------------------------------------------------------
+// --- info, scenes and start ----------------------------------------------------------
 
 async function loadInfo() {
   const info = await apiJson("/v1/info");
   state.info = info;
-  state.camera = info.camera;
+  state.pose = null;
   $("mesh").textContent = JSON.stringify({ mesh: info.mesh, device: info.device, version: info.version }, null, 2);
-  $("camera").value = JSON.stringify(info.camera, null, 2);
-  // A static camera is given as eye / at (docs/conventions.md): the same picture at every time.
-  state.isStatic = info.camera.eye !== undefined;
-  state.duration = state.isStatic ? 0 : Number(info.camera.duration);
-  $("time-box").hidden = state.isStatic;
-  $("time").max = String(state.duration);
-  setTime(Math.min(state.time, state.duration));
+  showCamera(info.camera);
+  showAnimation(info);
   frame.width = info.camera.width;
   frame.height = info.camera.height;
   applyScale();
+  return info;
 }
+
+// The picture's CSS width: its pixels times the scale, or "fit": as wide as the stage and
+// at most FIT_HEIGHT of the window high.
+const FIT_HEIGHT = 0.72;
+function applyScale() {
+  const s = $("scale").value;
+  const fit = Math.min($("stage").clientWidth, (window.innerHeight * FIT_HEIGHT * frame.width) / frame.height);
+  frame.style.width = (s === "fit" ? Math.floor(fit) : frame.width * Number(s)) + "px";
+}
+$("scale").addEventListener("change", applyScale);
+window.addEventListener("resize", applyScale);
+$("kind").addEventListener("change", () => {
+  state.kind = $("kind").value;
+  render();
+});
+$("mode").addEventListener("change", () => {
+  state.mode = $("mode").value;
+  frame.dataset.mode = state.mode;
+  if (state.mode === "measure") state.measure.show();
+});
+$("time").addEventListener("input", () => {
+  setTime(Number($("time").value));
+  render();
+});
+$("play").addEventListener("click", () => setPlaying(!state.playing));
+$("home").addEventListener("click", home);
+$("clear").addEventListener("click", clearAll);
 
 $("apply").addEventListener("click", async () => {
   const status = $("camera-status");
@@ -353,11 +329,7 @@ $("apply").addEventListener("click", async () => {
     return;
   }
   try {
-    await apiJson("/v1/camera", {
-      method: "PUT",
-      headers: { "Content-Type": "application/json" },
-      body: JSON.stringify({ camera }),
-    });
+    await send("PUT", "/v1/camera", { camera });
     setPlaying(false);
     // "applied" only once the page shows the new camera (its slider, its size), so whatever
     // waits on the word sees the page it describes.
@@ -371,9 +343,27 @@ $("apply").addEventListener("click", async () => {
   }
 });
 
+// A scene loaded from the chooser: its info, the view that frames it, nothing picked.
+async function sceneLoaded() {
+  setPlaying(false);
+  const info = await loadInfo();
+  state.picked = state.selection = null;
+  state.measure.clear();
+  state.measure.show();
+  showSelection(null);
+  frame.dataset.meshHash = info.mesh_hash;
+  home();
+}
+
 async function start() {
   try {
-    await loadInfo();
+    const info = await loadInfo();
+    frame.dataset.meshHash = info.mesh_hash;
+    initInput();
+    frame.dataset.mode = state.mode;
+    state.measure.show();
+    showSelection(null);
+    await initScenes(info, sceneLoaded);
     await render();
     document.body.dataset.ready = "1";
   } catch (e) {
