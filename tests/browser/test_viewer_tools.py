@@ -343,3 +343,44 @@ def test_animation_panel_and_time_of_a_moving_scene(browser, tmp_path):
             v.close()
     finally:
         assert s.stop() == 0
+
+
+def touch(cdp, kind, points):
+    cdp.send("Input.dispatchTouchEvent",
+             {"type": kind, "touchPoints": [{"x": x, "y": y, "id": i} for i, (x, y) in enumerate(points)]})
+
+
+def test_touch_orbits_and_pinch_zooms(browser, room, tmp_path):
+    """On a touch screen one finger orbits and two pinch: spreading them brings the eye
+    nearer the pivot (the scene's centre) along the same line of sight."""
+    reset(room, tmp_path)
+    _, info, _ = room.call("GET", "/v1/info")
+    b = info["mesh"]["bounds"]
+    centre = [(x + y) / 2 for x, y in zip(b["min"], b["max"])]
+    v = Viewer(browser, room, tmp_path, viewport={"width": 375, "height": 667}, has_touch=True, is_mobile=True)
+    try:
+        cdp = v.context.new_cdp_session(v.page)
+        x, y = v.at(80, 60)
+        touch(cdp, "touchStart", [(x, y)])
+        for k in range(1, 6):
+            touch(cdp, "touchMove", [(x + 12 * k, y)])
+        touch(cdp, "touchEnd", [])
+        v.page.wait_for_function("() => Number(document.getElementById('frame').dataset.cameras) >= 1")
+        v.wait_idle()
+        turned, _ = service_camera(room, tmp_path)
+        assert turned["eye"] != ROOM["eye"]
+        assert dist(turned["eye"], centre) == pytest.approx(dist(ROOM["eye"], centre), rel=1e-5)
+        cameras = int(v.data("#frame", "cameras"))
+        touch(cdp, "touchStart", [(x - 20, y), (x + 20, y)])
+        for k in range(1, 6):
+            touch(cdp, "touchMove", [(x - 20 - 8 * k, y), (x + 20 + 8 * k, y)])
+        touch(cdp, "touchEnd", [])
+        v.page.wait_for_function(f"() => Number(document.getElementById('frame').dataset.cameras) > {cameras}")
+        v.wait_idle()
+        pinched, _ = service_camera(room, tmp_path)
+        # Zoomed by the fingers' spread, 40 to 120 CSS pixels: a third of the distance.
+        assert dist(pinched["eye"], centre) == pytest.approx(dist(turned["eye"], centre) / 3, rel=1e-4)
+        v.artefact("viewer-touch-375x667.png")
+        assert not v.errors, v.errors
+    finally:
+        v.close()
