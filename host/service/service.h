@@ -70,6 +70,7 @@ struct LiveScene {
   const std::shared_ptr<const SceneSetup> setup;
   const Mesh& mesh;
   const std::string hash;
+  const Bounds bounds = mesh_bounds(mesh);  // info's, for the viewer's orbit centre
   const ImageScene image_scene;
   ImageCache image_cache;
 
@@ -167,6 +168,7 @@ class Service {
   nlohmann::json health_json() const;
   nlohmann::json info_json() const;
   const Limits& limits() const { return options_.limits; }
+  const std::string& scene_root() const { return options_.scene_root; }
 
   // Errors a transport answers by itself (HTTP: unknown route, bad token, too many
   // connections), so info counts them too.
