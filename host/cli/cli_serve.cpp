@@ -11,10 +11,10 @@
 #include "cli/cli_common.h"
 #include "core/errors.h"
 #include "service/fault_injection.h"
-#include "service/http_transport.h"
+#include "service/transport/http_transport.h"
 #include "service/service.h"
 #include "service/shutdown.h"
-#include "service/stdio_transport.h"
+#include "service/transport/stdio_transport.h"
 
 namespace vkpick::cli {
 

@@ -1,6 +1,6 @@
 # The picking service behind `vkpick serve`: protocol, device worker with batching, the
-# stdio and HTTP transports (cpp-httplib from Debian's libcpp-httplib-dev), GET /v1/image
-# and the viewer page it serves at GET /.
+# stdio and HTTP transports in transport/ (cpp-httplib from Debian's libcpp-httplib-dev),
+# GET /v1/image and the viewer page it serves at GET /.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)
 
@@ -11,12 +11,12 @@ add_library(vkpick_service STATIC
   fault_injection.cpp
   service.cpp
   shutdown.cpp
-  stdio_transport.cpp
-  access.cpp
-  connection_pool.cpp
-  deadline_server.cpp
   images.cpp
-  http_transport.cpp
+  transport/stdio_transport.cpp
+  transport/access.cpp
+  transport/connection_pool.cpp
+  transport/deadline_server.cpp
+  transport/http_transport.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/viewer_files.h)
 target_link_libraries(vkpick_service PUBLIC vkpick_host PkgConfig::HTTPLIB)
 set_target_properties(vkpick_service PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)

@@ -1,4 +1,4 @@
-#include "service/connection_pool.h"
+#include "service/transport/connection_pool.h"
 
 namespace vkpick::service {
 

@@ -1,4 +1,4 @@
-#include "service/stdio_transport.h"
+#include "service/transport/stdio_transport.h"
 
 #include <poll.h>
 #include <unistd.h>

@@ -1,4 +1,4 @@
-#include "service/access.h"
+#include "service/transport/access.h"
 
 #include <arpa/inet.h>
 

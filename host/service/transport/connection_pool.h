@@ -4,8 +4,8 @@
 // request is answered 503 "overloaded" and the connection closed without reading its
 // body. Past `backlog` waiting rejections the accept loop itself waits, and the kernel's
 // listen backlog holds (or refuses) further connections: memory stays bounded.
-#ifndef VKPICK_SERVICE_CONNECTION_POOL_H
-#define VKPICK_SERVICE_CONNECTION_POOL_H
+#ifndef VKPICK_SERVICE_TRANSPORT_CONNECTION_POOL_H
+#define VKPICK_SERVICE_TRANSPORT_CONNECTION_POOL_H
 
 #include <atomic>
 #include <condition_variable>
@@ -15,7 +15,7 @@
 #include <thread>
 #include <vector>
 
-#include "service/httplib_system.h"
+#include "service/transport/httplib_system.h"
 
 namespace vkpick::service {
 
@@ -43,4 +43,4 @@ class ConnectionPool final : public httplib::TaskQueue {
 
 }  // namespace vkpick::service
 
-#endif  // VKPICK_SERVICE_CONNECTION_POOL_H
+#endif  // VKPICK_SERVICE_TRANSPORT_CONNECTION_POOL_H

@@ -7,8 +7,8 @@
 // so a burst of lines is batched on the device; a writer thread answers them in order.
 // Reading stops at end of input, at a shutdown line or when shutdown is requested; every
 // line read by then is answered before this returns.
-#ifndef VKPICK_SERVICE_STDIO_TRANSPORT_H
-#define VKPICK_SERVICE_STDIO_TRANSPORT_H
+#ifndef VKPICK_SERVICE_TRANSPORT_STDIO_TRANSPORT_H
+#define VKPICK_SERVICE_TRANSPORT_STDIO_TRANSPORT_H
 
 #include "service/service.h"
 #include "service/shutdown.h"
@@ -19,4 +19,4 @@ void run_stdio(Service& service, Shutdown& shutdown, int in_fd = 0, int out_fd =
 
 }  // namespace vkpick::service
 
-#endif  // VKPICK_SERVICE_STDIO_TRANSPORT_H
+#endif  // VKPICK_SERVICE_TRANSPORT_STDIO_TRANSPORT_H

@@ -1,12 +1,12 @@
-#include "service/http_transport.h"
+#include "service/transport/http_transport.h"
 
 #include <iostream>
 #include <thread>
 
 #include "core/errors.h"
-#include "service/connection_pool.h"
-#include "service/deadline_server.h"
-#include "service/httplib_system.h"
+#include "service/transport/connection_pool.h"
+#include "service/transport/deadline_server.h"
+#include "service/transport/httplib_system.h"
 #include "service/images.h"
 #include "viewer_files.h"
 

@@ -7,13 +7,13 @@
 // With a token every request needs "Authorization: Bearer TOKEN" (compared in constant
 // time). Without one (loopback only) requests must carry a loopback Host header and no
 // foreign Origin, so a web page cannot reach the service through the user's browser.
-#ifndef VKPICK_SERVICE_HTTP_TRANSPORT_H
-#define VKPICK_SERVICE_HTTP_TRANSPORT_H
+#ifndef VKPICK_SERVICE_TRANSPORT_HTTP_TRANSPORT_H
+#define VKPICK_SERVICE_TRANSPORT_HTTP_TRANSPORT_H
 
 #include <chrono>
 #include <string>
 
-#include "service/access.h"
+#include "service/transport/access.h"
 #include "service/service.h"
 #include "service/shutdown.h"
 
@@ -32,4 +32,4 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown);
 
 }  // namespace vkpick::service
 
-#endif  // VKPICK_SERVICE_HTTP_TRANSPORT_H
+#endif  // VKPICK_SERVICE_TRANSPORT_HTTP_TRANSPORT_H

@@ -1,4 +1,4 @@
-#include "service/deadline_server.h"
+#include "service/transport/deadline_server.h"
 
 #include <netdb.h>
 #include <poll.h>

@@ -4,14 +4,14 @@
 // request's request line, headers and body must all arrive within `read_deadline` of its
 // first byte. Past it the reads fail, the request is answered 408 (request_timeout) and
 // the connection is closed. Everything else (parsing, routing, writing) is httplib's.
-#ifndef VKPICK_SERVICE_DEADLINE_SERVER_H
-#define VKPICK_SERVICE_DEADLINE_SERVER_H
+#ifndef VKPICK_SERVICE_TRANSPORT_DEADLINE_SERVER_H
+#define VKPICK_SERVICE_TRANSPORT_DEADLINE_SERVER_H
 
 #include <chrono>
 #include <functional>
 #include <string>
 
-#include "service/httplib_system.h"
+#include "service/transport/httplib_system.h"
 
 namespace vkpick::service {
 
@@ -34,4 +34,4 @@ class DeadlineServer final : public httplib::Server {
 
 }  // namespace vkpick::service
 
-#endif  // VKPICK_SERVICE_DEADLINE_SERVER_H
+#endif  // VKPICK_SERVICE_TRANSPORT_DEADLINE_SERVER_H

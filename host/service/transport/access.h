@@ -1,8 +1,8 @@
 // Who may talk to the HTTP service: the listen address (loopback unless --allow-remote),
 // the bearer token, and the checks that keep a loopback service from being driven by a
 // web page in the user's browser (DNS rebinding, cross-site requests).
-#ifndef VKPICK_SERVICE_ACCESS_H
-#define VKPICK_SERVICE_ACCESS_H
+#ifndef VKPICK_SERVICE_TRANSPORT_ACCESS_H
+#define VKPICK_SERVICE_TRANSPORT_ACCESS_H
 
 #include <string>
 #include <string_view>
@@ -36,4 +36,4 @@ bool is_loopback_origin(std::string_view origin);
 
 }  // namespace vkpick::service
 
-#endif  // VKPICK_SERVICE_ACCESS_H
+#endif  // VKPICK_SERVICE_TRANSPORT_ACCESS_H
