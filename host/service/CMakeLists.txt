@@ -1,11 +1,23 @@
-# The picking service behind `vkpick serve`: protocol, device worker with batching, the
-# stdio and HTTP transports in transport/ (cpp-httplib from Debian's libcpp-httplib-dev),
-# GET /v1/image and the viewer page it serves at GET /.
+# The picking service behind `vkpick serve`: protocol, the operations (ops/, one file
+# each), device worker with batching, the stdio and HTTP transports in transport/
+# (cpp-httplib from Debian's libcpp-httplib-dev) and the viewer page it serves at GET /.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)
 
 add_library(vkpick_service STATIC
   protocol.cpp
+  ops/fields.cpp
+  ops/parse.cpp
+  ops/pick.cpp
+  ops/cast.cpp
+  ops/select.cpp
+  ops/frame.cpp
+  ops/image.cpp
+  ops/camera.cpp
+  ops/info.cpp
+  ops/health.cpp
+  ops/shutdown.cpp
+  ops/reload.cpp
   out_root.cpp
   device_worker.cpp
   fault_injection.cpp

@@ -30,7 +30,34 @@ bool same_spec(const HitsSpec& a, const HitsSpec& b) {
          (a.mode != HitsSpec::Mode::all || a.max_hits == b.max_hits);
 }
 
+// Whether two small jobs share a dispatch: picks of one view, or casts, of one HitsSpec
+// (and one time of a moving scene).
+bool same_dispatch(const DeviceJob& a, const DeviceJob& b, bool moves) {
+  if (a.work.index() != b.work.index() || !same_spec(a.hits_spec(), b.hits_spec())) return false;
+  const auto* pixels = std::get_if<PixelsJob>(&a.work);
+  return (!pixels || same_view(pixels->view, std::get<PixelsJob>(b.work).view)) &&
+         (!moves || a.scene_time == b.scene_time);
+}
+
 }  // namespace
+
+std::size_t DeviceJob::ray_count() const {
+  return std::visit(
+      [](const auto& w) -> std::size_t {
+        using W = std::decay_t<decltype(w)>;
+        if constexpr (std::is_same_v<W, PixelsJob>) return w.pick.pixels.size();
+        if constexpr (std::is_same_v<W, RaysJob>) return w.cast.rays.size();
+        return 0;  // frames and selections are cast in pieces of their own
+      },
+      work);
+}
+
+const HitsSpec& DeviceJob::hits_spec() const {
+  static const HitsSpec nearest;
+  if (const auto* w = std::get_if<PixelsJob>(&work)) return w->pick.hits;
+  if (const auto* w = std::get_if<RaysJob>(&work)) return w->cast.hits;
+  return nearest;
+}
 
 DeviceWorker::DeviceWorker(CasterFactory factory, const Limits& limits, std::function<void()> on_give_up,
                            SceneMover mover)
@@ -88,9 +115,7 @@ std::future<DeviceResult> DeviceWorker::submit(DeviceJob job) {
 }
 
 void DeviceWorker::fail(DeviceJob& job, ErrorCode code, const std::string& message) {
-  DeviceResult r;
-  r.error = ServiceError(code, message);
-  job.done.set_value(std::move(r));
+  job.done.set_value(DeviceResult{ServiceError(code, message)});
 }
 
 DeviceStatus DeviceWorker::status() const {
@@ -158,10 +183,8 @@ void DeviceWorker::run() {
         }
       }
     }
-    if (alone && alone->kind == DeviceJob::Kind::select) {
-      run_select(std::move(alone));
-    } else if (alone) {
-      run_frame(std::move(alone));
+    if (alone) {
+      run_alone(std::move(alone));
     } else {
       run_small(std::move(batch));
     }
@@ -283,10 +306,7 @@ void DeviceWorker::run_small(std::vector<JobPtr> batch) {
   std::vector<std::vector<JobPtr*>> groups;
   for (JobPtr& job : live) {
     auto it = std::find_if(groups.begin(), groups.end(), [&](const std::vector<JobPtr*>& g) {
-      const DeviceJob& first = **g.front();
-      return first.kind == job->kind && same_spec(first.hits_spec(), job->hits_spec()) &&
-             (job->kind == DeviceJob::Kind::rays || same_view(first.view, job->view)) &&
-             (!mover_ || first.scene_time == job->scene_time);
+      return same_dispatch(**g.front(), *job, bool(mover_));
     });
     if (it == groups.end()) {
       groups.push_back({&job});
@@ -305,8 +325,9 @@ void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
     for (JobPtr* job : group) fail(**job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
     return;
   }
-  const bool rays = (*group.front())->kind == DeviceJob::Kind::rays;
-  const HitsSpec spec = (*group.front())->hits_spec();
+  const DeviceJob& first = **group.front();
+  const bool rays = std::holds_alternative<RaysJob>(first.work);
+  const HitsSpec spec = first.hits_spec();
   std::size_t total = 0, total_hits = 0;
   for (JobPtr* job : group) {
     total += (*job)->ray_count();
@@ -320,20 +341,25 @@ void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
     std::vector<glm::uvec2>& staged_pixels = stage_pick_.pixels;
     if (rays) {
       staged_rays.clear();
-      for (JobPtr* job : group) staged_rays.insert(staged_rays.end(), (*job)->cast.rays.begin(), (*job)->cast.rays.end());
+      for (JobPtr* job : group) {
+        const std::vector<gpu::Ray>& r = std::get<RaysJob>((*job)->work).cast.rays;
+        staged_rays.insert(staged_rays.end(), r.begin(), r.end());
+      }
     } else {
       staged_pixels.clear();
-      for (JobPtr* job : group)
-        staged_pixels.insert(staged_pixels.end(), (*job)->pick.pixels.begin(), (*job)->pick.pixels.end());
+      for (JobPtr* job : group) {
+        const std::vector<glm::uvec2>& p = std::get<PixelsJob>((*job)->work).pick.pixels;
+        staged_pixels.insert(staged_pixels.end(), p.begin(), p.end());
+      }
     }
     if (total > 0) {
-      at((*group.front())->scene_time);
+      at(first.scene_time);
       busy_since_ns_ = now_ns();
       ++dispatches_;
       if (rays) {
         execute(*caster_, stage_cast_, stage_hits_);
       } else {
-        execute(*caster_, (*group.front())->view, stage_pick_, stage_hits_);
+        execute(*caster_, std::get<PixelsJob>(first.work).view, stage_pick_, stage_hits_);
       }
       busy_since_ns_ = 0;
       rays_ += total;
@@ -359,12 +385,11 @@ void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
   }
   std::size_t offset = 0;
   for (JobPtr* job : group) {
-    DeviceResult r;
     const std::size_t n = (*job)->hit_count();
-    r.hits.assign(stage_hits_.begin() + static_cast<std::ptrdiff_t>(offset),
-                  stage_hits_.begin() + static_cast<std::ptrdiff_t>(offset + n));
+    std::vector<gpu::Hit> hits(stage_hits_.begin() + static_cast<std::ptrdiff_t>(offset),
+                               stage_hits_.begin() + static_cast<std::ptrdiff_t>(offset + n));
     offset += n;
-    (*job)->done.set_value(std::move(r));
+    (*job)->done.set_value(DeviceResult{std::move(hits)});
   }
 }
 
@@ -383,7 +408,7 @@ void DeviceWorker::between_pieces(const DeviceJob& job, const std::string& timeo
   busy_since_ns_ = now_ns();
 }
 
-bool DeviceWorker::run_alone(DeviceJob& job, const std::function<void()>& work) {
+bool DeviceWorker::run_pieces(DeviceJob& job, const std::function<void()>& work) {
   if (!device_ok()) {
     fail(job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
     return false;
@@ -409,41 +434,51 @@ bool DeviceWorker::run_alone(DeviceJob& job, const std::function<void()>& work) 
   return false;
 }
 
-void DeviceWorker::run_select(JobPtr job) {
-  DeviceResult result;
-  const bool done = run_alone(*job, [&] {
-    result.selection = execute(*caster_, job->area, job->select, job->triangle_object, [&] {
+void DeviceWorker::run_alone(JobPtr job) {
+  std::visit(
+      [&](auto& work) {
+        using W = std::decay_t<decltype(work)>;
+        if constexpr (std::is_same_v<W, SelectJob>) run_select(*job, work);
+        if constexpr (std::is_same_v<W, FrameJob>) run_frame(*job, work);
+      },
+      job->work);
+}
+
+void DeviceWorker::run_select(DeviceJob& job, SelectJob& select) {
+  Selection selection;
+  const bool done = run_pieces(job, [&] {
+    selection = execute(*caster_, select.area, select.select, select.triangle_object, [&] {
       busy_since_ns_ = 0;
       ++dispatches_;
-      between_pieces(*job, "the selection did not finish within the per-request time (--request-timeout-ms)");
+      between_pieces(job, "the selection did not finish within the per-request time (--request-timeout-ms)");
     });
     busy_since_ns_ = 0;
     ++dispatches_;
-    rays_ += result.selection.pixels;
+    rays_ += selection.pixels;
   });
-  if (done) job->done.set_value(std::move(result));
+  if (done) job.done.set_value(DeviceResult{std::move(selection)});
 }
 
-void DeviceWorker::run_frame(JobPtr job) {
+void DeviceWorker::run_frame(DeviceJob& job, FrameJob& frame) {
   FrameWork work;
   work.count = 1;
-  work.size = glm::uvec2(job->view.size);
-  work.view = [&](std::size_t) { return job->view; };
-  work.open = [&](std::size_t, const gpu::View&) { return std::move(job->sink); };
+  work.size = glm::uvec2(frame.view.size);
+  work.view = [&](std::size_t) { return frame.view; };
+  work.open = [&](std::size_t, const gpu::View&) { return std::move(frame.sink); };
   work.after_tile = [&](std::uint64_t pixels, bool last) {
     busy_since_ns_ = 0;
     ++dispatches_;
     rays_ += pixels;
     if (last) return;
-    between_pieces(*job, "the frame did not finish within the per-request time (--request-timeout-ms); nothing was written");
+    between_pieces(job, "the frame did not finish within the per-request time (--request-timeout-ms); nothing was written");
   };
-  DeviceResult result;
-  const bool done = run_alone(*job, [&] {
-    result.hit_count = execute_frames(*caster_, kFrameTile, work).hits;
+  FrameHits result;
+  const bool done = run_pieces(job, [&] {
+    result.hits = execute_frames(*caster_, kFrameTile, work).hits;
   });
   if (!done) return;
   ++frames_;
-  job->done.set_value(std::move(result));
+  job.done.set_value(DeviceResult{result});
 }
 
 }  // namespace vkpick::service

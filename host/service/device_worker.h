@@ -42,6 +42,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <variant>
 #include <vector>
 
 #include "core/caster.h"
@@ -55,36 +56,51 @@ namespace vkpick::service {
 
 using Clock = std::chrono::steady_clock;
 
+// A frame's count of pixels with a hit.
+struct FrameHits {
+  std::uint64_t hits = 0;
+};
+
+// What a job's dispatch gives: a pick's or a cast's hits (query().slots per pixel or ray,
+// in order), a selection, a frame's count; or why it failed.
 struct DeviceResult {
-  std::vector<gpu::Hit> hits;          // pixels, rays: query().slots per input, in order
-  std::uint64_t hit_count = 0;         // frame: pixels with a hit
-  Selection selection;                 // select
-  std::optional<ServiceError> error;
+  std::variant<std::vector<gpu::Hit>, Selection, FrameHits, ServiceError> value;
+  const ServiceError* error() const { return std::get_if<ServiceError>(&value); }
+};
+
+// The device's part of each operation that casts, as validate left it.
+struct PixelsJob {  // a pick
+  gpu::View view{};
+  PickRequest pick;
+};
+struct RaysJob {  // a cast
+  CastRequest cast;
+};
+struct SelectJob {  // a selection, with the area validate returned
+  SelectRequest select;
+  SelectArea area{};
+  std::span<const std::uint32_t> triangle_object;  // the scene's mesh's
+};
+struct FrameJob {  // a frame file or an image's pictures
+  gpu::View view{};
+  // Where its hits go; write_rows and commit may throw ServiceError (io_error, exists).
+  std::unique_ptr<FrameSink> sink;
 };
 
 struct DeviceJob {
-  enum class Kind { pixels, rays, frame, select };
-  Kind kind = Kind::pixels;
-  gpu::View view{};                    // pixels, frame: what validate returned
-  PickRequest pick;                    // pixels (validated)
-  CastRequest cast;                    // rays (validated)
-  // frame: where its hits go; write_rows and commit may throw ServiceError (io_error,
-  // exists).
-  std::unique_ptr<FrameSink> sink;
-  SelectRequest select;                // select (validated), with what validate returned
-  SelectArea area{};
-  std::span<const std::uint32_t> triangle_object;  // select: the scene's mesh's
+  std::variant<PixelsJob, RaysJob, SelectJob, FrameJob> work;
   Clock::time_point deadline;
   // A moving scene's time for this job (its request's "time"); unused for a static scene.
   double scene_time = 0;
   std::promise<DeviceResult> done;
 
-  std::size_t ray_count() const { return kind == Kind::rays ? cast.rays.size() : pick.pixels.size(); }
-  const HitsSpec& hits_spec() const { return kind == Kind::rays ? cast.hits : pick.hits; }
-  // The hits its answer takes (a list's rays take several): what a batch is bounded by.
+  // Picks and casts: their pixels or rays, what each answers, and the hits their answer
+  // takes (a list's rays take several): what a batch is bounded by.
+  std::size_t ray_count() const;
+  const HitsSpec& hits_spec() const;
   std::size_t hit_count() const { return ray_count() * hits_spec().query().slots; }
   // Frames and selections run alone, in pieces; picks and casts are batched together.
-  bool alone() const { return kind == Kind::frame || kind == Kind::select; }
+  bool alone() const { return std::holds_alternative<SelectJob>(work) || std::holds_alternative<FrameJob>(work); }
 };
 
 // ok: answering; recovering: the device was lost and a new one is being made; failed:
@@ -140,14 +156,17 @@ class DeviceWorker {
   void take_small(std::vector<JobPtr>& batch, std::size_t& rays);
   void run_small(std::vector<JobPtr> batch);
   void dispatch_group(std::vector<JobPtr*>& group);
-  void run_frame(JobPtr job);
-  void run_select(JobPtr job);
+  // A job that runs alone (alone()), in pieces: a selection chunk by chunk, a frame tile
+  // by tile.
+  void run_alone(JobPtr job);
+  void run_select(DeviceJob& job, SelectJob& select);
+  void run_frame(DeviceJob& job, FrameJob& frame);
   // Between the pieces of a job that runs alone: its deadline, then the small jobs that
   // queued up behind it. Throws ServiceError to abandon it.
   void between_pieces(const DeviceJob& job, const std::string& timeout_message);
   // Runs `work` for a job that runs alone (a frame, a selection) once the device is up and
   // the job's deadline not past; fails the job and returns false when it throws.
-  bool run_alone(DeviceJob& job, const std::function<void()>& work);
+  bool run_pieces(DeviceJob& job, const std::function<void()>& work);
   void fail(DeviceJob& job, ErrorCode code, const std::string& message);
   // Maps a failed dispatch to the code its requests get, noting device state.
   ErrorCode note_failure(const std::exception& e, std::string& message);

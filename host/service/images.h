@@ -1,4 +1,5 @@
-// GET /v1/image: the query it takes, and the small cache of recent frames' pictures.
+// GET /v1/image's pictures (ops/image.cpp): a frame's four PNGs, and the small cache of
+// recent frames' pictures.
 //
 // A frame's pictures are rendered through the request layer (a FrameRequest validated
 // against the camera, cast by the frame executor on the device worker) into the same
@@ -10,11 +11,8 @@
 
 #include <array>
 #include <cstdint>
-#include <map>
 #include <memory>
 #include <mutex>
-#include <optional>
-#include <string>
 #include <vector>
 
 #include "core/camera.h"
@@ -22,20 +20,8 @@
 
 namespace vkpick::service {
 
-// The largest width or height an image request may ask for.
-inline constexpr std::uint32_t kMaxImageSide = 4096;
 // Frames whose pictures the cache keeps.
 inline constexpr std::size_t kImageCacheFrames = 8;
-
-struct ImageQuery {
-  double time = 0;
-  ImageKind kind = ImageKind::shaded;
-  std::optional<std::uint32_t> width, height;  // the camera's viewport when not given
-};
-
-// The query string's parameters (time, kind, width, height; each at most once). Throws
-// ServiceError: bad_request naming the parameter, too_large for a side past kMaxImageSide.
-ImageQuery parse_image_query(const std::multimap<std::string, std::string>& params);
 
 // Every kind of one frame, in the order of kImageKinds.
 inline constexpr std::array<ImageKind, 4> kImageKinds{ImageKind::ids, ImageKind::objects, ImageKind::depth,

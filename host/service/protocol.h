@@ -13,16 +13,11 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <variant>
-#include <vector>
 
-#include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
-#include "core/camera.h"
-#include "core/requests.h"
 #include "service/limits.h"
-#include "shared/types.h"
+#include "service/ops/ops.h"
 
 namespace vkpick::service {
 
@@ -63,30 +58,12 @@ struct ServiceError : std::runtime_error {
   ErrorCode code;
 };
 
-enum class Op { pick, cast, camera, frame, info, health, shutdown, select };
-inline constexpr std::size_t kOps = static_cast<std::size_t>(Op::select) + 1;
-const char* op_name(Op op);
 std::optional<Op> op_from_name(std::string_view name);
 
-// Picks, casts and selections are the request layer's own requests (core/requests.h); the
-// protocol maps JSON onto them. Casts are validated here (they need no camera); picks,
-// selections and frames by the service against the camera current when they arrive.
-struct CameraRequest {
-  CameraSpec camera;                 // checked by parse_camera
-};
-struct FrameFileRequest {
-  FrameRequest frame;
-  std::string path;                  // relative to --out-root; checked by OutRoot
-  bool overwrite = false;
-};
-struct NoBody {};
-
 struct Request {
-  Op op = Op::health;
-  nlohmann::json id;                 // null when the request had none
-  std::variant<NoBody, PickRequest, CastRequest, CameraRequest, FrameFileRequest, SelectRequest> body;
-  // A cast's "time": when a moving scene is cast (pick, select and frame carry theirs).
-  double cast_time = 0;
+  nlohmann::json id;  // null when the request had none
+  Operation operation;
+  Op op() const { return op_of(operation); }
 };
 
 // A request line or body: the request, or the error to answer with whatever id could be

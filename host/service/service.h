@@ -1,6 +1,6 @@
 // The service core behind both transports: the mesh, the current camera, the device
 // worker, counters and uptime. A transport turns bytes into a Parsed request, submits it
-// and writes the Response it waits for.
+// and writes the Response it waits for; what each op does is its type's (ops/ops.h).
 //
 // Ordering: a request takes its camera when it is submitted, so over stdio a pick after a
 // camera line sees the new camera even though the pick is batched with others later.
@@ -26,6 +26,7 @@
 #include "service/device_worker.h"
 #include "service/images.h"
 #include "service/limits.h"
+#include "service/ops/ops.h"
 #include "service/out_root.h"
 #include "service/protocol.h"
 
@@ -87,6 +88,16 @@ struct Response {
 
 class Service;
 
+// A request as the service accepted it: what its op's submit and answer see.
+struct Accepted {
+  Service* service = nullptr;
+  nlohmann::json id;
+  std::shared_ptr<LiveScene> scene;  // the scene it is answered from
+  Clock::time_point deadline{};
+  // The error response with the request's id (counted in info).
+  Response error(ErrorCode code, const std::string& message) const;
+};
+
 // GET /v1/image's answer: the PNG, or the error response.
 struct ImageAnswer {
   std::shared_ptr<const FramePictures> pictures;  // null on error
@@ -94,7 +105,7 @@ struct ImageAnswer {
   bool cached = false;
 };
 
-// A submitted request: ready at once, or waiting for the device.
+// A submitted request: answered at once, or waiting for the device.
 class Pending {
  public:
   // The response; waits at most until the request's deadline, then answers timeout.
@@ -102,35 +113,18 @@ class Pending {
 
  private:
   friend class Service;
-
-// GET /v1/image's answer: the PNG, or the error response.
-struct ImageAnswer {
-  std::shared_ptr<const FramePictures> pictures;  // null on error
-  std::optional<Response> error;
-  bool cached = false;
-};
-  Service* service_ = nullptr;
-  std::shared_ptr<LiveScene> scene_;  // the scene it was accepted on
-  Op op_ = Op::health;
-  nlohmann::json id_;
+  Accepted accepted_;
   std::optional<Response> ready_;
+  // Waiting for the device: the op (with what its answer needs) and the job's result.
+  Operation operation_;
   std::future<DeviceResult> future_;
-  Clock::time_point deadline_{};
-  // What formatting the device's hits needs.
-  gpu::View view_{};
-  PickRequest pick_;  // a pick: its pixels and time
-  std::shared_ptr<const Mesh> mesh_;  // pick, cast, select: the triangles at its time
-  HitsSpec cast_hits_;  // a cast: what it asked per ray
-  double time_ = 0;   // a frame
-
-  std::string path_;
-  glm::uvec2 size_{};
 };
 
 class Service {
  public:
-  // make_caster makes the device's caster from the host's copy of the scene: once now,
-  // and again whenever the device is lost (docs/service.md, "Recovery").
+  // make_scene makes each scene's caster factory, which makes the device's caster from the
+  // host's copy of the scene: once at the start, and again whenever the device is lost
+  // (docs/service.md, "Recovery").
   Service(SceneSetup scene, CameraSpec camera, SceneFactory make_scene, ServiceOptions options);
   ~Service();
 
@@ -139,8 +133,8 @@ class Service {
 
   // The pictures of the frame at q.time of the current camera (q.width x q.height when
   // given), from the cache or cast on the device and waited for (at most the per-request
-  // time).
-  ImageAnswer image(const ImageQuery& q);
+  // time). ops/image.cpp.
+  ImageAnswer image(const ImageOp& q);
 
   // From now on requests are answered shutting_down; work already queued is finished.
   void begin_shutdown();
@@ -159,28 +153,34 @@ class Service {
   // keeps serving) when the new one cannot be put on the device. Returns the new hash.
   std::string reload(SceneSetup scene, std::optional<CameraSpec> camera);
   // PUT /v1/scene: {"mesh": PATH, "camera": CAMERA or PATH} with paths under
-  // --scene-root (docs/service.md, "Reload").
+  // --scene-root (docs/service.md, "Reload"). ops/reload.cpp.
   Response reload_request(std::string_view body);
   std::string mesh_hash() const { return scene()->hash; }
 
-  nlohmann::json health_json() const;
-  nlohmann::json info_json() const;
+  nlohmann::json health_json() const;  // ops/health.cpp
+  nlohmann::json info_json() const;    // ops/info.cpp
   const Limits& limits() const { return options_.limits; }
+  const ServiceOptions& options() const { return options_; }
 
   // Errors a transport answers by itself (HTTP: unknown route, bad token, too many
   // connections), so info counts them too.
   void count_error(ErrorCode code);
+  // The error response, counted.
+  Response error(const nlohmann::json& id, ErrorCode code, const std::string& message);
+
+  // What the ops ask of the service (ops/).
+  // The scene and the camera of one moment (a reload swaps both together).
+  struct Moment {
+    std::shared_ptr<LiveScene> scene;
+    std::shared_ptr<const CameraSpec> camera;
+  };
+  Moment moment() const;
+  void set_camera(std::shared_ptr<const CameraSpec> camera);
+  const OutRoot* out_root() const { return out_root_.get(); }  // null without --out-root
 
  private:
   friend class Pending;
   Response finish(Pending& p);
-  Response error(const nlohmann::json& id, ErrorCode code, const std::string& message);
-  Response ok(nlohmann::json body);
-  Pending ready(Pending& p, Response r);
-  Pending submit_pick(Pending p, PickRequest& req);
-  Pending submit_cast(Pending p, CastRequest& req, double time);
-  Pending submit_frame(Pending p, FrameFileRequest& req);
-  Pending submit_select(Pending p, SelectRequest& req);
   std::shared_ptr<const CameraSpec> camera() const;
   std::shared_ptr<LiveScene> scene() const;
 

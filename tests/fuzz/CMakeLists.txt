@@ -24,7 +24,8 @@ add_library(fuzz_host STATIC
   "${host}/core/mesh.cpp" "${host}/io/mesh_io.cpp" "${host}/io/obj_reader.cpp" "${host}/io/ply_reader.cpp"
   "${host}/io/stl_reader.cpp" "${host}/io/gltf_reader.cpp" "${host}/core/builtin_scenes.cpp"
   "${host}/core/camera.cpp" "${host}/io/json_input.cpp" "${host}/io/json_text.cpp"
-  "${host}/service/protocol.cpp" "${host}/core/requests.cpp" "${host}/core/errors.cpp"
+  "${host}/service/protocol.cpp" "${host}/service/ops/fields.cpp" "${host}/service/ops/parse.cpp"
+  "${host}/core/requests.cpp" "${host}/core/errors.cpp"
   "${host}/core/scene_graph.cpp" "${host}/core/animation.cpp" "${host}/core/gltf_camera.cpp"
   "${host}/core/scene_instances.cpp")
 # (engine/include for the engine's C types that scene_instances.h names; nothing of the

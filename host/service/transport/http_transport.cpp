@@ -174,9 +174,9 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
 
   // GET /v1/image: the PNG of a frame (docs/service.md).
   server.Get("/v1/image", [&service](const httplib::Request& req, httplib::Response& res) {
-    ImageQuery q;
+    ImageOp q;
     try {
-      q = parse_image_query(req.params);
+      q = ImageOp::parse(req.params);
     } catch (const ServiceError& e) {
       send_error(service, res, e.code, e.what());
       return;

@@ -85,7 +85,7 @@ void run_stdio(Service& service, Shutdown& shutdown, int in_fd, int out_fd) {
 
   auto answer_line = [&](std::string_view line) -> bool {  // false: stop reading
     Parsed parsed = parse_line(line, limits);
-    const bool stop = parsed.request && parsed.request->op == Op::shutdown;
+    const bool stop = parsed.request && parsed.request->op() == Op::shutdown;
     answers.push(service.submit(std::move(parsed)));
     return !stop;
   };

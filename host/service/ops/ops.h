@@ -1,0 +1,189 @@
+// The service's operations (docs/service.md): one type per op, holding what its request
+// asked and, once submitted, what its answer needs.
+//
+// A stdio line or HTTP body is parsed (protocol.h) into one alternative of Operation and
+// carried as it is: Service::submit visits it (each op's submit validates it against the
+// scene and camera of the moment and answers at once, or makes the device job), Pending
+// keeps it while the device works, and Service::finish visits it again (each device op's
+// answer turns the device's result into the response). Each op's submit and answer are in
+// ops/<op>.cpp; the bodies of the JSON ops are parsed in ops/parse.cpp, which the parser's
+// fuzz target builds without the service (tests/fuzz). Image and reload are HTTP only
+// (a PNG answer; a scene swap) and are entered through Service::image and
+// Service::reload_request with their own types below.
+#ifndef VKPICK_SERVICE_OPS_OPS_H
+#define VKPICK_SERVICE_OPS_OPS_H
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <variant>
+
+#include <glm/glm.hpp>
+#include <nlohmann/json.hpp>
+
+#include "core/camera.h"
+#include "core/requests.h"
+#include "frames/frame_images.h"
+#include "service/limits.h"
+#include "shared/types.h"
+
+namespace vkpick::service {
+
+struct Accepted;      // service.h: a request as the service took it
+struct Response;      // service.h
+struct DeviceJob;     // device_worker.h
+struct DeviceResult;  // device_worker.h
+
+// The JSON ops, in the order of Operation's alternatives (a counter each in info).
+enum class Op { pick, cast, camera, frame, info, health, shutdown, select };
+
+// What a device op's submit gives: the answer at once (a refusal), or its device job.
+using Submitted = std::variant<Response, DeviceJob>;
+
+struct PickOp {
+  static constexpr Op kOp = Op::pick;
+  static constexpr const char* kName = "pick";
+  static constexpr bool kAnswersWhileShuttingDown = false;
+  PickRequest request;
+  // Kept by submit for the answer: the view its pixels were cast in, the triangles at its
+  // time.
+  gpu::View view{};
+  std::shared_ptr<const Mesh> mesh;
+
+  static PickOp parse(const nlohmann::json& body, const Limits& limits, bool http);
+  Submitted submit(Accepted& a);
+  Response answer(const Accepted& a, DeviceResult r) const;
+};
+
+struct CastOp {
+  static constexpr Op kOp = Op::cast;
+  static constexpr const char* kName = "cast";
+  static constexpr bool kAnswersWhileShuttingDown = false;
+  CastRequest request;  // validated by parse: rays need no camera
+  double time = 0;      // when a moving scene is cast
+  std::shared_ptr<const Mesh> mesh;  // kept by submit: the triangles at `time`
+
+  static CastOp parse(const nlohmann::json& body, const Limits& limits, bool http);
+  Submitted submit(Accepted& a);
+  Response answer(const Accepted& a, DeviceResult r) const;
+};
+
+// Replaces the service's camera (a camera file's object; the whole body over HTTP).
+struct CameraOp {
+  static constexpr Op kOp = Op::camera;
+  static constexpr const char* kName = "camera";
+  static constexpr bool kAnswersWhileShuttingDown = false;
+  CameraSpec camera;  // checked by parse_camera
+
+  static CameraOp parse(const nlohmann::json& body, const Limits& limits, bool http);
+  Response submit(Accepted& a);
+};
+
+// Casts every pixel and writes the frame's NPY file under --out-root.
+struct FrameOp {
+  static constexpr Op kOp = Op::frame;
+  static constexpr const char* kName = "frame";
+  static constexpr bool kAnswersWhileShuttingDown = false;
+  FrameRequest frame;
+  std::string path;  // relative to --out-root; checked by OutRoot
+  bool overwrite = false;
+  glm::uvec2 size{};  // kept by submit: the camera's viewport
+
+  static FrameOp parse(const nlohmann::json& body, const Limits& limits, bool http);
+  Submitted submit(Accepted& a);
+  Response answer(const Accepted& a, DeviceResult r) const;
+};
+
+// Liveness and introspection answer during shutdown and while the device hangs.
+struct InfoOp {
+  static constexpr Op kOp = Op::info;
+  static constexpr const char* kName = "info";
+  static constexpr bool kAnswersWhileShuttingDown = true;
+  static InfoOp parse(const nlohmann::json& body, const Limits& limits, bool http);
+  Response submit(Accepted& a);
+};
+
+struct HealthOp {
+  static constexpr Op kOp = Op::health;
+  static constexpr const char* kName = "health";
+  static constexpr bool kAnswersWhileShuttingDown = true;
+  static HealthOp parse(const nlohmann::json& body, const Limits& limits, bool http);
+  Response submit(Accepted& a);
+};
+
+struct ShutdownOp {
+  static constexpr Op kOp = Op::shutdown;
+  static constexpr const char* kName = "shutdown";
+  static constexpr bool kAnswersWhileShuttingDown = false;
+  static ShutdownOp parse(const nlohmann::json& body, const Limits& limits, bool http);
+  Response submit(Accepted& a);
+};
+
+struct SelectOp {
+  static constexpr Op kOp = Op::select;
+  static constexpr const char* kName = "select";
+  static constexpr bool kAnswersWhileShuttingDown = false;
+  SelectRequest request;
+  std::shared_ptr<const Mesh> mesh;  // kept by submit: the triangles at its time
+
+  static SelectOp parse(const nlohmann::json& body, const Limits& limits, bool http);
+  Submitted submit(Accepted& a);
+  Response answer(const Accepted& a, DeviceResult r) const;
+};
+
+using Operation = std::variant<PickOp, CastOp, CameraOp, FrameOp, InfoOp, HealthOp, ShutdownOp, SelectOp>;
+inline constexpr std::size_t kOps = std::variant_size_v<Operation>;
+
+namespace detail {
+template <std::size_t... I>
+constexpr bool ops_in_order(std::index_sequence<I...>) {
+  return ((std::variant_alternative_t<I, Operation>::kOp == static_cast<Op>(I)) && ...);
+}
+template <std::size_t... I>
+constexpr std::array<const char*, kOps> op_names(std::index_sequence<I...>) {
+  return {std::variant_alternative_t<I, Operation>::kName...};
+}
+}  // namespace detail
+static_assert(detail::ops_in_order(std::make_index_sequence<kOps>()), "Operation's alternatives follow Op");
+
+inline constexpr std::array<const char*, kOps> kOpNames = detail::op_names(std::make_index_sequence<kOps>());
+inline const char* op_name(Op op) { return kOpNames[static_cast<std::size_t>(op)]; }
+inline Op op_of(const Operation& operation) { return static_cast<Op>(operation.index()); }
+
+// The body of a request for `op` (a stdio line's object, or an HTTP body: `http`), checked
+// field by field. Throws ServiceError naming the bad field.
+Operation parse_operation(Op op, const nlohmann::json& body, const Limits& limits, bool http);
+
+// The largest width or height an image request may ask for.
+inline constexpr std::uint32_t kMaxImageSide = 4096;
+
+// GET /v1/image?time=T&kind=K[&width=W&height=H]: the picture of the frame at T of the
+// current camera, at another viewport when given (ops/image.cpp).
+struct ImageOp {
+  double time = 0;
+  ImageKind kind = ImageKind::shaded;
+  std::optional<std::uint32_t> width, height;  // the camera's viewport when not given
+
+  // The query string's parameters (each at most once). Throws ServiceError: bad_request
+  // naming the parameter, too_large for a side past kMaxImageSide.
+  static ImageOp parse(const std::multimap<std::string, std::string>& params);
+};
+
+// PUT /v1/scene: {"mesh": PATH, "camera": CAMERA or PATH} with paths under --scene-root
+// (ops/reload.cpp).
+struct ReloadOp {
+  std::string mesh;
+  nlohmann::json camera;  // a path, a camera object, or null: the current camera stays
+
+  // The body's fields (mesh a string; no unknown field). Throws ServiceError.
+  static ReloadOp parse(const nlohmann::json& body);
+};
+
+}  // namespace vkpick::service
+
+#endif  // VKPICK_SERVICE_OPS_OPS_H
