@@ -93,26 +93,43 @@ constexpr Route kRoutes[] = {
     {"/v1/shutdown", "POST", Op::shutdown},
 };
 
-}  // namespace
+// One HTTP server's handlers, from admission to the error bodies; lives while the server
+// serves. A new JSON op is a row of kRoutes; a check of every request before its body is
+// read (its framing too) belongs in admit.
+class Api {
+ public:
+  Api(Service& service, const HttpOptions& options)
+      : service_(service),
+        options_(options),
+        limits_(service.limits()),
+        late_message_("the request did not arrive whole within " + std::to_string(options.read_deadline.count()) +
+                      " ms of its first byte (--read-deadline-ms)") {}
 
-void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) {
-  const Limits& limits = service.limits();
-  const std::string late_message = "the request did not arrive whole within " +
-                                   std::to_string(options.read_deadline.count()) +
-                                   " ms of its first byte (--read-deadline-ms)";
-  DeadlineServer server(options.read_deadline, [&service, late_message] {
-    service.count_error(ErrorCode::request_timeout);
-    return dump(error_response(nullptr, ErrorCode::request_timeout, late_message)) + "\n";
-  });
-  server.new_task_queue = [&] { return new ConnectionPool(limits.max_connections, kRejectBacklog); };
-  server.set_payload_max_length(limits.max_request_bytes);
-  server.set_read_timeout(5, 0);
-  server.set_write_timeout(5, 0);
-  server.set_keep_alive_timeout(2);
-  server.set_keep_alive_max_count(10000);
-  server.set_tcp_nodelay(true);
+  // The 408 body of a request that did not arrive whole (DeadlineServer).
+  std::string late_body() const {
+    service_.count_error(ErrorCode::request_timeout);
+    return dump(error_response(nullptr, ErrorCode::request_timeout, late_message_)) + "\n";
+  }
 
-  server.set_pre_routing_handler([&](const httplib::Request& req, httplib::Response& res) {
+  void install(httplib::Server& server) {
+    server.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+      return admit(req, res);
+    });
+    add_op_routes(server);
+    add_scene_route(server);
+    add_image_route(server);
+    add_viewer_routes(server);
+    server.set_error_handler([this](const httplib::Request& req, httplib::Response& res) { on_error(req, res); });
+    server.set_exception_handler([this](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
+      on_exception(res, ep);
+    });
+  }
+
+ private:
+  // Every request, before routing and before its body is read: the security headers, then
+  // past --max-connections 503, then the bearer token or (without one) loopback Host and
+  // Origin headers.
+  httplib::Server::HandlerResponse admit(const httplib::Request& req, httplib::Response& res) {
     using H = httplib::Server::HandlerResponse;
     res.set_header("Content-Security-Policy", kContentSecurityPolicy);
     res.set_header("X-Content-Type-Options", "nosniff");
@@ -121,95 +138,103 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
     const bool page = req.method == "GET" && viewer_file(req.path) != nullptr;
     if (ConnectionPool::rejecting()) {
       res.set_header("Connection", "close");
-      send_error(service, res, ErrorCode::overloaded,
-                 "more than " + std::to_string(limits.max_connections) +
+      send_error(service_, res, ErrorCode::overloaded,
+                 "more than " + std::to_string(limits_.max_connections) +
                      " connections at once (--max-connections); retry later");
       return H::Handled;
     }
-    if (!options.token.empty()) {
+    if (!options_.token.empty()) {
       if (page) return H::Unhandled;
       const std::string auth = req.get_header_value("Authorization");
-      if (!constant_time_equal(bearer_token(auth), options.token)) {
+      if (!constant_time_equal(bearer_token(auth), options_.token)) {
         res.set_header("WWW-Authenticate", "Bearer");
-        send_error(service, res, ErrorCode::unauthorized, "missing or wrong bearer token");
+        send_error(service_, res, ErrorCode::unauthorized, "missing or wrong bearer token");
         return H::Handled;
       }
     } else if (!is_loopback_host_header(req.get_header_value("Host")) ||
                !is_loopback_origin(req.get_header_value("Origin"))) {
-      send_error(service, res, ErrorCode::forbidden,
-                 "a loopback service answers only loopback Host and Origin headers");
+      send_error(service_, res, ErrorCode::forbidden, "a loopback service answers only loopback Host and Origin headers");
       return H::Handled;
     }
     return H::Unhandled;
-  });
+  }
 
-  for (const Route& route : kRoutes) {
-    const Op op = route.op;
-    auto handler = [&service, &options, op](const httplib::Request& req, httplib::Response& res) {
-      if (op == Op::shutdown && options.token.empty()) {
-        send_error(service, res, ErrorCode::forbidden,
-                   "shutdown over HTTP needs the service to run with --token; stop it with SIGTERM");
-        return;
-      }
-      send(res, service.handle(parse_body(op, req.body, service.limits())));
-      if (op == Op::shutdown) res.set_header("Connection", "close");
-    };
-    const std::string method = route.method;
-    if (method == "GET") server.Get(route.path, handler);
-    if (method == "POST") server.Post(route.path, handler);
-    if (method == "PUT") server.Put(route.path, handler);
-    refuse_other_methods(server, service, route.path, method);
+  // The JSON ops: the body parsed for the route's op, submitted and waited for.
+  void add_op_routes(httplib::Server& server) {
+    for (const Route& route : kRoutes) {
+      const Op op = route.op;
+      auto handler = [this, op](const httplib::Request& req, httplib::Response& res) {
+        if (op == Op::shutdown && options_.token.empty()) {
+          send_error(service_, res, ErrorCode::forbidden,
+                     "shutdown over HTTP needs the service to run with --token; stop it with SIGTERM");
+          return;
+        }
+        send(res, service_.handle(parse_body(op, req.body, limits_)));
+        if (op == Op::shutdown) res.set_header("Connection", "close");
+      };
+      const std::string method = route.method;
+      if (method == "GET") server.Get(route.path, handler);
+      if (method == "POST") server.Post(route.path, handler);
+      if (method == "PUT") server.Put(route.path, handler);
+      refuse_other_methods(server, service_, route.path, method);
+    }
   }
 
   // PUT /v1/scene: reload the scene from under --scene-root (docs/service.md, "Reload").
-  server.Put("/v1/scene", [&service, &options](const httplib::Request& req, httplib::Response& res) {
-    if (options.token.empty()) {
-      send_error(service, res, ErrorCode::forbidden,
-                 "scene reload over HTTP needs the service to run with --token; send it SIGHUP instead");
-      return;
-    }
-    send(res, service.reload_request(req.body));
-  });
-  refuse_other_methods(server, service, "/v1/scene", "PUT");
-
-  // GET /v1/image: the PNG of a frame (docs/service.md).
-  server.Get("/v1/image", [&service](const httplib::Request& req, httplib::Response& res) {
-    ImageOp q;
-    try {
-      q = ImageOp::parse(req.params);
-    } catch (const ServiceError& e) {
-      send_error(service, res, e.code, e.what());
-      return;
-    }
-    const ImageAnswer a = service.image(q);
-    if (a.error) return send(res, *a.error);
-    const std::vector<std::uint8_t>& png = a.pictures->of(q.kind);
-    res.set_header("Cache-Control", "no-store");
-    res.set_header("X-Vkpick-Cache", a.cached ? "hit" : "miss");
-    res.set_content(reinterpret_cast<const char*>(png.data()), png.size(), "image/png");
-  });
-  refuse_other_methods(server, service, "/v1/image", "GET");
-
-  // The viewer page and its files.
-  for (const embedded::File& f : embedded::kEmbeddedFiles) {
-    auto serve = [&f](const httplib::Request&, httplib::Response& res) {
-      res.set_header("Cache-Control", "no-cache");
-      res.set_content(reinterpret_cast<const char*>(f.data), f.size, content_type(f.path));
-    };
-    server.Get(literal_pattern(f.path), serve);
-    if (std::string(f.path) == "/index.html") server.Get("/", serve);
+  void add_scene_route(httplib::Server& server) {
+    server.Put("/v1/scene", [this](const httplib::Request& req, httplib::Response& res) {
+      if (options_.token.empty()) {
+        send_error(service_, res, ErrorCode::forbidden,
+                   "scene reload over HTTP needs the service to run with --token; send it SIGHUP instead");
+        return;
+      }
+      send(res, service_.reload_request(req.body));
+    });
+    refuse_other_methods(server, service_, "/v1/scene", "PUT");
   }
 
-  // Statuses httplib sets itself (no route, body past the limit, malformed request) get
-  // a JSON body too; responses that already have one are left alone.
-  server.set_error_handler([&](const httplib::Request& req, httplib::Response& res) {
+  // GET /v1/image: the PNG of a frame (docs/service.md).
+  void add_image_route(httplib::Server& server) {
+    server.Get("/v1/image", [this](const httplib::Request& req, httplib::Response& res) {
+      ImageOp q;
+      try {
+        q = ImageOp::parse(req.params);
+      } catch (const ServiceError& e) {
+        send_error(service_, res, e.code, e.what());
+        return;
+      }
+      const ImageAnswer a = service_.image(q);
+      if (a.error) return send(res, *a.error);
+      const std::vector<std::uint8_t>& png = a.pictures->of(q.kind);
+      res.set_header("Cache-Control", "no-store");
+      res.set_header("X-Vkpick-Cache", a.cached ? "hit" : "miss");
+      res.set_content(reinterpret_cast<const char*>(png.data()), png.size(), "image/png");
+    });
+    refuse_other_methods(server, service_, "/v1/image", "GET");
+  }
+
+  // The viewer page and its files.
+  static void add_viewer_routes(httplib::Server& server) {
+    for (const embedded::File& f : embedded::kEmbeddedFiles) {
+      auto serve = [&f](const httplib::Request&, httplib::Response& res) {
+        res.set_header("Cache-Control", "no-cache");
+        res.set_content(reinterpret_cast<const char*>(f.data), f.size, content_type(f.path));
+      };
+      server.Get(literal_pattern(f.path), serve);
+      if (std::string(f.path) == "/index.html") server.Get("/", serve);
+    }
+  }
+
+  // Statuses httplib sets itself (no route, body past the limit, malformed request) get a
+  // JSON body too; responses that already have one are left alone.
+  void on_error(const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty()) return;
     ErrorCode code = ErrorCode::bad_request;
     std::string message = "malformed HTTP request";
     if (DeadlineServer::request_read_expired()) {
       // httplib says 400 for a request it could not read whole; this one was too slow.
       code = ErrorCode::request_timeout;
-      message = late_message;
+      message = late_message_;
       res.status = http_status(code);
       res.set_header("Connection", "close");
     } else if (res.status == 404) {
@@ -219,16 +244,17 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
                 "POST /v1/frame, GET /v1/image, GET /v1/info, GET /v1/health, POST /v1/shutdown)";
     } else if (res.status == 413) {
       code = ErrorCode::too_large;
-      message = "request body past " + std::to_string(limits.max_request_bytes) + " bytes (--max-request-bytes)";
+      message = "request body past " + std::to_string(limits_.max_request_bytes) + " bytes (--max-request-bytes)";
     } else if (res.status >= 500) {
       code = ErrorCode::internal;
       message = "internal error";
     }
     const int status = res.status;
-    send_error(service, res, code, message);
+    send_error(service_, res, code, message);
     res.status = status;
-  });
-  server.set_exception_handler([&](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
+  }
+
+  void on_exception(httplib::Response& res, std::exception_ptr ep) {
     std::string message = "internal error";
     try {
       if (ep) std::rethrow_exception(ep);
@@ -236,9 +262,17 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
       message = e.what();
     } catch (...) {
     }
-    send_error(service, res, ErrorCode::internal, message);
-  });
+    send_error(service_, res, ErrorCode::internal, message);
+  }
 
+  Service& service_;
+  const HttpOptions& options_;
+  const Limits& limits_;
+  const std::string late_message_;
+};
+
+// Binds the address (port 0: any free one) and logs it. RuntimeFailure when it cannot.
+void bind_and_log(DeadlineServer& server, const HttpOptions& options) {
   const ListenAddress& addr = options.listen;
   int port = addr.port;
   if (port == 0) {
@@ -251,6 +285,23 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
   const bool v6 = addr.host.find(':') != std::string::npos;
   std::cerr << "vkpick serve: listening on http://" << (v6 ? "[" : "") << addr.host << (v6 ? "]" : "") << ":"
             << port << (options.token.empty() ? "" : " (bearer token required)") << std::endl;
+}
+
+}  // namespace
+
+void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) {
+  const Limits& limits = service.limits();
+  Api api(service, options);
+  DeadlineServer server(options.read_deadline, [&api] { return api.late_body(); });
+  server.new_task_queue = [&] { return new ConnectionPool(limits.max_connections, kRejectBacklog); };
+  server.set_payload_max_length(limits.max_request_bytes);
+  server.set_read_timeout(5, 0);
+  server.set_write_timeout(5, 0);
+  server.set_keep_alive_timeout(2);
+  server.set_keep_alive_max_count(10000);
+  server.set_tcp_nodelay(true);
+  api.install(server);
+  bind_and_log(server, options);
   std::thread listener([&] {
     server.listen_after_bind();
     shutdown.request("listener stopped");
