@@ -9,7 +9,8 @@
 // ops/<op>.cpp; the bodies of the JSON ops are parsed in ops/parse.cpp, which the parser's
 // fuzz target builds without the service (tests/fuzz). Image and reload are HTTP only
 // (a PNG answer; a scene swap) and are entered through Service::image and
-// Service::reload_request with their own types below.
+// Service::reload_request with their own types below, each parsed, submitted and answered
+// in its file.
 #ifndef VKPICK_SERVICE_OPS_OPS_H
 #define VKPICK_SERVICE_OPS_OPS_H
 
