@@ -28,7 +28,8 @@ add_library(fuzz_host STATIC
   "${host}/load/ply_reader.cpp" "${host}/load/stl_reader.cpp" "${host}/load/gltf_reader.cpp"
   "${host}/load/builtin_scenes.cpp" "${host}/load/load_mesh.cpp" "${host}/load/open_scene.cpp"
   "${host}/load/camera_file.cpp"
-  "${host}/requests/requests.cpp" "${host}/service/protocol.cpp")
+  "${host}/requests/requests.cpp" "${host}/service/protocol.cpp"
+  "${host}/service/ops/fields.cpp" "${host}/service/ops/parse.cpp")
 # (engine/include for the engine's C types that scene_instances.h names; nothing of the
 # engine is linked.)
 target_include_directories(fuzz_host PUBLIC "${host}" "${root}/shaders" "${root}/engine/include")

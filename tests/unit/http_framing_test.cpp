@@ -1,9 +1,9 @@
-// The HTTP framing rules (service/http_framing.h) against RFC 9112 section 6, case by case.
+// The HTTP framing rules (service/transport/http_framing.h) against RFC 9112 section 6, case by case.
 #include <gtest/gtest.h>
 
 #include <string>
 
-#include "service/http_framing.h"
+#include "service/transport/http_framing.h"
 
 namespace vkpick::service {
 namespace {

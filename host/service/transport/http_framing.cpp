@@ -1,4 +1,4 @@
-#include "service/http_framing.h"
+#include "service/transport/http_framing.h"
 
 #include <algorithm>
 #include <cctype>
