@@ -39,9 +39,9 @@ use crate::bvh::{build_bvh, BuildConfig};
 use crate::error::{Error, Result};
 use crate::gpu_types::{Hit, Triangle, View, WORKGROUP_SIZE};
 use crate::instances::{self, MeshBound, MeshInstance, Placement};
+use crate::query::Query;
 use crate::vulkan::memory::{Buffer, Location};
 use crate::vulkan::pipeline::{DescriptorPool, Pipeline};
-use crate::query::Query;
 
 /// shaders/pick_bvh.comp compiled with INSTANCED: the two-level traversal, and brute force
 /// over one instance's triangles (`brute = 1`, `instance`).

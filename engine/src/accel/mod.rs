@@ -21,9 +21,9 @@ use crate::bvh::gpu::{
     BvhDispatch, BVH_BINDING_HITS, BVH_BINDING_NODES, BVH_BINDING_PIXELS, BVH_BINDING_RAYS,
     BVH_BINDING_TRIANGLES, BVH_BINDING_VIEW,
 };
-use crate::vulkan::device::DeviceShared;
 use crate::error::{Error, Result, VkCall};
 use crate::gpu_types::{Hit, Triangle};
+use crate::vulkan::device::DeviceShared;
 use crate::vulkan::memory::Buffer;
 use crate::vulkan::pipeline::Pipeline;
 use crate::vulkan::pipeline_cache::{self, PipelineCache};
