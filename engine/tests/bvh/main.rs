@@ -149,7 +149,7 @@ fn well_shaped_soup(n: usize, s: f32, seed: u64) -> Vec<Triangle> {
     (0..n)
         .map(|_| {
             let c = [r.range(-s, s), r.range(-s, s), r.range(-s, s)];
-            let k = s * 0.05 * (0.2 + r.u());
+            let k = s * 0.05 * (0.2 + r.f32());
             // Two orthonormal vectors of a random plane.
             let a = normalize([
                 r.range(-1.0, 1.0),

@@ -5,23 +5,6 @@
 use crate::common::*;
 use vkpick_engine::{Accel, Context, Hit, Query, TileMode, Triangle, View};
 
-/// Fixed-seed xorshift: a failure reproduces.
-pub struct Rng(u64);
-impl Rng {
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    pub fn u(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 40) as f32 / (1u64 << 24) as f32
-    }
-    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.u()
-    }
-}
-
 pub fn flagged(mut t: Triangle) -> Triangle {
     // The host's zero-area rule: an exactly zero float cross product never hits.
     let e1 = [t.v1[0] - t.v0[0], t.v1[1] - t.v0[1], t.v1[2] - t.v0[2]];
@@ -41,7 +24,7 @@ pub fn soup(n: usize, s: f32, seed: u64) -> Vec<Triangle> {
     let mut out: Vec<Triangle> = Vec::with_capacity(n);
     while out.len() < n {
         let c = [r.range(-s, s), r.range(-s, s), r.range(-s, s)];
-        let k = s * 0.2 * r.u();
+        let k = s * 0.2 * r.f32();
         let v = |r: &mut Rng| {
             [
                 c[0] + r.range(-k, k),

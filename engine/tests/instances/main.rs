@@ -87,9 +87,9 @@ fn many_instances_of_one_mesh_and_exhaustive_ones_agree() {
             let mesh = u32::from(i % 10 == 9);
             let s = if i % 2 == 0 { 0.05 } else { 2.0 };
             let t = [
-                centre[0] + r.range(-20.0, 20.0),
-                centre[1] + r.range(-20.0, 20.0),
-                centre[2] + r.range(-20.0, 20.0),
+                centre[0] + r.range64(-20.0, 20.0),
+                centre[1] + r.range64(-20.0, 20.0),
+                centre[2] + r.range64(-20.0, 20.0),
             ];
             let inst = MeshInstance {
                 mesh,
@@ -131,8 +131,8 @@ fn world_triangles_without_area_never_hit() {
     let mut mesh = Vec::new();
     let mut aims = Vec::new();
     for k in 0..200 {
-        let p = [0, 1, 2].map(|_| (r.range(-8.0, 8.0) as i32) as f32 * 0.125);
-        let d = [0, 1, 2].map(|_| (r.range(-4.0, 4.0) as i32) as f32 * 0.0625);
+        let p = [0, 1, 2].map(|_| (r.range64(-8.0, 8.0) as i32) as f32 * 0.125);
+        let d = [0, 1, 2].map(|_| (r.range64(-4.0, 4.0) as i32) as f32 * 0.0625);
         let at = |s: f32| [p[0] + s * d[0], p[1] + s * d[1], p[2] + s * d[2]];
         mesh.push(if k % 10 == 0 {
             tri(at(0.0), at(1.0), [p[0], p[1] + 0.25, p[2]])
@@ -206,7 +206,7 @@ fn seams_between_instances_are_watertight() {
     let meshes = vec![grid(n, 0, n / 2), grid(n, n / 2, n)];
     let mut r = Rng::new(11);
     for time in 0..3 {
-        let tx = r.range(-1.0, 1.0);
+        let tx = r.range64(-1.0, 1.0);
         let m = matrix(&mut r, [1.5, 0.7, 1.0], [tx, 0.5, -0.25]);
         let instances = vec![
             MeshInstance {
@@ -293,14 +293,14 @@ fn rays_down_onto_cells(r: &mut Rng, cells: &[usize]) -> Vec<Ray> {
     for &c in cells {
         for _ in 0..24 {
             let (x, y) = (
-                3.0 * (c % 100) as f64 + r.range(-1.2, 1.2),
-                3.0 * (c / 100) as f64 + r.range(-1.2, 1.2),
+                3.0 * (c % 100) as f64 + r.range64(-1.2, 1.2),
+                3.0 * (c / 100) as f64 + r.range64(-1.2, 1.2),
             );
             rs.push(Ray {
                 origin: [x as f32, y as f32, 5.0, 0.0],
                 direction: [
-                    r.range(-0.01, 0.01) as f32,
-                    r.range(-0.01, 0.01) as f32,
+                    r.range64(-0.01, 0.01) as f32,
+                    r.range64(-0.01, 0.01) as f32,
                     -1.0,
                     f32::INFINITY,
                 ],
@@ -453,9 +453,9 @@ fn bad_instanced_scenes_are_refused_by_name() {
 /// A random turn and scale placed within 100 of the origin.
 fn far(r: &mut Rng, scale: [f64; 3]) -> [f64; 12] {
     let t = [
-        r.range(-100.0, 100.0),
-        r.range(-100.0, 100.0),
-        r.range(-100.0, 100.0),
+        r.range64(-100.0, 100.0),
+        r.range64(-100.0, 100.0),
+        r.range64(-100.0, 100.0),
     ];
     matrix(r, scale, t)
 }

@@ -5,22 +5,6 @@
 use crate::common::*;
 use vkpick_engine::{Accel, Context, Hit, MeshInstance, Query, Ray, Scene, Triangle, View};
 
-pub struct Rng(u64);
-impl Rng {
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    pub fn u(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.u()
-    }
-}
-
 /// The contract's world vertex, written here on its own.
 pub fn to_world(m: &[f64; 12], v: &[f32; 4]) -> [f32; 4] {
     let p = [f64::from(v[0]), f64::from(v[1]), f64::from(v[2])];
@@ -70,13 +54,17 @@ pub fn mesh_soup(n: usize, seed: u64) -> Vec<Triangle> {
     let mut r = Rng::new(seed);
     let mut out = Vec::with_capacity(n);
     while out.len() < n {
-        let c = [r.range(-0.8, 0.8), r.range(-0.8, 0.8), r.range(-0.8, 0.8)];
-        let k = 0.2 * r.u();
+        let c = [
+            r.range64(-0.8, 0.8),
+            r.range64(-0.8, 0.8),
+            r.range64(-0.8, 0.8),
+        ];
+        let k = 0.2 * r.f64();
         let mut v = || {
             [
-                (c[0] + r.range(-k, k)) as f32,
-                (c[1] + r.range(-k, k)) as f32,
-                (c[2] + r.range(-k, k)) as f32,
+                (c[0] + r.range64(-k, k)) as f32,
+                (c[1] + r.range64(-k, k)) as f32,
+                (c[2] + r.range64(-k, k)) as f32,
             ]
         };
         let (a, b, d) = (v(), v(), v());
@@ -121,10 +109,10 @@ pub fn grid(n: usize, x0: usize, x1: usize) -> Vec<Triangle> {
 pub fn matrix(r: &mut Rng, scale: [f64; 3], t: [f64; 3]) -> [f64; 12] {
     let q = loop {
         let q = [
-            r.range(-1.0, 1.0),
-            r.range(-1.0, 1.0),
-            r.range(-1.0, 1.0),
-            r.range(-1.0, 1.0),
+            r.range64(-1.0, 1.0),
+            r.range64(-1.0, 1.0),
+            r.range64(-1.0, 1.0),
+            r.range64(-1.0, 1.0),
         ];
         let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
         if n > 0.1 && n < 1.0 {
@@ -186,14 +174,14 @@ pub fn random_rays(r: &mut Rng, centre: [f64; 3], s: f64, n: usize) -> Vec<Ray> 
     (0..n)
         .map(|i| {
             let o = [
-                centre[0] + r.range(-2.0, 2.0) * s,
-                centre[1] + r.range(-2.0, 2.0) * s,
+                centre[0] + r.range64(-2.0, 2.0) * s,
+                centre[1] + r.range64(-2.0, 2.0) * s,
                 centre[2] + 2.5 * s,
             ];
             let at = [
-                centre[0] + r.range(-0.7, 0.7) * s,
-                centre[1] + r.range(-0.7, 0.7) * s,
-                centre[2] + r.range(-0.7, 0.7) * s,
+                centre[0] + r.range64(-0.7, 0.7) * s,
+                centre[1] + r.range64(-0.7, 0.7) * s,
+                centre[2] + r.range64(-0.7, 0.7) * s,
             ];
             let d = [at[0] - o[0], at[1] - o[1], at[2] - o[2]];
             let (tmin, tmax) = if i % 4 == 3 {
@@ -222,14 +210,18 @@ pub fn grazing_rays(
     let hittable: Vec<&Triangle> = soup.iter().filter(|t| t.v0[3] != 0.0).collect();
     (0..n)
         .map(|i| {
-            let t = hittable[(r.u() * hittable.len() as f64) as usize % hittable.len()];
+            let t = hittable[(r.f64() * hittable.len() as f64) as usize % hittable.len()];
             let v = [t.v0, t.v1, t.v2][i % 3];
             let w = [t.v0, t.v1, t.v2][(i + 1) % 3];
             // A vertex, or a point of an edge (rounded to float, so on it up to rounding).
-            let f = if i % 2 == 0 { 0.0 } else { r.u() as f32 };
+            let f = if i % 2 == 0 { 0.0 } else { r.f64() as f32 };
             let p = [0, 1, 2].map(|k| v[k] + f * (w[k] - v[k]));
             let dist = s * [0.01, 1.0, 3.0, 100.0][i % 4];
-            let mut d = [r.range(-1.0, 1.0), r.range(-1.0, 1.0), r.range(-1.0, 1.0)];
+            let mut d = [
+                r.range64(-1.0, 1.0),
+                r.range64(-1.0, 1.0),
+                r.range64(-1.0, 1.0),
+            ];
             if i % 5 == 0 {
                 d = [0.0, 0.0, -1.0]; // axis-parallel
             }
@@ -343,17 +335,17 @@ pub fn placements(
             let mesh = (i % meshes.len()) as u32;
             let k = s * 0.3;
             let mut scale = [
-                k * r.range(0.3, 1.5),
-                k * r.range(0.3, 1.5),
-                k * r.range(0.3, 1.5),
+                k * r.range64(0.3, 1.5),
+                k * r.range64(0.3, 1.5),
+                k * r.range64(0.3, 1.5),
             ];
             if i % 3 == 1 {
                 scale[1] = -scale[1]; // a mirror: negative determinant
             }
             let t = [
-                centre[0] + r.range(-0.7, 0.7) * s,
-                centre[1] + r.range(-0.7, 0.7) * s,
-                centre[2] + r.range(-0.7, 0.7) * s,
+                centre[0] + r.range64(-0.7, 0.7) * s,
+                centre[1] + r.range64(-0.7, 0.7) * s,
+                centre[2] + r.range64(-0.7, 0.7) * s,
             ];
             let inst = MeshInstance {
                 mesh,
@@ -376,17 +368,17 @@ pub fn moved(
     for (i, inst) in out.iter_mut().enumerate() {
         let k = s * 0.3;
         let mut scale = [
-            k * r.range(0.3, 1.5),
-            k * r.range(0.3, 1.5),
-            k * r.range(0.3, 1.5),
+            k * r.range64(0.3, 1.5),
+            k * r.range64(0.3, 1.5),
+            k * r.range64(0.3, 1.5),
         ];
         if i % 4 == 2 {
             scale[0] = -scale[0];
         }
         let t = [
-            centre[0] + r.range(-0.7, 0.7) * s,
-            centre[1] + r.range(-0.7, 0.7) * s,
-            centre[2] + r.range(-0.7, 0.7) * s,
+            centre[0] + r.range64(-0.7, 0.7) * s,
+            centre[1] + r.range64(-0.7, 0.7) * s,
+            centre[2] + r.range64(-0.7, 0.7) * s,
         ];
         inst.world = matrix(r, scale, t);
     }
