@@ -39,6 +39,7 @@ use crate::bvh::{build_bvh, BuildConfig};
 use crate::error::{Error, Result};
 use crate::gpu_types::{Hit, Triangle, View, WORKGROUP_SIZE};
 use crate::instances::{self, MeshBound, MeshInstance, Placement};
+use crate::query::Query;
 use crate::vulkan::memory::{Buffer, Location};
 use crate::vulkan::pipeline::{DescriptorPool, Pipeline};
 
