@@ -96,17 +96,8 @@ class EngineScene {
   void set_instance_transforms(std::span<const VkpInstance> instances);
   // Memory, BVH build time and nodes (VkpSceneStats).
   VkpSceneStats stats() const;
-  // The nearest hits.
-  void cast_pixels(const gpu::View& view, std::span<const glm::uvec2> pixels,
-                   std::span<gpu::Hit> hits) {
-    query_pixels(kNearest, view, pixels, hits);
-  }
-  void cast_frame(const gpu::View& view, uint32_t first_pixel, std::span<gpu::Hit> hits) {
-    query_frame(kNearest, view, first_pixel, hits);
-  }
-  void cast_rays(std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits) {
-    query_rays(kNearest, rays, hits);
-  }
+  // The nearest hit, one slot a pixel or ray.
+  static constexpr VkpQuery kNearest{gpu::QUERY_NEAREST, 1};
   // query.slots hits per pixel or ray (VkpQuery; hits.size() must be a multiple of
   // query.slots and, for pixels and rays, at least their count times it).
   void query_pixels(const VkpQuery& query, const gpu::View& view,
@@ -118,7 +109,6 @@ class EngineScene {
                   std::span<gpu::Hit> hits);
 
  private:
-  static constexpr VkpQuery kNearest{gpu::QUERY_NEAREST, 1};
   struct Destroy {
     void operator()(VkpScene* s) const { vkp_scene_destroy(s); }
   };

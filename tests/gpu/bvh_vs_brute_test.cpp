@@ -38,7 +38,7 @@ size_t expect_identical(const std::vector<gpu::Hit>& bvh, const std::vector<gpu:
 
 std::vector<gpu::Hit> frame(EngineScene& scene, const gpu::View& view) {
   std::vector<gpu::Hit> hits(size_t(view.size.x) * view.size.y);
-  scene.cast_frame(view, 0, hits);
+  scene.query_frame(EngineScene::kNearest, view, 0, hits);
   return hits;
 }
 
@@ -83,8 +83,8 @@ size_t compare(const Mesh& mesh, const CameraSpec& cam, const std::string& what,
   }
   const auto rays = rays_through(mesh, ray_count, 17);
   std::vector<gpu::Hit> a(rays.size()), b(rays.size());
-  bvh.cast_rays(rays, a);
-  brute.cast_rays(rays, b);
+  bvh.query_rays(EngineScene::kNearest, rays, a);
+  brute.query_rays(EngineScene::kNearest, rays, b);
   EXPECT_GT(expect_identical(a, b, what + " rays"), ray_count / 20) << what;
   return hits;
 }

@@ -20,16 +20,16 @@ TEST_F(DeterminismGpu, FramesAreByteIdenticalAcrossRunsAndPieces) {
     std::vector<gpu::Hit> first(n), second(n), pieces(n), ref(n);
     {
       EngineScene s(context(), tris);
-      s.cast_frame(view, 0, first);
+      s.query_frame(EngineScene::kNearest, view, 0, first);
     }
     {
       EngineScene s(context(), tris);  // a fresh scene: nothing carried over
-      s.cast_frame(view, 0, second);
+      s.query_frame(EngineScene::kNearest, view, 0, second);
       // Uneven pieces: 1, 999, then the rest.
       std::span<gpu::Hit> all(pieces);
-      s.cast_frame(view, 0, all.subspan(0, 1));
-      s.cast_frame(view, 1, all.subspan(1, 999));
-      s.cast_frame(view, 1000, all.subspan(1000));
+      s.query_frame(EngineScene::kNearest, view, 0, all.subspan(0, 1));
+      s.query_frame(EngineScene::kNearest, view, 1, all.subspan(1, 999));
+      s.query_frame(EngineScene::kNearest, view, 1000, all.subspan(1000));
     }
     EXPECT_TRUE(same_bytes(first, second)) << name;
     EXPECT_TRUE(same_bytes(first, pieces)) << name;

@@ -14,7 +14,7 @@ std::vector<gpu::Hit> gpu_frame(const std::vector<gpu::Triangle>& tris, const gp
   EngineScene scene(context(), tris);
   expect_memory_paths(scene, "gpu frame");
   std::vector<gpu::Hit> hits(size_t(view.size.x) * view.size.y);
-  scene.cast_frame(view, 0, hits);
+  scene.query_frame(EngineScene::kNearest, view, 0, hits);
   return hits;
 }
 
@@ -93,7 +93,7 @@ TEST_F(GpuVsReference, ArbitraryRays) {
   }
   EngineScene scene(context(), tris);
   std::vector<gpu::Hit> gpu_hits(rays.size()), ref_hits(rays.size());
-  scene.cast_rays(rays, gpu_hits);
+  scene.query_rays(EngineScene::kNearest, rays, gpu_hits);
   reference_cast_rays(tris, rays, ref_hits);
   EXPECT_GT(expect_same_hits(gpu_hits, ref_hits, "rays"), 500u);
 }
@@ -111,7 +111,7 @@ TEST_F(GpuVsReference, PixelListEqualsFrame) {
     for (uint32_t x = 0; x < cam.width; x += 7) pixels.push_back({x, y});
   EngineScene s(context(), tris);
   std::vector<gpu::Hit> hits(pixels.size());
-  s.cast_pixels(view, pixels, hits);
+  s.query_pixels(EngineScene::kNearest, view, pixels, hits);
   for (size_t i = 0; i < pixels.size(); ++i) {
     const gpu::Hit& f = frame[size_t(pixels[i].y) * cam.width + pixels[i].x];
     EXPECT_EQ(hits[i].prim, f.prim);

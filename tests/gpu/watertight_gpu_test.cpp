@@ -15,7 +15,7 @@ void sweep(const Mesh& mesh, const std::vector<AimedRay>& aimed, bool exact_axis
   for (const AimedRay& a : aimed) rays.push_back(a.ray);
   std::vector<gpu::Hit> gpu_hits(rays.size()), ref_hits(rays.size());
   EngineScene scene(context(), tris);
-  scene.cast_rays(rays, gpu_hits);
+  scene.query_rays(EngineScene::kNearest, rays, gpu_hits);
   reference_cast_rays(tris, rays, ref_hits);
   std::size_t failures = 0;
   for (std::size_t i = 0; i < gpu_hits.size(); ++i) {
