@@ -310,37 +310,46 @@ struct FreshViews {
   }
 };
 
+// An even sample of the frame's pixels sized to about `budget` ray-triangle tests (every
+// ray tests every triangle): their indices into the frame, their (x, y), room for their hits.
+struct PixelSample {
+  std::vector<uint32_t> idx;
+  std::vector<glm::uvec2> xy;
+  std::vector<gpu::Hit> hits;
+};
+PixelSample pixel_sample(double budget, const Contenders& c, uint64_t pixels, uint32_t w) {
+  PixelSample s;
+  s.idx = sample(pixels, uint64_t(budget / double(c.tris.size())));
+  s.xy = as_xy(s.idx, w);
+  s.hits.resize(s.xy.size());
+  return s;
+}
+
 // vkpick's brute-force path on an even sample of the frame's pixels (the brute budget): the
 // BVH's answers must be its bits.
 void sampled_brute(const Options& o, const Contenders& c, const gpu::View& view,
                    const std::vector<gpu::Hit>& frame, uint32_t w, json& r, json& agree) {
-  const uint64_t pixels = frame.size();
-  const auto idx = sample(pixels, uint64_t(o.brute_budget / double(c.tris.size())));
-  const auto xy = as_xy(idx, w);
-  std::vector<gpu::Hit> hits(xy.size());
-  std::vector<glm::uvec2> warm(xy.begin(), xy.begin() + std::min<size_t>(xy.size(), 64));
+  PixelSample s = pixel_sample(o.brute_budget, c, frame.size(), w);
+  std::vector<glm::uvec2> warm(s.xy.begin(), s.xy.begin() + std::min<size_t>(s.xy.size(), 64));
   std::vector<gpu::Hit> warm_hits(warm.size());
   c.brute->cast_pixels(view, warm, warm_hits);
-  const double ms = timed(0, 1, [&] { c.brute->cast_pixels(view, xy, hits); });
-  r["vk_brute_rays"] = xy.size();
-  r["vk_brute_mrays"] = mrays(xy.size(), ms);
-  agree["vk_brute"] = compare_hits(view, c.tris, frame, hits, idx).to_json();
-  agree["vk_brute"]["bit_mismatches"] = bit_mismatches(frame, hits, idx);
-  agree["vk_brute"]["ok"] = bit_mismatches(frame, hits, idx) == 0;
+  const double ms = timed(0, 1, [&] { c.brute->cast_pixels(view, s.xy, s.hits); });
+  r["vk_brute_rays"] = s.xy.size();
+  r["vk_brute_mrays"] = mrays(s.xy.size(), ms);
+  agree["vk_brute"] = compare_hits(view, c.tris, frame, s.hits, s.idx).to_json();
+  agree["vk_brute"]["bit_mismatches"] = bit_mismatches(frame, s.hits, s.idx);
+  agree["vk_brute"]["ok"] = bit_mismatches(frame, s.hits, s.idx) == 0;
 }
 
 // The CPU reference on an even sample of the frame's pixels (the reference budget).
 void sampled_reference(const Options& o, const Contenders& c, const gpu::View& view,
                        const std::vector<gpu::Hit>& frame, uint32_t w, json& r, json& agree) {
-  const uint64_t pixels = frame.size();
-  const auto idx = sample(pixels, uint64_t(o.reference_budget / double(c.tris.size())));
-  const auto xy = as_xy(idx, w);
-  std::vector<gpu::Hit> hits(xy.size());
+  PixelSample s = pixel_sample(o.reference_budget, c, frame.size(), w);
   const double ms =
-      timed(0, 1, [&] { reference_cast_pixels(c.tris, view, xy, hits, o.threads); });
-  r["cpu_reference_rays"] = xy.size();
-  r["cpu_reference_mrays"] = mrays(xy.size(), ms);
-  agree["cpu_reference"] = compare_hits(view, c.tris, frame, hits, idx).to_json();
+      timed(0, 1, [&] { reference_cast_pixels(c.tris, view, s.xy, s.hits, o.threads); });
+  r["cpu_reference_rays"] = s.xy.size();
+  r["cpu_reference_mrays"] = mrays(s.xy.size(), ms);
+  agree["cpu_reference"] = compare_hits(view, c.tris, frame, s.hits, s.idx).to_json();
 }
 
 // Embree's rtcIntersect1 and coherent rtcIntersect8 on the whole frame; returns the
