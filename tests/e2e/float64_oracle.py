@@ -214,14 +214,14 @@ def nearest(orig, dirs, tris, pairs, extent, lo_bound, hi_bound, measure, exact=
     for r in np.nonzero(np.diff(starts))[0]:
         group = order[starts[r]:starts[r + 1]]
         sure = group[certain_hit[group]]
-        if len(sure) == 0:  # only uncertain hits: a miss, or any of them (a later copy of
+        if len(sure) == 0:  # only uncertain hits: a miss, or any of them (a higher copy of
             certain[r] = False  # a triangle hits only where its first copy does, and loses)
             accept[r] = [-1] + sorted(set(first[group].tolist()))
             continue
         s = sure[0]  # the nearest sure hit, the lowest index among equal t (lexsort)
         prim[r], best_t[r], best_a[r], best_b[r] = tri[s], t[s], a[s], b[s]
         near = group[(t[group] <= t[s] * (1 + TIE_REL)) & (group != s)]
-        # A later index exactly tied with the winner loses by the tie rule: decided.
+        # A higher index exactly tied with the winner loses by the tie rule: decided.
         lost = (tri[near] > tri[s]) & ((first[near] == first[s])
                                        | (exact[near] & exact[s] & (t[near] == t[s])))
         rivals = near[~lost]

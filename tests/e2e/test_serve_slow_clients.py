@@ -17,7 +17,7 @@ KEEP_ALIVE = 2.0    # its wait for a connection's first (or next) request line
 
 def baseline_latency(s, pixel, n=20):
     """The slowest of n picks on one connection before any slow client: how fast this
-    machine answers now. The tests' time bounds scale with it, so a loaded machine that
+    machine answers while the test runs. The tests' time bounds scale with it, so a loaded machine that
     answers slowly gets wider windows and an idle one narrow ones."""
     conn = s.connect(timeout=30)
     worst = 0.0
