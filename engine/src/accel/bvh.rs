@@ -160,11 +160,6 @@ impl Bvh {
         })
     }
 
-    /// The traversal's push constants and workgroup grid for a loaded batch.
-    fn traversal(&self, loaded: &Loaded<'_>) -> (BvhDispatch, [u32; 2]) {
-        traversal(&self.scene, self.max_iterations, loaded)
-    }
-
     /// [`recast`] with this scene's push constants.
     fn recast(
         &self,
@@ -211,10 +206,51 @@ pub(super) struct Traversal<'a> {
     pub set: vk::DescriptorSet,
 }
 
+impl<'a> Traversal<'a> {
+    pub fn new(
+        scene: &'a BvhDispatch,
+        max_iterations: u32,
+        pipeline: &'a Pipeline,
+        set: vk::DescriptorSet,
+    ) -> Traversal<'a> {
+        Traversal {
+            scene,
+            max_iterations,
+            pipeline,
+            set,
+        }
+    }
+}
+
+/// Casts a batch into `out` through the bins when `bins` is given (prepared for the batch;
+/// see [`cast_through_bins`]), else through `traversal` alone. Rays the traversal gives up
+/// on are left as HIT_RETRY, for the scene's own brute-force retry.
+pub(super) fn cast_traversal(
+    bins: Option<&Tiles>,
+    traversal: Traversal<'_>,
+    batch: &mut Batch,
+    loaded: &Loaded<'_>,
+    out: &mut [Hit],
+) -> Result<()> {
+    if let Some(tiles) = bins {
+        return cast_through_bins(tiles, traversal, batch, loaded, out);
+    }
+    let (push, groups) = self::traversal(traversal.scene, traversal.max_iterations, loaded);
+    batch
+        .submitter
+        .submit_dispatch(traversal.pipeline, traversal.set, &push, groups)?;
+    // (A hits query writes whole records.)
+    if matches!(loaded.query, Query::Hits(_)) {
+        batch.read_hits(out)
+    } else {
+        batch.read_hits_map(out, miss_record)
+    }
+}
+
 /// Casts a batch through the bins `tiles` (prepared for it) into `out`, and the rays of
 /// tiles over their cap (HIT_RETRY from there) through `traversal`. Rays the traversal
 /// then gives up on are left as HIT_RETRY.
-pub(super) fn cast_through_bins(
+fn cast_through_bins(
     tiles: &Tiles,
     traversal: Traversal<'_>,
     batch: &mut Batch,
@@ -334,32 +370,11 @@ impl Acceleration for Bvh {
         loaded: &Loaded<'_>,
         out: &mut [Hit],
     ) -> Result<()> {
-        if Tiles::take(self.tiles.as_mut(), batch, loaded)? {
-            cast_through_bins(
-                self.tiles.as_ref().expect("bins were prepared"),
-                Traversal {
-                    scene: &self.scene,
-                    max_iterations: self.max_iterations,
-                    pipeline: &self.pipeline,
-                    set: self.descriptors.sets[0],
-                },
-                batch,
-                loaded,
-                out,
-            )?;
-            return self.retry(batch, loaded, out);
-        }
-        let (push, groups) = self.traversal(loaded);
+        let binned = Tiles::take(self.tiles.as_mut(), batch, loaded)?;
+        let bins = self.tiles.as_ref().filter(|_| binned);
         let set = self.descriptors.sets[0];
-        batch
-            .submitter
-            .submit_dispatch(&self.pipeline, set, &push, groups)?;
-        // (A hits query writes whole records.)
-        if matches!(loaded.query, Query::Hits(_)) {
-            batch.read_hits(out)?;
-            return self.retry(batch, loaded, out);
-        }
-        batch.read_hits_map(out, miss_record)?;
+        let traversal = Traversal::new(&self.scene, self.max_iterations, &self.pipeline, set);
+        cast_traversal(bins, traversal, batch, loaded, out)?;
         self.retry(batch, loaded, out)
     }
 

@@ -25,7 +25,7 @@ use std::time::Instant;
 use ash::vk;
 
 use super::brute::{self, Brute, Window};
-use super::bvh::{cast_through_bins, miss_record, recast, traversal, Traversal};
+use super::bvh::{cast_traversal, recast, Traversal};
 use super::tiles::{self, TileMode, TileScene, Tiles};
 use super::{texel_write, Accel, Acceleration, BvhStats, SceneStats, Shader, TexelView, BATCH};
 use crate::batch::{Batch, Loaded};
@@ -41,7 +41,6 @@ use crate::gpu_types::{Hit, Triangle, View, WORKGROUP_SIZE};
 use crate::instances::{self, MeshBound, MeshInstance, Placement};
 use crate::memory::{Buffer, Location};
 use crate::pipeline::{DescriptorPool, Pipeline};
-use crate::query::Query;
 
 /// shaders/pick_bvh.comp compiled with INSTANCED: the two-level traversal, and brute force
 /// over one instance's triangles (`brute = 1`, `instance`).
@@ -553,32 +552,12 @@ impl Acceleration for Instanced {
             Some(w) => w.take(batch, loaded, &self.instances)?,
             None => false,
         };
-        if binned {
-            let world = self.world.as_ref().expect("bins were prepared");
-            cast_through_bins(
-                &world.made.as_ref().expect("the soup was made").tiles,
-                Traversal {
-                    scene: &self.scene,
-                    max_iterations: self.max_iterations,
-                    pipeline: &self.pipeline,
-                    set: self.descriptors.sets[0],
-                },
-                batch,
-                loaded,
-                out,
-            )?;
-            return self.retry(batch, loaded, out);
-        }
-        let (push, groups) = traversal(&self.scene, self.max_iterations, loaded);
+        let bins = self.world.as_ref().filter(|_| binned).map(|w| {
+            &w.made.as_ref().expect("the soup was made").tiles
+        });
         let set = self.descriptors.sets[0];
-        batch
-            .submitter
-            .submit_dispatch(&self.pipeline, set, &push, groups)?;
-        if matches!(loaded.query, Query::Hits(_)) {
-            batch.read_hits(out)?;
-        } else {
-            batch.read_hits_map(out, miss_record)?;
-        }
+        let traversal = Traversal::new(&self.scene, self.max_iterations, &self.pipeline, set);
+        cast_traversal(bins, traversal, batch, loaded, out)?;
         self.retry(batch, loaded, out)
     }
 
