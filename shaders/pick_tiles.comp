@@ -1,6 +1,6 @@
 #version 460
 // Nearest hit through screen-tile bins: the pixel rays of one bin against the triangles
-// binned to it (engine/src/accel/tiles.rs), nearest first. The engine's bins are the 8x8
+// binned to it (engine/src/accel/tiles/), nearest first. The engine's bins are the 8x8
 // workgroup tiles (bvh.h), so every invocation of a workgroup walks the same list in the
 // same order and a SIMD batch tests one triangle at a time with no divergence until the
 // rays leave the loop (the per-ray traversal of pick_bvh.comp diverges at every node).
@@ -8,8 +8,8 @@
 // The answer is brute force's exactly: the same ray (pixel_ray), triangle test, depth clip
 // and order (test_triangle in shared/cast.glsl). The bins are conservative: a tile's list
 // holds every triangle the triangle test can accept for any of its pixels (the triangle's
-// box grown by the BVH's margin, projected and grown by a pixel; see tiles.rs), in
-// ascending order of a depth key that no accepted hit of the triangle is nearer than. A
+// box grown by the BVH's margin, projected and grown by a pixel; see tiles/binning.rs),
+// in ascending order of a depth key that no accepted hit of the triangle is nearer than. A
 // ray leaves its list at the first entry whose key lies beyond its best hit's depth by
 // more than rounding: no later triangle can be nearer or tie.
 //

@@ -70,7 +70,7 @@ VKP_CONST int HIT_RETRY = -2;
 // workgroup are neighbours and traverse the same nodes.
 VKP_CONST uint BVH_TILE = 8u;
 
-// Screen-tile bins (pick_tiles.comp, engine/src/accel/tiles.rs): the frame is cut into
+// Screen-tile bins (pick_tiles.comp, engine/src/accel/tiles/): the frame is cut into
 // bins of 2^bin_shift_x x 2^bin_shift_y pixels (push constants), row-major, tiles_x a row,
 // each inside one BVH_TILE x BVH_TILE workgroup (the engine bins whole tiles). A bin's range names its entries, sorted by depth key; a bin with
 // more than TILE_MAX_ENTRIES has the count TILE_OVERFLOW and its rays come back as

@@ -10,7 +10,7 @@
 //! submissions, so a pathological ray is slow, never wrong.
 //!
 //! The nearest and any-hit queries of a frame may instead go through screen-tile bins of
-//! the same leaf-ordered triangles (tiles.rs, chosen per view); the rays of a tile over
+//! the same leaf-ordered triangles (accel::tiles, chosen per view); the rays of a tile over
 //! its cap come back as HIT_RETRY from there and are traversed.
 
 use std::sync::Arc;

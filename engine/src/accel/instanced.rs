@@ -13,7 +13,7 @@
 //! [`FlatInstances`] (`Accel::Brute`): the oracle, brute force over the flattened soup the
 //! engine makes on the host (instances.rs), made again when the instances move.
 //!
-//! Frames may go through screen-tile bins (tiles.rs) of the flattened soup, which the
+//! Frames may go through screen-tile bins (accel::tiles) of the flattened soup, which the
 //! engine then keeps on the device beside the meshes ([`WorldTiles`], for scenes of at most
 //! tiles::MAX_TRIANGLES triangles flattened) and makes again on the host when the
 //! instances move; the bins' answers are brute force's over that soup, as the traversal's

@@ -49,7 +49,7 @@ pub struct SceneStats {
     pub bvh: Option<BvhStats>,
     /// Rays the BVH traversal gave up on and brute force answered, so far.
     pub retried_rays: u64,
-    /// Frame views cast through screen-tile bins (tiles.rs) rather than the traversal.
+    /// Frame views cast through screen-tile bins (accel::tiles) rather than the traversal.
     pub tile_frames: u64,
     /// Whether the scene data went through a staging buffer and a copy (a discrete GPU
     /// without resizable BAR, or `force_staged`) rather than a mapping.
@@ -78,7 +78,7 @@ pub trait Acceleration: Send {
     /// effect on an acceleration without one.
     fn set_max_iterations(&mut self, _n: u32) {}
 
-    /// Which way frames are cast (tiles.rs); no effect on an acceleration without bins.
+    /// Which way frames are cast (accel::tiles); no effect on an acceleration without bins.
     fn set_tile_mode(&mut self, _mode: tiles::TileMode) {}
 
     /// The bounds outside which an arbitrary ray hits nothing, for the host to answer such

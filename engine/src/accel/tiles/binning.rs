@@ -1,92 +1,12 @@
-//! Screen-tile bins: the BVH scene's second way to cast the pixel rays of a frame
-//! (shaders/pick_tiles.comp). Binning on the host puts each triangle into the
-//! BVH_TILE x BVH_TILE pixel tiles whose rays it may hit, nearest first; the shader then
-//! tests each tile's rays against its list. Every lane of a SIMD batch tests the same
-//! triangle in the same order, where the per-ray traversal diverges at every node (Laine
-//! and Karras 2011, "High-Performance Software Rasterization on GPUs", for the binning).
-//!
-//! The bins are conservative, so the answer is brute force's bit for bit:
-//! - a triangle's box is grown by twice the BVH's margin for the eye as ray origin
-//!   (bvh.h, BVH_MARGIN times its amplification): the triangle test accepts no hit outside
-//!   that box, as the traversal's culling relies on;
-//! - the box's part in front of the near plane (less 2^-10 of it: the clip is tested on
-//!   the float t * depth_scale) is projected through the eye onto the near plane (its
-//!   eight corners, or when it reaches behind the clip plane a bound from its depth and
-//!   lateral ranges), in double precision;
-//! - the projected box is grown by a pixel plus a bound on the rounding of the shader's
-//!   ray directions, and every tile holding a pixel centre inside it gets the triangle;
-//! - a tile's entries are sorted by a depth key that rounds the grown box's nearest depth
-//!   down: no accepted hit of the triangle is nearer, so a ray may leave the list at the
-//!   first key beyond its best hit (the shader's test leaves 2^-20 for rounding).
-//!
-//! Whether a frame is cast through the bins or the traversal is decided per view
-//! ([`TileMode`]): `Auto` bins and takes the bins when a pixel's list is short on
-//! average (AUTO_MAX_TESTS_PER_PIXEL); tiles over TILE_MAX_ENTRIES come back as HIT_RETRY
-//! and are cast through the traversal.
+//! Binning on the host (accel::tiles says what the bins are and why they are exact):
+//! each triangle's grown box projected through the eye onto the frame's bins, the bins
+//! counted, laid out and filled nearest first, in bands of bin rows in parallel.
 
-use std::sync::Arc;
-
-use ash::vk;
 use rayon::prelude::*;
 
-use super::{texel_write, Shader, BATCH};
-use crate::batch::{Batch, Loaded, Source};
 use crate::bvh::amplification;
-use crate::bvh::gpu::{
-    BvhDispatch, BVH_BINDING_TRIANGLES, BVH_MARGIN, BVH_TILE, TILE_BINDING_ENTRIES,
-    TILE_BINDING_RANGES, TILE_MAX_ENTRIES, TILE_OVERFLOW,
-};
-use crate::error::Result;
-use crate::gpu_types::{Triangle, View, MODE_FRAME};
-use crate::memory::{Buffer, Location};
-use crate::pipeline::{DescriptorPool, Pipeline};
-use crate::query::Query;
-
-/// shaders/pick_tiles.comp: the view, the BVH's leaf-ordered triangles, the batch buffers
-/// and the bins.
-pub const TILES: Shader = Shader {
-    name: "pick_tiles.comp.spv",
-    spirv: include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_tiles.comp.spv")),
-    batch: BATCH,
-    data: &[
-        (
-            BVH_BINDING_TRIANGLES,
-            vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
-        ),
-        (TILE_BINDING_RANGES, vk::DescriptorType::STORAGE_BUFFER),
-        (TILE_BINDING_ENTRIES, vk::DescriptorType::STORAGE_BUFFER),
-    ],
-    push_bytes: size_of::<BvhDispatch>() as u32,
-};
-
-/// Which way a BVH scene casts the pixel rays of a frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum TileMode {
-    /// Bins when they look cheaper (the default).
-    #[default]
-    Auto,
-    /// Bins whenever the view allows them (tests).
-    Always,
-    /// The traversal always.
-    Never,
-}
-
-impl TileMode {
-    /// VKPICK_TILES=auto|always|never (unset: auto); anything else is an error naming it.
-    pub fn from_env() -> Result<TileMode> {
-        match std::env::var("VKPICK_TILES") {
-            Err(_) => Ok(TileMode::Auto),
-            Ok(v) => match v.as_str() {
-                "" | "auto" => Ok(TileMode::Auto),
-                "always" => Ok(TileMode::Always),
-                "never" => Ok(TileMode::Never),
-                _ => Err(crate::error::Error::InvalidArgument(format!(
-                    "VKPICK_TILES is {v:?}; it must be auto, always or never"
-                ))),
-            },
-        }
-    }
-}
+use crate::bvh::gpu::{BVH_MARGIN, BVH_TILE, TILE_MAX_ENTRIES, TILE_OVERFLOW};
+use crate::gpu_types::{Triangle, View};
 
 /// The pixels of one bin: 2^shift_x x 2^shift_y (pick_tiles.comp reads them from the push
 /// constants). The engine bins whole 8x8 tiles: bins of 4x2 pixels, one per subgroup of 8
@@ -105,19 +25,11 @@ impl BinShape {
         shift_y: BVH_TILE.trailing_zeros(),
     };
 
-    fn size(self) -> [u32; 2] {
+    pub(super) fn size(self) -> [u32; 2] {
         [1 << self.shift_x, 1 << self.shift_y]
     }
 }
 
-/// Scenes above this many triangles keep no host copy of their boxes and never bin.
-pub const MAX_TRIANGLES: usize = 4 << 20;
-/// Auto takes the bins when the tiles' lists hold at most this many entries per pixel of
-/// the frame on average (each pixel tests its tile's list until its early exit). Measured
-/// at 1920x1080 on lavapipe with the binning in every frame (docs/benchmarks.md): the bins
-/// won or drew at 4 to 15 (the room; the bunny, the armadillo and the teapot framed far and
-/// close, up to 2x framed close) and lost at 20 (builtin:spheres framed far, 0.8x).
-pub const AUTO_MAX_TESTS_PER_PIXEL: f64 = 16.0;
 /// More entries than this in all are never binned (the traversal casts the frame).
 const MAX_ENTRIES: u64 = 1 << 25;
 /// Under a limit, scenes of at least SAMPLE_MIN triangles are first sampled, one triangle
@@ -254,7 +166,7 @@ impl Projection {
 
     /// The bins (x0, y0, x1, y1 inclusive) a triangle may be hit in, and its depth key;
     /// None when no ray of the frame can accept it.
-    fn place(&self, tri: &TriBox, grow: f64, shape: BinShape) -> Option<([u32; 4], f32)> {
+    fn place(&self, tri: &TriBox, grow: f64, shape: BinShape) -> Option<Placed> {
         let g = grow * f64::from(tri.amp);
         let lo: Vec3 = [0, 1, 2].map(|i| f64::from(tri.lo[i]) - g - self.eye[i]);
         let hi: Vec3 = [0, 1, 2].map(|i| f64::from(tri.hi[i]) + g - self.eye[i]);
@@ -337,12 +249,12 @@ pub fn bin(
 ) -> Option<Bins> {
     let proj = Projection::new(view)?;
     let origin = proj.eye.iter().fold(0.0f64, |m, c| m.max(c.abs()));
-    // Twice the traversal's margin for a ray from the eye (pick_bvh.comp's delta).
+    // Twice the traversal's margin for a ray from the eye (slab_margin in
+    // shaders/shared/traverse.glsl).
     let grow = 2.0 * f64::from(BVH_MARGIN) * f64::from(scene.extent).max(origin).max(7.888609e-31);
     let [bw, bh] = shape.size();
     let pixels = f64::from(proj.size[0]) * f64::from(proj.size[1]);
     let tile_pixels = f64::from(bw * bh);
-    let area = |r: &[u32; 4]| u64::from(r[2] - r[0] + 1) * u64::from(r[3] - r[1] + 1);
     // Under a limit, every SAMPLE-th triangle first: a frame whose lists are too long by the
     // estimate is given up for the price of a sixteenth of the binning.
     if let Some(limit) = limit_tests {
@@ -358,14 +270,11 @@ pub fn bin(
             }
         }
     }
-    let placed: Vec<Option<([u32; 4], f32)>> = scene
+    let placed: Vec<Option<Placed>> = scene
         .boxes
         .par_iter()
         .map(|t| proj.place(t, grow, shape))
         .collect();
-    let tiles_x = proj.size[0].div_ceil(bw);
-    let tiles_y = proj.size[1].div_ceil(bh);
-    let tiles = tiles_x as usize * tiles_y as usize;
     // Entries past which the limit (or MAX_ENTRIES) is exceeded (over-full bins counted
     // whole: they are rare, and this only decides which way is faster).
     let give_up = limit_tests.map_or(MAX_ENTRIES, |limit| {
@@ -375,32 +284,8 @@ pub fn bin(
     if total > give_up {
         return None;
     }
-    // Counting, filling and sorting go by bands of bin rows, in parallel: a band touches
-    // only its own counts and its own run of entries.
-    let band_rows = tiles_y
-        .div_ceil(4 * rayon::current_num_threads().max(1) as u32)
-        .max(1);
-    let band_tiles = (band_rows * tiles_x) as usize;
-    let rows_of = |band: usize| {
-        let y0 = band as u32 * band_rows;
-        (y0, (y0 + band_rows).min(tiles_y) - 1)
-    };
-    let mut counts = vec![0u32; tiles];
-    counts
-        .par_chunks_mut(band_tiles)
-        .enumerate()
-        .for_each(|(band, chunk)| {
-            let (y0, y1) = rows_of(band);
-            for r in placed.iter().flatten().map(|p| p.0) {
-                for ty in r[1].max(y0)..=r[3].min(y1) {
-                    let row = &mut chunk[((ty - y0) * tiles_x) as usize..];
-                    for c in &mut row[r[0] as usize..=r[2] as usize] {
-                        *c = c.saturating_add(1);
-                    }
-                }
-            }
-        });
-    let kept = |c: u32| c <= TILE_MAX_ENTRIES;
+    let grid = Grid::new(proj.size[0].div_ceil(bw), proj.size[1].div_ceil(bh));
+    let counts = grid.count(&placed);
     let tests: f64 = counts
         .iter()
         .map(|&c| f64::from(c.min(TILE_MAX_ENTRIES)) * tile_pixels)
@@ -409,11 +294,38 @@ pub fn bin(
     if limit_tests.is_some_and(|limit| tests > limit) {
         return None;
     }
-    let mut ranges = Vec::with_capacity(tiles);
-    // starts[t]: the first entry of bin t or of the next kept bin; one more at the end.
-    let mut starts = Vec::with_capacity(tiles + 1);
+    let (ranges, starts) = lay_out(&counts);
+    let entries = grid.fill(&placed, &counts, &starts);
+    Some(Bins {
+        tiles_x: grid.tiles_x,
+        tiles_y: grid.tiles_y,
+        ranges,
+        entries,
+        tests_per_pixel: tests,
+    })
+}
+
+/// The bins (x0, y0, x1, y1 inclusive) a triangle may be hit in, and its depth key.
+type Placed = ([u32; 4], f32);
+
+/// How many bins a placed triangle covers.
+fn area(r: &[u32; 4]) -> u64 {
+    u64::from(r[2] - r[0] + 1) * u64::from(r[3] - r[1] + 1)
+}
+
+/// Whether a bin of `count` entries keeps them (it is TILE_OVERFLOW otherwise).
+fn kept(count: u32) -> bool {
+    count <= TILE_MAX_ENTRIES
+}
+
+/// Per bin, its range (first entry and count, or TILE_OVERFLOW), and where its entries
+/// start: starts[t] is the first entry of bin t or of the next kept bin, with one more at
+/// the end.
+fn lay_out(counts: &[u32]) -> (Vec<[u32; 2]>, Vec<u32>) {
+    let mut ranges = Vec::with_capacity(counts.len());
+    let mut starts = Vec::with_capacity(counts.len() + 1);
     let mut first = 0u32;
-    for &c in &counts {
+    for &c in counts {
         starts.push(first);
         if kept(c) {
             ranges.push([first, c]);
@@ -423,245 +335,106 @@ pub fn bin(
         }
     }
     starts.push(first);
-    let mut entries = vec![[0u32; 2]; first as usize];
-    let mut bands = Vec::new();
-    let mut rest: &mut [[u32; 2]] = &mut entries;
-    for band in 0..tiles.div_ceil(band_tiles) {
-        let (t0, t1) = (band * band_tiles, ((band + 1) * band_tiles).min(tiles));
-        let len = (starts[t1] - starts[t0]) as usize;
-        let (mine, tail) = std::mem::take(&mut rest).split_at_mut(len);
-        bands.push((band, t0, mine));
-        rest = tail;
+    (ranges, starts)
+}
+
+/// A frame's bins, row-major, cut into bands of bin rows. Counting, filling and sorting go
+/// by bands, in parallel: a band touches only its own counts and its own run of entries.
+struct Grid {
+    tiles_x: u32,
+    tiles_y: u32,
+    tiles: usize,
+    band_rows: u32,
+    band_tiles: usize,
+}
+
+impl Grid {
+    fn new(tiles_x: u32, tiles_y: u32) -> Grid {
+        let band_rows = tiles_y
+            .div_ceil(4 * rayon::current_num_threads().max(1) as u32)
+            .max(1);
+        Grid {
+            tiles_x,
+            tiles_y,
+            tiles: tiles_x as usize * tiles_y as usize,
+            band_rows,
+            band_tiles: (band_rows * tiles_x) as usize,
+        }
     }
-    bands.into_par_iter().for_each(|(band, t0, mine)| {
-        let (y0, y1) = rows_of(band);
-        let base = starts[t0];
-        let mut fill: Vec<u32> = (t0..t0 + band_tiles.min(tiles - t0))
-            .map(|t| starts[t] - base)
-            .collect();
-        for (j, p) in placed.iter().enumerate() {
-            let Some((r, key)) = p else { continue };
-            for ty in r[1].max(y0)..=r[3].min(y1) {
-                for tx in r[0]..=r[2] {
-                    let tile = (ty * tiles_x + tx) as usize;
-                    if kept(counts[tile]) {
-                        let at = &mut fill[tile - t0];
-                        mine[*at as usize] = [j as u32, key.to_bits()];
-                        *at += 1;
+
+    /// The first and the last bin row of `band`.
+    fn rows_of(&self, band: usize) -> (u32, u32) {
+        let y0 = band as u32 * self.band_rows;
+        (y0, (y0 + self.band_rows).min(self.tiles_y) - 1)
+    }
+
+    /// The bins of band `band`: from its first bin, as many as it has.
+    fn band(&self, band: usize) -> std::ops::Range<usize> {
+        let t0 = band * self.band_tiles;
+        t0..t0 + self.band_tiles.min(self.tiles - t0)
+    }
+
+    /// Each bin's number of entries (saturating).
+    fn count(&self, placed: &[Option<Placed>]) -> Vec<u32> {
+        let mut counts = vec![0u32; self.tiles];
+        counts
+            .par_chunks_mut(self.band_tiles)
+            .enumerate()
+            .for_each(|(band, chunk)| {
+                let (y0, y1) = self.rows_of(band);
+                for r in placed.iter().flatten().map(|p| p.0) {
+                    for ty in r[1].max(y0)..=r[3].min(y1) {
+                        let row = &mut chunk[((ty - y0) * self.tiles_x) as usize..];
+                        for c in &mut row[r[0] as usize..=r[2] as usize] {
+                            *c = c.saturating_add(1);
+                        }
+                    }
+                }
+            });
+        counts
+    }
+
+    /// The entries of the kept bins, where lay_out's `starts` put them: (leaf-order
+    /// triangle, depth key bits), each bin's list nearest first (key, then triangle: a
+    /// fixed order).
+    fn fill(&self, placed: &[Option<Placed>], counts: &[u32], starts: &[u32]) -> Vec<[u32; 2]> {
+        let mut entries = vec![[0u32; 2]; starts[self.tiles] as usize];
+        let mut bands = Vec::new();
+        let mut rest: &mut [[u32; 2]] = &mut entries;
+        for band in 0..self.tiles.div_ceil(self.band_tiles) {
+            let bins = self.band(band);
+            let len = (starts[bins.end] - starts[bins.start]) as usize;
+            let (mine, tail) = std::mem::take(&mut rest).split_at_mut(len);
+            bands.push((band, bins, mine));
+            rest = tail;
+        }
+        bands.into_par_iter().for_each(|(band, bins, mine)| {
+            let (y0, y1) = self.rows_of(band);
+            let (t0, base) = (bins.start, starts[bins.start]);
+            let mut fill: Vec<u32> = bins.clone().map(|t| starts[t] - base).collect();
+            for (j, p) in placed.iter().enumerate() {
+                let Some((r, key)) = p else { continue };
+                for ty in r[1].max(y0)..=r[3].min(y1) {
+                    for tx in r[0]..=r[2] {
+                        let tile = (ty * self.tiles_x + tx) as usize;
+                        if kept(counts[tile]) {
+                            let at = &mut fill[tile - t0];
+                            mine[*at as usize] = [j as u32, key.to_bits()];
+                            *at += 1;
+                        }
                     }
                 }
             }
-        }
-        // Each bin's list nearest first (key, then triangle: a fixed order).
-        for t in t0..t0 + band_tiles.min(tiles - t0) {
-            let list = &mut mine[(starts[t] - base) as usize..(starts[t + 1] - base) as usize];
-            list.sort_unstable_by(|a, b| {
-                f32::from_bits(a[1])
-                    .total_cmp(&f32::from_bits(b[1]))
-                    .then(a[0].cmp(&b[0]))
-            });
-        }
-    });
-    Some(Bins {
-        tiles_x,
-        tiles_y,
-        ranges,
-        entries,
-        tests_per_pixel: tests,
-    })
-}
-
-/// Whether bins could serve the batch `loaded` in `mode`: a frame's nearest or any-hit
-/// query, with the mode not never.
-pub fn may_bin(mode: TileMode, loaded: &Loaded<'_>) -> bool {
-    mode != TileMode::Never
-        && loaded.view.is_some()
-        && matches!(loaded.source, Source::Frame { .. })
-        && matches!(loaded.query, Query::Nearest | Query::Any)
-}
-
-/// A BVH scene's tile pipeline, its descriptor set and the bins of the last view.
-pub struct Tiles {
-    pub mode: TileMode,
-    shape: BinShape,
-    host: TileScene,
-    /// The view the loaded bins are for, and whether they are used for it.
-    loaded: Option<(View, bool)>,
-    /// Frames cast through the bins so far.
-    pub frames: u64,
-    // Drop order: the set before the buffers it names.
-    descriptors: DescriptorPool,
-    ranges: Option<Buffer>,
-    entries: Option<Buffer>,
-    tri_view: vk::BufferView,
-    pipeline: Arc<Pipeline>,
-}
-
-impl Tiles {
-    /// `tri_view`: the BVH's triangle texel view (it outlives this: the BVH owns both).
-    pub fn new(
-        pipeline: &Arc<Pipeline>,
-        host: TileScene,
-        tri_view: vk::BufferView,
-        mode: TileMode,
-    ) -> Result<Tiles> {
-        Ok(Tiles {
-            mode,
-            shape: BinShape::TILE,
-            host,
-            loaded: None,
-            frames: 0,
-            descriptors: DescriptorPool::new(pipeline, 1)?,
-            ranges: None,
-            entries: None,
-            tri_view,
-            pipeline: pipeline.clone(),
-        })
-    }
-
-    /// Changes the mode; the next view is binned again.
-    pub fn set_mode(&mut self, mode: TileMode) {
-        self.mode = mode;
-        self.loaded = None;
-    }
-
-    /// Replaces the triangles binned (the scene moved; their texels, behind `tri_view`,
-    /// were rewritten): the next view is binned again.
-    pub fn set_scene(&mut self, host: TileScene) {
-        self.host = host;
-        self.loaded = None;
-    }
-
-    /// Whether [`Tiles::prepare`] would take the bins for `view` with the triangles binned
-    /// now (binned and dropped; nothing is uploaded).
-    pub fn would_take(&self, view: &View) -> bool {
-        match self.mode {
-            TileMode::Never => false,
-            TileMode::Always => true,
-            TileMode::Auto => {
-                bin(&self.host, view, self.shape, Some(AUTO_MAX_TESTS_PER_PIXEL)).is_some()
+            for t in bins {
+                let list = &mut mine[(starts[t] - base) as usize..(starts[t + 1] - base) as usize];
+                list.sort_unstable_by(|a, b| {
+                    f32::from_bits(a[1])
+                        .total_cmp(&f32::from_bits(b[1]))
+                        .then(a[0].cmp(&b[0]))
+                });
             }
-        }
-    }
-
-    /// Whether bins could serve the batch `loaded` ([`may_bin`] in this mode).
-    pub fn may_take(&self, loaded: &Loaded<'_>) -> bool {
-        may_bin(self.mode, loaded)
-    }
-
-    /// Whether the batch `loaded` goes through the bins: [`Tiles::may_take`], binned for
-    /// its view (once per view) and chosen ([`Tiles::prepare`]).
-    pub fn take(tiles: Option<&mut Tiles>, batch: &mut Batch, loaded: &Loaded<'_>) -> Result<bool> {
-        match (tiles, loaded.view) {
-            (Some(tiles), Some(view)) if tiles.may_take(loaded) => tiles.prepare(batch, view),
-            _ => Ok(false),
-        }
-    }
-
-    /// Whether this batch is cast through the bins: binned (once per view) and chosen.
-    pub fn prepare(&mut self, batch: &mut Batch, view: &View) -> Result<bool> {
-        if self.mode == TileMode::Never {
-            return Ok(false);
-        }
-        if let Some((v, use_bins)) = &self.loaded {
-            if bytemuck::bytes_of(v) == bytemuck::bytes_of(view) {
-                return Ok(*use_bins);
-            }
-        }
-        let limit = (self.mode == TileMode::Auto).then_some(AUTO_MAX_TESTS_PER_PIXEL);
-        let bins = bin(&self.host, view, self.shape, limit);
-        let use_bins = bins.is_some();
-        if let Some(bins) = bins {
-            self.upload(batch, &bins)?;
-            self.frames += 1;
-        }
-        self.loaded = Some((*view, use_bins));
-        Ok(use_bins)
-    }
-
-    fn upload(&mut self, batch: &mut Batch, bins: &Bins) -> Result<()> {
-        batch.submitter.settle()?;
-        let device = &self.pipeline.device;
-        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let mut rewrite = false;
-        let mut fit = |slot: &mut Option<Buffer>, len: usize, what: &str| -> Result<()> {
-            let bytes = (len.max(1) * size_of::<[u32; 2]>()) as u64;
-            if slot.as_ref().map_or(true, |b| b.size() < bytes) {
-                *slot = Some(Buffer::new(
-                    device,
-                    bytes + bytes / 2,
-                    storage,
-                    Location::Upload,
-                    what,
-                )?);
-                rewrite = true;
-            }
-            Ok(())
-        };
-        fit(&mut self.ranges, bins.ranges.len(), "tile range buffer")?;
-        fit(&mut self.entries, bins.entries.len(), "tile entry buffer")?;
-        let (ranges, entries) = (
-            self.ranges.as_mut().unwrap(),
-            self.entries.as_mut().unwrap(),
-        );
-        ranges.write(0, &bins.ranges)?;
-        if !bins.entries.is_empty() {
-            entries.write(0, &bins.entries)?;
-        }
-        if rewrite {
-            let set = self.descriptors.sets[0];
-            let info = |b: &Buffer| {
-                [vk::DescriptorBufferInfo::default()
-                    .buffer(b.raw)
-                    .offset(0)
-                    .range(b.size())]
-            };
-            let (ri, ei, tv) = (info(ranges), info(entries), [self.tri_view]);
-            let storage_write = |binding, info| {
-                vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(binding)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                    .buffer_info(info)
-            };
-            batch.write_descriptors(
-                set,
-                &TILES.batch,
-                &[
-                    texel_write(set, BVH_BINDING_TRIANGLES, &tv),
-                    storage_write(TILE_BINDING_RANGES, &ri),
-                    storage_write(TILE_BINDING_ENTRIES, &ei),
-                ],
-            );
-        }
-        Ok(())
-    }
-
-    /// Casts the frame batch `loaded` (bins prepared for its view) into the hit buffer.
-    pub fn cast(&self, batch: &mut Batch, loaded: &Loaded<'_>, scene: &BvhDispatch) -> Result<()> {
-        let width = loaded.width;
-        let k0 = u64::from(loaded.first_pixel());
-        let k1 = k0 + u64::from(loaded.count) - 1;
-        // The grid starts at a tile row, so each workgroup is one tile of the bins.
-        let r0 = (k0 / u64::from(width)) as u32 / BVH_TILE * BVH_TILE;
-        let r1 = (k1 / u64::from(width)) as u32;
-        let push = BvhDispatch {
-            mode: MODE_FRAME,
-            count: loaded.count,
-            first: k0 as u32,
-            first_row: r0,
-            tiles_x: width.div_ceil(1 << self.shape.shift_x),
-            bin_shift_x: self.shape.shift_x,
-            bin_shift_y: self.shape.shift_y,
-            query: loaded.query.kind(),
-            slots: 1,
-            ..*scene
-        };
-        let groups = [width.div_ceil(BVH_TILE), (r1 - r0 + 1).div_ceil(BVH_TILE)];
-        let set = self.descriptors.sets[0];
-        batch
-            .submitter
-            .submit_dispatch(&self.pipeline, set, &push, groups)
+        });
+        entries
     }
 }
 
