@@ -286,45 +286,24 @@ impl WorldTiles {
     }
 }
 
-/// An instanced scene's two-level BVH on the device.
-pub struct Instanced {
-    meshes: Vec<MeshRecord>,
-    instances: Vec<MeshInstance>,
-    top: TopLevel,
-    /// The scene fields of every dispatch's push constants (the top level's box).
-    scene: BvhDispatch,
-    max_iterations: u32,
-    retried: u64,
-    stats: BvhStats,
-    exhaustive: u64,
-    // Field order is drop order: the sets and views go before the buffers they name.
-    world: Option<WorldTiles>,
-    descriptors: DescriptorPool,
-    _views: [TexelView; 4],
-    table: Buffer,
-    top_nodes: Buffer,
-    nodes: Buffer,
-    tris: Buffer,
-    pipeline: Arc<Pipeline>,
+/// Every mesh's bottom level, one after another as the shader binds them.
+struct BottomLevels {
+    node_texels: Vec<[u32; 4]>,
+    tri_texels: Vec<[u32; 4]>,
+    records: Vec<MeshRecord>,
+    max_stack: u32,
 }
 
-impl Instanced {
-    pub fn new(
-        pipeline: &Arc<Pipeline>,
-        tile_pipeline: &Arc<Pipeline>,
-        batch: &mut Batch,
-        meshes: &[&[Triangle]],
-        instances: &[MeshInstance],
-    ) -> Result<Instanced> {
-        let total = instances::check(meshes, instances)?;
-        let device = &pipeline.device;
-        let start = Instant::now();
-        // Each mesh's bottom level over ALL its triangles: one without area locally may
-        // have area once placed (the zero-area rule is the shader's, on world vertices).
-        let mut node_texels: Vec<[u32; 4]> = Vec::new();
-        let mut tri_texels: Vec<[u32; 4]> = Vec::new();
-        let mut records = Vec::with_capacity(meshes.len());
-        let mut max_stack = 0;
+impl BottomLevels {
+    /// Each mesh's bottom level over ALL its triangles: one without area locally may have
+    /// area once placed (the zero-area rule is the shader's, on world vertices).
+    fn build(meshes: &[&[Triangle]]) -> Result<BottomLevels> {
+        let mut out = BottomLevels {
+            node_texels: Vec::new(),
+            tri_texels: Vec::new(),
+            records: Vec::with_capacity(meshes.len()),
+            max_stack: 0,
+        };
         for mesh in meshes {
             let all: Vec<Triangle> = mesh
                 .iter()
@@ -334,40 +313,60 @@ impl Instanced {
                 })
                 .collect();
             let bvh = build_bvh(&all, &BuildConfig::default())?;
-            max_stack = max_stack.max(bvh.max_stack);
-            records.push(MeshRecord {
-                node_base: (node_texels.len() / 8) as u32,
-                tri_base: (tri_texels.len() / 3) as u32,
+            out.max_stack = out.max_stack.max(bvh.max_stack);
+            out.records.push(MeshRecord {
+                node_base: (out.node_texels.len() / 8) as u32,
+                tri_base: (out.tri_texels.len() / 3) as u32,
                 count: mesh.len() as u32,
                 bound: MeshBound::of(mesh),
                 extent: bvh.scene_extent,
             });
-            node_texels.extend_from_slice(&bvh.nodes);
-            tri_texels.extend_from_slice(&bvh.triangles);
+            out.node_texels.extend_from_slice(&bvh.nodes);
+            out.tri_texels.extend_from_slice(&bvh.triangles);
         }
-        let worlds: Vec<[f64; 12]> = instances.iter().map(|i| i.world).collect();
-        let placements = place_all(&records, instances, &worlds)?;
-        let boxes: Vec<_> = placements.iter().map(|p| p.world_box).collect();
-        let amps: Vec<_> = placements.iter().map(|p| p.amp).collect();
-        let top = TopLevel::build(&boxes, &amps)?;
-        let build_seconds = start.elapsed().as_secs_f64();
+        Ok(out)
+    }
+}
 
+/// An instanced scene's device buffers and the texel views the shader reads them through.
+/// Field order is drop order: the views go before the buffers they name.
+struct Uploaded {
+    /// In binding order: nodes, triangles, instance table, top level.
+    views: [TexelView; 4],
+    table: Buffer,
+    top_nodes: Buffer,
+    nodes: Buffer,
+    tris: Buffer,
+}
+
+impl Uploaded {
+    /// Uploads the bottom levels; the instance table (for `instances`) and the top level's
+    /// nodes are allocated, written by [`Instanced::write`].
+    fn new(
+        pipeline: &Pipeline,
+        batch: &mut Batch,
+        bottom: &BottomLevels,
+        instances: usize,
+        top: &TopLevel,
+    ) -> Result<Uploaded> {
+        let device = &pipeline.device;
         let texel = vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER;
+        let (node_texels, tri_texels) = (&bottom.node_texels, &bottom.tri_texels);
         let nodes = Buffer::with_data(
             device,
-            &node_texels,
+            node_texels,
             texel,
             &mut batch.submitter,
             "mesh node buffer",
         )?;
         let tris = Buffer::with_data(
             device,
-            &tri_texels,
+            tri_texels,
             texel,
             &mut batch.submitter,
             "mesh triangle buffer",
         )?;
-        let table_texels = instances.len() as u64 * u64::from(INST_TEXELS);
+        let table_texels = instances as u64 * u64::from(INST_TEXELS);
         let table = Buffer::new(
             device,
             table_texels * 16,
@@ -406,9 +405,18 @@ impl Instanced {
                 "top-level node buffer",
             )?,
         ];
-        let descriptors = DescriptorPool::new(pipeline, 1)?;
-        let set = descriptors.sets[0];
-        let raw = views.each_ref().map(|v| [v.raw]);
+        Ok(Uploaded {
+            views,
+            table,
+            top_nodes,
+            nodes,
+            tris,
+        })
+    }
+
+    /// Points `set` at the views.
+    fn write_set(&self, batch: &mut Batch, set: vk::DescriptorSet) {
+        let raw = self.views.each_ref().map(|v| [v.raw]);
         batch.write_descriptors(
             set,
             &INST.batch,
@@ -419,18 +427,66 @@ impl Instanced {
                 texel_write(set, BVH_BINDING_TOP, &raw[3]),
             ],
         );
+    }
+}
+
+/// An instanced scene's two-level BVH on the device.
+pub struct Instanced {
+    meshes: Vec<MeshRecord>,
+    instances: Vec<MeshInstance>,
+    top: TopLevel,
+    /// The scene fields of every dispatch's push constants (the top level's box).
+    scene: BvhDispatch,
+    max_iterations: u32,
+    retried: u64,
+    stats: BvhStats,
+    exhaustive: u64,
+    // Field order is drop order: the sets and views go before the buffers they name.
+    world: Option<WorldTiles>,
+    descriptors: DescriptorPool,
+    _views: [TexelView; 4],
+    table: Buffer,
+    top_nodes: Buffer,
+    nodes: Buffer,
+    tris: Buffer,
+    pipeline: Arc<Pipeline>,
+}
+
+impl Instanced {
+    pub fn new(
+        pipeline: &Arc<Pipeline>,
+        tile_pipeline: &Arc<Pipeline>,
+        batch: &mut Batch,
+        meshes: &[&[Triangle]],
+        instances: &[MeshInstance],
+    ) -> Result<Instanced> {
+        let total = instances::check(meshes, instances)?;
+        let start = Instant::now();
+        let bottom = BottomLevels::build(meshes)?;
+        let worlds: Vec<[f64; 12]> = instances.iter().map(|i| i.world).collect();
+        let placements = place_all(&bottom.records, instances, &worlds)?;
+        let boxes: Vec<_> = placements.iter().map(|p| p.world_box).collect();
+        let amps: Vec<_> = placements.iter().map(|p| p.amp).collect();
+        let top = TopLevel::build(&boxes, &amps)?;
+        let build_seconds = start.elapsed().as_secs_f64();
+
+        let up = Uploaded::new(pipeline, batch, &bottom, instances.len(), &top)?;
+        let descriptors = DescriptorPool::new(pipeline, 1)?;
+        up.write_set(batch, descriptors.sets[0]);
         // After the placements: the same refusals come first.
         let world = WorldTiles::new(tile_pipeline, meshes, total)?;
-        let static_bytes = 16 * (node_texels.len() + tri_texels.len()) as u64;
+        let (node_texels, tri_texels) = (bottom.node_texels.len(), bottom.tri_texels.len());
         let stats = BvhStats {
             build_seconds,
-            nodes: (node_texels.len() / 8 + top.nodes.len() / 8) as u64,
-            triangles: (tri_texels.len() / 3) as u64,
-            device_bytes: static_bytes + table.size() + top_nodes.size(),
-            max_stack,
+            nodes: (node_texels / 8 + top.nodes.len() / 8) as u64,
+            triangles: (tri_texels / 3) as u64,
+            device_bytes: 16 * (node_texels + tri_texels) as u64
+                + up.table.size()
+                + up.top_nodes.size(),
+            max_stack: bottom.max_stack,
         };
         let mut scene = Instanced {
-            meshes: records,
+            meshes: bottom.records,
             instances: instances.to_vec(),
             top,
             scene: BvhDispatch::default(),
@@ -440,11 +496,11 @@ impl Instanced {
             exhaustive: 0,
             world,
             descriptors,
-            _views: views,
-            table,
-            top_nodes,
-            nodes,
-            tris,
+            _views: up.views,
+            table: up.table,
+            top_nodes: up.top_nodes,
+            nodes: up.nodes,
+            tris: up.tris,
             pipeline: pipeline.clone(),
         };
         scene.write(&placements)?;
