@@ -102,7 +102,7 @@ VKP_CONST float BVH_MARGIN = 1.52587890625e-05f;  // 2^-16
 //   texel 13:     float: the mesh's local extent E_l (max |local coordinate|), INST_C0,
 //                 INST_C1, the instance's world extent E_i (max |world coordinate| of its
 //                 world box)
-// A triangle of an instance is tested by the flat path's unchanged test, on world vertices
+// A triangle of an instance is tested by the flat path's own test, on world vertices
 // computed in double in the host's operation order and rounded once to float:
 //   w_r = float((M[r][0] x + M[r][1] y) + (M[r][2] z + M[r][3])),
 // with the host's zero-area rule (an exactly zero float cross product never hits) applied
