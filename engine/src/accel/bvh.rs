@@ -29,9 +29,9 @@ use crate::bvh::{build_bvh, BuildConfig, GpuBvh};
 use crate::cull::{self, RayCull};
 use crate::error::{Error, Result};
 use crate::gpu_types::{Hit, Triangle, MODE_FRAME, WORKGROUP_SIZE};
-use crate::query::Query;
 use crate::vulkan::memory::Buffer;
 use crate::vulkan::pipeline::{DescriptorPool, Pipeline};
+use crate::query::Query;
 
 /// One workgroup (a tile) casts as many rays as the batch layer's workgroup size.
 const GROUP: u32 = BVH_TILE * BVH_TILE;
@@ -206,6 +206,22 @@ pub(super) struct Traversal<'a> {
     pub set: vk::DescriptorSet,
 }
 
+impl<'a> Traversal<'a> {
+    pub fn new(
+        scene: &'a BvhDispatch,
+        max_iterations: u32,
+        pipeline: &'a Pipeline,
+        set: vk::DescriptorSet,
+    ) -> Traversal<'a> {
+        Traversal {
+            scene,
+            max_iterations,
+            pipeline,
+            set,
+        }
+    }
+}
+
 /// Casts a batch into `out` through the bins when `bins` is given (prepared for the batch;
 /// see [`cast_through_bins`]), else through `traversal` alone. Rays the traversal gives up
 /// on are left as HIT_RETRY, for the scene's own brute-force retry.
@@ -355,18 +371,10 @@ impl Acceleration for Bvh {
         out: &mut [Hit],
     ) -> Result<()> {
         let binned = Tiles::take(self.tiles.as_mut(), batch, loaded)?;
-        cast_traversal(
-            self.tiles.as_ref().filter(|_| binned),
-            Traversal {
-                scene: &self.scene,
-                max_iterations: self.max_iterations,
-                pipeline: &self.pipeline,
-                set: self.descriptors.sets[0],
-            },
-            batch,
-            loaded,
-            out,
-        )?;
+        let bins = self.tiles.as_ref().filter(|_| binned);
+        let set = self.descriptors.sets[0];
+        let traversal = Traversal::new(&self.scene, self.max_iterations, &self.pipeline, set);
+        cast_traversal(bins, traversal, batch, loaded, out)?;
         self.retry(batch, loaded, out)
     }
 

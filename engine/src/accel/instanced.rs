@@ -39,7 +39,6 @@ use crate::bvh::{build_bvh, BuildConfig};
 use crate::error::{Error, Result};
 use crate::gpu_types::{Hit, Triangle, View, WORKGROUP_SIZE};
 use crate::instances::{self, MeshBound, MeshInstance, Placement};
-use crate::query::Query;
 use crate::vulkan::memory::{Buffer, Location};
 use crate::vulkan::pipeline::{DescriptorPool, Pipeline};
 
@@ -612,18 +611,9 @@ impl Acceleration for Instanced {
         let bins = self.world.as_ref().filter(|_| binned).map(|w| {
             &w.made.as_ref().expect("the soup was made").tiles
         });
-        cast_traversal(
-            bins,
-            Traversal {
-                scene: &self.scene,
-                max_iterations: self.max_iterations,
-                pipeline: &self.pipeline,
-                set: self.descriptors.sets[0],
-            },
-            batch,
-            loaded,
-            out,
-        )?;
+        let set = self.descriptors.sets[0];
+        let traversal = Traversal::new(&self.scene, self.max_iterations, &self.pipeline, set);
+        cast_traversal(bins, traversal, batch, loaded, out)?;
         self.retry(batch, loaded, out)
     }
 
