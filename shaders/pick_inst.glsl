@@ -87,7 +87,7 @@ vec3 to_world(vec3 v) { return vec3(world_row(0u, v), world_row(1u, v), world_ro
 
 // Triangle j of the bound triangle buffer (a mesh's leaf order, tri_base = 0) as the
 // current instance's world triangle; it reports first_triangle + its index in the mesh.
-// False for a world triangle without area: the host's rule (host/core/mesh.cpp,
+// False for a world triangle without area: the host's rule (host/scene/mesh.cpp,
 // to_gpu_triangles: glm::cross(p1 - p0, p2 - p0) exactly zero in float) on the world
 // vertices, which the mesh's local zero-area flag does not decide.
 bool load_triangle(uint j, out vec3 p0, out vec3 p1, out vec3 p2, out int prim) {

@@ -71,7 +71,7 @@ gtest_discover_tests(vkpick_gpu_tests TEST_PREFIX "gpu.staged."
                      PROPERTIES ENVIRONMENT "${staged_env}"
                      FIXTURES_REQUIRED test_driver_cache TIMEOUT 600 DISCOVERY_TIMEOUT 60)
 # And with every frame the bins can serve cast through them (by default they take only the
-# frames whose lists look short; engine/src/accel/tiles.rs).
+# frames whose lists look short; engine/src/accel/tiles/).
 gtest_discover_tests(vkpick_gpu_tests TEST_PREFIX "gpu.tiles."
                      TEST_FILTER "BvhVsBrute.*:GpuVsReference.*:DeterminismGpu.*:WatertightGpu.*"
                      PROPERTIES ENVIRONMENT "${tiles_env}"

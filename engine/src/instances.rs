@@ -5,7 +5,7 @@
 //! The contract: instance i's triangle j is triangle `first_triangle + j` of the flattened
 //! soup, whose vertices are the mesh's local vertices (x, y, z) mapped per row r as
 //! `float((M[r][0] x + M[r][1] y) + (M[r][2] z + M[r][3]))` in double (glm's
-//! `dmat4 * dvec4(v, 1)` order, as host/io/gltf_reader.cpp flattens a glTF node today), and
+//! `dmat4 * dvec4(v, 1)` order, as host/load/gltf_reader.cpp flattens a glTF node), and
 //! whose zero-area flag is the host's rule on those world vertices. Every acceleration
 //! answers exactly what brute force answers on that soup.
 
@@ -75,7 +75,7 @@ fn shrink_bound(x: &dyn Fn(usize, usize) -> f64, det: f64) -> Option<f64> {
     (det_lo > 0.0 && bound.is_finite()).then_some(bound)
 }
 
-/// The host's zero-area rule (host/core/mesh.cpp, `to_gpu_triangles`): v0.w is 0 when the
+/// The host's zero-area rule (host/scene/mesh.cpp, `to_gpu_triangles`): v0.w is 0 when the
 /// float cross product (p1 - p0) x (p2 - p0) is exactly zero, 1 otherwise.
 pub fn flag_zero_area(mut t: Triangle) -> Triangle {
     let e1 = [t.v1[0] - t.v0[0], t.v1[1] - t.v0[1], t.v1[2] - t.v0[2]];

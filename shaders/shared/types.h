@@ -9,7 +9,7 @@
 //
 // Buffer structs hold vec4/uvec4 (or 4-byte scalars) only: a std430 vec3 is 16-byte
 // aligned while glm::vec3 is 12, so vec3 members would silently disagree. The engine checks
-// its generated layouts against the compiled shaders' (engine/src/spirv.rs).
+// its generated layouts against the compiled shaders' (engine/src/vulkan/spirv.rs).
 #ifndef VKPICK_SHARED_TYPES_H
 #define VKPICK_SHARED_TYPES_H
 
