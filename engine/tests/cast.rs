@@ -438,10 +438,16 @@ fn a_wait_that_runs_out_is_a_timeout_and_the_scene_still_drops_cleanly() {
             .expect("an unstaged scene is written in place, with no wait to run out");
         let rays = grid_rays(2500);
         let mut hits = vec![miss(); rays.len()];
-        assert_eq!(scene.query_rays(Query::Nearest, &rays, &mut hits), Err(Error::Timeout));
+        assert_eq!(
+            scene.query_rays(Query::Nearest, &rays, &mut hits),
+            Err(Error::Timeout)
+        );
         // The submission is still in flight: the next call waits for it first (and times
         // out again), and dropping the scene waits for the device before freeing its buffers.
-        assert_eq!(scene.query_rays(Query::Nearest, &rays, &mut hits), Err(Error::Timeout));
+        assert_eq!(
+            scene.query_rays(Query::Nearest, &rays, &mut hits),
+            Err(Error::Timeout)
+        );
         drop(scene);
     }
     assert_no_validation_messages(&ctx);

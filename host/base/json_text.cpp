@@ -15,8 +15,12 @@ std::string to_text(T v) {
 
 }  // namespace
 
-std::string shortest_text(double v) { return to_text(v); }
-std::string shortest_text(float v) { return to_text(v); }
+std::string shortest_text(double v) {
+  return to_text(v);
+}
+std::string shortest_text(float v) {
+  return to_text(v);
+}
 
 double shortest(float value) {
   if (!std::isfinite(value)) return static_cast<double>(value);

@@ -22,8 +22,8 @@ inline constexpr std::size_t kParallelRays = std::size_t{1} << 15;
 template <class Fn>
 void parallel_for(std::size_t count, unsigned threads, const Fn& fn, std::size_t grain = 16) {
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  const std::size_t workers =
-      std::min<std::size_t>(threads, std::max<std::size_t>(1, count / std::max<std::size_t>(grain, 1)));
+  const std::size_t workers = std::min<std::size_t>(
+      threads, std::max<std::size_t>(1, count / std::max<std::size_t>(grain, 1)));
   if (workers <= 1) {
     for (std::size_t i = 0; i < count; ++i) fn(i);
     return;

@@ -16,17 +16,22 @@ const char* name_in(const std::pair<const char*, E> (&names)[N], E value) {
   return "?";
 }
 
-VkpQuery abi(const Query& query) { return {query.kind, query.slots}; }
+VkpQuery abi(const Query& query) {
+  return {query.kind, query.slots};
+}
 
 class VulkanCaster final : public Caster {
  public:
-  VulkanCaster(const DeviceChoice& device, std::span<const gpu::Triangle> triangles,
-               Accel accel)
-      : ctx_(device), scene_(std::make_unique<EngineScene>(ctx_, triangles, accel)),
-        accel_(accel), name_(ctx_.device_info().name) {}
+  VulkanCaster(const DeviceChoice& device, std::span<const gpu::Triangle> triangles, Accel accel)
+      : ctx_(device),
+        scene_(std::make_unique<EngineScene>(ctx_, triangles, accel)),
+        accel_(accel),
+        name_(ctx_.device_info().name) {}
   // A BVH the host has built already (make_caster_from_bvh).
   VulkanCaster(const DeviceChoice& device, std::shared_ptr<const HostBvh> bvh)
-      : ctx_(device), scene_(std::make_unique<EngineScene>(ctx_, *bvh)), accel_(Accel::bvh),
+      : ctx_(device),
+        scene_(std::make_unique<EngineScene>(ctx_, *bvh)),
+        accel_(Accel::bvh),
         name_(ctx_.device_info().name) {}
   // Instances of meshes (Accel::bvh only: make_instanced_caster).
   VulkanCaster(const DeviceChoice& device, const std::vector<std::vector<gpu::Triangle>>& meshes,
@@ -37,8 +42,8 @@ class VulkanCaster final : public Caster {
     for (const auto& m : meshes) views.push_back({m.data(), static_cast<uint32_t>(m.size())});
     scene_ = std::make_unique<EngineScene>(ctx_, views, placements, Accel::bvh);
   }
-  void query_pixels(const Query& query, const gpu::View& view,
-                    std::span<const glm::uvec2> pixels, std::span<gpu::Hit> hits) override {
+  void query_pixels(const Query& query, const gpu::View& view, std::span<const glm::uvec2> pixels,
+                    std::span<gpu::Hit> hits) override {
     scene().query_pixels(abi(query), view, pixels, hits);
   }
   void query_frame(const Query& query, const gpu::View& view, uint32_t first,
@@ -81,8 +86,8 @@ class VulkanCaster final : public Caster {
 class CpuCaster final : public Caster {
  public:
   explicit CpuCaster(std::vector<gpu::Triangle> triangles) : tris_(std::move(triangles)) {}
-  void query_pixels(const Query& query, const gpu::View& view,
-                    std::span<const glm::uvec2> pixels, std::span<gpu::Hit> hits) override {
+  void query_pixels(const Query& query, const gpu::View& view, std::span<const glm::uvec2> pixels,
+                    std::span<gpu::Hit> hits) override {
     reference_query_pixels(tris_, query, view, pixels, hits.first(pixels.size() * query.slots));
   }
   void query_frame(const Query& query, const gpu::View& view, uint32_t first,
@@ -98,7 +103,9 @@ class CpuCaster final : public Caster {
                   std::span<gpu::Hit> hits) override {
     reference_query_rays(tris_, query, rays, hits.first(rays.size() * query.slots));
   }
-  void replace_triangles(std::vector<gpu::Triangle> triangles) override { tris_ = std::move(triangles); }
+  void replace_triangles(std::vector<gpu::Triangle> triangles) override {
+    tris_ = std::move(triangles);
+  }
   std::string describe() const override { return "cpu reference"; }
 
  private:
@@ -115,8 +122,12 @@ void Caster::move_to(std::span<const VkpInstance>, const Mesh& mesh) {
   replace_triangles(to_gpu_triangles(mesh));
 }
 
-const char* name_of(Backend backend) { return name_in(kBackendNames, backend); }
-const char* name_of(Accel accel) { return name_in(kAccelNames, accel); }
+const char* name_of(Backend backend) {
+  return name_in(kBackendNames, backend);
+}
+const char* name_of(Accel accel) {
+  return name_in(kAccelNames, accel);
+}
 
 std::unique_ptr<Caster> make_caster(Backend backend, const DeviceChoice& device,
                                     std::vector<gpu::Triangle> triangles, Accel accel) {
@@ -124,7 +135,8 @@ std::unique_ptr<Caster> make_caster(Backend backend, const DeviceChoice& device,
   return std::make_unique<VulkanCaster>(device, triangles, accel);
 }
 
-std::unique_ptr<Caster> make_caster_from_bvh(const DeviceChoice& device, std::shared_ptr<const HostBvh> bvh) {
+std::unique_ptr<Caster> make_caster_from_bvh(const DeviceChoice& device,
+                                             std::shared_ptr<const HostBvh> bvh) {
   return std::make_unique<VulkanCaster>(device, std::move(bvh));
 }
 

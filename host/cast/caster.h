@@ -72,12 +72,12 @@ class Caster {
 // Uploads the triangles once; the caster owns its copy. `accel` chooses the Vulkan
 // backend's search (the CPU reference is always brute force).
 std::unique_ptr<Caster> make_caster(Backend backend, const DeviceChoice& device,
-                                    std::vector<gpu::Triangle> triangles,
-                                    Accel accel = Accel::bvh);
+                                    std::vector<gpu::Triangle> triangles, Accel accel = Accel::bvh);
 
 // The Vulkan BVH scene of a BVH the host has built already (HostBvh): only uploaded, so
 // casters made from one HostBvh, one after another on new devices, never build it again.
-std::unique_ptr<Caster> make_caster_from_bvh(const DeviceChoice& device, std::shared_ptr<const HostBvh> bvh);
+std::unique_ptr<Caster> make_caster_from_bvh(const DeviceChoice& device,
+                                             std::shared_ptr<const HostBvh> bvh);
 
 // A scene graph's meshes placed by instances (scene/scene_instances.h), `mesh` the soup they
 // flatten to. The Vulkan backend with Accel::bvh uploads the meshes once with a two-level

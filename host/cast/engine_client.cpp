@@ -37,7 +37,8 @@ DeviceChoice device_choice_from(const std::string& device_option) {
     if (const char* env = std::getenv("VKPICK_DEVICE")) value = env;
   }
   if (!value.empty()) {
-    bool digits = std::all_of(value.begin(), value.end(), [](char c) { return c >= '0' && c <= '9'; });
+    bool digits =
+        std::all_of(value.begin(), value.end(), [](char c) { return c >= '0' && c <= '9'; });
     if (digits && value.size() < 9) {
       choice.index = std::stoi(value);
     } else {
@@ -45,7 +46,8 @@ DeviceChoice device_choice_from(const std::string& device_option) {
     }
   }
   const char* validation = std::getenv("VKPICK_VALIDATION");
-  choice.validation = validation && std::strcmp(validation, "") != 0 && std::strcmp(validation, "0") != 0;
+  choice.validation =
+      validation && std::strcmp(validation, "") != 0 && std::strcmp(validation, "0") != 0;
   return choice;
 }
 
@@ -90,9 +92,13 @@ bool EngineContext::validation_enabled() const {
   return vkp_context_validation_enabled(ctx_.get()) != 0;
 }
 
-bool EngineContext::force_staged() const { return vkp_context_force_staged(ctx_.get()) != 0; }
+bool EngineContext::force_staged() const {
+  return vkp_context_force_staged(ctx_.get()) != 0;
+}
 
-uint32_t validation_messages_total() { return vkp_validation_messages_total(); }
+uint32_t validation_messages_total() {
+  return vkp_validation_messages_total();
+}
 
 bool EngineContext::pipeline_cache_warm() const {
   return vkp_context_pipeline_cache_warm(ctx_.get()) != 0;
@@ -103,9 +109,9 @@ EngineScene::EngineScene(EngineContext& ctx, std::span<const gpu::Triangle> tria
   VkpSceneDesc desc{};
   desc.accel = accel == Accel::brute ? VKP_ACCEL_BRUTE : VKP_ACCEL_BVH;
   VkpScene* scene = nullptr;
-  check(vkp_scene_create(ctx.get(), &desc, triangles.data(),
-                            checked_count(triangles.size()), &scene),
-        "uploading the mesh");
+  check(
+      vkp_scene_create(ctx.get(), &desc, triangles.data(), checked_count(triangles.size()), &scene),
+      "uploading the mesh");
   scene_.reset(scene);
 }
 
@@ -135,7 +141,8 @@ void EngineScene::set_instance_transforms(std::span<const VkpInstance> instances
   std::vector<double> worlds;
   worlds.reserve(instances.size() * 12);
   for (const VkpInstance& i : instances) worlds.insert(worlds.end(), i.world, i.world + 12);
-  check(vkp_scene_set_instance_transforms(scene_.get(), worlds.data(), checked_count(instances.size())),
+  check(vkp_scene_set_instance_transforms(scene_.get(), worlds.data(),
+                                          checked_count(instances.size())),
         "moving the instances");
 }
 
@@ -157,8 +164,8 @@ void EngineScene::query_pixels(const VkpQuery& query, const gpu::View& view,
         "casting pixel rays");
 }
 
-void EngineScene::query_frame(const VkpQuery& query, const gpu::View& view,
-                              uint32_t first_pixel, std::span<gpu::Hit> hits) {
+void EngineScene::query_frame(const VkpQuery& query, const gpu::View& view, uint32_t first_pixel,
+                              std::span<gpu::Hit> hits) {
   if (query.slots == 0 || hits.size() % query.slots != 0)
     throw std::logic_error("query_frame: hit span not a whole number of answers");
   if (hits.empty()) return;
@@ -172,8 +179,7 @@ void EngineScene::query_rays(const VkpQuery& query, std::span<const gpu::Ray> ra
   if (hits.size() < rays.size() * query.slots)
     throw std::logic_error("query_rays: hit span too small");
   if (rays.empty()) return;
-  check(vkp_query_rays(scene_.get(), &query, rays.data(), checked_count(rays.size()),
-                       hits.data()),
+  check(vkp_query_rays(scene_.get(), &query, rays.data(), checked_count(rays.size()), hits.data()),
         "casting rays");
 }
 

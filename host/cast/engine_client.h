@@ -24,9 +24,9 @@ struct EngineError : std::runtime_error {
 };
 
 struct DeviceChoice {
-  int index = -1;             // -1: automatic
-  std::string name;           // empty: automatic; else a case-insensitive substring
-  bool validation = false;    // Vulkan validation layers
+  int index = -1;           // -1: automatic
+  std::string name;         // empty: automatic; else a case-insensitive substring
+  bool validation = false;  // Vulkan validation layers
 };
 
 // Reads --device / VKPICK_DEVICE and VKPICK_VALIDATION: an all-digit value is an index,
@@ -105,8 +105,7 @@ class EngineScene {
   // Row-major frame pixels first_pixel .. first_pixel + hits.size() / query.slots - 1.
   void query_frame(const VkpQuery& query, const gpu::View& view, uint32_t first_pixel,
                    std::span<gpu::Hit> hits);
-  void query_rays(const VkpQuery& query, std::span<const gpu::Ray> rays,
-                  std::span<gpu::Hit> hits);
+  void query_rays(const VkpQuery& query, std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits);
 
  private:
   struct Destroy {

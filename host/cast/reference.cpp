@@ -38,8 +38,8 @@ bool accepted(std::span<const gpu::Triangle> tris, std::size_t k, glm::vec3 o, g
   const gpu::Triangle& tri = tris[k];
   if (tri.v0.w == 0.0f) return false;  // zero-area: never hit
   float t, a, b;
-  if (!gpu::intersect_triangle(o, d, glm::vec3(tri.v0), glm::vec3(tri.v1), glm::vec3(tri.v2), t,
-                               a, b) ||
+  if (!gpu::intersect_triangle(o, d, glm::vec3(tri.v0), glm::vec3(tri.v1), glm::vec3(tri.v2), t, a,
+                               b) ||
       !gpu::in_range(t, depth_scale, lo, hi))
     return false;
   hit = {t, static_cast<int>(k), a, b};
@@ -53,14 +53,14 @@ gpu::Hit reference_nearest(std::span<const gpu::Triangle> tris, glm::vec3 o, glm
   gpu::Hit best{std::numeric_limits<float>::infinity(), -1, 0.0f, 0.0f};
   gpu::Hit h;
   for (std::size_t k = 0; k < tris.size(); ++k)
-    if (accepted(tris, k, o, d, depth_scale, lo, hi, h) && gpu::hit_closer(h.t, h.prim, best.t, best.prim))
+    if (accepted(tris, k, o, d, depth_scale, lo, hi, h) &&
+        gpu::hit_closer(h.t, h.prim, best.t, best.prim))
       best = h;
   return best;
 }
 
 void reference_answer(std::span<const gpu::Triangle> tris, const Query& query, glm::vec3 o,
-                      glm::vec3 d, float depth_scale, float lo, float hi,
-                      std::span<gpu::Hit> out) {
+                      glm::vec3 d, float depth_scale, float lo, float hi, std::span<gpu::Hit> out) {
   const gpu::Hit miss{std::numeric_limits<float>::infinity(), -1, 0.0f, 0.0f};
   if (query.kind == gpu::QUERY_NEAREST) {
     out[0] = reference_nearest(tris, o, d, depth_scale, lo, hi);
@@ -128,8 +128,8 @@ void reference_cast_rays(std::span<const gpu::Triangle> tris, std::span<const gp
   check_size(rays.size(), out.size(), "reference_cast_rays");
   parallel_for(rays.size(), threads, [&](std::size_t i) {
     const gpu::Ray& r = rays[i];
-    out[i] = reference_nearest(tris, glm::vec3(r.origin), glm::vec3(r.direction), 1.0f,
-                               r.origin.w, r.direction.w);
+    out[i] = reference_nearest(tris, glm::vec3(r.origin), glm::vec3(r.direction), 1.0f, r.origin.w,
+                               r.direction.w);
   });
 }
 

@@ -24,8 +24,7 @@ gpu::Hit reference_nearest(std::span<const gpu::Triangle> tris, glm::vec3 o, glm
 // (t, prim) order then misses (QUERY_HITS), the nearest (QUERY_NEAREST), or the first
 // accepted triangle in index order (QUERY_ANY).
 void reference_answer(std::span<const gpu::Triangle> tris, const Query& query, glm::vec3 o,
-                      glm::vec3 d, float depth_scale, float lo, float hi,
-                      std::span<gpu::Hit> out);
+                      glm::vec3 d, float depth_scale, float lo, float hi, std::span<gpu::Hit> out);
 
 // threads: worker threads to use, 0 for std::thread::hardware_concurrency(). The output
 // span must have one element per ray (std::invalid_argument otherwise).

@@ -35,7 +35,8 @@ CastRequest read_rays(const std::string& path, const HitsSpec& spec) {
   const npy::FloatArray arr = npy::read_float32(path);
   if (arr.shape.size() != 2 || (arr.shape[1] != 6 && arr.shape[1] != 8)) {
     std::string shape = "(";
-    for (std::size_t i = 0; i < arr.shape.size(); ++i) shape += (i ? ", " : "") + std::to_string(arr.shape[i]);
+    for (std::size_t i = 0; i < arr.shape.size(); ++i)
+      shape += (i ? ", " : "") + std::to_string(arr.shape[i]);
     throw InputError(path + ": rays must have shape (N, 6) or (N, 8), not " + shape + ")");
   }
   const std::size_t n = arr.shape[0], w = arr.shape[1];
@@ -104,7 +105,8 @@ void run_cast(const CastOptions& opts) {
     out.commit();
   }
   if (!opts.quiet) {
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::cerr << "vkpick cast: " << n << " rays, " << hit_count << " hits";
     if (spec.mode == HitsSpec::Mode::any) std::cerr << " (rays that hit something)";
     if (spec.mode == HitsSpec::Mode::all)
@@ -117,15 +119,18 @@ void run_cast(const CastOptions& opts) {
 
 void add_cast_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<CastOptions>();
-  CLI::App* cmd = app.add_subcommand("cast", "Nearest hits (or K, all, any) of arbitrary rays (NPY in, NPY out)");
-  cmd->add_option("--mesh", opts->scene.mesh, "Mesh file (.obj, .ply, .stl, .gltf, .glb) or builtin:NAME")
+  CLI::App* cmd = app.add_subcommand(
+      "cast", "Nearest hits (or K, all, any) of arbitrary rays (NPY in, NPY out)");
+  cmd->add_option("--mesh", opts->scene.mesh,
+                  "Mesh file (.obj, .ply, .stl, .gltf, .glb) or builtin:NAME")
       ->required();
   add_animation_option(*cmd, opts->scene.animation);
   cmd->add_option("--time", opts->time,
                   "The time tau in seconds the animated scene (--animation) is cast at (default 0; "
                   "a static scene is the same at every time)");
   cmd->add_option("--rays", opts->rays,
-                  "float32 NPY of shape (N, 6): origin, direction (need not be unit); or (N, 8) with tmin, tmax")
+                  "float32 NPY of shape (N, 6): origin, direction (need not be unit); or (N, 8) "
+                  "with tmin, tmax")
       ->required();
   cmd->add_option("--out", opts->out,
                   "Hits NPY to write: shape (N,), dtype t, prim, a, b (a miss: t=inf, prim=-1); "

@@ -19,13 +19,15 @@ void add_device_option(CLI::App& cmd, std::string& device) {
 }
 
 void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) {
-  cmd.add_option("--mesh", opts.mesh,
-                 "Mesh file (.obj, .ply, .stl, .gltf, .glb) or builtin:NAME (" +
-                 [] {
-                   std::string names;
-                   for (const auto& n : builtin_names()) names += (names.empty() ? "" : ", ") + n;
-                   return names;
-                 }() + ")")
+  cmd.add_option(
+         "--mesh", opts.mesh,
+         "Mesh file (.obj, .ply, .stl, .gltf, .glb) or builtin:NAME (" +
+             [] {
+               std::string names;
+               for (const auto& n : builtin_names()) names += (names.empty() ? "" : ", ") + n;
+               return names;
+             }() +
+             ")")
       ->required();
   auto* cam = cmd.add_option("--camera", opts.camera, kCameraHelp);
   if (camera_required) cam->required();
@@ -61,8 +63,9 @@ void add_query_options(CLI::App& cmd, QueryOptions& opts) {
                      "up to --max-hits (docs/conventions.md, \"Queries\")")
       ->type_name("K|all");
   cmd.add_option("--max-hits", opts.max_hits,
-                 "The cap of --hits all (default " + std::to_string(kDefaultMaxHits) + ", at most " +
-                     std::to_string(gpu::QUERY_MAX_SLOTS - 1) + "); a ray with more is marked truncated")
+                 "The cap of --hits all (default " + std::to_string(kDefaultMaxHits) +
+                     ", at most " + std::to_string(gpu::QUERY_MAX_SLOTS - 1) +
+                     "); a ray with more is marked truncated")
       ->type_name("N");
   add_enum_option(cmd, "--query", opts.query, kQueryKinds,
                   "nearest (default): the nearest hit; any: only whether the ray hits anything "
@@ -80,8 +83,9 @@ HitsSpec hits_spec(const QueryOptions& opts) {
   std::uint32_t max_hits = kDefaultMaxHits;
   if (opts.max_hits) {
     const std::string& t = *opts.max_hits;
-    const bool digits = !t.empty() && t.size() <= 9 &&
-                        std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; });
+    const bool digits = !t.empty() && t.size() <= 9 && std::all_of(t.begin(), t.end(), [](char c) {
+      return c >= '0' && c <= '9';
+    });
     const unsigned long long n = digits ? std::stoull(t) : 0;
     if (!digits || n == 0 || n >= gpu::QUERY_MAX_SLOTS)
       throw InputError("--max-hits is \"" + printable(t) + "\"; give a count of 1 to " +
@@ -95,7 +99,8 @@ HitsSpec hits_spec(const QueryOptions& opts) {
 
 const char* const kCameraHelp =
     "Camera file (JSON; docs/conventions.md), or gltf / gltf:NAME: the glTF file's first "
-    "perspective camera node (or the one named NAME), moved by --animation, with --size. Without it a builtin scene uses its own camera "
+    "perspective camera node (or the one named NAME), moved by --animation, with --size. Without "
+    "it a builtin scene uses its own camera "
     "and a mesh file its default camera: static, looking along -z at the centre of its "
     "bounding sphere, which fills a 60 degree vertical field of view, 640x480 "
     "(`vkpick info --mesh FILE --format camera` prints it)";
@@ -109,13 +114,15 @@ std::string default_camera_notice(const std::string& mesh_spec, const CameraSpec
 glm::uvec2 parse_size(const std::string& text) {
   const auto x = text.find('x');
   auto number = [&](std::string_view t) -> std::uint64_t {
-    if (t.empty() || t.size() > 6 || !std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    if (t.empty() || t.size() > 6 ||
+        !std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; }))
       return 0;
     return std::stoull(std::string(t));
   };
   const std::uint64_t w = x == std::string::npos ? 0 : number(std::string_view(text).substr(0, x));
   const std::uint64_t h = x == std::string::npos ? 0 : number(std::string_view(text).substr(x + 1));
-  if (w == 0 || h == 0 || w > kMaxViewportSide || h > kMaxViewportSide || w * h > kMaxViewportPixels)
+  if (w == 0 || h == 0 || w > kMaxViewportSide || h > kMaxViewportSide ||
+      w * h > kMaxViewportPixels)
     throw InputError("--size is \"" + printable(text) + "\"; give WxH, each side 1 to " +
                      std::to_string(kMaxViewportSide) + " and at most 2^28 pixels in all");
   return {static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(h)};
@@ -137,7 +144,8 @@ std::unique_ptr<Caster> start_caster(const SceneOptions& opts, const Mesh& mesh)
 
 std::unique_ptr<Caster> start_scene_caster(const SceneOptions& opts, const SceneSetup& scene,
                                            double tau, const Mesh& mesh) {
-  return make_scene_caster(opts.backend, device_choice_from(opts.device), opts.accel, scene, tau, mesh);
+  return make_scene_caster(opts.backend, device_choice_from(opts.device), opts.accel, scene, tau,
+                           mesh);
 }
 
 void check_validation(const Caster& caster) {
@@ -175,10 +183,8 @@ int run_command(const std::function<void()>& body) {
         std::cerr << "vkpick: hint: no usable Vulkan device; install Mesa's lavapipe "
                      "(scripts/setup) or run with --backend cpu\n";
         return kExitRuntime;
-      case VKP_TOO_LARGE:
-        return kExitInput;
-      default:
-        return kExitRuntime;
+      case VKP_TOO_LARGE: return kExitInput;
+      default: return kExitRuntime;
     }
   } catch (const std::bad_alloc&) {
     std::cerr << "vkpick: error: out of host memory\n";

@@ -31,13 +31,13 @@ inline constexpr std::pair<const char*, OutputFormat> kOutputFormats[] = {
     {"json", OutputFormat::json}, {"text", OutputFormat::text}};
 
 struct SceneOptions {
-  std::string mesh;     // FILE or builtin:NAME
-  std::string camera;   // CAM.json; optional (a builtin scene's camera, else the mesh's default)
+  std::string mesh;    // FILE or builtin:NAME
+  std::string camera;  // CAM.json; optional (a builtin scene's camera, else the mesh's default)
   Backend backend = Backend::vulkan;
   Accel accel = Accel::bvh;  // --accel bvh|brute: the Vulkan backend's search
-  std::string device;   // --device INDEX|NAME (else VKPICK_DEVICE)
-  std::string animation;  // --animation INDEX|NAME|none ("": the first, if any)
-  std::string size;       // --size WxH (--camera gltf only)
+  std::string device;        // --device INDEX|NAME (else VKPICK_DEVICE)
+  std::string animation;     // --animation INDEX|NAME|none ("": the first, if any)
+  std::string size;          // --size WxH (--camera gltf only)
 };
 
 void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required);
@@ -74,8 +74,8 @@ CLI::Option* add_enum_option(CLI::App& cmd, const std::string& flag, E& target,
 // --hits K|all, --max-hits N and --query nearest|any (pick and cast): what each ray answers
 // (docs/conventions.md, "Queries"). Kept as text so that a bad value is named as given.
 enum class QueryKind { nearest, any };
-inline constexpr std::pair<const char*, QueryKind> kQueryKinds[] = {
-    {"nearest", QueryKind::nearest}, {"any", QueryKind::any}};
+inline constexpr std::pair<const char*, QueryKind> kQueryKinds[] = {{"nearest", QueryKind::nearest},
+                                                                    {"any", QueryKind::any}};
 struct QueryOptions {
   std::optional<std::string> hits;
   std::optional<std::string> max_hits;  // not given: kDefaultMaxHits

@@ -64,14 +64,16 @@ void bash_command(std::ostream& out, CLI::App& cmd) {
     }
   }
   if (!free_values.empty())
-    out << "        " << join(free_values, "|") << ") return ;;  # file names (complete -o default)\n";
+    out << "        " << join(free_values, "|")
+        << ") return ;;  # file names (complete -o default)\n";
   out << "      esac\n";
   const auto args = positionals(cmd);
   const Choices arg_choices = args.empty() ? Choices{} : option_choices(*args.front());
   out << "      if [[ $cur == -* ]]" << (args.empty() ? " || [[ -z $cur ]]" : "") << "; then\n"
       << "        _vkpick_values " << sh_quote(join(all_names(options))) << " \"$cur\"\n";
   if (!arg_choices.values.empty())
-    out << "      else\n        _vkpick_values " << sh_quote(join(arg_choices.values)) << " \"$cur\"\n";
+    out << "      else\n        _vkpick_values " << sh_quote(join(arg_choices.values))
+        << " \"$cur\"\n";
   out << "      fi ;;\n";
 }
 
@@ -177,8 +179,8 @@ std::string zsh_completion(CLI::App& app) {
          "    command)\n"
          "      commands=(\n";
   for (CLI::App* cmd : visible_commands(app))
-    out << "        " << sh_quote(cmd->get_name() + ":" + zsh_escape(short_help(cmd->get_description())))
-        << "\n";
+    out << "        "
+        << sh_quote(cmd->get_name() + ":" + zsh_escape(short_help(cmd->get_description()))) << "\n";
   out << "      )\n"
          "      _describe -t commands command commands ;;\n"
          "    argument)\n"
@@ -191,7 +193,8 @@ std::string zsh_completion(CLI::App& app) {
   out << "      esac ;;\n"
          "  esac\n"
          "}\n\n"
-         "if [[ $funcstack[1] == _vkpick ]]; then _vkpick \"$@\"; else compdef _vkpick vkpick; fi\n";
+         "if [[ $funcstack[1] == _vkpick ]]; then _vkpick \"$@\"; else compdef _vkpick vkpick; "
+         "fi\n";
   return out.str();
 }
 
@@ -217,8 +220,9 @@ void fish_option(std::ostream& out, const CLI::Option& opt, const std::string& c
     if (choices.values.empty()) {
       out << (may_name_file(opt) ? " -r -F" : " -x");
     } else if (choices.list) {
-      out << " -x -a " << fish_quote("(__fish_complete_list , \"string split , " +
-                                     join(choices.values, ",") + "\")");
+      out << " -x -a "
+          << fish_quote("(__fish_complete_list , \"string split , " + join(choices.values, ",") +
+                        "\")");
     } else {
       out << " -x -a " << fish_quote(join(choices.values));
     }

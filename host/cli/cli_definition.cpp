@@ -30,9 +30,13 @@ std::vector<std::string> option_names(const CLI::Option& opt) {
   return names;
 }
 
-bool is_flag(const CLI::Option& opt) { return opt.get_expected_max() == 0; }
+bool is_flag(const CLI::Option& opt) {
+  return opt.get_expected_max() == 0;
+}
 
-bool is_repeatable(const CLI::Option& opt) { return !is_flag(opt) && opt.get_expected_max() > 1; }
+bool is_repeatable(const CLI::Option& opt) {
+  return !is_flag(opt) && opt.get_expected_max() > 1;
+}
 
 Choices option_choices(const CLI::Option& opt) {
   // get_type_name() is the type and each validator's description, ':'-separated, as --help
@@ -67,7 +71,8 @@ CLI::Option* add_choice_list_option(CLI::App& cmd, const std::string& flag, std:
 
 bool may_name_file(const CLI::Option& opt) {
   const std::string type = opt.get_type_name();
-  return !is_flag(opt) && option_choices(opt).values.empty() && type.substr(0, type.find(':')) == "TEXT";
+  return !is_flag(opt) && option_choices(opt).values.empty() &&
+         type.substr(0, type.find(':')) == "TEXT";
 }
 
 std::string short_help(const std::string& help, std::size_t max_chars) {
@@ -76,8 +81,8 @@ std::string short_help(const std::string& help, std::size_t max_chars) {
   for (; end < help.size(); ++end) {
     const char c = help[end];
     depth += c == '(' ? 1 : c == ')' ? -1 : 0;
-    if (c == '\n' || (depth == 0 && (c == ';' || c == ':') && end + 1 < help.size() &&
-                      help[end + 1] == ' '))
+    if (c == '\n' ||
+        (depth == 0 && (c == ';' || c == ':') && end + 1 < help.size() && help[end + 1] == ' '))
       break;
   }
   std::string text = help.substr(0, end);

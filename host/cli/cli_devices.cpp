@@ -46,8 +46,7 @@ void run_devices(const std::string& device, bool json) {
               << "     maxStorageBufferRange " << d.max_storage_buffer_range
               << ", maxMemoryAllocationSize " << d.max_memory_allocation_size
               << ", device-local heap " << (d.device_local_heap_bytes >> 20) << " MiB"
-              << ", maxComputeWorkGroupInvocations " << d.max_compute_workgroup_invocations
-              << "\n";
+              << ", maxComputeWorkGroupInvocations " << d.max_compute_workgroup_invocations << "\n";
     if (!d.suitable) std::cout << "     not usable: " << d.reject_reason << "\n";
   }
   std::cout << "(* = the device vkpick uses; override with --device INDEX|NAME or VKPICK_DEVICE)\n";

@@ -54,9 +54,11 @@ constexpr double kManifestMinInterval_s = 1.0;
 void prepare_out_dir(const fs::path& dir, bool resume) {
   std::error_code ec;
   if (fs::exists(dir, ec)) {
-    if (!fs::is_directory(dir, ec)) throw InputError("--out " + dir.string() + " exists and is not a folder");
+    if (!fs::is_directory(dir, ec))
+      throw InputError("--out " + dir.string() + " exists and is not a folder");
     if (!resume && !fs::is_empty(dir, ec))
-      throw InputError("--out " + dir.string() + " is not empty (pass --resume to finish an earlier "
+      throw InputError("--out " + dir.string() +
+                       " is not empty (pass --resume to finish an earlier "
                        "run there, or choose another folder)");
   } else if (!fs::create_directories(dir, ec)) {
     throw InputError("cannot create --out " + dir.string() + ": " + ec.message());
@@ -81,7 +83,8 @@ void remove_stale_temporaries(const fs::path& dir) {
 
 bool frame_is_complete(const fs::path& dir, const json& entry, std::span<const std::size_t> shape,
                        std::span<const ImageKind> kinds) {
-  if (!npy::is_complete_hits_file((dir / entry["npy"].get<std::string>()).string(), shape)) return false;
+  if (!npy::is_complete_hits_file((dir / entry["npy"].get<std::string>()).string(), shape))
+    return false;
   for (ImageKind kind : kinds) {
     const std::string name = image_kind_name(kind);
     if (!entry.contains("images") || !entry["images"].contains(name)) return false;
@@ -95,7 +98,9 @@ bool frame_is_complete(const fs::path& dir, const json& entry, std::span<const s
 // another choice like another camera.
 json animation_json(const AnimatedScene& motion) {
   const Animation* a = motion.animation();
-  return {{"index", *motion.animation_index()}, {"name", a->name}, {"duration", a->duration},
+  return {{"index", *motion.animation_index()},
+          {"name", a->name},
+          {"duration", a->duration},
           {"channels", a->channels.size()}};
 }
 
@@ -131,12 +136,10 @@ void add_totals(RunTotals& sum, const RunTotals& t) {
 // The frames of the selection that --resume leaves to render, `manifest` keeping the
 // entries of an earlier run whose files are intact (also of frames outside the selection);
 // `skipped` counts the selected frames already complete. Without --resume, all of them.
-std::vector<std::uint64_t> frames_to_render(const FramesOptions& opts, const fs::path& dir,
-                                            const std::string& manifest_path, const json& header,
-                                            FramesManifest& manifest,
-                                            const std::vector<std::uint64_t>& selected,
-                                            std::span<const std::size_t> shape,
-                                            std::span<const ImageKind> kinds, std::uint64_t& skipped) {
+std::vector<std::uint64_t> frames_to_render(
+    const FramesOptions& opts, const fs::path& dir, const std::string& manifest_path,
+    const json& header, FramesManifest& manifest, const std::vector<std::uint64_t>& selected,
+    std::span<const std::size_t> shape, std::span<const ImageKind> kinds, std::uint64_t& skipped) {
   if (!opts.resume) return selected;
   std::vector<std::uint64_t> todo;
   remove_stale_temporaries(dir);
@@ -216,13 +219,14 @@ void print_summary(const RunTotals& totals, std::uint64_t skipped, const CameraS
   const double mrays = totals.wall_s > 0 ? double(totals.rays) / totals.wall_s / 1e6 : 0.0;
   const double fps = totals.wall_s > 0 ? double(totals.frames) / totals.wall_s : 0.0;
   std::cerr << "vkpick: " << totals.frames << " frames of " << camera.width << "x" << camera.height
-            << (skipped ? " (" + std::to_string(skipped) + " already done)" : std::string())
-            << ", " << totals.rays << " rays in " << format_duration(totals.wall_s) << ": "
+            << (skipped ? " (" + std::to_string(skipped) + " already done)" : std::string()) << ", "
+            << totals.rays << " rays in " << format_duration(totals.wall_s) << ": "
             << fixed(mrays, 2) << " Mrays/s, " << fixed(fps, 2) << " frames/s on "
             << caster.describe() << "\n"
-            << "vkpick: device " << fixed(totals.cast_s, 2) << " s; host " << fixed(totals.npy_s + totals.png_s, 2)
-            << " s (npy " << fixed(totals.npy_s, 2) << " s, png " << fixed(totals.png_s, 2)
-            << " s), overlapped with the device but for " << fixed(totals.wait_s, 2) << " s\n";
+            << "vkpick: device " << fixed(totals.cast_s, 2) << " s; host "
+            << fixed(totals.npy_s + totals.png_s, 2) << " s (npy " << fixed(totals.npy_s, 2)
+            << " s, png " << fixed(totals.png_s, 2) << " s), overlapped with the device but for "
+            << fixed(totals.wait_s, 2) << " s\n";
 }
 
 void run_frames(const FramesOptions& opts) {
@@ -230,7 +234,8 @@ void run_frames(const FramesOptions& opts) {
   scene.camera = scene.frames_camera(scene.camera);
   const CameraSpec& camera = scene.camera;
   const std::uint64_t count = animation_frame_count(camera, opts.fps);
-  const FrameRange range = opts.frames.empty() ? FrameRange{0, count} : parse_frame_range(opts.frames, count);
+  const FrameRange range =
+      opts.frames.empty() ? FrameRange{0, count} : parse_frame_range(opts.frames, count);
   const Shard shard = parse_shard(opts.shard);
   const std::vector<ImageKind> kinds = parse_image_kinds(opts.images);
   if (opts.tile_pixels == 0) throw InputError("--tile-pixels must be at least 1");
@@ -268,7 +273,8 @@ void run_frames(const FramesOptions& opts) {
   const FramesConfig config{dir, kinds, opts.tile_pixels, layers};
   const auto on_frame = [&](const RenderedFrame& f) {
     json entry = frame_entry(f.k, f.frame, f.hits, f.files, f.timing);
-    if (scene.motion) entry["nodes"] = node_matrices_json(scene.motion->moving_matrices(f.frame.tau));
+    if (scene.motion)
+      entry["nodes"] = node_matrices_json(scene.motion->moving_matrices(f.frame.tau));
     manifest.set_frame(std::move(entry));
     const auto now = std::chrono::steady_clock::now();
     if (manifest.frames().size() <= kManifestEveryFrameUpTo ||
@@ -300,28 +306,34 @@ void run_frames(const FramesOptions& opts) {
 void add_frames_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<FramesOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "frames", "Nearest hit under every pixel of every frame: NPY files, frames.json, PNG pictures");
+      "frames",
+      "Nearest hit under every pixel of every frame: NPY files, frames.json, PNG pictures");
   add_scene_options(*cmd, opts->scene, false);
-  cmd->add_option("--fps", opts->fps, "Frames per second (default " + std::to_string(kDefaultFps) +
-                  "): frame k is at tau = k / fps, "
-                  "k = 0 .. floor(duration * fps), the duration the camera's or, for a static "
-                  "camera, the --animation's; a static camera of a static scene has one frame");
-  cmd->add_option("--out", opts->out, "Output folder (created; must be empty unless --resume)")->required();
+  cmd->add_option("--fps", opts->fps,
+                  "Frames per second (default " + std::to_string(kDefaultFps) +
+                      "): frame k is at tau = k / fps, "
+                      "k = 0 .. floor(duration * fps), the duration the camera's or, for a static "
+                      "camera, the --animation's; a static camera of a static scene has one frame");
+  cmd->add_option("--out", opts->out, "Output folder (created; must be empty unless --resume)")
+      ->required();
   cmd->add_option("--frames", opts->frames, "Only frames A .. B-1 (A:B; A or B may be left out)");
   cmd->add_option("--shard", opts->shard, "Only frames k with k mod N == K (K/N, 0 <= K < N)");
   std::vector<std::string> kinds;
   for (const ImageKind kind : kImageKinds) kinds.push_back(image_kind_name(kind));
   kinds.push_back("all");
-  add_choice_list_option(*cmd, "--images", opts->images, kinds, "PNG pictures per frame, "
+  add_choice_list_option(*cmd, "--images", opts->images, kinds,
+                         "PNG pictures per frame, "
                          "a comma-separated list of kinds (all: every kind)");
   cmd->add_option("--layers", opts->layers,
                   "The first K hits of each pixel (by t, then triangle): frame_*.npy of shape "
                   "(h, w, K), layer 0 the nearest hit; 1 (default): (h, w)")
       ->type_name("K");
-  cmd->add_flag("--resume", opts->resume, "Keep the frames already complete in --out and render the rest");
+  cmd->add_flag("--resume", opts->resume,
+                "Keep the frames already complete in --out and render the rest");
   cmd->add_flag("--quiet", opts->quiet, "No progress and no summary on stderr");
-  cmd->add_option("--tile-pixels", opts->tile_pixels,
-                  "Hits per device call (rays times --layers), rounded to whole rows (default 1048576)")
+  cmd->add_option(
+         "--tile-pixels", opts->tile_pixels,
+         "Hits per device call (rays times --layers), rounded to whole rows (default 1048576)")
       ->group("Advanced");
   cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_frames(*opts); }); });
 }

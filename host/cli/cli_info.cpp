@@ -37,7 +37,9 @@ nlohmann::json graph_json(const SceneGraph& graph, const SceneSetup& setup) {
   nlohmann::json animations = nlohmann::json::array();
   for (std::size_t i = 0; i < graph.animations.size(); ++i) {
     const Animation& a = graph.animations[i];
-    animations.push_back({{"index", i}, {"name", a.name}, {"duration", a.duration},
+    animations.push_back({{"index", i},
+                          {"name", a.name},
+                          {"duration", a.duration},
                           {"channels", a.channels.size()}});
   }
   nlohmann::json cameras = nlohmann::json::array();
@@ -45,8 +47,11 @@ nlohmann::json graph_json(const SceneGraph& graph, const SceneSetup& setup) {
     const SceneNode& n = graph.nodes[v.node];
     if (n.camera < 0) continue;
     const SceneCamera& c = graph.cameras[static_cast<std::size_t>(n.camera)];
-    nlohmann::json cam = {{"node", v.node}, {"node_name", n.name}, {"camera", n.camera},
-                          {"name", c.name}, {"type", c.type}};
+    nlohmann::json cam = {{"node", v.node},
+                          {"node_name", n.name},
+                          {"camera", n.camera},
+                          {"name", c.name},
+                          {"type", c.type}};
     if (c.type == "perspective") {
       cam["yfov"] = c.yfov;
       cam["znear"] = c.znear;
@@ -56,7 +61,8 @@ nlohmann::json graph_json(const SceneGraph& graph, const SceneSetup& setup) {
   }
   if (!animations.empty()) {
     j["animations"] = animations;
-    j["animation"] = setup.motion ? nlohmann::json(*setup.motion->animation_index()) : nlohmann::json(nullptr);
+    j["animation"] =
+        setup.motion ? nlohmann::json(*setup.motion->animation_index()) : nlohmann::json(nullptr);
   }
   if (!cameras.empty()) j["cameras"] = cameras;
   return j;
@@ -76,7 +82,8 @@ void run_info(const InfoOptions& opts) {
   if (setup.camera_origin == SceneSetup::CameraOrigin::builtin) builtin_camera = setup.camera;
   const Mesh& mesh = setup.mesh;
   const InfoCamera camera = info_camera(mesh, builtin_camera);
-  const nlohmann::json graph = setup.graph ? graph_json(*setup.graph, setup) : nlohmann::json::object();
+  const nlohmann::json graph =
+      setup.graph ? graph_json(*setup.graph, setup) : nlohmann::json::object();
   if (opts.format == InfoFormat::text) {
     std::cout << mesh_info_text(mesh, camera);
     if (graph.contains("animations"))
@@ -86,8 +93,8 @@ void run_info(const InfoOptions& opts) {
                   << (graph["animation"] == a["index"] ? " (chosen)" : "") << "\n";
     if (graph.contains("cameras"))
       for (const auto& c : graph["cameras"])
-        std::cout << "camera " << c["name"].dump() << " (" << c["type"].get<std::string>() << ") at node "
-                  << c["node"].dump() << " " << c["node_name"].dump() << "\n";
+        std::cout << "camera " << c["name"].dump() << " (" << c["type"].get<std::string>()
+                  << ") at node " << c["node"].dump() << " " << c["node_name"].dump() << "\n";
     return;
   }
   nlohmann::json j = mesh_info_json(mesh, camera);
@@ -100,11 +107,12 @@ void run_info(const InfoOptions& opts) {
 void add_info_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<InfoOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "info", "What vkpick reads from a mesh: triangles, vertices, objects, bounds, "
-              "zero-area (degenerate) triangles, the content hash and the default camera "
-              "(the one pick, frames and serve use without --camera); of a glTF file also "
-              "its animations (index, name, duration, channels; the mesh is the scene at "
-              "time 0) and cameras");
+      "info",
+      "What vkpick reads from a mesh: triangles, vertices, objects, bounds, "
+      "zero-area (degenerate) triangles, the content hash and the default camera "
+      "(the one pick, frames and serve use without --camera); of a glTF file also "
+      "its animations (index, name, duration, channels; the mesh is the scene at "
+      "time 0) and cameras");
   cmd->add_option("--mesh", opts->mesh, "Mesh file (.obj, .ply, .stl, .gltf, .glb) or builtin:NAME")
       ->required();
   add_animation_option(*cmd, opts->animation);

@@ -36,7 +36,9 @@ std::string bold_word(const std::string& word) {
   return out + "\\fR";
 }
 
-std::string italic(const std::string& word) { return "\\fI" + roff(word) + "\\fR"; }
+std::string italic(const std::string& word) {
+  return "\\fI" + roff(word) + "\\fR";
+}
 
 // The value an option takes, as the synopsis shows it: vulkan|cpu, LIST, TEXT...
 std::string value_text(const CLI::Option& opt) {
@@ -59,7 +61,8 @@ std::string option_heading(const CLI::Option& opt) {
 
 void write_options(std::ostream& out, CLI::App& cmd) {
   for (const CLI::Option* arg : positionals(cmd)) {
-    out << ".TP\n" << italic(arg->get_name()) << (is_repeatable(*arg) ? " ..." : "") << "\n"
+    out << ".TP\n"
+        << italic(arg->get_name()) << (is_repeatable(*arg) ? " ..." : "") << "\n"
         << roff(arg->get_description()) << "\n";
   }
   for (const CLI::Option* opt : visible_options(cmd)) {
@@ -86,7 +89,8 @@ std::string synopsis(CLI::App& cmd) {
       optional = true;
       continue;
     }
-    out += " " + bold_word(option_names(*opt).back()) + (is_flag(*opt) ? "" : " " + value_text(*opt));
+    out +=
+        " " + bold_word(option_names(*opt).back()) + (is_flag(*opt) ? "" : " " + value_text(*opt));
   }
   if (optional) out += " [" + italic("OPTIONS") + "]";
   for (const CLI::Option* arg : positionals(cmd))
@@ -104,10 +108,11 @@ std::string manpage(CLI::App& app, const std::string& version) {
       << ".nh\n.ad l\n"  // no hyphens, ragged right: option names and paths stay whole
       << ".SH NAME\nvkpick \\- headless GPU picking: the nearest triangle under each pixel of a "
          "moving camera\n"
-      << ".SH SYNOPSIS\n" << bold_word("vkpick") << " " << italic("COMMAND") << " ["
-      << italic("OPTIONS") << "]\n.br\n"
+      << ".SH SYNOPSIS\n"
+      << bold_word("vkpick") << " " << italic("COMMAND") << " [" << italic("OPTIONS") << "]\n.br\n"
       << bold_word("vkpick") << " " << bold_word("--help") << "|" << bold_word("--version") << "\n"
-      << ".br\n" << bold_word("vkpick") << " " << italic("COMMAND") << " " << bold_word("--help")
+      << ".br\n"
+      << bold_word("vkpick") << " " << italic("COMMAND") << " " << bold_word("--help")
       << "\n.SH DESCRIPTION\n";
   std::istringstream description(app.get_description());
   for (std::string line; std::getline(description, line);) out << roff(line) << "\n.PP\n";
@@ -120,23 +125,29 @@ std::string manpage(CLI::App& app, const std::string& version) {
     std::string heading = "VKPICK " + cmd->get_name();
     std::transform(heading.begin(), heading.end(), heading.begin(),
                    [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
-    out << ".SH \"" << roff(heading) << "\"\n" << synopsis(*cmd) << "\n.PP\n"
+    out << ".SH \"" << roff(heading) << "\"\n"
+        << synopsis(*cmd) << "\n.PP\n"
         << roff(cmd->get_description()) << "\n";
     write_options(out, *cmd);
   }
   out << ".SH OPTIONS\n";
   write_options(out, app);
   out << ".SH \"EXIT STATUS\"\n"
-      << ".TP\n" << kExitOk << "\nsuccess\n"
-      << ".TP\n" << kExitRuntime << "\na runtime failure (no usable device, a failed write...)\n"
-      << ".TP\n" << kExitInput << "\nbad input, named on stderr in one line (an unknown command "
+      << ".TP\n"
+      << kExitOk << "\nsuccess\n"
+      << ".TP\n"
+      << kExitRuntime << "\na runtime failure (no usable device, a failed write...)\n"
+      << ".TP\n"
+      << kExitInput << "\nbad input, named on stderr in one line (an unknown command "
       << "or option, a bad mesh, camera, pixel...)\n"
-      << ".TP\n" << kExitDeviceGone << "\n" << bold_word("vkpick serve")
-      << ": the device was lost and could not be made again\n"
+      << ".TP\n"
+      << kExitDeviceGone << "\n"
+      << bold_word("vkpick serve") << ": the device was lost and could not be made again\n"
       << ".SH \"SEE ALSO\"\n"
       << "The documents of the source tree: README.md; docs/conventions.md (cameras, pixels, rays, "
-         "numbering, file formats), docs/frames.md (" << bold_word("vkpick frames")
-      << "), docs/service.md (" << bold_word("vkpick serve") << "), docs/cli.md.\n";
+         "numbering, file formats), docs/frames.md ("
+      << bold_word("vkpick frames") << "), docs/service.md (" << bold_word("vkpick serve")
+      << "), docs/cli.md.\n";
   return out.str();
 }
 

@@ -41,8 +41,9 @@ void run_merge(const MergeOptions& opts) {
   if (!opts.quiet)
     std::cerr << "vkpick: merged " << merged.manifest.frames().size() << " frames from "
               << opts.inputs.size() << " manifests into " << opts.out
-              << (merged.missing.empty() ? std::string()
-                                         : " (" + std::to_string(merged.missing.size()) + " frames missing)")
+              << (merged.missing.empty()
+                      ? std::string()
+                      : " (" + std::to_string(merged.missing.size()) + " frames missing)")
               << "\n";
 }
 

@@ -88,26 +88,30 @@ void run_select(const SelectOptions& opts) {
 void add_select_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<SelectOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "select", "Objects and triangles seen in a pixel rectangle or polygon at one time, by pixel count");
+      "select",
+      "Objects and triangles seen in a pixel rectangle or polygon at one time, by pixel count");
   add_scene_options(*cmd, opts->scene, false);
-  cmd->add_option("--time", opts->time, "Time tau in seconds (default 0): of the camera's animation, in [0, duration], "
+  cmd->add_option("--time", opts->time,
+                  "Time tau in seconds (default 0): of the camera's animation, in [0, duration], "
                   "and of the scene's (--animation)");
   cmd->add_option("--rect", opts->rect,
                   "X0,Y0,X1,Y1: the pixels X0..X1 x Y0..Y1, inclusive, clipped to the viewport");
   cmd->add_option("--polygon", opts->polygon,
                   "\"X,Y X,Y ...\": the pixels whose centre is inside the polygon (at least 3 "
                   "vertices in pixel coordinates; even-odd rule, docs/conventions.md)");
-  CLI::Option* through = cmd->add_flag("--through", opts->through,
-               "Count every triangle and object a pixel's ray hits at any depth (each once per "
-               "pixel), not only the nearest");
+  CLI::Option* through = cmd->add_flag(
+      "--through", opts->through,
+      "Count every triangle and object a pixel's ray hits at any depth (each once per "
+      "pixel), not only the nearest");
   cmd->add_option("--max-hits", opts->max_hits,
                   "With --through: the hits kept per pixel, 1..1023 (default 64); the answer's "
                   "truncated counts the pixels with more")
       ->needs(through);
-  cmd->footer("Exactly one of --rect and --polygon. Prints one JSON object: time, pixels, "
-              "background (pixels that hit nothing), objects [{id, name, pixels}] and "
-              "triangles [{triangle, object, pixels}], most pixels first; with --through also "
-              "through, max_hits and truncated.");
+  cmd->footer(
+      "Exactly one of --rect and --polygon. Prints one JSON object: time, pixels, "
+      "background (pixels that hit nothing), objects [{id, name, pixels}] and "
+      "triangles [{triangle, object, pixels}], most pixels first; with --through also "
+      "through, max_hits and truncated.");
   cmd->callback([opts, &exit_code] { exit_code = run_command([&] { run_select(*opts); }); });
 }
 

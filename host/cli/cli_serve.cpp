@@ -62,17 +62,21 @@ service::HttpOptions check_serve_options(ServeOptions& opts) {
       throw InputError("--listen " + opts.listen +
                        " is not a loopback address; binding it needs --allow-remote (and --token)");
     if (!http.listen.loopback && token.empty())
-      throw InputError("--allow-remote needs --token or --token-file: a service reachable from other machines must check a token");
+      throw InputError(
+          "--allow-remote needs --token or --token-file: a service reachable from other machines "
+          "must check a token");
   } else if (opts.allow_remote || !token.empty()) {
     throw InputError("--allow-remote, --token and --token-file apply to --listen (HTTP)");
   }
   if (!token.empty() && token.size() < kMinTokenLength)
-    throw InputError("the token must have at least " + std::to_string(kMinTokenLength) + " characters");
+    throw InputError("the token must have at least " + std::to_string(kMinTokenLength) +
+                     " characters");
   http.token = token;
   if (opts.limits.max_connections < 1 || opts.limits.max_connections > 1024)
     throw InputError("--max-connections must be in 1..1024");
   if (opts.limits.max_rays < 1 || opts.limits.max_pending < 1 || opts.limits.max_request_bytes < 64)
-    throw InputError("--max-rays and --max-pending must be at least 1, --max-request-bytes at least 64");
+    throw InputError(
+        "--max-rays and --max-pending must be at least 1, --max-request-bytes at least 64");
   if (opts.request_timeout_ms < 1 || opts.batch_window_us < 0)
     throw InputError("--request-timeout-ms must be positive and --batch-window-us not negative");
   opts.limits.request_timeout = std::chrono::milliseconds(opts.request_timeout_ms);
@@ -102,18 +106,23 @@ service::SceneFactory scene_factory(const ServeOptions& opts) {
   // scene itself, built here once per scene: every device, the first and each one made
   // again, only uploads it. A moving scene is made at time 0 as the CLI makes it (its
   // meshes as instances on the Vulkan BVH backend) and moved to each request's time.
-  service::SceneFactory make = [backend = opts.scene.backend, device = device_choice_from(opts.scene.device),
-                                accel = opts.scene.accel,
-                                faults](std::shared_ptr<const SceneSetup> setup) -> service::CasterFactory {
+  service::SceneFactory make =
+      [backend = opts.scene.backend, device = device_choice_from(opts.scene.device),
+       accel = opts.scene.accel,
+       faults](std::shared_ptr<const SceneSetup> setup) -> service::CasterFactory {
     if (setup->moves()) {
       return [backend, device, accel, setup, faults] {
-        return service::with_faults(make_scene_caster(backend, device, accel, *setup, 0.0, setup->mesh), faults);
+        return service::with_faults(
+            make_scene_caster(backend, device, accel, *setup, 0.0, setup->mesh), faults);
       };
     }
-    auto triangles = std::make_shared<const std::vector<gpu::Triangle>>(to_gpu_triangles(setup->mesh));
+    auto triangles =
+        std::make_shared<const std::vector<gpu::Triangle>>(to_gpu_triangles(setup->mesh));
     if (backend == Backend::vulkan && accel == Accel::bvh) {
       auto bvh = std::make_shared<const HostBvh>(*triangles);
-      return [device, bvh, faults] { return service::with_faults(make_caster_from_bvh(device, bvh), faults); };
+      return [device, bvh, faults] {
+        return service::with_faults(make_caster_from_bvh(device, bvh), faults);
+      };
     }
     return [backend, device, accel, triangles, faults] {
       return service::with_faults(make_caster(backend, device, *triangles, accel), faults);
@@ -131,21 +140,26 @@ service::ServiceOptions service_options(const ServeOptions& opts, service::Shutd
   so.backend = opts.scene.backend;
   so.accel = opts.scene.accel;
   so.on_shutdown = [&shutdown] { shutdown.request("shutdown request"); };
-  so.on_device_gone = [&shutdown] { shutdown.request("the device was lost and could not be made again"); };
+  so.on_device_gone = [&shutdown] {
+    shutdown.request("the device was lost and could not be made again");
+  };
   return so;
 }
 
 // SIGHUP: the mesh (and camera) files the service was started with, read again.
-void reload_on_hangup(service::SignalWatcher& signals, service::Service& svc, const SceneOptions& scene) {
+void reload_on_hangup(service::SignalWatcher& signals, service::Service& svc,
+                      const SceneOptions& scene) {
   signals.on_hangup([&svc, mesh = scene.mesh, camera = scene.camera, animation = scene.animation] {
-    std::cerr << "vkpick serve: SIGHUP: reloading " << mesh << (camera.empty() ? "" : " and " + camera) << "\n";
+    std::cerr << "vkpick serve: SIGHUP: reloading " << mesh
+              << (camera.empty() ? "" : " and " + camera) << "\n";
     try {
       SceneSetup setup = open_scene(mesh, camera, animation);
       std::optional<CameraSpec> cam;
       if (!camera.empty()) cam = setup.camera;
       svc.reload(std::move(setup), std::move(cam));
     } catch (const std::exception& e) {
-      std::cerr << "vkpick serve: scene reload failed, the old scene serves on: " << e.what() << std::endl;
+      std::cerr << "vkpick serve: scene reload failed, the old scene serves on: " << e.what()
+                << std::endl;
     }
   });
 }
@@ -165,8 +179,8 @@ int run_serve(ServeOptions& opts) {
   const std::size_t triangle_count = scene.mesh.triangles.size();
   CameraSpec camera = scene.camera;
   service::Service svc(std::move(scene), std::move(camera), std::move(make), so);
-  std::cerr << "vkpick serve: " << source << " (" << triangle_count << " triangles) on " << svc.device_name()
-            << "\n";
+  std::cerr << "vkpick serve: " << source << " (" << triangle_count << " triangles) on "
+            << svc.device_name() << "\n";
   // The handler goes before svc does, whichever way this function ends.
   struct HangupReset {
     service::SignalWatcher& s;
@@ -198,30 +212,44 @@ int run_serve(ServeOptions& opts) {
 
 void add_serve_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<ServeOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "serve", "Keep the scene on the device and answer requests (JSON Lines on stdio, or HTTP with --listen)");
+  CLI::App* cmd = app.add_subcommand("serve",
+                                     "Keep the scene on the device and answer requests (JSON Lines "
+                                     "on stdio, or HTTP with --listen)");
   cmd->footer("Protocol, limits and security: docs/service.md");
   add_scene_options(*cmd, opts->scene, false);
-  cmd->add_option("--listen", opts->listen, "Serve HTTP on HOST:PORT (loopback; port 0 picks a free one) instead of stdio");
-  cmd->add_flag("--allow-remote", opts->allow_remote, "Allow a non-loopback --listen address (needs --token)");
-  cmd->add_option("--token", opts->token, "Bearer token every HTTP request must carry (at least 16 characters)");
-  cmd->add_option("--token-file", opts->token_file, "Read the bearer token from a file (keeps it out of ps)");
-  cmd->add_option("--out-root", opts->out_root, "The only folder frame requests may write into (off when not given)");
-  cmd->add_option("--scene-root", opts->scene_root,
-                  "The only folder PUT /v1/scene may load meshes and cameras from (off when not given)");
+  cmd->add_option("--listen", opts->listen,
+                  "Serve HTTP on HOST:PORT (loopback; port 0 picks a free one) instead of stdio");
+  cmd->add_flag("--allow-remote", opts->allow_remote,
+                "Allow a non-loopback --listen address (needs --token)");
+  cmd->add_option("--token", opts->token,
+                  "Bearer token every HTTP request must carry (at least 16 characters)");
+  cmd->add_option("--token-file", opts->token_file,
+                  "Read the bearer token from a file (keeps it out of ps)");
+  cmd->add_option("--out-root", opts->out_root,
+                  "The only folder frame requests may write into (off when not given)");
+  cmd->add_option(
+      "--scene-root", opts->scene_root,
+      "The only folder PUT /v1/scene may load meshes and cameras from (off when not given)");
   auto& l = opts->limits;
-  cmd->add_option("--max-request-bytes", l.max_request_bytes, "Bytes of one request line or body")->capture_default_str();
-  cmd->add_option("--max-rays", l.max_rays, "Pixels of one pick, rays of one cast")->capture_default_str();
-  cmd->add_option("--max-connections", l.max_connections, "HTTP connections served at once (1..1024)")
+  cmd->add_option("--max-request-bytes", l.max_request_bytes, "Bytes of one request line or body")
       ->capture_default_str();
-  cmd->add_option("--max-pending", l.max_pending, "Requests waiting for the device at once")->capture_default_str();
-  cmd->add_option("--request-timeout-ms", opts->request_timeout_ms, "Time from receiving a request to its answer")
+  cmd->add_option("--max-rays", l.max_rays, "Pixels of one pick, rays of one cast")
       ->capture_default_str();
-  cmd->add_option("--read-deadline-ms", opts->read_deadline_ms,
-                  "HTTP: time from a request's first byte to its last (headers and body); past it 408")
+  cmd->add_option("--max-connections", l.max_connections,
+                  "HTTP connections served at once (1..1024)")
       ->capture_default_str();
-  cmd->add_option("--batch-window-us", opts->batch_window_us,
-                  "Longest wait of a batch for company while requests arrive together (0: never wait)")
+  cmd->add_option("--max-pending", l.max_pending, "Requests waiting for the device at once")
+      ->capture_default_str();
+  cmd->add_option("--request-timeout-ms", opts->request_timeout_ms,
+                  "Time from receiving a request to its answer")
+      ->capture_default_str();
+  cmd->add_option(
+         "--read-deadline-ms", opts->read_deadline_ms,
+         "HTTP: time from a request's first byte to its last (headers and body); past it 408")
+      ->capture_default_str();
+  cmd->add_option(
+         "--batch-window-us", opts->batch_window_us,
+         "Longest wait of a batch for company while requests arrive together (0: never wait)")
       ->capture_default_str();
   cmd->add_option("--max-batch-rays", l.max_batch_rays, "Rays of several requests in one dispatch")
       ->capture_default_str();

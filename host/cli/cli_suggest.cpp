@@ -83,7 +83,8 @@ std::string option_word(const std::string& arg) {
 
 std::string unknown_option(CLI::App& cmd, const std::string& word, const std::string& otherwise) {
   std::string text = "unknown option '" + word + "'";
-  if (const auto near = nearest(word, all_option_names(cmd))) return text + "; did you mean '" + *near + "'?";
+  if (const auto near = nearest(word, all_option_names(cmd)))
+    return text + "; did you mean '" + *near + "'?";
   return text + otherwise;
 }
 

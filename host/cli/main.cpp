@@ -11,8 +11,9 @@
 #include "vkpick_engine.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"vkpick: headless GPU picking. The nearest triangle under each pixel of a "
-               "moving camera, cast by a Vulkan compute shader.\nConventions: docs/conventions.md"};
+  CLI::App app{
+      "vkpick: headless GPU picking. The nearest triangle under each pixel of a "
+      "moving camera, cast by a Vulkan compute shader.\nConventions: docs/conventions.md"};
   const std::string version = std::string("vkpick ") + VKPICK_VERSION;
   app.set_version_flag("--version", version + " (engine " + vkp_version() + ")");
   app.require_subcommand(1);

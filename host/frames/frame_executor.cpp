@@ -51,7 +51,8 @@ FrameRunTotals execute_frames(Caster& caster, std::uint64_t tile_pixels, const F
     while (std::optional<Tile> tile = filled.pop()) {
       if (!writer_failed) {
         try {
-          const std::span<const gpu::Hit> hits(tile->hits.get(), std::size_t(tile->rows) * w * slots);
+          const std::span<const gpu::Hit> hits(tile->hits.get(),
+                                               std::size_t(tile->rows) * w * slots);
           if (tile->first) {
             sink = work.open(tile->frame, tile->view);
             stats = FrameStats{0, 0, tile->started};
@@ -96,7 +97,8 @@ FrameRunTotals execute_frames(Caster& caster, std::uint64_t tile_pixels, const F
         const double cast_ms = ms_since(t_cast);
         totals.cast_s += cast_ms / 1000;
         totals.rays += std::uint64_t(rows) * w;
-        filled.push(Tile{i, view, row0, rows, row0 == 0, last, started, cast_ms, std::move(buffer)});
+        filled.push(
+            Tile{i, view, row0, rows, row0 == 0, last, started, cast_ms, std::move(buffer)});
         if (work.after_tile) work.after_tile(std::uint64_t(rows) * w, last);
       }
     }

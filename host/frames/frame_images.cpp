@@ -57,7 +57,8 @@ std::vector<ImageKind> parse_image_kinds(const std::string& list) {
       }
     }
     if (!known)
-      throw InputError("unknown --images kind '" + name + "' (use a comma-separated list of "
+      throw InputError("unknown --images kind '" + name +
+                       "' (use a comma-separated list of "
                        "ids, objects, depth, shaded, or all)");
     start = comma + 1;
   }
@@ -78,16 +79,18 @@ FrameImages::FrameImages(const ImageScene& scene, const gpu::View& view,
                          std::span<const ImageKind> kinds, std::span<const std::string> paths)
     : scene_(scene), view_(view), kinds_(kinds.begin(), kinds.end()) {
   for (std::size_t i = 0; i < kinds_.size(); ++i)
-    writers_.push_back(std::make_unique<PngWriter>(paths[i], view.size.x, view.size.y,
-                                                   format_of(kinds_[i])));
+    writers_.push_back(
+        std::make_unique<PngWriter>(paths[i], view.size.x, view.size.y, format_of(kinds_[i])));
   row_.resize(std::size_t(view.size.x) * 3);
 }
 
 FrameImages::FrameImages(const ImageScene& scene, const gpu::View& view,
-                         std::span<const ImageKind> kinds, std::span<std::vector<std::uint8_t>* const> pngs)
+                         std::span<const ImageKind> kinds,
+                         std::span<std::vector<std::uint8_t>* const> pngs)
     : scene_(scene), view_(view), kinds_(kinds.begin(), kinds.end()) {
   for (std::size_t i = 0; i < kinds_.size(); ++i)
-    writers_.push_back(std::make_unique<PngWriter>(*pngs[i], view.size.x, view.size.y, format_of(kinds_[i])));
+    writers_.push_back(
+        std::make_unique<PngWriter>(*pngs[i], view.size.x, view.size.y, format_of(kinds_[i])));
   row_.resize(std::size_t(view.size.x) * 3);
 }
 
@@ -142,7 +145,8 @@ void FrameImages::add_rows(std::uint32_t row0, std::span<const gpu::Hit> hits) {
           }
         }
       }
-      writers_[k]->write_row(std::span(row_.data(), std::size_t(w) * png_bytes_per_pixel(format_of(kind))));
+      writers_[k]->write_row(
+          std::span(row_.data(), std::size_t(w) * png_bytes_per_pixel(format_of(kind))));
     }
   }
 }

@@ -1,8 +1,8 @@
 // The pictures of a frame, for people: `ids` (a false colour per triangle), `objects` (per
 // object), `depth` (eye depth normalised over [n, f], 16-bit grey, near is bright, a miss
 // is 0) and `shaded` (the object's colour lit by a headlight from the geometric normal).
-// Rows arrive a tile at a time and are streamed to PNG files (or memory, for the service); colours depend only on ids,
-// so they are stable across frames.
+// Rows arrive a tile at a time and are streamed to PNG files (or memory, for the service); colours
+// depend only on ids, so they are stable across frames.
 #ifndef VKPICK_HOST_FRAME_IMAGES_H
 #define VKPICK_HOST_FRAME_IMAGES_H
 

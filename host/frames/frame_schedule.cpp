@@ -24,20 +24,24 @@ std::uint64_t animation_frame_count(const CameraSpec& camera, double fps) {
   if (camera.is_static && !(camera.duration > 0)) return 1;
   const double last = std::floor(camera.duration * fps);
   if (!(last < double(kMaxAnimationFrames)))
-    throw InputError("--fps " + shortest_text(fps) + " over a duration of " + shortest_text(camera.duration) +
-                     " s gives more than " + std::to_string(kMaxAnimationFrames) + " frames");
+    throw InputError("--fps " + shortest_text(fps) + " over a duration of " +
+                     shortest_text(camera.duration) + " s gives more than " +
+                     std::to_string(kMaxAnimationFrames) + " frames");
   auto k = static_cast<std::uint64_t>(last);
   // duration * fps may round up across an integer; the last frame must lie in [0, s].
   while (k > 0 && frame_time(k, fps) > camera.duration) --k;
   return k + 1;
 }
 
-double frame_time(std::uint64_t k, double fps) { return double(k) / fps; }
+double frame_time(std::uint64_t k, double fps) {
+  return double(k) / fps;
+}
 
 FrameRange parse_frame_range(const std::string& text, std::uint64_t frame_count) {
   const auto colon = text.find(':');
   auto bad = [&] {
-    return InputError("bad --frames '" + text + "': expected A:B, frames A .. B-1 (A or B may be left out)");
+    return InputError("bad --frames '" + text +
+                      "': expected A:B, frames A .. B-1 (A or B may be left out)");
   };
   if (colon == std::string::npos) throw bad();
   const std::string_view s(text);
@@ -73,7 +77,8 @@ Shard parse_shard(const std::string& text) {
 std::vector<std::uint64_t> select_frames(FrameRange range, Shard shard) {
   std::vector<std::uint64_t> frames;
   // The first k >= begin with k mod N == K.
-  std::uint64_t k = range.begin + (shard.index + shard.count - range.begin % shard.count) % shard.count;
+  std::uint64_t k =
+      range.begin + (shard.index + shard.count - range.begin % shard.count) % shard.count;
   for (; k < range.end; k += shard.count) frames.push_back(k);
   return frames;
 }

@@ -19,10 +19,14 @@ class FrameFilesSink final : public FrameSink {
 
   FrameFilesSink(const FramesConfig& config, const ImageScene& scene, std::uint64_t k,
                  const ViewFrame& frame, const gpu::View& view, Done done)
-      : k(k), frame(frame), files(frame_files(k, config.images)), done_(std::move(done)),
+      : k(k),
+        frame(frame),
+        files(frame_files(k, config.images)),
+        done_(std::move(done)),
         layers_(config.layers) {
     std::vector<std::string> image_paths;
-    for (const auto& [kind, name] : files.images) image_paths.push_back((config.dir / name).string());
+    for (const auto& [kind, name] : files.images)
+      image_paths.push_back((config.dir / name).string());
     const auto t0 = Clock::now();
     std::vector<std::size_t> shape{view.size.y, view.size.x};
     if (layers_ > 1) shape.push_back(layers_);
@@ -89,9 +93,12 @@ std::vector<std::size_t> frame_npy_shape(const CameraSpec& camera, std::uint32_t
   return shape;
 }
 
-FrameRenderer::FrameRenderer(Caster& caster, const Mesh& mesh, const CameraSpec& camera,
-                             double fps, FramesConfig config)
-    : caster_(caster), camera_(camera), fps_(fps), config_(std::move(config)),
+FrameRenderer::FrameRenderer(Caster& caster, const Mesh& mesh, const CameraSpec& camera, double fps,
+                             FramesConfig config)
+    : caster_(caster),
+      camera_(camera),
+      fps_(fps),
+      config_(std::move(config)),
       image_scene_(mesh, config_.images) {}
 
 RunTotals FrameRenderer::render(std::span<const std::uint64_t> frames,
@@ -103,7 +110,9 @@ RunTotals FrameRenderer::render(std::span<const std::uint64_t> frames,
   work.size = {camera_.width, camera_.height};
   work.query = config_.layers > 1 ? Query::hits(config_.layers) : Query::nearest();
   // Asked on both threads (the view to cast, the frame to record): cheap and the same.
-  auto frame_at = [&](std::size_t i) { return view_frame_at(camera_, frame_time(frames[i], fps_)); };
+  auto frame_at = [&](std::size_t i) {
+    return view_frame_at(camera_, frame_time(frames[i], fps_));
+  };
   work.view = [&](std::size_t i) { return make_gpu_view(frame_at(i), camera_); };
   const FrameFilesSink::Done done = [&](const FrameFilesSink& sink, const FrameStats& stats) {
     totals.npy_s += sink.timing.npy_ms / 1000;
@@ -111,7 +120,8 @@ RunTotals FrameRenderer::render(std::span<const std::uint64_t> frames,
     on_frame(RenderedFrame{sink.k, sink.frame, stats.hits, sink.files, sink.timing});
   };
   work.open = [&](std::size_t i, const gpu::View& view) {
-    return std::make_unique<FrameFilesSink>(config_, image_scene_, frames[i], frame_at(i), view, done);
+    return std::make_unique<FrameFilesSink>(config_, image_scene_, frames[i], frame_at(i), view,
+                                            done);
   };
   work.stop = stop;
   const FrameRunTotals run = execute_frames(caster_, config_.tile_pixels, work);

@@ -17,7 +17,9 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 // Timings to the microsecond: more digits are noise.
-double round_ms(double ms) { return std::round(ms * 1000.0) / 1000.0; }
+double round_ms(double ms) {
+  return std::round(ms * 1000.0) / 1000.0;
+}
 
 FrameFiles frame_files(std::uint64_t k, std::span<const ImageKind> kinds) {
   char base[32];
@@ -31,7 +33,8 @@ FrameFiles frame_files(std::uint64_t k, std::span<const ImageKind> kinds) {
 json manifest_header(const std::string& mesh_path, const Mesh& mesh, const CameraSpec& camera,
                      double fps, std::uint32_t layers) {
   json h = json::object();
-  h["mesh"] = {{"path", mesh_path}, {"triangles", mesh.triangles.size()}, {"hash", mesh_hash(mesh)}};
+  h["mesh"] = {
+      {"path", mesh_path}, {"triangles", mesh.triangles.size()}, {"hash", mesh_hash(mesh)}};
   h["camera"] = camera_to_json(camera);
   h["fps"] = fps;
   h["npy"] = {{"dtype", json::array({json::array({"t", "<f4"}), json::array({"prim", "<i4"}),
@@ -69,7 +72,8 @@ json frame_entry(std::uint64_t k, const ViewFrame& fr, std::uint64_t hits, const
     e["images"] = images;
   }
   e["ms"] = round_ms(timing.ms);
-  e["ms_parts"] = {{"cast", round_ms(timing.cast_ms)}, {"npy", round_ms(timing.npy_ms)},
+  e["ms_parts"] = {{"cast", round_ms(timing.cast_ms)},
+                   {"npy", round_ms(timing.npy_ms)},
                    {"png", round_ms(timing.png_ms)}};
   return e;
 }
@@ -115,7 +119,9 @@ void FramesManifest::set_frame(json entry) {
   frames_[k] = std::move(entry);
 }
 
-void FramesManifest::erase_frame(std::uint64_t k) { frames_.erase(k); }
+void FramesManifest::erase_frame(std::uint64_t k) {
+  frames_.erase(k);
+}
 
 json FramesManifest::to_json() const {
   json j = header_;
@@ -147,7 +153,8 @@ std::string header_mismatch(const json& a, const json& b) {
            get(b, "mesh", "hash").dump() + ")";
   if (get(a, "camera", nullptr) != get(b, "camera", nullptr)) return "another camera";
   if (get(a, "fps", nullptr) != get(b, "fps", nullptr))
-    return "another fps (" + get(a, "fps", nullptr).dump() + " vs " + get(b, "fps", nullptr).dump() + ")";
+    return "another fps (" + get(a, "fps", nullptr).dump() + " vs " +
+           get(b, "fps", nullptr).dump() + ")";
   // --layers: frames of (h, w) and of (h, w, K) hits are not the same files.
   if (get(a, "npy", "shape") != get(b, "npy", "shape"))
     return "another NPY shape (" + get(a, "npy", "shape").dump() + " vs " +
@@ -171,7 +178,8 @@ CameraSpec manifest_camera(const json& header, const std::string& origin) {
   c.is_static = true;
   c.duration = number("duration");
   const double w = number("width"), h = number("height");
-  if (!(w >= 1 && w <= kMaxViewportSide && h >= 1 && h <= kMaxViewportSide) || w != std::floor(w) || h != std::floor(h))
+  if (!(w >= 1 && w <= kMaxViewportSide && h >= 1 && h <= kMaxViewportSide) || w != std::floor(w) ||
+      h != std::floor(h))
     throw InputError(origin + ": the glTF camera's width and height are not a viewport");
   c.width = static_cast<std::uint32_t>(w);
   c.height = static_cast<std::uint32_t>(h);
@@ -186,7 +194,8 @@ std::vector<std::size_t> manifest_frame_shape(const json& header, const std::str
   // A run with --layers K records it (and the (h, w, K) shape).
   if (header.contains("layers")) {
     const json& k = header["layers"];
-    if (!k.is_number_unsigned() || k.get<std::uint64_t>() < 2 || k.get<std::uint64_t>() > gpu::QUERY_MAX_SLOTS)
+    if (!k.is_number_unsigned() || k.get<std::uint64_t>() < 2 ||
+        k.get<std::uint64_t>() > gpu::QUERY_MAX_SLOTS)
       throw InputError(origin + ": \"layers\" is " + k.dump() + ", not a count of 2 to " +
                        std::to_string(gpu::QUERY_MAX_SLOTS));
     shape.push_back(k.get<std::size_t>());
@@ -206,15 +215,18 @@ MergeResult merge_manifests(std::span<const std::string> paths, const std::strin
   std::map<std::uint64_t, std::string> origin;  // k -> manifest that has it
   for (std::size_t i = 0; i < inputs.size(); ++i) {
     if (std::string why = header_mismatch(first, inputs[i].header()); !why.empty())
-      throw InputError(paths[i] + " describes another animation than " + paths.front() + ": " + why);
+      throw InputError(paths[i] + " describes another animation than " + paths.front() + ": " +
+                       why);
     const fs::path in_dir = fs::absolute(fs::path(paths[i])).parent_path();
     auto relocate = [&](const std::string& name) {
-      return fs::path(name).is_absolute() ? name
-                                          : (in_dir / name).lexically_normal().lexically_relative(out_dir).generic_string();
+      return fs::path(name).is_absolute()
+                 ? name
+                 : (in_dir / name).lexically_normal().lexically_relative(out_dir).generic_string();
     };
     for (const auto& [k, entry] : inputs[i].frames()) {
       if (auto [it, fresh] = origin.emplace(k, paths[i]); !fresh)
-        throw InputError("frame " + std::to_string(k) + " is in both " + it->second + " and " + paths[i]);
+        throw InputError("frame " + std::to_string(k) + " is in both " + it->second + " and " +
+                         paths[i]);
       const std::string npy_path = (in_dir / entry["npy"].get<std::string>()).string();
       if (!npy::is_complete_hits_file(npy_path, shape))
         throw InputError(paths[i] + ": frame " + std::to_string(k) + ": " + npy_path +

@@ -1,6 +1,7 @@
 // frames.json, the manifest of a run of `vkpick frames` (docs/frames.md):
 //   {"mesh": {"path", "triangles", "hash"}, "camera": {the camera file}, "fps": F,
-//    "npy": {"dtype", "shape"}, "layers" (--layers K > 1 only), "selection": {...}, "frames": [...], "run": {...}}
+//    "npy": {"dtype", "shape"}, "layers" (--layers K > 1 only), "selection": {...}, "frames":
+//    [...], "run": {...}}
 // with one entry per written frame, ascending k: k, tau, eye, at, x, y, z, view (4x4,
 // row-major), hits, npy (the file, relative to the manifest's folder), images, ms and
 // ms_parts. An animated scene adds "animation" {index, name, duration, channels} to the
@@ -73,17 +74,18 @@ class FramesManifest {
   nlohmann::json run_;
 };
 
-// Why two manifests do not describe the same animation (mesh, camera, --animation, fps) with frames of
-// the same NPY shape (--layers), or "" when they do: what --resume and merging require.
+// Why two manifests do not describe the same animation (mesh, camera, --animation, fps) with frames
+// of the same NPY shape (--layers), or "" when they do: what --resume and merging require.
 std::string header_mismatch(const nlohmann::json& a, const nlohmann::json& b);
 
 // The NPY shape, (height, width) or (height, width, layers), a manifest's frames have.
-std::vector<std::size_t> manifest_frame_shape(const nlohmann::json& header, const std::string& origin);
+std::vector<std::size_t> manifest_frame_shape(const nlohmann::json& header,
+                                              const std::string& origin);
 
 struct MergeResult {
   FramesManifest manifest;
-  std::uint64_t animation_frames = 0;     // frames the whole animation has
-  std::vector<std::uint64_t> missing;     // frames of the animation no manifest has
+  std::uint64_t animation_frames = 0;  // frames the whole animation has
+  std::vector<std::uint64_t> missing;  // frames of the animation no manifest has
 };
 
 // Joins the manifests of the shards of one animation into one whose file names are

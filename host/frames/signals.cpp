@@ -42,8 +42,12 @@ StopSignals::~StopSignals() {
   sigaction(SIGTERM, &g_old_term, nullptr);
 }
 
-bool StopSignals::requested() const { return g_signal.load() != 0; }
-int StopSignals::signal() const { return g_signal.load(); }
+bool StopSignals::requested() const {
+  return g_signal.load() != 0;
+}
+int StopSignals::signal() const {
+  return g_signal.load();
+}
 
 const char* signal_name(int sig) {
   switch (sig) {

@@ -30,8 +30,8 @@ AtomicFile::AtomicFile(std::string path)
 
 AtomicFile::AtomicFile(int dir_fd, std::string name, std::string tmp_name)
     : dir_fd_(dir_fd), owns_dir_(true), name_(std::move(name)), tmp_(std::move(tmp_name)) {
-  const int fd = ::openat(dir_fd_, tmp_.c_str(),
-                          O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+  const int fd =
+      ::openat(dir_fd_, tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
   if (fd < 0) {
     const int err = errno;
     ::close(dir_fd_);

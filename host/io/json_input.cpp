@@ -47,9 +47,12 @@ std::size_t json_nesting(std::string_view text) {
   bool in_string = false, escaped = false;
   for (char c : text) {
     if (in_string) {
-      if (escaped) escaped = false;
-      else if (c == '\\') escaped = true;
-      else if (c == '"') in_string = false;
+      if (escaped)
+        escaped = false;
+      else if (c == '\\')
+        escaped = true;
+      else if (c == '"')
+        in_string = false;
     } else if (c == '"') {
       in_string = true;
     } else if (c == '[' || c == '{') {
@@ -64,7 +67,8 @@ std::size_t json_nesting(std::string_view text) {
 json parse_json_input(std::string_view text) {
   using Kind = JsonInputError::Kind;
   if (json_nesting(text) > kMaxJsonNesting) {
-    const std::string msg = "JSON nested deeper than " + std::to_string(kMaxJsonNesting) + " levels";
+    const std::string msg =
+        "JSON nested deeper than " + std::to_string(kMaxJsonNesting) + " levels";
     throw JsonInputError(Kind::too_deep, msg, msg);
   }
   DuplicateKeyCheck dup;

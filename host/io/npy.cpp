@@ -12,7 +12,8 @@
 namespace vkpick::npy {
 
 static_assert(std::endian::native == std::endian::little, "NPY files are written little-endian");
-static_assert(sizeof(gpu::Hit) == 16 && offsetof(gpu::Hit, prim) == 4 && offsetof(gpu::Hit, b) == 12);
+static_assert(sizeof(gpu::Hit) == 16 && offsetof(gpu::Hit, prim) == 4 &&
+              offsetof(gpu::Hit, b) == 12);
 
 namespace {
 
@@ -34,12 +35,14 @@ size_t element_count(std::span<const size_t> shape) {
   return n;
 }
 
-std::string errno_text() { return std::strerror(errno); }
+std::string errno_text() {
+  return std::strerror(errno);
+}
 
 // The header of a C-order array of dtype `descr` (as NumPy writes it in the dict).
 std::string array_header(const std::string& descr, std::span<const size_t> shape) {
-  std::string dict = "{'descr': " + descr + ", 'fortran_order': False, 'shape': " +
-                     shape_tuple(shape) + ", }";
+  std::string dict =
+      "{'descr': " + descr + ", 'fortran_order': False, 'shape': " + shape_tuple(shape) + ", }";
   // magic (6) + version (2) + header length (2) + dict + padding + '\n' = multiple of 64.
   const size_t unpadded = 10 + dict.size() + 1;
   dict.append((64 - unpadded % 64) % 64, ' ');
@@ -59,8 +62,10 @@ std::string hits_header(std::span<const size_t> shape) {
   return array_header("[('t', '<f4'), ('prim', '<i4'), ('a', '<f4'), ('b', '<f4')]", shape);
 }
 
-void write_uint8(const std::string& path, std::vector<size_t> shape, std::span<const uint8_t> data) {
-  if (data.size() != element_count(shape)) throw std::logic_error("write_uint8: size and shape differ");
+void write_uint8(const std::string& path, std::vector<size_t> shape,
+                 std::span<const uint8_t> data) {
+  if (data.size() != element_count(shape))
+    throw std::logic_error("write_uint8: size and shape differ");
   AtomicFile file(path);
   file.write(array_header("'|u1'", shape));
   file.write(std::span(reinterpret_cast<const unsigned char*>(data.data()), data.size()));
@@ -74,7 +79,8 @@ HitsWriter::HitsWriter(std::string path, std::vector<size_t> shape)
 }
 
 void HitsWriter::append(std::span<const gpu::Hit> hits) {
-  if (written_ + hits.size() > expected_) throw std::logic_error("HitsWriter: more hits than the shape holds");
+  if (written_ + hits.size() > expected_)
+    throw std::logic_error("HitsWriter: more hits than the shape holds");
   file_.write(std::span(reinterpret_cast<const unsigned char*>(hits.data()), hits.size_bytes()));
   written_ += hits.size();
 }
@@ -84,7 +90,8 @@ void HitsWriter::commit() {
   file_.commit();
 }
 
-void write_hits(const std::string& path, std::vector<size_t> shape, std::span<const gpu::Hit> hits) {
+void write_hits(const std::string& path, std::vector<size_t> shape,
+                std::span<const gpu::Hit> hits) {
   HitsWriter w(path, std::move(shape));
   w.append(hits);
   w.commit();
@@ -103,11 +110,14 @@ bool is_complete_hits_file(const std::string& path, std::span<const size_t> shap
 FloatArray read_float32(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError("cannot read " + path + ": " + errno_text());
-  auto bad = [&](const std::string& why) { return InputError(path + ": not a float32 NPY array: " + why); };
+  auto bad = [&](const std::string& why) {
+    return InputError(path + ": not a float32 NPY array: " + why);
+  };
   char pre[10];
   if (!in.read(pre, 10) || std::memcmp(pre, kMagic, 6) != 0) throw bad("missing NPY magic");
   const int major = static_cast<unsigned char>(pre[6]);
-  size_t header_len = static_cast<unsigned char>(pre[8]) | (static_cast<unsigned char>(pre[9]) << 8);
+  size_t header_len =
+      static_cast<unsigned char>(pre[8]) | (static_cast<unsigned char>(pre[9]) << 8);
   if (major == 2 || major == 3) {
     char more[2];
     if (!in.read(more, 2)) throw bad("truncated header");
@@ -118,19 +128,22 @@ FloatArray read_float32(const std::string& path) {
   }
   if (header_len > 65536) throw bad("header too long");
   std::string dict(header_len, '\0');
-  if (!in.read(dict.data(), static_cast<std::streamsize>(header_len))) throw bad("truncated header");
+  if (!in.read(dict.data(), static_cast<std::streamsize>(header_len)))
+    throw bad("truncated header");
   static const std::regex descr(R"('descr'\s*:\s*'([^']*)')");
   static const std::regex fortran(R"('fortran_order'\s*:\s*(True|False))");
   static const std::regex shape_re(R"('shape'\s*:\s*\(([^)]*)\))");
   std::smatch m;
   if (!std::regex_search(dict, m, descr)) throw bad("no descr");
   if (m[1] != "<f4") throw bad("dtype is '" + m[1].str() + "', expected '<f4' (float32)");
-  if (!std::regex_search(dict, m, fortran) || m[1] != "False") throw bad("Fortran order is not supported");
+  if (!std::regex_search(dict, m, fortran) || m[1] != "False")
+    throw bad("Fortran order is not supported");
   if (!std::regex_search(dict, m, shape_re)) throw bad("no shape");
   FloatArray arr;
   const std::string dims = m[1];
   static const std::regex num(R"(\d+)");
-  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), num); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), num); it != std::sregex_iterator();
+       ++it) {
     const std::string d = it->str();
     if (d.size() > 12) throw bad("dimension too large");
     arr.shape.push_back(std::stoull(d));
@@ -138,7 +151,8 @@ FloatArray read_float32(const std::string& path) {
   const size_t n = element_count(arr.shape);
   if (n > (size_t(1) << 31)) throw bad("too many elements");
   arr.data.resize(n);
-  if (!in.read(reinterpret_cast<char*>(arr.data.data()), static_cast<std::streamsize>(n * sizeof(float))))
+  if (!in.read(reinterpret_cast<char*>(arr.data.data()),
+               static_cast<std::streamsize>(n * sizeof(float))))
     throw bad("truncated data: the header promises " + std::to_string(n) + " floats");
   return arr;
 }

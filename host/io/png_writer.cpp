@@ -30,9 +30,10 @@ std::size_t png_bytes_per_pixel(PngFormat format) {
   return 0;
 }
 
-PngWriter::PngWriter(std::string path, std::uint32_t width, std::uint32_t height,
-                     PngFormat format, int level)
-    : PngWriter(std::optional<std::string>(std::move(path)), nullptr, width, height, format, level) {}
+PngWriter::PngWriter(std::string path, std::uint32_t width, std::uint32_t height, PngFormat format,
+                     int level)
+    : PngWriter(std::optional<std::string>(std::move(path)), nullptr, width, height, format,
+                level) {}
 
 PngWriter::PngWriter(std::vector<std::uint8_t>& memory, std::uint32_t width, std::uint32_t height,
                      PngFormat format, int level)
@@ -40,7 +41,9 @@ PngWriter::PngWriter(std::vector<std::uint8_t>& memory, std::uint32_t width, std
 
 PngWriter::PngWriter(std::optional<std::string> path, std::vector<std::uint8_t>* memory,
                      std::uint32_t width, std::uint32_t height, PngFormat format, int level)
-    : memory_(memory), width_(width), height_(height),
+    : memory_(memory),
+      width_(width),
+      height_(height),
       row_bytes_(std::size_t(width) * png_bytes_per_pixel(format)) {
   if (width == 0 || height == 0) throw std::logic_error("PngWriter: empty picture");
   if (path) file_.emplace(std::move(*path));

@@ -1,7 +1,8 @@
 // Streams a PNG picture row by row to a file that appears complete or not at all
-// (AtomicFile), or into memory (the service's images): rows go through zlib's deflate as they come, so memory stays one row and
-// one output buffer whatever the picture's size. Each full output buffer becomes an IDAT
-// chunk. Rows use filter type 0 (none); the same rows and zlib give the same bytes.
+// (AtomicFile), or into memory (the service's images): rows go through zlib's deflate as they come,
+// so memory stays one row and one output buffer whatever the picture's size. Each full output
+// buffer becomes an IDAT chunk. Rows use filter type 0 (none); the same rows and zlib give the same
+// bytes.
 #ifndef VKPICK_HOST_PNG_WRITER_H
 #define VKPICK_HOST_PNG_WRITER_H
 
@@ -49,7 +50,7 @@ class PngWriter {
   void deflate_some(int flush);
   void chunk(const char type[4], std::span<const std::uint8_t> data);
 
-  std::optional<AtomicFile> file_;         // a file, or
+  std::optional<AtomicFile> file_;               // a file, or
   std::vector<std::uint8_t>* memory_ = nullptr;  // memory
   std::uint32_t width_, height_, rows_ = 0;
   std::size_t row_bytes_;

@@ -93,7 +93,9 @@ class Shapes {
   MeshBuilder mesh_;
 };
 
-nlohmann::json vec(double x, double y, double z) { return nlohmann::json::array({x, y, z}); }
+nlohmann::json vec(double x, double y, double z) {
+  return nlohmann::json::array({x, y, z});
+}
 
 BuiltinScene room() {
   Shapes m("builtin:room");
@@ -119,11 +121,16 @@ BuiltinScene room() {
   m.object("sphere");
   m.uv_sphere({0, 1.15, -1}, 0.35, 24, 16);
 
-  nlohmann::json cam = {{"o0", vec(-2.5, 1.6, 4)}, {"o1", vec(2.5, 1.6, 4)},
-                        {"a0", vec(0, 0.9, -1)},   {"a1", vec(0, 0.9, -1)},
-                        {"duration", 4.0},         {"up", vec(0, 1, 0)},
-                        {"width", 640},            {"height", 480},
-                        {"fovy_deg", 60.0},        {"near", 0.05},
+  nlohmann::json cam = {{"o0", vec(-2.5, 1.6, 4)},
+                        {"o1", vec(2.5, 1.6, 4)},
+                        {"a0", vec(0, 0.9, -1)},
+                        {"a1", vec(0, 0.9, -1)},
+                        {"duration", 4.0},
+                        {"up", vec(0, 1, 0)},
+                        {"width", 640},
+                        {"height", 480},
+                        {"fovy_deg", 60.0},
+                        {"near", 0.05},
                         {"far", 50.0}};
   return {m.take(), parse_camera(cam, "builtin:room"), nullptr};
 }
@@ -137,8 +144,8 @@ BuiltinScene spheres(std::uint32_t n) {
     const double col = i % cols, row = i / cols;
     const double r = 0.6 + 0.1 * ((i * 7) % 5);  // radii 0.6 .. 1.0, varied by index
     m.object("sphere_" + std::to_string(i));
-    m.uv_sphere({(col - (cols - 1) / 2.0) * spacing, 0, (row - (rows - 1) / 2.0) * spacing}, r,
-                16, 8);
+    m.uv_sphere({(col - (cols - 1) / 2.0) * spacing, 0, (row - (rows - 1) / 2.0) * spacing}, r, 16,
+                8);
   }
   const double half = std::max(cols, rows) * spacing / 2;
   nlohmann::json cam = {{"eye", vec(0, 1.1 * half + 2, 1.2 * half + 3)},
@@ -156,11 +163,10 @@ BuiltinScene tri() {
   m.object("triangle");
   m.tri(m.vertex({-1, -1, 0}), m.vertex({1, -1, 0}), m.vertex({0, 1, 0}));
   nlohmann::json cam = {{"eye", vec(0, 0, 3)}, {"at", vec(0, 0, 0)}, {"width", 160},
-                        {"height", 120},       {"fovy_deg", 50.0},  {"near", 0.1},
+                        {"height", 120},       {"fovy_deg", 50.0},   {"near", 0.1},
                         {"far", 10.0}};
   return {m.take(), parse_camera(cam, "builtin:tri"), nullptr};
 }
-
 
 // builtin:orbit as a glTF document, read by the glTF reader like any file (so the scene
 // exercises the animation path): one cube mesh used by four nodes and a ground quad; a
@@ -219,18 +225,22 @@ std::string orbit_gltf() {
   auto add = [&](std::size_t offset, std::size_t bytes, int component, std::size_t count,
                  const char* type) {
     views.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bytes}});
-    accessors.push_back({{"bufferView", views.size() - 1}, {"componentType", component},
-                         {"count", count}, {"type", type}});
+    accessors.push_back({{"bufferView", views.size() - 1},
+                         {"componentType", component},
+                         {"count", count},
+                         {"type", type}});
     return accessors.size() - 1;
   };
   constexpr int kFloat = 5126, kU16 = 5123;
-  const std::size_t cube_pos = add(buf.floats({-0.5, -0.5, -0.5, 0.5, -0.5, -0.5, 0.5, 0.5, -0.5, -0.5, 0.5, -0.5,
-                                               -0.5, -0.5, 0.5, 0.5, -0.5, 0.5, 0.5, 0.5, 0.5, -0.5, 0.5, 0.5}),
-                                   96, kFloat, 8, "VEC3");
+  const std::size_t cube_pos =
+      add(buf.floats({-0.5, -0.5, -0.5, 0.5, -0.5, -0.5, 0.5, 0.5, -0.5, -0.5, 0.5, -0.5,
+                      -0.5, -0.5, 0.5,  0.5, -0.5, 0.5,  0.5, 0.5, 0.5,  -0.5, 0.5, 0.5}),
+          96, kFloat, 8, "VEC3");
   const std::size_t cube_idx = add(buf.u16({0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4,
                                             3, 7, 6, 3, 6, 2, 0, 4, 7, 0, 7, 3, 1, 2, 6, 1, 6, 5}),
                                    72, kU16, 36, "SCALAR");
-  const std::size_t ground_pos = add(buf.floats({-8, 0, -8, -8, 0, 8, 8, 0, 8, 8, 0, -8}), 48, kFloat, 4, "VEC3");
+  const std::size_t ground_pos =
+      add(buf.floats({-8, 0, -8, -8, 0, 8, 8, 0, 8, 8, 0, -8}), 48, kFloat, 4, "VEC3");
   const std::size_t ground_idx = add(buf.u16({0, 1, 2, 0, 2, 3}), 12, kU16, 6, "SCALAR");
   const std::size_t times = add(buf.floats({0, 1, 2, 3, 4}), 20, kFloat, 5, "SCALAR");
   // Rotations about +y by the angle a: (0, sin(a / 2), 0, cos(a / 2)).
@@ -249,8 +259,8 @@ std::string orbit_gltf() {
   const std::size_t pivot_rot = add(quats({0, 90, 180, 270, 360}), 80, kFloat, 5, "VEC4");
   const std::size_t spin_rot = add(quats({0, 120, 240, 360, 480}), 80, kFloat, 5, "VEC4");
   const std::size_t moon_scale =
-      add(buf.floats({0.3, 0.3, 0.3, 0.5, 0.5, 0.5, 0.3, 0.3, 0.3, 0.5, 0.5, 0.5, 0.3, 0.3, 0.3}), 60, kFloat, 5,
-          "VEC3");
+      add(buf.floats({0.3, 0.3, 0.3, 0.5, 0.5, 0.5, 0.3, 0.3, 0.3, 0.5, 0.5, 0.5, 0.3, 0.3, 0.3}),
+          60, kFloat, 5, "VEC3");
   const std::size_t comet_times = add(buf.floats({0, 4}), 8, kFloat, 2, "SCALAR");
   // (in-tangent, value, out-tangent) per key.
   const std::size_t comet_tr = add(buf.floats({0, 0, 0, -6, 1.5, -3, 3, 2, 0,  //
@@ -263,35 +273,52 @@ std::string orbit_gltf() {
       {"asset", {{"version", "2.0"}, {"generator", "vkpick builtin:orbit"}}},
       {"scene", 0},
       {"scenes", json::array({{{"nodes", json::array({0, 1, 2, 5})}}})},
-      {"nodes", json::array({
-                    {{"name", "ground"}, {"mesh", 1}},
-                    {{"name", "sun"}, {"mesh", 0}, {"translation", {0, 1, 0}}, {"scale", {2, 2, 2}}},
-                    {{"name", "pivot"}, {"children", {3, 6}}},
-                    {{"name", "planet"}, {"mesh", 0}, {"translation", {4, 1, 0}}, {"children", {4}}},
-                    {{"name", "moon"}, {"mesh", 0}, {"translation", {1.2, 0, 0}}, {"scale", {0.3, 0.3, 0.3}}},
-                    {{"name", "comet"}, {"mesh", 0}, {"translation", {-6, 1.5, -3}}, {"scale", {0.6, 0.6, 0.6}}},
-                    // Riding on the pivot, looking down at the sun 25 degrees below the horizon.
-                    {{"name", "rider"}, {"camera", 0}, {"translation", {0, 6, 12}},
-                     {"rotation", {std::sin(-25.0 * std::numbers::pi / 360.0), 0, 0, std::cos(-25.0 * std::numbers::pi / 360.0)}}},
-                })},
-      {"cameras", json::array({{{"name", "rider"}, {"type", "perspective"},
-                                {"perspective", {{"yfov", 0.9}, {"znear", 0.1}, {"zfar", 100.0}}}}})},
-      {"meshes", json::array({{{"name", "cube"}, {"primitives", json::array({mesh_prim(cube_pos, cube_idx)})}},
-                              {{"name", "ground"}, {"primitives", json::array({mesh_prim(ground_pos, ground_idx)})}}})},
+      {"nodes",
+       json::array({
+           {{"name", "ground"}, {"mesh", 1}},
+           {{"name", "sun"}, {"mesh", 0}, {"translation", {0, 1, 0}}, {"scale", {2, 2, 2}}},
+           {{"name", "pivot"}, {"children", {3, 6}}},
+           {{"name", "planet"}, {"mesh", 0}, {"translation", {4, 1, 0}}, {"children", {4}}},
+           {{"name", "moon"},
+            {"mesh", 0},
+            {"translation", {1.2, 0, 0}},
+            {"scale", {0.3, 0.3, 0.3}}},
+           {{"name", "comet"},
+            {"mesh", 0},
+            {"translation", {-6, 1.5, -3}},
+            {"scale", {0.6, 0.6, 0.6}}},
+           // Riding on the pivot, looking down at the sun 25 degrees below the horizon.
+           {{"name", "rider"},
+            {"camera", 0},
+            {"translation", {0, 6, 12}},
+            {"rotation",
+             {std::sin(-25.0 * std::numbers::pi / 360.0), 0, 0,
+              std::cos(-25.0 * std::numbers::pi / 360.0)}}},
+       })},
+      {"cameras",
+       json::array({{{"name", "rider"},
+                     {"type", "perspective"},
+                     {"perspective", {{"yfov", 0.9}, {"znear", 0.1}, {"zfar", 100.0}}}}})},
+      {"meshes", json::array({{{"name", "cube"},
+                               {"primitives", json::array({mesh_prim(cube_pos, cube_idx)})}},
+                              {{"name", "ground"},
+                               {"primitives", json::array({mesh_prim(ground_pos, ground_idx)})}}})},
       {"animations",
-       json::array({{{"name", "orbit"},
-                     {"samplers", json::array({
-                                      {{"input", times}, {"output", pivot_rot}, {"interpolation", "LINEAR"}},
-                                      {{"input", times}, {"output", spin_rot}, {"interpolation", "LINEAR"}},
-                                      {{"input", times}, {"output", moon_scale}, {"interpolation", "STEP"}},
-                                      {{"input", comet_times}, {"output", comet_tr}, {"interpolation", "CUBICSPLINE"}},
-                                  })},
-                     {"channels", json::array({
-                                      {{"sampler", 0}, {"target", {{"node", 2}, {"path", "rotation"}}}},
-                                      {{"sampler", 1}, {"target", {{"node", 3}, {"path", "rotation"}}}},
-                                      {{"sampler", 2}, {"target", {{"node", 4}, {"path", "scale"}}}},
-                                      {{"sampler", 3}, {"target", {{"node", 5}, {"path", "translation"}}}},
-                                  })}}})},
+       json::array(
+           {{{"name", "orbit"},
+             {"samplers",
+              json::array({
+                  {{"input", times}, {"output", pivot_rot}, {"interpolation", "LINEAR"}},
+                  {{"input", times}, {"output", spin_rot}, {"interpolation", "LINEAR"}},
+                  {{"input", times}, {"output", moon_scale}, {"interpolation", "STEP"}},
+                  {{"input", comet_times}, {"output", comet_tr}, {"interpolation", "CUBICSPLINE"}},
+              })},
+             {"channels", json::array({
+                              {{"sampler", 0}, {"target", {{"node", 2}, {"path", "rotation"}}}},
+                              {{"sampler", 1}, {"target", {{"node", 3}, {"path", "rotation"}}}},
+                              {{"sampler", 2}, {"target", {{"node", 4}, {"path", "scale"}}}},
+                              {{"sampler", 3}, {"target", {{"node", 5}, {"path", "translation"}}}},
+                          })}}})},
       {"buffers", json::array({{{"byteLength", buf.size()}, {"uri", buf.data_uri()}}})},
       {"bufferViews", views},
       {"accessors", accessors},
@@ -302,12 +329,10 @@ std::string orbit_gltf() {
 BuiltinScene orbit() {
   auto graph = std::make_shared<const SceneGraph>(
       parse_gltf_scene(orbit_gltf(), "builtin:orbit", false, ""));
-  nlohmann::json cam = {{"o0", vec(-3, 7, 13)}, {"o1", vec(9, 6, 10)},
-                        {"a0", vec(0, 1, 0)},   {"a1", vec(0, 1, 0)},
-                        {"duration", 4.0},      {"up", vec(0, 1, 0)},
-                        {"width", 320},         {"height", 240},
-                        {"fovy_deg", 50.0},     {"near", 0.1},
-                        {"far", 100.0}};
+  nlohmann::json cam = {{"o0", vec(-3, 7, 13)}, {"o1", vec(9, 6, 10)}, {"a0", vec(0, 1, 0)},
+                        {"a1", vec(0, 1, 0)},   {"duration", 4.0},     {"up", vec(0, 1, 0)},
+                        {"width", 320},         {"height", 240},       {"fovy_deg", 50.0},
+                        {"near", 0.1},          {"far", 100.0}};
   // The mesh at rest; front ends take the scene at their time from the graph.
   return {flatten(*graph, rest_pose(*graph)), parse_camera(cam, "builtin:orbit"), graph};
 }
@@ -324,7 +349,9 @@ std::uint32_t parse_count(std::string_view value, const std::string& name) {
 
 }  // namespace
 
-bool is_builtin_spec(std::string_view spec) { return spec.starts_with(kBuiltinPrefix); }
+bool is_builtin_spec(std::string_view spec) {
+  return spec.starts_with(kBuiltinPrefix);
+}
 
 BuiltinScene make_builtin(const std::string& full_name) {
   std::string_view name = full_name;
@@ -342,8 +369,8 @@ BuiltinScene make_builtin(const std::string& full_name) {
       const std::string_view param = rest.substr(0, amp);
       const std::size_t eq = param.find('=');
       if (eq == std::string_view::npos || param.substr(0, eq) != "n")
-        throw InputError("builtin scene '" + shown + "': unknown parameter '" +
-                         std::string(param) + "' (" + kValid + ")");
+        throw InputError("builtin scene '" + shown + "': unknown parameter '" + std::string(param) +
+                         "' (" + kValid + ")");
       n = parse_count(param.substr(eq + 1), shown);
       if (amp == std::string_view::npos) break;
       rest.remove_prefix(amp + 1);
@@ -352,13 +379,15 @@ BuiltinScene make_builtin(const std::string& full_name) {
   }
   if (base == "room" || base == "tri" || base == "orbit") {
     if (q != std::string_view::npos)
-      throw InputError("builtin scene '" + std::string(base) + "' takes no parameters (" +
-                       kValid + ")");
+      throw InputError("builtin scene '" + std::string(base) + "' takes no parameters (" + kValid +
+                       ")");
     return base == "room" ? room() : base == "tri" ? tri() : orbit();
   }
   throw InputError("unknown builtin scene '" + shown + "' (" + kValid + ")");
 }
 
-std::vector<std::string> builtin_names() { return {"orbit", "room", "spheres", "tri"}; }
+std::vector<std::string> builtin_names() {
+  return {"orbit", "room", "spheres", "tri"};
+}
 
 }  // namespace vkpick

@@ -24,8 +24,7 @@ CameraSpec load_camera_file(const std::string& path) {
     switch (e.kind) {
       case JsonInputError::Kind::duplicate_key:
         throw InputError(path + ": camera: duplicate key \"" + e.detail + "\"");
-      case JsonInputError::Kind::too_deep:
-        throw InputError(path + ": " + e.detail);
+      case JsonInputError::Kind::too_deep: throw InputError(path + ": " + e.detail);
       case JsonInputError::Kind::not_json:
       case JsonInputError::Kind::number_range:
         throw InputError(path + ": invalid JSON: " + e.detail);

@@ -54,7 +54,9 @@ bool fs_file_exists(const std::string& path, void* user) {
   return ctx->allow_files && std::filesystem::is_regular_file(path, ec);
 }
 
-std::string fs_expand(const std::string& path, void*) { return path; }
+std::string fs_expand(const std::string& path, void*) {
+  return path;
+}
 
 bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& path,
              void* user) {
@@ -190,13 +192,15 @@ class SceneReader {
     if (!m_.scenes.empty()) {
       const int s = m_.defaultScene >= 0 ? m_.defaultScene : 0;
       if (static_cast<std::size_t>(s) >= m_.scenes.size())
-        fail("scene " + std::to_string(s) + " does not exist (" + std::to_string(m_.scenes.size()) + " scenes)");
+        fail("scene " + std::to_string(s) + " does not exist (" + std::to_string(m_.scenes.size()) +
+             " scenes)");
       roots = m_.scenes[static_cast<std::size_t>(s)].nodes;
     } else {
       std::vector<bool> is_child(m_.nodes.size(), false);
       for (const tinygltf::Node& n : m_.nodes)
         for (int c : n.children)
-          if (c >= 0 && static_cast<std::size_t>(c) < m_.nodes.size()) is_child[static_cast<std::size_t>(c)] = true;
+          if (c >= 0 && static_cast<std::size_t>(c) < m_.nodes.size())
+            is_child[static_cast<std::size_t>(c)] = true;
       for (std::size_t i = 0; i < m_.nodes.size(); ++i)
         if (!is_child[i]) roots.push_back(static_cast<int>(i));
     }
@@ -207,18 +211,21 @@ class SceneReader {
       auto [index, parent] = stack.back();
       stack.pop_back();
       if (index < 0 || static_cast<std::size_t>(index) >= m_.nodes.size())
-        fail("node index " + std::to_string(index) + " is out of range (" + std::to_string(m_.nodes.size()) + " nodes)");
+        fail("node index " + std::to_string(index) + " is out of range (" +
+             std::to_string(m_.nodes.size()) + " nodes)");
       const auto i = static_cast<std::size_t>(index);
-      if (seen[i]) fail("node " + std::to_string(i) + " is reached twice (a cycle, or two parents)");
+      if (seen[i])
+        fail("node " + std::to_string(i) + " is reached twice (a cycle, or two parents)");
       seen[i] = true;
       const tinygltf::Node& n = m_.nodes[i];
       g_.nodes[i].rest = rest_transform(n, i);
       if (n.skin >= 0)
-        fail("node " + std::to_string(i) + describe_name(n.name) +
-             " is skinned (skin " + std::to_string(n.skin) + "); skins are not supported");
+        fail("node " + std::to_string(i) + describe_name(n.name) + " is skinned (skin " +
+             std::to_string(n.skin) + "); skins are not supported");
       if (n.mesh >= 0) {
         if (static_cast<std::size_t>(n.mesh) >= m_.meshes.size())
-          fail("node " + std::to_string(i) + " uses mesh " + std::to_string(n.mesh) + " of " + std::to_string(m_.meshes.size()));
+          fail("node " + std::to_string(i) + " uses mesh " + std::to_string(n.mesh) + " of " +
+               std::to_string(m_.meshes.size()));
       } else if (n.mesh < -1) {
         fail("node " + std::to_string(i) + " has mesh index " + std::to_string(n.mesh));
       }
@@ -237,16 +244,19 @@ class SceneReader {
 
   AccessorView accessor(int index, const std::string& what, int want_type) const {
     if (index < 0 || static_cast<std::size_t>(index) >= m_.accessors.size())
-      fail(what + ": accessor " + std::to_string(index) + " of " + std::to_string(m_.accessors.size()));
+      fail(what + ": accessor " + std::to_string(index) + " of " +
+           std::to_string(m_.accessors.size()));
     const tinygltf::Accessor& a = m_.accessors[static_cast<std::size_t>(index)];
     const std::string where = what + " (accessor " + std::to_string(index) + ")";
     if (a.sparse.isSparse) fail(where + ": sparse accessors are not supported");
     if (a.type != want_type) fail(where + ": wrong accessor type");
     if (a.bufferView < 0 || static_cast<std::size_t>(a.bufferView) >= m_.bufferViews.size())
-      fail(where + ": bufferView " + std::to_string(a.bufferView) + " of " + std::to_string(m_.bufferViews.size()));
+      fail(where + ": bufferView " + std::to_string(a.bufferView) + " of " +
+           std::to_string(m_.bufferViews.size()));
     const tinygltf::BufferView& v = m_.bufferViews[static_cast<std::size_t>(a.bufferView)];
     if (v.buffer < 0 || static_cast<std::size_t>(v.buffer) >= m_.buffers.size())
-      fail(where + ": buffer " + std::to_string(v.buffer) + " of " + std::to_string(m_.buffers.size()));
+      fail(where + ": buffer " + std::to_string(v.buffer) + " of " +
+           std::to_string(m_.buffers.size()));
     const std::vector<unsigned char>& buf = m_.buffers[static_cast<std::size_t>(v.buffer)].data;
     const std::uint64_t view_off = v.byteOffset, view_len = v.byteLength;
     if (view_off > buf.size() || view_len > buf.size() - view_off)
@@ -265,9 +275,9 @@ class SceneReader {
     const std::uint64_t off = a.byteOffset, count = a.count;
     if (count > 0) {
       // off + (count - 1) * stride + elem <= view_len, without overflow.
-      if (off > view_len || elem > view_len - off ||
-          (count - 1) > (view_len - off - elem) / stride)
-        fail(where + ": " + std::to_string(count) + " elements reach past the end of its buffer view");
+      if (off > view_len || elem > view_len - off || (count - 1) > (view_len - off - elem) / stride)
+        fail(where + ": " + std::to_string(count) +
+             " elements reach past the end of its buffer view");
     }
     return {buf.data() + view_off + off, stride, count, a.componentType};
   }
@@ -322,7 +332,8 @@ class SceneReader {
     const unsigned char* p = a.data + i * a.stride;
     switch (a.component_type) {
       case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return p[0];
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return static_cast<std::uint32_t>(p[0] | (p[1] << 8));
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+        return static_cast<std::uint32_t>(p[0] | (p[1] << 8));
       default: return le_u32(reinterpret_cast<const char*>(p));
     }
   }
@@ -393,15 +404,17 @@ class SceneReader {
            "' is not one of LINEAR, STEP, CUBICSPLINE");
     }
     const AccessorView in = accessor(s.input, what + " input", TINYGLTF_TYPE_SCALAR);
-    if (in.component_type != TINYGLTF_COMPONENT_TYPE_FLOAT) fail(what + " input: key times must be float");
+    if (in.component_type != TINYGLTF_COMPONENT_TYPE_FLOAT)
+      fail(what + " input: key times must be float");
     if (in.count == 0) fail(what + " input: no key times");
     for (std::uint64_t k = 0; k < in.count; ++k) {
       const double t = load_float(in.data + k * in.stride);
-      if (!std::isfinite(t)) fail(what + " input: key " + std::to_string(k) + " time is not finite");
+      if (!std::isfinite(t))
+        fail(what + " input: key " + std::to_string(k) + " time is not finite");
       if (k > 0 && !(t > out.times.back()))
         fail(what + " input: key " + std::to_string(k) + " time " + shortest_text(t) +
-             " is not after key " + std::to_string(k - 1) + " time " + shortest_text(out.times.back()) +
-             " (key times must increase strictly)");
+             " is not after key " + std::to_string(k - 1) + " time " +
+             shortest_text(out.times.back()) + " (key times must increase strictly)");
       out.times.push_back(t);
     }
     const bool rotation = path == AnimatedPath::rotation;
@@ -417,12 +430,14 @@ class SceneReader {
            (rotation ? " (normalized integer rotations are not supported)" : ""));
     const std::uint64_t per_key = out.interpolation == Interpolation::cubic_spline ? 3 : 1;
     if (outv.count != in.count * per_key)
-      fail(out_what + ": " + std::to_string(outv.count) + " values for " + std::to_string(in.count) +
-           " key times; " + name_of(out.interpolation) + " needs " + std::to_string(in.count * per_key) +
+      fail(out_what + ": " + std::to_string(outv.count) + " values for " +
+           std::to_string(in.count) + " key times; " + name_of(out.interpolation) + " needs " +
+           std::to_string(in.count * per_key) +
            (per_key == 3 ? " (in-tangent, value, out-tangent per key)" : ""));
     for (std::uint64_t k = 0; k < outv.count; ++k) {
       const unsigned char* p = outv.data + k * outv.stride;
-      glm::dvec4 v(load_float(p), load_float(p + 4), load_float(p + 8), rotation ? load_float(p + 12) : 0.0f);
+      glm::dvec4 v(load_float(p), load_float(p + 4), load_float(p + 8),
+                   rotation ? load_float(p + 12) : 0.0f);
       if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z) || !std::isfinite(v.w))
         fail(out_what + ": value " + std::to_string(k) + " is not finite");
       out.values.push_back(v);
@@ -446,7 +461,8 @@ class SceneReader {
           fail(what + ": target node " + std::to_string(c.target_node) + " of " +
                std::to_string(m_.nodes.size()));
         const auto node = static_cast<std::size_t>(c.target_node);
-        const std::string node_what = "node " + std::to_string(node) + describe_name(m_.nodes[node].name);
+        const std::string node_what =
+            "node " + std::to_string(node) + describe_name(m_.nodes[node].name);
         AnimatedPath path;
         if (c.target_path == "translation") {
           path = AnimatedPath::translation;
@@ -465,7 +481,8 @@ class SceneReader {
           fail(what + " animates the " + c.target_path + " of " + node_what +
                ", which has a matrix (an animated node must use translation/rotation/scale)");
         if (c.sampler < 0 || static_cast<std::size_t>(c.sampler) >= a.samplers.size())
-          fail(what + ": sampler " + std::to_string(c.sampler) + " of " + std::to_string(a.samplers.size()));
+          fail(what + ": sampler " + std::to_string(c.sampler) + " of " +
+               std::to_string(a.samplers.size()));
         const auto si = static_cast<std::size_t>(c.sampler);
         if (sampler_of[si] < 0) {
           sampler_of[si] = static_cast<int>(anim.samplers.size());
@@ -481,7 +498,8 @@ class SceneReader {
                    "translation or scale channel");
         }
         anim.channels.push_back({node, path, static_cast<std::size_t>(sampler_of[si])});
-        anim.duration = std::max(anim.duration, anim.samplers[static_cast<std::size_t>(sampler_of[si])].times.back());
+        anim.duration = std::max(
+            anim.duration, anim.samplers[static_cast<std::size_t>(sampler_of[si])].times.back());
       }
       g_.animations.push_back(std::move(anim));
     }
@@ -503,7 +521,8 @@ SceneGraph parse_gltf_scene(std::string_view bytes, const std::string& name, boo
     json = 20 + len <= bytes.size() ? bytes.substr(20, len) : std::string_view();
   }
   if (json_nesting(json) > kMaxGltfNesting)
-    throw InputError(name + ": JSON nested deeper than " + std::to_string(kMaxGltfNesting) + " levels");
+    throw InputError(name + ": JSON nested deeper than " + std::to_string(kMaxGltfNesting) +
+                     " levels");
 
   FsContext ctx{!base_dir.empty()};
   tinygltf::TinyGLTF loader;
@@ -521,7 +540,8 @@ SceneGraph parse_gltf_scene(std::string_view bytes, const std::string& name, boo
   } catch (const std::exception& e) {
     throw InputError(name + ": invalid glTF (" + one_line(e.what()) + ")");
   }
-  if (!ok) throw InputError(name + ": invalid glTF: " + one_line(err.empty() ? "unknown error" : err));
+  if (!ok)
+    throw InputError(name + ": invalid glTF: " + one_line(err.empty() ? "unknown error" : err));
   return SceneReader(model, name).run();
 }
 

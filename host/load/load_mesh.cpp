@@ -32,8 +32,10 @@ Mesh load_mesh(const std::string& spec) {
   if (is_builtin_spec(spec)) {
     BuiltinScene scene = make_builtin(spec);
     if (scene.graph && !scene.graph->animations.empty())
-      throw InputError(spec + " is animated; it is read animated where a time is given "
-                       "(vkpick pick, frames, select, cast --time), or at rest with --animation none");
+      throw InputError(
+          spec +
+          " is animated; it is read animated where a time is given "
+          "(vkpick pick, frames, select, cast --time), or at rest with --animation none");
     return std::move(scene.mesh);
   }
   const std::string ext = lower_extension(spec);
@@ -41,10 +43,10 @@ Mesh load_mesh(const std::string& spec) {
   if (ext == ".ply") return load_ply(spec);
   if (ext == ".stl") return load_stl(spec);
   if (ext == ".gltf" || ext == ".glb") return load_gltf(spec);
-  throw InputError("'" + spec + "': " +
-                   (ext.empty() ? std::string("no file extension")
-                                : "unsupported mesh format '" + ext + "'") +
-                   " (supported: .obj, .ply, .stl, .gltf, .glb files, builtin:NAME)");
+  throw InputError(
+      "'" + spec + "': " +
+      (ext.empty() ? std::string("no file extension") : "unsupported mesh format '" + ext + "'") +
+      " (supported: .obj, .ply, .stl, .gltf, .glb files, builtin:NAME)");
 }
 
 }  // namespace vkpick

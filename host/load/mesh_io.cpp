@@ -25,8 +25,7 @@ std::uint64_t host_memory_budget() {
     const char* end = env + std::strlen(env);
     auto [p, ec] = std::from_chars(env, end, limit);
     if (ec != std::errc() || p != end)
-      throw InputError(std::string("VKPICK_HOST_MEMORY_LIMIT='") + env +
-                       "' is not a byte count");
+      throw InputError(std::string("VKPICK_HOST_MEMORY_LIMIT='") + env + "' is not a byte count");
     if (limit < budget) budget = limit;
   }
   return budget;

@@ -29,7 +29,9 @@ void check_host_memory(const std::string& name, std::uint64_t vertices, std::uin
 std::string read_mesh_file(const std::string& path);
 
 // Blanks of the text formats (OBJ, ASCII PLY): white space other than a newline.
-inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+inline bool is_blank(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v';
+}
 
 // Splits off the next blank-separated token of a line; empty at the end of the line.
 inline std::string_view next_token(std::string_view& rest) {

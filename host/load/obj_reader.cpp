@@ -81,8 +81,7 @@ class ObjParser {
       c[n++] = coordinate(tok);
     }
     if (n != 3 && n != 4 && n != 6)
-      fail("a vertex needs x y z (optionally w, or r g b), got " + std::to_string(n) +
-           " values");
+      fail("a vertex needs x y z (optionally w, or r g b), got " + std::to_string(n) + " values");
     mesh_.vertex({c[0], c[1], c[2]});
   }
 

@@ -48,8 +48,9 @@ SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_pa
                       const std::string& animation, std::optional<glm::uvec2> size) {
   SceneSetup scene = open_mesh(mesh_spec, animation);
   if (size && !is_gltf_camera_spec(camera_path))
-    throw InputError("--size applies to --camera gltf only (a camera file, a builtin scene's camera "
-                     "and the default camera give their own width and height)");
+    throw InputError(
+        "--size applies to --camera gltf only (a camera file, a builtin scene's camera "
+        "and the default camera give their own width and height)");
   if (is_gltf_camera_spec(camera_path)) {
     const glm::uvec2 wh = size.value_or(glm::uvec2(kDefaultCameraWidth, kDefaultCameraHeight));
     scene.camera = gltf_camera(scene.graph, scene.motion, camera_path, wh.x, wh.y);

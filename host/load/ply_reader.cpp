@@ -21,22 +21,20 @@ enum class Format { ascii, binary_le, binary_be };
 std::size_t type_size(Type t) {
   switch (t) {
     case Type::i8:
-    case Type::u8:
-      return 1;
+    case Type::u8: return 1;
     case Type::i16:
-    case Type::u16:
-      return 2;
+    case Type::u16: return 2;
     case Type::i32:
     case Type::u32:
-    case Type::f32:
-      return 4;
-    case Type::f64:
-      return 8;
+    case Type::f32: return 4;
+    case Type::f64: return 8;
   }
   return 0;
 }
 
-bool is_integer(Type t) { return t != Type::f32 && t != Type::f64; }
+bool is_integer(Type t) {
+  return t != Type::f32 && t != Type::f64;
+}
 
 std::optional<Type> parse_type(std::string_view s) {
   if (s == "char" || s == "int8") return Type::i8;
@@ -135,10 +133,14 @@ class PlyParser {
       if (key == "format") {
         if (have_format) fail_header("a second format line");
         const std::string_view f = next_token(rest), version = next_token(rest);
-        if (f == "ascii") format_ = Format::ascii;
-        else if (f == "binary_little_endian") format_ = Format::binary_le;
-        else if (f == "binary_big_endian") format_ = Format::binary_be;
-        else fail_header("unknown format " + quoted_token(f));
+        if (f == "ascii")
+          format_ = Format::ascii;
+        else if (f == "binary_little_endian")
+          format_ = Format::binary_le;
+        else if (f == "binary_big_endian")
+          format_ = Format::binary_be;
+        else
+          fail_header("unknown format " + quoted_token(f));
         if (version != "1.0" || !next_token(rest).empty())
           fail_header("expected 'format " + std::string(f) + " 1.0'");
         have_format = true;
@@ -173,8 +175,7 @@ class PlyParser {
           p.type = *ty;
         }
         p.name = std::string(next_token(rest));
-        if (p.name.empty() || !next_token(rest).empty())
-          fail_header("expected one property name");
+        if (p.name.empty() || !next_token(rest).empty()) fail_header("expected one property name");
         for (const Property& o : elements_.back().props)
           if (o.name == p.name) fail_header("a second property " + quoted_token(p.name));
         elements_.back().props.push_back(std::move(p));
@@ -197,7 +198,8 @@ class PlyParser {
       bool found = false;
       for (std::size_t i = 0; i < vertex_->props.size(); ++i) {
         if (vertex_->props[i].name != axes[a]) continue;
-        if (vertex_->props[i].is_list) fail(std::string("vertex property ") + axes[a] + " is a list");
+        if (vertex_->props[i].is_list)
+          fail(std::string("vertex property ") + axes[a] + " is a list");
         xyz_[a] = i;
         found = true;
       }
@@ -281,10 +283,11 @@ class PlyParser {
       auto [p, ec] = std::from_chars(b, e, v.i);
       if (ec != std::errc() || p != e) fail_at("bad integer " + quoted_token(tok));
       static const std::int64_t lo[] = {INT8_MIN, 0, INT16_MIN, 0, INT32_MIN, 0};
-      static const std::int64_t hi[] = {INT8_MAX, UINT8_MAX, INT16_MAX, UINT16_MAX, INT32_MAX,
-                                        UINT32_MAX};
+      static const std::int64_t hi[] = {INT8_MAX,   UINT8_MAX, INT16_MAX,
+                                        UINT16_MAX, INT32_MAX, UINT32_MAX};
       const auto k = static_cast<std::size_t>(t);
-      if (v.i < lo[k] || v.i > hi[k]) fail_at("integer " + quoted_token(tok) + " is out of its type's range");
+      if (v.i < lo[k] || v.i > hi[k])
+        fail_at("integer " + quoted_token(tok) + " is out of its type's range");
     } else {
       if (b != e && *b == '+') ++b;  // from_chars takes no leading '+'
       auto [p, ec] = std::from_chars(b, e, v.d);
@@ -305,7 +308,8 @@ class PlyParser {
     // A binary list cannot be longer than the bytes left (ASCII: than the line).
     const std::uint64_t left =
         format_ == Format::ascii ? line_rest_.size() / 2 + 1 : (bytes_.size() - pos_) / item_size;
-    if (n > left) fail_at("a list of " + std::to_string(n) + " items does not fit in the data left");
+    if (n > left)
+      fail_at("a list of " + std::to_string(n) + " items does not fit in the data left");
     return n;
   }
 
@@ -354,8 +358,11 @@ class PlyParser {
           corners_.clear();
           for (std::uint64_t c = 0; c < k; ++c) {
             const Value v = read(p.type);
-            if (v.i < 0) fail_at("face " + std::to_string(n) + " has negative vertex index " + std::to_string(v.i));
-            if (v.i > UINT32_MAX) fail_at("face " + std::to_string(n) + " vertex index is too large");
+            if (v.i < 0)
+              fail_at("face " + std::to_string(n) + " has negative vertex index " +
+                      std::to_string(v.i));
+            if (v.i > UINT32_MAX)
+              fail_at("face " + std::to_string(n) + " vertex index is too large");
             corners_.push_back(static_cast<std::uint32_t>(v.i));
           }
           if (k < 3)
@@ -395,6 +402,8 @@ Mesh parse_ply(std::string_view bytes, const std::string& name) {
   return PlyParser(bytes, name).run();
 }
 
-Mesh load_ply(const std::string& path) { return parse_ply(read_mesh_file(path), path); }
+Mesh load_ply(const std::string& path) {
+  return parse_ply(read_mesh_file(path), path);
+}
 
 }  // namespace vkpick

@@ -16,7 +16,9 @@ namespace {
 constexpr std::size_t kHeaderBytes = 84;  // 80-byte header + u32 triangle count
 constexpr std::size_t kFacetBytes = 50;   // normal, 3 vertices (12 floats), u16 attribute
 
-float le_f32(const char* p) { return std::bit_cast<float>(le_u32(p)); }
+float le_f32(const char* p) {
+  return std::bit_cast<float>(le_u32(p));
+}
 
 Mesh parse_binary(std::string_view bytes, const std::string& name, std::uint64_t count) {
   MeshBuilder mesh(name);
@@ -164,8 +166,7 @@ Mesh parse_stl(std::string_view bytes, const std::string& name) {
       throw InputError(name + ": binary STL header claims " + std::to_string(count) +
                        " triangles (" + format_bytes(expected) + "), but the file has " +
                        format_bytes(bytes.size()) + ", room for " +
-                       std::to_string((bytes.size() - kHeaderBytes) / kFacetBytes) +
-                       " triangles");
+                       std::to_string((bytes.size() - kHeaderBytes) / kFacetBytes) + " triangles");
   } else if (!starts_with_solid(bytes)) {
     throw InputError(name + ": not an STL file (" + std::to_string(bytes.size()) +
                      " bytes: too short for binary STL, and no 'solid' for ASCII STL)");
@@ -173,6 +174,8 @@ Mesh parse_stl(std::string_view bytes, const std::string& name) {
   return AsciiParser(bytes, name).run();
 }
 
-Mesh load_stl(const std::string& path) { return parse_stl(read_mesh_file(path), path); }
+Mesh load_stl(const std::string& path) {
+  return parse_stl(read_mesh_file(path), path);
+}
 
 }  // namespace vkpick

@@ -141,7 +141,8 @@ class Scene {
  public:
   // `setup` as open_mesh gives it: a static mesh, or a scene whose triangles move, cast at
   // each request's time (move_to).
-  Scene(SceneSetup setup, const std::string& backend, const std::string& accel, const std::string& device)
+  Scene(SceneSetup setup, const std::string& backend, const std::string& accel,
+        const std::string& device)
       : setup_(std::move(setup)), mesh_(setup_.mesh) {
     if (setup_.camera_origin == SceneSetup::CameraOrigin::builtin) builtin_camera_ = setup_.camera;
     camera_ = camera_for(setup_.mesh, builtin_camera_);
@@ -153,8 +154,9 @@ class Scene {
 
   // `animation` as the CLI's --animation: "" the first, if any; an index or a name; "none"
   // the rest pose.
-  static std::unique_ptr<Scene> load(const std::string& spec, const std::string& backend, const std::string& accel,
-                    const std::string& device, const std::string& animation) {
+  static std::unique_ptr<Scene> load(const std::string& spec, const std::string& backend,
+                                     const std::string& accel, const std::string& device,
+                                     const std::string& animation) {
     SceneSetup setup = open_mesh(spec, animation);
     setup.drop_unneeded_graph();
     return std::make_unique<Scene>(std::move(setup), backend, accel, device);
@@ -171,11 +173,11 @@ class Scene {
     }
   }
 
-  static std::unique_ptr<Scene> from_arrays(In<float, nb::shape<-1, 3>> vertices,
-                           In<std::uint32_t, nb::shape<-1, 3>> triangles,
-                           std::optional<In<std::uint32_t, nb::ndim<1>>> object_ids,
-                           std::vector<std::string> object_names, const std::string& backend,
-                           const std::string& accel, const std::string& device) {
+  static std::unique_ptr<Scene> from_arrays(
+      In<float, nb::shape<-1, 3>> vertices, In<std::uint32_t, nb::shape<-1, 3>> triangles,
+      std::optional<In<std::uint32_t, nb::ndim<1>>> object_ids,
+      std::vector<std::string> object_names, const std::string& backend, const std::string& accel,
+      const std::string& device) {
     Mesh mesh;
     mesh.source = "arrays";
     const float* v = vertices.data();
@@ -220,8 +222,8 @@ class Scene {
   // Open3D's RaycastingScene.cast_rays arrays, plus the points, for N rays: one hit per ray
   // for the nearest (hits ""), else the K columns of a list ("K", or "all" with max_hits
   // columns; misses after the last hit) and whether max_hits cut each list.
-  nb::tuple cast_rays(In<float, nb::shape<-1, 6>> rays, float tmin, float tmax, const std::string& hits_text,
-                      std::uint32_t max_hits, double time) {
+  nb::tuple cast_rays(In<float, nb::shape<-1, 6>> rays, float tmin, float tmax,
+                      const std::string& hits_text, std::uint32_t max_hits, double time) {
     const std::size_t n = rays.shape(0);
     const HitsSpec spec = hits_text.empty() ? HitsSpec{} : parse_hits(hits_text, max_hits, "hits");
     const std::size_t columns = spec.mode == HitsSpec::Mode::all ? spec.max_hits : spec.k;
@@ -238,35 +240,40 @@ class Scene {
       cast_into(rays, tmin, tmax, spec, hits);
       const float nan = std::numeric_limits<float>::quiet_NaN();
       // Each ray writes only its own elements: the rays split over the cores.
-      parallel_for(n, 0, [&](std::size_t i) {
-        const std::span<const gpu::Hit> mine = std::span<const gpu::Hit>(hits).subspan(i * slots, slots);
-        const RayHits list = spec.lists() ? ray_hits(spec, mine) : RayHits{mine.first(mine[0].prim >= 0 ? 1 : 0)};
-        truncated[i] = list.truncated;
-        for (std::size_t c = 0; c < columns; ++c) {
-          const std::size_t o = i * columns + c;
-          if (c >= list.hits.size()) {
-            t_hit[o] = std::numeric_limits<float>::infinity();
-            prims[o] = geometry[o] = kInvalidId;
-            uvs[2 * o] = uvs[2 * o + 1] = 0.0f;  // as Open3D's
-            for (int k = 0; k < 3; ++k) {
-              normals[3 * o + k] = 0.0f;
-              points[3 * o + k] = nan;
+      parallel_for(
+          n, 0,
+          [&](std::size_t i) {
+            const std::span<const gpu::Hit> mine =
+                std::span<const gpu::Hit>(hits).subspan(i * slots, slots);
+            const RayHits list = spec.lists() ? ray_hits(spec, mine)
+                                              : RayHits{mine.first(mine[0].prim >= 0 ? 1 : 0)};
+            truncated[i] = list.truncated;
+            for (std::size_t c = 0; c < columns; ++c) {
+              const std::size_t o = i * columns + c;
+              if (c >= list.hits.size()) {
+                t_hit[o] = std::numeric_limits<float>::infinity();
+                prims[o] = geometry[o] = kInvalidId;
+                uvs[2 * o] = uvs[2 * o + 1] = 0.0f;  // as Open3D's
+                for (int k = 0; k < 3; ++k) {
+                  normals[3 * o + k] = 0.0f;
+                  points[3 * o + k] = nan;
+                }
+                continue;
+              }
+              const gpu::Hit& h = list.hits[c];
+              const HitDetail d = hit_detail(mesh_, h);
+              t_hit[o] = h.t;
+              prims[o] = static_cast<std::uint32_t>(h.prim);
+              geometry[o] = d.object;
+              uvs[2 * o] = h.a;
+              uvs[2 * o + 1] = h.b;
+              for (int k = 0; k < 3; ++k) {
+                normals[3 * o + k] = d.normal[k];
+                points[3 * o + k] = d.point[k];
+              }
             }
-            continue;
-          }
-          const gpu::Hit& h = list.hits[c];
-          const HitDetail d = hit_detail(mesh_, h);
-          t_hit[o] = h.t;
-          prims[o] = static_cast<std::uint32_t>(h.prim);
-          geometry[o] = d.object;
-          uvs[2 * o] = h.a;
-          uvs[2 * o + 1] = h.b;
-          for (int k = 0; k < 3; ++k) {
-            normals[3 * o + k] = d.normal[k];
-            points[3 * o + k] = d.point[k];
-          }
-        }
-      }, kParallelRays);
+          },
+          kParallelRays);
     }
     return nb::make_tuple(t_hit.release({m}), prims.release({m}), geometry.release({m}),
                           uvs.release({m, 2}), normals.release({m, 3}), points.release({m, 3}),
@@ -274,8 +281,8 @@ class Scene {
   }
 
   // Open3D's RaycastingScene.test_occlusions: 1 where something is hit in [tmin, tmax].
-  nb::ndarray<nb::numpy, std::uint8_t> test_occlusions(In<float, nb::shape<-1, 6>> rays, float tmin, float tmax,
-                                                       double time) {
+  nb::ndarray<nb::numpy, std::uint8_t> test_occlusions(In<float, nb::shape<-1, 6>> rays, float tmin,
+                                                       float tmax, double time) {
     const std::size_t n = rays.shape(0);
     OutBuffer<std::uint8_t> occluded(n);
     {
@@ -291,8 +298,8 @@ class Scene {
 
   // `vkpick pick`'s JSON records, one string each.
   std::vector<std::string> pick(const std::string& camera_text, double time,
-                                In<std::uint32_t, nb::shape<-1, 2>> pixels, const std::string& hits_text,
-                                std::uint32_t max_hits) {
+                                In<std::uint32_t, nb::shape<-1, 2>> pixels,
+                                const std::string& hits_text, std::uint32_t max_hits) {
     const CameraSpec camera = camera_from_json(camera_text);
     PickRequest request{time, {}, {}};
     if (!hits_text.empty()) request.hits = parse_hits(hits_text, max_hits, "hits");
@@ -321,7 +328,8 @@ class Scene {
     SelectRequest request{time, {}};
     request.through = through;
     request.max_hits = max_hits;
-    if (rect.has_value() == polygon.has_value()) throw InputError("give exactly one of rect and polygon");
+    if (rect.has_value() == polygon.has_value())
+      throw InputError("give exactly one of rect and polygon");
     if (rect) {
       if (rect->size() != 4) throw InputError("rect: expected (x0, y0, x1, y1)");
       request.region = SelectRequest::Rect{(*rect)[0], (*rect)[1], (*rect)[2], (*rect)[3]};
@@ -376,8 +384,7 @@ class Scene {
       if (k >= count)
         throw InputError("frame " + std::to_string(k) + " is outside the animation's " +
                          std::to_string(count) + " frames");
-    if (!std::filesystem::is_directory(out))
-      throw InputError("out '" + out + "' is not a folder");
+    if (!std::filesystem::is_directory(out)) throw InputError("out '" + out + "' is not a folder");
     FramesConfig config{out, parse_image_kinds(images)};
     std::vector<std::vector<std::string>> written(indices.size());
     nb::gil_scoped_release release;
@@ -444,8 +451,8 @@ class Scene {
   // query().slots a ray); mu_ held. The request and its hits live in buffers the scene
   // keeps between calls: fresh memory costs a page fault per 4 KiB, as much as the cast
   // itself for primary rays.
-  void cast_into(const In<float, nb::shape<-1, 6>>& rays, float tmin, float tmax, const HitsSpec& spec,
-                 std::vector<gpu::Hit>& hits) {
+  void cast_into(const In<float, nb::shape<-1, 6>>& rays, float tmin, float tmax,
+                 const HitsSpec& spec, std::vector<gpu::Hit>& hits) {
     const std::size_t n = rays.shape(0);
     CastRequest& request = cast_scratch_;
     request.hits = spec;
@@ -472,7 +479,8 @@ nb::tuple camera_view(const std::string& text, double time) {
   std::vector<float> m(16);
   for (int row = 0; row < 4; ++row)
     for (int col = 0; col < 4; ++col) m[4 * row + col] = f.view[col][row];  // GLM is column-major
-  return nb::make_tuple(vec(f.eye), vec(f.x), vec(f.y), vec(f.z), owned_array(std::move(m), {4, 4}));
+  return nb::make_tuple(vec(f.eye), vec(f.x), vec(f.y), vec(f.z),
+                        owned_array(std::move(m), {4, 4}));
 }
 
 // The pixel rays of the frame at `time`, (h, w, 6): what the shader casts for each pixel.
@@ -532,10 +540,10 @@ NB_MODULE(_vkpick, m) {
       .def("camera_json", &Scene::camera_json)
       .def("cast_rays", &Scene::cast_rays, nb::arg("rays"), nb::arg("tmin"), nb::arg("tmax"),
            nb::arg("hits"), nb::arg("max_hits"), nb::arg("time"))
-      .def("test_occlusions", &Scene::test_occlusions, nb::arg("rays"), nb::arg("tmin"), nb::arg("tmax"),
-           nb::arg("time"))
-      .def("pick", &Scene::pick, nb::arg("camera"), nb::arg("time"), nb::arg("pixels"), nb::arg("hits"),
-           nb::arg("max_hits"))
+      .def("test_occlusions", &Scene::test_occlusions, nb::arg("rays"), nb::arg("tmin"),
+           nb::arg("tmax"), nb::arg("time"))
+      .def("pick", &Scene::pick, nb::arg("camera"), nb::arg("time"), nb::arg("pixels"),
+           nb::arg("hits"), nb::arg("max_hits"))
       .def("select", &Scene::select, nb::arg("camera"), nb::arg("time"), nb::arg("rect").none(),
            nb::arg("polygon").none(), nb::arg("through"), nb::arg("max_hits"))
       .def("frame", &Scene::frame, nb::arg("camera"), nb::arg("time"))

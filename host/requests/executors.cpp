@@ -61,7 +61,8 @@ void SelectionCounts::add(const RayHits& list, std::span<const std::uint32_t> tr
   std::size_t seen = 0;
   for (const gpu::Hit& h : list.hits) {
     const auto triangle = static_cast<std::uint32_t>(h.prim);
-    if (triangle >= triangle_object.size()) throw std::logic_error("SelectionCounts::add: triangle past the mesh");
+    if (triangle >= triangle_object.size())
+      throw std::logic_error("SelectionCounts::add: triangle past the mesh");
     ++by_triangle[triangle];
     const std::uint32_t object = triangle_object[triangle];
     bool known = false;
@@ -87,7 +88,8 @@ Selection sorted_selection(double time, const SelectionCounts& counts,
   s.truncated = counts.truncated;
   std::map<std::uint32_t, std::uint64_t> by_object;
   for (const auto& [triangle, pixels] : counts.by_triangle) {
-    if (triangle >= triangle_object.size()) throw std::logic_error("sorted_selection: triangle past the mesh");
+    if (triangle >= triangle_object.size())
+      throw std::logic_error("sorted_selection: triangle past the mesh");
     const std::uint32_t object = triangle_object[triangle];
     s.triangles.push_back({triangle, object, pixels});
     if (!counts.lists) by_object[object] += pixels;
@@ -119,8 +121,9 @@ Selection execute(Caster& caster, const SelectArea& area, const SelectRequest& r
   std::uint64_t cast_since_hook = 0;
   auto count = [&](std::size_t i) {
     if (request.through) {
-      counts.add(ray_hits(spec, std::span<const gpu::Hit>(hits).subspan(i * query.slots, query.slots)),
-                 triangle_object);
+      counts.add(
+          ray_hits(spec, std::span<const gpu::Hit>(hits).subspan(i * query.slots, query.slots)),
+          triangle_object);
     } else {
       counts.add(hits[i]);
     }

@@ -44,8 +44,8 @@ nlohmann::json mesh_info_json(const Mesh& mesh, const InfoCamera& camera) {
   const glm::vec3 lo = s.bounds.lo, hi = s.bounds.hi;
   nlohmann::json objects = nlohmann::json::array();
   for (std::size_t i = 0; i < mesh.object_names.size(); ++i)
-    objects.push_back({{"id", i}, {"name", mesh.object_names[i]},
-                       {"triangles", s.object_triangles[i]}});
+    objects.push_back(
+        {{"id", i}, {"name", mesh.object_names[i]}, {"triangles", s.object_triangles[i]}});
   return {
       {"mesh", mesh.source},
       {"triangles", mesh.triangles.size()},
@@ -66,8 +66,8 @@ std::string mesh_info_text(const Mesh& mesh, const InfoCamera& camera) {
       << "triangles: " << mesh.triangles.size() << "\n"
       << "vertices: " << mesh.vertices.size() << "\n"
       << "zero-area triangles: " << s.zero_area << "\n"
-      << "bounds: (" << lo.x << ", " << lo.y << ", " << lo.z << ") .. (" << hi.x << ", "
-      << hi.y << ", " << hi.z << ")\n"
+      << "bounds: (" << lo.x << ", " << lo.y << ", " << lo.z << ") .. (" << hi.x << ", " << hi.y
+      << ", " << hi.z << ")\n"
       << "hash: " << mesh_hash(mesh) << "\n"
       << "default camera: "
       << (camera.camera.is_null() ? "none (" + camera.none_reason + ")" : camera.camera.dump())

@@ -19,9 +19,9 @@ namespace vkpick {
 struct PickRecord {
   glm::uvec2 pixel;
   double time;
-  glm::vec3 origin;     // the pixel ray, as the shader generated it
+  glm::vec3 origin;  // the pixel ray, as the shader generated it
   glm::vec3 direction;
-  gpu::Hit hit;         // the nearest hit (HitsSpec::Mode::any: some accepted hit)
+  gpu::Hit hit;  // the nearest hit (HitsSpec::Mode::any: some accepted hit)
   // What was asked (requests.h). For a list: its hits, nearest first, and whether
   // max_hits cut it.
   HitsSpec::Mode mode = HitsSpec::Mode::nearest;

@@ -11,8 +11,12 @@ namespace vkpick {
 
 namespace {
 
-bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
-bool has_nan(glm::vec3 v) { return std::isnan(v.x) || std::isnan(v.y) || std::isnan(v.z); }
+bool finite(glm::vec3 v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+bool has_nan(glm::vec3 v) {
+  return std::isnan(v.x) || std::isnan(v.y) || std::isnan(v.z);
+}
 
 // "<name> (x, y) is outside the WxH viewport".
 std::string outside_text(const std::string& name, glm::uvec2 pixel, glm::uvec2 viewport) {
@@ -51,8 +55,10 @@ constexpr double kMaxPolygonCoordinate = 1e15;
 SelectArea rect_area(const SelectRequest::Rect& r, const CameraSpec& camera) {
   const std::string text = "rect (" + std::to_string(r.x0) + ", " + std::to_string(r.y0) + ", " +
                            std::to_string(r.x1) + ", " + std::to_string(r.y1) + ")";
-  if (r.x0 > r.x1) throw InputError(text + ": x0 " + std::to_string(r.x0) + " > x1 " + std::to_string(r.x1));
-  if (r.y0 > r.y1) throw InputError(text + ": y0 " + std::to_string(r.y0) + " > y1 " + std::to_string(r.y1));
+  if (r.x0 > r.x1)
+    throw InputError(text + ": x0 " + std::to_string(r.x0) + " > x1 " + std::to_string(r.x1));
+  if (r.y0 > r.y1)
+    throw InputError(text + ": y0 " + std::to_string(r.y0) + " > y1 " + std::to_string(r.y1));
   const std::int64_t w = camera.width, h = camera.height;
   if (r.x1 < 0 || r.y1 < 0 || r.x0 >= w || r.y0 >= h)
     throw RegionOutsideViewport(text + " is outside the " + viewport_text(camera) + " viewport");
@@ -89,8 +95,10 @@ SelectArea polygon_area(const SelectRequest::Polygon& polygon, const CameraSpec&
                                 ", y " + shortest_text(lo.y) + " .. " + shortest_text(hi.y) +
                                 ") is outside the " + viewport_text(camera) + " viewport");
   SelectArea area{};
-  area.lo = {static_cast<std::uint32_t>(std::max(x0, 0.0)), static_cast<std::uint32_t>(std::max(y0, 0.0))};
-  area.hi = {static_cast<std::uint32_t>(std::min(x1, w - 1)), static_cast<std::uint32_t>(std::min(y1, h - 1))};
+  area.lo = {static_cast<std::uint32_t>(std::max(x0, 0.0)),
+             static_cast<std::uint32_t>(std::max(y0, 0.0))};
+  area.hi = {static_cast<std::uint32_t>(std::min(x1, w - 1)),
+             static_cast<std::uint32_t>(std::min(y1, h - 1))};
   return area;
 }
 
@@ -101,7 +109,8 @@ PolygonRow::PolygonRow(std::span<const glm::dvec2> polygon, double py) {
     const glm::dvec2 a = polygon[i], b = polygon[j];
     // The documented test, term for term: a horizontal edge never crosses, and a vertex on
     // the line counts as lying on its y <= py side.
-    if ((a.y > py) != (b.y > py)) crossings_.push_back(a.x + (py - a.y) * (b.x - a.x) / (b.y - a.y));
+    if ((a.y > py) != (b.y > py))
+      crossings_.push_back(a.x + (py - a.y) * (b.x - a.x) / (b.y - a.y));
   }
   std::sort(crossings_.begin(), crossings_.end());
 }
@@ -117,8 +126,8 @@ bool in_polygon(std::span<const glm::dvec2> polygon, double px, double py) {
 }
 
 std::optional<std::pair<std::uint32_t, std::uint32_t>> select_row_span(const SelectRequest& request,
-                                                                        const SelectArea& area,
-                                                                        std::uint32_t y) {
+                                                                       const SelectArea& area,
+                                                                       std::uint32_t y) {
   const auto* polygon = std::get_if<SelectRequest::Polygon>(&request.region);
   if (!polygon) return std::pair{area.lo.x, area.hi.x};
   const PolygonRow row(*polygon, y + 0.5);
@@ -142,7 +151,9 @@ gpu::Ray make_ray(glm::vec3 origin, glm::vec3 direction, float tmin, float tmax)
 }
 
 PixelOutsideViewport::PixelOutsideViewport(std::size_t index, glm::uvec2 pixel, glm::uvec2 viewport)
-    : InputError(outside_text("pixel", pixel, viewport)), index(index), pixel(pixel),
+    : InputError(outside_text("pixel", pixel, viewport)),
+      index(index),
+      pixel(pixel),
       viewport(viewport) {}
 
 std::string PixelOutsideViewport::worded(const std::string& name) const {
@@ -177,8 +188,9 @@ HitsSpec parse_hits(const std::string& text, std::uint32_t max_hits, const std::
   HitsSpec spec = text == "all" ? HitsSpec::every(max_hits) : HitsSpec{};
   if (text != "all") {
     std::uint64_t k = 0;
-    const bool digits = !text.empty() && text.size() <= 9 &&
-                        std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+    const bool digits =
+        !text.empty() && text.size() <= 9 &&
+        std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
     if (digits) k = std::stoull(text);
     if (!digits || k == 0 || k > gpu::QUERY_MAX_SLOTS)
       throw InputError(name + " is \"" + printable(text) + "\"; give all or a count of 1 to " +
@@ -215,18 +227,22 @@ gpu::View validate(const PickRequest& request, const CameraSpec& camera) {
 void validate(const CastRequest& request) {
   check_hits(request.hits);
   // On every core for large requests; the first bad ray is still the one named.
-  parallel_for(request.rays.size(), 0, [&](std::size_t i) { check_ray(request.rays[i], i); },
-               kParallelRays);
+  parallel_for(
+      request.rays.size(), 0, [&](std::size_t i) { check_ray(request.rays[i], i); }, kParallelRays);
 }
 
-void make_rays_validated(CastRequest& request, std::span<const float> rays6, float tmin, float tmax) {
+void make_rays_validated(CastRequest& request, std::span<const float> rays6, float tmin,
+                         float tmax) {
   check_hits(request.hits);
   request.rays.resize(rays6.size() / 6);
-  parallel_for(request.rays.size(), 0, [&](std::size_t i) {
-    const float* p = rays6.data() + 6 * i;
-    request.rays[i] = make_ray({p[0], p[1], p[2]}, {p[3], p[4], p[5]}, tmin, tmax);
-    check_ray(request.rays[i], i);
-  }, kParallelRays);
+  parallel_for(
+      request.rays.size(), 0,
+      [&](std::size_t i) {
+        const float* p = rays6.data() + 6 * i;
+        request.rays[i] = make_ray({p[0], p[1], p[2]}, {p[3], p[4], p[5]}, tmin, tmax);
+        check_ray(request.rays[i], i);
+      },
+      kParallelRays);
 }
 
 gpu::View validate(const FrameRequest& request, const CameraSpec& camera) {

@@ -105,7 +105,8 @@ struct SelectRect {
 // ray hits at any depth (HitsSpec::every(max_hits)), each once per pixel.
 struct SelectRequest {
   using Rect = SelectRect;
-  using Polygon = std::vector<glm::dvec2>;  // vertices in pixel coordinates, (0, 0) the top-left corner
+  using Polygon =
+      std::vector<glm::dvec2>;  // vertices in pixel coordinates, (0, 0) the top-left corner
   double time = 0.0;
   std::variant<Rect, Polygon> region;
   bool through = false;
@@ -162,8 +163,8 @@ bool in_polygon(std::span<const glm::dvec2> polygon, double px, double py);
 // row's selected pixels, or nothing when the row has none. Every pixel of a rect's span is
 // selected; a polygon's span is cast and then filtered by in_polygon.
 std::optional<std::pair<std::uint32_t, std::uint32_t>> select_row_span(const SelectRequest& request,
-                                                                        const SelectArea& area,
-                                                                        std::uint32_t y);
+                                                                       const SelectArea& area,
+                                                                       std::uint32_t y);
 
 // The validators. Each throws InputError naming the problem, or returns what the executor
 // needs.
@@ -183,7 +184,8 @@ void validate(const CastRequest& request);
 // A cast request from N rays of 6 floats (origin xyz, direction xyz) and one interval, made
 // and validated in one pass over them (the same checks and errors as validate): fills
 // `request.rays` (`request.hits` as given).
-void make_rays_validated(CastRequest& request, std::span<const float> rays6, float tmin, float tmax);
+void make_rays_validated(CastRequest& request, std::span<const float> rays6, float tmin,
+                         float tmax);
 gpu::View validate(const FrameRequest& request, const CameraSpec& camera);
 SelectArea validate(const SelectRequest& request, const CameraSpec& camera);
 

@@ -25,7 +25,9 @@ const char* name_of(AnimatedPath path) {
 
 namespace {
 
-glm::dvec4 normalized(const glm::dvec4& q) { return q / std::sqrt(glm::dot(q, q)); }
+glm::dvec4 normalized(const glm::dvec4& q) {
+  return q / std::sqrt(glm::dot(q, q));
+}
 
 }  // namespace
 
@@ -50,12 +52,12 @@ glm::dvec4 sample(const AnimationSampler& sampler, AnimatedPath path, double tau
   if (tau >= times.back()) return value(n - 1);
   // The last key at or before tau: t_k <= tau < t_{k+1}.
   const std::size_t k =
-      static_cast<std::size_t>(std::upper_bound(times.begin(), times.end(), tau) - times.begin()) - 1;
+      static_cast<std::size_t>(std::upper_bound(times.begin(), times.end(), tau) - times.begin()) -
+      1;
   const double td = times[k + 1] - times[k];
   const double t = (tau - times[k]) / td;
   switch (sampler.interpolation) {
-    case Interpolation::step:
-      return value(k);
+    case Interpolation::step: return value(k);
     case Interpolation::linear:
       if (path == AnimatedPath::rotation) return slerp_shortest(value(k), value(k + 1), t);
       return (1 - t) * value(k) + t * value(k + 1);

@@ -34,12 +34,12 @@ const char* name_of(AnimatedPath path);
 
 struct AnimationSampler {
   Interpolation interpolation = Interpolation::linear;
-  std::vector<double> times;        // strictly increasing, finite, at least one
-  std::vector<glm::dvec4> values;   // times.size() values, or 3 per key for CUBICSPLINE (a, v, b)
+  std::vector<double> times;       // strictly increasing, finite, at least one
+  std::vector<glm::dvec4> values;  // times.size() values, or 3 per key for CUBICSPLINE (a, v, b)
 };
 
 struct AnimationChannel {
-  std::size_t node;     // the glTF node index
+  std::size_t node;  // the glTF node index
   AnimatedPath path;
   std::size_t sampler;  // into Animation::samplers
 };

@@ -14,9 +14,9 @@ namespace {
 
 using nlohmann::json;
 
-constexpr std::array<const char*, 14> kTopKeys = {
-    "o0", "o1", "a0", "a1", "eye", "at", "duration", "up", "width", "height",
-    "frustum", "fovy_deg", "near", "far"};
+constexpr std::array<const char*, 14> kTopKeys = {"o0",      "o1",       "a0",   "a1",    "eye",
+                                                  "at",      "duration", "up",   "width", "height",
+                                                  "frustum", "fovy_deg", "near", "far"};
 constexpr std::array<const char*, 6> kFrustumKeys = {"l", "r", "b", "t", "n", "f"};
 
 template <std::size_t N>
@@ -87,8 +87,8 @@ class Reader {
 };
 
 template <std::size_t N>
-void reject_unknown_keys(const Reader& rd, const json& obj,
-                         const std::array<const char*, N>& keys, const std::string& where) {
+void reject_unknown_keys(const Reader& rd, const json& obj, const std::array<const char*, N>& keys,
+                         const std::string& where) {
   for (auto it = obj.begin(); it != obj.end(); ++it) {
     bool known = false;
     for (const char* k : keys) known = known || it.key() == k;
@@ -161,9 +161,15 @@ CameraSpec parse_camera(const json& j, const std::string& origin) {
     fr.n = rd.single(rd.require(jf, "n", "frustum."), "frustum.n");
     fr.f = rd.single(rd.require(jf, "f", "frustum."), "frustum.f");
     if (!(fr.n > 0)) rd.fail("frustum needs n > 0, got n = " + shortest_text(fr.n));
-    if (!(fr.f > fr.n)) rd.fail("frustum needs f > n, got n = " + shortest_text(fr.n) + ", f = " + shortest_text(fr.f));
-    if (!(fr.l < fr.r)) rd.fail("frustum needs l < r, got l = " + shortest_text(fr.l) + ", r = " + shortest_text(fr.r));
-    if (!(fr.b < fr.t)) rd.fail("frustum needs b < t, got b = " + shortest_text(fr.b) + ", t = " + shortest_text(fr.t));
+    if (!(fr.f > fr.n))
+      rd.fail("frustum needs f > n, got n = " + shortest_text(fr.n) +
+              ", f = " + shortest_text(fr.f));
+    if (!(fr.l < fr.r))
+      rd.fail("frustum needs l < r, got l = " + shortest_text(fr.l) +
+              ", r = " + shortest_text(fr.r));
+    if (!(fr.b < fr.t))
+      rd.fail("frustum needs b < t, got b = " + shortest_text(fr.b) +
+              ", t = " + shortest_text(fr.t));
   } else {
     double fovy = rd.number(rd.require(j, "fovy_deg"), "fovy_deg");
     if (!(fovy > 0 && fovy < 180))
@@ -172,7 +178,8 @@ CameraSpec parse_camera(const json& j, const std::string& origin) {
     fr.f = rd.single(rd.require(j, "far"), "far");
     if (!(fr.n > 0)) rd.fail("\"near\" must be > 0, got " + shortest_text(fr.n));
     if (!(fr.f > fr.n))
-      rd.fail("\"far\" must be > near, got near = " + shortest_text(fr.n) + ", far = " + shortest_text(fr.f));
+      rd.fail("\"far\" must be > near, got near = " + shortest_text(fr.n) +
+              ", far = " + shortest_text(fr.f));
     c.fovy_deg = fovy;
     // glFrustum from gluPerspective: t = n tan(fovy / 2), r = t * aspect.
     const double half = fovy * (std::numbers::pi / 360.0);
@@ -193,7 +200,8 @@ CameraSpec parse_camera(const json& j, const std::string& origin) {
 }
 
 ViewFrame view_frame_at(const CameraSpec& c, double tau) {
-  if (!std::isfinite(tau)) throw InputError("camera: time tau=" + shortest_text(tau) + " is not finite");
+  if (!std::isfinite(tau))
+    throw InputError("camera: time tau=" + shortest_text(tau) + " is not finite");
   if (!c.is_static && !(tau >= 0 && tau <= c.duration))
     throw InputError("camera: time tau=" + shortest_text(tau) + " is outside the animation [0, " +
                      shortest_text(c.duration) + "]");
@@ -289,8 +297,7 @@ json camera_to_json(const CameraSpec& c) {
 
 CameraSpec default_camera(const Mesh& mesh) {
   const std::string origin = mesh.source + ": default camera";
-  if (mesh.triangles.empty())
-    throw InputError(origin + ": the mesh has no triangles to frame");
+  if (mesh.triangles.empty()) throw InputError(origin + ": the mesh has no triangles to frame");
   const Bounds b = mesh_bounds(mesh);
   const glm::dvec3 lo(b.lo), hi(b.hi);
   if (!std::isfinite(lo.x + lo.y + lo.z + hi.x + hi.y + hi.z))

@@ -59,9 +59,9 @@ struct CameraSpec {
   double duration = 0;     // s > 0; 0 for a static camera given without one
   bool is_static = false;  // given as "eye" / "at": o0 == o1, a0 == a1
   std::uint32_t width = 0, height = 0;
-  Frustum frustum{};       // always filled; computed from fovy_deg when that was given
+  Frustum frustum{};  // always filled; computed from fovy_deg when that was given
   std::optional<double> fovy_deg;
-  nlohmann::json source;   // the camera as given
+  nlohmann::json source;  // the camera as given
   // Set for a camera from a glTF file: is_static is true (any finite time is valid; the
   // animation holds its ends), o0/a0/up are its pose at time 0, and duration is the
   // animation's (for `vkpick frames`).

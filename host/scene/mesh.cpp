@@ -32,11 +32,15 @@ class Fnv1a64 {
   std::uint64_t h_ = 0xcbf29ce484222325ull;
 };
 
-std::string mesh_name(const Mesh& m) { return m.source.empty() ? "mesh" : m.source; }
+std::string mesh_name(const Mesh& m) {
+  return m.source.empty() ? "mesh" : m.source;
+}
 
 }  // namespace
 
-MeshBuilder::MeshBuilder(std::string source) { mesh_.source = std::move(source); }
+MeshBuilder::MeshBuilder(std::string source) {
+  mesh_.source = std::move(source);
+}
 
 void MeshBuilder::reserve(std::uint64_t vertices, std::uint64_t triangles) {
   mesh_.vertices.reserve(static_cast<std::size_t>(vertices));
@@ -45,8 +49,8 @@ void MeshBuilder::reserve(std::uint64_t vertices, std::uint64_t triangles) {
 }
 
 void MeshBuilder::object(std::string_view name) {
-  auto [it, added] = object_ids_.try_emplace(
-      std::string(name), static_cast<std::uint32_t>(mesh_.object_names.size()));
+  auto [it, added] = object_ids_.try_emplace(std::string(name),
+                                             static_cast<std::uint32_t>(mesh_.object_names.size()));
   if (added) mesh_.object_names.emplace_back(name);
   object_ = it->second;
   has_object_ = true;

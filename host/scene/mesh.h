@@ -21,10 +21,10 @@ namespace vkpick {
 // k - 2 consecutive fan triangles). Every triangle belongs to one named object.
 struct Mesh {
   std::vector<glm::vec3> vertices;
-  std::vector<glm::uvec3> triangles;        // indices into vertices
+  std::vector<glm::uvec3> triangles;           // indices into vertices
   std::vector<std::uint32_t> triangle_object;  // per triangle, an index into object_names
   std::vector<std::string> object_names;
-  std::string source;                       // where the mesh came from (path or builtin:...)
+  std::string source;  // where the mesh came from (path or builtin:...)
 };
 
 // Builds a Mesh in file order: every reader and builtin scene makes its mesh with one, so

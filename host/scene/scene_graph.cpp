@@ -65,7 +65,8 @@ std::vector<glm::dmat4> world_matrices(const SceneGraph& graph, const Pose& pose
   std::vector<glm::dmat4> world;
   world.reserve(graph.visits.size());
   for (const SceneVisit& v : graph.visits) {
-    const glm::dmat4 parent = v.parent < 0 ? glm::dmat4(1.0) : world[static_cast<std::size_t>(v.parent)];
+    const glm::dmat4 parent =
+        v.parent < 0 ? glm::dmat4(1.0) : world[static_cast<std::size_t>(v.parent)];
     world.push_back(parent * pose[v.node]);
   }
   return world;
@@ -91,7 +92,8 @@ Mesh flatten(const SceneGraph& graph, const Pose& pose) {
       const glm::vec3 v(static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z));
       if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) {
         // Named as the primitive numbers it.
-        const auto prim = std::upper_bound(local.primitive_first.begin(), local.primitive_first.end(), i) - 1;
+        const auto prim =
+            std::upper_bound(local.primitive_first.begin(), local.primitive_first.end(), i) - 1;
         throw InputError(graph.source + ": node " + std::to_string(node) + ": position " +
                          std::to_string(i - *prim) + " is not finite (after its node transform)");
       }
@@ -127,8 +129,9 @@ std::optional<std::size_t> choose_animation(const SceneGraph& graph, const std::
       s += (i ? ", " : "") + std::to_string(i) + " '" + printable(graph.animations[i].name) + "'";
     return s + "; or none)";
   };
-  const bool digits = choice.size() <= 9 && std::all_of(choice.begin(), choice.end(),
-                                                         [](char c) { return c >= '0' && c <= '9'; });
+  const bool digits = choice.size() <= 9 && std::all_of(choice.begin(), choice.end(), [](char c) {
+                        return c >= '0' && c <= '9';
+                      });
   if (digits) {
     const std::size_t i = std::stoul(choice);
     if (i >= n)
@@ -140,7 +143,8 @@ std::optional<std::size_t> choose_animation(const SceneGraph& graph, const std::
   throw InputError(graph.source + ": no animation named '" + printable(choice) + "'" + listing());
 }
 
-AnimatedScene::AnimatedScene(std::shared_ptr<const SceneGraph> graph, std::optional<std::size_t> animation)
+AnimatedScene::AnimatedScene(std::shared_ptr<const SceneGraph> graph,
+                             std::optional<std::size_t> animation)
     : graph_(std::move(graph)), animation_(animation) {
   if (const Animation* a = this->animation()) moving_ = moving_visits(*graph_, *a);
   for (std::size_t vi : moving_) {
@@ -163,7 +167,9 @@ Pose AnimatedScene::pose(double tau) const {
   return a ? pose_at(*graph_, *a, tau) : rest_pose(*graph_);
 }
 
-Mesh AnimatedScene::mesh_at(double tau) const { return flatten(*graph_, pose(tau)); }
+Mesh AnimatedScene::mesh_at(double tau) const {
+  return flatten(*graph_, pose(tau));
+}
 
 std::vector<glm::dmat4> AnimatedScene::world_at(double tau) const {
   return world_matrices(*graph_, pose(tau));

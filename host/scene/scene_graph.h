@@ -35,7 +35,7 @@ namespace vkpick {
 // identity: translation 0, rotation (0, 0, 0, 1), scale 1).
 struct NodeTransform {
   bool has_matrix = false;
-  glm::dmat4 matrix{1.0};                // column-major, as glTF and GLM store it
+  glm::dmat4 matrix{1.0};  // column-major, as glTF and GLM store it
   glm::dvec3 translation{0.0};
   glm::dvec4 rotation{0.0, 0.0, 0.0, 1.0};  // (x, y, z, w), as glTF writes it
   glm::dvec3 scale{1.0};
@@ -71,17 +71,17 @@ struct SceneCamera {
 
 // One node as the scene's traversal reaches it.
 struct SceneVisit {
-  std::size_t node;          // the glTF node index
-  std::ptrdiff_t parent;     // the parent's visit index, or -1 for a root
+  std::size_t node;       // the glTF node index
+  std::ptrdiff_t parent;  // the parent's visit index, or -1 for a root
 };
 
 struct SceneGraph {
-  std::string source;                 // the file (messages, Mesh::source)
-  std::vector<SceneNode> nodes;       // every node of the file, by index
-  std::vector<LocalMesh> meshes;      // by index
-  std::vector<SceneCamera> cameras;   // by index
-  std::vector<Animation> animations;  // by index
-  std::vector<SceneVisit> visits;     // the scene's nodes, depth first, pre-order
+  std::string source;                                  // the file (messages, Mesh::source)
+  std::vector<SceneNode> nodes;                        // every node of the file, by index
+  std::vector<LocalMesh> meshes;                       // by index
+  std::vector<SceneCamera> cameras;                    // by index
+  std::vector<Animation> animations;                   // by index
+  std::vector<SceneVisit> visits;                      // the scene's nodes, depth first, pre-order
   std::uint64_t vertex_total = 0, triangle_total = 0;  // of the flattened soup
 };
 

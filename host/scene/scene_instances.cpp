@@ -9,7 +9,9 @@
 namespace vkpick {
 namespace {
 
-bool instanced(const LocalMesh& m) { return m.read && m.has_triangles; }
+bool instanced(const LocalMesh& m) {
+  return m.read && m.has_triangles;
+}
 
 }  // namespace
 

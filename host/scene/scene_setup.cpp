@@ -4,7 +4,9 @@
 
 namespace vkpick {
 
-Mesh SceneSetup::mesh_at(double tau) const { return moves() ? motion->mesh_at(tau) : mesh; }
+Mesh SceneSetup::mesh_at(double tau) const {
+  return moves() ? motion->mesh_at(tau) : mesh;
+}
 
 CameraSpec SceneSetup::frames_camera(CameraSpec c) const {
   if (moves() && c.is_static && !(c.duration > 0)) c.duration = motion->duration();

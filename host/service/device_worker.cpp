@@ -20,10 +20,13 @@ constexpr std::uint64_t kFrameTile = 1u << 18;
 constexpr auto kCompanyMemory = std::chrono::milliseconds(20);
 
 std::int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+      .count();
 }
 
-bool same_view(const gpu::View& a, const gpu::View& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_view(const gpu::View& a, const gpu::View& b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
 
 bool same_spec(const HitsSpec& a, const HitsSpec& b) {
   return a.mode == b.mode && (a.mode != HitsSpec::Mode::first_k || a.k == b.k) &&
@@ -59,8 +62,8 @@ const HitsSpec& DeviceJob::hits_spec() const {
   return nearest;
 }
 
-DeviceWorker::DeviceWorker(CasterFactory factory, const Limits& limits, std::function<void()> on_give_up,
-                           SceneMover mover)
+DeviceWorker::DeviceWorker(CasterFactory factory, const Limits& limits,
+                           std::function<void()> on_give_up, SceneMover mover)
     : factory_(std::move(factory)),
       mover_(std::move(mover)),
       on_give_up_(std::move(on_give_up)),
@@ -83,7 +86,9 @@ void DeviceWorker::note_scene() {
   scene_build_ms_ = stats ? stats->build_ms : -1.0;
 }
 
-DeviceWorker::~DeviceWorker() { stop(); }
+DeviceWorker::~DeviceWorker() {
+  stop();
+}
 
 void DeviceWorker::stop() {
   {
@@ -101,10 +106,12 @@ std::future<DeviceResult> DeviceWorker::submit(DeviceJob job) {
     if (stopping_) {
       fail(job, ErrorCode::shutting_down, "the service is shutting down");
     } else if (state_ == DeviceState::failed) {
-      fail(job, ErrorCode::device_lost, "the Vulkan device was lost and could not be made again: " + last_error_);
+      fail(job, ErrorCode::device_lost,
+           "the Vulkan device was lost and could not be made again: " + last_error_);
     } else if (queue_.size() >= limits_.max_pending) {
       fail(job, ErrorCode::too_many_requests,
-           std::to_string(queue_.size()) + " requests are already waiting for the device (--max-pending)");
+           std::to_string(queue_.size()) +
+               " requests are already waiting for the device (--max-pending)");
     } else {
       queue_.push_back(std::make_unique<DeviceJob>(std::move(job)));
       cv_.notify_one();
@@ -131,7 +138,8 @@ DeviceStatus DeviceWorker::status() const {
   s.failed_recoveries = failed_recoveries_;
   s.out_of_device_memory = oom_;
   s.device_errors = device_errors_;
-  if (const std::int64_t since = busy_since_ns_; since != 0) s.busy_s = double(now_ns() - since) * 1e-9;
+  if (const std::int64_t since = busy_since_ns_; since != 0)
+    s.busy_s = double(now_ns() - since) * 1e-9;
   s.batches = batches_;
   s.dispatches = dispatches_;
   s.batched_jobs = batched_jobs_;
@@ -171,14 +179,16 @@ void DeviceWorker::run() {
       } else {
         std::size_t rays = 0;
         take_small(batch, rays);
-        const bool company = last_batch_jobs_ > 1 && Clock::now() - last_batch_end_ < kCompanyMemory;
+        const bool company =
+            last_batch_jobs_ > 1 && Clock::now() - last_batch_end_ < kCompanyMemory;
         if (company && limits_.batch_window.count() > 0 && !stopping_) {
           const auto until = Clock::now() + limits_.batch_window;
           while (rays < limits_.max_batch_rays &&
                  cv_.wait_until(lk, until, [&] { return stopping_ || queue_.size() > 0; })) {
             const std::size_t before = batch.size();
             take_small(batch, rays);
-            if (batch.size() == before || stopping_) break;  // only a frame or selection is waiting, or stop
+            if (batch.size() == before || stopping_)
+              break;  // only a frame or selection is waiting, or stop
           }
         }
       }
@@ -220,8 +230,8 @@ void DeviceWorker::recover() {
       backoff = std::min<std::chrono::milliseconds>(backoff * 2, std::chrono::seconds(5));
     }
     if (stopping_) break;
-    std::cerr << "vkpick serve: device: recovering, attempt " << attempt << " of " << limits_.recovery_attempts
-              << "\n";
+    std::cerr << "vkpick serve: device: recovering, attempt " << attempt << " of "
+              << limits_.recovery_attempts << "\n";
     try {
       std::unique_ptr<Caster> fresh = factory_();
       // One ray, so that a device that cannot dispatch does not count as recovered.
@@ -241,20 +251,24 @@ void DeviceWorker::recover() {
       ++failed_recoveries_;
       {
         std::lock_guard lk(mu_);
-        last_error_ = std::string("recovery attempt ") + std::to_string(attempt) + " failed: " + e.what();
+        last_error_ =
+            std::string("recovery attempt ") + std::to_string(attempt) + " failed: " + e.what();
       }
-      std::cerr << "vkpick serve: device: recovery attempt " << attempt << " failed: " << e.what() << "\n";
+      std::cerr << "vkpick serve: device: recovery attempt " << attempt << " failed: " << e.what()
+                << "\n";
     }
   }
   state_ = DeviceState::failed;
   {
     std::lock_guard lk(mu_);
     for (JobPtr& job : queue_)
-      fail(*job, ErrorCode::device_lost, "the Vulkan device was lost and could not be made again: " + last_error_);
+      fail(*job, ErrorCode::device_lost,
+           "the Vulkan device was lost and could not be made again: " + last_error_);
     queue_.clear();
   }
   if (!stopping_) {
-    std::cerr << "vkpick serve: device: gave up after " << limits_.recovery_attempts << " failed recovery attempts\n";
+    std::cerr << "vkpick serve: device: gave up after " << limits_.recovery_attempts
+              << " failed recovery attempts\n";
     if (on_give_up_) on_give_up_();
   }
 }
@@ -290,7 +304,8 @@ void DeviceWorker::run_small(std::vector<JobPtr> batch) {
   std::vector<JobPtr> live;
   for (JobPtr& job : batch) {
     if (now > job->deadline) {
-      fail(*job, ErrorCode::timeout, "waited for the device past the per-request time (--request-timeout-ms)");
+      fail(*job, ErrorCode::timeout,
+           "waited for the device past the per-request time (--request-timeout-ms)");
     } else {
       live.push_back(std::move(job));
     }
@@ -322,7 +337,8 @@ void DeviceWorker::run_small(std::vector<JobPtr> batch) {
 
 void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
   if (!device_ok()) {
-    for (JobPtr* job : group) fail(**job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
+    for (JobPtr* job : group)
+      fail(**job, ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
     return;
   }
   const DeviceJob& first = **group.front();
@@ -379,8 +395,10 @@ void DeviceWorker::dispatch_group(std::vector<JobPtr*>& group) {
     for (JobPtr* job : group) fail(**job, code, message);
     return;
   }
-  if (const std::uint32_t v = validation_base_ + caster_->validation_messages(); v != validation_seen_) {
-    std::cerr << "vkpick serve: Vulkan validation reported " << (v - validation_seen_) << " more message(s)\n";
+  if (const std::uint32_t v = validation_base_ + caster_->validation_messages();
+      v != validation_seen_) {
+    std::cerr << "vkpick serve: Vulkan validation reported " << (v - validation_seen_)
+              << " more message(s)\n";
     validation_seen_ = v;
   }
   std::size_t offset = 0;
@@ -403,7 +421,9 @@ void DeviceWorker::between_pieces(const DeviceJob& job, const std::string& timeo
     take_small(waiting, rays);
   }
   if (!waiting.empty()) run_small(std::move(waiting));
-  if (!device_ok()) throw ServiceError(ErrorCode::device_lost, "the Vulkan device was lost: " + status().last_error);
+  if (!device_ok())
+    throw ServiceError(ErrorCode::device_lost,
+                       "the Vulkan device was lost: " + status().last_error);
   at(job.scene_time);  // they may have moved the scene to their own times
   busy_since_ns_ = now_ns();
 }
@@ -414,7 +434,8 @@ bool DeviceWorker::run_pieces(DeviceJob& job, const std::function<void()>& work)
     return false;
   }
   if (Clock::now() > job.deadline) {
-    fail(job, ErrorCode::timeout, "waited for the device past the per-request time (--request-timeout-ms)");
+    fail(job, ErrorCode::timeout,
+         "waited for the device past the per-request time (--request-timeout-ms)");
     return false;
   }
   try {
@@ -450,7 +471,8 @@ void DeviceWorker::run_select(DeviceJob& job, SelectJob& select) {
     selection = execute(*caster_, select.area, select.select, select.triangle_object, [&] {
       busy_since_ns_ = 0;
       ++dispatches_;
-      between_pieces(job, "the selection did not finish within the per-request time (--request-timeout-ms)");
+      between_pieces(
+          job, "the selection did not finish within the per-request time (--request-timeout-ms)");
     });
     busy_since_ns_ = 0;
     ++dispatches_;
@@ -470,12 +492,13 @@ void DeviceWorker::run_frame(DeviceJob& job, FrameJob& frame) {
     ++dispatches_;
     rays_ += pixels;
     if (last) return;
-    between_pieces(job, "the frame did not finish within the per-request time (--request-timeout-ms); nothing was written");
+    between_pieces(job,
+                   "the frame did not finish within the per-request time (--request-timeout-ms); "
+                   "nothing was written");
   };
   FrameHits result;
-  const bool done = run_pieces(job, [&] {
-    result.hits = execute_frames(*caster_, kFrameTile, work).hits;
-  });
+  const bool done =
+      run_pieces(job, [&] { result.hits = execute_frames(*caster_, kFrameTile, work).hits; });
   if (!done) return;
   ++frames_;
   job.done.set_value(DeviceResult{result});

@@ -100,7 +100,9 @@ struct DeviceJob {
   const HitsSpec& hits_spec() const;
   std::size_t hit_count() const { return ray_count() * hits_spec().query().slots; }
   // Frames and selections run alone, in pieces; picks and casts are batched together.
-  bool alone() const { return std::holds_alternative<SelectJob>(work) || std::holds_alternative<FrameJob>(work); }
+  bool alone() const {
+    return std::holds_alternative<SelectJob>(work) || std::holds_alternative<FrameJob>(work);
+  }
 };
 
 // ok: answering; recovering: the device was lost and a new one is being made; failed:
@@ -109,15 +111,15 @@ enum class DeviceState { ok, recovering, failed };
 
 struct DeviceStatus {
   DeviceState state = DeviceState::ok;
-  bool lost = false;                   // state != ok
-  std::uint64_t recoveries = 0;        // devices made again after a loss
-  std::uint64_t failed_recoveries = 0; // attempts that failed
-  std::string last_error;              // the latest device failure, empty when none
+  bool lost = false;                    // state != ok
+  std::uint64_t recoveries = 0;         // devices made again after a loss
+  std::uint64_t failed_recoveries = 0;  // attempts that failed
+  std::string last_error;               // the latest device failure, empty when none
   std::uint64_t out_of_device_memory = 0, device_errors = 0;
-  double busy_s = 0;                   // how long the current dispatch has run, 0 when idle
+  double busy_s = 0;  // how long the current dispatch has run, 0 when idle
   std::size_t queued = 0;
   std::uint64_t batches = 0, dispatches = 0, batched_jobs = 0, rays = 0, frames = 0;
-  std::size_t largest_batch = 0;       // most jobs in one batch so far
+  std::size_t largest_batch = 0;  // most jobs in one batch so far
   std::uint32_t validation_messages = 0;
   // Milliseconds the current device's scene took to build its BVH when it was made (0 when
   // it was uploaded from the host's copy, or is no BVH); -1 when it is not known.
@@ -199,7 +201,7 @@ class DeviceWorker {
   std::atomic<DeviceState> state_{DeviceState::ok};
   std::atomic<std::uint64_t> recoveries_{0}, failed_recoveries_{0};
   std::atomic<double> scene_build_ms_{-1};
-  void note_scene();  // scene_build_ms_ of caster_
+  void note_scene();                   // scene_build_ms_ of caster_
   std::uint32_t validation_base_ = 0;  // messages of casters already dropped (device thread)
   std::atomic<std::int64_t> busy_since_ns_{0};
   std::atomic<std::uint64_t> batches_{0}, dispatches_{0}, batched_jobs_{0}, rays_{0}, frames_{0};

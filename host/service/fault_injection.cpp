@@ -25,8 +25,8 @@ class FaultyCaster final : public Caster {
  public:
   FaultyCaster(std::unique_ptr<Caster> inner, std::shared_ptr<FaultPlan> plan)
       : inner_(std::move(inner)), plan_(std::move(plan)) {}
-  void query_pixels(const Query& query, const gpu::View& view,
-                    std::span<const glm::uvec2> pixels, std::span<gpu::Hit> hits) override {
+  void query_pixels(const Query& query, const gpu::View& view, std::span<const glm::uvec2> pixels,
+                    std::span<gpu::Hit> hits) override {
     before();
     inner_->query_pixels(query, view, pixels, hits);
   }
@@ -58,14 +58,17 @@ class FaultyCaster final : public Caster {
     switch (plan_->fault) {
       case Fault::slow: std::this_thread::sleep_for(std::chrono::milliseconds(n)); break;
       case Fault::device_lost:
-        if (count >= n) throw EngineError(VKP_DEVICE_LOST, "injected fault (VKPICK_FAULT): device lost");
+        if (count >= n)
+          throw EngineError(VKP_DEVICE_LOST, "injected fault (VKPICK_FAULT): device lost");
         break;
       case Fault::device_lost_once:
-        if (count == n) throw EngineError(VKP_DEVICE_LOST, "injected fault (VKPICK_FAULT): device lost once");
+        if (count == n)
+          throw EngineError(VKP_DEVICE_LOST, "injected fault (VKPICK_FAULT): device lost once");
         break;
       case Fault::out_of_device_memory:
         if (count == n)
-          throw EngineError(VKP_OUT_OF_DEVICE_MEMORY, "injected fault (VKPICK_FAULT): out of device memory");
+          throw EngineError(VKP_OUT_OF_DEVICE_MEMORY,
+                            "injected fault (VKPICK_FAULT): out of device memory");
         break;
     }
   }
@@ -75,7 +78,8 @@ class FaultyCaster final : public Caster {
 
 }  // namespace
 
-std::unique_ptr<Caster> with_faults(std::unique_ptr<Caster> caster, std::shared_ptr<FaultPlan> plan) {
+std::unique_ptr<Caster> with_faults(std::unique_ptr<Caster> caster,
+                                    std::shared_ptr<FaultPlan> plan) {
   if (!plan) return caster;
   return std::make_unique<FaultyCaster>(std::move(caster), std::move(plan));
 }
@@ -93,14 +97,20 @@ std::shared_ptr<FaultPlan> parse_faults(const std::string& spec) {
     ok = ec == std::errc() && p == e && b != e;
   }
   Fault fault{};
-  if (kind == "device_lost") fault = Fault::device_lost;
-  else if (kind == "device_lost_once") fault = Fault::device_lost_once;
-  else if (kind == "out_of_device_memory") fault = Fault::out_of_device_memory;
-  else if (kind == "slow") fault = Fault::slow;
-  else ok = false;
+  if (kind == "device_lost")
+    fault = Fault::device_lost;
+  else if (kind == "device_lost_once")
+    fault = Fault::device_lost_once;
+  else if (kind == "out_of_device_memory")
+    fault = Fault::out_of_device_memory;
+  else if (kind == "slow")
+    fault = Fault::slow;
+  else
+    ok = false;
   if (!ok)
-    throw InputError("VKPICK_FAULT='" + spec +
-                     "': expected device_lost@N, device_lost_once@N, out_of_device_memory@N or slow@MS");
+    throw InputError(
+        "VKPICK_FAULT='" + spec +
+        "': expected device_lost@N, device_lost_once@N, out_of_device_memory@N or slow@MS");
   auto plan = std::make_shared<FaultPlan>();
   plan->fault = fault;
   plan->n = n;

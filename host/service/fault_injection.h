@@ -25,7 +25,8 @@ struct FaultPlan;
 std::shared_ptr<FaultPlan> parse_faults(const std::string& spec);
 
 // Wraps the caster when `plan` is not null.
-std::unique_ptr<Caster> with_faults(std::unique_ptr<Caster> caster, std::shared_ptr<FaultPlan> plan);
+std::unique_ptr<Caster> with_faults(std::unique_ptr<Caster> caster,
+                                    std::shared_ptr<FaultPlan> plan);
 
 }  // namespace vkpick::service
 

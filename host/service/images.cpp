@@ -12,7 +12,8 @@ std::shared_ptr<const FramePictures> ImageCache::find(const Key& key) {
   std::lock_guard lk(mu_);
   for (auto it = entries_.begin(); it != entries_.end(); ++it) {
     const Key& k = it->key;
-    if (k.camera == key.camera && k.time == key.time && k.width == key.width && k.height == key.height) {
+    if (k.camera == key.camera && k.time == key.time && k.width == key.width &&
+        k.height == key.height) {
       Entry e = std::move(*it);
       entries_.erase(it);
       entries_.push_back(std::move(e));

@@ -24,8 +24,8 @@ namespace vkpick::service {
 inline constexpr std::size_t kImageCacheFrames = 8;
 
 // Every kind of one frame, in the order of kImageKinds.
-inline constexpr std::array<ImageKind, 4> kImageKinds{ImageKind::ids, ImageKind::objects, ImageKind::depth,
-                                                      ImageKind::shaded};
+inline constexpr std::array<ImageKind, 4> kImageKinds{ImageKind::ids, ImageKind::objects,
+                                                      ImageKind::depth, ImageKind::shaded};
 struct FramePictures {
   std::array<std::vector<std::uint8_t>, 4> png;
   const std::vector<std::uint8_t>& of(ImageKind kind) const;

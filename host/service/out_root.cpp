@@ -53,7 +53,9 @@ std::atomic<unsigned> g_tmp_counter{0};
 
 OutRoot::OutRoot(const std::string& dir) : dir_(dir) {
   fd_ = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd_ < 0) throw InputError("--out-root " + dir + ": " + std::strerror(errno) + " (it must be an existing folder)");
+  if (fd_ < 0)
+    throw InputError("--out-root " + dir + ": " + std::strerror(errno) +
+                     " (it must be an existing folder)");
 }
 
 OutRoot::~OutRoot() {
@@ -69,7 +71,8 @@ std::vector<std::string> OutRoot::split(std::string_view rel) {
   std::size_t begin = 0;
   while (true) {
     const std::size_t slash = rel.find('/', begin);
-    const std::string_view part = rel.substr(begin, slash == std::string_view::npos ? rel.npos : slash - begin);
+    const std::string_view part =
+        rel.substr(begin, slash == std::string_view::npos ? rel.npos : slash - begin);
     if (part.empty()) bad_path(rel, "has an empty component");
     if (part == "." || part == "..") bad_path(rel, "has a '" + std::string(part) + "' component");
     if (part.size() > kMaxComponent) bad_path(rel, "has a component longer than 255 bytes");
@@ -86,7 +89,8 @@ OutRoot::File OutRoot::create(std::string_view rel, bool overwrite) const {
   Fd dir(::dup(fd_));
   if (dir.get() < 0) io_error("dup");
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
-    int next = ::openat(dir.get(), parts[i].c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+    int next =
+        ::openat(dir.get(), parts[i].c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
     if (next < 0 && errno == ENOENT) {
       if (::mkdirat(dir.get(), parts[i].c_str(), 0755) != 0 && errno != EEXIST)
         io_error("cannot create folder " + parts[i]);
@@ -102,7 +106,8 @@ OutRoot::File OutRoot::create(std::string_view rel, bool overwrite) const {
   const std::string& name = parts.back();
   struct stat st;
   if (!overwrite && ::fstatat(dir.get(), name.c_str(), &st, AT_SYMLINK_NOFOLLOW) == 0)
-    throw ServiceError(ErrorCode::exists, std::string(rel) + " exists; send \"overwrite\": true to replace it");
+    throw ServiceError(ErrorCode::exists,
+                       std::string(rel) + " exists; send \"overwrite\": true to replace it");
   const std::string tmp = "." + name.substr(0, 200) + ".tmp." + std::to_string(::getpid()) + "." +
                           std::to_string(g_tmp_counter.fetch_add(1));
   try {
@@ -132,7 +137,8 @@ void OutRoot::File::commit(bool overwrite) {
   } catch (const AtomicFileError& e) {
     switch (e.step) {
       case AtomicFileError::Step::exists:
-        throw ServiceError(ErrorCode::exists, shown_ + " exists; send \"overwrite\": true to replace it");
+        throw ServiceError(ErrorCode::exists,
+                           shown_ + " exists; send \"overwrite\": true to replace it");
       case AtomicFileError::Step::sync: io_error("cannot sync " + shown_, e.error);
       case AtomicFileError::Step::move: io_error("cannot move " + shown_ + " into place", e.error);
       case AtomicFileError::Step::create:

@@ -84,11 +84,11 @@ namespace {
 // Parses text into a JSON object, reading the id as early as it can.
 json parse_object(std::string_view text, const Limits& limits, bool empty_is_object) {
   if (text.size() > limits.max_request_bytes)
-    throw ServiceError(ErrorCode::too_large, "request of " + std::to_string(text.size()) +
-                                                 " bytes; the limit is " +
-                                                 std::to_string(limits.max_request_bytes) +
-                                                 " (--max-request-bytes)");
-  if (empty_is_object && text.find_first_not_of(" \t\r\n") == std::string_view::npos) return json::object();
+    throw ServiceError(ErrorCode::too_large,
+                       "request of " + std::to_string(text.size()) + " bytes; the limit is " +
+                           std::to_string(limits.max_request_bytes) + " (--max-request-bytes)");
+  if (empty_is_object && text.find_first_not_of(" \t\r\n") == std::string_view::npos)
+    return json::object();
   json j;
   try {
     j = parse_json_input(text);
@@ -96,13 +96,17 @@ json parse_object(std::string_view text, const Limits& limits, bool empty_is_obj
     switch (e.kind) {
       case JsonInputError::Kind::too_deep: throw ServiceError(ErrorCode::parse_error, e.detail);
       case JsonInputError::Kind::not_json:
-        throw ServiceError(ErrorCode::parse_error, "not JSON (NaN and Infinity are not JSON either): " + e.detail);
+        throw ServiceError(ErrorCode::parse_error,
+                           "not JSON (NaN and Infinity are not JSON either): " + e.detail);
       case JsonInputError::Kind::number_range: throw ServiceError(ErrorCode::bad_request, e.what());
-      case JsonInputError::Kind::duplicate_key: throw ServiceError(ErrorCode::bad_request, e.what());
+      case JsonInputError::Kind::duplicate_key:
+        throw ServiceError(ErrorCode::bad_request, e.what());
     }
     throw;
   }
-  if (!j.is_object()) throw ServiceError(ErrorCode::bad_request, "a request must be a JSON object, not " + type_of(j));
+  if (!j.is_object())
+    throw ServiceError(ErrorCode::bad_request,
+                       "a request must be a JSON object, not " + type_of(j));
   return j;
 }
 
@@ -143,8 +147,9 @@ Parsed parse_line(std::string_view line, const Limits& limits) {
     if (!parsed) {
       std::string name = op.get<std::string>();
       if (name.size() > 64) name = name.substr(0, 64) + "...";
-      throw ServiceError(ErrorCode::unknown_op,
-                         "unknown op '" + name + "' (pick, cast, select, camera, frame, info, health, shutdown)");
+      throw ServiceError(
+          ErrorCode::unknown_op,
+          "unknown op '" + name + "' (pick, cast, select, camera, frame, info, health, shutdown)");
     }
     return parse_operation(*parsed, j, limits, false);
   });

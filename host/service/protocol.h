@@ -22,15 +22,15 @@
 namespace vkpick::service {
 
 enum class ErrorCode {
-  parse_error,           // not JSON (NaN and Infinity are not JSON either), or nested too deep
-  unknown_op,            // "op" names no operation
-  bad_request,           // wrong type, missing, unknown or repeated field, non-finite number, bad camera
-  bad_path,              // a frame path that is absolute, has "..", or leaves --out-root
-  out_of_viewport,       // a pixel, or a whole select region, outside the camera's viewport
-  too_large,             // request bytes or rays per request past the limit
-  unauthorized,          // missing or wrong bearer token
-  forbidden,             // not allowed here (HTTP shutdown without a token, a foreign Host)
-  not_found,             // HTTP: no such route
+  parse_error,      // not JSON (NaN and Infinity are not JSON either), or nested too deep
+  unknown_op,       // "op" names no operation
+  bad_request,      // wrong type, missing, unknown or repeated field, non-finite number, bad camera
+  bad_path,         // a frame path that is absolute, has "..", or leaves --out-root
+  out_of_viewport,  // a pixel, or a whole select region, outside the camera's viewport
+  too_large,        // request bytes or rays per request past the limit
+  unauthorized,     // missing or wrong bearer token
+  forbidden,        // not allowed here (HTTP shutdown without a token, a foreign Host)
+  not_found,        // HTTP: no such route
   method_not_allowed,    // HTTP: the route exists with another method
   exists,                // the frame file exists and "overwrite" was not set
   too_many_requests,     // the device queue is full

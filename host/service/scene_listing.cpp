@@ -13,9 +13,11 @@ namespace {
 
 bool is_mesh_name(const fs::path& name) {
   std::string ext = name.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   constexpr std::array<const char*, 5> kExtensions = {".obj", ".ply", ".stl", ".gltf", ".glb"};
-  return std::any_of(kExtensions.begin(), kExtensions.end(), [&](const char* e) { return ext == e; });
+  return std::any_of(kExtensions.begin(), kExtensions.end(),
+                     [&](const char* e) { return ext == e; });
 }
 
 bool inside(const fs::path& root, const fs::path& full) {
@@ -40,8 +42,9 @@ struct Walk {
       if (++entries > caps.max_entries) return stop();
       children.push_back(*it);
     }
-    std::sort(children.begin(), children.end(),
-              [](const auto& a, const auto& b) { return a.path().filename() < b.path().filename(); });
+    std::sort(children.begin(), children.end(), [](const auto& a, const auto& b) {
+      return a.path().filename() < b.path().filename();
+    });
     for (const fs::directory_entry& child : children) {
       const fs::path name = child.path().filename();
       if (name.string().front() == '.') continue;

@@ -22,8 +22,8 @@ std::size_t moved_meshes_kept(const Mesh& mesh) {
 
 }  // namespace
 
-LiveScene::LiveScene(std::shared_ptr<const SceneSetup> s, const SceneFactory& factory, const Limits& limits,
-                     std::function<void()> on_device_gone)
+LiveScene::LiveScene(std::shared_ptr<const SceneSetup> s, const SceneFactory& factory,
+                     const Limits& limits, std::function<void()> on_device_gone)
     : setup(std::move(s)),
       mesh(setup->mesh),
       hash(mesh_hash(mesh)),
@@ -53,13 +53,14 @@ LiveScene::~LiveScene() {
   if (retired) *retired += worker.status().validation_messages;
 }
 
-Service::Service(SceneSetup scene, CameraSpec camera, SceneFactory make_scene, ServiceOptions options)
+Service::Service(SceneSetup scene, CameraSpec camera, SceneFactory make_scene,
+                 ServiceOptions options)
     : make_scene_(std::move(make_scene)),
       options_(std::move(options)),
       out_root_(options_.out_root.empty() ? nullptr : std::make_unique<OutRoot>(options_.out_root)),
       started_(Clock::now()),
-      scene_(std::make_shared<LiveScene>(std::make_shared<const SceneSetup>(std::move(scene)), make_scene_,
-                                         options_.limits, options_.on_device_gone)),
+      scene_(std::make_shared<LiveScene>(std::make_shared<const SceneSetup>(std::move(scene)),
+                                         make_scene_, options_.limits, options_.on_device_gone)),
       camera_(std::make_shared<const CameraSpec>(std::move(camera))) {
   scene_->retired = retired_validation_;
 }
@@ -69,9 +70,13 @@ Service::~Service() {
   drain();
 }
 
-void Service::begin_shutdown() { shutting_down_ = true; }
+void Service::begin_shutdown() {
+  shutting_down_ = true;
+}
 
-void Service::drain() { scene()->worker.stop(); }
+void Service::drain() {
+  scene()->worker.stop();
+}
 
 std::uint32_t Service::validation_messages() const {
   return *retired_validation_ + scene()->worker.status().validation_messages;
@@ -106,8 +111,8 @@ std::string Service::reload(SceneSetup scene, std::optional<CameraSpec> camera) 
     if (cam->is_static) view_frame_at(*cam, 0.0);  // throws InputError for a degenerate camera
   }
   // Made and uploaded while the old scene serves; only the swap below is under the lock.
-  auto next = std::make_shared<LiveScene>(std::make_shared<const SceneSetup>(std::move(scene)), make_scene_,
-                                          options_.limits, options_.on_device_gone);
+  auto next = std::make_shared<LiveScene>(std::make_shared<const SceneSetup>(std::move(scene)),
+                                          make_scene_, options_.limits, options_.on_device_gone);
   next->retired = retired_validation_;
   std::shared_ptr<LiveScene> old;
   {
@@ -117,13 +122,16 @@ std::string Service::reload(SceneSetup scene, std::optional<CameraSpec> camera) 
     if (cam) camera_ = cam;
   }
   ++reloads_;
-  std::cerr << "vkpick serve: scene reloaded: " << next->mesh.source << " (" << next->mesh.triangles.size()
-            << " triangles, hash " << next->hash << ")" << (cam ? ", camera replaced" : "") << "\n";
+  std::cerr << "vkpick serve: scene reloaded: " << next->mesh.source << " ("
+            << next->mesh.triangles.size() << " triangles, hash " << next->hash << ")"
+            << (cam ? ", camera replaced" : "") << "\n";
   return next->hash;
   // `old` is destroyed here unless requests still hold it; the last of them stops its worker.
 }
 
-void Service::count_error(ErrorCode code) { ++by_error_[static_cast<std::size_t>(code)]; }
+void Service::count_error(ErrorCode code) {
+  ++by_error_[static_cast<std::size_t>(code)];
+}
 
 Response Service::error(const json& id, ErrorCode code, const std::string& message) {
   count_error(code);
@@ -164,15 +172,19 @@ Pending Service::submit(Parsed parsed) {
   return p;
 }
 
-Response Pending::wait() { return accepted_.service->finish(*this); }
+Response Pending::wait() {
+  return accepted_.service->finish(*this);
+}
 
 Response Service::finish(Pending& p) {
   ++responses_;
   if (p.ready_) return std::move(*p.ready_);
   const Accepted& a = p.accepted_;
   // The worker answers expired jobs itself; this bound is for a dispatch that never returns.
-  if (p.future_.wait_until(a.deadline + std::chrono::milliseconds(100)) != std::future_status::ready)
-    return a.error(ErrorCode::timeout, "no answer from the device within the per-request time (--request-timeout-ms)");
+  if (p.future_.wait_until(a.deadline + std::chrono::milliseconds(100)) !=
+      std::future_status::ready)
+    return a.error(ErrorCode::timeout,
+                   "no answer from the device within the per-request time (--request-timeout-ms)");
   DeviceResult r = p.future_.get();
   if (const ServiceError* e = r.error()) return a.error(e->code, e->what());
   return std::visit(

@@ -35,10 +35,10 @@ namespace vkpick::service {
 
 struct ServiceOptions {
   Limits limits;
-  std::string out_root;                  // empty: the frame op is refused
-  Backend backend = Backend::vulkan;     // for info
-  Accel accel = Accel::bvh;              // for info
-  std::function<void()> on_shutdown;     // called when a shutdown request is answered
+  std::string out_root;               // empty: the frame op is refused
+  Backend backend = Backend::vulkan;  // for info
+  Accel accel = Accel::bvh;           // for info
+  std::function<void()> on_shutdown;  // called when a shutdown request is answered
   // Called (on the device thread) when the device was lost and could not be made again:
   // the service should exit so that its supervisor starts it anew.
   std::function<void()> on_device_gone;
@@ -58,8 +58,8 @@ using SceneFactory = std::function<CasterFactory(std::shared_ptr<const SceneSetu
 // the old; requests hold the scene they were accepted on until they are answered, so the
 // old one lives (and its worker answers its queue) until its last request is done.
 struct LiveScene {
-  LiveScene(std::shared_ptr<const SceneSetup> setup, const SceneFactory& factory, const Limits& limits,
-            std::function<void()> on_device_gone);
+  LiveScene(std::shared_ptr<const SceneSetup> setup, const SceneFactory& factory,
+            const Limits& limits, std::function<void()> on_device_gone);
   ~LiveScene();  // stops the worker, adding its validation messages to `retired`
   // The triangles at time tau (for points, normals and pictures): `mesh` for a static
   // scene; a moving scene's flattened at tau, the latest few times kept (up to 8, fewer
@@ -200,7 +200,8 @@ class Service {
   std::mutex reload_mu_;  // one reload at a time
   std::atomic<std::uint64_t> reloads_{0}, failed_reloads_{0};
   // Validation messages of the device workers of scenes already replaced.
-  std::shared_ptr<std::atomic<std::uint32_t>> retired_validation_ = std::make_shared<std::atomic<std::uint32_t>>(0);
+  std::shared_ptr<std::atomic<std::uint32_t>> retired_validation_ =
+      std::make_shared<std::atomic<std::uint32_t>>(0);
 
   std::atomic<bool> shutting_down_{false};
   std::array<std::atomic<std::uint64_t>, kOps> by_op_{};

@@ -19,7 +19,9 @@ Shutdown::Shutdown() {
   if (fd_ < 0) throw RuntimeFailure(std::string("eventfd: ") + std::strerror(errno));
 }
 
-Shutdown::~Shutdown() { ::close(fd_); }
+Shutdown::~Shutdown() {
+  ::close(fd_);
+}
 
 void Shutdown::request(const std::string& why) {
   {

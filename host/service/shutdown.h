@@ -27,7 +27,7 @@ class Shutdown {
 
   void request(const std::string& why);  // thread-safe, idempotent
   bool requested() const { return requested_; }
-  int fd() const { return fd_; }          // readable once requested
+  int fd() const { return fd_; }  // readable once requested
   void wait();
 
  private:

@@ -11,7 +11,9 @@ namespace {
 
 constexpr float kRel = 1e-4f;
 
-bool close(float a, float b) { return std::abs(a - b) <= kRel * std::max(std::abs(a), std::abs(b)); }
+bool close(float a, float b) {
+  return std::abs(a - b) <= kRel * std::max(std::abs(a), std::abs(b));
+}
 
 // Whether a hit lies within 1e-4 of its triangle's border (barycentrics, or world units
 // relative to t).
@@ -51,7 +53,7 @@ std::string describe(uint32_t pixel, const gpu::View& view, const gpu::Hit& a, c
 }  // namespace
 
 nlohmann::json Agreement::to_json() const {
-  return {{"rays", rays}, {"same", same}, {"ties", ties}, {"edges", edges},
+  return {{"rays", rays}, {"same", same}, {"ties", ties},        {"edges", edges},
           {"bad", bad},   {"ok", ok()},   {"examples", examples}};
 }
 
@@ -67,8 +69,8 @@ Verdict compare_hit(const gpu::View& view, std::span<const gpu::Triangle> tris, 
 }
 
 Agreement compare_hits(const gpu::View& view, std::span<const gpu::Triangle> tris,
-                       std::span<const gpu::Hit> ours,
-                       std::span<const gpu::Hit> theirs, std::span<const uint32_t> pixel) {
+                       std::span<const gpu::Hit> ours, std::span<const gpu::Hit> theirs,
+                       std::span<const uint32_t> pixel) {
   Agreement g;
   for (size_t i = 0; i < theirs.size(); ++i) {
     const uint32_t p = pixel.empty() ? uint32_t(i) : pixel[i];
@@ -102,14 +104,15 @@ bool ray_borderline(const gpu::Ray& ray, std::span<const gpu::Triangle> tris, co
 // origin's coordinates are large (a bounce in a corner), and there the float rounding of
 // vertex minus origin, about 1e-7 of those coordinates, is more than 1e-4 of t.
 bool ray_close(const gpu::Ray& ray, float a, float b) {
-  const float scale = std::max({std::abs(ray.origin.x), std::abs(ray.origin.y), std::abs(ray.origin.z)});
+  const float scale =
+      std::max({std::abs(ray.origin.x), std::abs(ray.origin.y), std::abs(ray.origin.z)});
   return close(a, b) || std::abs(a - b) <= 1e-6f * scale;
 }
 
 }  // namespace
 
-Verdict compare_ray_hit(const gpu::Ray& ray, std::span<const gpu::Triangle> tris,
-                        const gpu::Hit& a, const gpu::Hit& b) {
+Verdict compare_ray_hit(const gpu::Ray& ray, std::span<const gpu::Triangle> tris, const gpu::Hit& a,
+                        const gpu::Hit& b) {
   const bool ha = a.prim >= 0, hb = b.prim >= 0;
   if (!ha && !hb) return Verdict::same;
   if (ha && hb) {
@@ -137,8 +140,8 @@ Agreement compare_ray_hits(std::span<const gpu::Ray> rays, std::span<const gpu::
           const gpu::Ray& r = rays[i];
           s << "ray " << i << " (origin " << r.origin.x << " " << r.origin.y << " " << r.origin.z
             << ", direction " << r.direction.x << " " << r.direction.y << " " << r.direction.z
-            << "): (t " << a.t << ", prim " << a.prim << ") vs (t " << b.t << ", prim "
-            << b.prim << ")";
+            << "): (t " << a.t << ", prim " << a.prim << ") vs (t " << b.t << ", prim " << b.prim
+            << ")";
           g.examples.push_back(s.str());
         }
         break;
@@ -150,8 +153,8 @@ Agreement compare_ray_hits(std::span<const gpu::Ray> rays, std::span<const gpu::
 
 Agreement compare_occlusion(const gpu::View& view, std::span<const gpu::Triangle> tris,
                             std::span<const gpu::Hit> our_nearest,
-                            std::span<const gpu::Hit> their_nearest,
-                            std::span<const uint8_t> ours, std::span<const uint8_t> theirs) {
+                            std::span<const gpu::Hit> their_nearest, std::span<const uint8_t> ours,
+                            std::span<const uint8_t> theirs) {
   Agreement g;
   for (size_t i = 0; i < theirs.size(); ++i) {
     const uint32_t p = uint32_t(i);
@@ -170,9 +173,9 @@ Agreement compare_occlusion(const gpu::View& view, std::span<const gpu::Triangle
     ++g.bad;
     if (g.examples.size() < 5) {
       std::ostringstream s;
-      s << "pixel (" << p % view.size.x << ", " << p / view.size.x << "): occluded "
-        << int(ours[i]) << " vs " << int(theirs[i]) << ", nearest (t " << a.t << ", prim "
-        << a.prim << ") vs (t " << b.t << ", prim " << b.prim << ")";
+      s << "pixel (" << p % view.size.x << ", " << p / view.size.x << "): occluded " << int(ours[i])
+        << " vs " << int(theirs[i]) << ", nearest (t " << a.t << ", prim " << a.prim << ") vs (t "
+        << b.t << ", prim " << b.prim << ")";
       g.examples.push_back(s.str());
     }
   }
@@ -201,16 +204,16 @@ std::string describe_list(std::span<const gpu::Hit> l) {
   std::ostringstream s;
   s << "[";
   for (const gpu::Hit& h : l)
-    if (h.prim >= 0) s << (&h == l.data() ? "" : ", ") << "(t " << h.t << ", prim " << h.prim << ")";
+    if (h.prim >= 0)
+      s << (&h == l.data() ? "" : ", ") << "(t " << h.t << ", prim " << h.prim << ")";
   s << "]";
   return s.str();
 }
 
 }  // namespace
 
-Agreement compare_hit_lists(const gpu::View& view, std::span<const gpu::Triangle> tris,
-                            uint32_t k, std::span<const gpu::Hit> ours,
-                            std::span<const gpu::Hit> theirs) {
+Agreement compare_hit_lists(const gpu::View& view, std::span<const gpu::Triangle> tris, uint32_t k,
+                            std::span<const gpu::Hit> ours, std::span<const gpu::Hit> theirs) {
   Agreement g;
   for (size_t i = 0; i * k < theirs.size(); ++i) {
     const uint32_t p = uint32_t(i);

@@ -36,8 +36,8 @@ Verdict compare_hit(const gpu::View& view, std::span<const gpu::Triangle> tris, 
 
 // ours[pixel[i]] against theirs[i] (pixel empty: ours[i] against theirs[i]).
 Agreement compare_hits(const gpu::View& view, std::span<const gpu::Triangle> tris,
-                       std::span<const gpu::Hit> ours,
-                       std::span<const gpu::Hit> theirs, std::span<const uint32_t> pixel = {});
+                       std::span<const gpu::Hit> ours, std::span<const gpu::Hit> theirs,
+                       std::span<const uint32_t> pixel = {});
 
 // Hits of arbitrary rays (unit directions, tmin in origin.w, tmax in direction.w),
 // ours[i] against theirs[i], by the same rules, with two differences: the clip is the
@@ -55,8 +55,8 @@ Agreement compare_ray_hits(std::span<const gpu::Ray> rays, std::span<const gpu::
 // the nearest one, so only there may the two tracers round differently); else `bad`.
 Agreement compare_occlusion(const gpu::View& view, std::span<const gpu::Triangle> tris,
                             std::span<const gpu::Hit> our_nearest,
-                            std::span<const gpu::Hit> their_nearest,
-                            std::span<const uint8_t> ours, std::span<const uint8_t> theirs);
+                            std::span<const gpu::Hit> their_nearest, std::span<const uint8_t> ours,
+                            std::span<const uint8_t> theirs);
 
 // The first k hits of every pixel of the frame (k slots a pixel, accepted hits in (t,
 // prim) order, then misses). Identical triangle lists with t within 1e-4 relative are
@@ -68,9 +68,8 @@ Agreement compare_occlusion(const gpu::View& view, std::span<const gpu::Triangle
 // the other cut off) must be in the other list with the same triangle and t within 1e-4
 // relative, and then the pixel is an `edge` (a borderline hit that one tracer reports
 // and the other does not, which also shifts the hits after it); else `bad`.
-Agreement compare_hit_lists(const gpu::View& view, std::span<const gpu::Triangle> tris,
-                            uint32_t k, std::span<const gpu::Hit> ours,
-                            std::span<const gpu::Hit> theirs);
+Agreement compare_hit_lists(const gpu::View& view, std::span<const gpu::Triangle> tris, uint32_t k,
+                            std::span<const gpu::Hit> ours, std::span<const gpu::Hit> theirs);
 
 }  // namespace vkpick::bench
 

@@ -90,29 +90,43 @@ Options parse(int argc, char** argv) {
       if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
       return argv[++i];
     };
-    if (a == "--mesh") o.mesh = value();
+    if (a == "--mesh")
+      o.mesh = value();
     else if (a == "--size") {
       const std::string v = value();
       const auto x = v.find('x');
       if (x == std::string::npos) throw std::invalid_argument("--size takes WxH");
       o.sizes.emplace_back(std::stoul(v.substr(0, x)), std::stoul(v.substr(x + 1)));
-    } else if (a == "--frames") o.frames = std::stoi(value());
-    else if (a == "--warmup") o.warmup = std::stoi(value());
-    else if (a == "--threads") o.threads = unsigned(std::stoul(value()));
-    else if (a == "--brute-budget") o.brute_budget = std::stod(value());
-    else if (a == "--reference-budget") o.reference_budget = std::stod(value());
-    else if (a == "--no-embree") o.embree = false;
-    else if (a == "--no-queries") o.queries = false;
-    else if (a == "--no-incoherent") o.incoherent = false;
-    else if (a == "--rays-dir") o.rays_dir = value();
-    else if (a == "--seed") o.seed = uint32_t(std::stoul(value()));
+    } else if (a == "--frames")
+      o.frames = std::stoi(value());
+    else if (a == "--warmup")
+      o.warmup = std::stoi(value());
+    else if (a == "--threads")
+      o.threads = unsigned(std::stoul(value()));
+    else if (a == "--brute-budget")
+      o.brute_budget = std::stod(value());
+    else if (a == "--reference-budget")
+      o.reference_budget = std::stod(value());
+    else if (a == "--no-embree")
+      o.embree = false;
+    else if (a == "--no-queries")
+      o.queries = false;
+    else if (a == "--no-incoherent")
+      o.incoherent = false;
+    else if (a == "--rays-dir")
+      o.rays_dir = value();
+    else if (a == "--seed")
+      o.seed = uint32_t(std::stoul(value()));
     else if (a == "--framing") {
       const std::string v = value();
-      if (v == "both") o.framings = {"far", "close"};
-      else if (v == "far" || v == "close") o.framings = {v};
-      else throw std::invalid_argument("--framing takes far, close or both");
-    }
-    else throw std::invalid_argument("unknown argument " + a);
+      if (v == "both")
+        o.framings = {"far", "close"};
+      else if (v == "far" || v == "close")
+        o.framings = {v};
+      else
+        throw std::invalid_argument("--framing takes far, close or both");
+    } else
+      throw std::invalid_argument("unknown argument " + a);
   }
   if (o.mesh.empty()) throw std::invalid_argument("--mesh is required");
   if (o.sizes.empty()) o.sizes = {{640, 480}, {1920, 1080}};
@@ -128,8 +142,13 @@ json camera_json(const std::string& spec, const Mesh& mesh) {
   const float r = 0.5f * glm::length(hi - lo);
   const float dist = 1.15f * r / std::sin(glm::radians(20.0f));
   const glm::vec3 eye = c + dist * glm::normalize(glm::vec3(0.3f, 0.25f, 1.0f));
-  return {{"eye", {eye.x, eye.y, eye.z}}, {"at", {c.x, c.y, c.z}}, {"fovy_deg", 40.0},
-          {"near", 0.01 * dist}, {"far", dist + 2 * r}, {"width", 1}, {"height", 1}};
+  return {{"eye", {eye.x, eye.y, eye.z}},
+          {"at", {c.x, c.y, c.z}},
+          {"fovy_deg", 40.0},
+          {"near", 0.01 * dist},
+          {"far", dist + 2 * r},
+          {"width", 1},
+          {"height", 1}};
 }
 
 gpu::View view_at(json cam, uint32_t w, uint32_t h) {
@@ -174,14 +193,17 @@ json close_camera(json cam, EngineScene& bvh,
     double worst = 1;
     for (const auto& [w, h] : sizes) worst = std::min(worst, probe(cam, bvh, w, h, dir_sum));
     if (worst >= kCloseHitFraction) return cam;
-    if (glm::length(dir_sum) == 0) throw std::runtime_error("close framing: the camera sees nothing");
+    if (glm::length(dir_sum) == 0)
+      throw std::runtime_error("close framing: the camera sees nothing");
     const auto vec = [](const json& j) { return glm::dvec3(j[0], j[1], j[2]); };
     const glm::dvec3 eye = vec(cam[animated ? "o0" : "eye"]);
     const glm::dvec3 at = vec(cam[animated ? "a0" : "at"]);
     const glm::dvec3 aim = eye + glm::length(at - eye) * glm::normalize(dir_sum);
     const json a = {aim.x, aim.y, aim.z};
-    if (animated) cam["a0"] = cam["a1"] = a;
-    else cam["at"] = a;
+    if (animated)
+      cam["a0"] = cam["a1"] = a;
+    else
+      cam["at"] = a;
     if (cam.contains("fovy_deg")) {
       cam["fovy_deg"] = 0.85 * cam["fovy_deg"].get<double>();
     } else {
@@ -257,7 +279,8 @@ void write_rays_npy(const std::string& path, std::span<const gpu::Ray> rays) {
 // A scene spec as a file name: its last path component, other characters than [A-Za-z0-9.-]
 // as '_'.
 std::string file_stem(const std::string& spec) {
-  std::string s = spec.substr(spec.find_last_of('/') == std::string::npos ? 0 : spec.find_last_of('/') + 1);
+  std::string s =
+      spec.substr(spec.find_last_of('/') == std::string::npos ? 0 : spec.find_last_of('/') + 1);
   for (char& c : s)
     if (!std::isalnum(static_cast<unsigned char>(c)) && c != '.' && c != '-') c = '_';
   return s;
@@ -277,7 +300,9 @@ std::vector<glm::uvec2> as_xy(const std::vector<uint32_t>& idx, uint32_t w) {
   return xy;
 }
 
-double mrays(uint64_t rays, double ms) { return ms > 0 ? double(rays) / ms / 1e3 : 0; }
+double mrays(uint64_t rays, double ms) {
+  return ms > 0 ? double(rays) / ms / 1e3 : 0;
+}
 
 uint64_t bit_mismatches(const std::vector<gpu::Hit>& frame, const std::vector<gpu::Hit>& hits,
                         const std::vector<uint32_t>& idx) {
@@ -379,9 +404,10 @@ json incoherent(const Options& o, const Contenders& c, const gpu::View& view,
   inc["rays"] = rays.size();
   inc["seed"] = o.seed;
   if (!o.rays_dir.empty()) {
-    const std::string path = (std::filesystem::path(o.rays_dir) /
-                              (file_stem(o.mesh) + "-" + std::to_string(w) + "x" +
-                               std::to_string(h) + "-bounce.npy")).string();
+    const std::string path =
+        (std::filesystem::path(o.rays_dir) /
+         (file_stem(o.mesh) + "-" + std::to_string(w) + "x" + std::to_string(h) + "-bounce.npy"))
+            .string();
     write_rays_npy(path, rays);
     inc["rays_npy"] = path;
   }
@@ -389,11 +415,10 @@ json incoherent(const Options& o, const Contenders& c, const gpu::View& view,
   const double inc_ms = timed(o.warmup, o.frames, [&] { c.bvh.cast_rays(rays, vk_hits); });
   inc["vk_ms"] = inc_ms;
   inc["vk_mrays"] = mrays(rays.size(), inc_ms);
-  inc["hit_fraction"] =
-      rays.empty() ? 0.0
-                   : double(std::count_if(vk_hits.begin(), vk_hits.end(),
-                                          [](auto& x) { return x.prim >= 0; })) /
-                         double(rays.size());
+  inc["hit_fraction"] = rays.empty() ? 0.0
+                                     : double(std::count_if(vk_hits.begin(), vk_hits.end(),
+                                                            [](auto& x) { return x.prim >= 0; })) /
+                                           double(rays.size());
   if (c.brute && !rays.empty()) {
     // Brute force on an even sample of the bounce rays (the frame's brute budget): the
     // BVH's answers must be its bits.
@@ -438,8 +463,10 @@ void queries(const Options& o, const Contenders& c, FreshViews& fresh,
     Agreement self;
     for (uint64_t i = 0; i < pixels; ++i) {
       ++self.rays;
-      if (bool(vk_occluded[i]) == (frame[i].prim >= 0)) ++self.same;
-      else ++self.bad;
+      if (bool(vk_occluded[i]) == (frame[i].prim >= 0))
+        ++self.same;
+      else
+        ++self.bad;
     }
     agree["vk_any_vs_nearest"] = self.to_json();
   }
@@ -458,8 +485,10 @@ void queries(const Options& o, const Contenders& c, FreshViews& fresh,
     Agreement first;
     for (uint64_t i = 0; i < pixels; ++i) {
       ++first.rays;
-      if (std::memcmp(&list[i * kHits], &frame[i], sizeof(gpu::Hit)) == 0) ++first.same;
-      else ++first.bad;
+      if (std::memcmp(&list[i * kHits], &frame[i], sizeof(gpu::Hit)) == 0)
+        ++first.same;
+      else
+        ++first.bad;
     }
     agree["vk_hits_first_vs_nearest"] = first.to_json();
   }
@@ -472,8 +501,8 @@ void queries(const Options& o, const Contenders& c, FreshViews& fresh,
     agree["embree_occluded1"] =
         compare_occlusion(view, c.tris, frame, e1, vk_occluded, e_occluded).to_json();
     std::vector<gpu::Hit> e_list;
-    const double ek_ms = timed(o.warmup, o.frames,
-                               [&] { c.embree_collect->hits_frame(view, kHits, e_list); });
+    const double ek_ms =
+        timed(o.warmup, o.frames, [&] { c.embree_collect->hits_frame(view, kHits, e_list); });
     r["embree_hits_mrays"] = mrays(pixels, ek_ms);
     r["ratio_hits_vs_embree"] = ek_ms > 0 ? ek_ms / hits_ms : 0;
     agree["embree_hits"] = compare_hit_lists(view, c.tris, kHits, list, e_list).to_json();
@@ -504,7 +533,8 @@ json run_size(const Options& o, const Contenders& c, const std::string& framing,
   if (o.reference_budget > 0) sampled_reference(o, c, view, frame, w, r, agree);
   std::vector<gpu::Hit> e1;
   if (c.embree) e1 = embree_frames(o, c, view, frame, vk_ms, r, agree);
-  if (o.incoherent && framing == "close") r["incoherent"] = incoherent(o, c, view, frame, w, h, agree);
+  if (o.incoherent && framing == "close")
+    r["incoherent"] = incoherent(o, c, view, frame, w, h, agree);
   if (o.queries && framing == "far") queries(o, c, fresh, frame, e1, r, agree);
   bool ok = true;
   for (auto& [k, v] : agree.items()) ok = ok && v["ok"].get<bool>();
@@ -573,7 +603,8 @@ json run(const Options& o) {
 
   const Contenders contenders{tris, bvh, brute.get(), embree.get(), embree_collect.get()};
   for (const auto& [framing, fcam] : framings)
-    for (const auto& [w, h] : o.sizes) out["runs"].push_back(run_size(o, contenders, framing, fcam, w, h));
+    for (const auto& [w, h] : o.sizes)
+      out["runs"].push_back(run_size(o, contenders, framing, fcam, w, h));
   return out;
 }
 
@@ -581,5 +612,6 @@ json run(const Options& o) {
 }  // namespace vkpick::bench
 
 int main(int argc, char** argv) {
-  return vkpick::bench::driver_main("vkpick_bench", argc, argv, vkpick::bench::parse, vkpick::bench::run);
+  return vkpick::bench::driver_main("vkpick_bench", argc, argv, vkpick::bench::parse,
+                                    vkpick::bench::run);
 }

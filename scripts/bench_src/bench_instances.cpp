@@ -2,7 +2,8 @@
 // triangles flattened into one soup, in one process, figures as one JSON object on stdout.
 //
 //   vkpick_bench_instances [--update-instances N] [--updates N] [--update-mesh-tris N]
-//                          [--memory-instances N] [--memory-mesh-tris N] [--flat-memory-instances N]
+//                          [--memory-instances N] [--memory-mesh-tris N] [--flat-memory-instances
+//                          N]
 //                          [--frame-instances N] [--frame-mesh-tris N] [--frames N] [--warmup N]
 //                          [--size WxH] [--sample N] [--orbit-frames N] [--seed N]
 //
@@ -74,27 +75,42 @@ Options parse(int argc, char** argv) {
       if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
       return uint32_t(std::stoul(argv[++i]));
     };
-    if (a == "--update-instances") o.update_instances = value();
-    else if (a == "--updates") o.updates = value();
-    else if (a == "--update-mesh-tris") o.update_mesh_tris = value();
-    else if (a == "--memory-instances") o.memory_instances = value();
-    else if (a == "--memory-mesh-tris") o.memory_mesh_tris = value();
-    else if (a == "--flat-memory-instances") o.flat_memory_instances = value(), flat_given = true;
-    else if (a == "--frame-instances") o.frame_instances = value();
-    else if (a == "--frame-mesh-tris") o.frame_mesh_tris = value();
-    else if (a == "--frames") o.frames = value();
-    else if (a == "--warmup") o.warmup = value();
-    else if (a == "--orbit-frames") o.orbit_frames = value();
-    else if (a == "--sample") o.sample = value();
-    else if (a == "--seed") o.seed = value();
-    else if (a == "--memory-no-rotation") o.memory_rotate = false;
+    if (a == "--update-instances")
+      o.update_instances = value();
+    else if (a == "--updates")
+      o.updates = value();
+    else if (a == "--update-mesh-tris")
+      o.update_mesh_tris = value();
+    else if (a == "--memory-instances")
+      o.memory_instances = value();
+    else if (a == "--memory-mesh-tris")
+      o.memory_mesh_tris = value();
+    else if (a == "--flat-memory-instances")
+      o.flat_memory_instances = value(), flat_given = true;
+    else if (a == "--frame-instances")
+      o.frame_instances = value();
+    else if (a == "--frame-mesh-tris")
+      o.frame_mesh_tris = value();
+    else if (a == "--frames")
+      o.frames = value();
+    else if (a == "--warmup")
+      o.warmup = value();
+    else if (a == "--orbit-frames")
+      o.orbit_frames = value();
+    else if (a == "--sample")
+      o.sample = value();
+    else if (a == "--seed")
+      o.seed = value();
+    else if (a == "--memory-no-rotation")
+      o.memory_rotate = false;
     else if (a == "--size") {
       const std::string v = argv[i + 1 < argc ? ++i : i];
       const auto x = v.find('x');
       if (x == std::string::npos) throw std::invalid_argument("--size takes WxH");
       o.width = uint32_t(std::stoul(v.substr(0, x)));
       o.height = uint32_t(std::stoul(v.substr(x + 1)));
-    } else throw std::invalid_argument("unknown argument " + a);
+    } else
+      throw std::invalid_argument("unknown argument " + a);
   }
   if (!flat_given) o.flat_memory_instances = o.memory_instances;
   o.flat_memory_instances = std::min(o.flat_memory_instances, o.memory_instances);
@@ -109,7 +125,8 @@ std::vector<gpu::Triangle> uv_sphere(uint32_t tris) {
   double best = INFINITY;
   for (uint32_t kk = 3; kk < 2000; ++kk) {
     const uint32_t ss = std::max<uint32_t>(3, uint32_t(std::lround(tris / (2.0 * (kk - 1)))));
-    const double score = 1e4 * std::abs(2.0 * ss * (kk - 1) - tris) + std::abs(double(ss) - 2.0 * kk);
+    const double score =
+        1e4 * std::abs(2.0 * ss * (kk - 1) - tris) + std::abs(double(ss) - 2.0 * kk);
     if (score < best) best = score, k = kk, s = ss;
   }
   Mesh m;
@@ -189,8 +206,13 @@ gpu::View view_of(const json& cam) {
 
 json look(glm::dvec3 eye, glm::dvec3 at, double fovy, double near_, double far_, uint32_t w,
           uint32_t h) {
-  return {{"eye", {eye.x, eye.y, eye.z}}, {"at", {at.x, at.y, at.z}}, {"fovy_deg", fovy},
-          {"near", near_}, {"far", far_}, {"width", w}, {"height", h}};
+  return {{"eye", {eye.x, eye.y, eye.z}},
+          {"at", {at.x, at.y, at.z}},
+          {"fovy_deg", fovy},
+          {"near", near_},
+          {"far", far_},
+          {"width", w},
+          {"height", h}};
 }
 
 // Every k-th pixel of the frame, about n of them.
@@ -217,8 +239,8 @@ json part_overhead(EngineContext& ctx, uint32_t tris, uint32_t runs, double dist
   const VkpMesh vm{mesh.data(), uint32_t(mesh.size())};
   EngineScene one(ctx, std::span(&vm, 1), std::span(&inst, 1), Accel::bvh);
   EngineScene flat(ctx, flatten(mesh, std::span(&inst, 1), 1), Accel::bvh);
-  const double fovy = 2 * std::atan(std::tan(22.5 * 3.14159265358979 / 180) * 2.6 / dist) * 180 /
-                      3.14159265358979;
+  const double fovy =
+      2 * std::atan(std::tan(22.5 * 3.14159265358979 / 180) * 2.6 / dist) * 180 / 3.14159265358979;
   const glm::dvec3 eye = glm::dvec3(0, 0.3, 2.6) * (dist / 2.6);
   const gpu::View v = view_of(look(eye, {0, 0, 0}, fovy, dist - 2, dist + 2, 320, 240));
   std::vector<gpu::Hit> a(size_t(v.size.x) * v.size.y), b(a.size());
@@ -232,8 +254,13 @@ json part_overhead(EngineContext& ctx, uint32_t tris, uint32_t runs, double dist
     const double y = ms_since(t);
     if (r > 0) ta.push_back(x), tb.push_back(y);
   }
-  return {{"mesh_triangles", mesh.size()}, {"camera_distance", dist}, {"width", v.size.x}, {"height", v.size.y},
-          {"runs", runs}, {"one_instance_cast_ms", median(ta)}, {"flat_cast_ms", median(tb)},
+  return {{"mesh_triangles", mesh.size()},
+          {"camera_distance", dist},
+          {"width", v.size.x},
+          {"height", v.size.y},
+          {"runs", runs},
+          {"one_instance_cast_ms", median(ta)},
+          {"flat_cast_ms", median(tb)},
           {"ratio", median(tb) > 0 ? median(ta) / median(tb) : 0},
           {"one_instance_retried_rays", one.stats().retried_rays},
           {"flat_retried_rays", flat.stats().retried_rays},
@@ -251,8 +278,11 @@ json compare_sample(const std::vector<gpu::Hit>& frame, const std::vector<gpu::H
     id_t_bad += a.prim != b.prim || std::memcmp(&a.t, &b.t, sizeof a.t) != 0;
     hit_bad += std::memcmp(&a, &b, sizeof a) != 0;
   }
-  return {{"pixels", idx.size()}, {"hit_pixels", hit_pixels}, {"id_t_mismatches", id_t_bad},
-          {"hit_mismatches", hit_bad}, {"ok", id_t_bad == 0 && hit_bad == 0}};
+  return {{"pixels", idx.size()},
+          {"hit_pixels", hit_pixels},
+          {"id_t_mismatches", id_t_bad},
+          {"hit_mismatches", hit_bad},
+          {"ok", id_t_bad == 0 && hit_bad == 0}};
 }
 
 json compare_frames(const std::vector<gpu::Hit>& a, const std::vector<gpu::Hit>& b) {
@@ -280,10 +310,15 @@ json brute_check(EngineContext& ctx, const std::vector<gpu::Triangle>& soup, con
 }
 
 json stats_json(const VkpSceneStats& s) {
-  return {{"triangles", s.triangles}, {"bvh_triangles", s.bvh_triangles}, {"nodes", s.nodes},
-          {"device_bytes", s.device_bytes}, {"bytes_per_triangle", s.bytes_per_triangle},
-          {"build_ms", s.build_ms}, {"instances", s.instances},
-          {"exhaustive_instances", s.exhaustive_instances}, {"retried_rays", s.retried_rays},
+  return {{"triangles", s.triangles},
+          {"bvh_triangles", s.bvh_triangles},
+          {"nodes", s.nodes},
+          {"device_bytes", s.device_bytes},
+          {"bytes_per_triangle", s.bytes_per_triangle},
+          {"build_ms", s.build_ms},
+          {"instances", s.instances},
+          {"exhaustive_instances", s.exhaustive_instances},
+          {"retried_rays", s.retried_rays},
           {"staged", s.staged}};
 }
 
@@ -315,8 +350,11 @@ json part_update(EngineContext& ctx, const Options& o) {
     if (f >= warm) times.push_back(ms_since(t));
   }
   std::sort(times.begin(), times.end());
-  json r = {{"instances", n}, {"mesh_triangles", mesh.size()}, {"updates", o.updates},
-            {"create_ms", create_ms}, {"update_ms_median", median(times)},
+  json r = {{"instances", n},
+            {"mesh_triangles", mesh.size()},
+            {"updates", o.updates},
+            {"create_ms", create_ms},
+            {"update_ms_median", median(times)},
             {"update_ms_min", times.empty() ? 0 : times.front()},
             {"update_ms_max", times.empty() ? 0 : times.back()}};
   // The last placements, cast and checked against brute force on the soup.
@@ -344,15 +382,17 @@ json part_memory(EngineContext& ctx, const Options& o) {
     set_world(inst[i], o.memory_rotate ? q : glm::dvec4(0, 0, 0, 1), 1.0, {x, 0, z});
   }
   const VkpMesh vm{mesh.data(), uint32_t(mesh.size())};
-  json r = {{"instances", n}, {"mesh_triangles", mesh.size()}, {"rotated", o.memory_rotate},
+  json r = {{"instances", n},
+            {"mesh_triangles", mesh.size()},
+            {"rotated", o.memory_rotate},
             {"soup_triangles", uint64_t(n) * mesh.size()}};
   auto t = Clock::now();
   EngineScene scene(ctx, std::span(&vm, 1), inst, Accel::bvh);
   r["instanced_create_ms"] = ms_since(t);
   r["instanced"] = stats_json(scene.stats());
   const double extent = 2.5 * side;
-  const gpu::View v = view_of(look({0, 0.55 * extent, 0.75 * extent}, {0, 0, 0}, 50,
-                                   0.01 * extent, 4 * extent, o.width, o.height));
+  const gpu::View v = view_of(look({0, 0.55 * extent, 0.75 * extent}, {0, 0, 0}, 50, 0.01 * extent,
+                                   4 * extent, o.width, o.height));
   std::vector<gpu::Hit> frame(size_t(v.size.x) * v.size.y);
   scene.cast_frame(v, 0, frame);
   t = Clock::now();
@@ -427,11 +467,17 @@ json frames_loop(EngineContext& ctx, EngineScene& inst_scene, const gpu::View& v
     flatten_ms.push_back(fl), build.push_back(bu), fcast.push_back(fc);
     ftotal.push_back(fl + bu + fc);
   }
-  json r = {{"width", v.size.x}, {"height", v.size.y}, {"frames", frames},
-            {"instanced_move_ms", median(move)}, {"instanced_cast_ms", median(icast)},
-            {"instanced_total_ms", median(itotal)}, {"flat_flatten_ms", median(flatten_ms)},
-            {"flat_build_ms", median(build)}, {"flat_cast_ms", median(fcast)},
-            {"flat_total_ms", median(ftotal)}, {"instanced_retried_rays", retried}};
+  json r = {{"width", v.size.x},
+            {"height", v.size.y},
+            {"frames", frames},
+            {"instanced_move_ms", median(move)},
+            {"instanced_cast_ms", median(icast)},
+            {"instanced_total_ms", median(itotal)},
+            {"flat_flatten_ms", median(flatten_ms)},
+            {"flat_build_ms", median(build)},
+            {"flat_cast_ms", median(fcast)},
+            {"flat_total_ms", median(ftotal)},
+            {"instanced_retried_rays", retried}};
   const double fc = median(fcast), ft = median(ftotal);
   r["ratio_instanced_total_vs_flat_cast"] = fc > 0 ? median(itotal) / fc : 0;
   r["ratio_instanced_cast_vs_flat_cast"] = fc > 0 ? median(icast) / fc : 0;
@@ -475,8 +521,8 @@ json part_frames(EngineContext& ctx, const Options& o) {
   EngineScene scene(ctx, std::span(&vm, 1), place(0), Accel::bvh);
   const double create_ms = ms_since(t);
   const double d = 3.2 * R + 6;
-  const gpu::View v = view_of(look({0.3 * d, 0.25 * d, d}, {0, 0, 0}, 45, 0.01 * d, 3 * d,
-                                   o.width, o.height));
+  const gpu::View v =
+      view_of(look({0.3 * d, 0.25 * d, d}, {0, 0, 0}, 45, 0.01 * d, 3 * d, o.width, o.height));
   json r = frames_loop(ctx, scene, v, o.frames, o.warmup, place,
                        [&](uint32_t f) { return flatten(mesh, place(f), n); });
   r["instances"] = n;
@@ -525,10 +571,10 @@ json run(const Options& o) {
   std::cerr << "bench-instances: frames done (" << ms_since(t) / 1000 << " s)\n";
   if (o.orbit_frames > 0) out["orbit"] = part_orbit(ctx, o);
   if (o.frames > 0)
-    for (const double dist : {2.6, 8.0, 26.0})
-    {
+    for (const double dist : {2.6, 8.0, 26.0}) {
       out["overhead"].push_back(part_overhead(ctx, 100000, 3, dist));
-      std::cerr << "bench-instances: overhead at distance " << dist << " done (" << ms_since(t) / 1000 << " s)\n";
+      std::cerr << "bench-instances: overhead at distance " << dist << " done ("
+                << ms_since(t) / 1000 << " s)\n";
     }
   std::cerr << "bench-instances: orbit done (" << ms_since(t) / 1000 << " s)\n";
   out["validation_messages"] = ctx.validation_messages();
@@ -539,5 +585,6 @@ json run(const Options& o) {
 }  // namespace vkpick::bench
 
 int main(int argc, char** argv) {
-  return vkpick::bench::driver_main("vkpick_bench_instances", argc, argv, vkpick::bench::parse, vkpick::bench::run);
+  return vkpick::bench::driver_main("vkpick_bench_instances", argc, argv, vkpick::bench::parse,
+                                    vkpick::bench::run);
 }

@@ -22,8 +22,8 @@ bool count_bytes(void*, ssize_t bytes, bool) {
 
 // The primary ray of pixel (x, y) exactly as the shader makes it, with the conventions'
 // eye-depth clip n <= t dot(d, -z) <= f turned into a ray-parameter range.
-void pixel_ray(const gpu::View& v, uint32_t x, uint32_t y, glm::vec3& o, glm::vec3& d,
-               float& tnear, float& tfar) {
+void pixel_ray(const gpu::View& v, uint32_t x, uint32_t y, glm::vec3& o, glm::vec3& d, float& tnear,
+               float& tfar) {
   float depth_scale;
   gpu::pixel_ray(v, x, y, o, d, depth_scale);
   tnear = v.depth.x / depth_scale;
@@ -63,10 +63,10 @@ void collect(const RTCFilterFunctionNArguments* args) {
   auto* c = reinterpret_cast<CollectContext*>(args->context);
   // rtcIntersect1: N is 1.
   const gpu::Hit h{RTCRayN_tfar(args->ray, args->N, 0),
-                   int32_t(RTCHitN_primID(args->hit, args->N, 0)),
-                   RTCHitN_u(args->hit, args->N, 0), RTCHitN_v(args->hit, args->N, 0)};
-  const bool known = std::any_of(c->list, c->list + c->count,
-                                 [&](const gpu::Hit& o) { return o.prim == h.prim; });
+                   int32_t(RTCHitN_primID(args->hit, args->N, 0)), RTCHitN_u(args->hit, args->N, 0),
+                   RTCHitN_v(args->hit, args->N, 0)};
+  const bool known =
+      std::any_of(c->list, c->list + c->count, [&](const gpu::Hit& o) { return o.prim == h.prim; });
   if (!known && (c->count < c->k || before(h, c->list[c->k - 1]))) {
     uint32_t i = std::min(c->count, c->k - 1);
     for (; i > 0 && before(h, c->list[i - 1]); --i) c->list[i] = c->list[i - 1];
@@ -96,13 +96,12 @@ EmbreeScene::EmbreeScene(const Mesh& mesh, unsigned threads, bool collect_hits)
   rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
   RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
-      geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-      mesh.vertices.size()));
+      geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.vertices.size()));
   for (size_t i = 0; i < mesh.vertices.size(); ++i)
     for (int k = 0; k < 3; ++k) vb[3 * i + k] = mesh.vertices[i][k];
-  auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
-      geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t),
-      mesh.triangles.size()));
+  auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0,
+                                                            RTC_FORMAT_UINT3, 3 * sizeof(uint32_t),
+                                                            mesh.triangles.size()));
   for (size_t i = 0; i < mesh.triangles.size(); ++i)
     for (int k = 0; k < 3; ++k) ib[3 * i + k] = mesh.triangles[i][k];
   if (collect_) rtcSetGeometryIntersectFilterFunction(geom, collect);
@@ -110,8 +109,8 @@ EmbreeScene::EmbreeScene(const Mesh& mesh, unsigned threads, bool collect_hits)
   rtcAttachGeometry(scene_, geom);
   rtcReleaseGeometry(geom);
   rtcCommitScene(scene_);
-  build_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-                  .count();
+  build_ms_ =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   bytes_ = g_bytes.load() - before;
   if (rtcGetDeviceError(device_) != RTC_ERROR_NONE)
     throw std::runtime_error("Embree failed to build the scene");
@@ -203,9 +202,18 @@ void EmbreeScene::cast_rays(std::span<const gpu::Ray> rays, std::vector<gpu::Hit
     for (size_t i = c0 * kChunk, end = std::min(n, c1 * kChunk); i < end; ++i) {
       const gpu::Ray& r = rays[i];
       RTCRayHit rh{};
-      rh.ray = {r.origin.x,    r.origin.y,    r.origin.z,    r.origin.w, r.direction.x,
-                r.direction.y, r.direction.z, 0.0f,          r.direction.w, 0xffffffffu,
-                0,             0};
+      rh.ray = {r.origin.x,
+                r.origin.y,
+                r.origin.z,
+                r.origin.w,
+                r.direction.x,
+                r.direction.y,
+                r.direction.z,
+                0.0f,
+                r.direction.w,
+                0xffffffffu,
+                0,
+                0};
       rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
       rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
       rtcIntersect1(scene_, &ctx, &rh);
@@ -230,8 +238,7 @@ void EmbreeScene::occluded_frame(const gpu::View& view, std::vector<uint8_t>& oc
   });
 }
 
-void EmbreeScene::hits_frame(const gpu::View& view, uint32_t k,
-                             std::vector<gpu::Hit>& hits) const {
+void EmbreeScene::hits_frame(const gpu::View& view, uint32_t k, std::vector<gpu::Hit>& hits) const {
   if (!collect_) throw std::logic_error("hits_frame needs an EmbreeScene made with collect");
   if (k == 0) throw std::invalid_argument("hits_frame: k must be at least 1");
   const uint32_t w = view.size.x;

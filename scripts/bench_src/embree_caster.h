@@ -1,8 +1,8 @@
 // Embree 3 as a contender in scripts/bench: the mesh as one triangle geometry, and the
 // same primary rays vkpick casts (origin, unit direction, near/far clip as tnear/tfar),
-// or the same arbitrary rays, through rtcIntersect1 or coherent rtcIntersect8 packets of 4x2 pixels, rtcOccluded1,
-// or rtcIntersect1 with an intersection filter that collects the first K hits, on N
-// threads.
+// or the same arbitrary rays, through rtcIntersect1 or coherent rtcIntersect8 packets of 4x2
+// pixels, rtcOccluded1, or rtcIntersect1 with an intersection filter that collects the first K
+// hits, on N threads.
 #ifndef VKPICK_BENCH_EMBREE_CASTER_H
 #define VKPICK_BENCH_EMBREE_CASTER_H
 

@@ -27,7 +27,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string path = "/proc/self/fd/" + std::to_string(fd);
   try {
     const vkpick::CameraSpec cam = vkpick::load_camera_file(path);
-    const vkpick::CameraSpec again = vkpick::parse_camera(vkpick::camera_to_json(cam), "round trip");
+    const vkpick::CameraSpec again =
+        vkpick::parse_camera(vkpick::camera_to_json(cam), "round trip");
     if (again.width != cam.width || again.height != cam.height) std::abort();
     for (double tau : {0.0, 0.5 * cam.duration, cam.duration}) {
       try {

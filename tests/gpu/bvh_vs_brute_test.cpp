@@ -27,9 +27,9 @@ size_t expect_identical(const std::vector<gpu::Hit>& bvh, const std::vector<gpu:
     hits += brute[i].prim >= 0;
     if (!same_bits(bvh[i], brute[i]) && ++failures <= 10) {
       const gpu::Hit &g = bvh[i], &r = brute[i];
-      ADD_FAILURE() << what << ": ray " << i << ": bvh (t " << g.t << ", prim " << g.prim
-                    << ", a " << g.a << ", b " << g.b << ") vs brute (t " << r.t << ", prim "
-                    << r.prim << ", a " << r.a << ", b " << r.b << ")";
+      ADD_FAILURE() << what << ": ray " << i << ": bvh (t " << g.t << ", prim " << g.prim << ", a "
+                    << g.a << ", b " << g.b << ") vs brute (t " << r.t << ", prim " << r.prim
+                    << ", a " << r.a << ", b " << r.b << ")";
     }
   }
   EXPECT_EQ(failures, 0u) << what;

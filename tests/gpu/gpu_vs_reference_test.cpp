@@ -18,7 +18,8 @@ std::vector<gpu::Hit> gpu_frame(const std::vector<gpu::Triangle>& tris, const gp
   return hits;
 }
 
-std::vector<gpu::Hit> reference_frame(const std::vector<gpu::Triangle>& tris, const gpu::View& view) {
+std::vector<gpu::Hit> reference_frame(const std::vector<gpu::Triangle>& tris,
+                                      const gpu::View& view) {
   std::vector<gpu::Hit> hits(size_t(view.size.x) * view.size.y);
   reference_cast_frame(tris, view, hits);
   return hits;

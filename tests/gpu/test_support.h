@@ -77,7 +77,8 @@ class GpuHarness : public ::testing::Environment {
     if (const char* warm = VKPICK_TEST_DRIVER_CACHE_DIR; fs::is_directory(warm)) {
       std::error_code error;
       fs::copy(warm, fs::path(cache_) / "mesa_shader_cache_db", fs::copy_options::recursive, error);
-      ASSERT_FALSE(error) << "cannot copy the warm driver cache " << warm << ": " << error.message();
+      ASSERT_FALSE(error) << "cannot copy the warm driver cache " << warm << ": "
+                          << error.message();
     }
 #endif
     ASSERT_EQ(setenv("XDG_CACHE_HOME", cache_.c_str(), 1), 0);
@@ -140,8 +141,12 @@ inline CameraSpec look_at_camera(glm::vec3 eye, glm::vec3 at, uint32_t w, uint32
   cam.width = w;
   cam.height = h;
   const float half_height = half_width * float(h) / float(w);
-  cam.frustum = {-half_width * near_plane, half_width * near_plane, -half_height * near_plane,
-                 half_height * near_plane, near_plane, far_plane};
+  cam.frustum = {-half_width * near_plane,
+                 half_width * near_plane,
+                 -half_height * near_plane,
+                 half_height * near_plane,
+                 near_plane,
+                 far_plane};
   return cam;
 }
 
@@ -173,9 +178,9 @@ inline size_t expect_same_hits(const std::vector<gpu::Hit>& gpu_hits,
       ok = ok && std::isinf(g.t) && g.t > 0 && g.a == 0 && g.b == 0;
     }
     if (!ok && ++failures <= 10) {
-      ADD_FAILURE() << what << ": ray " << i << ": gpu (t " << g.t << ", prim " << g.prim
-                    << ", a " << g.a << ", b " << g.b << ") vs reference (t " << r.t
-                    << ", prim " << r.prim << ", a " << r.a << ", b " << r.b << ")";
+      ADD_FAILURE() << what << ": ray " << i << ": gpu (t " << g.t << ", prim " << g.prim << ", a "
+                    << g.a << ", b " << g.b << ") vs reference (t " << r.t << ", prim " << r.prim
+                    << ", a " << r.a << ", b " << r.b << ")";
     }
   }
   EXPECT_EQ(failures, 0u) << what;
@@ -203,8 +208,14 @@ inline Mesh random_soup(uint32_t seed, size_t count) {
                     d = c + 0.3f * scale * point();
     switch (rng() % 6) {
       case 0: add(a, b, d); break;
-      case 1: add(a, b, d); add(a, b, d); break;                    // coincident
-      case 2: add(a, b, d); add(a + 0.01f * point(), b, d); break;  // overlapping
+      case 1:
+        add(a, b, d);
+        add(a, b, d);
+        break;  // coincident
+      case 2:
+        add(a, b, d);
+        add(a + 0.01f * point(), b, d);
+        break;                                                                 // overlapping
       case 3: add(a, b, a + 1e-4f * (b - a) + glm::vec3(0, 1e-5f, 0)); break;  // sliver
       case 4: {  // axis-aligned: constant x, y or z
         const int axis = int(rng() % 3);
@@ -231,7 +242,9 @@ inline BuiltinScene scaled_soup(uint32_t seed, size_t count, float scale, uint32
 
 // The shared test meshes beside the checkout, or empty when they are absent (found as the
 // unit tests find them).
-inline std::filesystem::path shared_meshes() { return shared_meshes_dir(); }
+inline std::filesystem::path shared_meshes() {
+  return shared_meshes_dir();
+}
 
 // Every .obj file of the shared test meshes, sorted; empty when they are absent.
 inline std::vector<std::filesystem::path> shared_obj_files() {

@@ -22,7 +22,8 @@ namespace {
 
 using nlohmann::json;
 
-AnimationSampler sampler(Interpolation interp, std::vector<double> times, std::vector<glm::dvec4> values) {
+AnimationSampler sampler(Interpolation interp, std::vector<double> times,
+                         std::vector<glm::dvec4> values) {
   return {interp, std::move(times), std::move(values)};
 }
 
@@ -31,8 +32,10 @@ void expect_near4(const glm::dvec4& got, const glm::dvec4& want, double tol = 1e
 }
 
 TEST(Animation, StepHoldsTheKeyAtOrBefore) {
-  const auto s = sampler(Interpolation::step, {0, 1, 2}, {{1, 0, 0, 0}, {2, 0, 0, 0}, {3, 0, 0, 0}});
-  const std::pair<double, double> cases[] = {{-1, 1}, {0, 1}, {0.5, 1}, {1, 2}, {1.999, 2}, {2, 3}, {7, 3}};
+  const auto s =
+      sampler(Interpolation::step, {0, 1, 2}, {{1, 0, 0, 0}, {2, 0, 0, 0}, {3, 0, 0, 0}});
+  const std::pair<double, double> cases[] = {{-1, 1},    {0, 1}, {0.5, 1}, {1, 2},
+                                             {1.999, 2}, {2, 3}, {7, 3}};
   for (auto [tau, x] : cases) EXPECT_EQ(sample(s, AnimatedPath::translation, tau).x, x) << tau;
 }
 
@@ -76,8 +79,9 @@ TEST(Animation, CubicSplineHermite) {
   // (x only; the 9s are never used). At tau = 1: t = 0.5, h00 = 0.5, h10 = 0.125,
   // h01 = 0.5, h11 = -0.125: p = 0 + 2 (0.125)(1) + 0.5 (2) + 2 (-0.125)(3) = 0.5.
   // At tau = 0.5: t = 0.25: p = 2 (0.140625) + 0.15625 (2) + 2 (-0.046875)(3) = 0.3125.
-  const auto s = sampler(Interpolation::cubic_spline, {0, 2},
-                         {{9, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {3, 0, 0, 0}, {2, 0, 0, 0}, {9, 0, 0, 0}});
+  const auto s =
+      sampler(Interpolation::cubic_spline, {0, 2},
+              {{9, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {3, 0, 0, 0}, {2, 0, 0, 0}, {9, 0, 0, 0}});
   EXPECT_NEAR(sample(s, AnimatedPath::translation, 1).x, 0.5, 1e-15);
   EXPECT_NEAR(sample(s, AnimatedPath::translation, 0.5).x, 0.3125, 1e-15);
   // Outside the keys: the values, not the tangents.
@@ -89,8 +93,9 @@ TEST(Animation, CubicSplineHermite) {
 TEST(Animation, CubicSplineRotationIsNormalized) {
   // Zero tangents: p = h00 v0 + h01 v1, then normalized.
   const double h = std::sqrt(0.5);
-  const auto s = sampler(Interpolation::cubic_spline, {0, 1},
-                         {{0, 0, 0, 0}, {0, 0, 0, 1}, {0, 0, 0, 0}, {0, 0, 0, 0}, {0, 0, h, h}, {0, 0, 0, 0}});
+  const auto s =
+      sampler(Interpolation::cubic_spline, {0, 1},
+              {{0, 0, 0, 0}, {0, 0, 0, 1}, {0, 0, 0, 0}, {0, 0, 0, 0}, {0, 0, h, h}, {0, 0, 0, 0}});
   const glm::dvec4 q = sample(s, AnimatedPath::rotation, 0.5);
   // h00 = h01 = 0.5: (0, 0, h/2, (1 + h)/2), normalized.
   const glm::dvec4 raw(0, 0, h / 2, (1 + h) / 2);
@@ -102,25 +107,30 @@ TEST(Animation, CubicSplineRotationIsNormalized) {
 std::string nested_gltf(const std::string& interpolation = "LINEAR") {
   std::string bin;
   for (float f : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) put<float>(bin, f);  // positions
-  for (float f : {0.f, 2.f}) put<float>(bin, f);                                    // times
-  for (float f : {0.f, 0.f, 0.f, 4.f, 0.f, -2.f}) put<float>(bin, f);               // translations
+  for (float f : {0.f, 2.f}) put<float>(bin, f);                                     // times
+  for (float f : {0.f, 0.f, 0.f, 4.f, 0.f, -2.f}) put<float>(bin, f);                // translations
   json g = {
       {"asset", {{"version", "2.0"}}},
       {"scenes", {{{"nodes", {0}}}}},
-      {"nodes", {{{"name", "parent"}, {"children", {1}}, {"translation", {5, 0, 0}}},
-                 {{"name", "child"}, {"mesh", 0}, {"translation", {0, 1, 0}}}}},
+      {"nodes",
+       {{{"name", "parent"}, {"children", {1}}, {"translation", {5, 0, 0}}},
+        {{"name", "child"}, {"mesh", 0}, {"translation", {0, 1, 0}}}}},
       {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
       {"animations",
        {{{"name", "slide"},
          {"samplers", {{{"input", 1}, {"output", 2}, {"interpolation", interpolation}}}},
          {"channels", {{{"sampler", 0}, {"target", {{"node", 0}, {"path", "translation"}}}}}}}}},
-      {"accessors", {{{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"}},
-                     {{"bufferView", 1}, {"componentType", 5126}, {"count", 2}, {"type", "SCALAR"}},
-                     {{"bufferView", 2}, {"componentType", 5126}, {"count", 2}, {"type", "VEC3"}}}},
-      {"bufferViews", {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
-                       {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 8}},
-                       {{"buffer", 0}, {"byteOffset", 44}, {"byteLength", 24}}}},
-      {"buffers", {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + base64(bin)}}}}};
+      {"accessors",
+       {{{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"}},
+        {{"bufferView", 1}, {"componentType", 5126}, {"count", 2}, {"type", "SCALAR"}},
+        {{"bufferView", 2}, {"componentType", 5126}, {"count", 2}, {"type", "VEC3"}}}},
+      {"bufferViews",
+       {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
+        {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 8}},
+        {{"buffer", 0}, {"byteOffset", 44}, {"byteLength", 24}}}},
+      {"buffers",
+       {{{"byteLength", bin.size()},
+         {"uri", "data:application/octet-stream;base64," + base64(bin)}}}}};
   return g.dump();
 }
 
@@ -143,7 +153,8 @@ TEST(SceneGraph, AnimatedParentMovesItsStaticChild) {
   EXPECT_EQ(moving[1].world, glm::translate(glm::dmat4(1.0), glm::dvec3(4, 1, -2)));
   // No animation: the rest pose, which is what parse_gltf reads (the same bytes).
   const AnimatedScene rest(std::make_shared<const SceneGraph>(g), std::nullopt);
-  EXPECT_EQ(mesh_hash(rest.mesh_at(1.0)), mesh_hash(parse_gltf(nested_gltf(), "nested.gltf", false, "")));
+  EXPECT_EQ(mesh_hash(rest.mesh_at(1.0)),
+            mesh_hash(parse_gltf(nested_gltf(), "nested.gltf", false, "")));
   EXPECT_EQ(rest.mesh_at(0).vertices[0], glm::vec3(5, 1, 0));
   EXPECT_FALSE(rest.moves());
 }
@@ -156,7 +167,8 @@ TEST(SceneGraph, ChooseAnimation) {
   EXPECT_EQ(choose_animation(g, "none"), std::nullopt);
   std::string msg = error_of<InputError>([&] { (void)choose_animation(g, "1"); });
   EXPECT_NE(msg.find("nested.gltf: --animation 1 does not exist (it has 1: 0 'slide'; or none)"),
-            std::string::npos) << msg;
+            std::string::npos)
+      << msg;
   msg = error_of<InputError>([&] { (void)choose_animation(g, "walk"); });
   EXPECT_NE(msg.find("no animation named 'walk'"), std::string::npos) << msg;
 }
@@ -164,7 +176,9 @@ TEST(SceneGraph, ChooseAnimation) {
 TEST(SceneGraph, RefusesBadInterpolation) {
   const std::string msg = error_of<InputError>(
       [] { (void)parse_gltf_scene(nested_gltf("SMOOTH"), "n.gltf", false, ""); });
-  EXPECT_NE(msg.find("n.gltf: animation 0 'slide' sampler 0: interpolation 'SMOOTH'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("n.gltf: animation 0 'slide' sampler 0: interpolation 'SMOOTH'"),
+            std::string::npos)
+      << msg;
 }
 
 TEST(SceneGraph, CubicSplineNeedsThreeValuesAKey) {

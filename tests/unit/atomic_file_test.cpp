@@ -21,7 +21,9 @@ std::string contents(const fs::path& p) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-int open_dir(const std::string& dir) { return ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); }
+int open_dir(const std::string& dir) {
+  return ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+}
 
 TEST(AtomicFile, PathAppearsOnlyOnCommit) {
   test::TempFile old("out.txt", "old");
@@ -50,7 +52,8 @@ TEST(AtomicFile, FailuresNameTheStep) {
   } catch (const AtomicFileError& e) {
     EXPECT_EQ(e.step, AtomicFileError::Step::create);
     EXPECT_EQ(e.error, ENOENT);
-    EXPECT_EQ(std::string(e.what()).rfind("cannot write /nonexistent-vkpick-dir/x.npy.tmp.", 0), 0u);
+    EXPECT_EQ(std::string(e.what()).rfind("cannot write /nonexistent-vkpick-dir/x.npy.tmp.", 0),
+              0u);
   }
 }
 

@@ -57,15 +57,17 @@ TEST(BuiltinScenes, Tri) {
 TEST(BuiltinScenes, SpecsNameBuiltinsOnlyByTheirPrefix) {
   EXPECT_TRUE(is_builtin_spec("builtin:tri"));
   EXPECT_TRUE(is_builtin_spec("builtin:spheres?n=2"));
-  EXPECT_TRUE(is_builtin_spec("builtin:"));  // a builtin spec naming no scene: make_builtin refuses it
+  EXPECT_TRUE(
+      is_builtin_spec("builtin:"));  // a builtin spec naming no scene: make_builtin refuses it
   EXPECT_FALSE(is_builtin_spec("tri"));
   EXPECT_FALSE(is_builtin_spec("builtin"));
   EXPECT_FALSE(is_builtin_spec("meshes/builtin:tri.obj"));
   EXPECT_FALSE(is_builtin_spec("Builtin:tri"));
   // Through load_mesh, the spec is the scene; a file of that name is never looked for.
   EXPECT_EQ(load_mesh("builtin:spheres?n=2").source, "builtin:spheres?n=2");
-  EXPECT_NE(error_of<InputError>([] { (void)load_mesh("builtin:"); }).find("unknown builtin scene ''"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of<InputError>([] { (void)load_mesh("builtin:"); }).find("unknown builtin scene ''"),
+      std::string::npos);
 }
 
 TEST(BuiltinScenes, RoomHasNamedObjects) {
@@ -74,8 +76,8 @@ TEST(BuiltinScenes, RoomHasNamedObjects) {
   // floor and ceiling 8 x 10 quads, back and front walls 8 x 3, side walls 10 x 3, a
   // table of 5 boxes, a box, and a UV sphere of 24 segments and 16 rings.
   EXPECT_EQ(m.triangles.size(), 160u + 160 + 48 + 48 + 60 + 60 + 60 + 12 + (2 * 24 * 15));
-  for (const char* name : {"floor", "ceiling", "wall_back", "wall_front", "wall_left",
-                           "wall_right", "table", "box", "sphere"})
+  for (const char* name : {"floor", "ceiling", "wall_back", "wall_front", "wall_left", "wall_right",
+                           "table", "box", "sphere"})
     EXPECT_NE(std::find(m.object_names.begin(), m.object_names.end(), name), m.object_names.end())
         << name;
   // Every object owns triangles.
@@ -150,13 +152,14 @@ TEST(BuiltinScenes, Deterministic) {
     EXPECT_EQ(mesh_hash(a.mesh), mesh_hash(b.mesh)) << name;
     EXPECT_EQ(camera_to_json(a.camera), camera_to_json(b.camera)) << name;
   }
-  EXPECT_NE(mesh_hash(make_builtin("spheres?n=17").mesh), mesh_hash(make_builtin("spheres?n=16").mesh));
+  EXPECT_NE(mesh_hash(make_builtin("spheres?n=17").mesh),
+            mesh_hash(make_builtin("spheres?n=16").mesh));
 }
 
 TEST(BuiltinScenes, BadNamesAndParameters) {
-  for (const char* bad : {"rooms", "", "spheres?n=0", "spheres?n=100001", "spheres?n=abc",
-                          "spheres?n=", "spheres?n=-3", "spheres?m=3", "spheres?n=2&x=1",
-                          "room?n=2", "tri?"}) {
+  for (const char* bad :
+       {"rooms", "", "spheres?n=0", "spheres?n=100001", "spheres?n=abc",
+        "spheres?n=", "spheres?n=-3", "spheres?m=3", "spheres?n=2&x=1", "room?n=2", "tri?"}) {
     std::string msg = error_of<InputError>([&] { make_builtin(bad); });
     EXPECT_NE(msg.find("room"), std::string::npos) << bad << ": " << msg;
     EXPECT_NE(msg.find("spheres"), std::string::npos) << bad << ": " << msg;

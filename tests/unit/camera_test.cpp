@@ -24,14 +24,18 @@ json frustum_json(double l, double r, double b, double t, double n, double f) {
 }
 
 json static_camera(json eye, json at) {
-  return {{"eye", eye}, {"at", at}, {"width", 64}, {"height", 48},
+  return {{"eye", eye},
+          {"at", at},
+          {"width", 64},
+          {"height", 48},
           {"frustum", frustum_json(-1, 1, -0.75, 0.75, 1, 100)}};
 }
 
 json animated_camera() {
-  return {{"o0", {0, 0, 4}}, {"o1", {4, 0, 4}}, {"a0", {0, 0, 0}}, {"a1", {4, 0, 0}},
-          {"duration", 2.0}, {"up", {0, 1, 0}}, {"width", 64},     {"height", 48},
-          {"frustum", frustum_json(-1, 1, -0.75, 0.75, 1, 100)}};
+  return {
+      {"o0", {0, 0, 4}}, {"o1", {4, 0, 4}}, {"a0", {0, 0, 0}},
+      {"a1", {4, 0, 0}}, {"duration", 2.0}, {"up", {0, 1, 0}},
+      {"width", 64},     {"height", 48},    {"frustum", frustum_json(-1, 1, -0.75, 0.75, 1, 100)}};
 }
 
 ViewFrame static_frame(json eye, json at, json up = nullptr) {
@@ -204,8 +208,9 @@ TEST(CameraAnimation, UpParallelToViewThrowsNamingTau) {
   std::string msg = error_of<InputError>([&] { view_frame_at(c, 2.0); });
   EXPECT_NE(msg.find("tau=2"), std::string::npos) << msg;
   EXPECT_NE(msg.find("parallel"), std::string::npos) << msg;
-  msg = error_of<InputError>(
-      [&] { view_frame_at(parse_camera(static_camera({0, -2, 0}, {0, 0, 0}), "t"), 0.0); });
+  msg = error_of<InputError>([&] {
+    view_frame_at(parse_camera(static_camera({0, -2, 0}, {0, 0, 0}), "t"), 0.0);
+  });
   EXPECT_NE(msg.find("parallel"), std::string::npos) << msg;
 }
 
@@ -296,7 +301,13 @@ TEST(CameraJson, Errors) {
       {"missing duration", without(a, "duration"), "duration"},
       {"missing at", without(s, "at"), "at"},
       {"missing frustum", without(a, "frustum"), "frustum"},
-      {"missing frustum.f", [&] { json j = a; j["frustum"].erase("f"); return j; }(), "frustum.f"},
+      {"missing frustum.f",
+       [&] {
+         json j = a;
+         j["frustum"].erase("f");
+         return j;
+       }(),
+       "frustum.f"},
       {"missing far", without(fovy, "far"), "far"},
       {"near without fovy", with(without(fovy, "fovy_deg"), "near", 0.1), "fovy_deg"},
       {"both frustum and fovy", with(a, "fovy_deg", 60.0), "not both"},
@@ -493,7 +504,8 @@ TEST(DefaultCamera, FramesTheBoundingSphereFromPlusZ) {
 }
 
 TEST(DefaultCamera, ReadsBackFromItsCameraFile) {
-  const CameraSpec c = default_camera(mesh_of({{0.1f, 0.2f, 0.3f}, {1.7f, -3.1f, 0.9f}, {-2.3f, 0.4f, 5.5f}}));
+  const CameraSpec c =
+      default_camera(mesh_of({{0.1f, 0.2f, 0.3f}, {1.7f, -3.1f, 0.9f}, {-2.3f, 0.4f, 5.5f}}));
   const CameraSpec back = parse_camera(camera_to_json(c), "back.json");
   expect_same_camera(back, c);
   EXPECT_EQ(camera_to_json(back), camera_to_json(c));

@@ -28,9 +28,17 @@ struct PolygonMesh {
 // not exact decimals, so float rounding in a reader shows.
 inline PolygonMesh reference_polygons() {
   PolygonMesh p;
-  p.vertices = {{0, 0, 0},    {1, 0, 0},    {1, 1, 0},     {0, 1, 0},
-                {0, 0, 1},    {1, 0, 1},    {1, 1, 1},     {0, 1, 1},
-                {0.5f, 1.5f, 0.5f}, {0.1f, -3.3f, 1e5f}, {-2.75e-7f, 123456.79f, -0.3f}};
+  p.vertices = {{0, 0, 0},
+                {1, 0, 0},
+                {1, 1, 0},
+                {0, 1, 0},
+                {0, 0, 1},
+                {1, 0, 1},
+                {1, 1, 1},
+                {0, 1, 1},
+                {0.5f, 1.5f, 0.5f},
+                {0.1f, -3.3f, 1e5f},
+                {-2.75e-7f, 123456.79f, -0.3f}};
   p.faces = {{0, 1, 2, 3}, {4, 5, 6, 7}, {2, 3, 8}, {0, 1, 5, 9, 4}, {6, 7, 8}, {10, 8, 9}};
   return p;
 }
@@ -48,7 +56,8 @@ inline std::vector<Tri> fan_triangles(const PolygonMesh& p) {
 
 inline std::vector<Tri> mesh_triangles(const Mesh& m) {
   std::vector<Tri> out;
-  for (const auto& t : m.triangles) out.push_back({m.vertices[t.x], m.vertices[t.y], m.vertices[t.z]});
+  for (const auto& t : m.triangles)
+    out.push_back({m.vertices[t.x], m.vertices[t.y], m.vertices[t.z]});
   return out;
 }
 
@@ -59,7 +68,8 @@ inline void expect_same_triangles(const Mesh& m, const std::vector<Tri>& want) {
   for (std::size_t i = 0; i < got.size(); ++i)
     for (int k = 0; k < 3; ++k)
       for (int c = 0; c < 3; ++c)
-        EXPECT_EQ(std::bit_cast<std::uint32_t>(got[i][k][c]), std::bit_cast<std::uint32_t>(want[i][k][c]))
+        EXPECT_EQ(std::bit_cast<std::uint32_t>(got[i][k][c]),
+                  std::bit_cast<std::uint32_t>(want[i][k][c]))
             << "triangle " << i << " corner " << k << " axis " << c << ": " << got[i][k][c]
             << " vs " << want[i][k][c];
   EXPECT_EQ(m.triangle_object.size(), m.triangles.size());

@@ -24,7 +24,7 @@ using nlohmann::json;
 struct Written {
   json gltf;
   std::string bin;
-  std::vector<Tri> want;       // expected triangles, traversal order
+  std::vector<Tri> want;  // expected triangles, traversal order
   std::vector<std::string> objects;
   std::vector<std::uint32_t> triangle_object;
 };
@@ -64,7 +64,8 @@ Written write_scene() {
     return static_cast<int>(views.size() - 1);
   };
   auto add_accessor = [&](int view, int component, std::size_t count, const char* type) {
-    accessors.push_back({{"bufferView", view}, {"componentType", component}, {"count", count}, {"type", type}});
+    accessors.push_back(
+        {{"bufferView", view}, {"componentType", component}, {"count", count}, {"type", type}});
     return static_cast<int>(accessors.size() - 1);
   };
   auto positions = [&](const std::vector<glm::vec3>& vs, int stride) {
@@ -78,9 +79,12 @@ Written write_scene() {
   auto indices = [&](int component) {
     std::string b;
     for (std::uint32_t i : idx) {
-      if (component == 5121) put<std::uint8_t>(b, static_cast<std::uint8_t>(i));
-      else if (component == 5123) put<std::uint16_t>(b, static_cast<std::uint16_t>(i));
-      else put<std::uint32_t>(b, i);
+      if (component == 5121)
+        put<std::uint8_t>(b, static_cast<std::uint8_t>(i));
+      else if (component == 5123)
+        put<std::uint16_t>(b, static_cast<std::uint16_t>(i));
+      else
+        put<std::uint32_t>(b, i);
     }
     return add_accessor(add_view(b, 0), component, idx.size(), "SCALAR");
   };
@@ -90,19 +94,28 @@ Written write_scene() {
   const int pos_a = positions(p.vertices, 0);
   const int pos_strided = positions(p.vertices, 16);
   const int pos_soup = positions(soup, 0);
-  const json mesh0 = {{"name", "first mesh"},
-                      {"primitives", {{{"attributes", {{"POSITION", pos_a}}}, {"indices", indices(5123)}, {"mode", 4}},
-                                      {{"attributes", {{"POSITION", pos_soup}}}}}}};
-  const json mesh1 = {{"name", "meshname"},
-                      {"primitives", {{{"attributes", {{"POSITION", pos_strided}}}, {"indices", indices(5125)}}}}};
-  const json mesh2 = {{"primitives", {{{"attributes", {{"POSITION", pos_a}}}, {"mode", 1}},
-                                      {{"attributes", {{"POSITION", pos_a}}}, {"indices", indices(5121)}}}}};
+  const json mesh0 = {
+      {"name", "first mesh"},
+      {"primitives",
+       {{{"attributes", {{"POSITION", pos_a}}}, {"indices", indices(5123)}, {"mode", 4}},
+        {{"attributes", {{"POSITION", pos_soup}}}}}}};
+  const json mesh1 = {
+      {"name", "meshname"},
+      {"primitives", {{{"attributes", {{"POSITION", pos_strided}}}, {"indices", indices(5125)}}}}};
+  const json mesh2 = {{"primitives",
+                       {{{"attributes", {{"POSITION", pos_a}}}, {"mode", 1}},
+                        {{"attributes", {{"POSITION", pos_a}}}, {"indices", indices(5121)}}}}};
   const double s = std::sqrt(0.5);
   json nodes = json::array();
   nodes.push_back({{"name", "root"}, {"translation", {1, 2, 3}}, {"children", {1, 2}}});
   nodes.push_back({{"name", "scaled"}, {"scale", {2, 2, 2}}, {"mesh", 0}});
-  nodes.push_back({{"mesh", 1}, {"matrix", {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 10, 0, 0, 1}}, {"children", {3}}});
-  nodes.push_back({{"mesh", 2}, {"rotation", {0, 0, s, s}}, {"translation", {0, 0.5, 0}}, {"scale", {1, 3, 1}}});
+  nodes.push_back({{"mesh", 1},
+                   {"matrix", {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 10, 0, 0, 1}},
+                   {"children", {3}}});
+  nodes.push_back({{"mesh", 2},
+                   {"rotation", {0, 0, s, s}},
+                   {"translation", {0, 0.5, 0}},
+                   {"scale", {1, 3, 1}}});
   nodes.push_back({{"name", "not in the scene"}, {"mesh", 0}});
   w.gltf = {{"asset", {{"version", "2.0"}, {"generator", "vkpick tests"}}},
             {"scene", 0},
@@ -117,7 +130,8 @@ Written write_scene() {
   const glm::dmat4 scaled = root * glm::scale(glm::dmat4(1.0), glm::dvec3(2, 2, 2));
   const glm::dmat4 n2 = root * glm::translate(glm::dmat4(1.0), glm::dvec3(10, 0, 0));
   const glm::dmat4 n3 = n2 * glm::translate(glm::dmat4(1.0), glm::dvec3(0, 0.5, 0)) *
-                        glm::mat4_cast(glm::dquat(s, 0, 0, s)) * glm::scale(glm::dmat4(1.0), glm::dvec3(1, 3, 1));
+                        glm::mat4_cast(glm::dquat(s, 0, 0, s)) *
+                        glm::scale(glm::dmat4(1.0), glm::dvec3(1, 3, 1));
   auto append = [&](const std::vector<Tri>& tris, std::uint32_t object) {
     w.want.insert(w.want.end(), tris.begin(), tris.end());
     w.triangle_object.insert(w.triangle_object.end(), tris.size(), object);
@@ -269,7 +283,8 @@ TEST(GltfFormat, Refusals) {
       parse_gltf(w.gltf.dump(), "bad.gltf", false, "");
       ADD_FAILURE() << "accepted";
     } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find("bad.gltf: invalid glTF"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("bad.gltf: invalid glTF"), std::string::npos)
+          << e.what();
     }
   }
   {

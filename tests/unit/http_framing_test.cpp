@@ -1,4 +1,5 @@
-// The HTTP framing rules (service/transport/http_framing.h) against RFC 9112 section 6, case by case.
+// The HTTP framing rules (service/transport/http_framing.h) against RFC 9112 section 6, case by
+// case.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -10,7 +11,8 @@ namespace {
 
 const FramingLimits kLimits{1000};
 
-FramingVerdict check(const HeaderFields& h, const char* method = "POST", const char* version = "HTTP/1.1") {
+FramingVerdict check(const HeaderFields& h, const char* method = "POST",
+                     const char* version = "HTTP/1.1") {
   return check_framing(method, version, h, kLimits);
 }
 
@@ -37,8 +39,10 @@ TEST(HttpFraming, ChunkedAloneIsFine) {
 }
 
 TEST(HttpFraming, DuplicateOrConflictingContentLengthIs400) {
-  expect_refused(check({{"Content-Length", "5"}, {"Content-Length", "5"}}), 400, "more than one Content-Length");
-  expect_refused(check({{"Content-Length", "5"}, {"content-length", "6"}}), 400, "more than one Content-Length");
+  expect_refused(check({{"Content-Length", "5"}, {"Content-Length", "5"}}), 400,
+                 "more than one Content-Length");
+  expect_refused(check({{"Content-Length", "5"}, {"content-length", "6"}}), 400,
+                 "more than one Content-Length");
   expect_refused(check({{"Content-Length", "5, 5"}}), 400, "not a decimal number");
   expect_refused(check({{"Content-Length", "5,6"}}), 400, "not a decimal number");
 }
@@ -69,11 +73,13 @@ TEST(HttpFraming, TransferEncodingWithContentLengthIs400) {
 
 TEST(HttpFraming, ChunkedNotFinalIs400UnknownCodingIs501) {
   expect_refused(check({{"Transfer-Encoding", "gzip"}}), 400, "final coding is not chunked");
-  expect_refused(check({{"Transfer-Encoding", "chunked, gzip"}}), 400, "final coding is not chunked");
+  expect_refused(check({{"Transfer-Encoding", "chunked, gzip"}}), 400,
+                 "final coding is not chunked");
   expect_refused(check({{"Transfer-Encoding", "chunked;x=1"}}), 400, "final coding is not chunked");
   expect_refused(check({{"Transfer-Encoding", ""}}), 400, "final coding is not chunked");
   expect_refused(check({{"Transfer-Encoding", "chunked, chunked"}}), 400, "more than once");
-  expect_refused(check({{"Transfer-Encoding", "chunked"}, {"Transfer-Encoding", "chunked"}}), 400, "more than once");
+  expect_refused(check({{"Transfer-Encoding", "chunked"}, {"Transfer-Encoding", "chunked"}}), 400,
+                 "more than once");
   expect_refused(check({{"Transfer-Encoding", "gzip, chunked"}}), 501, "'gzip' is not supported");
   expect_refused(check({{"Transfer-Encoding", "identity"}, {"Transfer-Encoding", "chunked"}}), 501,
                  "'identity' is not supported");
@@ -106,7 +112,8 @@ TEST(HttpFraming, TooManyOrTooLargeHeaderFieldsAre431) {
 
 TEST(HttpFraming, MethodsWhoseBodyHttplibReads) {
   for (const char* m : {"POST", "PUT", "PATCH", "DELETE"}) EXPECT_TRUE(method_reads_body(m)) << m;
-  for (const char* m : {"GET", "HEAD", "OPTIONS", "TRACE", "CONNECT", "post"}) EXPECT_FALSE(method_reads_body(m)) << m;
+  for (const char* m : {"GET", "HEAD", "OPTIONS", "TRACE", "CONNECT", "post"})
+    EXPECT_FALSE(method_reads_body(m)) << m;
 }
 
 }  // namespace

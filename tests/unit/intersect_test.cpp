@@ -78,9 +78,9 @@ TEST(Intersect, Misses) {
 }
 
 TEST(Intersect, RayParallelToThePlane) {
-  EXPECT_FALSE(isect({0.2f, 0.2f, -2}, {1, 0, 0}, A0, A1, A2).hit);    // in the plane
-  EXPECT_FALSE(isect({-1, 0.2f, -2}, {1, 0.1f, 0}, A0, A1, A2).hit);   // in the plane, crossing
-  EXPECT_FALSE(isect({0.2f, 0.2f, -1}, {1, 0, 0}, A0, A1, A2).hit);    // above the plane
+  EXPECT_FALSE(isect({0.2f, 0.2f, -2}, {1, 0, 0}, A0, A1, A2).hit);   // in the plane
+  EXPECT_FALSE(isect({-1, 0.2f, -2}, {1, 0.1f, 0}, A0, A1, A2).hit);  // in the plane, crossing
+  EXPECT_FALSE(isect({0.2f, 0.2f, -1}, {1, 0, 0}, A0, A1, A2).hit);   // above the plane
 }
 
 TEST(Intersect, TriangleBehindTheEye) {
@@ -92,12 +92,12 @@ TEST(Intersect, TriangleBehindTheEye) {
 
 TEST(Intersect, ExactlyOnAnEdgeOrAVertex) {
   const vec3 p0{0, 0, -1}, p1{1, 0, -1}, p2{0, 1, -1};
-  expect_hit(isect({0.5f, 0, 0}, {0, 0, -1}, p0, p1, p2), 1, 0.5f, 0);      // edge v0 v1
-  expect_hit(isect({0, 0.5f, 0}, {0, 0, -1}, p0, p1, p2), 1, 0, 0.5f);      // edge v0 v2
+  expect_hit(isect({0.5f, 0, 0}, {0, 0, -1}, p0, p1, p2), 1, 0.5f, 0);        // edge v0 v1
+  expect_hit(isect({0, 0.5f, 0}, {0, 0, -1}, p0, p1, p2), 1, 0, 0.5f);        // edge v0 v2
   expect_hit(isect({0.5f, 0.5f, 0}, {0, 0, -1}, p0, p1, p2), 1, 0.5f, 0.5f);  // edge v1 v2
-  expect_hit(isect({0, 0, 0}, {0, 0, -1}, p0, p1, p2), 1, 0, 0);  // vertex v0
-  expect_hit(isect({1, 0, 0}, {0, 0, -1}, p0, p1, p2), 1, 1, 0);  // vertex v1
-  expect_hit(isect({0, 1, 0}, {0, 0, -1}, p0, p1, p2), 1, 0, 1);  // vertex v2
+  expect_hit(isect({0, 0, 0}, {0, 0, -1}, p0, p1, p2), 1, 0, 0);              // vertex v0
+  expect_hit(isect({1, 0, 0}, {0, 0, -1}, p0, p1, p2), 1, 1, 0);              // vertex v1
+  expect_hit(isect({0, 1, 0}, {0, 0, -1}, p0, p1, p2), 1, 0, 1);              // vertex v2
 }
 
 TEST(Intersect, SharedDiagonalHitsBothHalvesOfASquare) {
@@ -146,7 +146,7 @@ TEST(Intersect, NearAndFarClipThroughTheReference) {
   const auto tris = to_gpu_triangles(m);
   const vec3 o{0, 0, 0}, d{0, 0, -1};
   EXPECT_EQ(reference_nearest(tris, o, d, 1, 1, 10).prim, 0);
-  EXPECT_EQ(reference_nearest(tris, o, d, 1, 2, 10).prim, 0);  // n exactly at the hit
+  EXPECT_EQ(reference_nearest(tris, o, d, 1, 2, 10).prim, 0);     // n exactly at the hit
   EXPECT_EQ(reference_nearest(tris, o, d, 1, 2.5f, 10).prim, 1);  // the near one is clipped
   EXPECT_EQ(reference_nearest(tris, o, d, 1, 2.5f, 5).prim, 1);   // f exactly at the hit
   EXPECT_EQ(reference_nearest(tris, o, d, 1, 2.5f, 4.9f).prim, -1);
@@ -174,8 +174,8 @@ TEST(Intersect, ZeroAreaTrianglesNeverHit) {
   Mesh m;
   // 0: collinear, 1: a repeated vertex, 2: a real triangle behind both, 3: very thin but
   // with a non-zero float cross product, off the ray.
-  m.vertices = {{-1, -1, -1}, {0, 0, -1}, {1, 1, -1}, {-2, -2, -4}, {2, -2, -4}, {0, 2, -4},
-                {5, 0, -2}, {6, 0, -2}, {7, 1e-30f, -2}};
+  m.vertices = {{-1, -1, -1}, {0, 0, -1}, {1, 1, -1}, {-2, -2, -4},   {2, -2, -4},
+                {0, 2, -4},   {5, 0, -2}, {6, 0, -2}, {7, 1e-30f, -2}};
   m.triangles = {{0, 1, 2}, {0, 0, 2}, {3, 4, 5}, {6, 7, 8}};
   const auto tris = to_gpu_triangles(m);
   EXPECT_EQ(tris[0].v0.w, 0.0f);

@@ -20,7 +20,9 @@ JsonInputError refusal(const std::string& text) {
   return JsonInputError(Kind::not_json, "", "");
 }
 
-std::string nested(std::size_t depth) { return std::string(depth, '[') + std::string(depth, ']'); }
+std::string nested(std::size_t depth) {
+  return std::string(depth, '[') + std::string(depth, ']');
+}
 
 TEST(JsonNesting, CountsArraysAndObjectsNotStrings) {
   EXPECT_EQ(json_nesting("1"), 0u);
@@ -37,11 +39,14 @@ TEST(JsonInput, NestingLimitIsInclusive) {
 }
 
 TEST(JsonInput, RefusesWhatIsNotStrictJson) {
-  for (const std::string text : {"{nope", "[1, NaN]", "[Infinity]", "[1] // c", "\"\xff\"", "{\"a\": 1,}"}) {
+  for (const std::string text :
+       {"{nope", "[1, NaN]", "[Infinity]", "[1] // c", "\"\xff\"", "{\"a\": 1,}"}) {
     const JsonInputError e = refusal(text);
     EXPECT_EQ(e.kind, Kind::not_json) << text;
-    EXPECT_EQ(e.detail.rfind("parse error", 0), 0u) << e.detail;  // the "[json.exception...] " tag is gone
-    EXPECT_NE(std::string(e.what()).find("[json.exception.parse_error"), std::string::npos) << e.what();
+    EXPECT_EQ(e.detail.rfind("parse error", 0), 0u)
+        << e.detail;  // the "[json.exception...] " tag is gone
+    EXPECT_NE(std::string(e.what()).find("[json.exception.parse_error"), std::string::npos)
+        << e.what();
   }
   const JsonInputError e = refusal("[1e400]");
   EXPECT_EQ(e.kind, Kind::number_range);

@@ -119,7 +119,8 @@ TEST(MeshValidate, Errors) {
   m = small_mesh();
   m.triangles.clear();
   m.triangle_object.clear();
-  EXPECT_NE(error_of<InputError>([&] { validate_mesh(m); }).find("no triangles"), std::string::npos);
+  EXPECT_NE(error_of<InputError>([&] { validate_mesh(m); }).find("no triangles"),
+            std::string::npos);
 }
 
 TEST(MeshBuilder, NumbersObjectsByFirstUseAndTriangulatesFans) {
@@ -137,7 +138,8 @@ TEST(MeshBuilder, NumbersObjectsByFirstUseAndTriangulatesFans) {
   const Mesh m = std::move(b).finish();
   EXPECT_EQ(m.source, "built");
   EXPECT_EQ(m.object_names, (std::vector<std::string>{"first", "second"}));
-  EXPECT_EQ(m.triangles, (std::vector<glm::uvec3>{{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {4, 3, 2}, {1, 2, 3}}));
+  EXPECT_EQ(m.triangles,
+            (std::vector<glm::uvec3>{{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {4, 3, 2}, {1, 2, 3}}));
   EXPECT_EQ(m.triangle_object, (std::vector<std::uint32_t>{0, 0, 0, 1, 0}));
 }
 

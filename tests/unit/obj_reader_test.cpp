@@ -60,18 +60,18 @@ TEST(ObjReader, FaceTokenForms) {
 
 TEST(ObjReader, ObjectsAndGroups) {
   Mesh m = parse_obj(std::string(kSquare) +
-                         "f 1 2 3\n"          // tri 0: before any name -> default (0)
+                         "f 1 2 3\n"  // tri 0: before any name -> default (0)
                          "o table\n"
-                         "f 1 2 3 4\n"        // tris 1, 2: table (1)
-                         "g floor tiles\n"    // the first name token
-                         "f 1 2 3\n"          // tri 3: floor (2)
+                         "f 1 2 3 4\n"      // tris 1, 2: table (1)
+                         "g floor tiles\n"  // the first name token
+                         "f 1 2 3\n"        // tri 3: floor (2)
                          "o table\n"
-                         "f 2 3 4\n"          // tri 4: table again (1)
+                         "f 2 3 4\n"  // tri 4: table again (1)
                          "g\n"
-                         "f 1 3 4\n"          // tri 5: default again (0)
-                         "g empty\n"          // never gets a triangle, so no id
+                         "f 1 3 4\n"  // tri 5: default again (0)
+                         "g empty\n"  // never gets a triangle, so no id
                          "g lamp\n"
-                         "f 1 2 4\n",         // tri 6: lamp (3)
+                         "f 1 2 4\n",  // tri 6: lamp (3)
                      "o.obj");
   EXPECT_EQ(m.object_names, (std::vector<std::string>{"default", "table", "floor", "lamp"}));
   EXPECT_EQ(m.triangle_object, (std::vector<std::uint32_t>{0, 1, 1, 2, 1, 0, 3}));
@@ -90,9 +90,9 @@ TEST(ObjReader, IgnoredStatementsCommentsAndWhitespace) {
       "\n"
       "   \t\n"
       "v\t0 0 0   # trailing comment\n"
-      "v  +1.5 0 0 1.0\n"           // leading '+' and an ignored w
-      "v 0 1e-2 0 0.5 0.5 0.5\n"    // x y z r g b
-      "v 1e-50 0 -0\n"              // underflow reads as zero
+      "v  +1.5 0 0 1.0\n"         // leading '+' and an ignored w
+      "v 0 1e-2 0 0.5 0.5 0.5\n"  // x y z r g b
+      "v 1e-50 0 -0\n"            // underflow reads as zero
       "vt 0.5 0.5\nvn 0 0 1\nvp 0.1\n"
       "s off\ns 1\nusemtl red\n"
       "l 1 2\np 1\n"
@@ -193,9 +193,21 @@ struct RealMesh {
 
 TEST(ObjReader, RealMeshCounts) {
   const RealMesh meshes[] = {
-      {"stanford-bunny.obj", 35947, 69451, {-0.09469f, 0.032987f, -0.061874f}, {0.061009f, 0.187321f, 0.0588f}},
-      {"armadillo-50k.obj", 25002, 50000, {-63.5005f, -54.2017f, -57.7042f}, {63.5176f, 97.1075f, 57.7187f}},
-      {"spot_triangulated.obj", 2930, 5856, {-0.471552f, -0.736784f, -0.668909f}, {0.471552f, 0.953646f, 1.049f}},
+      {"stanford-bunny.obj",
+       35947,
+       69451,
+       {-0.09469f, 0.032987f, -0.061874f},
+       {0.061009f, 0.187321f, 0.0588f}},
+      {"armadillo-50k.obj",
+       25002,
+       50000,
+       {-63.5005f, -54.2017f, -57.7042f},
+       {63.5176f, 97.1075f, 57.7187f}},
+      {"spot_triangulated.obj",
+       2930,
+       5856,
+       {-0.471552f, -0.736784f, -0.668909f},
+       {0.471552f, 0.953646f, 1.049f}},
       {"teapot.obj", 3644, 6320, {-3, 0, -2}, {3.434f, 3.15f, 2}},
       {"suzanne.obj", 507, 968, {-3.86125f, 0.267311f, 3.25233f}, {-1.12688f, 2.23606f, 4.95545f}},
       {"CornellBox-Sphere.obj", 1116, 2188, {-1.02f, 0, -1.04f}, {1, 1.59f, 0.99f}},
@@ -230,9 +242,8 @@ TEST(ObjReader, CornellBoxObjectsFollowTheFile) {
   // The file names each box after its faces ("g shortBox" follows the short box), so the
   // short box's 6 quads land in leftWall and the tall box's in shortBox; "g tallBox" has
   // no faces after it and takes no id.
-  EXPECT_EQ(m.object_names, (std::vector<std::string>{"floor", "ceiling", "backWall",
-                                                      "rightWall", "leftWall", "shortBox",
-                                                      "light"}));
+  EXPECT_EQ(m.object_names, (std::vector<std::string>{"floor", "ceiling", "backWall", "rightWall",
+                                                      "leftWall", "shortBox", "light"}));
   const std::size_t per_object[] = {2, 2, 2, 2, 14, 12, 2};
   std::vector<std::size_t> counts(m.object_names.size());
   for (std::uint32_t o : m.triangle_object) ++counts.at(o);

@@ -27,14 +27,22 @@ void put_as(std::string& out, double v, bool be) {
 }
 
 void put_typed(std::string& out, const std::string& type, double v, bool be) {
-  if (type == "char" || type == "int8") put_as<std::int8_t>(out, v, be);
-  else if (type == "uchar" || type == "uint8") put_as<std::uint8_t>(out, v, be);
-  else if (type == "short" || type == "int16") put_as<std::int16_t>(out, v, be);
-  else if (type == "ushort" || type == "uint16") put_as<std::uint16_t>(out, v, be);
-  else if (type == "int" || type == "int32") put_as<std::int32_t>(out, v, be);
-  else if (type == "uint" || type == "uint32") put_as<std::uint32_t>(out, v, be);
-  else if (type == "float" || type == "float32") put_as<float>(out, v, be);
-  else put_as<double>(out, v, be);
+  if (type == "char" || type == "int8")
+    put_as<std::int8_t>(out, v, be);
+  else if (type == "uchar" || type == "uint8")
+    put_as<std::uint8_t>(out, v, be);
+  else if (type == "short" || type == "int16")
+    put_as<std::int16_t>(out, v, be);
+  else if (type == "ushort" || type == "uint16")
+    put_as<std::uint16_t>(out, v, be);
+  else if (type == "int" || type == "int32")
+    put_as<std::int32_t>(out, v, be);
+  else if (type == "uint" || type == "uint32")
+    put_as<std::uint32_t>(out, v, be);
+  else if (type == "float" || type == "float32")
+    put_as<float>(out, v, be);
+  else
+    put_as<double>(out, v, be);
 }
 
 std::string write_ply(const PolygonMesh& p, const PlyStyle& s) {
@@ -73,7 +81,8 @@ std::string write_ply(const PolygonMesh& p, const PlyStyle& s) {
     }
   }
   if (s.extras) {
-    if (ascii) a << "0 1\n";
+    if (ascii)
+      a << "0 1\n";
     else {
       put_typed(out, "int", 0, be);
       put_typed(out, "int", 1, be);
@@ -113,9 +122,11 @@ TEST(PlyFormat, RoundTripAscii) {
 TEST(PlyFormat, RoundTripBinaryEveryListType) {
   for (const char* fmt : {"binary_little_endian", "binary_big_endian"})
     for (bool dbl : {false, true})
-      for (const char* count : {"uchar", "char", "ushort", "short", "int", "uint", "uint8", "int32"})
+      for (const char* count :
+           {"uchar", "char", "ushort", "short", "int", "uint", "uint8", "int32"})
         for (const char* index : {"uchar", "ushort", "short", "int", "uint", "int32", "uint32"})
-          round_trip({.format = fmt, .double_coords = dbl, .count_type = count, .index_type = index});
+          round_trip(
+              {.format = fmt, .double_coords = dbl, .count_type = count, .index_type = index});
   round_trip({.format = "binary_big_endian", .extras = true});
   round_trip({.format = "binary_little_endian", .double_coords = true, .extras = true});
 }
@@ -140,9 +151,10 @@ void expect_refused(const std::string& bytes, const std::string& words) {
   }
 }
 
-const char* kHead = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                    "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
-                    "end_header\n";
+const char* kHead =
+    "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+    "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+    "end_header\n";
 
 TEST(PlyFormat, RefusesMalformedInput) {
   expect_refused("", "not a PLY file");
@@ -153,16 +165,19 @@ TEST(PlyFormat, RefusesMalformedInput) {
   expect_refused("ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n",
                  "header line 4: unknown property type 'quad'");
   expect_refused("ply\nformat ascii 1.0\nelement vertex -1\nend_header\n", "header line 3");
-  expect_refused("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
-                 "element face 0\nproperty list uchar int vertex_indices\nend_header\n0 0\n",
-                 "no property z");
-  expect_refused("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
-                 "property float z\nend_header\n0 0 0\n",
-                 "no 'face' element");
-  expect_refused("ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
-                 "property float z\nelement face 0\nproperty list float int vertex_indices\n"
-                 "end_header\n",
-                 "integer type");
+  expect_refused(
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+      "element face 0\nproperty list uchar int vertex_indices\nend_header\n0 0\n",
+      "no property z");
+  expect_refused(
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n0 0 0\n",
+      "no 'face' element");
+  expect_refused(
+      "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 0\nproperty list float int vertex_indices\n"
+      "end_header\n",
+      "integer type");
   expect_refused(std::string(kHead) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", "vertex index 3 of 3");
   expect_refused(std::string(kHead) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 -1\n", "negative vertex index");
   expect_refused(std::string(kHead) + "0 0 0\n1 0 0\n0 1 0\n2 0 1\n", "face 0 has 2 vertices");
@@ -171,8 +186,10 @@ TEST(PlyFormat, RefusesMalformedInput) {
   expect_refused(std::string(kHead) + "0 0 x\n1 0 0\n0 1 0\n3 0 1 2\n", "line 10: bad number 'x'");
   expect_refused(std::string(kHead) + "0 0 0 7\n1 0 0\n0 1 0\n3 0 1 2\n", "line 10: more values");
   expect_refused(std::string(kHead) + "0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "line 10: the line ends");
-  expect_refused(std::string(kHead) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n0 0 0\n", "after the last element");
-  expect_refused(std::string(kHead) + "0 0 0\n1 0 0\n0 1 0\n300 0 1 2\n", "out of its type's range");
+  expect_refused(std::string(kHead) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n0 0 0\n",
+                 "after the last element");
+  expect_refused(std::string(kHead) + "0 0 0\n1 0 0\n0 1 0\n300 0 1 2\n",
+                 "out of its type's range");
 }
 
 TEST(PlyFormat, RefusesBinaryTruncationAndTrailingBytes) {
@@ -191,24 +208,29 @@ TEST(PlyFormat, RefusesBinaryTruncationAndTrailingBytes) {
 // A header claiming billions of faces (or vertices, or list items) is refused from the file
 // size alone: nothing is sized from the count.
 TEST(PlyFormat, RefusesCountsTheFileCannotHold) {
-  const std::string head = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
-                           "property float y\nproperty float z\nelement face 4000000000\n"
-                           "property list uchar uint vertex_indices\nend_header\n";
+  const std::string head =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 4000000000\n"
+      "property list uchar uint vertex_indices\nend_header\n";
   std::string body;
   for (int i = 0; i < 9; ++i) put<float>(body, float(i));
   put<std::uint8_t>(body, 3);
   for (std::uint32_t i = 0; i < 3; ++i) put<std::uint32_t>(body, i);
-  expect_refused(head + body, "element 'face' declares 4000000000 entries, at least 3.7 GiB, but only 49 bytes follow the header");
+  expect_refused(head + body,
+                 "element 'face' declares 4000000000 entries, at least 3.7 GiB, but only 49 bytes "
+                 "follow the header");
 
-  expect_refused("ply\nformat ascii 1.0\nelement vertex 18446744073709551615\nproperty double x\n"
-                 "property double y\nproperty double z\nelement face 1\n"
-                 "property list uchar int vertex_indices\nend_header\n0 0 0\n",
-                 "declares 18446744073709551615 entries");
+  expect_refused(
+      "ply\nformat ascii 1.0\nelement vertex 18446744073709551615\nproperty double x\n"
+      "property double y\nproperty double z\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n0 0 0\n",
+      "declares 18446744073709551615 entries");
 
   // One face whose list length (uint32) claims more items than there are bytes.
-  std::string list_head = "ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty float x\n"
-                          "property float y\nproperty float z\nelement face 1\n"
-                          "property list uint int vertex_indices\nend_header\n";
+  std::string list_head =
+      "ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\n"
+      "property list uint int vertex_indices\nend_header\n";
   std::string list_body;
   for (int i = 0; i < 9; ++i) put<float>(list_body, float(i), true);
   put<std::uint32_t>(list_body, 0xffffffffu, true);
@@ -225,7 +247,8 @@ TEST(PlyFormat, RefusesMeshesOverTheHostMemoryBudget) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("3000000000 triangles"), std::string::npos) << msg;
     EXPECT_NE(msg.find("178.8 GiB"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("1.0 GiB is available, room for 16589716 triangles"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("1.0 GiB is available, room for 16589716 triangles"), std::string::npos)
+        << msg;
   }
   EXPECT_NO_THROW(check_host_memory("small.ply", 3, 1, 1ull << 30));
   EXPECT_THROW(check_host_memory("x", UINT64_MAX, UINT64_MAX, UINT64_MAX - 1), InputError);

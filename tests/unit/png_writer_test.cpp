@@ -30,7 +30,8 @@ std::uint32_t be32(const std::uint8_t* p) {
 
 Decoded decode(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                  std::istreambuf_iterator<char>());
   const std::uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   EXPECT_TRUE(bytes.size() > 8 && std::equal(sig, sig + 8, bytes.begin()));
   Decoded d;
@@ -142,7 +143,8 @@ TEST_F(PngWriterTest, MemoryHoldsTheFilesBytes) {
     mem.commit();
   }
   std::ifstream in(dir / "m.png", std::ios::binary);
-  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                        std::istreambuf_iterator<char>());
   EXPECT_EQ(memory, bytes);
   EXPECT_GT(decode(dir / "m.png").idat_chunks, 1);
 }

@@ -20,31 +20,35 @@ using namespace std::string_literals;
 
 TEST(Printable, KeepsAsciiAndValidUtf8) {
   EXPECT_EQ(printable("f 1 2 3"), "f 1 2 3");
-  EXPECT_EQ(printable("W\xC3\xBCrfel \xE2\x82\xAC \xF0\x9F\x98\x80"), "W\xC3\xBCrfel \xE2\x82\xAC \xF0\x9F\x98\x80");
+  EXPECT_EQ(printable("W\xC3\xBCrfel \xE2\x82\xAC \xF0\x9F\x98\x80"),
+            "W\xC3\xBCrfel \xE2\x82\xAC \xF0\x9F\x98\x80");
   EXPECT_EQ(printable(""), "");
 }
 
 TEST(Printable, EscapesInvalidUtf8ByteByByte) {
   EXPECT_EQ(printable("\xAD"), "\\xAD");
-  EXPECT_EQ(printable("a\xFF" "b"), "a\\xFFb");
-  EXPECT_EQ(printable("\xC3"), "\\xC3");                       // truncated
-  EXPECT_EQ(printable("\xC0\xAF"), "\\xC0\\xAF");              // overlong '/'
-  EXPECT_EQ(printable("\xE0\x80\xAF"), "\\xE0\\x80\\xAF");     // overlong
-  EXPECT_EQ(printable("\xED\xA0\x80"), "\\xED\\xA0\\x80");     // a surrogate
+  EXPECT_EQ(printable("a\xFF"
+                      "b"),
+            "a\\xFFb");
+  EXPECT_EQ(printable("\xC3"), "\\xC3");                             // truncated
+  EXPECT_EQ(printable("\xC0\xAF"), "\\xC0\\xAF");                    // overlong '/'
+  EXPECT_EQ(printable("\xE0\x80\xAF"), "\\xE0\\x80\\xAF");           // overlong
+  EXPECT_EQ(printable("\xED\xA0\x80"), "\\xED\\xA0\\x80");           // a surrogate
   EXPECT_EQ(printable("\xF4\x90\x80\x80"), "\\xF4\\x90\\x80\\x80");  // above U+10FFFF
-  EXPECT_EQ(printable("\xE2\x82"), "\\xE2\\x82");              // truncated at the end
+  EXPECT_EQ(printable("\xE2\x82"), "\\xE2\\x82");                    // truncated at the end
 }
 
 TEST(Printable, EscapesControlsAndBackslash) {
   EXPECT_EQ(printable("a\x1b[31mb"), "a\\x1B[31mb");
   EXPECT_EQ(printable("\n\t\r"s + '\0' + "\x7F"), "\\x0A\\x09\\x0D\\x00\\x7F");
-  EXPECT_EQ(printable("\xC2\x9B"), "\\xC2\\x9B");  // U+009B, the C1 CSI
+  EXPECT_EQ(printable("\xC2\x9B"), "\\xC2\\x9B");           // U+009B, the C1 CSI
   EXPECT_EQ(printable("\xE2\x80\xAE"), "\\xE2\\x80\\xAE");  // U+202E, right-to-left override
-  EXPECT_EQ(printable("a\\xAD"), "a\\\\xAD");  // a literal backslash is not an escape
+  EXPECT_EQ(printable("a\\xAD"), "a\\\\xAD");               // a literal backslash is not an escape
 }
 
 TEST(Printable, ObjTokensAreEscaped) {
-  const std::string e = error_of<InputError>([] { parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 \xAD\n", "m.obj"); });
+  const std::string e =
+      error_of<InputError>([] { parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 \xAD\n", "m.obj"); });
   EXPECT_NE(e.find("m.obj:4:"), std::string::npos) << e;
   EXPECT_NE(e.find("'\\xAD'"), std::string::npos) << e;
   EXPECT_EQ(e.find('\xAD'), std::string::npos) << e;
@@ -54,9 +58,8 @@ TEST(Printable, ObjTokensAreEscaped) {
 }
 
 TEST(Printable, PlyHeaderTokensAreEscaped) {
-  const std::string e = error_of<InputError>([] {
-    parse_ply("ply\nformat ascii 1.0\n\xAD\x1b 1\nend_header\n", "m.ply");
-  });
+  const std::string e = error_of<InputError>(
+      [] { parse_ply("ply\nformat ascii 1.0\n\xAD\x1b 1\nend_header\n", "m.ply"); });
   EXPECT_NE(e.find("header line 3"), std::string::npos) << e;
   EXPECT_NE(e.find("'\\xAD\\x1B'"), std::string::npos) << e;
   EXPECT_EQ(e.find('\xAD'), std::string::npos) << e;
@@ -81,7 +84,8 @@ TEST(Printable, JsonParseErrorsAndKeysAreEscaped) {
   } catch (const JsonInputError& e) {
     EXPECT_EQ(e.detail, "a\\x1B");
   }
-  const std::string u = error_of<InputError>([] { parse_camera(nlohmann::json::parse("{\"\\u001b[2J\": 1}"), "c.json"); });
+  const std::string u = error_of<InputError>(
+      [] { parse_camera(nlohmann::json::parse("{\"\\u001b[2J\": 1}"), "c.json"); });
   EXPECT_NE(u.find("\\x1B[2J"), std::string::npos) << u;
   EXPECT_EQ(u.find('\x1b'), std::string::npos) << u;
 }

@@ -14,8 +14,10 @@ namespace {
 
 gpu::View view_of(nlohmann::json eye, nlohmann::json at, double l, double r, double b, double t,
                   double n, int w, int h) {
-  nlohmann::json j = {{"eye", eye},  {"at", at},
-                      {"width", w},  {"height", h},
+  nlohmann::json j = {{"eye", eye},
+                      {"at", at},
+                      {"width", w},
+                      {"height", h},
                       {"frustum", {{"l", l}, {"r", r}, {"b", b}, {"t", t}, {"n", n}, {"f", 100}}}};
   CameraSpec c = parse_camera(j, "test");
   return make_gpu_view(view_frame_at(c, 0), c);

@@ -47,19 +47,18 @@ TEST(Reference, HandComputedRays) {
   const auto tris = to_gpu_triangles(hand_scene());
   ASSERT_EQ(tris[2].v0.w, 0.0f);
   const std::vector<gpu::Ray> rays = {
-      ray({0.5f, 0.5f, 0}, {0, 0, -1}),              // small triangle: (0.5, 0.5) = a(2,0) + b(0,2)
-      ray({3, 0, 0}, {0, 0, -1}),                    // large: (13, 10) = a(20,0) + b(10,20)
-      ray({0, 0, 0}, {0, 1, 0}),                     // parallel to every plane
-      ray({0.5f, 0.5f, -5}, {0, 0, 1}),              // the small one from behind
-      ray({0.5f, 0.5f, 0}, {0, 0, -2}, 2.5f),        // tmin skips the small one (t = 2)
-      ray({0.5f, 0.5f, 0}, {0, 0, -2}, 0, 1.9f),     // tmax stops before it
-      ray({0, 0, 0}, {0, 0, -1}),                    // the small one's vertex v0
-      ray({0.5f, 0.5f, 0}, {0, 0, -1}, 4, 4),        // an interval of one point
+      ray({0.5f, 0.5f, 0}, {0, 0, -1}),           // small triangle: (0.5, 0.5) = a(2,0) + b(0,2)
+      ray({3, 0, 0}, {0, 0, -1}),                 // large: (13, 10) = a(20,0) + b(10,20)
+      ray({0, 0, 0}, {0, 1, 0}),                  // parallel to every plane
+      ray({0.5f, 0.5f, -5}, {0, 0, 1}),           // the small one from behind
+      ray({0.5f, 0.5f, 0}, {0, 0, -2}, 2.5f),     // tmin skips the small one (t = 2)
+      ray({0.5f, 0.5f, 0}, {0, 0, -2}, 0, 1.9f),  // tmax stops before it
+      ray({0, 0, 0}, {0, 0, -1}),                 // the small one's vertex v0
+      ray({0.5f, 0.5f, 0}, {0, 0, -1}, 4, 4),     // an interval of one point
   };
   const Expect want[] = {
-      {1, 4, 0.25f, 0.25f}, {0, 10, 0.4f, 0.5f},          {-1, kInf, 0, 0},
-      {1, 1, 0.25f, 0.25f}, {0, 5, 0.2625f, 0.525f},      {-1, kInf, 0, 0},
-      {1, 4, 0, 0},         {1, 4, 0.25f, 0.25f},
+      {1, 4, 0.25f, 0.25f},    {0, 10, 0.4f, 0.5f}, {-1, kInf, 0, 0}, {1, 1, 0.25f, 0.25f},
+      {0, 5, 0.2625f, 0.525f}, {-1, kInf, 0, 0},    {1, 4, 0, 0},     {1, 4, 0.25f, 0.25f},
   };
   for (unsigned threads : {1u, 2u}) {
     std::vector<gpu::Hit> hits(rays.size());
@@ -114,7 +113,8 @@ TEST(Reference, ThreadCountDoesNotChangeResults) {
   c.height = 36;
   const gpu::View v = make_gpu_view(view_frame_at(c, 1.3), c);
   const auto tris = to_gpu_triangles(s.mesh);
-  std::vector<gpu::Hit> one(c.width * c.height), two(one.size()), all(one.size()), seven(one.size());
+  std::vector<gpu::Hit> one(c.width * c.height), two(one.size()), all(one.size()),
+      seven(one.size());
   reference_cast_frame(tris, v, one, 1);
   reference_cast_frame(tris, v, two, 2);
   reference_cast_frame(tris, v, all, 0);
@@ -155,9 +155,9 @@ float diagonal(const Mesh& m) {
 TEST(Reference, RealMeshesCentroidRays) {
   const auto dir = test::shared_meshes_dir();
   if (dir.empty()) VKPICK_SKIP() << "../shared/meshes is absent: real-mesh test skipped";
-  for (const char* file : {"stanford-bunny.obj", "armadillo-50k.obj", "spot_triangulated.obj",
-                           "teapot.obj", "suzanne.obj", "CornellBox-Original.obj",
-                           "CornellBox-Sphere.obj"}) {
+  for (const char* file :
+       {"stanford-bunny.obj", "armadillo-50k.obj", "spot_triangulated.obj", "teapot.obj",
+        "suzanne.obj", "CornellBox-Original.obj", "CornellBox-Sphere.obj"}) {
     if (test::shared_mesh(file).empty()) {
       EXPECT_FALSE(test::in_ci()) << file << " is missing from ../shared/meshes";
       continue;
@@ -223,7 +223,6 @@ TEST(Reference, BunnySharedEdgesAreWatertight) {
     EXPECT_LE(hits[k].t, 1.0f + 1e-4f) << "ray " << k;
   }
 }
-
 
 // An axis-aligned cube [-h, h]^3 as 12 triangles (two per face), appended to m.
 void add_cube(Mesh& m, float h) {

@@ -17,9 +17,16 @@ namespace vkpick {
 namespace {
 
 CameraSpec small_camera(int w, int h) {
-  return parse_camera({{"o0", {0, 0, 3}}, {"o1", {0, 0, 2}}, {"a0", {0, 0, 0}}, {"a1", {0, 0, 0}},
-                       {"duration", 1}, {"width", w}, {"height", h},
-                       {"fovy_deg", 60}, {"near", 0.1}, {"far", 100}},
+  return parse_camera({{"o0", {0, 0, 3}},
+                       {"o1", {0, 0, 2}},
+                       {"a0", {0, 0, 0}},
+                       {"a1", {0, 0, 0}},
+                       {"duration", 1},
+                       {"width", w},
+                       {"height", h},
+                       {"fovy_deg", 60},
+                       {"near", 0.1},
+                       {"far", 100}},
                       "test");
 }
 
@@ -98,7 +105,9 @@ FrameWork capture_work(const gpu::View& view, std::vector<Capture>& frames) {
   work.count = frames.size();
   work.size = {view.size.x, view.size.y};
   work.view = [view](std::size_t) { return view; };
-  work.open = [&frames](std::size_t i, const gpu::View&) { return std::make_unique<CaptureSink>(frames[i]); };
+  work.open = [&frames](std::size_t i, const gpu::View&) {
+    return std::make_unique<CaptureSink>(frames[i]);
+  };
   return work;
 }
 
@@ -110,7 +119,8 @@ TEST(FrameExecutor, TilesOfWholeRowsInOrderMatchOneCast) {
   caster->cast_frame(view, 0, whole);
 
   std::vector<Capture> frames(2);
-  const FrameRunTotals totals = execute_frames(*caster, 15, capture_work(view, frames));  // 15 pixels: 2 rows a tile
+  const FrameRunTotals totals =
+      execute_frames(*caster, 15, capture_work(view, frames));  // 15 pixels: 2 rows a tile
   EXPECT_EQ(totals.frames, 2u);
   EXPECT_EQ(totals.rays, 2u * 7 * 5);
   std::uint64_t hits = 0;

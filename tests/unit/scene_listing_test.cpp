@@ -28,7 +28,8 @@ TEST(SceneListing, MeshFilesInNameOrderWithoutHiddenOnes) {
                            ".hidden.obj", ".git/e.obj", "sub/f.obj.bak"})
     touch(root / name);
   fs::create_directories(root / "empty");
-  EXPECT_EQ(list_scene_files(root).files, (Files{"a.PLY", "b.obj", "sub/c.stl", "sub/deep/d.gltf", "z.glb"}));
+  EXPECT_EQ(list_scene_files(root).files,
+            (Files{"a.PLY", "b.obj", "sub/c.stl", "sub/deep/d.gltf", "z.glb"}));
   EXPECT_FALSE(list_scene_files(root).truncated);
   // The root given with a trailing separator or through "." lists the same.
   EXPECT_EQ(list_scene_files(root / "sub" / "..").files, list_scene_files(root).files);
@@ -52,7 +53,8 @@ TEST(SceneListing, LinksOnlyInsideTheRootAndFoldersNeverFollowed) {
 TEST(SceneListing, CapsOnCountDepthAndEntries) {
   TempFile scratch("x.txt", "x");
   const fs::path root = fs::path(scratch.dir()) / "root";
-  for (const char* name : {"1.obj", "2.obj", "3.obj", "a/4.obj", "a/b/5.obj", "a/b/c/6.obj"}) touch(root / name);
+  for (const char* name : {"1.obj", "2.obj", "3.obj", "a/4.obj", "a/b/5.obj", "a/b/c/6.obj"})
+    touch(root / name);
   SceneListingCaps caps;
   caps.max_files = 2;
   auto l = list_scene_files(root, caps);

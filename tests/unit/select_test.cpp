@@ -21,12 +21,19 @@ namespace {
 using Pixels = std::set<std::pair<std::uint32_t, std::uint32_t>>;  // (x, y)
 
 CameraSpec small_static_camera(int w, int h) {
-  return parse_camera({{"eye", {0, 0, 3}}, {"at", {0, 0, 0}}, {"width", w}, {"height", h},
-                       {"fovy_deg", 60}, {"near", 0.1}, {"far", 100}},
+  return parse_camera({{"eye", {0, 0, 3}},
+                       {"at", {0, 0, 0}},
+                       {"width", w},
+                       {"height", h},
+                       {"fovy_deg", 60},
+                       {"near", 0.1},
+                       {"far", 100}},
                       "test");
 }
 
-SelectRequest polygon(std::vector<glm::dvec2> vertices) { return {0.0, std::move(vertices)}; }
+SelectRequest polygon(std::vector<glm::dvec2> vertices) {
+  return {0.0, std::move(vertices)};
+}
 SelectRequest rect(std::int64_t x0, std::int64_t y0, std::int64_t x1, std::int64_t y1) {
   return {0.0, SelectRequest::Rect{x0, y0, x1, y1}};
 }
@@ -63,9 +70,10 @@ TEST(Select, ATriangleSelectsTheCentresInsideIt) {
 }
 
 TEST(Select, AConcaveLShape) {
-  const Pixels want{{0, 0}, {1, 0}, {2, 0}, {3, 0}, {0, 1}, {1, 1}, {2, 1},
-                    {3, 1}, {0, 2}, {1, 2}, {0, 3}, {1, 3}};
-  EXPECT_EQ(selected(polygon({{0, 0}, {4, 0}, {4, 2}, {2, 2}, {2, 4}, {0, 4}}), small_static_camera(8, 6)),
+  const Pixels want{{0, 0}, {1, 0}, {2, 0}, {3, 0}, {0, 1}, {1, 1},
+                    {2, 1}, {3, 1}, {0, 2}, {1, 2}, {0, 3}, {1, 3}};
+  EXPECT_EQ(selected(polygon({{0, 0}, {4, 0}, {4, 2}, {2, 2}, {2, 4}, {0, 4}}),
+                     small_static_camera(8, 6)),
             want);
 }
 
@@ -84,7 +92,8 @@ TEST(Select, ACentreOnALeftEdgeIsInsideOnARightEdgeOutside) {
 
 TEST(Select, APolygonIsClippedToTheViewport) {
   // A triangle reaching far outside on every side keeps only the viewport's pixels.
-  const Pixels all = selected(polygon({{-100, -100}, {100, -100}, {0, 100}}), small_static_camera(4, 3));
+  const Pixels all =
+      selected(polygon({{-100, -100}, {100, -100}, {0, 100}}), small_static_camera(4, 3));
   EXPECT_EQ(all.size(), 12u);
 }
 
@@ -103,8 +112,10 @@ TEST(Select, BadRegionsAreNamed) {
   EXPECT_EQ(failure_of(rect(0, 2, 3, 1), cam), "rect (0, 2, 3, 1): y0 2 > y1 1");
   EXPECT_THROW(validate(rect(8, 0, 9, 1), cam), RegionOutsideViewport);
   EXPECT_EQ(failure_of(rect(8, 0, 9, 1), cam), "rect (8, 0, 9, 1) is outside the 8x6 viewport");
-  EXPECT_EQ(failure_of(rect(-5, -5, -1, 3), cam), "rect (-5, -5, -1, 3) is outside the 8x6 viewport");
-  EXPECT_EQ(failure_of(polygon({{0, 0}, {4, 0}}), cam), "polygon has 2 vertices; at least 3 are needed");
+  EXPECT_EQ(failure_of(rect(-5, -5, -1, 3), cam),
+            "rect (-5, -5, -1, 3) is outside the 8x6 viewport");
+  EXPECT_EQ(failure_of(polygon({{0, 0}, {4, 0}}), cam),
+            "polygon has 2 vertices; at least 3 are needed");
   EXPECT_EQ(failure_of(polygon({{0, 0}, {4, 0}, {0, std::nan("")}}), cam),
             "polygon vertex 2 (0, nan) is not finite");
   EXPECT_THROW(validate(polygon({{20, 0}, {24, 0}, {20, 4}}), cam), RegionOutsideViewport);
@@ -125,8 +136,7 @@ TEST(Select, CountsSortedByPixelsThenId) {
   // Triangles 0, 1 of object 0; 2, 3 of object 1; 4 of object 2.
   const std::vector<std::uint32_t> triangle_object{0, 0, 1, 1, 2};
   SelectionCounts counts;
-  for (std::int32_t prim : {3, -1, 1, 3, 4, 0, -1, 4, 2, 3, 1})
-    counts.add(hit(prim));
+  for (std::int32_t prim : {3, -1, 1, 3, 4, 0, -1, 4, 2, 3, 1}) counts.add(hit(prim));
   const Selection s = sorted_selection(0.25, counts, triangle_object);
   EXPECT_EQ(s.time, 0.25);
   EXPECT_EQ(s.pixels, 11u);
@@ -140,7 +150,8 @@ TEST(Select, CountsSortedByPixelsThenId) {
   EXPECT_EQ(s.objects[2].id, 2u);
   EXPECT_EQ(s.objects[2].pixels, 2u);
   // Triangles: 3 (3 pixels), then 1 and 4 (2 each, by index), then 0 and 2 (1 each).
-  const std::vector<std::pair<std::uint32_t, std::uint64_t>> want{{3, 3}, {1, 2}, {4, 2}, {0, 1}, {2, 1}};
+  const std::vector<std::pair<std::uint32_t, std::uint64_t>> want{
+      {3, 3}, {1, 2}, {4, 2}, {0, 1}, {2, 1}};
   ASSERT_EQ(s.triangles.size(), want.size());
   for (std::size_t i = 0; i < want.size(); ++i) {
     EXPECT_EQ(s.triangles[i].triangle, want[i].first) << i;
@@ -171,7 +182,8 @@ TEST(Select, TheExecutorCountsTheFramesPixelsInAnyChunks) {
     ASSERT_GT(want.pixels - want.background, 0u);
     for (std::uint32_t chunk : {1u, 7u, 16u, 50u, kSelectChunkPixels}) {
       int hooks = 0;
-      const Selection s = execute(*caster, area, r, triangle_object, [&] { ++hooks; }, chunk);
+      const Selection s = execute(
+          *caster, area, r, triangle_object, [&] { ++hooks; }, chunk);
       EXPECT_EQ(s.pixels, want.pixels) << chunk;
       EXPECT_EQ(s.background, want.background) << chunk;
       ASSERT_EQ(s.objects.size(), 1u);
@@ -235,7 +247,8 @@ TEST(Select, ThroughFindsWhatIsBehindInAnyChunks) {
   const Query q = HitsSpec::every(max_hits).query();
   std::vector<gpu::Hit> lists(16 * 12 * q.slots);
   caster->query_frame(q, view, 0, lists);
-  for (SelectRequest r : {rect(0, 0, 15, 11), rect(3, 2, 12, 9), polygon({{1, 1}, {15, 2}, {8, 11.5}})}) {
+  for (SelectRequest r :
+       {rect(0, 0, 15, 11), rect(3, 2, 12, 9), polygon({{1, 1}, {15, 2}, {8, 11.5}})}) {
     std::uint64_t pixels = 0, background = 0, front = 0, behind = 0;
     for (const auto& [x, y] : selected(r, cam)) {
       ++pixels;
@@ -258,7 +271,8 @@ TEST(Select, ThroughFindsWhatIsBehindInAnyChunks) {
     r.max_hits = max_hits;
     for (std::uint32_t chunk : {1u, 3u, 7u, 50u, kSelectChunkPixels}) {
       int hooks = 0;
-      const Selection s = execute(*caster, area, r, triangle_object, [&] { ++hooks; }, chunk);
+      const Selection s = execute(
+          *caster, area, r, triangle_object, [&] { ++hooks; }, chunk);
       EXPECT_TRUE(s.through);
       EXPECT_EQ(s.max_hits, max_hits);
       EXPECT_EQ(s.pixels, pixels) << chunk;

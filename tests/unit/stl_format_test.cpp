@@ -42,7 +42,8 @@ std::string write_ascii_stl(const std::vector<std::pair<std::string, std::vector
 
 TEST(StlFormat, RoundTripBinary) {
   const std::vector<Tri> tris = fan_triangles(reference_polygons());
-  for (const char* header : {"binary STL from the vkpick tests", "solid looks like ASCII but is not"}) {
+  for (const char* header :
+       {"binary STL from the vkpick tests", "solid looks like ASCII but is not"}) {
     const Mesh m = parse_stl(write_binary_stl(tris, header), "t.stl");
     expect_same_triangles(m, tris);
     EXPECT_EQ(m.vertices.size(), 3 * tris.size());  // STL shares no vertices
@@ -78,18 +79,25 @@ TEST(StlFormat, RefusesACountTheFileCannotHold) {
   const std::vector<Tri> tris = fan_triangles(reference_polygons());
   std::string bytes = write_binary_stl(tris, "hostile");
   bytes.replace(80, 4, std::string("\xff\xff\xff\xff", 4));
-  expect_refused(bytes, "binary STL header claims 4294967295 triangles (200.0 GiB), but the file has 584 bytes, room for 10 triangles");
+  expect_refused(bytes,
+                 "binary STL header claims 4294967295 triangles (200.0 GiB), but the file has 584 "
+                 "bytes, room for 10 triangles");
   expect_refused(std::string(40, 'x'), "not an STL file");
   std::string zero = write_binary_stl({}, "empty");
   expect_refused(zero, "no triangles");
 }
 
 TEST(StlFormat, RefusesMalformedAscii) {
-  const std::string facet = "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n";
+  const std::string facet =
+      "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 "
+      "0\nendloop\nendfacet\n";
   expect_refused("solid x\n" + facet, "expected 'facet' or 'endsolid', got the end of the file");
-  expect_refused("solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0\nendloop\n", "bad.stl:5: bad number 'endloop'");
-  expect_refused("solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 nan\n", "bad.stl:4: coordinate 'nan'");
-  expect_refused("solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 1e39\n", "not a finite float");
+  expect_refused("solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0\nendloop\n",
+                 "bad.stl:5: bad number 'endloop'");
+  expect_refused("solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 nan\n",
+                 "bad.stl:4: coordinate 'nan'");
+  expect_refused("solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 1e39\n",
+                 "not a finite float");
   expect_refused("solid x\n" + facet + "endsolid x\ngarbage\n", "bad.stl:10: expected 'solid'");
   expect_refused("solid x\nendsolid x\n", "no triangles");
 }

@@ -60,17 +60,19 @@ inline bool in_ci() {
 
 // GTEST_SKIP() outside CI, a fatal failure in CI; streams the reason like GTEST_SKIP():
 // VKPICK_SKIP() << why. (gtest's own GTEST_SKIP_ with the result type chosen at run time.)
-#define VKPICK_SKIP()                                                                 \
-  GTEST_AMBIGUOUS_ELSE_BLOCKER_                                                       \
-  return GTEST_MESSAGE_(::vkpick::test::in_ci() ? "CI=true (../shared is there): a skip fails" \
-                                                : "Skipped",                          \
-                        ::vkpick::test::in_ci() ? ::testing::TestPartResult::kFatalFailure \
-                                                : ::testing::TestPartResult::kSkip)
+#define VKPICK_SKIP()                                                                     \
+  GTEST_AMBIGUOUS_ELSE_BLOCKER_                                                           \
+  return GTEST_MESSAGE_(                                                                  \
+      ::vkpick::test::in_ci() ? "CI=true (../shared is there): a skip fails" : "Skipped", \
+      ::vkpick::test::in_ci() ? ::testing::TestPartResult::kFatalFailure                  \
+                              : ::testing::TestPartResult::kSkip)
 
-#define VKPICK_REQUIRE_MESH(var, file)                                                     \
-  const std::filesystem::path var = ::vkpick::test::shared_mesh(file);                    \
-  if (var.empty()) VKPICK_SKIP() << "shared mesh " file " not found (../shared/meshes next " \
-                                    "to the checkout, or VKPICK_SHARED_MESHES)"
+#define VKPICK_REQUIRE_MESH(var, file)                                 \
+  const std::filesystem::path var = ::vkpick::test::shared_mesh(file); \
+  if (var.empty())                                                     \
+  VKPICK_SKIP() << "shared mesh " file                                 \
+                   " not found (../shared/meshes next "                \
+                   "to the checkout, or VKPICK_SHARED_MESHES)"
 
 // A builtin scene with its own camera at a smaller viewport (fewer pixels, same view).
 inline BuiltinScene builtin_at(const std::string& name, uint32_t w, uint32_t h) {
@@ -122,13 +124,14 @@ inline ::testing::AssertionResult vec3_near(const glm::vec3& got, const glm::vec
   for (int i = 0; i < 3; ++i)
     if (!(std::abs(got[i] - want[i]) <= tol))
       return ::testing::AssertionFailure()
-             << "got (" << got.x << ", " << got.y << ", " << got.z << "), want (" << want.x
-             << ", " << want.y << ", " << want.z << "), component " << i << " off by "
+             << "got (" << got.x << ", " << got.y << ", " << got.z << "), want (" << want.x << ", "
+             << want.y << ", " << want.z << "), component " << i << " off by "
              << std::abs(got[i] - want[i]) << " > " << tol;
   return ::testing::AssertionSuccess();
 }
 
-#define EXPECT_VEC3_NEAR(got, want, tol) EXPECT_TRUE(::vkpick::test::vec3_near((got), (want), (tol)))
+#define EXPECT_VEC3_NEAR(got, want, tol) \
+  EXPECT_TRUE(::vkpick::test::vec3_near((got), (want), (tol)))
 
 // Runs f, expects it to throw E, and returns the message (for substring checks).
 template <class E, class F>

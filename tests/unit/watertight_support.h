@@ -31,9 +31,10 @@ inline Mesh uv_sphere(int stacks, int slices, float r, glm::vec3 centre) {
     const double phi = std::numbers::pi * i / stacks;
     for (int j = 0; j < slices; ++j) {
       const double theta = 2 * std::numbers::pi * j / slices;
-      m.vertices.push_back(centre + r * glm::vec3(static_cast<float>(std::sin(phi) * std::cos(theta)),
-                                                  static_cast<float>(std::cos(phi)),
-                                                  static_cast<float>(std::sin(phi) * std::sin(theta))));
+      m.vertices.push_back(centre +
+                           r * glm::vec3(static_cast<float>(std::sin(phi) * std::cos(theta)),
+                                         static_cast<float>(std::cos(phi)),
+                                         static_cast<float>(std::sin(phi) * std::sin(theta))));
     }
   }
   m.vertices.push_back(centre + glm::vec3(0, -r, 0));  // south pole
@@ -112,7 +113,8 @@ struct AimedRay {
 // slipped through a crack would hit the far side (t ~ 1 + diameter / distance) or miss.
 inline std::vector<AimedRay> rays_at_vertices_and_edges(const Mesh& m, float distance) {
   std::vector<glm::vec3> face_normal(m.triangles.size());
-  for (std::size_t t = 0; t < m.triangles.size(); ++t) face_normal[t] = geometric_normal(m, static_cast<std::uint32_t>(t));
+  for (std::size_t t = 0; t < m.triangles.size(); ++t)
+    face_normal[t] = geometric_normal(m, static_cast<std::uint32_t>(t));
   std::map<std::uint32_t, std::set<int>> at_vertex;
   std::map<std::pair<std::uint32_t, std::uint32_t>, std::set<int>> at_edge;
   for (std::size_t t = 0; t < m.triangles.size(); ++t)
@@ -154,7 +156,8 @@ inline std::vector<AimedRay> exact_rays_at_cube_grid(int n, float h, float dista
           o[u] = -h + 0.5f * s * static_cast<float>(a);
           o[v] = -h + 0.5f * s * static_cast<float>(b);
           d[axis] = -sign;
-          out.push_back({{glm::vec4(o, 0.0f), glm::vec4(d, INFINITY)}, {},
+          out.push_back({{glm::vec4(o, 0.0f), glm::vec4(d, INFINITY)},
+                         {},
                          "axis " + std::to_string(axis) + " sign " + std::to_string(int(sign)) +
                              " grid " + std::to_string(a) + "," + std::to_string(b)});
         }

@@ -53,7 +53,8 @@ TEST(Watertight, GridCubeExactAxisRaysCpu) {
   std::size_t failures = 0;
   for (std::size_t i = 0; i < hits.size(); ++i)
     if (!(hits[i].prim >= 0 && std::abs(hits[i].t - (distance - h)) <= 1e-6f) && ++failures <= 10)
-      ADD_FAILURE() << "ray " << aimed[i].what << " got prim " << hits[i].prim << " t " << hits[i].t;
+      ADD_FAILURE() << "ray " << aimed[i].what << " got prim " << hits[i].prim << " t "
+                    << hits[i].t;
   EXPECT_EQ(failures, 0u) << "of " << hits.size() << " rays";
 }
 

@@ -29,9 +29,9 @@ use crate::bvh::{build_bvh, BuildConfig, GpuBvh};
 use crate::cull::{self, RayCull};
 use crate::error::{Error, Result};
 use crate::gpu_types::{Hit, Triangle, MODE_FRAME, WORKGROUP_SIZE};
+use crate::query::Query;
 use crate::vulkan::memory::Buffer;
 use crate::vulkan::pipeline::{DescriptorPool, Pipeline};
-use crate::query::Query;
 
 /// One workgroup (a tile) casts as many rays as the batch layer's workgroup size.
 const GROUP: u32 = BVH_TILE * BVH_TILE;

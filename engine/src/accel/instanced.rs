@@ -608,9 +608,11 @@ impl Acceleration for Instanced {
             Some(w) => w.take(batch, loaded, &self.instances)?,
             None => false,
         };
-        let bins = self.world.as_ref().filter(|_| binned).map(|w| {
-            &w.made.as_ref().expect("the soup was made").tiles
-        });
+        let bins = self
+            .world
+            .as_ref()
+            .filter(|_| binned)
+            .map(|w| &w.made.as_ref().expect("the soup was made").tiles);
         let set = self.descriptors.sets[0];
         let traversal = Traversal::new(&self.scene, self.max_iterations, &self.pipeline, set);
         cast_traversal(bins, traversal, batch, loaded, out)?;

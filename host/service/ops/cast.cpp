@@ -51,7 +51,8 @@ Response CastOp::answer(const Accepted& a, DeviceResult r) const {
   const std::size_t slots = request.hits.query().slots;
   json hits = json::array();
   for (std::size_t i = 0; i + slots <= all.size(); i += slots)
-    hits.push_back(ray_hit_json(*mesh, request.hits, std::span<const gpu::Hit>(all).subspan(i, slots)));
+    hits.push_back(
+        ray_hit_json(*mesh, request.hits, std::span<const gpu::Hit>(all).subspan(i, slots)));
   return {json{{"id", a.id}, {"mesh_hash", a.scene->hash}, {"hits", std::move(hits)}}};
 }
 

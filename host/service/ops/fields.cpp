@@ -9,9 +9,13 @@ namespace vkpick::service::fields {
 
 using nlohmann::json;
 
-void bad(const std::string& what) { throw ServiceError(ErrorCode::bad_request, what); }
+void bad(const std::string& what) {
+  throw ServiceError(ErrorCode::bad_request, what);
+}
 
-std::string type_of(const json& j) { return j.type_name(); }
+std::string type_of(const json& j) {
+  return j.type_name();
+}
 
 double number(const json& j, const std::string& name) {
   if (!j.is_number()) bad(name + " must be a number, not " + type_of(j));
@@ -54,12 +58,16 @@ const json& require(const json& j, const char* key, const std::string& what) {
   return *v;
 }
 
-std::uint32_t count_field(const json& j, const std::string& name, std::uint32_t lo, std::uint32_t hi) {
+std::uint32_t count_field(const json& j, const std::string& name, std::uint32_t lo,
+                          std::uint32_t hi) {
   if (!j.is_number_integer()) bad(name + " must be an integer, not " + type_of(j));
-  const bool in_range = j.is_number_unsigned() ? j.get<std::uint64_t>() >= lo && j.get<std::uint64_t>() <= hi
-                                               : j.get<std::int64_t>() >= std::int64_t{lo} &&
-                                                     j.get<std::int64_t>() <= std::int64_t{hi};
-  if (!in_range) bad(name + " is " + j.dump() + "; give a count of " + std::to_string(lo) + " to " + std::to_string(hi));
+  const bool in_range =
+      j.is_number_unsigned()
+          ? j.get<std::uint64_t>() >= lo && j.get<std::uint64_t>() <= hi
+          : j.get<std::int64_t>() >= std::int64_t{lo} && j.get<std::int64_t>() <= std::int64_t{hi};
+  if (!in_range)
+    bad(name + " is " + j.dump() + "; give a count of " + std::to_string(lo) + " to " +
+        std::to_string(hi));
   return static_cast<std::uint32_t>(j.get<std::uint64_t>());
 }
 

@@ -26,7 +26,8 @@ float to_float(const nlohmann::json& j, const std::string& name, bool allow_infi
 glm::vec3 vec3(const nlohmann::json& j, const std::string& name);
 
 // The object's keys must all be known: a typo must not pass silently.
-void only_keys(const nlohmann::json& j, std::initializer_list<const char*> keys, const std::string& what);
+void only_keys(const nlohmann::json& j, std::initializer_list<const char*> keys,
+               const std::string& what);
 
 // The key's value, or null when the object has no such key.
 const nlohmann::json* find(const nlohmann::json& j, const char* key);
@@ -35,7 +36,8 @@ const nlohmann::json* find(const nlohmann::json& j, const char* key);
 const nlohmann::json& require(const nlohmann::json& j, const char* key, const std::string& what);
 
 // A count field that must be an integer lo..hi.
-std::uint32_t count_field(const nlohmann::json& j, const std::string& name, std::uint32_t lo, std::uint32_t hi);
+std::uint32_t count_field(const nlohmann::json& j, const std::string& name, std::uint32_t lo,
+                          std::uint32_t hi);
 
 }  // namespace vkpick::service::fields
 

@@ -18,7 +18,8 @@ namespace {
 // A frame request's NPY file under --out-root, its header already written.
 class OutRootFrameSink final : public FrameSink {
  public:
-  OutRootFrameSink(OutRoot::File file, bool overwrite) : file_(std::move(file)), overwrite_(overwrite) {}
+  OutRootFrameSink(OutRoot::File file, bool overwrite)
+      : file_(std::move(file)), overwrite_(overwrite) {}
   void write_rows(std::uint32_t, std::span<const gpu::Hit> hits) override {
     file_.write(hits.data(), hits.size_bytes());
   }
@@ -33,7 +34,9 @@ class OutRootFrameSink final : public FrameSink {
 
 Submitted FrameOp::submit(Accepted& a) {
   const OutRoot* out_root = a.service->out_root();
-  if (!out_root) return a.error(ErrorCode::forbidden, "frame writing is off: start vkpick serve with --out-root DIR");
+  if (!out_root)
+    return a.error(ErrorCode::forbidden,
+                   "frame writing is off: start vkpick serve with --out-root DIR");
   const Service::Moment now = a.service->moment();
   a.scene = now.scene;
   const CameraSpec& cam = *now.camera;

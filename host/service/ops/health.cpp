@@ -23,8 +23,10 @@ json Service::health_json() const {
   const DeviceStatus d = scene->worker.status();
   const bool stalled = d.busy_s * 1000.0 >= double(options_.limits.request_timeout.count());
   const char* status = d.state == DeviceState::recovering ? "recovering"
-                       : d.lost                              ? "device_lost"
-                       : stalled ? "stalled" : shutting_down_ ? "shutting_down" : "ok";
+                       : d.lost                           ? "device_lost"
+                       : stalled                          ? "stalled"
+                       : shutting_down_                   ? "shutting_down"
+                                                          : "ok";
   return {{"status", status},
           {"uptime_s", std::chrono::duration<double>(Clock::now() - started_).count()},
           {"queued", d.queued},

@@ -31,11 +31,14 @@ std::uint32_t parse_side(const std::string& name, const std::string& text) {
   std::uint64_t v = 0;
   const char* end = text.data() + text.size();
   const auto [p, ec] = std::from_chars(text.data(), end, v);
-  if (text.empty() || p != end || (ec != std::errc() && ec != std::errc::result_out_of_range) || v == 0)
-    throw ServiceError(ErrorCode::bad_request, name + " '" + text + "' is not a positive whole number");
+  if (text.empty() || p != end || (ec != std::errc() && ec != std::errc::result_out_of_range) ||
+      v == 0)
+    throw ServiceError(ErrorCode::bad_request,
+                       name + " '" + text + "' is not a positive whole number");
   if (ec == std::errc::result_out_of_range || v > kMaxImageSide)
-    throw ServiceError(ErrorCode::too_large,
-                       name + " " + text + " is past the largest image side, " + std::to_string(kMaxImageSide));
+    throw ServiceError(
+        ErrorCode::too_large,
+        name + " " + text + " is past the largest image side, " + std::to_string(kMaxImageSide));
   return static_cast<std::uint32_t>(v);
 }
 
@@ -43,14 +46,16 @@ std::uint32_t parse_side(const std::string& name, const std::string& text) {
 class PicturesFrameSink final : public FrameSink {
  public:
   // `keep` holds what `scene` refers to (a moving scene's triangles at the frame's time).
-  PicturesFrameSink(const ImageScene& scene, const gpu::View& view, std::shared_ptr<FramePictures> pictures,
-                    std::shared_ptr<const void> keep = {})
+  PicturesFrameSink(const ImageScene& scene, const gpu::View& view,
+                    std::shared_ptr<FramePictures> pictures, std::shared_ptr<const void> keep = {})
       : pictures_(std::move(pictures)), keep_(std::move(keep)) {
     std::array<std::vector<std::uint8_t>*, 4> outputs{};
     for (std::size_t i = 0; i < outputs.size(); ++i) outputs[i] = &pictures_->png[i];
     images_ = std::make_unique<FrameImages>(scene, view, kImageKinds, outputs);
   }
-  void write_rows(std::uint32_t row0, std::span<const gpu::Hit> hits) override { images_->add_rows(row0, hits); }
+  void write_rows(std::uint32_t row0, std::span<const gpu::Hit> hits) override {
+    images_->add_rows(row0, hits);
+  }
   void commit(const FrameStats&) override { images_->commit(); }
 
  private:
@@ -61,7 +66,8 @@ class PicturesFrameSink final : public FrameSink {
 
 // A moving scene's pictures' data at one time, with the triangles it refers to.
 struct ImageSceneAt {
-  explicit ImageSceneAt(std::shared_ptr<const Mesh> m) : mesh(std::move(m)), images(*mesh, kImageKinds) {}
+  explicit ImageSceneAt(std::shared_ptr<const Mesh> m)
+      : mesh(std::move(m)), images(*mesh, kImageKinds) {}
   std::shared_ptr<const Mesh> mesh;
   ImageScene images;
 };
@@ -72,7 +78,8 @@ ImageOp ImageOp::parse(const std::multimap<std::string, std::string>& params) {
   ImageOp q;
   for (const auto& [name, value] : params) {
     if (params.count(name) > 1)
-      throw ServiceError(ErrorCode::bad_request, "parameter '" + name + "' is given more than once");
+      throw ServiceError(ErrorCode::bad_request,
+                         "parameter '" + name + "' is given more than once");
     if (name == "time") {
       q.time = parse_time(value);
     } else if (name == "kind") {
@@ -83,14 +90,16 @@ ImageOp ImageOp::parse(const std::multimap<std::string, std::string>& params) {
           known = true;
         }
       }
-      if (!known) throw ServiceError(ErrorCode::bad_request, "kind '" + value + "' is not one of " + kKinds);
+      if (!known)
+        throw ServiceError(ErrorCode::bad_request, "kind '" + value + "' is not one of " + kKinds);
     } else if (name == "width") {
       q.width = parse_side(name, value);
     } else if (name == "height") {
       q.height = parse_side(name, value);
     } else {
-      throw ServiceError(ErrorCode::bad_request,
-                         "unknown parameter '" + name + "' (GET /v1/image takes time, kind, width, height)");
+      throw ServiceError(
+          ErrorCode::bad_request,
+          "unknown parameter '" + name + "' (GET /v1/image takes time, kind, width, height)");
     }
   }
   return q;

@@ -22,7 +22,8 @@ json Service::info_json() const {
   const DeviceStatus d = scene->worker.status();
   const Limits& l = options_.limits;
   json requests = json::object();
-  for (std::size_t op = 0; op < kOps; ++op) requests[op_name(static_cast<Op>(op))] = by_op_[op].load();
+  for (std::size_t op = 0; op < kOps; ++op)
+    requests[op_name(static_cast<Op>(op))] = by_op_[op].load();
   json errors = json::object();
   for (std::size_t c = 0; c < kErrorCodes; ++c)
     if (const auto n = by_error_[c].load(); n > 0) errors[code_name(static_cast<ErrorCode>(c))] = n;

@@ -65,8 +65,8 @@ struct CastOp {
   static constexpr Op kOp = Op::cast;
   static constexpr const char* kName = "cast";
   static constexpr bool kAnswersWhileShuttingDown = false;
-  CastRequest request;  // validated by parse: rays need no camera
-  double time = 0;      // when a moving scene is cast
+  CastRequest request;               // validated by parse: rays need no camera
+  double time = 0;                   // when a moving scene is cast
   std::shared_ptr<const Mesh> mesh;  // kept by submit: the triangles at `time`
 
   static CastOp parse(const nlohmann::json& body, const Limits& limits, bool http);
@@ -137,7 +137,8 @@ struct SelectOp {
   Response answer(const Accepted& a, DeviceResult r) const;
 };
 
-using Operation = std::variant<PickOp, CastOp, CameraOp, FrameOp, InfoOp, HealthOp, ShutdownOp, SelectOp>;
+using Operation =
+    std::variant<PickOp, CastOp, CameraOp, FrameOp, InfoOp, HealthOp, ShutdownOp, SelectOp>;
 inline constexpr std::size_t kOps = std::variant_size_v<Operation>;
 
 namespace detail {
@@ -150,11 +151,17 @@ constexpr std::array<const char*, kOps> op_names(std::index_sequence<I...>) {
   return {std::variant_alternative_t<I, Operation>::kName...};
 }
 }  // namespace detail
-static_assert(detail::ops_in_order(std::make_index_sequence<kOps>()), "Operation's alternatives follow Op");
+static_assert(detail::ops_in_order(std::make_index_sequence<kOps>()),
+              "Operation's alternatives follow Op");
 
-inline constexpr std::array<const char*, kOps> kOpNames = detail::op_names(std::make_index_sequence<kOps>());
-inline const char* op_name(Op op) { return kOpNames[static_cast<std::size_t>(op)]; }
-inline Op op_of(const Operation& operation) { return static_cast<Op>(operation.index()); }
+inline constexpr std::array<const char*, kOps> kOpNames =
+    detail::op_names(std::make_index_sequence<kOps>());
+inline const char* op_name(Op op) {
+  return kOpNames[static_cast<std::size_t>(op)];
+}
+inline Op op_of(const Operation& operation) {
+  return static_cast<Op>(operation.index());
+}
 
 // The body of a request for `op` (a stdio line's object, or an HTTP body: `http`), checked
 // field by field. Throws ServiceError naming the bad field.

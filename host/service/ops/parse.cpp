@@ -19,7 +19,8 @@ namespace {
 
 void check_count(std::size_t n, const char* what, const Limits& limits) {
   if (n > limits.max_rays)
-    throw ServiceError(ErrorCode::too_large, std::to_string(n) + " " + what + " in one request; the limit is " +
+    throw ServiceError(ErrorCode::too_large, std::to_string(n) + " " + what +
+                                                 " in one request; the limit is " +
                                                  std::to_string(limits.max_rays) + " (--max-rays)");
 }
 
@@ -31,36 +32,40 @@ void check_count(std::size_t n, const char* what, const HitsSpec& spec, const Li
   if (n * slots > limits.max_rays)
     throw ServiceError(ErrorCode::too_large,
                        std::to_string(n) + " " + what + " of " + std::to_string(slots) +
-                           " hit slots each (hits, or max_hits + 1 for \"all\") are " + std::to_string(n * slots) +
-                           " hits in one request; the limit is " + std::to_string(limits.max_rays) +
-                           " (--max-rays)");
+                           " hit slots each (hits, or max_hits + 1 for \"all\") are " +
+                           std::to_string(n * slots) + " hits in one request; the limit is " +
+                           std::to_string(limits.max_rays) + " (--max-rays)");
 }
 
-// What a pick or a cast answers per ray (docs/service.md, "Requests and responses"): "hits": K | "all"
-// with "max_hits" for "all", or "query": "nearest" | "any". Unset, the nearest hit.
+// What a pick or a cast answers per ray (docs/service.md, "Requests and responses"): "hits": K |
+// "all" with "max_hits" for "all", or "query": "nearest" | "any". Unset, the nearest hit.
 HitsSpec hits_spec(const json& j) {
   const json* hits = find(j, "hits");
   const json* max_hits = find(j, "max_hits");
   const json* query = find(j, "query");
   bool any = false;
   if (query) {
-    if (!query->is_string() || (query->get<std::string>() != "nearest" && query->get<std::string>() != "any"))
+    if (!query->is_string() ||
+        (query->get<std::string>() != "nearest" && query->get<std::string>() != "any"))
       bad("query must be \"nearest\" or \"any\", not " + printable(query->dump().substr(0, 64)));
     any = query->get<std::string>() == "any";
   }
   if (any && hits)
-    bad("\"hits\" and \"query\": \"any\" do not go together: an any-hit query answers whether a ray hits "
+    bad("\"hits\" and \"query\": \"any\" do not go together: an any-hit query answers whether a "
+        "ray hits "
         "anything, not a list");
   const bool all = hits && hits->is_string() && hits->get<std::string>() == "all";
   if (max_hits && !all) bad("\"max_hits\" is the cap of \"hits\": \"all\" and goes only with it");
   if (any) return HitsSpec::any();
   if (!hits) return {};
   if (all) {
-    const std::uint32_t cap = max_hits ? count_field(*max_hits, "max_hits", 1, gpu::QUERY_MAX_SLOTS - 1)
-                                       : kDefaultMaxHits;
+    const std::uint32_t cap = max_hits
+                                  ? count_field(*max_hits, "max_hits", 1, gpu::QUERY_MAX_SLOTS - 1)
+                                  : kDefaultMaxHits;
     return HitsSpec::every(cap);
   }
-  if (hits->is_string()) bad("hits must be a count or \"all\", not " + printable(hits->dump().substr(0, 64)));
+  if (hits->is_string())
+    bad("hits must be a count or \"all\", not " + printable(hits->dump().substr(0, 64)));
   return HitsSpec::first(count_field(*hits, "hits", 1, gpu::QUERY_MAX_SLOTS));
 }
 
@@ -80,8 +85,8 @@ glm::uvec2 pixel(const json& p, std::size_t i) {
     }
   }
   if (xy[0] < 0 || xy[1] < 0 || xy[0] > UINT32_MAX || xy[1] > UINT32_MAX)
-    throw ServiceError(ErrorCode::out_of_viewport,
-                       name + " (" + p[0].dump() + ", " + p[1].dump() + ") is outside the viewport");
+    throw ServiceError(ErrorCode::out_of_viewport, name + " (" + p[0].dump() + ", " + p[1].dump() +
+                                                       ") is outside the viewport");
   return {static_cast<std::uint32_t>(xy[0]), static_cast<std::uint32_t>(xy[1])};
 }
 
@@ -114,8 +119,10 @@ gpu::Ray ray(const json& r, std::size_t i) {
     o = vec3(require(r, "origin", name), name + ".origin");
     d = vec3(require(r, "direction", name), name + ".direction");
     // null stands for the default: JSON has no infinity.
-    if (const json* v = find(r, "tmin"); v && !v->is_null()) tmin = to_float(*v, name + ".tmin", true);
-    if (const json* v = find(r, "tmax"); v && !v->is_null()) tmax = to_float(*v, name + ".tmax", true);
+    if (const json* v = find(r, "tmin"); v && !v->is_null())
+      tmin = to_float(*v, name + ".tmin", true);
+    if (const json* v = find(r, "tmax"); v && !v->is_null())
+      tmax = to_float(*v, name + ".tmax", true);
   } else {
     bad(name + " must be an object {origin, direction, tmin, tmax} or an array of 6 or 8 numbers");
   }
@@ -123,7 +130,9 @@ gpu::Ray ray(const json& r, std::size_t i) {
 }
 
 // The ops without fields of their own: info, health, shutdown.
-void no_fields(const json& j, Op op) { only_keys(j, {"id", "op"}, std::string("a ") + op_name(op) + " request"); }
+void no_fields(const json& j, Op op) {
+  only_keys(j, {"id", "op"}, std::string("a ") + op_name(op) + " request");
+}
 
 }  // namespace
 
@@ -214,17 +223,20 @@ SelectOp SelectOp::parse(const json& j, const Limits& limits, bool) {
     r.request.through = through->get<bool>();
   }
   if (const json* max_hits = find(j, "max_hits")) {
-    if (!r.request.through) bad("\"max_hits\" is the cap of select-through's lists and goes only with \"through\": true");
+    if (!r.request.through)
+      bad("\"max_hits\" is the cap of select-through's lists and goes only with \"through\": true");
     r.request.max_hits = count_field(*max_hits, "max_hits", 1, gpu::QUERY_MAX_SLOTS - 1);
   }
   const json* rect = find(j, "rect");
   const json* polygon = find(j, "polygon");
   if ((rect == nullptr) == (polygon == nullptr))
-    bad("a select request needs exactly one of \"rect\" [x0, y0, x1, y1] and \"polygon\" [[x, y], ...]");
+    bad("a select request needs exactly one of \"rect\" [x0, y0, x1, y1] and \"polygon\" [[x, y], "
+        "...]");
   if (rect) {
     if (!rect->is_array() || rect->size() != 4) bad("rect must be [x0, y0, x1, y1] (integers)");
-    r.request.region = SelectRequest::Rect{rect_coordinate((*rect)[0], 0), rect_coordinate((*rect)[1], 1),
-                                           rect_coordinate((*rect)[2], 2), rect_coordinate((*rect)[3], 3)};
+    r.request.region =
+        SelectRequest::Rect{rect_coordinate((*rect)[0], 0), rect_coordinate((*rect)[1], 1),
+                            rect_coordinate((*rect)[2], 2), rect_coordinate((*rect)[3], 3)};
     return r;
   }
   if (!polygon->is_array()) bad("polygon must be an array of [x, y]");
@@ -244,7 +256,8 @@ SelectOp SelectOp::parse(const json& j, const Limits& limits, bool) {
 namespace {
 
 template <std::size_t... I>
-Operation parse_as(Op op, const json& j, const Limits& limits, bool http, std::index_sequence<I...>) {
+Operation parse_as(Op op, const json& j, const Limits& limits, bool http,
+                   std::index_sequence<I...>) {
   using Parser = Operation (*)(const json&, const Limits&, bool);
   static constexpr Parser kParsers[] = {[](const json& b, const Limits& l, bool h) -> Operation {
     return std::variant_alternative_t<I, Operation>::parse(b, l, h);

@@ -32,7 +32,8 @@ Submitted PickOp::submit(Accepted& a) {
 // Each hit as the line `vkpick pick` prints for the same pixel and time.
 Response PickOp::answer(const Accepted& a, DeviceResult r) const {
   json hits = json::array();
-  for (const PickRecord& rec : pick_records(view, request, std::get<std::vector<gpu::Hit>>(r.value)))
+  for (const PickRecord& rec :
+       pick_records(view, request, std::get<std::vector<gpu::Hit>>(r.value)))
     hits.push_back(pick_to_json(*mesh, rec));
   return {json{{"id", a.id}, {"mesh_hash", a.scene->hash}, {"hits", std::move(hits)}}};
 }

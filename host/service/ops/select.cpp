@@ -23,7 +23,7 @@ Submitted SelectOp::submit(Accepted& a) {
   DeviceJob job;
   job.scene_time = request.time;
   mesh = a.scene->mesh_at(request.time);
-  work.select = std::move(request);  // the answer needs only the selection
+  work.select = std::move(request);                      // the answer needs only the selection
   work.triangle_object = a.scene->mesh.triangle_object;  // the job's scene outlives it
   job.work = std::move(work);
   job.deadline = a.deadline;

@@ -14,13 +14,15 @@ bool is_loopback_ip(std::string_view host) {
   in_addr v4{};
   if (::inet_pton(AF_INET, h.c_str(), &v4) == 1) return (ntohl(v4.s_addr) >> 24) == 127;
   in6_addr v6{};
-  if (::inet_pton(AF_INET6, h.c_str(), &v6) == 1) return std::memcmp(&v6, &in6addr_loopback, sizeof v6) == 0;
+  if (::inet_pton(AF_INET6, h.c_str(), &v6) == 1)
+    return std::memcmp(&v6, &in6addr_loopback, sizeof v6) == 0;
   return false;
 }
 
 ListenAddress parse_listen(const std::string& text) {
   auto bad = [&](const std::string& why) {
-    return InputError("--listen '" + text + "': " + why + " (expected HOST:PORT, e.g. 127.0.0.1:8080)");
+    return InputError("--listen '" + text + "': " + why +
+                      " (expected HOST:PORT, e.g. 127.0.0.1:8080)");
   };
   std::string host, port;
   if (!text.empty() && text.front() == '[') {
@@ -66,7 +68,8 @@ std::string_view bearer_token(std::string_view v) {
   for (std::size_t i = 0; i < scheme.size(); ++i) {
     const char c = v[i];
     const char lower = (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c;
-    const char want = scheme[i] >= 'A' && scheme[i] <= 'Z' ? static_cast<char>(scheme[i] - 'A' + 'a') : scheme[i];
+    const char want =
+        scheme[i] >= 'A' && scheme[i] <= 'Z' ? static_cast<char>(scheme[i] - 'A' + 'a') : scheme[i];
     if (lower != want) return {};
   }
   v.remove_prefix(scheme.size());
@@ -99,7 +102,9 @@ bool loopback_name(std::string_view host) {
 
 }  // namespace
 
-bool is_loopback_host_header(std::string_view host) { return loopback_name(host_part(host)); }
+bool is_loopback_host_header(std::string_view host) {
+  return loopback_name(host_part(host));
+}
 
 bool is_loopback_origin(std::string_view origin) {
   if (origin.empty()) return true;

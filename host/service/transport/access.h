@@ -10,8 +10,8 @@
 namespace vkpick::service {
 
 struct ListenAddress {
-  std::string host;   // as httplib binds it: "127.0.0.1", "::1", "0.0.0.0", ...
-  int port = 0;       // 0: any free port (the chosen one is logged)
+  std::string host;  // as httplib binds it: "127.0.0.1", "::1", "0.0.0.0", ...
+  int port = 0;      // 0: any free port (the chosen one is logged)
   bool loopback = false;
 };
 

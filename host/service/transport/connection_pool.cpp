@@ -6,7 +6,9 @@ namespace {
 thread_local bool t_rejecting = false;
 }  // namespace
 
-bool ConnectionPool::rejecting() { return t_rejecting; }
+bool ConnectionPool::rejecting() {
+  return t_rejecting;
+}
 
 ConnectionPool::ConnectionPool(std::size_t workers, std::size_t backlog)
     : workers_(workers), backlog_(backlog) {
@@ -15,7 +17,9 @@ ConnectionPool::ConnectionPool(std::size_t workers, std::size_t backlog)
   threads_.emplace_back([this] { work(true); });
 }
 
-ConnectionPool::~ConnectionPool() { shutdown(); }
+ConnectionPool::~ConnectionPool() {
+  shutdown();
+}
 
 void ConnectionPool::enqueue(std::function<void()> fn) {
   std::unique_lock lk(mu_);

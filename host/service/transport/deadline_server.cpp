@@ -86,7 +86,8 @@ class DeadlineStream final : public httplib::Stream {
     if (off_ == len_) {
       off_ = len_ = 0;
       const bool direct = size >= buf_.size();  // a large read skips the buffer
-      const ssize_t n = is_readable() ? recv_some(direct ? ptr : buf_.data(), direct ? size : buf_.size()) : -1;
+      const ssize_t n =
+          is_readable() ? recv_some(direct ? ptr : buf_.data(), direct ? size : buf_.size()) : -1;
       if (n <= 0) {
         read_failed_ = true;
         return n;
@@ -147,8 +148,8 @@ class DeadlineStream final : public httplib::Stream {
     if (name(sock_, reinterpret_cast<sockaddr*>(&addr), &len) != 0) return;
     std::array<char, NI_MAXHOST> host{};
     std::array<char, NI_MAXSERV> serv{};
-    if (::getnameinfo(reinterpret_cast<sockaddr*>(&addr), len, host.data(), host.size(), serv.data(),
-                      serv.size(), NI_NUMERICHOST | NI_NUMERICSERV) != 0)
+    if (::getnameinfo(reinterpret_cast<sockaddr*>(&addr), len, host.data(), host.size(),
+                      serv.data(), serv.size(), NI_NUMERICHOST | NI_NUMERICSERV) != 0)
       return;
     ip = host.data();
     port = std::atoi(serv.data());
@@ -175,12 +176,17 @@ std::string late_response(const std::string& body) {
 
 }  // namespace
 
-DeadlineServer::DeadlineServer(std::chrono::milliseconds read_deadline, std::function<std::string()> late_body)
+DeadlineServer::DeadlineServer(std::chrono::milliseconds read_deadline,
+                               std::function<std::string()> late_body)
     : read_deadline_(read_deadline), late_body_(std::move(late_body)) {}
 
-bool DeadlineServer::request_read_expired() { return current_stream != nullptr && current_stream->expired(); }
+bool DeadlineServer::request_read_expired() {
+  return current_stream != nullptr && current_stream->expired();
+}
 
-void DeadlineServer::close_after_response() { close_requested = true; }
+void DeadlineServer::close_after_response() {
+  close_requested = true;
+}
 
 bool DeadlineServer::process_and_close_socket(socket_t sock) {
   using std::chrono::microseconds;

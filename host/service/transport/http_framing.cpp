@@ -9,7 +9,8 @@ namespace {
 
 bool iequals(std::string_view a, std::string_view b) {
   return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
-           return std::tolower(static_cast<unsigned char>(x)) == std::tolower(static_cast<unsigned char>(y));
+           return std::tolower(static_cast<unsigned char>(x)) ==
+                  std::tolower(static_cast<unsigned char>(y));
          });
 }
 
@@ -41,21 +42,28 @@ std::vector<std::string> codings(const std::vector<std::string_view>& fields) {
   return out;
 }
 
-FramingVerdict refuse(int status, std::string reason) { return {status, std::move(reason)}; }
+FramingVerdict refuse(int status, std::string reason) {
+  return {status, std::move(reason)};
+}
 
-FramingVerdict check_transfer_encoding(std::string_view version, const std::vector<std::string_view>& te,
-                                       bool has_length) {
+FramingVerdict check_transfer_encoding(std::string_view version,
+                                       const std::vector<std::string_view>& te, bool has_length) {
   if (version == "HTTP/1.0")
-    return refuse(400, "Transfer-Encoding in an HTTP/1.0 request (RFC 9112 section 6.1: faulty framing)");
+    return refuse(
+        400, "Transfer-Encoding in an HTTP/1.0 request (RFC 9112 section 6.1: faulty framing)");
   if (has_length)
-    return refuse(400, "both Transfer-Encoding and Content-Length (RFC 9112 section 6.3: the length is ambiguous)");
+    return refuse(400,
+                  "both Transfer-Encoding and Content-Length (RFC 9112 section 6.3: the length is "
+                  "ambiguous)");
   const std::vector<std::string> list = codings(te);
   if (list.empty() || list.back() != "chunked")
-    return refuse(400, "Transfer-Encoding whose final coding is not chunked: the body's length is unknown");
+    return refuse(
+        400, "Transfer-Encoding whose final coding is not chunked: the body's length is unknown");
   if (std::count(list.begin(), list.end(), "chunked") > 1)
     return refuse(400, "Transfer-Encoding applies chunked more than once");
   for (const std::string& c : list)
-    if (c != "chunked") return refuse(501, "transfer coding '" + c + "' is not supported (only chunked)");
+    if (c != "chunked")
+      return refuse(501, "transfer coding '" + c + "' is not supported (only chunked)");
   // The one coding is chunked; httplib decodes it only from a single field that says
   // exactly "chunked", so any other spelling of the same list is refused rather than
   // read with another length.
@@ -71,27 +79,33 @@ FramingVerdict check_content_length(const std::vector<std::string_view>& cl, boo
   if (cl.size() > 1) return refuse(400, "more than one Content-Length field");
   const std::string_view v = trim(cl.front());
   if (v.empty() || !std::all_of(v.begin(), v.end(), [](char c) { return c >= '0' && c <= '9'; }))
-    return refuse(400, "Content-Length '" + std::string(v.substr(0, 40)) + "' is not a decimal number of bytes");
+    return refuse(400, "Content-Length '" + std::string(v.substr(0, 40)) +
+                           "' is not a decimal number of bytes");
   std::uint64_t n = 0;
   for (char c : v) {
     const std::uint64_t digit = static_cast<std::uint64_t>(c - '0');
-    if (n > (UINT64_MAX - digit) / 10) return refuse(400, "Content-Length " + std::string(v.substr(0, 40)) + " overflows");
+    if (n > (UINT64_MAX - digit) / 10)
+      return refuse(400, "Content-Length " + std::string(v.substr(0, 40)) + " overflows");
     n = n * 10 + digit;
   }
-  if (n > 0 && !reads_body) return refuse(400, "a body (Content-Length " + std::string(v) + ") on a request that takes none");
+  if (n > 0 && !reads_body)
+    return refuse(400,
+                  "a body (Content-Length " + std::string(v) + ") on a request that takes none");
   if (n > limits.max_body_bytes)
-    return refuse(413, "request body past " + std::to_string(limits.max_body_bytes) + " bytes (--max-request-bytes)");
+    return refuse(413, "request body past " + std::to_string(limits.max_body_bytes) +
+                           " bytes (--max-request-bytes)");
   return {};
 }
 
 }  // namespace
 
 bool method_reads_body(std::string_view method) {
-  return method == "POST" || method == "PUT" || method == "PATCH" || method == "DELETE" || method == "PRI";
+  return method == "POST" || method == "PUT" || method == "PATCH" || method == "DELETE" ||
+         method == "PRI";
 }
 
-FramingVerdict check_framing(std::string_view method, std::string_view version, const HeaderFields& headers,
-                             const FramingLimits& limits) {
+FramingVerdict check_framing(std::string_view method, std::string_view version,
+                             const HeaderFields& headers, const FramingLimits& limits) {
   if (headers.size() > limits.max_header_fields)
     return refuse(431, "more than " + std::to_string(limits.max_header_fields) + " header fields");
   std::size_t bytes = 0;

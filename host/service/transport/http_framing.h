@@ -20,8 +20,8 @@ namespace vkpick::service {
 using HeaderFields = std::vector<std::pair<std::string, std::string>>;
 
 struct FramingLimits {
-  std::uint64_t max_body_bytes = 0;        // a larger Content-Length is 413
-  std::size_t max_header_fields = 100;     // more fields is 431
+  std::uint64_t max_body_bytes = 0;          // a larger Content-Length is 413
+  std::size_t max_header_fields = 100;       // more fields is 431
   std::size_t max_header_bytes = 32 * 1024;  // names and values together; more is 431
 };
 
@@ -41,8 +41,8 @@ struct FramingVerdict {
 // so a body on them would be read as the next request).
 bool method_reads_body(std::string_view method);
 
-FramingVerdict check_framing(std::string_view method, std::string_view version, const HeaderFields& headers,
-                             const FramingLimits& limits);
+FramingVerdict check_framing(std::string_view method, std::string_view version,
+                             const HeaderFields& headers, const FramingLimits& limits);
 
 }  // namespace vkpick::service
 

@@ -25,7 +25,8 @@ void send(httplib::Response& res, const Response& r) {
   res.set_content(dump(r.body) + "\n", "application/json");
 }
 
-void send_error(Service& service, httplib::Response& res, ErrorCode code, const std::string& message) {
+void send_error(Service& service, httplib::Response& res, ErrorCode code,
+                const std::string& message) {
   service.count_error(code);
   send(res, {error_response(nullptr, code, message), http_status(code)});
 }
@@ -89,13 +90,14 @@ struct Route {
 };
 constexpr Route kRoutes[] = {
     {"/v1/pick", "POST", Op::pick},     {"/v1/cast", "POST", Op::cast},
-    {"/v1/select", "POST", Op::select},
-    {"/v1/camera", "PUT", Op::camera},  {"/v1/frame", "POST", Op::frame},
-    {"/v1/info", "GET", Op::info},      {"/v1/health", "GET", Op::health},
-    {"/v1/shutdown", "POST", Op::shutdown},
+    {"/v1/select", "POST", Op::select}, {"/v1/camera", "PUT", Op::camera},
+    {"/v1/frame", "POST", Op::frame},   {"/v1/info", "GET", Op::info},
+    {"/v1/health", "GET", Op::health},  {"/v1/shutdown", "POST", Op::shutdown},
 };
 
-HeaderFields header_fields(const httplib::Headers& headers) { return {headers.begin(), headers.end()}; }
+HeaderFields header_fields(const httplib::Headers& headers) {
+  return {headers.begin(), headers.end()};
+}
 
 // One HTTP server's handlers, from admission to the error bodies; lives while the server
 // serves. A new JSON op is a row of kRoutes; a check of every request before its body is
@@ -107,7 +109,8 @@ class Api {
         options_(options),
         limits_(service.limits()),
         framing_{limits_.max_request_bytes},
-        late_message_("the request did not arrive whole within " + std::to_string(options.read_deadline.count()) +
+        late_message_("the request did not arrive whole within " +
+                      std::to_string(options.read_deadline.count()) +
                       " ms of its first byte (--read-deadline-ms)") {}
 
   // The 408 body of a request that did not arrive whole (DeadlineServer).
@@ -117,18 +120,17 @@ class Api {
   }
 
   void install(httplib::Server& server) {
-    server.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
-      return admit(req, res);
-    });
+    server.set_pre_routing_handler(
+        [this](const httplib::Request& req, httplib::Response& res) { return admit(req, res); });
     add_op_routes(server);
     add_scene_route(server);
     add_scenes_route(server);
     add_image_route(server);
     add_viewer_routes(server);
-    server.set_error_handler([this](const httplib::Request& req, httplib::Response& res) { on_error(req, res); });
-    server.set_exception_handler([this](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
-      on_exception(res, ep);
-    });
+    server.set_error_handler(
+        [this](const httplib::Request& req, httplib::Response& res) { on_error(req, res); });
+    server.set_exception_handler([this](const httplib::Request&, httplib::Response& res,
+                                        std::exception_ptr ep) { on_exception(res, ep); });
   }
 
  private:
@@ -140,7 +142,8 @@ class Api {
     res.set_header("Content-Security-Policy", kContentSecurityPolicy);
     res.set_header("X-Content-Type-Options", "nosniff");
     // Before any body byte is read (httplib reads it after this handler).
-    const FramingVerdict v = check_framing(req.method, req.version, header_fields(req.headers), framing_);
+    const FramingVerdict v =
+        check_framing(req.method, req.version, header_fields(req.headers), framing_);
     if (!v.ok()) {
       refuse_framing(res, v);
       return H::Handled;
@@ -169,7 +172,8 @@ class Api {
       }
     } else if (!is_loopback_host_header(req.get_header_value("Host")) ||
                !is_loopback_origin(req.get_header_value("Origin"))) {
-      send_error(service_, res, ErrorCode::forbidden, "a loopback service answers only loopback Host and Origin headers");
+      send_error(service_, res, ErrorCode::forbidden,
+                 "a loopback service answers only loopback Host and Origin headers");
       return H::Handled;
     }
     return H::Unhandled;
@@ -181,8 +185,9 @@ class Api {
       const Op op = route.op;
       auto handler = [this, op](const httplib::Request& req, httplib::Response& res) {
         if (op == Op::shutdown && options_.token.empty()) {
-          send_error(service_, res, ErrorCode::forbidden,
-                     "shutdown over HTTP needs the service to run with --token; stop it with SIGTERM");
+          send_error(
+              service_, res, ErrorCode::forbidden,
+              "shutdown over HTTP needs the service to run with --token; stop it with SIGTERM");
           return;
         }
         send(res, service_.handle(parse_body(op, req.body, limits_)));
@@ -200,8 +205,9 @@ class Api {
   void add_scene_route(httplib::Server& server) {
     server.Put("/v1/scene", [this](const httplib::Request& req, httplib::Response& res) {
       if (options_.token.empty()) {
-        send_error(service_, res, ErrorCode::forbidden,
-                   "scene reload over HTTP needs the service to run with --token; send it SIGHUP instead");
+        send_error(
+            service_, res, ErrorCode::forbidden,
+            "scene reload over HTTP needs the service to run with --token; send it SIGHUP instead");
         return;
       }
       send(res, service_.reload_request(req.body));
@@ -214,7 +220,8 @@ class Api {
     server.Get("/v1/scenes", [this](const httplib::Request&, httplib::Response& res) {
       const std::string& root = service_.scene_root();
       if (root.empty())
-        return send_error(service_, res, ErrorCode::forbidden, "no --scene-root: this service lists and reloads no scenes");
+        return send_error(service_, res, ErrorCode::forbidden,
+                          "no --scene-root: this service lists and reloads no scenes");
       try {
         res.set_content(dump(scene_listing_json(root)) + "\n", "application/json");
       } catch (const std::filesystem::filesystem_error& e) {
@@ -228,7 +235,8 @@ class Api {
   // connection closed after the answer (where its body ends is unknown, so no further
   // request is read).
   void refuse_framing(httplib::Response& res, const FramingVerdict& v) {
-    send_error(service_, res, v.status == 413 ? ErrorCode::too_large : ErrorCode::bad_request, v.reason);
+    send_error(service_, res, v.status == 413 ? ErrorCode::too_large : ErrorCode::bad_request,
+               v.reason);
     res.status = v.status;
     res.set_header("Connection", "close");
     DeadlineServer::close_after_response();
@@ -281,8 +289,10 @@ class Api {
     } else if (res.status == 404) {
       code = ErrorCode::not_found;
       message = "no route " + req.method + " " + req.path +
-                " (GET / the viewer, POST /v1/pick, POST /v1/cast, POST /v1/select, PUT /v1/camera, PUT /v1/scene, "
-                "GET /v1/scenes, POST /v1/frame, GET /v1/image, GET /v1/info, GET /v1/health, POST /v1/shutdown)";
+                " (GET / the viewer, POST /v1/pick, POST /v1/cast, POST /v1/select, PUT "
+                "/v1/camera, PUT /v1/scene, "
+                "GET /v1/scenes, POST /v1/frame, GET /v1/image, GET /v1/info, GET /v1/health, POST "
+                "/v1/shutdown)";
     } else if (res.status == 400 || res.status == 414) {
       // httplib's own: a request line past 8 KiB (414), a header line past 8 KiB or a
       // malformed request line or chunk (400). Where the request ends is unknown.
@@ -291,7 +301,8 @@ class Api {
       DeadlineServer::close_after_response();
     } else if (res.status == 413) {
       code = ErrorCode::too_large;
-      message = "request body past " + std::to_string(limits_.max_request_bytes) + " bytes (--max-request-bytes)";
+      message = "request body past " + std::to_string(limits_.max_request_bytes) +
+                " bytes (--max-request-bytes)";
     } else if (res.status >= 500) {
       code = ErrorCode::internal;
       message = "internal error";
@@ -325,14 +336,16 @@ void bind_and_log(DeadlineServer& server, const HttpOptions& options) {
   int port = addr.port;
   if (port == 0) {
     port = server.bind_to_any_port(addr.host);
-    if (port <= 0) throw RuntimeFailure("cannot listen on " + addr.host + ": no free port or bad address");
+    if (port <= 0)
+      throw RuntimeFailure("cannot listen on " + addr.host + ": no free port or bad address");
   } else if (!server.bind_to_port(addr.host, port)) {
     throw RuntimeFailure("cannot listen on " + addr.host + ":" + std::to_string(port) +
                          " (address in use, or not an address of this machine)");
   }
   const bool v6 = addr.host.find(':') != std::string::npos;
-  std::cerr << "vkpick serve: listening on http://" << (v6 ? "[" : "") << addr.host << (v6 ? "]" : "") << ":"
-            << port << (options.token.empty() ? "" : " (bearer token required)") << std::endl;
+  std::cerr << "vkpick serve: listening on http://" << (v6 ? "[" : "") << addr.host
+            << (v6 ? "]" : "") << ":" << port
+            << (options.token.empty() ? "" : " (bearer token required)") << std::endl;
 }
 
 }  // namespace
@@ -341,7 +354,9 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
   const Limits& limits = service.limits();
   Api api(service, options);
   DeadlineServer server(options.read_deadline, [&api] { return api.late_body(); });
-  server.new_task_queue = [&] { return new ConnectionPool(limits.max_connections, kRejectBacklog); };
+  server.new_task_queue = [&] {
+    return new ConnectionPool(limits.max_connections, kRejectBacklog);
+  };
   server.set_payload_max_length(limits.max_request_bytes);
   server.set_read_timeout(5, 0);
   server.set_write_timeout(5, 0);
@@ -355,8 +370,8 @@ void run_http(Service& service, const HttpOptions& options, Shutdown& shutdown) 
     shutdown.request("listener stopped");
   });
   shutdown.wait();
-  server.stop();     // closes the listening socket; connections finish their request
-  listener.join();   // returns once every connection worker is done
+  server.stop();    // closes the listening socket; connections finish their request
+  listener.join();  // returns once every connection worker is done
   service.begin_shutdown();
 }
 

@@ -63,7 +63,9 @@ bool write_all(int fd, const std::string& s) {
   return true;
 }
 
-bool blank(std::string_view s) { return s.find_first_not_of(" \t\r\n") == std::string_view::npos; }
+bool blank(std::string_view s) {
+  return s.find_first_not_of(" \t\r\n") == std::string_view::npos;
+}
 
 }  // namespace
 
@@ -91,14 +93,15 @@ void run_stdio(Service& service, Shutdown& shutdown, int in_fd, int out_fd) {
   };
   auto answer_too_long = [&](std::size_t bytes) {
     Parsed parsed;
-    parsed.error = ServiceError(ErrorCode::too_large,
-                                "request line of more than " + std::to_string(bytes) + " bytes; the limit is " +
-                                    std::to_string(limits.max_request_bytes) + " (--max-request-bytes)");
+    parsed.error = ServiceError(
+        ErrorCode::too_large,
+        "request line of more than " + std::to_string(bytes) + " bytes; the limit is " +
+            std::to_string(limits.max_request_bytes) + " (--max-request-bytes)");
     answers.push(service.submit(std::move(parsed)));
   };
 
-  std::string line;          // the line being read
-  bool discarding = false;   // past the limit: reading to the end of the line
+  std::string line;         // the line being read
+  bool discarding = false;  // past the limit: reading to the end of the line
   std::size_t discarded = 0;
   std::vector<char> buf(1 << 16);
   bool reading = true;

@@ -38,9 +38,9 @@ use crate::bvh::gpu::{
 };
 use crate::error::Result;
 use crate::gpu_types::{View, MODE_FRAME};
+use crate::query::Query;
 use crate::vulkan::memory::{Buffer, Location};
 use crate::vulkan::pipeline::{DescriptorPool, Pipeline};
-use crate::query::Query;
 
 /// shaders/pick_tiles.comp: the view, the BVH's leaf-ordered triangles, the batch buffers
 /// and the bins.
