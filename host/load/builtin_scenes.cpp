@@ -217,6 +217,27 @@ class GltfBuffer {
   std::vector<unsigned char> bytes_;
 };
 
+// The orbit scene's nodes: the ground, the sun, the pivot carrying the planet (with its
+// moon) and the rider camera, and the comet.
+nlohmann::json orbit_nodes() {
+  using nlohmann::json;
+  return json::array({
+      {{"name", "ground"}, {"mesh", 1}},
+      {{"name", "sun"}, {"mesh", 0}, {"translation", {0, 1, 0}}, {"scale", {2, 2, 2}}},
+      {{"name", "pivot"}, {"children", {3, 6}}},
+      {{"name", "planet"}, {"mesh", 0}, {"translation", {4, 1, 0}}, {"children", {4}}},
+      {{"name", "moon"}, {"mesh", 0}, {"translation", {1.2, 0, 0}}, {"scale", {0.3, 0.3, 0.3}}},
+      {{"name", "comet"}, {"mesh", 0}, {"translation", {-6, 1.5, -3}}, {"scale", {0.6, 0.6, 0.6}}},
+      // Riding on the pivot, looking down at the sun 25 degrees below the horizon.
+      {{"name", "rider"},
+       {"camera", 0},
+       {"translation", {0, 6, 12}},
+       {"rotation",
+        {std::sin(-25.0 * std::numbers::pi / 360.0), 0, 0,
+         std::cos(-25.0 * std::numbers::pi / 360.0)}}},
+  });
+}
+
 std::string orbit_gltf() {
   using nlohmann::json;
   GltfBuffer buf;
@@ -273,28 +294,7 @@ std::string orbit_gltf() {
       {"asset", {{"version", "2.0"}, {"generator", "vkpick builtin:orbit"}}},
       {"scene", 0},
       {"scenes", json::array({{{"nodes", json::array({0, 1, 2, 5})}}})},
-      {"nodes",
-       json::array({
-           {{"name", "ground"}, {"mesh", 1}},
-           {{"name", "sun"}, {"mesh", 0}, {"translation", {0, 1, 0}}, {"scale", {2, 2, 2}}},
-           {{"name", "pivot"}, {"children", {3, 6}}},
-           {{"name", "planet"}, {"mesh", 0}, {"translation", {4, 1, 0}}, {"children", {4}}},
-           {{"name", "moon"},
-            {"mesh", 0},
-            {"translation", {1.2, 0, 0}},
-            {"scale", {0.3, 0.3, 0.3}}},
-           {{"name", "comet"},
-            {"mesh", 0},
-            {"translation", {-6, 1.5, -3}},
-            {"scale", {0.6, 0.6, 0.6}}},
-           // Riding on the pivot, looking down at the sun 25 degrees below the horizon.
-           {{"name", "rider"},
-            {"camera", 0},
-            {"translation", {0, 6, 12}},
-            {"rotation",
-             {std::sin(-25.0 * std::numbers::pi / 360.0), 0, 0,
-              std::cos(-25.0 * std::numbers::pi / 360.0)}}},
-       })},
+      {"nodes", orbit_nodes()},
       {"cameras",
        json::array({{{"name", "rider"},
                      {"type", "perspective"},
