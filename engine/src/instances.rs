@@ -411,6 +411,29 @@ pub fn place(index: usize, m: &[f64; 12], mesh: &MeshBound) -> Result<Placement>
     })
 }
 
+/// The rotation matrix of the unit quaternion `[w, x, y, z]`. Public for the engine's tests
+/// (random instance rotations), not part of the API.
+#[doc(hidden)]
+pub fn quaternion_matrix([w, x, y, z]: [f64; 4]) -> [[f64; 3]; 3] {
+    [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ]
+}
+
 #[cfg(test)]
 #[allow(clippy::needless_range_loop)] // r and k index several arrays in step
 mod tests {
@@ -509,24 +532,7 @@ mod tests {
         // A random unit quaternion's matrix.
         let q = [r(), r(), r(), r()];
         let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let [w, x, y, z] = q.map(|v| v / n);
-        [
-            [
-                1.0 - 2.0 * (y * y + z * z),
-                2.0 * (x * y - w * z),
-                2.0 * (x * z + w * y),
-            ],
-            [
-                2.0 * (x * y + w * z),
-                1.0 - 2.0 * (x * x + z * z),
-                2.0 * (y * z - w * x),
-            ],
-            [
-                2.0 * (x * z - w * y),
-                2.0 * (y * z + w * x),
-                1.0 - 2.0 * (x * x + y * y),
-            ],
-        ]
+        quaternion_matrix(q.map(|v| v / n))
     }
 
     fn det3(a: &[[f64; 3]; 3]) -> f64 {

@@ -204,27 +204,6 @@ pub fn look_at(
     }
 }
 
-/// The rotation matrix of the unit quaternion `[w, x, y, z]`.
-pub fn quaternion_matrix([w, x, y, z]: [f64; 4]) -> [[f64; 3]; 3] {
-    [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - w * z),
-            2.0 * (x * z + w * y),
-        ],
-        [
-            2.0 * (x * y + w * z),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - w * x),
-        ],
-        [
-            2.0 * (x * z - w * y),
-            2.0 * (y * z + w * x),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ]
-}
-
 /// Asserts that `got` and `want` (answers of the scenes `names`) are the same hit for hit,
 /// bit for bit, and that something was hit (a comparison of misses proves little); returns
 /// how many hit.

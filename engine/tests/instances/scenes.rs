@@ -3,6 +3,7 @@
 //! views and rays, and the instanced scene checked against brute force on every query.
 
 use crate::common::*;
+use vkpick_engine::instances::quaternion_matrix;
 use vkpick_engine::{Accel, Context, Hit, MeshInstance, Query, Ray, Scene, Triangle, View};
 
 /// The contract's world vertex, written here on its own.
