@@ -38,17 +38,8 @@ fn arbitrary_rays_agree_including_axis_parallel_ones() {
     let mut r = Rng::new(11);
     let mut rays = Vec::new();
     for i in 0..20_000 {
-        let o = [
-            r.range(-30.0, 30.0),
-            r.range(-30.0, 30.0),
-            r.range(-30.0, 30.0),
-        ];
-        let a = [r.range(-8.0, 8.0), r.range(-8.0, 8.0), r.range(-8.0, 8.0)];
-        let mut d = [a[0] - o[0], a[1] - o[1], a[2] - o[2]];
-        // Every third ray parallel to an axis plane, some along an axis.
-        if i % 3 == 0 {
-            d[i % 9 / 3] = 0.0;
-        }
+        let (o, mut d) = ray_at_soup(&mut r, i);
+        // Some rays along an axis.
         if i % 11 == 0 {
             d = [0.0, 0.0, if i % 2 == 0 { 1.0 } else { -1.0 }];
         }

@@ -94,16 +94,7 @@ fn k_hit_rays_agree_including_intervals() {
     let mut r = Rng::new(12);
     let rays: Vec<Ray> = (0..6000)
         .map(|i| {
-            let o = [
-                r.range(-30.0, 30.0),
-                r.range(-30.0, 30.0),
-                r.range(-30.0, 30.0),
-            ];
-            let a = [r.range(-8.0, 8.0), r.range(-8.0, 8.0), r.range(-8.0, 8.0)];
-            let mut d = [a[0] - o[0], a[1] - o[1], a[2] - o[2]];
-            if i % 3 == 0 {
-                d[i % 9 / 3] = 0.0;
-            }
+            let (o, d) = ray_at_soup(&mut r, i);
             // Segments: some rays end inside the soup, some start inside it.
             let (tmin, tmax) = match i % 4 {
                 0 => (0.0, 0.5),

@@ -127,23 +127,27 @@ pub fn magnitude_cases() -> Vec<(f32, Vec<Triangle>, View)> {
 }
 
 /// `query`'s answers for the whole frame of `view`.
+/// Ray `i` of a random set through a soup of scale 10: its origin in the ±30 cube, its
+/// direction towards a point of the ±8 cube; every third ray parallel to an axis plane.
+pub fn ray_at_soup(r: &mut Rng, i: usize) -> ([f32; 3], [f32; 3]) {
+    let o = [
+        r.range(-30.0, 30.0),
+        r.range(-30.0, 30.0),
+        r.range(-30.0, 30.0),
+    ];
+    let a = [r.range(-8.0, 8.0), r.range(-8.0, 8.0), r.range(-8.0, 8.0)];
+    let mut d = [a[0] - o[0], a[1] - o[1], a[2] - o[2]];
+    if i % 3 == 0 {
+        d[i % 9 / 3] = 0.0;
+    }
+    (o, d)
+}
+
 pub fn frame_query(scene: &vkpick_engine::Scene, query: Query, view: &View) -> Vec<Hit> {
     let n = (view.size[0] * view.size[1]) as usize;
     let mut hits = poisoned_hits(n * query.slots() as usize);
     scene.query_frame(query, view, 0, &mut hits).unwrap();
     hits
-}
-
-/// Any-hit answers: hit exactly where the nearest query hits.
-pub fn assert_any(any: &[Hit], nearest: &[Hit], what: &str) {
-    for (i, (a, n)) in any.iter().zip(nearest).enumerate() {
-        assert_eq!(
-            a.prim >= 0,
-            n.prim >= 0,
-            "{what}: ray {i}: any {a:?} nearest {n:?}"
-        );
-        assert!(a.prim >= -1, "{what}: ray {i}: {a:?}");
-    }
 }
 
 /// An n x n grid of axis-aligned unit quads at z = -10 centred on the z axis, two

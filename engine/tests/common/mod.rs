@@ -150,6 +150,18 @@ pub fn cast_rays(scene: &vkpick_engine::Scene, rays: &[Ray]) -> Vec<Hit> {
     hits
 }
 
+/// Any-hit answers: some hit exactly where the nearest query hits, a miss (-1) elsewhere.
+pub fn assert_any(any: &[Hit], nearest: &[Hit], what: &str) {
+    for (i, (a, n)) in any.iter().zip(nearest).enumerate() {
+        assert_eq!(
+            a.prim >= 0,
+            n.prim >= 0,
+            "{what}: ray {i}: any {a:?} nearest {n:?}"
+        );
+        assert!(a.prim >= -1, "{what}: ray {i}: {a:?}");
+    }
+}
+
 /// Eye at the origin looking along -z, frustum [-1, 1]^2 on the near plane n = 1, far 100.
 pub fn simple_view(w: u32, h: u32) -> View {
     View {

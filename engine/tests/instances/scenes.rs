@@ -140,17 +140,6 @@ pub fn assert_same(got: &[Hit], want: &[Hit], what: &str) -> usize {
     assert_bit_same(got, want, what, ["instanced", "brute"])
 }
 
-/// Any-hit answers: some hit exactly where the nearest query hits.
-pub fn assert_any(any: &[Hit], nearest: &[Hit], what: &str) {
-    for (i, (a, n)) in any.iter().zip(nearest).enumerate() {
-        assert_eq!(
-            a.prim >= 0,
-            n.prim >= 0,
-            "{what}: ray {i}: any {a:?} nearest {n:?}"
-        );
-    }
-}
-
 pub fn frame(scene: &Scene, query: Query, v: &View) -> Vec<Hit> {
     let n = (v.size[0] * v.size[1]) as usize * query.slots() as usize;
     let mut hits = poisoned_hits(n);
@@ -321,6 +310,26 @@ pub fn scene_pair(
     )
 }
 
+/// A random world transform near `centre` at scale `s`: a rotation, a scale of 0.09 s to
+/// 0.45 s per axis (negated on axis `mirror`), a translation within 0.7 s of `centre`.
+fn random_world(r: &mut Rng, centre: [f64; 3], s: f64, mirror: Option<usize>) -> [f64; 12] {
+    let k = s * 0.3;
+    let mut scale = [
+        k * r.range64(0.3, 1.5),
+        k * r.range64(0.3, 1.5),
+        k * r.range64(0.3, 1.5),
+    ];
+    if let Some(axis) = mirror {
+        scale[axis] = -scale[axis];
+    }
+    let t = [
+        centre[0] + r.range64(-0.7, 0.7) * s,
+        centre[1] + r.range64(-0.7, 0.7) * s,
+        centre[2] + r.range64(-0.7, 0.7) * s,
+    ];
+    matrix(r, scale, t)
+}
+
 /// Instances of two meshes over the cube of half-size `s` at `centre`: random rotations,
 /// non-uniform scales (some mirrored), in order of their triangle ranges with gaps.
 pub fn placements(
@@ -334,23 +343,11 @@ pub fn placements(
     (0..n)
         .map(|i| {
             let mesh = (i % meshes.len()) as u32;
-            let k = s * 0.3;
-            let mut scale = [
-                k * r.range64(0.3, 1.5),
-                k * r.range64(0.3, 1.5),
-                k * r.range64(0.3, 1.5),
-            ];
-            if i % 3 == 1 {
-                scale[1] = -scale[1]; // a mirror: negative determinant
-            }
-            let t = [
-                centre[0] + r.range64(-0.7, 0.7) * s,
-                centre[1] + r.range64(-0.7, 0.7) * s,
-                centre[2] + r.range64(-0.7, 0.7) * s,
-            ];
+            // Some mirrored in y: negative determinant.
+            let world = random_world(r, centre, s, (i % 3 == 1).then_some(1));
             let inst = MeshInstance {
                 mesh,
-                world: matrix(r, scale, t),
+                world,
                 first_triangle: first,
             };
             first += meshes[mesh as usize].len() as u32 + (i % 2) as u32 * 5;
@@ -367,21 +364,7 @@ pub fn moved(
 ) -> Vec<MeshInstance> {
     let mut out = instances.to_vec();
     for (i, inst) in out.iter_mut().enumerate() {
-        let k = s * 0.3;
-        let mut scale = [
-            k * r.range64(0.3, 1.5),
-            k * r.range64(0.3, 1.5),
-            k * r.range64(0.3, 1.5),
-        ];
-        if i % 4 == 2 {
-            scale[0] = -scale[0];
-        }
-        let t = [
-            centre[0] + r.range64(-0.7, 0.7) * s,
-            centre[1] + r.range64(-0.7, 0.7) * s,
-            centre[2] + r.range64(-0.7, 0.7) * s,
-        ];
-        inst.world = matrix(r, scale, t);
+        inst.world = random_world(r, centre, s, (i % 4 == 2).then_some(0));
     }
     out
 }
