@@ -496,34 +496,30 @@ fn assert_instanced_scenes_refuse_bad_arguments(
                 out,
             )
         };
+        // `bad` is refused with `status` and a message containing `message`.
+        let refuses = |bad: &[VkpInstance], status: VkpStatus, message: &str| {
+            let mut out: *mut VkpScene = null_mut();
+            assert_eq!(create(bad, &mut out), status);
+            assert!(last_error().contains(message), "{}", last_error());
+            assert!(out.is_null(), "a refused scene was made");
+        };
+        let invalid = VkpStatus::VKP_INVALID_ARGUMENT;
         let mut bad = instances;
         bad[1].mesh = 4;
-        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_INVALID_ARGUMENT);
-        assert!(
-            last_error().contains("instance 1: mesh 4 is out of range"),
-            "{}",
-            last_error()
-        );
+        refuses(&bad, invalid, "instance 1: mesh 4 is out of range");
         let mut bad = instances;
         bad[1].first_triangle = 0;
-        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_INVALID_ARGUMENT);
-        assert!(
-            last_error().contains("instance 1: first_triangle 0"),
-            "{}",
-            last_error()
-        );
+        refuses(&bad, invalid, "instance 1: first_triangle 0");
         let mut bad = instances;
         bad[0].world[3] = f64::NAN;
-        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_INVALID_ARGUMENT);
-        assert!(last_error().contains("instance 0: the world matrix has a non-finite entry"));
+        refuses(
+            &bad,
+            invalid,
+            "instance 0: the world matrix has a non-finite entry",
+        );
         let mut bad = instances;
         bad[1].first_triangle = i32::MAX as u32;
-        assert_eq!(create(&bad, &mut scene), VkpStatus::VKP_TOO_LARGE);
-        assert!(
-            last_error().contains("at most 2147483647"),
-            "{}",
-            last_error()
-        );
+        refuses(&bad, VkpStatus::VKP_TOO_LARGE, "at most 2147483647");
         assert_eq!(
             vkp_scene_create_instanced(ctx, mesh, 0, instances.as_ptr(), 2, bvh, &mut scene),
             VkpStatus::VKP_INVALID_ARGUMENT
