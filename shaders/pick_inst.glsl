@@ -24,45 +24,29 @@ vec4 inst_margin;  // E_l, c0, c1, E_i (bvh.h)
 
 double texel_double(uvec2 halves) { return packDouble2x32(halves); }
 
+// dst[0..11] = the twelve doubles, two to a texel, of texels first .. first + 5 of the
+// instance whose texels start at base (its matrix or its inverse, shared/bvh.h).
+// Unrolled: a loop would count against llvmpipe's iteration limit.
+#define LOAD_MATRIX(dst, base, first)                             \
+  {                                                               \
+    uvec4 q0 = texelFetch(instances, base + (first));             \
+    uvec4 q1 = texelFetch(instances, base + ((first) + 1));       \
+    uvec4 q2 = texelFetch(instances, base + ((first) + 2));       \
+    uvec4 q3 = texelFetch(instances, base + ((first) + 3));       \
+    uvec4 q4 = texelFetch(instances, base + ((first) + 4));       \
+    uvec4 q5 = texelFetch(instances, base + ((first) + 5));       \
+    dst[0] = texel_double(q0.xy); dst[1] = texel_double(q0.zw);   \
+    dst[2] = texel_double(q1.xy); dst[3] = texel_double(q1.zw);   \
+    dst[4] = texel_double(q2.xy); dst[5] = texel_double(q2.zw);   \
+    dst[6] = texel_double(q3.xy); dst[7] = texel_double(q3.zw);   \
+    dst[8] = texel_double(q4.xy); dst[9] = texel_double(q4.zw);   \
+    dst[10] = texel_double(q5.xy); dst[11] = texel_double(q5.zw); \
+  }
+
 void load_instance(uint k) {
   int b = int(k * INST_TEXELS);
-  // Unrolled: a loop would count against llvmpipe's iteration limit.
-  uvec4 m0 = texelFetch(instances, b);
-  uvec4 m1 = texelFetch(instances, b + 1);
-  uvec4 m2 = texelFetch(instances, b + 2);
-  uvec4 m3 = texelFetch(instances, b + 3);
-  uvec4 m4 = texelFetch(instances, b + 4);
-  uvec4 m5 = texelFetch(instances, b + 5);
-  inst_m[0] = texel_double(m0.xy);
-  inst_m[1] = texel_double(m0.zw);
-  inst_m[2] = texel_double(m1.xy);
-  inst_m[3] = texel_double(m1.zw);
-  inst_m[4] = texel_double(m2.xy);
-  inst_m[5] = texel_double(m2.zw);
-  inst_m[6] = texel_double(m3.xy);
-  inst_m[7] = texel_double(m3.zw);
-  inst_m[8] = texel_double(m4.xy);
-  inst_m[9] = texel_double(m4.zw);
-  inst_m[10] = texel_double(m5.xy);
-  inst_m[11] = texel_double(m5.zw);
-  uvec4 n0 = texelFetch(instances, b + 6);
-  uvec4 n1 = texelFetch(instances, b + 7);
-  uvec4 n2 = texelFetch(instances, b + 8);
-  uvec4 n3 = texelFetch(instances, b + 9);
-  uvec4 n4 = texelFetch(instances, b + 10);
-  uvec4 n5 = texelFetch(instances, b + 11);
-  inst_inv[0] = texel_double(n0.xy);
-  inst_inv[1] = texel_double(n0.zw);
-  inst_inv[2] = texel_double(n1.xy);
-  inst_inv[3] = texel_double(n1.zw);
-  inst_inv[4] = texel_double(n2.xy);
-  inst_inv[5] = texel_double(n2.zw);
-  inst_inv[6] = texel_double(n3.xy);
-  inst_inv[7] = texel_double(n3.zw);
-  inst_inv[8] = texel_double(n4.xy);
-  inst_inv[9] = texel_double(n4.zw);
-  inst_inv[10] = texel_double(n5.xy);
-  inst_inv[11] = texel_double(n5.zw);
+  LOAD_MATRIX(inst_m, b, 0)
+  LOAD_MATRIX(inst_inv, b, 6)
   uvec4 meta = texelFetch(instances, b + 12);
   inst_node_base = meta.x;
   inst_tri_base = meta.y;
