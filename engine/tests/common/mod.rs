@@ -150,6 +150,18 @@ pub fn cast_rays(scene: &vkpick_engine::Scene, rays: &[Ray]) -> Vec<Hit> {
     hits
 }
 
+/// Any-hit answers: some hit exactly where the nearest query hits, a miss (-1) elsewhere.
+pub fn assert_any(any: &[Hit], nearest: &[Hit], what: &str) {
+    for (i, (a, n)) in any.iter().zip(nearest).enumerate() {
+        assert_eq!(
+            a.prim >= 0,
+            n.prim >= 0,
+            "{what}: ray {i}: any {a:?} nearest {n:?}"
+        );
+        assert!(a.prim >= -1, "{what}: ray {i}: {a:?}");
+    }
+}
+
 /// Eye at the origin looking along -z, frustum [-1, 1]^2 on the near plane n = 1, far 100.
 pub fn simple_view(w: u32, h: u32) -> View {
     View {
@@ -202,27 +214,6 @@ pub fn look_at(
         depth: [near, far, 0.0, 0.0],
         size: [w, h, 0, 0],
     }
-}
-
-/// The rotation matrix of the unit quaternion `[w, x, y, z]`.
-pub fn quaternion_matrix([w, x, y, z]: [f64; 4]) -> [[f64; 3]; 3] {
-    [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - w * z),
-            2.0 * (x * z + w * y),
-        ],
-        [
-            2.0 * (x * y + w * z),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - w * x),
-        ],
-        [
-            2.0 * (x * z - w * y),
-            2.0 * (y * z + w * x),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ]
 }
 
 /// Asserts that `got` and `want` (answers of the scenes `names`) are the same hit for hit,
