@@ -38,6 +38,18 @@ json animated_camera() {
       {"width", 64},     {"height", 48},    {"frustum", frustum_json(-1, 1, -0.75, 0.75, 1, 100)}};
 }
 
+// animated_camera with the eye moving from o0 to o1 about a look-at point fixed at the
+// origin.
+CameraSpec orbit_camera(json o0, json o1, double duration) {
+  json j = animated_camera();
+  j["o0"] = std::move(o0);
+  j["o1"] = std::move(o1);
+  j["a0"] = {0, 0, 0};
+  j["a1"] = {0, 0, 0};
+  j["duration"] = duration;
+  return parse_camera(j, "test");
+}
+
 ViewFrame static_frame(json eye, json at, json up = nullptr) {
   json j = static_camera(eye, at);
   if (!up.is_null()) j["up"] = up;
@@ -143,13 +155,7 @@ TEST(CameraAnimation, InterpolatesAtStartMiddleEnd) {
 
 TEST(CameraAnimation, DirectionChangesAlongTheWay) {
   // Orbit a quarter turn: o from (0,0,5) to (5,0,0) around a fixed look-at point.
-  json j = animated_camera();
-  j["o0"] = {0, 0, 5};
-  j["o1"] = {5, 0, 0};
-  j["a0"] = {0, 0, 0};
-  j["a1"] = {0, 0, 0};
-  j["duration"] = 10.0;
-  CameraSpec c = parse_camera(j, "test");
+  CameraSpec c = orbit_camera({0, 0, 5}, {5, 0, 0}, 10.0);
   ViewFrame f = view_frame_at(c, 5.0);
   EXPECT_VEC3_NEAR(f.eye, glm::vec3(2.5f, 0, 2.5f), kTol);
   const float r2 = std::sqrt(2.0f);
@@ -179,13 +185,7 @@ TEST(CameraAnimation, StaticCameraAcceptsAnyTime) {
 }
 
 TEST(CameraAnimation, EyeAtLookAtThrowsNamingTau) {
-  json j = animated_camera();
-  j["o0"] = {0, 0, 1};
-  j["o1"] = {0, 0, -1};
-  j["a0"] = {0, 0, 0};
-  j["a1"] = {0, 0, 0};
-  j["duration"] = 3.0;
-  CameraSpec c = parse_camera(j, "test");
+  CameraSpec c = orbit_camera({0, 0, 1}, {0, 0, -1}, 3.0);
   EXPECT_NO_THROW(view_frame_at(c, 1.0));
   std::string msg = error_of<InputError>([&] { view_frame_at(c, 1.5); });
   EXPECT_NE(msg.find("tau=1.5"), std::string::npos) << msg;
@@ -197,13 +197,7 @@ TEST(CameraAnimation, EyeAtLookAtThrowsNamingTau) {
 
 TEST(CameraAnimation, UpParallelToViewThrowsNamingTau) {
   // The eye passes straight above the look-at point at tau = 2.
-  json j = animated_camera();
-  j["o0"] = {-1, 5, 0};
-  j["o1"] = {1, 5, 0};
-  j["a0"] = {0, 0, 0};
-  j["a1"] = {0, 0, 0};
-  j["duration"] = 4.0;
-  CameraSpec c = parse_camera(j, "test");
+  CameraSpec c = orbit_camera({-1, 5, 0}, {1, 5, 0}, 4.0);
   EXPECT_NO_THROW(view_frame_at(c, 1.0));
   std::string msg = error_of<InputError>([&] { view_frame_at(c, 2.0); });
   EXPECT_NE(msg.find("tau=2"), std::string::npos) << msg;

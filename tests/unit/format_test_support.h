@@ -15,6 +15,7 @@
 
 #include <glm/glm.hpp>
 
+#include "base/errors.h"
 #include "scene/mesh.h"
 
 namespace vkpick::test {
@@ -102,6 +103,22 @@ inline std::string base64(const std::string& bytes) {
     out += {k[n >> 18], k[(n >> 12) & 63], k[(n >> 6) & 63], '='};
   }
   return out;
+}
+
+// Expects parse() to refuse its input with an InputError of one line that names the file
+// `name` and contains `words`; `shown` says what was accepted when it does not throw.
+template <typename F>
+void expect_input_error(F&& parse, const std::string& name, const std::string& words,
+                        const std::string& shown = {}) {
+  try {
+    parse();
+    ADD_FAILURE() << "accepted: " << shown;
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(name), std::string::npos) << msg;
+    EXPECT_NE(msg.find(words), std::string::npos) << "expected '" << words << "' in: " << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  }
 }
 
 }  // namespace vkpick::test

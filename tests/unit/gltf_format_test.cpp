@@ -208,15 +208,9 @@ TEST(GltfFormat, WithoutScenesEveryRootNodeInIndexOrder) {
 }
 
 void expect_refused(const Written& w, const std::string& words, bool binary = false) {
-  try {
-    parse_gltf(binary ? glb(w) : data_uri_gltf(w), "bad.gltf", binary, "");
-    ADD_FAILURE() << "accepted";
-  } catch (const InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find("bad.gltf"), std::string::npos) << msg;
-    EXPECT_NE(msg.find(words), std::string::npos) << "expected '" << words << "' in: " << msg;
-    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-  }
+  expect_input_error(
+      [&] { parse_gltf(binary ? glb(w) : data_uri_gltf(w), "bad.gltf", binary, ""); }, "bad.gltf",
+      words);
 }
 
 TEST(GltfFormat, Refusals) {

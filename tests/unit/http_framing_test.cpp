@@ -43,22 +43,19 @@ TEST(HttpFraming, DuplicateOrConflictingContentLengthIs400) {
                  "more than one Content-Length");
   expect_refused(check({{"Content-Length", "5"}, {"content-length", "6"}}), 400,
                  "more than one Content-Length");
-  expect_refused(check({{"Content-Length", "5, 5"}}), 400, "not a decimal number");
-  expect_refused(check({{"Content-Length", "5,6"}}), 400, "not a decimal number");
+  for (const char* list : {"5, 5", "5,6"})
+    expect_refused(check({{"Content-Length", list}}), 400, "not a decimal number");
 }
 
 TEST(HttpFraming, NegativeSignedOrMalformedContentLengthIs400) {
   expect_refused(check({{"Content-Length", "-1"}}), 400, "'-1' is not a decimal number");
-  expect_refused(check({{"Content-Length", "+5"}}), 400, "not a decimal number");
-  expect_refused(check({{"Content-Length", "0x10"}}), 400, "not a decimal number");
-  expect_refused(check({{"Content-Length", "5 5"}}), 400, "not a decimal number");
-  expect_refused(check({{"Content-Length", ""}}), 400, "not a decimal number");
-  expect_refused(check({{"Content-Length", "1e3"}}), 400, "not a decimal number");
+  for (const char* malformed : {"+5", "0x10", "5 5", "", "1e3"})
+    expect_refused(check({{"Content-Length", malformed}}), 400, "not a decimal number");
 }
 
 TEST(HttpFraming, OverflowingContentLengthIs400AndLargeIs413) {
-  expect_refused(check({{"Content-Length", "18446744073709551616"}}), 400, "overflows");
-  expect_refused(check({{"Content-Length", "99999999999999999999999"}}), 400, "overflows");
+  for (const char* huge : {"18446744073709551616", "99999999999999999999999"})
+    expect_refused(check({{"Content-Length", huge}}), 400, "overflows");
   // The largest 64-bit length parses; it is past the limit.
   expect_refused(check({{"Content-Length", "18446744073709551615"}}), 413, "--max-request-bytes");
   expect_refused(check({{"Content-Length", "1001"}}), 413, "past 1000 bytes");

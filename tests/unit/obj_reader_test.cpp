@@ -11,17 +11,14 @@
 namespace vkpick {
 namespace {
 
-using glm::uvec3;
 using test::error_of;
+using test::expect_triangles;
 
 const char* kSquare = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
 
 TEST(ObjReader, PentagonFanOrder) {
   Mesh m = parse_obj("v 0 0 0\nv 2 0 0\nv 3 1 0\nv 1 2 0\nv -1 1 0\nf 1 2 3 4 5\n", "p.obj");
-  ASSERT_EQ(m.triangles.size(), 3u);
-  EXPECT_EQ(m.triangles[0], uvec3(0, 1, 2));
-  EXPECT_EQ(m.triangles[1], uvec3(0, 2, 3));
-  EXPECT_EQ(m.triangles[2], uvec3(0, 3, 4));
+  expect_triangles(m, {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}});
   EXPECT_EQ(m.vertices.size(), 5u);
   EXPECT_EQ(m.vertices[2], glm::vec3(3, 1, 0));
   EXPECT_EQ(m.source, "p.obj");
@@ -36,11 +33,7 @@ TEST(ObjReader, NegativeIndicesCountBackFromTheVerticesSoFar) {
                          "f -1 -2 -6\n"
                          "f 1 -1 3\n",
                      "n.obj");
-  ASSERT_EQ(m.triangles.size(), 4u);
-  EXPECT_EQ(m.triangles[0], uvec3(0, 1, 2));
-  EXPECT_EQ(m.triangles[1], uvec3(0, 2, 3));
-  EXPECT_EQ(m.triangles[2], uvec3(5, 4, 0));
-  EXPECT_EQ(m.triangles[3], uvec3(0, 5, 2));
+  expect_triangles(m, {{0, 1, 2}, {0, 2, 3}, {5, 4, 0}, {0, 5, 2}});
 }
 
 TEST(ObjReader, FaceTokenForms) {
@@ -51,11 +44,7 @@ TEST(ObjReader, FaceTokenForms) {
                          "f 4/3/1 3/2/1 2/1/1\n"
                          "f -4/-3 -3/-2/-1 -2//-1\n",
                      "t.obj");
-  ASSERT_EQ(m.triangles.size(), 4u);
-  EXPECT_EQ(m.triangles[0], uvec3(0, 1, 2));
-  EXPECT_EQ(m.triangles[1], uvec3(0, 2, 3));
-  EXPECT_EQ(m.triangles[2], uvec3(3, 2, 1));
-  EXPECT_EQ(m.triangles[3], uvec3(0, 1, 2));
+  expect_triangles(m, {{0, 1, 2}, {0, 2, 3}, {3, 2, 1}, {0, 1, 2}});
 }
 
 TEST(ObjReader, ObjectsAndGroups) {
@@ -249,8 +238,8 @@ TEST(ObjReader, CornellBoxObjectsFollowTheFile) {
   for (std::uint32_t o : m.triangle_object) ++counts.at(o);
   for (std::size_t i = 0; i < counts.size(); ++i) EXPECT_EQ(counts[i], per_object[i]) << i;
   // The floor quad "f -4 -3 -2 -1" after vertices 1..4 is (0,1,2), (0,2,3).
-  EXPECT_EQ(m.triangles[0], uvec3(0, 1, 2));
-  EXPECT_EQ(m.triangles[1], uvec3(0, 2, 3));
+  EXPECT_EQ(m.triangles[0], glm::uvec3(0, 1, 2));
+  EXPECT_EQ(m.triangles[1], glm::uvec3(0, 2, 3));
   EXPECT_EQ(m.vertices[0], glm::vec3(-1.01f, 0, 0.99f));
 }
 

@@ -140,15 +140,7 @@ TEST(PlyFormat, ReadsAFileThroughLoadPly) {
 }
 
 void expect_refused(const std::string& bytes, const std::string& words) {
-  try {
-    parse_ply(bytes, "bad.ply");
-    ADD_FAILURE() << "accepted: " << bytes.substr(0, 200);
-  } catch (const InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find("bad.ply"), std::string::npos) << msg;
-    EXPECT_NE(msg.find(words), std::string::npos) << "expected '" << words << "' in: " << msg;
-    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-  }
+  expect_input_error([&] { parse_ply(bytes, "bad.ply"); }, "bad.ply", words, bytes.substr(0, 200));
 }
 
 const char* kHead =

@@ -131,11 +131,7 @@ TEST(FrameExecutor, TilesOfWholeRowsInOrderMatchOneCast) {
     EXPECT_TRUE(c.committed);
     EXPECT_EQ(c.row0s, (std::vector<std::uint32_t>{0, 2, 4}));
     EXPECT_EQ(c.hit_count, hits);
-    ASSERT_EQ(c.hits.size(), whole.size());
-    for (std::size_t i = 0; i < whole.size(); ++i) {
-      EXPECT_EQ(c.hits[i].prim, whole[i].prim) << i;
-      EXPECT_EQ(c.hits[i].t, whole[i].t) << i;
-    }
+    test::expect_same_hits(c.hits, whole);
   }
 }
 
@@ -160,11 +156,7 @@ TEST(FrameExecutor, KSlotsAPixelInTilesOfFewerRowsMatchOneQuery) {
   const Capture& c = frames[0];
   EXPECT_TRUE(c.committed);
   EXPECT_EQ(c.row0s, (std::vector<std::uint32_t>{0, 2, 4}));
-  ASSERT_EQ(c.hits.size(), whole.size());
-  for (std::size_t i = 0; i < whole.size(); ++i) {
-    EXPECT_EQ(c.hits[i].prim, whole[i].prim) << i;
-    EXPECT_EQ(c.hits[i].t, whole[i].t) << i;
-  }
+  test::expect_same_hits(c.hits, whole);
 }
 
 TEST(FrameExecutor, AFailingHookDropsTheFrameUncommitted) {

@@ -125,6 +125,29 @@ TEST(Select, BadRegionsAreNamed) {
   EXPECT_THROW(validate(bad_time, cam), InputError);
 }
 
+// The selection's objects are exactly `want` ({id, pixels}), in order.
+void expect_objects(const Selection& s,
+                    const std::vector<std::pair<std::uint32_t, std::uint64_t>>& want) {
+  ASSERT_EQ(s.objects.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(s.objects[i].id, want[i].first) << i;
+    EXPECT_EQ(s.objects[i].pixels, want[i].second) << i;
+  }
+}
+
+// The selection's triangles are exactly `want` ({triangle, pixels}), in order, each with
+// its object from `triangle_object`.
+void expect_triangles(const Selection& s,
+                      const std::vector<std::pair<std::uint32_t, std::uint64_t>>& want,
+                      const std::vector<std::uint32_t>& triangle_object) {
+  ASSERT_EQ(s.triangles.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(s.triangles[i].triangle, want[i].first) << i;
+    EXPECT_EQ(s.triangles[i].pixels, want[i].second) << i;
+    EXPECT_EQ(s.triangles[i].object, triangle_object[want[i].first]) << i;
+  }
+}
+
 gpu::Hit hit(std::int32_t prim) {
   gpu::Hit h{};
   h.prim = prim;
@@ -142,22 +165,9 @@ TEST(Select, CountsSortedByPixelsThenId) {
   EXPECT_EQ(s.pixels, 11u);
   EXPECT_EQ(s.background, 2u);
   // Objects: 0 has 3 (triangles 1, 0, 1), 1 has 4 (3, 3, 2, 3), 2 has 2.
-  ASSERT_EQ(s.objects.size(), 3u);
-  EXPECT_EQ(s.objects[0].id, 1u);
-  EXPECT_EQ(s.objects[0].pixels, 4u);
-  EXPECT_EQ(s.objects[1].id, 0u);
-  EXPECT_EQ(s.objects[1].pixels, 3u);
-  EXPECT_EQ(s.objects[2].id, 2u);
-  EXPECT_EQ(s.objects[2].pixels, 2u);
+  expect_objects(s, {{1, 4}, {0, 3}, {2, 2}});
   // Triangles: 3 (3 pixels), then 1 and 4 (2 each, by index), then 0 and 2 (1 each).
-  const std::vector<std::pair<std::uint32_t, std::uint64_t>> want{
-      {3, 3}, {1, 2}, {4, 2}, {0, 1}, {2, 1}};
-  ASSERT_EQ(s.triangles.size(), want.size());
-  for (std::size_t i = 0; i < want.size(); ++i) {
-    EXPECT_EQ(s.triangles[i].triangle, want[i].first) << i;
-    EXPECT_EQ(s.triangles[i].pixels, want[i].second) << i;
-    EXPECT_EQ(s.triangles[i].object, triangle_object[want[i].first]) << i;
-  }
+  expect_triangles(s, {{3, 3}, {1, 2}, {4, 2}, {0, 1}, {2, 1}}, triangle_object);
 }
 
 TEST(Select, TheExecutorCountsTheFramesPixelsInAnyChunks) {
@@ -214,18 +224,9 @@ TEST(Select, ThroughCountsEachTriangleAndObjectOncePerPixel) {
   EXPECT_EQ(s.background, 1u);
   EXPECT_EQ(s.truncated, 1u);
   // Object 0: pixels 0, 3 and 4 (not 5: pixels 0 and 3 cross it twice); object 1: 0 and 2.
-  ASSERT_EQ(s.objects.size(), 2u);
-  EXPECT_EQ(s.objects[0].id, 0u);
-  EXPECT_EQ(s.objects[0].pixels, 3u);
-  EXPECT_EQ(s.objects[1].id, 1u);
-  EXPECT_EQ(s.objects[1].pixels, 2u);
+  expect_objects(s, {{0, 3}, {1, 2}});
   // Triangles: 1 (pixels 0, 3, 4), then 0 and 2 (2 each).
-  const std::vector<std::pair<std::uint32_t, std::uint64_t>> want{{1, 3}, {0, 2}, {2, 2}};
-  ASSERT_EQ(s.triangles.size(), want.size());
-  for (std::size_t i = 0; i < want.size(); ++i) {
-    EXPECT_EQ(s.triangles[i].triangle, want[i].first) << i;
-    EXPECT_EQ(s.triangles[i].pixels, want[i].second) << i;
-  }
+  expect_triangles(s, {{1, 3}, {0, 2}, {2, 2}}, triangle_object);
 }
 
 TEST(Select, ThroughFindsWhatIsBehindInAnyChunks) {
@@ -278,11 +279,8 @@ TEST(Select, ThroughFindsWhatIsBehindInAnyChunks) {
       EXPECT_EQ(s.pixels, pixels) << chunk;
       EXPECT_EQ(s.background, background) << chunk;
       EXPECT_EQ(s.truncated, 0u) << chunk;
-      ASSERT_EQ(s.objects.size(), 2u) << chunk;
-      EXPECT_EQ(s.objects[0].id, 0u);
-      EXPECT_EQ(s.objects[0].pixels, front) << chunk;
-      EXPECT_EQ(s.objects[1].id, 1u);
-      EXPECT_EQ(s.objects[1].pixels, behind) << chunk;
+      SCOPED_TRACE(chunk);
+      expect_objects(s, {{0, front}, {1, behind}});
       if (chunk <= 7u) {
         EXPECT_GT(hooks, 0);
       }

@@ -65,14 +65,7 @@ TEST(StlFormat, RoundTripAsciiWithSolidsAsObjects) {
 }
 
 void expect_refused(const std::string& bytes, const std::string& words) {
-  try {
-    parse_stl(bytes, "bad.stl");
-    ADD_FAILURE() << "accepted: " << bytes.substr(0, 200);
-  } catch (const InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find("bad.stl"), std::string::npos) << msg;
-    EXPECT_NE(msg.find(words), std::string::npos) << "expected '" << words << "' in: " << msg;
-  }
+  expect_input_error([&] { parse_stl(bytes, "bad.stl"); }, "bad.stl", words, bytes.substr(0, 200));
 }
 
 TEST(StlFormat, RefusesACountTheFileCannotHold) {

@@ -92,6 +92,22 @@ inline bool same_bytes(const std::vector<gpu::Hit>& a, const std::vector<gpu::Hi
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(gpu::Hit)) == 0;
 }
 
+// The mesh's triangles are exactly `want` (vertex indices), in order.
+inline void expect_triangles(const Mesh& m, const std::vector<glm::uvec3>& want) {
+  ASSERT_EQ(m.triangles.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i)
+    EXPECT_EQ(m.triangles[i], want[i]) << "triangle " << i;
+}
+
+// The same hits, ray by ray: the same triangle at the same distance.
+inline void expect_same_hits(const std::vector<gpu::Hit>& got, const std::vector<gpu::Hit>& want) {
+  ASSERT_EQ(got.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(got[i].prim, want[i].prim) << i;
+    EXPECT_EQ(got[i].t, want[i].t) << i;
+  }
+}
+
 // A file in a fresh temporary folder, removed with the object.
 class TempFile {
  public:
