@@ -44,6 +44,14 @@ enum class Accel { bvh, brute };
 
 class EngineScene;
 
+// An engine object owned by the host, destroyed by its engine function.
+template <typename T, void (*Destroy)(T*)>
+struct EngineDestroy {
+  void operator()(T* p) const { Destroy(p); }
+};
+template <typename T, void (*Destroy)(T*)>
+using EngineHandle = std::unique_ptr<T, EngineDestroy<T, Destroy>>;
+
 // A scene's BVH built on the host with no device (vkp_bvh_build): EngineScene uploads it
 // to any context without building it again, so a device made again after a loss gets the
 // scene at the cost of an upload.
@@ -53,10 +61,7 @@ class HostBvh {
   const VkpBvh* get() const { return bvh_.get(); }
 
  private:
-  struct Destroy {
-    void operator()(VkpBvh* b) const { vkp_bvh_destroy(b); }
-  };
-  std::unique_ptr<VkpBvh, Destroy> bvh_;
+  EngineHandle<VkpBvh, vkp_bvh_destroy> bvh_;
 };
 
 class EngineContext {
@@ -74,10 +79,7 @@ class EngineContext {
   VkpContext* get() const { return ctx_.get(); }
 
  private:
-  struct Destroy {
-    void operator()(VkpContext* c) const { vkp_context_destroy(c); }
-  };
-  std::unique_ptr<VkpContext, Destroy> ctx_;
+  EngineHandle<VkpContext, vkp_context_destroy> ctx_;
 };
 
 class EngineScene {
@@ -108,10 +110,7 @@ class EngineScene {
   void query_rays(const VkpQuery& query, std::span<const gpu::Ray> rays, std::span<gpu::Hit> hits);
 
  private:
-  struct Destroy {
-    void operator()(VkpScene* s) const { vkp_scene_destroy(s); }
-  };
-  std::unique_ptr<VkpScene, Destroy> scene_;
+  EngineHandle<VkpScene, vkp_scene_destroy> scene_;
 };
 
 }  // namespace vkpick
