@@ -18,6 +18,12 @@ void add_device_option(CLI::App& cmd, std::string& device) {
                  "discrete > integrated > virtual > cpu)");
 }
 
+void add_time_option(CLI::App& cmd, double& time) {
+  cmd.add_option("--time", time,
+                 "Time tau in seconds (default 0): of the camera's animation, in [0, duration], "
+                 "and of the scene's (--animation)");
+}
+
 void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) {
   cmd.add_option(
          "--mesh", opts.mesh,

@@ -42,6 +42,8 @@ struct SceneOptions {
 
 void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required);
 void add_device_option(CLI::App& cmd, std::string& device);
+// --time TAU: the one time a command casts at (pick, select).
+void add_time_option(CLI::App& cmd, double& time);
 // --animation INDEX|NAME|none (add_scene_options adds it; cast and info add it alone).
 void add_animation_option(CLI::App& cmd, std::string& animation);
 // --backend and --accel (every command that casts against a scene has both).

@@ -66,9 +66,7 @@ void add_pick_command(CLI::App& app, int& exit_code) {
   CLI::App* cmd =
       app.add_subcommand("pick", "Nearest hit (or K, all, any) under pixels at one time");
   add_scene_options(*cmd, opts->scene, false);
-  cmd->add_option("--time", opts->time,
-                  "Time tau in seconds (default 0): of the camera's animation, in [0, duration], "
-                  "and of the scene's (--animation)");
+  add_time_option(*cmd, opts->time);
   cmd->add_option("--pixel", opts->pixels, "Pixel X,Y; (0,0) is the top-left (repeatable)")
       ->required()
       ->allow_extra_args(false);

@@ -91,9 +91,7 @@ void add_select_command(CLI::App& app, int& exit_code) {
       "select",
       "Objects and triangles seen in a pixel rectangle or polygon at one time, by pixel count");
   add_scene_options(*cmd, opts->scene, false);
-  cmd->add_option("--time", opts->time,
-                  "Time tau in seconds (default 0): of the camera's animation, in [0, duration], "
-                  "and of the scene's (--animation)");
+  add_time_option(*cmd, opts->time);
   cmd->add_option("--rect", opts->rect,
                   "X0,Y0,X1,Y1: the pixels X0..X1 x Y0..Y1, inclusive, clipped to the viewport");
   cmd->add_option("--polygon", opts->polygon,
