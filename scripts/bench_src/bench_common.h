@@ -1,13 +1,16 @@
 // What the benchmark drivers (bench_driver.cpp, bench_instances.cpp) share: wall-clock
-// milliseconds, medians, and main's reporting of the result and of failures.
+// milliseconds, medians, --size's WxH, and main's reporting of the result and of failures.
 #ifndef VKPICK_BENCH_COMMON_H
 #define VKPICK_BENCH_COMMON_H
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <exception>
 #include <iostream>
 #include <stdexcept>
+#include <string>
+#include <utility>
 #include <vector>
 
 namespace vkpick::bench {
@@ -21,6 +24,13 @@ inline double ms_since(Clock::time_point t) {
 inline double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0 : v[v.size() / 2];
+}
+
+// WIDTHxHEIGHT (--size) as (width, height).
+inline std::pair<uint32_t, uint32_t> parse_size(const std::string& v) {
+  const auto x = v.find('x');
+  if (x == std::string::npos) throw std::invalid_argument("--size takes WxH");
+  return {uint32_t(std::stoul(v.substr(0, x))), uint32_t(std::stoul(v.substr(x + 1)))};
 }
 
 // Prints run(parse(argc, argv)) (a JSON value) on stdout and returns 0; a bad argument

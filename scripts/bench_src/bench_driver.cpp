@@ -92,12 +92,9 @@ Options parse(int argc, char** argv) {
     };
     if (a == "--mesh")
       o.mesh = value();
-    else if (a == "--size") {
-      const std::string v = value();
-      const auto x = v.find('x');
-      if (x == std::string::npos) throw std::invalid_argument("--size takes WxH");
-      o.sizes.emplace_back(std::stoul(v.substr(0, x)), std::stoul(v.substr(x + 1)));
-    } else if (a == "--frames")
+    else if (a == "--size")
+      o.sizes.push_back(parse_size(value()));
+    else if (a == "--frames")
       o.frames = std::stoi(value());
     else if (a == "--warmup")
       o.warmup = std::stoi(value());

@@ -39,6 +39,8 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -66,50 +68,42 @@ struct Options {
   bool memory_rotate = true;
 };
 
+// The options that take a count, and where each goes.
+constexpr std::pair<const char*, uint32_t Options::*> kCountOptions[] = {
+    {"--update-instances", &Options::update_instances},
+    {"--updates", &Options::updates},
+    {"--update-mesh-tris", &Options::update_mesh_tris},
+    {"--memory-instances", &Options::memory_instances},
+    {"--memory-mesh-tris", &Options::memory_mesh_tris},
+    {"--flat-memory-instances", &Options::flat_memory_instances},
+    {"--frame-instances", &Options::frame_instances},
+    {"--frame-mesh-tris", &Options::frame_mesh_tris},
+    {"--frames", &Options::frames},
+    {"--warmup", &Options::warmup},
+    {"--orbit-frames", &Options::orbit_frames},
+    {"--sample", &Options::sample},
+    {"--seed", &Options::seed},
+};
+
 Options parse(int argc, char** argv) {
   Options o;
   bool flat_given = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    auto value = [&]() -> uint32_t {
+    auto value = [&]() -> std::string {
       if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-      return uint32_t(std::stoul(argv[++i]));
+      return argv[++i];
     };
-    if (a == "--update-instances")
-      o.update_instances = value();
-    else if (a == "--updates")
-      o.updates = value();
-    else if (a == "--update-mesh-tris")
-      o.update_mesh_tris = value();
-    else if (a == "--memory-instances")
-      o.memory_instances = value();
-    else if (a == "--memory-mesh-tris")
-      o.memory_mesh_tris = value();
-    else if (a == "--flat-memory-instances")
-      o.flat_memory_instances = value(), flat_given = true;
-    else if (a == "--frame-instances")
-      o.frame_instances = value();
-    else if (a == "--frame-mesh-tris")
-      o.frame_mesh_tris = value();
-    else if (a == "--frames")
-      o.frames = value();
-    else if (a == "--warmup")
-      o.warmup = value();
-    else if (a == "--orbit-frames")
-      o.orbit_frames = value();
-    else if (a == "--sample")
-      o.sample = value();
-    else if (a == "--seed")
-      o.seed = value();
-    else if (a == "--memory-no-rotation")
+    const auto count = std::find_if(std::begin(kCountOptions), std::end(kCountOptions),
+                                    [&](const auto& option) { return a == option.first; });
+    if (count != std::end(kCountOptions)) {
+      o.*count->second = uint32_t(std::stoul(value()));
+      flat_given = flat_given || count->second == &Options::flat_memory_instances;
+    } else if (a == "--memory-no-rotation")
       o.memory_rotate = false;
-    else if (a == "--size") {
-      const std::string v = argv[i + 1 < argc ? ++i : i];
-      const auto x = v.find('x');
-      if (x == std::string::npos) throw std::invalid_argument("--size takes WxH");
-      o.width = uint32_t(std::stoul(v.substr(0, x)));
-      o.height = uint32_t(std::stoul(v.substr(x + 1)));
-    } else
+    else if (a == "--size")
+      std::tie(o.width, o.height) = parse_size(value());
+    else
       throw std::invalid_argument("unknown argument " + a);
   }
   if (!flat_given) o.flat_memory_instances = o.memory_instances;
