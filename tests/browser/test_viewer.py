@@ -11,7 +11,7 @@ import pytest
 
 from serve_support import HttpServer
 from suite_support import shared_meshes
-from viewer_support import TIMEOUT_MS, Viewer, check_click, cli_pick
+from viewer_support import TIMEOUT_MS, Viewer, check_click, cli_pick, clicks_that_hit
 
 # An animated camera over the room, small so that lavapipe renders a frame quickly.
 ROOM_CAMERA = {"o0": [-2.5, 1.6, 4.0], "o1": [2.0, 1.2, 3.0], "a0": [0, 0.9, -1], "a1": [0.5, 1.0, -1],
@@ -139,11 +139,8 @@ def test_bunny_static_camera(browser, tmp_path):
         try:
             assert not v.page.is_visible("#time"), "a static camera shows no slider"
             w, h = v.size()
-            hits = 0
-            for pixel in fractions_to_pixels((w, h), [(0.5, 0.5), (0.45, 0.3), (0.62, 0.66)]):
-                _, shown = check_click(v, mesh, camera, pixel)
-                hits += shown["hit"]
-            assert hits > 0, "no click hit the bunny"
+            pixels = fractions_to_pixels((w, h), [(0.5, 0.5), (0.45, 0.3), (0.62, 0.66)])
+            assert clicks_that_hit(v, mesh, camera, pixels) > 0, "no click hit the bunny"
             v.page.wait_for_function("() => Number(document.getElementById('frame').dataset.highlight) > 0")
             v.screenshot("bunny.png")
             if os.environ.get("VKPICK_VIEWER_SCREENSHOT"):

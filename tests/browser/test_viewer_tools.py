@@ -14,7 +14,7 @@ import pytest
 
 from conftest import run_cli
 from serve_support import HttpServer
-from viewer_support import Viewer, check_click, cli_pick
+from viewer_support import Viewer, cli_pick, clicks_that_hit
 
 ROOM = {"eye": [0.3, 1.6, 3.5], "at": [0, 0.9, -1], "up": [0, 1, 0], "width": 160, "height": 120,
         "fovy_deg": 60, "near": 0.1, "far": 50}
@@ -302,12 +302,9 @@ def test_scene_chooser_lists_the_root_and_loads_a_second_scene(browser, tmp_path
             assert camera["at"] == pytest.approx([1, 1, 1]), camera  # the tetrahedron's box centre
             v.wait_idle()
             v.artefact("viewer-scene-chooser-1280x720.png")
-            hits = 0
             # Around the tetrahedron's centroid (0.5, 0.5, 0.5), and a corner that misses.
-            for pixel in [(268, 292), (250, 300), (290, 280), (10, 10)]:
-                _, shown = check_click(v, str(root / "sub" / "tetra.obj"), camera_file, pixel)
-                hits += shown["hit"]
-            assert hits == 3
+            pixels = [(268, 292), (250, 300), (290, 280), (10, 10)]
+            assert clicks_that_hit(v, str(root / "sub" / "tetra.obj"), camera_file, pixels) == 3
             assert not v.errors, v.errors
         finally:
             v.close()

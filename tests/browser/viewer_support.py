@@ -143,3 +143,8 @@ def check_click(viewer, mesh, camera_file, pixel):
     assert shown["hit"] == truth["hit"] and shown["triangle"] == truth["triangle"], (shown, truth)
     assert shown["object"] == truth["object"]
     return time, shown
+
+
+def clicks_that_hit(viewer, mesh, camera_file, pixels):
+    """check_click on each pixel in turn; how many of them hit something."""
+    return sum(check_click(viewer, mesh, camera_file, pixel)[1]["hit"] for pixel in pixels)
