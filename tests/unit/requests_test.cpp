@@ -17,17 +17,9 @@ namespace vkpick {
 namespace {
 
 CameraSpec small_camera(int w, int h) {
-  return parse_camera({{"o0", {0, 0, 3}},
-                       {"o1", {0, 0, 2}},
-                       {"a0", {0, 0, 0}},
-                       {"a1", {0, 0, 0}},
-                       {"duration", 1},
-                       {"width", w},
-                       {"height", h},
-                       {"fovy_deg", 60},
-                       {"near", 0.1},
-                       {"far", 100}},
-                      "test");
+  return test::small_camera_at(
+      {{"o0", {0, 0, 3}}, {"o1", {0, 0, 2}}, {"a0", {0, 0, 0}}, {"a1", {0, 0, 0}}, {"duration", 1}},
+      w, h);
 }
 
 std::string failure_of(const CastRequest& r) {

@@ -21,14 +21,7 @@ namespace {
 using Pixels = std::set<std::pair<std::uint32_t, std::uint32_t>>;  // (x, y)
 
 CameraSpec small_static_camera(int w, int h) {
-  return parse_camera({{"eye", {0, 0, 3}},
-                       {"at", {0, 0, 0}},
-                       {"width", w},
-                       {"height", h},
-                       {"fovy_deg", 60},
-                       {"near", 0.1},
-                       {"far", 100}},
-                      "test");
+  return test::small_camera_at({{"eye", {0, 0, 3}}, {"at", {0, 0, 0}}}, w, h);
 }
 
 SelectRequest polygon(std::vector<glm::dvec2> vertices) {

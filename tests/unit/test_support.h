@@ -82,6 +82,17 @@ inline BuiltinScene builtin_at(const std::string& name, uint32_t w, uint32_t h) 
   return scene;
 }
 
+// A w x h camera of 60 degrees (near 0.1, far 100) placed by `placement`: eye and at, or
+// an animation's o0, o1, a0, a1 and duration.
+inline CameraSpec small_camera_at(nlohmann::json placement, int w, int h) {
+  placement["width"] = w;
+  placement["height"] = h;
+  placement["fovy_deg"] = 60;
+  placement["near"] = 0.1;
+  placement["far"] = 100;
+  return parse_camera(placement, "test");
+}
+
 // The scene's camera at time 0, as the casters receive it.
 inline gpu::View view_at_start(const CameraSpec& camera) {
   return make_gpu_view(view_frame_at(camera, 0.0), camera);
