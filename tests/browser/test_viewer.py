@@ -11,7 +11,7 @@ import pytest
 
 from serve_support import HttpServer
 from suite_support import shared_meshes
-from viewer_support import TIMEOUT_MS, Viewer, check_click, cli_pick, clicks_that_hit
+from viewer_support import TIMEOUT_MS, Viewer, check_click, cli_pick, clicks_that_hit, serving
 
 # An animated camera over the room, small so that lavapipe renders a frame quickly.
 ROOM_CAMERA = {"o0": [-2.5, 1.6, 4.0], "o1": [2.0, 1.2, 3.0], "a0": [0, 0.9, -1], "a1": [0.5, 1.0, -1],
@@ -43,8 +43,7 @@ SPOTS = [(0.5, 0.5), (0.23, 0.71), (0.81, 0.34), (0.6, 0.9), (0.05, 0.08)]
 
 def test_click_picks_the_pixel_under_the_cursor(browser, room, tmp_path):
     server, camera = room
-    v = Viewer(browser, server, tmp_path, viewport={"width": 1200, "height": 900})
-    try:
+    with Viewer(browser, server, tmp_path, viewport={"width": 1200, "height": 900}) as v:
         assert v.size() == [ROOM_CAMERA["width"], ROOM_CAMERA["height"]]
         assert v.page.is_visible("#time")
         assert v.page.get_attribute("#time", "max") == str(ROOM_CAMERA["duration"]).rstrip("0").rstrip(".")
@@ -68,29 +67,23 @@ def test_click_picks_the_pixel_under_the_cursor(browser, room, tmp_path):
         hover_picks = [p for p in v.picks if p.get("id") == "hover"]
         assert hover_picks, "hover sent no pick"
         assert not v.errors, v.errors
-    finally:
-        v.close()
 
 
 def test_page_zoom_and_device_scale(browser, room, tmp_path):
     """CSS zoom on the page and a high-density screen change CSS pixels per viewport pixel."""
     server, camera = room
-    v = Viewer(browser, server, tmp_path, viewport={"width": 900, "height": 700}, device_scale_factor=2)
-    try:
+    with Viewer(browser, server, tmp_path, viewport={"width": 900, "height": 700}, device_scale_factor=2) as v:
         v.page.select_option("#scale", "1.5")
         v.page.evaluate("() => { document.body.style.zoom = '1.25' }")
         for pixel in fractions_to_pixels(v.size(), SPOTS[:3]):
             check_click(v, "builtin:room", camera, pixel)
         v.screenshot("room-zoomed.png")
         assert not v.errors, v.errors
-    finally:
-        v.close()
 
 
 def test_time_slider_and_keys_change_picture_and_pick(browser, room, tmp_path):
     server, camera = room
-    v = Viewer(browser, server, tmp_path, viewport={"width": 1200, "height": 900})
-    try:
+    with Viewer(browser, server, tmp_path, viewport={"width": 1200, "height": 900}) as v:
         v.wait_rendered(0)
         first = v.picture()
         pixel = fractions_to_pixels(v.size(), [(0.5, 0.5)])[0]
@@ -122,8 +115,6 @@ def test_time_slider_and_keys_change_picture_and_pick(browser, room, tmp_path):
         v.page.keyboard.press(" ")
         assert v.page.inner_text("#play") == "Play"
         assert not v.errors, v.errors
-    finally:
-        v.close()
 
 
 def test_bunny_static_camera(browser, tmp_path):
@@ -133,10 +124,8 @@ def test_bunny_static_camera(browser, tmp_path):
     mesh = str(meshes / "stanford-bunny.obj")
     camera = tmp_path / "bunny-cam.json"
     camera.write_text(json.dumps(BUNNY_CAMERA))
-    server = HttpServer(["--mesh", mesh, "--camera", camera])
-    try:
-        v = Viewer(browser, server, tmp_path, viewport={"width": 1100, "height": 700})
-        try:
+    with serving(["--mesh", mesh, "--camera", camera]) as server:
+        with Viewer(browser, server, tmp_path, viewport={"width": 1100, "height": 700}) as v:
             assert not v.page.is_visible("#time"), "a static camera shows no slider"
             w, h = v.size()
             pixels = fractions_to_pixels((w, h), [(0.5, 0.5), (0.45, 0.3), (0.62, 0.66)])
@@ -146,10 +135,6 @@ def test_bunny_static_camera(browser, tmp_path):
             if os.environ.get("VKPICK_VIEWER_SCREENSHOT"):
                 v.page.screenshot(path=os.environ["VKPICK_VIEWER_SCREENSHOT"])
             assert not v.errors, v.errors
-        finally:
-            v.close()
-    finally:
-        assert server.stop() == 0
 
 
 def test_token_is_asked_once_and_camera_panel_applies(browser, tmp_path):
@@ -159,8 +144,7 @@ def test_token_is_asked_once_and_camera_panel_applies(browser, tmp_path):
     token = "a-viewer-token-long-enough"
     camera = tmp_path / "cam.json"
     camera.write_text(json.dumps(ROOM_CAMERA))
-    server = HttpServer(["--mesh", "builtin:room", "--camera", camera], token=token)
-    try:
+    with serving(["--mesh", "builtin:room", "--camera", camera], token=token) as server:
         context = browser.new_context()
         page = context.new_page()
         page.set_default_timeout(TIMEOUT_MS)
@@ -192,8 +176,6 @@ def test_token_is_asked_once_and_camera_panel_applies(browser, tmp_path):
         page.wait_for_function("() => document.getElementById('camera-status').textContent.startsWith('bad_request')")
         page.screenshot(path=str(tmp_path / "token-camera.png"), full_page=True)
         context.close()
-    finally:
-        assert server.stop() == 0
 
 
 def center(page):

@@ -14,7 +14,7 @@ import pytest
 
 from conftest import run_cli
 from serve_support import HttpServer
-from viewer_support import Viewer, cli_pick, clicks_that_hit
+from viewer_support import Viewer, cli_pick, clicks_that_hit, serving
 
 ROOM = {"eye": [0.3, 1.6, 3.5], "at": [0, 0.9, -1], "up": [0, 1, 0], "width": 160, "height": 120,
         "fovy_deg": 60, "near": 0.1, "far": 50}
@@ -58,8 +58,7 @@ def test_drag_orbits_the_camera_the_service_reports(browser, room, tmp_path):
     _, body, _ = room.call("GET", "/v1/info")
     lo, hi = body["mesh"]["bounds"]["min"], body["mesh"]["bounds"]["max"]
     centre = [(a + b) / 2 for a, b in zip(lo, hi)]
-    v = open_viewer(browser, room, tmp_path)
-    try:
+    with open_viewer(browser, room, tmp_path) as v:
         before = v.picture()
         assert v.shows_service_picture()
         frames = v.frames()
@@ -87,18 +86,14 @@ def test_drag_orbits_the_camera_the_service_reports(browser, room, tmp_path):
         assert dist(move, [0, 0, 0]) > 1e-3 and move == pytest.approx(move_at, abs=1e-5), (move, move_at)
         v.artefact("viewer-orbit-1280x720.png")
         assert not v.errors, v.errors
-    finally:
-        v.close()
 
 
 def test_slow_frames_come_quarter_size_first(browser, tmp_path):
     """With every dispatch 150 ms slow a full frame takes longer than 100 ms: a drag asks for
     a quarter-size picture before the full one."""
-    s = HttpServer(["--mesh", "builtin:room"], env={"VKPICK_FAULT": "slow@150"})
-    try:
+    with serving(["--mesh", "builtin:room"], env={"VKPICK_FAULT": "slow@150"}) as s:
         reset(s, tmp_path)
-        v = open_viewer(browser, s, tmp_path)
-        try:
+        with open_viewer(browser, s, tmp_path) as v:
             assert int(v.data("#frame", "frame-ms")) > 100
             x, y = v.at(80, 60)
             v.drag([(x, y), (x + 60, y)], steps=3)
@@ -106,16 +101,11 @@ def test_slow_frames_come_quarter_size_first(browser, tmp_path):
             sizes = [u.split("?")[1] for m, u, _ in v.requests if "/v1/image" in u and "width=" in u]
             assert sizes and all("width=40&height=30" in q for q in sizes), sizes
             assert not v.errors, v.errors
-        finally:
-            v.close()
-    finally:
-        assert s.stop() == 0
 
 
 def test_hover_reads_out_the_pick_of_that_pixel(browser, room, tmp_path):
     reset(room, tmp_path)
-    v = open_viewer(browser, room, tmp_path)
-    try:
+    with open_viewer(browser, room, tmp_path) as v:
         for pixel in [(80, 60), (30, 100), (140, 20)]:
             v.page.mouse.move(*v.at(pixel[0] + 0.5, pixel[1] + 0.5))
             v.page.wait_for_function(
@@ -131,8 +121,6 @@ def test_hover_reads_out_the_pick_of_that_pixel(browser, room, tmp_path):
             assert int(m[4]) == hit["object"]["id"] and int(m[5]) == hit["triangle"]
             assert float(m[6]) == hit["t"] and [float(m[i]) for i in (7, 8, 9)] == hit["point"], (text, hit)
         assert not v.errors, v.errors
-    finally:
-        v.close()
 
 
 def shown_selection(v):
@@ -146,8 +134,7 @@ def cli_select(camera_file, *region):
 
 def test_box_and_lasso_select_as_the_cli_does(browser, room, tmp_path):
     camera_file = reset(room, tmp_path)
-    v = open_viewer(browser, room, tmp_path)
-    try:
+    with open_viewer(browser, room, tmp_path) as v:
         v.page.select_option("#mode", "select")
         v.drag([v.at(20.5, 30.5), v.at(70.5, 90.5)])
         v.page.wait_for_selector("#selection li")
@@ -188,14 +175,11 @@ def test_box_and_lasso_select_as_the_cli_does(browser, room, tmp_path):
         v.page.keyboard.press("Escape")
         assert shown_selection(v) == []
         assert not v.errors, v.errors
-    finally:
-        v.close()
 
 
 def test_measure_is_the_distance_and_angle_of_the_picks(browser, room, tmp_path):
     camera_file = reset(room, tmp_path)
-    v = open_viewer(browser, room, tmp_path)
-    try:
+    with open_viewer(browser, room, tmp_path) as v:
         v.page.select_option("#mode", "measure")
         pixels = [(20, 100), (80, 60), (140, 95)]
         points = []
@@ -212,8 +196,6 @@ def test_measure_is_the_distance_and_angle_of_the_picks(browser, room, tmp_path)
         assert f"|AB| = " in text and "angle ABC = " in text, text
         v.artefact("viewer-measure-1280x720.png")
         assert not v.errors, v.errors
-    finally:
-        v.close()
 
 
 def test_keys_orbit_zoom_and_focus(browser, room, tmp_path):
@@ -221,8 +203,7 @@ def test_keys_orbit_zoom_and_focus(browser, room, tmp_path):
     _, info, _ = room.call("GET", "/v1/info")
     b = info["mesh"]["bounds"]
     centre = [(x + y) / 2 for x, y in zip(b["min"], b["max"])]
-    v = open_viewer(browser, room, tmp_path)
-    try:
+    with open_viewer(browser, room, tmp_path) as v:
         # Tab reaches the picture through the controls.
         for _ in range(30):
             v.page.keyboard.press("Tab")
@@ -239,15 +220,12 @@ def test_keys_orbit_zoom_and_focus(browser, room, tmp_path):
         zoomed, _ = service_camera(room, tmp_path)
         assert dist(zoomed["eye"], centre) == pytest.approx(0.8 * dist(turned["eye"], centre), rel=1e-5)
         assert not v.errors, v.errors
-    finally:
-        v.close()
 
 
 def test_layout_fits_desktop_and_phone(browser, room, tmp_path):
     reset(room, tmp_path)
     for w, h in [(1280, 720), (375, 667)]:
-        v = open_viewer(browser, room, tmp_path, w, h)
-        try:
+        with open_viewer(browser, room, tmp_path, w, h) as v:
             overflow = v.page.evaluate("() => document.documentElement.scrollWidth - window.innerWidth")
             assert overflow <= 0, f"{w}x{h}: the page is {overflow} px wider than the window"
             box = v.frame_box()
@@ -264,8 +242,6 @@ def test_layout_fits_desktop_and_phone(browser, room, tmp_path):
             v.page.wait_for_function("() => document.getElementById('hover').dataset.pixel === '80,60'")
             v.artefact(f"viewer-{w}x{h}.png")
             assert not v.errors, v.errors
-        finally:
-            v.close()
 
 
 OBJ_QUAD = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n"
@@ -282,13 +258,11 @@ def test_scene_chooser_lists_the_root_and_loads_a_second_scene(browser, tmp_path
     (tmp_path / "outside.obj").write_text(OBJ_QUAD)
     (root / "out-link.obj").symlink_to(tmp_path / "outside.obj")
     token = "a-viewer-token-long-enough"
-    s = HttpServer(["--mesh", root / "quad.obj", "--scene-root", root], token=token)
-    try:
+    with serving(["--mesh", root / "quad.obj", "--scene-root", root], token=token) as s:
         status, listing, _ = s.call("GET", "/v1/scenes")
         assert status == 200 and listing["scenes"] == ["quad.obj", "sub/tetra.obj"], listing
-        v = Viewer(browser, s, tmp_path, token=token, viewport={"width": 1280, "height": 720})
-        page = v.page
-        try:
+        with Viewer(browser, s, tmp_path, token=token, viewport={"width": 1280, "height": 720}) as v:
+            page = v.page
             options = page.eval_on_selector_all("#scene option", "os => os.map(o => o.value)")
             assert options == ["quad.obj", "sub/tetra.obj"], options
             assert page.input_value("#scene") == "quad.obj"
@@ -306,23 +280,17 @@ def test_scene_chooser_lists_the_root_and_loads_a_second_scene(browser, tmp_path
             pixels = [(268, 292), (250, 300), (290, 280), (10, 10)]
             assert clicks_that_hit(v, str(root / "sub" / "tetra.obj"), camera_file, pixels) == 3
             assert not v.errors, v.errors
-        finally:
-            v.close()
-    finally:
-        assert s.stop() == 0
 
 
 def test_animation_panel_and_time_of_a_moving_scene(browser, tmp_path):
     """builtin:orbit moves: #animation shows the animation info says it plays (a list to read,
     the service cannot switch), and once a drag makes the camera static the slider still
     covers the scene's animation."""
-    s = HttpServer(["--mesh", "builtin:orbit"])
-    try:
+    with serving(["--mesh", "builtin:orbit"]) as s:
         _, info, _ = s.call("GET", "/v1/info")
         mesh = info["mesh"]
         assert mesh["moves"] and mesh["animations"] and mesh["animation"] == 0, mesh
-        v = open_viewer(browser, s, tmp_path)
-        try:
+        with open_viewer(browser, s, tmp_path) as v:
             chosen = mesh["animations"][0]
             assert v.page.is_disabled("#animation")
             assert v.page.input_value("#animation") == "0"
@@ -336,10 +304,6 @@ def test_animation_panel_and_time_of_a_moving_scene(browser, tmp_path):
             assert v.page.is_visible("#time")
             assert float(v.page.get_attribute("#time", "max")) == mesh["duration"]
             assert not v.errors, v.errors
-        finally:
-            v.close()
-    finally:
-        assert s.stop() == 0
 
 
 def touch(cdp, kind, points):
@@ -354,8 +318,7 @@ def test_touch_orbits_and_pinch_zooms(browser, room, tmp_path):
     _, info, _ = room.call("GET", "/v1/info")
     b = info["mesh"]["bounds"]
     centre = [(x + y) / 2 for x, y in zip(b["min"], b["max"])]
-    v = Viewer(browser, room, tmp_path, viewport={"width": 375, "height": 667}, has_touch=True, is_mobile=True)
-    try:
+    with Viewer(browser, room, tmp_path, viewport={"width": 375, "height": 667}, has_touch=True, is_mobile=True) as v:
         cdp = v.context.new_cdp_session(v.page)
         x, y = v.at(80, 60)
         touch(cdp, "touchStart", [(x, y)])
@@ -379,5 +342,3 @@ def test_touch_orbits_and_pinch_zooms(browser, room, tmp_path):
         assert dist(pinched["eye"], centre) == pytest.approx(dist(turned["eye"], centre) / 3, rel=1e-4)
         v.artefact("viewer-touch-375x667.png")
         assert not v.errors, v.errors
-    finally:
-        v.close()

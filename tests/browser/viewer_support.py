@@ -1,11 +1,13 @@
 """The viewer page in a Chromium page, for the browser tests: pointer gestures at viewport
-pixels, what the page shows, and the screenshots kept as test artefacts (in
+pixels, what the page shows, the service a test owns (serving), and the screenshots kept as test artefacts (in
 build/test-artifacts/browser, or VKPICK_TEST_ARTIFACTS)."""
+import contextlib
 import json
 import os
 import pathlib
 
 from conftest import VKPICK, run_cli
+from serve_support import HttpServer
 
 TIMEOUT_MS = 120_000  # a frame under validation layers on lavapipe
 ARTIFACTS = pathlib.Path(os.environ.get("VKPICK_TEST_ARTIFACTS",
@@ -125,6 +127,12 @@ class Viewer:
     def close(self):
         self.context.close()
 
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
 
 def cli_pick(mesh, camera_file, pixel, time):
     out = run_cli("pick", "--mesh", mesh, "--camera", camera_file, "--pixel", f"{pixel[0]},{pixel[1]}",
@@ -148,3 +156,13 @@ def check_click(viewer, mesh, camera_file, pixel):
 def clicks_that_hit(viewer, mesh, camera_file, pixels):
     """check_click on each pixel in turn; how many of them hit something."""
     return sum(check_click(viewer, mesh, camera_file, pixel)[1]["hit"] for pixel in pixels)
+
+
+@contextlib.contextmanager
+def serving(args, **kwargs):
+    """An HttpServer for the block; at its end the service must stop cleanly (exit 0)."""
+    server = HttpServer(args, **kwargs)
+    try:
+        yield server
+    finally:
+        assert server.stop() == 0
