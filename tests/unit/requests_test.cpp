@@ -17,17 +17,9 @@ namespace vkpick {
 namespace {
 
 CameraSpec small_camera(int w, int h) {
-  return parse_camera({{"o0", {0, 0, 3}},
-                       {"o1", {0, 0, 2}},
-                       {"a0", {0, 0, 0}},
-                       {"a1", {0, 0, 0}},
-                       {"duration", 1},
-                       {"width", w},
-                       {"height", h},
-                       {"fovy_deg", 60},
-                       {"near", 0.1},
-                       {"far", 100}},
-                      "test");
+  return test::small_camera_at(
+      {{"o0", {0, 0, 3}}, {"o1", {0, 0, 2}}, {"a0", {0, 0, 0}}, {"a1", {0, 0, 0}}, {"duration", 1}},
+      w, h);
 }
 
 std::string failure_of(const CastRequest& r) {
@@ -131,11 +123,7 @@ TEST(FrameExecutor, TilesOfWholeRowsInOrderMatchOneCast) {
     EXPECT_TRUE(c.committed);
     EXPECT_EQ(c.row0s, (std::vector<std::uint32_t>{0, 2, 4}));
     EXPECT_EQ(c.hit_count, hits);
-    ASSERT_EQ(c.hits.size(), whole.size());
-    for (std::size_t i = 0; i < whole.size(); ++i) {
-      EXPECT_EQ(c.hits[i].prim, whole[i].prim) << i;
-      EXPECT_EQ(c.hits[i].t, whole[i].t) << i;
-    }
+    test::expect_same_hits(c.hits, whole);
   }
 }
 
@@ -160,11 +148,7 @@ TEST(FrameExecutor, KSlotsAPixelInTilesOfFewerRowsMatchOneQuery) {
   const Capture& c = frames[0];
   EXPECT_TRUE(c.committed);
   EXPECT_EQ(c.row0s, (std::vector<std::uint32_t>{0, 2, 4}));
-  ASSERT_EQ(c.hits.size(), whole.size());
-  for (std::size_t i = 0; i < whole.size(); ++i) {
-    EXPECT_EQ(c.hits[i].prim, whole[i].prim) << i;
-    EXPECT_EQ(c.hits[i].t, whole[i].t) << i;
-  }
+  test::expect_same_hits(c.hits, whole);
 }
 
 TEST(FrameExecutor, AFailingHookDropsTheFrameUncommitted) {

@@ -82,6 +82,17 @@ inline BuiltinScene builtin_at(const std::string& name, uint32_t w, uint32_t h) 
   return scene;
 }
 
+// A w x h camera of 60 degrees (near 0.1, far 100) placed by `placement`: eye and at, or
+// an animation's o0, o1, a0, a1 and duration.
+inline CameraSpec small_camera_at(nlohmann::json placement, int w, int h) {
+  placement["width"] = w;
+  placement["height"] = h;
+  placement["fovy_deg"] = 60;
+  placement["near"] = 0.1;
+  placement["far"] = 100;
+  return parse_camera(placement, "test");
+}
+
 // The scene's camera at time 0, as the casters receive it.
 inline gpu::View view_at_start(const CameraSpec& camera) {
   return make_gpu_view(view_frame_at(camera, 0.0), camera);
@@ -90,6 +101,22 @@ inline gpu::View view_at_start(const CameraSpec& camera) {
 // Whether two hit arrays are the same bytes (t, prim, a, b of every ray).
 inline bool same_bytes(const std::vector<gpu::Hit>& a, const std::vector<gpu::Hit>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(gpu::Hit)) == 0;
+}
+
+// The mesh's triangles are exactly `want` (vertex indices), in order.
+inline void expect_triangles(const Mesh& m, const std::vector<glm::uvec3>& want) {
+  ASSERT_EQ(m.triangles.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i)
+    EXPECT_EQ(m.triangles[i], want[i]) << "triangle " << i;
+}
+
+// The same hits, ray by ray: the same triangle at the same distance.
+inline void expect_same_hits(const std::vector<gpu::Hit>& got, const std::vector<gpu::Hit>& want) {
+  ASSERT_EQ(got.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(got[i].prim, want[i].prim) << i;
+    EXPECT_EQ(got[i].t, want[i].t) << i;
+  }
 }
 
 // A file in a fresh temporary folder, removed with the object.
