@@ -164,7 +164,7 @@ double probe(const json& cam, EngineScene& bvh, uint32_t w, uint32_t h, glm::dve
   const uint32_t pw = 192, ph = std::max<uint32_t>(1, uint32_t(std::lround(192.0 * h / w)));
   const gpu::View v = view_at(cam, pw, ph);
   std::vector<gpu::Hit> f(size_t(pw) * ph);
-  bvh.cast_frame(v, 0, f);
+  bvh.query_frame(EngineScene::kNearest, v, 0, f);
   uint64_t hits = 0;
   for (uint32_t y = 0; y < ph; ++y)
     for (uint32_t x = 0; x < pw; ++x) {
@@ -354,8 +354,9 @@ void sampled_brute(const Options& o, const Contenders& c, const gpu::View& view,
   PixelSample s = pixel_sample(o.brute_budget, c, frame.size(), w);
   std::vector<glm::uvec2> warm(s.xy.begin(), s.xy.begin() + std::min<size_t>(s.xy.size(), 64));
   std::vector<gpu::Hit> warm_hits(warm.size());
-  c.brute->cast_pixels(view, warm, warm_hits);
-  const double ms = timed(0, 1, [&] { c.brute->cast_pixels(view, s.xy, s.hits); });
+  c.brute->query_pixels(EngineScene::kNearest, view, warm, warm_hits);
+  const double ms =
+      timed(0, 1, [&] { c.brute->query_pixels(EngineScene::kNearest, view, s.xy, s.hits); });
   r["vk_brute_rays"] = s.xy.size();
   r["vk_brute_mrays"] = mrays(s.xy.size(), ms);
   agree["vk_brute"] = compare_hits(view, c.tris, frame, s.hits, s.idx).to_json();
@@ -409,7 +410,8 @@ json incoherent(const Options& o, const Contenders& c, const gpu::View& view,
     inc["rays_npy"] = path;
   }
   std::vector<gpu::Hit> vk_hits(rays.size());
-  const double inc_ms = timed(o.warmup, o.frames, [&] { c.bvh.cast_rays(rays, vk_hits); });
+  const double inc_ms =
+      timed(o.warmup, o.frames, [&] { c.bvh.query_rays(EngineScene::kNearest, rays, vk_hits); });
   inc["vk_ms"] = inc_ms;
   inc["vk_mrays"] = mrays(rays.size(), inc_ms);
   inc["hit_fraction"] = rays.empty() ? 0.0
@@ -423,7 +425,7 @@ json incoherent(const Options& o, const Contenders& c, const gpu::View& view,
     std::vector<gpu::Ray> some(idx.size());
     for (size_t i = 0; i < idx.size(); ++i) some[i] = rays[idx[i]];
     std::vector<gpu::Hit> bh(some.size());
-    c.brute->cast_rays(some, bh);
+    c.brute->query_rays(EngineScene::kNearest, some, bh);
     json b;
     b["rays"] = some.size();
     b["bit_mismatches"] = bit_mismatches(vk_hits, bh, idx);
@@ -518,7 +520,8 @@ json run_size(const Options& o, const Contenders& c, const std::string& framing,
   r["height"] = h;
   std::vector<gpu::Hit> frame(pixels);
   FreshViews fresh{view};
-  const double vk_ms = timed(o.warmup, o.frames, [&] { c.bvh.cast_frame(fresh(), 0, frame); });
+  const double vk_ms = timed(o.warmup, o.frames,
+                             [&] { c.bvh.query_frame(EngineScene::kNearest, fresh(), 0, frame); });
   r["vk_bvh_ms"] = vk_ms;
   r["vk_bvh_mrays"] = mrays(pixels, vk_ms);
   r["hit_fraction"] =
@@ -582,7 +585,8 @@ json run(const Options& o) {
     const gpu::View v = view_at(cam, o.sizes[0].first, o.sizes[0].second);
     const std::vector<glm::uvec2> px = {{v.size.x / 2, v.size.y / 2}};
     std::vector<gpu::Hit> h(1);
-    out["pick_latency_ms"] = timed(5, 51, [&] { bvh.cast_pixels(v, px, h); });
+    out["pick_latency_ms"] =
+        timed(5, 51, [&] { bvh.query_pixels(EngineScene::kNearest, v, px, h); });
   }
 
   std::vector<std::pair<std::string, json>> framings;

@@ -241,10 +241,10 @@ json part_overhead(EngineContext& ctx, uint32_t tris, uint32_t runs, double dist
   std::vector<double> ta, tb;
   for (uint32_t r = 0; r < runs + 1; ++r) {
     auto t = Clock::now();
-    one.cast_frame(v, 0, a);
+    one.query_frame(EngineScene::kNearest, v, 0, a);
     const double x = ms_since(t);
     t = Clock::now();
-    flat.cast_frame(v, 0, b);
+    flat.query_frame(EngineScene::kNearest, v, 0, b);
     const double y = ms_since(t);
     if (r > 0) ta.push_back(x), tb.push_back(y);
   }
@@ -297,7 +297,7 @@ json brute_check(EngineContext& ctx, const std::vector<gpu::Triangle>& soup, con
   for (size_t i = 0; i < idx.size(); ++i) px[i] = {idx[i] % v.size.x, idx[i] / v.size.x};
   std::vector<gpu::Hit> hits(idx.size());
   const auto t = Clock::now();
-  brute.cast_pixels(v, px, hits);
+  brute.query_pixels(EngineScene::kNearest, v, px, hits);
   json r = compare_sample(frame, hits, idx);
   r["brute_ms"] = ms_since(t);
   return r;
@@ -354,7 +354,7 @@ json part_update(EngineContext& ctx, const Options& o) {
   // The last placements, cast and checked against brute force on the soup.
   const gpu::View v = view_of(look({0, 20, 90}, {0, 0, 0}, 45, 0.1, 300, o.width, o.height));
   std::vector<gpu::Hit> frame(size_t(v.size.x) * v.size.y);
-  scene.cast_frame(v, 0, frame);
+  scene.query_frame(EngineScene::kNearest, v, 0, frame);
   const auto soup = flatten(mesh, frames.back(), n);
   r["agreement"] = {{"brute", brute_check(ctx, soup, v, frame, std::max(o.sample, 256u))}};
   r["stats"] = stats_json(scene.stats());
@@ -388,9 +388,9 @@ json part_memory(EngineContext& ctx, const Options& o) {
   const gpu::View v = view_of(look({0, 0.55 * extent, 0.75 * extent}, {0, 0, 0}, 50, 0.01 * extent,
                                    4 * extent, o.width, o.height));
   std::vector<gpu::Hit> frame(size_t(v.size.x) * v.size.y);
-  scene.cast_frame(v, 0, frame);
+  scene.query_frame(EngineScene::kNearest, v, 0, frame);
   t = Clock::now();
-  scene.cast_frame(v, 0, frame);
+  scene.query_frame(EngineScene::kNearest, v, 0, frame);
   r["instanced_cast_ms"] = ms_since(t);
   json agree;
   {
@@ -409,9 +409,9 @@ json part_memory(EngineContext& ctx, const Options& o) {
     r["flat"] = stats_json(flat.stats());
     if (nf == n) {
       std::vector<gpu::Hit> ff(frame.size());
-      flat.cast_frame(v, 0, ff);
+      flat.query_frame(EngineScene::kNearest, v, 0, ff);
       t = Clock::now();
-      flat.cast_frame(v, 0, ff);
+      flat.query_frame(EngineScene::kNearest, v, 0, ff);
       r["flat_cast_ms"] = ms_since(t);
       agree["flat_bvh"] = compare_frames(frame, ff);
     }
@@ -439,7 +439,7 @@ json frames_loop(EngineContext& ctx, EngineScene& inst_scene, const gpu::View& v
     inst_scene.set_instance_transforms(placements);
     const double m = ms_since(t);
     t = Clock::now();
-    inst_scene.cast_frame(v, 0, a);
+    inst_scene.query_frame(EngineScene::kNearest, v, 0, a);
     const double c = ms_since(t);
     t = Clock::now();
     const auto soup = soup_at(f);
@@ -448,7 +448,7 @@ json frames_loop(EngineContext& ctx, EngineScene& inst_scene, const gpu::View& v
     EngineScene flat(ctx, soup, Accel::bvh);
     const double bu = ms_since(t);
     t = Clock::now();
-    flat.cast_frame(v, 0, b);
+    flat.query_frame(EngineScene::kNearest, v, 0, b);
     const double fc = ms_since(t);
     const json cmp = compare_frames(a, b);
     agree["frames"] = agree["frames"].get<uint64_t>() + 1;
