@@ -6,6 +6,7 @@ import os
 import random
 import signal
 import threading
+import time
 
 import numpy as np
 
@@ -18,6 +19,7 @@ TOKEN = "reload-test-token-0123456789"
 CLIENTS = 4
 REQUESTS = 100
 SWAPS = 5
+PERIOD = REQUESTS // (SWAPS + 1)
 
 # A triangle nearer the camera than the square, over its lower left part only.
 TRIANGLE_OBJ = """# triangle
@@ -79,12 +81,19 @@ def test_reload_under_load(vk, write, tmp_path):
         lock = threading.Lock()
         results, wrong, seen = [], [], set()
         go = threading.Event()
+        # Each client's requests in SWAPS + 1 periods of PERIOD; the one that starts period
+        # k + 1 waits until swap k has returned, so every mesh answers some requests however
+        # long a swap takes under load (the swaps come halfway through a period, so requests
+        # are in flight while the service reloads).
+        swapped = [threading.Event() for _ in range(SWAPS)]
 
         def client(c):
             rng = random.Random(c)
             conn = s.connect(timeout=60)
             go.wait(30)
             for i in range(REQUESTS):
+                if i and i % PERIOD == 0 and i // PERIOD <= SWAPS:
+                    assert swapped[i // PERIOD - 1].wait(120), "a swap did not return"
                 rid = f"{c}-{i}"
                 if rng.random() < 0.6:
                     chosen = [rng.choice(pixels) for _ in range(rng.randrange(1, 4))]
@@ -109,13 +118,16 @@ def test_reload_under_load(vk, write, tmp_path):
         swaps = []
         for k in range(SWAPS):
             name = "triangle.obj" if k % 2 == 0 else "square.obj"
-            # Wait until the clients are well into their requests before each swap.
-            s.wait_for_counters(lambda c, k=k: c["responses"] >= (k + 1) * CLIENTS * REQUESTS // (SWAPS + 2))
+            deadline = time.monotonic() + 120
+            while len(results) < CLIENTS * (k * PERIOD + PERIOD // 2):
+                assert time.monotonic() < deadline, "the clients stopped answering"
+                time.sleep(0.005)
             status, r, _ = s.call("PUT", "/v1/scene", {"mesh": name})
             assert status == 200, r
             with lock:
                 by_hash[r["mesh_hash"]] = name
             swaps.append(name)
+            swapped[k].set()
         for t in threads:
             t.join(timeout=120)
         assert not any(t.is_alive() for t in threads), "clients did not finish"
@@ -148,7 +160,7 @@ def test_failing_reload_keeps_the_old_scene(vk, write, tmp_path):
             status, r, _ = s.call("PUT", "/v1/scene", body)
             assert status == 422 and r["error"]["code"] == "bad_scene", (body, status, r)
             assert r["error"]["message"], r
-        assert "scene reload failed, the old scene serves on" in s.stderr
+        s.wait_stderr(r"scene reload failed, the old scene serves on")
         status, r, _ = s.call("POST", "/v1/pick", {"pixels": [list(p) for p in pixels]})
         assert status == 200 and r["mesh_hash"] == before, r
         assert r["hits"] == [truth["square.obj"][0][p] for p in pixels]
