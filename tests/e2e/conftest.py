@@ -15,14 +15,18 @@ from suite_support import (IN_CI, own_cache, pytest_runtest_makereport,  # noqa:
 # the memory-bound assertions hold only for the normal build (the main ctest run checks them).
 SANITIZED = os.environ.get("VKPICK_SANITIZED") == "1"
 
-# Left out of the sanitized run (scripts/sanitize), where it took a good part of its time:
-# the 8K frame checks a memory bound that only the main run measures (the sanitizers'
-# shadow memory would swamp it), and its time goes to the engine and numpy, not to host
-# code the other tests leave unexercised. (scripts/sanitize also leaves out the whole
-# float64 oracle file, e2e.float64_oracle, for the same reason: it checks the shader's
-# arithmetic, and the engine is the same library in both builds.) They run in the main
-# ctest.
-SANITIZED_LEAVES_OUT = ("test_frames.py::test_8k_frame_in_bounded_memory",)
+# Left out of the sanitized run (scripts/sanitize), where they took a good part of its time;
+# they run in the main ctest. The 8K frame checks a memory bound that only the main run
+# measures (the sanitizers' shadow memory would swamp it), and its time goes to the engine
+# and numpy. The other two spend their time in the CPU reference's brute force over large
+# scenes (76,000 triangles; the room's every hit of every pixel of a polygon), the same
+# loops that the other CPU-backend tests run on small ones, and in numpy and JSON on the
+# test's side: no host code that the sanitized run leaves unexercised without them.
+SANITIZED_LEAVES_OUT = (
+    "test_frames.py::test_8k_frame_in_bounded_memory",
+    "test_instances.py::test_repeated_meshes_are_instances_and_exact",
+    "test_serve_queries.py::test_select_through_equals_per_pixel_lists_of_the_cpu_backend[region1]",
+)
 
 
 def pytest_collection_modifyitems(config, items):
