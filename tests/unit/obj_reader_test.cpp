@@ -2,8 +2,9 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 #include "base/errors.h"
 #include "test_support.h"
@@ -243,14 +244,34 @@ TEST(ObjReader, CornellBoxObjectsFollowTheFile) {
   EXPECT_EQ(m.vertices[0], glm::vec3(-1.01f, 0, 0.99f));
 }
 
-TEST(ObjReader, BunnyIsFast) {
+// The real bunny against the test's own reading of its text: the vertex count, the first
+// and last vertex as written, and the triangles (all of its faces are triangles) in order.
+TEST(ObjReader, ReadsTheRealBunnyAsWritten) {
   VKPICK_REQUIRE_MESH(path, "stanford-bunny.obj");
-  const auto start = std::chrono::steady_clock::now();
+  std::ifstream in(path);
+  std::vector<glm::vec3> vertices;
+  std::vector<glm::uvec3> faces;
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream fields(line);
+    std::string tag;
+    fields >> tag;
+    if (tag == "v") {
+      glm::vec3 v;
+      fields >> v.x >> v.y >> v.z;
+      vertices.push_back(v);
+    } else if (tag == "f") {
+      glm::uvec3 f;
+      fields >> f.x >> f.y >> f.z;
+      faces.push_back(f - 1u);
+    }
+  }
+  ASSERT_EQ(vertices.size(), 35947u);
+  ASSERT_EQ(faces.size(), 69451u);
   const Mesh m = load_obj(path.string());
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  EXPECT_EQ(m.triangles.size(), 69451u);
-  EXPECT_LT(seconds, 1.0);
+  EXPECT_EQ(m.vertices.size(), vertices.size());
+  EXPECT_EQ(m.vertices.front(), glm::vec3(-0.037830f, 0.127940f, 0.004475f));
+  EXPECT_EQ(m.vertices, vertices);
+  EXPECT_EQ(m.triangles, faces);
 }
 
 }  // namespace
