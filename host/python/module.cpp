@@ -517,6 +517,7 @@ NB_MODULE(_vkpick, m) {
   m.doc() = "vkpick's native module; use the vkpick package (docs/python.md)";
   m.attr("__version__") = VKPICK_VERSION;
   m.attr("INVALID_ID") = kInvalidId;
+  m.attr("DEFAULT_FPS") = kDefaultFps;
 
   nb::register_exception_translator([](const std::exception_ptr& p, void*) {
     try {

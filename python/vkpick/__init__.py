@@ -21,10 +21,12 @@ import numpy as np
 from . import _vkpick
 
 __version__ = _vkpick.__version__
-__all__ = ["Scene", "Camera", "View", "HIT_DTYPE", "INVALID_ID", "__version__"]
+__all__ = ["Scene", "Camera", "View", "HIT_DTYPE", "INVALID_ID", "DEFAULT_FPS", "__version__"]
 
 #: Open3D's miss value of ``primitive_ids`` and ``geometry_ids``.
 INVALID_ID = int(_vkpick.INVALID_ID)
+#: Frames per second where none is given, as `vkpick frames` (docs/frames.md, ``--fps``).
+DEFAULT_FPS = float(_vkpick.DEFAULT_FPS)
 
 #: One hit of a frame, the layout of the NPY files of ``vkpick frames``: ray parameter t
 #: (+inf on a miss), triangle index prim (-1 on a miss), barycentrics a, b.
@@ -144,8 +146,9 @@ class Camera:
         A frame also clips hits to eye depth [near, far]; cast_rays does not."""
         return _vkpick.camera_rays(self._json, float(time))
 
-    def frame_times(self, fps: float) -> np.ndarray:
-        """tau_k = k / fps for every frame k of the animation (`vkpick frames --fps`)."""
+    def frame_times(self, fps: float = DEFAULT_FPS) -> np.ndarray:
+        """tau_k = k / fps for every frame k of the animation (`vkpick frames --fps`, 30
+        frames per second by default as there)."""
         return np.asarray(_vkpick.frame_times(self._json, float(fps)), dtype=np.float64)
 
     def __repr__(self) -> str:
@@ -351,9 +354,10 @@ class Scene:
         h, w, _ = raw.shape
         return raw.reshape(-1).view(HIT_DTYPE).reshape(h, w)
 
-    def render_frames(self, camera: Camera, out: str | os.PathLike, *, fps: float,
+    def render_frames(self, camera: Camera, out: str | os.PathLike, *, fps: float = DEFAULT_FPS,
                       frames: Any = None, images: str = "") -> list[list[str]]:
-        """Writes frames k of the animation at ``fps`` (default: all) into the folder
+        """Writes frames k (default: all) of the animation at ``fps`` (default 30, as
+        `vkpick frames`) into the folder
         ``out`` exactly as `vkpick frames` names and writes them (frame_KKKKK.npy, and the
         pictures listed in ``images``, e.g. "ids,depth"); no manifest. Returns each frame's
         file names. A moving scene seen by a static camera has frames for as long as its

@@ -104,6 +104,21 @@ def test_frame_and_render_frames_are_the_bytes_of_vkpick_frames(tmp_path, backen
             assert (py_out / name).read_bytes() == (cli_out / name).read_bytes(), name
 
 
+def test_without_fps_frames_are_vkpick_frames_at_its_default(tmp_path):
+    """30 frames per second by default (docs/frames.md), as `vkpick frames` without --fps."""
+    cam_file = write_json(tmp_path / "cam.json", ROOM_CAMERA)
+    cli_out = tmp_path / "cli"
+    run_cli("frames", "--mesh", "builtin:room", "--camera", cam_file, "--frames", "45:46", "--out", cli_out,
+            "--quiet")
+    cam = vkpick.Camera.from_json(cam_file)
+    assert vkpick.DEFAULT_FPS == 30.0
+    assert cam.frame_times().tolist() == [k / 30 for k in range(61)]  # a 2 s animation
+    py_out = tmp_path / "py"
+    py_out.mkdir()
+    assert vkpick.Scene("builtin:room").render_frames(cam, py_out, frames=[45]) == [["frame_00045.npy"]]
+    assert (py_out / "frame_00045.npy").read_bytes() == (cli_out / "frame_00045.npy").read_bytes()
+
+
 def test_render_frames_refuses_frames_outside_the_animation(tmp_path):
     scene = vkpick.Scene("builtin:room")
     with pytest.raises(ValueError, match="frame 5 is outside the animation's 5 frames"):
