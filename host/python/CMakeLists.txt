@@ -17,15 +17,28 @@ target_link_libraries(_vkpick PRIVATE vkpick_host)
 
 set(package_sources "${CMAKE_SOURCE_DIR}/python/vkpick")
 file(GLOB package_files CONFIGURE_DEPENDS "${package_sources}/*.py")
+# py.typed marks the package as typed (PEP 561); the native module's types are in the
+# stub _vkpick.pyi, which nanobind's stubgen writes from the built module.
+list(APPEND package_files "${package_sources}/py.typed")
 if(SKBUILD)
-  # The wheel: the module beside the package's Python files (wheel.packages), the
-  # command in the environment's bin/.
+  set(stub_dir "${CMAKE_CURRENT_BINARY_DIR}")
+else()
+  set(build_package "${CMAKE_BINARY_DIR}/python/vkpick")
+  set(stub_dir "${build_package}")
+  set_target_properties(_vkpick PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${build_package}")
+endif()
+# The module imported on its own (as _vkpick, from where it was built): it needs nothing
+# of the package.
+nanobind_add_stub(_vkpick_stub MODULE _vkpick OUTPUT "${stub_dir}/_vkpick.pyi"
+                  PYTHON_PATH "$<TARGET_FILE_DIR:_vkpick>" DEPENDS _vkpick)
+if(SKBUILD)
+  # The wheel: the module and its stub beside the package's Python files (wheel.packages),
+  # the command in the environment's bin/.
   install(TARGETS _vkpick LIBRARY DESTINATION vkpick)
+  install(FILES "${stub_dir}/_vkpick.pyi" DESTINATION vkpick)
   install(TARGETS vkpick RUNTIME DESTINATION "${SKBUILD_SCRIPTS_DIR}")
 else()
   # An importable package in the build tree: PYTHONPATH=${CMAKE_BINARY_DIR}/python.
-  set(build_package "${CMAKE_BINARY_DIR}/python/vkpick")
-  set_target_properties(_vkpick PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${build_package}")
   set(copied "")
   foreach(f IN LISTS package_files)
     get_filename_component(name "${f}" NAME)

@@ -11,6 +11,7 @@ import os
 import pathlib
 import subprocess
 import sys
+import zipfile
 
 import numpy as np
 
@@ -62,6 +63,9 @@ def test_the_wheel_installs_into_a_fresh_venv_and_runs_from_elsewhere(tmp_path):
          "--disable-pip-version-check", "-q", "-w", wheels, "--config-settings=cmake.build-type=None",
          *cargo_define], cwd=tmp_path)
     (wheel,) = wheels.glob("vkpick-*.whl")
+    # Typed (PEP 561): the marker and the native module's stub beside it.
+    names = zipfile.ZipFile(wheel).namelist()
+    assert {"vkpick/py.typed", "vkpick/_vkpick.pyi", "vkpick/__init__.py"} <= set(names), names
 
     venv = tmp_path / "venv"
     run(["/usr/bin/python3", "-m", "venv", venv], cwd=tmp_path)
