@@ -222,8 +222,13 @@ class Scene {
   // Open3D's RaycastingScene.cast_rays arrays, plus the points, for N rays: one hit per ray
   // for the nearest (hits ""), else the K columns of a list ("K", or "all" with max_hits
   // columns; misses after the last hit) and whether max_hits cut each list.
-  nb::tuple cast_rays(In<float, nb::shape<-1, 6>> rays, float tmin, float tmax,
-                      const std::string& hits_text, std::uint32_t max_hits, double time) {
+  using Floats = nb::ndarray<nb::numpy, float>;
+  using Ids = nb::ndarray<nb::numpy, std::uint32_t>;
+  using Flags = nb::ndarray<nb::numpy, std::uint8_t>;
+  // t_hit, primitive_ids, geometry_ids, primitive_uvs, primitive_normals, points, truncated.
+  using CastArrays = std::tuple<Floats, Ids, Ids, Floats, Floats, Floats, Flags>;
+  CastArrays cast_rays(In<float, nb::shape<-1, 6>> rays, float tmin, float tmax,
+                       const std::string& hits_text, std::uint32_t max_hits, double time) {
     const std::size_t n = rays.shape(0);
     const HitsSpec spec = hits_text.empty() ? HitsSpec{} : parse_hits(hits_text, max_hits, "hits");
     const std::size_t columns = spec.mode == HitsSpec::Mode::all ? spec.max_hits : spec.k;
@@ -275,9 +280,9 @@ class Scene {
           },
           kParallelRays);
     }
-    return nb::make_tuple(t_hit.release({m}), prims.release({m}), geometry.release({m}),
-                          uvs.release({m, 2}), normals.release({m, 3}), points.release({m, 3}),
-                          truncated.release({n}));
+    return std::make_tuple(t_hit.release({m}), prims.release({m}), geometry.release({m}),
+                           uvs.release({m, 2}), normals.release({m, 3}), points.release({m, 3}),
+                           truncated.release({n}));
   }
 
   // Open3D's RaycastingScene.test_occlusions: 1 where something is hit in [tmin, tmax].
@@ -472,15 +477,19 @@ std::string camera_normalize(const std::string& text) {
   return camera_to_json(camera_from_json(text)).dump();
 }
 
-nb::tuple camera_view(const std::string& text, double time) {
+// eye, x, y, z (3 each) and the 4x4 view matrix, row-major.
+using ViewArrays = std::tuple<nb::ndarray<nb::numpy, float>, nb::ndarray<nb::numpy, float>,
+                              nb::ndarray<nb::numpy, float>, nb::ndarray<nb::numpy, float>,
+                              nb::ndarray<nb::numpy, float>>;
+ViewArrays camera_view(const std::string& text, double time) {
   const CameraSpec camera = camera_from_json(text);
   const ViewFrame f = view_frame_at(camera, time);
   auto vec = [](glm::vec3 v) { return owned_array(std::vector<float>{v.x, v.y, v.z}, {3}); };
   std::vector<float> m(16);
   for (int row = 0; row < 4; ++row)
     for (int col = 0; col < 4; ++col) m[4 * row + col] = f.view[col][row];  // GLM is column-major
-  return nb::make_tuple(vec(f.eye), vec(f.x), vec(f.y), vec(f.z),
-                        owned_array(std::move(m), {4, 4}));
+  return std::make_tuple(vec(f.eye), vec(f.x), vec(f.y), vec(f.z),
+                         owned_array(std::move(m), {4, 4}));
 }
 
 // The pixel rays of the frame at `time`, (h, w, 6): what the shader casts for each pixel.
