@@ -42,14 +42,39 @@ struct DeviceResult;  // device_worker.h
 
 // The JSON ops, in the order of Operation's alternatives (a counter each in info).
 enum class Op { pick, cast, camera, frame, info, health, shutdown, select };
+inline constexpr std::size_t kOps = 8;
+// Each op's name in requests and in info's counters, in Op's order.
+inline constexpr std::array<const char*, kOps> kOpNames = {"pick", "cast",   "camera",   "frame",
+                                                           "info", "health", "shutdown", "select"};
+inline const char* op_name(Op op) {
+  return kOpNames[static_cast<std::size_t>(op)];
+}
+
+// What every JSON op type states: its Op, and whether it answers while the service shuts
+// down (liveness and introspection answer then, and while the device hangs).
+template <Op K, bool AnswersWhileShuttingDown = false>
+struct OpKind {
+  static constexpr Op kOp = K;
+  static constexpr bool kAnswersWhileShuttingDown = AnswersWhileShuttingDown;
+};
+
+// Checks that the body of a request for `op` holds no fields but id and op (info, health
+// and shutdown have none of their own). Throws ServiceError naming the unknown field.
+void no_fields(const nlohmann::json& body, Op op);
+
+// An op without fields of its own: parsing checks that the body has none.
+template <class Self, Op K, bool AnswersWhileShuttingDown>
+struct FieldlessOp : OpKind<K, AnswersWhileShuttingDown> {
+  static Self parse(const nlohmann::json& body, const Limits&, bool) {
+    no_fields(body, K);
+    return {};
+  }
+};
 
 // What a device op's submit gives: the answer at once (a refusal), or its device job.
 using Submitted = std::variant<Response, DeviceJob>;
 
-struct PickOp {
-  static constexpr Op kOp = Op::pick;
-  static constexpr const char* kName = "pick";
-  static constexpr bool kAnswersWhileShuttingDown = false;
+struct PickOp : OpKind<Op::pick> {
   PickRequest request;
   // Kept by submit for the answer: the view its pixels were cast in, the triangles at its
   // time.
@@ -61,10 +86,7 @@ struct PickOp {
   Response answer(const Accepted& a, DeviceResult r) const;
 };
 
-struct CastOp {
-  static constexpr Op kOp = Op::cast;
-  static constexpr const char* kName = "cast";
-  static constexpr bool kAnswersWhileShuttingDown = false;
+struct CastOp : OpKind<Op::cast> {
   CastRequest request;               // validated by parse: rays need no camera
   double time = 0;                   // when a moving scene is cast
   std::shared_ptr<const Mesh> mesh;  // kept by submit: the triangles at `time`
@@ -75,10 +97,7 @@ struct CastOp {
 };
 
 // Replaces the service's camera (a camera file's object; the whole body over HTTP).
-struct CameraOp {
-  static constexpr Op kOp = Op::camera;
-  static constexpr const char* kName = "camera";
-  static constexpr bool kAnswersWhileShuttingDown = false;
+struct CameraOp : OpKind<Op::camera> {
   CameraSpec camera;  // checked by parse_camera
 
   static CameraOp parse(const nlohmann::json& body, const Limits& limits, bool http);
@@ -86,10 +105,7 @@ struct CameraOp {
 };
 
 // Casts every pixel and writes the frame's NPY file under --out-root.
-struct FrameOp {
-  static constexpr Op kOp = Op::frame;
-  static constexpr const char* kName = "frame";
-  static constexpr bool kAnswersWhileShuttingDown = false;
+struct FrameOp : OpKind<Op::frame> {
   FrameRequest frame;
   std::string path;  // relative to --out-root; checked by OutRoot
   bool overwrite = false;
@@ -100,35 +116,17 @@ struct FrameOp {
   Response answer(const Accepted& a, DeviceResult r) const;
 };
 
-// Liveness and introspection answer during shutdown and while the device hangs.
-struct InfoOp {
-  static constexpr Op kOp = Op::info;
-  static constexpr const char* kName = "info";
-  static constexpr bool kAnswersWhileShuttingDown = true;
-  static InfoOp parse(const nlohmann::json& body, const Limits& limits, bool http);
+struct InfoOp : FieldlessOp<InfoOp, Op::info, true> {
+  Response submit(Accepted& a);
+};
+struct HealthOp : FieldlessOp<HealthOp, Op::health, true> {
+  Response submit(Accepted& a);
+};
+struct ShutdownOp : FieldlessOp<ShutdownOp, Op::shutdown, false> {
   Response submit(Accepted& a);
 };
 
-struct HealthOp {
-  static constexpr Op kOp = Op::health;
-  static constexpr const char* kName = "health";
-  static constexpr bool kAnswersWhileShuttingDown = true;
-  static HealthOp parse(const nlohmann::json& body, const Limits& limits, bool http);
-  Response submit(Accepted& a);
-};
-
-struct ShutdownOp {
-  static constexpr Op kOp = Op::shutdown;
-  static constexpr const char* kName = "shutdown";
-  static constexpr bool kAnswersWhileShuttingDown = false;
-  static ShutdownOp parse(const nlohmann::json& body, const Limits& limits, bool http);
-  Response submit(Accepted& a);
-};
-
-struct SelectOp {
-  static constexpr Op kOp = Op::select;
-  static constexpr const char* kName = "select";
-  static constexpr bool kAnswersWhileShuttingDown = false;
+struct SelectOp : OpKind<Op::select> {
   SelectRequest request;
   std::shared_ptr<const Mesh> mesh;  // kept by submit: the triangles at its time
 
@@ -139,26 +137,17 @@ struct SelectOp {
 
 using Operation =
     std::variant<PickOp, CastOp, CameraOp, FrameOp, InfoOp, HealthOp, ShutdownOp, SelectOp>;
-inline constexpr std::size_t kOps = std::variant_size_v<Operation>;
+static_assert(std::variant_size_v<Operation> == kOps, "Operation has an alternative an op");
 
 namespace detail {
 template <std::size_t... I>
 constexpr bool ops_in_order(std::index_sequence<I...>) {
   return ((std::variant_alternative_t<I, Operation>::kOp == static_cast<Op>(I)) && ...);
 }
-template <std::size_t... I>
-constexpr std::array<const char*, kOps> op_names(std::index_sequence<I...>) {
-  return {std::variant_alternative_t<I, Operation>::kName...};
-}
 }  // namespace detail
 static_assert(detail::ops_in_order(std::make_index_sequence<kOps>()),
               "Operation's alternatives follow Op");
 
-inline constexpr std::array<const char*, kOps> kOpNames =
-    detail::op_names(std::make_index_sequence<kOps>());
-inline const char* op_name(Op op) {
-  return kOpNames[static_cast<std::size_t>(op)];
-}
 inline Op op_of(const Operation& operation) {
   return static_cast<Op>(operation.index());
 }

@@ -129,12 +129,11 @@ gpu::Ray ray(const json& r, std::size_t i) {
   return make_ray(o, d, tmin, tmax);
 }
 
-// The ops without fields of their own: info, health, shutdown.
+}  // namespace
+
 void no_fields(const json& j, Op op) {
   only_keys(j, {"id", "op"}, std::string("a ") + op_name(op) + " request");
 }
-
-}  // namespace
 
 PickOp PickOp::parse(const json& j, const Limits& limits, bool) {
   only_keys(j, {"id", "op", "time", "pixels", "hits", "max_hits", "query"}, "a pick request");
@@ -179,7 +178,9 @@ CameraOp CameraOp::parse(const json& j, const Limits&, bool http) {
   }
   if (!cam->is_object()) bad("camera must be an object");
   try {
-    return {parse_camera(*cam, "camera")};
+    CameraOp op;
+    op.camera = parse_camera(*cam, "camera");
+    return op;
   } catch (const InputError& e) {
     bad(e.what());
   }
@@ -197,21 +198,6 @@ FrameOp FrameOp::parse(const json& j, const Limits&, bool) {
     r.overwrite = o->get<bool>();
   }
   return r;
-}
-
-InfoOp InfoOp::parse(const json& j, const Limits&, bool) {
-  no_fields(j, kOp);
-  return {};
-}
-
-HealthOp HealthOp::parse(const json& j, const Limits&, bool) {
-  no_fields(j, kOp);
-  return {};
-}
-
-ShutdownOp ShutdownOp::parse(const json& j, const Limits&, bool) {
-  no_fields(j, kOp);
-  return {};
 }
 
 SelectOp SelectOp::parse(const json& j, const Limits& limits, bool) {
