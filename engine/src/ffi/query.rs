@@ -31,19 +31,37 @@ pub(super) unsafe fn query_of(query: *const VkpQuery) -> Result<(Query, usize)> 
     Ok((q, q.slots() as usize))
 }
 
-/// The scene and view arguments of a pixel or frame cast (as_ref's checks for each).
+/// The scene and query arguments of a cast (as_ref's checks for the scene) and the
+/// query's slot count.
 ///
 /// # Safety
-/// As for as_ref, for both pointers.
-pub(super) unsafe fn scene_and_view<'a>(
+/// As for as_ref for `scene`, and for query_of for `query`.
+unsafe fn scene_and_query<'a>(
     scene: *mut VkpScene,
-    view: *const VkpView,
-) -> Result<(&'a VkpScene, &'a VkpView)> {
+    query: *const VkpQuery,
+) -> Result<(&'a VkpScene, Query, usize)> {
     // SAFETY: the caller's contract.
     let scene = unsafe { as_ref(scene.cast_const(), "scene") }?;
     // SAFETY: the caller's contract.
+    let (query, slots) = unsafe { query_of(query) }?;
+    Ok((scene, query, slots))
+}
+
+/// The scene, view and query arguments of a pixel or frame cast, as scene_and_query and
+/// as_ref check them, and the query's slot count.
+///
+/// # Safety
+/// As for scene_and_query, and for as_ref for `view`.
+unsafe fn scene_view_and_query<'a>(
+    scene: *mut VkpScene,
+    view: *const VkpView,
+    query: *const VkpQuery,
+) -> Result<(&'a VkpScene, &'a VkpView, Query, usize)> {
+    // SAFETY: the caller's contract.
+    let (scene, query, slots) = unsafe { scene_and_query(scene, query) }?;
+    // SAFETY: the caller's contract.
     let view = unsafe { as_ref(view, "view") }?;
-    Ok((scene, view))
+    Ok((scene, view, query, slots))
 }
 
 /// Casts the rays through the centres of count pixels, given as (x, y) pairs in
@@ -64,9 +82,7 @@ pub unsafe extern "C" fn vkp_query_pixels(
 ) -> VkpStatus {
     guard(|| {
         // SAFETY: the caller's contract.
-        let (scene, view) = unsafe { scene_and_view(scene, view) }?;
-        // SAFETY: the caller's contract.
-        let (query, slots) = unsafe { query_of(query) }?;
+        let (scene, view, query, slots) = unsafe { scene_view_and_query(scene, view, query) }?;
         // SAFETY: pixels_xy holds count (x, y) pairs; [u32; 2] has u32's alignment.
         let pixels = unsafe { as_slice(pixels_xy.cast::<[u32; 2]>(), count, "pixels_xy") }?;
         let input = (pixels.as_ptr().cast::<u8>(), size_of_val(pixels));
@@ -93,9 +109,7 @@ pub unsafe extern "C" fn vkp_query_frame(
 ) -> VkpStatus {
     guard(|| {
         // SAFETY: the caller's contract.
-        let (scene, view) = unsafe { scene_and_view(scene, view) }?;
-        // SAFETY: the caller's contract.
-        let (query, slots) = unsafe { query_of(query) }?;
+        let (scene, view, query, slots) = unsafe { scene_view_and_query(scene, view, query) }?;
         // SAFETY: the caller's contract.
         let hits = unsafe { hits_slice(hits, count as usize * slots, (std::ptr::null(), 0)) }?;
         scene.inner.query_frame(query, view, first_pixel, hits)
@@ -118,9 +132,7 @@ pub unsafe extern "C" fn vkp_query_rays(
 ) -> VkpStatus {
     guard(|| {
         // SAFETY: the caller's contract.
-        let scene = unsafe { as_ref(scene.cast_const(), "scene") }?;
-        // SAFETY: the caller's contract.
-        let (query, slots) = unsafe { query_of(query) }?;
+        let (scene, query, slots) = unsafe { scene_and_query(scene, query) }?;
         // SAFETY: the caller's contract.
         let rays = unsafe { as_slice(rays, count, "rays") }?;
         let input = (rays.as_ptr().cast::<u8>(), size_of_val(rays));
