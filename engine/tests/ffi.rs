@@ -173,35 +173,26 @@ fn device_overrides() {
 /// triangle of `scene`, ray 1 misses): two slots a ray, then any hit; an unknown kind is
 /// refused.
 fn assert_other_queries(scene: *mut VkpScene, rays: &[VkpRay; 2]) {
-    // SAFETY: valid pointers; two holds 2 rays * 2 slots.
-    unsafe {
-        // Ray 0 meets the triangle once, so its second slot misses.
-        let mut two = [NO_HIT; 4];
-        let first_two = VkpQuery {
-            kind: QUERY_HITS,
-            slots: 2,
-        };
-        assert_eq!(
-            vkp_query_rays(scene, &first_two, rays.as_ptr(), 2, two.as_mut_ptr()),
-            VkpStatus::VKP_OK
-        );
-        assert_eq!((two[0].t, two[0].prim), (5.0, 0));
-        assert_eq!([two[1].prim, two[2].prim, two[3].prim], [-1, -1, -1]);
-        let any = VkpQuery {
-            kind: QUERY_ANY,
-            slots: 1,
-        };
-        assert_eq!(
-            vkp_query_rays(scene, &any, rays.as_ptr(), 2, two.as_mut_ptr()),
-            VkpStatus::VKP_OK
-        );
-        assert_eq!([two[0].prim >= 0, two[1].prim >= 0], [true, false]);
-        let unknown = VkpQuery { kind: 9, slots: 1 };
-        assert_eq!(
-            vkp_query_rays(scene, &unknown, rays.as_ptr(), 2, two.as_mut_ptr()),
-            VkpStatus::VKP_INVALID_ARGUMENT
-        );
-    }
+    let cast = |kind: u32, slots: u32, two: &mut [VkpHit; 4]| {
+        // SAFETY: valid pointers; two holds 2 rays * 2 slots.
+        unsafe {
+            vkp_query_rays(
+                scene,
+                &VkpQuery { kind, slots },
+                rays.as_ptr(),
+                2,
+                two.as_mut_ptr(),
+            )
+        }
+    };
+    // Ray 0 meets the triangle once, so its second slot misses.
+    let mut two = [NO_HIT; 4];
+    assert_eq!(cast(QUERY_HITS, 2, &mut two), VkpStatus::VKP_OK);
+    assert_eq!((two[0].t, two[0].prim), (5.0, 0));
+    assert_eq!([two[1].prim, two[2].prim, two[3].prim], [-1, -1, -1]);
+    assert_eq!(cast(QUERY_ANY, 1, &mut two), VkpStatus::VKP_OK);
+    assert_eq!([two[0].prim >= 0, two[1].prim >= 0], [true, false]);
+    assert_eq!(cast(9, 1, &mut two), VkpStatus::VKP_INVALID_ARGUMENT);
 }
 
 /// The casts' refusals of bad arguments, each with a message naming the problem; the
