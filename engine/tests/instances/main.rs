@@ -33,36 +33,26 @@ fn instanced_scenes_agree_with_brute_force_over_the_flattened_soup_at_several_ti
     {
         let mut r = Rng::new(10 + case as u64);
         let mut instances = placements(&mut r, &meshes, 12, centre, s);
-        let (inst, brute) = scene_pair(&ctx, &meshes, &instances);
+        let mut pair = scene_pair(&ctx, &meshes, &instances);
         for time in 0..3 {
             // Frames traversed, and through the bins of the flattened soup (made again
             // after each move, at the first frame).
             for mode in [TileMode::Always, TileMode::Never] {
-                inst.set_tile_mode(mode).unwrap();
+                pair.inst.set_tile_mode(mode).unwrap();
                 let what = format!("centre {centre:?} size {s}, time {time}, tiles {mode:?}");
-                check_all(
-                    &ctx,
-                    &inst,
-                    &brute,
-                    &meshes,
-                    &instances,
-                    centre,
-                    s,
-                    100 + time,
-                    &what,
-                );
+                pair.check_all(&ctx, centre, s, 100 + time, &what);
             }
             let what = format!("centre {centre:?} size {s}, time {time}");
             // Small meshes far out are exhaustive; elsewhere the bound holds for the grid.
-            let exhaustive = inst.stats().unwrap().exhaustive_instances;
+            let exhaustive = pair.inst.stats().unwrap().exhaustive_instances;
             assert!(
                 case == 1 || exhaustive < 12,
                 "{what}: {exhaustive} exhaustive"
             );
             instances = moved(&mut r, &instances, centre, s);
-            move_to(&[&inst, &brute], &instances);
+            pair.move_to(&instances);
         }
-        let stats = inst.stats().unwrap();
+        let stats = pair.inst.stats().unwrap();
         assert_eq!(stats.instances, 12);
         // Binned once per time: the nearest and any-hit frames share one view.
         assert_eq!(stats.tile_frames, 3, "frames through the bins");
@@ -100,23 +90,13 @@ fn many_instances_of_one_mesh_and_exhaustive_ones_agree() {
             inst
         })
         .collect();
-    let (inst, brute) = scene_pair(&ctx, &meshes, &instances);
-    let stats = inst.stats().unwrap();
+    let pair = scene_pair(&ctx, &meshes, &instances);
+    let stats = pair.inst.stats().unwrap();
     assert!(
         stats.exhaustive_instances > 0 && stats.exhaustive_instances < 60,
         "{stats:?}"
     );
-    check_all(
-        &ctx,
-        &inst,
-        &brute,
-        &meshes,
-        &instances,
-        centre,
-        20.0,
-        5,
-        "far and tiny",
-    );
+    pair.check_all(&ctx, centre, 20.0, 5, "far and tiny");
     assert_no_validation_messages(&ctx);
 }
 
@@ -156,7 +136,7 @@ fn world_triangles_without_area_never_hit() {
         },
     ];
     let meshes = vec![mesh];
-    let (inst, brute) = scene_pair(&ctx, &meshes, &instances);
+    let ScenePair { inst, brute, .. } = scene_pair(&ctx, &meshes, &instances);
     let soup = flatten(&meshes, &instances);
     assert!(
         soup.iter().filter(|t| t.v0[3] == 0.0).count() >= 300,
@@ -220,7 +200,7 @@ fn seams_between_instances_are_watertight() {
                 first_triangle: meshes[0].len() as u32,
             },
         ];
-        let (inst, brute) = scene_pair(&ctx, &meshes, &instances);
+        let ScenePair { inst, brute, .. } = scene_pair(&ctx, &meshes, &instances);
         let soup = flatten(&meshes, &instances);
         let oracle = ctx.create_scene(&soup, Accel::Brute).unwrap();
         // Rays at points of the seam (local x = 0) and of the grid's shared edges, along
@@ -267,7 +247,7 @@ fn rays_out_of_iterations_are_recast_by_brute_force_per_instance() {
     let meshes = vec![mesh_soup(150, 4), grid(4, 0, 4)];
     let mut r = Rng::new(21);
     let instances = placements(&mut r, &meshes, 9, [1.0, 2.0, 3.0], 2.0);
-    let (inst, _) = scene_pair(&ctx, &meshes, &instances);
+    let ScenePair { inst, .. } = scene_pair(&ctx, &meshes, &instances);
     let oracle = ctx
         .create_scene(&flatten(&meshes, &instances), Accel::Brute)
         .unwrap();

@@ -226,88 +226,101 @@ pub fn grazing_rays(
         .collect()
 }
 
-/// Every query on a frame, pixels and rays: the instanced BVH and the instanced brute force
-/// against brute force over the soup flattened here.
-#[allow(clippy::too_many_arguments)]
-pub fn check_all(
-    ctx: &Context,
-    inst: &Scene,
-    inst_brute: &Scene,
-    meshes: &[Vec<Triangle>],
-    instances: &[MeshInstance],
-    centre: [f64; 3],
-    s: f64,
-    seed: u64,
-    what: &str,
-) {
-    let soup = flatten(meshes, instances);
-    let oracle = ctx.create_scene(&soup, Accel::Brute).unwrap();
-    let c = centre.map(|v| v as f32);
-    let v = view(
-        [
-            c[0] + 0.3 * s as f32,
-            c[1] + 0.5 * s as f32,
-            c[2] + 2.5 * s as f32,
-        ],
-        c,
-        48,
-        36,
-    );
-    let mut r = Rng::new(seed);
-    let mut rs = random_rays(&mut r, centre, s, 300);
-    rs.extend(grazing_rays(&mut r, &soup, centre, s, 300));
-    let px: Vec<[u32; 2]> = (0..200).map(|i| [(i * 7) % 48, (i * 13) % 36]).collect();
-    for query in [Query::Nearest, Query::Hits(4)] {
-        let want = frame(&oracle, query, &v);
-        assert_same(
-            &frame(inst, query, &v),
-            &want,
-            &format!("{what}: frame {query:?}"),
-        );
-        assert_same(
-            &frame(inst_brute, query, &v),
-            &want,
-            &format!("{what}: brute frame {query:?}"),
-        );
-        let want = rays(&oracle, query, &rs);
-        assert_same(
-            &rays(inst, query, &rs),
-            &want,
-            &format!("{what}: rays {query:?}"),
-        );
-        let want = pixels(&oracle, query, &v, &px);
-        assert_same(
-            &pixels(inst, query, &v, &px),
-            &want,
-            &format!("{what}: pixels {query:?}"),
-        );
-    }
-    let nearest = frame(&oracle, Query::Nearest, &v);
-    assert_any(
-        &frame(inst, Query::Any, &v),
-        &nearest,
-        &format!("{what}: any frame"),
-    );
-    let nearest = rays(&oracle, Query::Nearest, &rs);
-    assert_any(
-        &rays(inst, Query::Any, &rs),
-        &nearest,
-        &format!("{what}: any rays"),
-    );
+/// One instanced scene made twice, by the instanced BVH and by the instanced brute force,
+/// with the meshes and the instances it holds.
+pub struct ScenePair {
+    pub inst: Scene,
+    pub brute: Scene,
+    meshes: Vec<Vec<Triangle>>,
+    instances: Vec<MeshInstance>,
 }
 
 pub fn scene_pair(
     ctx: &Context,
     meshes: &[Vec<Triangle>],
     instances: &[MeshInstance],
-) -> (Scene, Scene) {
+) -> ScenePair {
     let refs: Vec<&[Triangle]> = meshes.iter().map(Vec::as_slice).collect();
-    (
-        ctx.create_instanced_scene(&refs, instances, Accel::Bvh)
+    ScenePair {
+        inst: ctx
+            .create_instanced_scene(&refs, instances, Accel::Bvh)
             .unwrap(),
-        ctx.create_instanced_scene(&refs, instances, Accel::Brute)
+        brute: ctx
+            .create_instanced_scene(&refs, instances, Accel::Brute)
             .unwrap(),
-    )
+        meshes: meshes.to_vec(),
+        instances: instances.to_vec(),
+    }
+}
+
+impl ScenePair {
+    /// Moves the instances of both scenes to `instances`' matrices.
+    pub fn move_to(&mut self, instances: &[MeshInstance]) {
+        let worlds: Vec<[f64; 12]> = instances.iter().map(|i| i.world).collect();
+        for scene in [&self.inst, &self.brute] {
+            scene.set_instance_transforms(&worlds).unwrap();
+        }
+        self.instances = instances.to_vec();
+    }
+
+    /// Every query on a frame, pixels and rays: the instanced BVH and the instanced brute
+    /// force against brute force over the soup flattened here.
+    pub fn check_all(&self, ctx: &Context, centre: [f64; 3], s: f64, seed: u64, what: &str) {
+        let soup = flatten(&self.meshes, &self.instances);
+        let oracle = ctx.create_scene(&soup, Accel::Brute).unwrap();
+        let c = centre.map(|v| v as f32);
+        let v = view(
+            [
+                c[0] + 0.3 * s as f32,
+                c[1] + 0.5 * s as f32,
+                c[2] + 2.5 * s as f32,
+            ],
+            c,
+            48,
+            36,
+        );
+        let mut r = Rng::new(seed);
+        let mut rs = random_rays(&mut r, centre, s, 300);
+        rs.extend(grazing_rays(&mut r, &soup, centre, s, 300));
+        let px: Vec<[u32; 2]> = (0..200).map(|i| [(i * 7) % 48, (i * 13) % 36]).collect();
+        for query in [Query::Nearest, Query::Hits(4)] {
+            let want = frame(&oracle, query, &v);
+            assert_same(
+                &frame(&self.inst, query, &v),
+                &want,
+                &format!("{what}: frame {query:?}"),
+            );
+            assert_same(
+                &frame(&self.brute, query, &v),
+                &want,
+                &format!("{what}: brute frame {query:?}"),
+            );
+            let want = rays(&oracle, query, &rs);
+            assert_same(
+                &rays(&self.inst, query, &rs),
+                &want,
+                &format!("{what}: rays {query:?}"),
+            );
+            let want = pixels(&oracle, query, &v, &px);
+            assert_same(
+                &pixels(&self.inst, query, &v, &px),
+                &want,
+                &format!("{what}: pixels {query:?}"),
+            );
+        }
+        let nearest = frame(&oracle, Query::Nearest, &v);
+        assert_any(
+            &frame(&self.inst, Query::Any, &v),
+            &nearest,
+            &format!("{what}: any frame"),
+        );
+        let nearest = rays(&oracle, Query::Nearest, &rs);
+        assert_any(
+            &rays(&self.inst, Query::Any, &rs),
+            &nearest,
+            &format!("{what}: any rays"),
+        );
+    }
 }
 
 /// A random world transform near `centre` at scale `s`: a rotation, a scale of 0.09 s to
@@ -367,11 +380,4 @@ pub fn moved(
         inst.world = random_world(r, centre, s, (i % 4 == 2).then_some(0));
     }
     out
-}
-
-pub fn move_to(scenes: &[&Scene], instances: &[MeshInstance]) {
-    let worlds: Vec<[f64; 12]> = instances.iter().map(|i| i.world).collect();
-    for s in scenes {
-        s.set_instance_transforms(&worlds).unwrap();
-    }
 }
