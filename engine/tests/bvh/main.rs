@@ -1,10 +1,10 @@
 //! The BVH path against brute force (the oracle), hit for hit: same triangle, same t, same
 //! barycentrics, bit for bit. Soups with the hard cases (coincident, overlapping, slivers,
 //! axis-aligned, tiny and huge coordinates), whole frames through pixels and arbitrary
-//! rays, the brute-force re-cast of rays whose traversal runs out of iterations, and a mesh
-//! past the 128 MiB storage-binding limit. The other queries (every hit up to K, any hit)
-//! the same way (queries.rs), and frames through screen-tile bins (tiles.rs); soups.rs
-//! makes the soups and views and compares the scenes.
+//! rays, the brute-force re-cast of rays whose traversal runs out of iterations (for every
+//! query), and a mesh past the 128 MiB storage-binding limit. The other queries (every hit
+//! up to K, any hit) the same way (queries.rs), and frames through screen-tile bins
+//! (tiles.rs); soups.rs makes the soups and views and compares the scenes.
 
 #[path = "../common/mod.rs"]
 mod common;
@@ -261,8 +261,7 @@ fn grid_view() -> View {
 fn grid_of_shared_edges_agrees() {
     // An axis-aligned grid of quads: pixel rays run exactly along shared edges and box faces.
     let ctx = context();
-    let tris = grid_quads(40);
-    let (bvh, brute) = both(&ctx, &tris);
+    let (bvh, brute) = both(&ctx, &grid_quads(40));
     let view = grid_view();
     assert_same(&frame(&bvh, &view), &frame(&brute, &view), "grid");
     let pixels: Vec<[u32; 2]> = (0..80)
@@ -283,16 +282,23 @@ fn grid_of_shared_edges_agrees() {
 #[test]
 fn rays_out_of_iterations_are_recast_by_brute_force() {
     let ctx = context();
-    let tris = soup(4000, 1.0, 5);
-    let (bvh, brute) = both(&ctx, &tris);
+    let (bvh, brute) = both(&ctx, &soup(4000, 1.0, 5));
     bvh.set_max_iterations(3).unwrap();
     let view = view_of(1.0, 40, 30, 9);
-    assert_same(&frame(&bvh, &view), &frame(&brute, &view), "retry");
+    let nearest = frame(&brute, &view);
+    assert_same(&frame(&bvh, &view), &nearest, "retry");
     let retried = bvh.stats().unwrap().retried_rays;
     assert!(
         retried > 100,
         "a 3-iteration cap should send many rays to brute force: {retried}"
     );
+    // The other queries are recast too.
+    assert_same(
+        &frame_query(&bvh, Query::Hits(5), &view),
+        &frame_query(&brute, Query::Hits(5), &view),
+        "retry, K = 5",
+    );
+    assert_any(&frame_query(&bvh, Query::Any, &view), &nearest, "retry any");
     assert_no_validation_messages(&ctx);
 }
 
@@ -303,8 +309,7 @@ fn partial_frame_agrees(mode: TileMode, what: &str) -> vkpick_engine::Scene {
         batch_rays: 1000,
         ..Default::default()
     });
-    let tris = soup(2000, 1.0, 8);
-    let (bvh, brute) = both_in(&ctx, &tris, mode);
+    let (bvh, brute) = both_in(&ctx, &soup(2000, 1.0, 8), mode);
     let view = view_of(1.0, 77, 53, 4);
     let full = frame(&brute, &view);
     let (first, count) = (123u32, 77 * 53 - 123 - 45);

@@ -50,8 +50,7 @@ fn assert_lists(lists: &[Hit], nearest: &[Hit], k: usize, what: &str) {
 fn k_hit_frames_agree_with_brute_force_and_its_nearest_hits() {
     let ctx = context();
     for (i, &scale) in [1e-3f32, 1.0, 1e5].iter().enumerate() {
-        let tris = soup(3000, scale, 300 + i as u64);
-        let (bvh, brute) = both(&ctx, &tris);
+        let (bvh, brute) = both(&ctx, &soup(3000, scale, 300 + i as u64));
         let view = view_of(scale, 48, 36, 17 + i as u64);
         let nearest = frame(&brute, &view);
         for k in [1u32, 2, 8] {
@@ -70,8 +69,7 @@ fn k_hit_frames_agree_with_brute_force_and_its_nearest_hits() {
 #[test]
 fn a_shorter_list_is_the_start_of_a_longer_one() {
     let ctx = context();
-    let tris = soup(4000, 1.0, 41);
-    let (bvh, brute) = both(&ctx, &tris);
+    let (bvh, brute) = both(&ctx, &soup(4000, 1.0, 41));
     let view = view_of(1.0, 40, 30, 3);
     let long = frame_query(&brute, Query::Hits(32), &view);
     for scene in [&bvh, &brute] {
@@ -89,8 +87,7 @@ fn a_shorter_list_is_the_start_of_a_longer_one() {
 #[test]
 fn k_hit_rays_agree_including_intervals() {
     let ctx = context();
-    let tris = soup(5000, 10.0, 43);
-    let (bvh, brute) = both(&ctx, &tris);
+    let (bvh, brute) = both(&ctx, &soup(5000, 10.0, 43));
     let mut r = Rng::new(12);
     let rays: Vec<Ray> = (0..6000)
         .map(|i| {
@@ -119,8 +116,7 @@ fn rays_along_shared_edges_report_every_triangle_of_the_edge() {
     // The grid of quads: a ray straight down a shared vertex of four quads is accepted by
     // up to six triangles, all at the same t; each is reported, lowest index first.
     let ctx = context();
-    let tris = grid_quads(8);
-    let (bvh, brute) = both(&ctx, &tris);
+    let (bvh, brute) = both(&ctx, &grid_quads(8));
     let rays: Vec<Ray> = (-3..4)
         .flat_map(|x| (-3..4).map(move |y| down_z(x as f32, y as f32)))
         .chain((0..7).map(|k| down_z(k as f32 - 3.0 + 0.5, -2.0)))
@@ -139,28 +135,6 @@ fn rays_along_shared_edges_report_every_triangle_of_the_edge() {
 }
 
 #[test]
-fn k_hit_and_any_rays_out_of_iterations_are_recast_by_brute_force() {
-    let ctx = context();
-    let tris = soup(4000, 1.0, 45);
-    let (bvh, brute) = both(&ctx, &tris);
-    bvh.set_max_iterations(3).unwrap();
-    let view = view_of(1.0, 40, 30, 9);
-    let b = frame_query(&brute, Query::Hits(5), &view);
-    assert_same(
-        &frame_query(&bvh, Query::Hits(5), &view),
-        &b,
-        "retry, K = 5",
-    );
-    assert_any(
-        &frame_query(&bvh, Query::Any, &view),
-        &frame(&brute, &view),
-        "retry any",
-    );
-    assert!(bvh.stats().unwrap().retried_rays > 100);
-    assert_no_validation_messages(&ctx);
-}
-
-#[test]
 fn long_lists_span_batches_and_small_chunks() {
     // 1024 slots: a batch of 64 rays fills the hit buffer (the batch layer takes fewer rays
     // per batch) and brute force tests 57 triangles per dispatch (its loop budget).
@@ -168,8 +142,7 @@ fn long_lists_span_batches_and_small_chunks() {
         batch_rays: 64,
         ..Default::default()
     });
-    let tris = soup(1500, 1.0, 47);
-    let (bvh, brute) = both(&ctx, &tris);
+    let (bvh, brute) = both(&ctx, &soup(1500, 1.0, 47));
     let view = view_of(1.0, 40, 30, 5);
     let k = vkpick_engine::gpu_types::QUERY_MAX_SLOTS;
     let b = frame_query(&brute, Query::Hits(k), &view);

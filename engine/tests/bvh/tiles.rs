@@ -32,8 +32,7 @@ fn tiled_frames_agree_with_brute_force_over_many_magnitudes() {
 fn tiled_frames_agree_with_the_eye_inside_the_soup_and_on_shared_edges() {
     let ctx = context();
     // Triangles all around the eye, some crossing its plane and the near plane.
-    let tris = soup(4000, 1.0, 31);
-    let (bins, brute) = both_in(&ctx, &tris, TileMode::Always);
+    let (bins, brute) = both_in(&ctx, &soup(4000, 1.0, 31), TileMode::Always);
     let mut view = view_of(1.0, 72, 40, 3);
     view.eye = [0.05, -0.02, 0.1, 0.0];
     view.depth = [0.01, 50.0, 0.0, 0.0];
@@ -114,8 +113,7 @@ fn a_tile_over_its_cap_is_traversed_and_auto_keeps_long_lists_off_the_bins() {
 #[test]
 fn views_the_bins_cannot_serve_are_traversed() {
     let ctx = context();
-    let tris = soup(500, 1.0, 12);
-    let (bins, brute) = both_in(&ctx, &tris, TileMode::Always);
+    let (bins, brute) = both_in(&ctx, &soup(500, 1.0, 12), TileMode::Always);
     let mut view = view_of(1.0, 32, 24, 5);
     view.frustum[0] = 0.0; // l == r: every column the centre ray
     view.frustum[1] = 0.0;
