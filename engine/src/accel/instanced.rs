@@ -27,7 +27,7 @@ use ash::vk;
 use super::brute::{self, Brute, Window};
 use super::bvh::{cast_traversal, recast, Traversal};
 use super::tiles::{self, TileMode, TileScene, Tiles};
-use super::{texel_write, Accel, Acceleration, BvhStats, SceneStats, Shader, TexelView, BATCH};
+use super::{texel_write, Accel, Acceleration, BvhStats, SceneStats, Shader, TexelView, TEXEL};
 use crate::batch::{Batch, Loaded};
 use crate::bvh::gpu::{
     BvhDispatch, BVH_BINDING_INSTANCES, BVH_BINDING_NODES, BVH_BINDING_TOP, BVH_BINDING_TRIANGLES,
@@ -44,24 +44,16 @@ use crate::vulkan::pipeline::{DescriptorPool, Pipeline};
 
 /// shaders/pick_bvh.comp compiled with INSTANCED: the two-level traversal, and brute force
 /// over one instance's triangles (`brute = 1`, `instance`).
-pub const INST: Shader = Shader {
-    name: "pick_inst.comp.spv",
-    spirv: include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_inst.comp.spv")),
-    batch: BATCH,
-    data: &[
-        (BVH_BINDING_NODES, vk::DescriptorType::UNIFORM_TEXEL_BUFFER),
-        (
-            BVH_BINDING_TRIANGLES,
-            vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
-        ),
-        (
-            BVH_BINDING_INSTANCES,
-            vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
-        ),
-        (BVH_BINDING_TOP, vk::DescriptorType::UNIFORM_TEXEL_BUFFER),
+pub const INST: Shader = Shader::new(
+    "pick_inst.comp.spv",
+    include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_inst.comp.spv")),
+    &[
+        (BVH_BINDING_NODES, TEXEL),
+        (BVH_BINDING_TRIANGLES, TEXEL),
+        (BVH_BINDING_INSTANCES, TEXEL),
+        (BVH_BINDING_TOP, TEXEL),
     ],
-    push_bytes: size_of::<BvhDispatch>() as u32,
-};
+);
 
 /// A mesh in the bound buffers.
 #[derive(Debug, Clone, Copy)]

@@ -200,8 +200,8 @@ impl Pipelines {
     }
 }
 
-/// Where both shaders bind the batch buffers (shared/bvh.h).
-pub(crate) const BATCH: BatchBindings = BatchBindings {
+/// Where the shaders bind the batch buffers (shared/bvh.h).
+const BATCH: BatchBindings = BatchBindings {
     view: BVH_BINDING_VIEW,
     pixels: BVH_BINDING_PIXELS,
     rays: BVH_BINDING_RAYS,
@@ -211,19 +211,14 @@ pub(crate) const BATCH: BatchBindings = BatchBindings {
 /// shaders/pick_bvh.comp (compiled by CMake, see build.rs), the one pick shader: BVH
 /// traversal, or brute force over a triangle window (`brute = 1`). Nodes and triangles are
 /// uniform texel buffers.
-pub const PICK: Shader = Shader {
-    name: "pick_bvh.comp.spv",
-    spirv: include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_bvh.comp.spv")),
-    batch: BATCH,
-    data: &[
-        (BVH_BINDING_NODES, vk::DescriptorType::UNIFORM_TEXEL_BUFFER),
-        (
-            BVH_BINDING_TRIANGLES,
-            vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
-        ),
-    ],
-    push_bytes: size_of::<BvhDispatch>() as u32,
-};
+pub const PICK: Shader = Shader::new(
+    "pick_bvh.comp.spv",
+    include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_bvh.comp.spv")),
+    &[(BVH_BINDING_NODES, TEXEL), (BVH_BINDING_TRIANGLES, TEXEL)],
+);
+
+/// The descriptor type of the scene's nodes, triangles and instances.
+pub(crate) const TEXEL: vk::DescriptorType = vk::DescriptorType::UNIFORM_TEXEL_BUFFER;
 
 /// A compute shader and the interface its pipeline is made with.
 pub struct Shader {
@@ -240,6 +235,22 @@ pub struct Shader {
 }
 
 impl Shader {
+    /// A shader of this module (the pick shader's builds and the tile shader): each binds
+    /// the batch buffers at BATCH and takes a BvhDispatch as its push constants.
+    pub(crate) const fn new(
+        name: &'static str,
+        spirv: &'static [u8],
+        data: &'static [(u32, vk::DescriptorType)],
+    ) -> Shader {
+        Shader {
+            name,
+            spirv,
+            batch: BATCH,
+            data,
+            push_bytes: size_of::<BvhDispatch>() as u32,
+        }
+    }
+
     /// The SPIR-V words. include_bytes! gives no alignment guarantee, so they are copied
     /// out.
     pub fn words(&self) -> Result<Vec<u32>> {

@@ -31,7 +31,7 @@ use std::sync::Arc;
 use ash::vk;
 
 pub use self::binning::{bin, BinShape, Bins, TileScene};
-use super::{texel_write, Shader, BATCH};
+use super::{texel_write, Shader, TEXEL};
 use crate::batch::{Batch, Loaded, Source};
 use crate::bvh::gpu::{
     BvhDispatch, BVH_BINDING_TRIANGLES, BVH_TILE, TILE_BINDING_ENTRIES, TILE_BINDING_RANGES,
@@ -44,20 +44,15 @@ use crate::vulkan::pipeline::{DescriptorPool, Pipeline};
 
 /// shaders/pick_tiles.comp: the view, the BVH's leaf-ordered triangles, the batch buffers
 /// and the bins.
-pub const TILES: Shader = Shader {
-    name: "pick_tiles.comp.spv",
-    spirv: include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_tiles.comp.spv")),
-    batch: BATCH,
-    data: &[
-        (
-            BVH_BINDING_TRIANGLES,
-            vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
-        ),
+pub const TILES: Shader = Shader::new(
+    "pick_tiles.comp.spv",
+    include_bytes!(concat!(env!("VKPICK_SPIRV_DIR"), "/pick_tiles.comp.spv")),
+    &[
+        (BVH_BINDING_TRIANGLES, TEXEL),
         (TILE_BINDING_RANGES, vk::DescriptorType::STORAGE_BUFFER),
         (TILE_BINDING_ENTRIES, vk::DescriptorType::STORAGE_BUFFER),
     ],
-    push_bytes: size_of::<BvhDispatch>() as u32,
-};
+);
 
 /// Which way a BVH scene casts the pixel rays of a frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
