@@ -3,20 +3,8 @@
 //! BVH and brute-force scenes of the same triangles compared hit for hit.
 
 use crate::common::*;
+use vkpick_engine::instances::flag_zero_area;
 use vkpick_engine::{Accel, Context, Hit, Query, TileMode, Triangle, View};
-
-pub fn flagged(mut t: Triangle) -> Triangle {
-    // The host's zero-area rule: an exactly zero float cross product never hits.
-    let e1 = [t.v1[0] - t.v0[0], t.v1[1] - t.v0[1], t.v1[2] - t.v0[2]];
-    let e2 = [t.v2[0] - t.v0[0], t.v2[1] - t.v0[1], t.v2[2] - t.v0[2]];
-    let c = [
-        e1[1] * e2[2] - e1[2] * e2[1],
-        e1[2] * e2[0] - e1[0] * e2[2],
-        e1[0] * e2[1] - e1[1] * e2[0],
-    ];
-    t.v0[3] = if c == [0.0; 3] { 0.0 } else { 1.0 };
-    t
-}
 
 /// A soup of `n` triangles around the origin at scale `s`, mixing the hard cases.
 pub fn soup(n: usize, s: f32, seed: u64) -> Vec<Triangle> {
@@ -70,7 +58,8 @@ pub fn soup(n: usize, s: f32, seed: u64) -> Vec<Triangle> {
             }
             _ => tri(v(&mut r), v(&mut r), v(&mut r)),
         };
-        out.push(flagged(t));
+        // The host's zero-area rule, as the host applies it before a scene is made.
+        out.push(flag_zero_area(t));
     }
     out
 }

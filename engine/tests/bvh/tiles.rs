@@ -4,6 +4,7 @@
 use crate::common::*;
 use crate::soups::*;
 use crate::{grid_view, partial_frame_agrees};
+use vkpick_engine::instances::flag_zero_area;
 use vkpick_engine::{Accel, Hit, Query, TileMode, Triangle};
 
 fn tile_frames(scene: &vkpick_engine::Scene) -> u64 {
@@ -81,7 +82,7 @@ fn a_tile_over_its_cap_is_traversed_and_auto_keeps_long_lists_off_the_bins() {
                 r.range(-0.5, -0.4),
                 r.range(-11.0, -9.0),
             );
-            flagged(tri([x, y, z], [x + 1.0, y, z], [x, y + 1.0, z + 0.01]))
+            flag_zero_area(tri([x, y, z], [x + 1.0, y, z], [x, y + 1.0, z + 0.01]))
         })
         .collect();
     let (bins, brute) = both_in(&ctx, &tris, TileMode::Always);
