@@ -12,6 +12,11 @@ use std::time::Instant;
 use vkpick_engine::bvh::{self, BuildConfig};
 use vkpick_engine::Triangle;
 
+#[path = "../tests/common/rng.rs"]
+#[allow(dead_code)] // the tests use all of it
+mod rng;
+use rng::Rng;
+
 fn cpu_ns() -> u64 {
     std::fs::read_to_string("/proc/thread-self/schedstat")
         .ok()
@@ -20,13 +25,8 @@ fn cpu_ns() -> u64 {
 }
 
 fn soup(n: usize) -> Vec<Triangle> {
-    let mut s = 0x9E37_79B9_7F4A_7C15u64;
-    let mut u = move || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        (s >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
-    };
+    let mut rng = Rng::new(1);
+    let mut u = move || rng.f32() * 2.0 - 1.0;
     (0..n)
         .map(|_| {
             let c = [u() * 100.0, u() * 100.0, u() * 100.0];

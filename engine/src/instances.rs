@@ -438,6 +438,7 @@ pub fn quaternion_matrix([w, x, y, z]: [f64; 4]) -> [[f64; 3]; 3] {
 #[allow(clippy::needless_range_loop)] // r and k index several arrays in step
 mod tests {
     use super::*;
+    use crate::test_rng::Rng;
 
     fn identity() -> [f64; 12] {
         [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]
@@ -543,13 +544,8 @@ mod tests {
 
     #[test]
     fn the_shrink_bound_holds_and_is_one_for_rotations() {
-        let mut s = 0x2545_F491_4F6C_DD1Du64;
-        let mut r = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rng = Rng::new(7);
+        let mut r = move || rng.f64() * 2.0 - 1.0;
         for case in 0..2000 {
             let rot = rotation(&mut r);
             // Rotations, rotations with a uniform scale, and general maps (shear, mirror).

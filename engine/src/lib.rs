@@ -16,6 +16,10 @@ pub mod gpu_types;
 pub mod instances;
 mod limits;
 mod query;
+#[cfg(test)]
+#[path = "../tests/common/rng.rs"]
+#[allow(dead_code)] // the integration tests use all of it
+mod test_rng;
 mod vulkan;
 
 use std::sync::{Arc, Mutex, MutexGuard};

@@ -492,34 +492,17 @@ fn append_shifted(nodes: &mut Vec<Node2>, sub: Vec<Node2>) -> u32 {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
-
-    /// A fixed-seed xorshift, so failures reproduce.
-    pub struct Rng(u64);
-    impl Rng {
-        pub fn new(seed: u64) -> Rng {
-            Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-        }
-        pub fn next_f32(&mut self) -> f32 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
-        }
-    }
+    use crate::test_rng::Rng;
 
     fn random_boxes(n: usize, seed: u64) -> Vec<Aabb> {
         let mut rng = Rng::new(seed);
         (0..n)
             .map(|_| {
-                let c = [
-                    rng.next_f32() * 100.0,
-                    rng.next_f32() * 10.0,
-                    rng.next_f32(),
-                ];
-                let s = rng.next_f32() * 2.0;
-                Aabb::of_points(&[c, [c[0] + s, c[1] + s * rng.next_f32(), c[2]]])
+                let c = [rng.f32() * 100.0, rng.f32() * 10.0, rng.f32()];
+                let s = rng.f32() * 2.0;
+                Aabb::of_points(&[c, [c[0] + s, c[1] + s * rng.f32(), c[2]]])
             })
             .collect()
     }

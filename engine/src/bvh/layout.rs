@@ -348,22 +348,18 @@ fn write_node(nodes: &mut [[u32; 4]], index: u32, slots: &[(Aabb, u32, f32)]) {
 pub(crate) mod tests {
     use super::super::{build_bvh, triangle_box, BuildConfig};
     use super::*;
-    use crate::bvh::builder::tests::Rng;
+    use crate::test_rng::Rng;
 
     fn soup(n: usize, seed: u64) -> Vec<Triangle> {
         let mut rng = Rng::new(seed);
         (0..n)
             .map(|i| {
-                let c = [
-                    rng.next_f32() * 10.0,
-                    rng.next_f32() * 10.0,
-                    rng.next_f32() * 10.0,
-                ];
+                let c = [rng.f32() * 10.0, rng.f32() * 10.0, rng.f32() * 10.0];
                 let mut v = |k: f32| {
                     [
-                        c[0] + rng.next_f32() * k,
-                        c[1] + rng.next_f32() * k,
-                        c[2] + rng.next_f32() * k,
+                        c[0] + rng.f32() * k,
+                        c[1] + rng.f32() * k,
+                        c[2] + rng.f32() * k,
                         1.0,
                     ]
                 };

@@ -7,6 +7,10 @@ use std::ops::Deref;
 
 use vkpick_engine::{Context, ContextDesc, Hit, Limits, Query, Ray, Scene, Triangle, View};
 
+mod rng;
+#[allow(unused_imports)] // as dead_code above: not every test takes it
+pub use rng::Rng;
+
 /// A context for one test. Dropping it destroys the device (once the test's scenes are
 /// gone) and fails the test if validation reported anything in this process, teardown
 /// included.
@@ -238,33 +242,4 @@ pub fn assert_bit_same(got: &[Hit], want: &[Hit], what: &str, names: [&str; 2]) 
         "{what}: nothing was hit; the comparison proves little"
     );
     hits
-}
-
-/// A fixed-seed xorshift, so that a failure reproduces.
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    /// Uniform in [0, 1), 24 bits.
-    pub fn f32(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    /// Uniform in [0, 1), 53 bits.
-    pub fn f64(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.f32()
-    }
-    pub fn range64(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.f64()
-    }
 }
