@@ -93,6 +93,41 @@ fn literal_string(words: &[u32]) -> String {
     String::from_utf8_lossy(&bytes[..end]).into_owned()
 }
 
+/// The type an OpType* instruction (`op`, operands `w`; `arg` reads one) declares under
+/// the result id w[0]; None for any other instruction.
+fn declared_type(
+    op: u32,
+    w: &[u32],
+    arg: &impl Fn(usize) -> Result<u32, String>,
+) -> Result<Option<Type>, String> {
+    Ok(Some(match op {
+        OP_TYPE_INT | OP_TYPE_FLOAT => Type::Scalar { bytes: arg(1)? / 8 },
+        OP_TYPE_VECTOR => Type::Vector {
+            component: arg(1)?,
+            count: arg(2)?,
+        },
+        OP_TYPE_IMAGE => Type::Image {
+            dim: arg(2)?,
+            sampled: arg(6)?,
+        },
+        OP_TYPE_SAMPLER => Type::Sampler,
+        OP_TYPE_SAMPLED_IMAGE => Type::SampledImage,
+        OP_TYPE_ARRAY => Type::Array {
+            element: arg(1)?,
+            length: arg(2)?,
+        },
+        OP_TYPE_RUNTIME_ARRAY => Type::RuntimeArray { element: arg(1)? },
+        OP_TYPE_STRUCT => Type::Struct {
+            members: w[1..].to_vec(),
+        },
+        OP_TYPE_POINTER => Type::Pointer {
+            class: arg(1)?,
+            pointee: arg(2)?,
+        },
+        _ => return Ok(None),
+    }))
+}
+
 impl Module {
     pub fn parse(code: &[u32]) -> Result<Module, String> {
         if code.len() < 5 || code[0] != MAGIC {
@@ -120,53 +155,6 @@ impl Module {
                     m.member_names
                         .insert((arg(0)?, arg(1)?), literal_string(&w[2..]));
                 }
-                OP_TYPE_INT | OP_TYPE_FLOAT => {
-                    m.types.insert(arg(0)?, Type::Scalar { bytes: arg(1)? / 8 });
-                }
-                OP_TYPE_VECTOR => {
-                    let t = Type::Vector {
-                        component: arg(1)?,
-                        count: arg(2)?,
-                    };
-                    m.types.insert(arg(0)?, t);
-                }
-                OP_TYPE_IMAGE => {
-                    let t = Type::Image {
-                        dim: arg(2)?,
-                        sampled: arg(6)?,
-                    };
-                    m.types.insert(arg(0)?, t);
-                }
-                OP_TYPE_SAMPLER => {
-                    m.types.insert(arg(0)?, Type::Sampler);
-                }
-                OP_TYPE_SAMPLED_IMAGE => {
-                    m.types.insert(arg(0)?, Type::SampledImage);
-                }
-                OP_TYPE_ARRAY => {
-                    let t = Type::Array {
-                        element: arg(1)?,
-                        length: arg(2)?,
-                    };
-                    m.types.insert(arg(0)?, t);
-                }
-                OP_TYPE_RUNTIME_ARRAY => {
-                    m.types
-                        .insert(arg(0)?, Type::RuntimeArray { element: arg(1)? });
-                }
-                OP_TYPE_STRUCT => {
-                    let t = Type::Struct {
-                        members: w[1..].to_vec(),
-                    };
-                    m.types.insert(arg(0)?, t);
-                }
-                OP_TYPE_POINTER => {
-                    let t = Type::Pointer {
-                        class: arg(1)?,
-                        pointee: arg(2)?,
-                    };
-                    m.types.insert(arg(0)?, t);
-                }
                 OP_CONSTANT => {
                     m.constants.insert(arg(1)?, arg(2)?);
                 }
@@ -187,7 +175,11 @@ impl Module {
                 OP_MEMBER_DECORATE if arg(2)? == DEC_OFFSET => {
                     m.offsets.insert((arg(0)?, arg(1)?), arg(3)?);
                 }
-                _ => {}
+                _ => {
+                    if let Some(t) = declared_type(op, w, &arg)? {
+                        m.types.insert(arg(0)?, t);
+                    }
+                }
             }
             at += count;
         }
