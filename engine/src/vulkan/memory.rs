@@ -327,10 +327,9 @@ impl Buffer {
     /// Makes host writes to bytes `offset .. offset + len` visible to the device
     /// (non-coherent memory only).
     fn flush(&self, offset: u64, len: u64) -> Result<()> {
-        if self.coherent || len == 0 {
+        let Some(range) = self.sync_range(offset, len) else {
             return Ok(());
-        }
-        let range = [self.atom_range(offset, len)];
+        };
         // SAFETY: the memory is mapped (whole) and the range lies inside the allocation,
         // aligned as the spec requires (atom_range).
         unsafe { self.device.raw.flush_mapped_memory_ranges(&range) }
@@ -340,22 +339,26 @@ impl Buffer {
     /// Makes device writes to bytes `offset .. offset + len` visible to the host
     /// (non-coherent memory only). The GPU must be done with them.
     fn invalidate(&self, offset: u64, len: u64) -> Result<()> {
-        if self.coherent || len == 0 {
+        let Some(range) = self.sync_range(offset, len) else {
             return Ok(());
-        }
-        let range = [self.atom_range(offset, len)];
+        };
         // SAFETY: as in `flush`.
         unsafe { self.device.raw.invalidate_mapped_memory_ranges(&range) }
             .call("vkInvalidateMappedMemoryRanges")
     }
 
-    fn atom_range(&self, offset: u64, len: u64) -> vk::MappedMemoryRange<'static> {
+    /// What `flush` and `invalidate` pass for bytes `offset .. offset + len`: the range
+    /// widened to whole non-coherent atoms; None for coherent memory or no bytes.
+    fn sync_range(&self, offset: u64, len: u64) -> Option<[vk::MappedMemoryRange<'static>; 1]> {
+        if self.coherent || len == 0 {
+            return None;
+        }
         let atom = self.device.physical.limits.non_coherent_atom_size;
         let (offset, size) = atom_range(offset, len, atom, self.memory_size);
-        vk::MappedMemoryRange::default()
+        Some([vk::MappedMemoryRange::default()
             .memory(self.memory)
             .offset(offset)
-            .size(size)
+            .size(size)])
     }
 
     /// The mapping, for `bytes` bytes from offset 0.
