@@ -6,6 +6,7 @@ import os
 import random
 import signal
 import threading
+import time
 
 import numpy as np
 
@@ -107,14 +108,23 @@ def test_reload_under_load(vk, write, tmp_path):
             t.start()
         go.set()
         swaps = []
+        answered = 0  # the answers the clients had when the last swap returned
         for k in range(SWAPS):
             name = "triangle.obj" if k % 2 == 0 else "square.obj"
             # Wait until the clients are well into their requests before each swap.
             s.wait_for_counters(lambda c, k=k: c["responses"] >= (k + 1) * CLIENTS * REQUESTS // (SWAPS + 2))
+            # And until the last swap's mesh has answered: each client has one request in
+            # flight at most, so of 2 * CLIENTS answers after a swap returned, CLIENTS at
+            # least were asked after it (however long the swap took under load).
+            deadline = time.monotonic() + 60
+            while k and len(results) < min(CLIENTS * REQUESTS, answered + 2 * CLIENTS):
+                assert time.monotonic() < deadline, "the clients stopped answering"
+                time.sleep(0.005)
             status, r, _ = s.call("PUT", "/v1/scene", {"mesh": name})
             assert status == 200, r
             with lock:
                 by_hash[r["mesh_hash"]] = name
+                answered = len(results)
             swaps.append(name)
         for t in threads:
             t.join(timeout=120)
@@ -148,7 +158,7 @@ def test_failing_reload_keeps_the_old_scene(vk, write, tmp_path):
             status, r, _ = s.call("PUT", "/v1/scene", body)
             assert status == 422 and r["error"]["code"] == "bad_scene", (body, status, r)
             assert r["error"]["message"], r
-        assert "scene reload failed, the old scene serves on" in s.stderr
+        s.wait_stderr(r"scene reload failed, the old scene serves on")
         status, r, _ = s.call("POST", "/v1/pick", {"pixels": [list(p) for p in pixels]})
         assert status == 200 and r["mesh_hash"] == before, r
         assert r["hits"] == [truth["square.obj"][0][p] for p in pixels]
