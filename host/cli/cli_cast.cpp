@@ -66,6 +66,7 @@ void run_cast(const CastOptions& opts) {
   if (!std::isfinite(opts.time)) throw InputError("--time must be a finite number of seconds");
   // An animated scene is cast as its triangles at --time.
   SceneSetup scene = open_mesh(opts.scene.mesh, opts.scene.animation);
+  print_animation_note(scene);
   if (scene.moves()) scene.mesh = scene.mesh_at(opts.time);
   const Mesh& mesh = scene.mesh;
   auto caster = start_scene_caster(opts.scene, scene, opts.time, mesh);

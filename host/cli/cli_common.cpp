@@ -50,10 +50,12 @@ void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) 
 
 void add_animation_option(CLI::App& cmd, std::string& animation) {
   cmd.add_option("--animation", animation,
-                 "The glTF animation the scene moves by, by index or name, or none for the rest "
-                 "pose (default: the file's first animation, if any); its time is the pick or "
-                 "frame time tau, in seconds (docs/conventions.md, \"Animated glTF\")")
-      ->type_name("INDEX|NAME|none");
+                 "The glTF animation the scene moves by, by index or name; all for every "
+                 "animation together (refused where two target the same node property); or "
+                 "none for the rest pose (default: all where no two target the same node "
+                 "property, else the first, said on stderr); its time is the pick or frame "
+                 "time tau, in seconds (docs/conventions.md, \"Animated glTF\")")
+      ->type_name("INDEX|NAME|all|none");
 }
 
 void add_backend_options(CLI::App& cmd, SceneOptions& opts, const std::string& accel_help) {
@@ -134,10 +136,15 @@ glm::uvec2 parse_size(const std::string& text) {
   return {static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(h)};
 }
 
+void print_animation_note(const SceneSetup& scene) {
+  if (!scene.animation_note.empty()) std::cerr << "vkpick: " << scene.animation_note << std::endl;
+}
+
 Scene load_scene(const SceneOptions& opts) {
   std::optional<glm::uvec2> size;
   if (!opts.size.empty()) size = parse_size(opts.size);
   Scene scene = open_scene(opts.mesh, opts.camera, opts.animation, size);
+  print_animation_note(scene);
   if (scene.camera_origin == Scene::CameraOrigin::mesh_default)
     std::cerr << default_camera_notice(opts.mesh, scene.camera) << std::endl;
   return scene;

@@ -36,7 +36,7 @@ struct SceneOptions {
   Backend backend = Backend::vulkan;
   Accel accel = Accel::bvh;  // --accel bvh|brute: the Vulkan backend's search
   std::string device;        // --device INDEX|NAME (else VKPICK_DEVICE)
-  std::string animation;     // --animation INDEX|NAME|none ("": the first, if any)
+  std::string animation;     // --animation INDEX|NAME|all|none ("": choose_animation's default)
   std::string size;          // --size WxH (--camera gltf only)
 };
 
@@ -44,7 +44,7 @@ void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required);
 void add_device_option(CLI::App& cmd, std::string& device);
 // --time TAU: the one time a command casts at (pick, select).
 void add_time_option(CLI::App& cmd, double& time);
-// --animation INDEX|NAME|none (add_scene_options adds it; cast and info add it alone).
+// --animation INDEX|NAME|all|none (add_scene_options adds it; cast and info add it alone).
 void add_animation_option(CLI::App& cmd, std::string& animation);
 // --backend and --accel (every command that casts against a scene has both).
 void add_backend_options(CLI::App& cmd, SceneOptions& opts, const std::string& accel_help);
@@ -93,8 +93,11 @@ glm::uvec2 parse_size(const std::string& text);
 
 using Scene = SceneSetup;
 // Loads the mesh and the camera by open_scene (load/open_scene.h): the --camera file, else a
-// builtin scene's camera, else the mesh's default camera, which one line on stderr names.
+// builtin scene's camera, else the mesh's default camera, which one line on stderr names
+// (as print_animation_note prints the default --animation's note).
 Scene load_scene(const SceneOptions& opts);
+// The scene's animation_note, where it has one, as one line on stderr.
+void print_animation_note(const SceneSetup& scene);
 
 // The stderr line saying a mesh file is cast with its default camera.
 std::string default_camera_notice(const std::string& mesh_spec, const CameraSpec& camera);

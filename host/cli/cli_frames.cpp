@@ -94,12 +94,13 @@ bool frame_is_complete(const fs::path& dir, const json& entry, std::span<const s
   return true;
 }
 
-// The chosen animation, in the manifest's header: --resume and merge-manifests refuse
-// another choice like another camera.
+// What plays, in the manifest's header: --resume and merge-manifests refuse another
+// choice like another camera. Several animations together are index "all", name null.
 json animation_json(const AnimatedScene& motion) {
   const Animation* a = motion.animation();
-  return {{"index", *motion.animation_index()},
-          {"name", a->name},
+  const json id = motion.animation_id();
+  return {{"index", id},
+          {"name", id.is_string() ? json(nullptr) : json(a->name)},
           {"duration", a->duration},
           {"channels", a->channels.size()}};
 }

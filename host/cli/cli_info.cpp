@@ -61,8 +61,7 @@ nlohmann::json graph_json(const SceneGraph& graph, const SceneSetup& setup) {
   }
   if (!animations.empty()) {
     j["animations"] = animations;
-    j["animation"] =
-        setup.motion ? nlohmann::json(*setup.motion->animation_index()) : nlohmann::json(nullptr);
+    j["animation"] = setup.motion ? setup.motion->animation_id() : nlohmann::json(nullptr);
   }
   if (!cameras.empty()) j["cameras"] = cameras;
   return j;
@@ -73,11 +72,14 @@ void run_info(const InfoOptions& opts) {
   // camera in float is still described (its camera null, the reason in the text format);
   // --format camera fails on it.
   if (opts.format == InfoFormat::camera) {
-    std::cout << camera_to_json(open_scene(opts.mesh, "", opts.animation).camera).dump() << "\n";
+    const SceneSetup scene = open_scene(opts.mesh, "", opts.animation);
+    print_animation_note(scene);
+    std::cout << camera_to_json(scene.camera).dump() << "\n";
     return;
   }
   // The mesh is the scene at time 0 of the chosen animation (the rest pose with none).
   SceneSetup setup = open_mesh(opts.mesh, opts.animation);
+  print_animation_note(setup);
   std::optional<CameraSpec> builtin_camera;
   if (setup.camera_origin == SceneSetup::CameraOrigin::builtin) builtin_camera = setup.camera;
   const Mesh& mesh = setup.mesh;
@@ -90,7 +92,9 @@ void run_info(const InfoOptions& opts) {
       for (const auto& a : graph["animations"])
         std::cout << "animation " << a["index"].dump() << " " << a["name"].dump() << ": "
                   << a["duration"].dump() << " s, " << a["channels"].dump() << " channels"
-                  << (graph["animation"] == a["index"] ? " (chosen)" : "") << "\n";
+                  << (graph["animation"] == a["index"] || graph["animation"] == "all" ? " (chosen)"
+                                                                                      : "")
+                  << "\n";
     if (graph.contains("cameras"))
       for (const auto& c : graph["cameras"])
         std::cout << "camera " << c["name"].dump() << " (" << c["type"].get<std::string>()

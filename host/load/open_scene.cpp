@@ -29,17 +29,20 @@ SceneSetup open_mesh(const std::string& mesh_spec, const std::string& animation)
     scene.camera_origin = SceneSetup::CameraOrigin::mesh_default;
   }
   if (graph) {
-    const std::optional<std::size_t> chosen = choose_animation(*graph, animation);
-    if (chosen) {
-      scene.motion = std::make_shared<const AnimatedScene>(graph, chosen);
+    AnimationChoice chosen = choose_animation(*graph, animation);
+    scene.animation_note = std::move(chosen.note);
+    if (!chosen.indices.empty()) {
+      scene.motion = std::make_shared<const AnimatedScene>(graph, std::move(chosen.indices));
       scene.mesh = scene.motion->mesh_at(0.0);
     } else if (scene.camera_origin != SceneSetup::CameraOrigin::builtin) {
       scene.mesh = flatten(*graph, rest_pose(*graph));  // (a builtin's mesh is already this)
     }
     scene.graph = std::move(graph);
-  } else if (!animation.empty() && animation != "none") {
-    throw InputError(mesh_spec + ": --animation " + printable(animation) +
-                     ": the mesh has no animations (only glTF files and builtin:orbit animate)");
+  } else if (!animation.empty() && animation != "none" && animation != "all") {
+    throw InputError(
+        mesh_spec + ": --animation " + printable(animation) +
+        ": the mesh has no animations (only glTF files and builtin:orbit animate; all and none "
+        "apply to any mesh)");
   }
   return scene;
 }

@@ -16,10 +16,11 @@ namespace vkpick {
 // Loads the mesh of `mesh_spec` ("builtin:NAME" or a mesh file) and the camera: the file
 // camera_path when it is not empty, else the builtin scene's camera, else
 // default_camera(mesh) of the mesh at time 0. A glTF file (or builtin:orbit) is read as a
-// scene graph (load/gltf_scene.h) with the animation `animation` chosen by
-// choose_animation ("" the first, if any; "none" the rest pose, which is the file's
-// triangles as load_mesh flattens them). Any other mesh has no animations: an `animation`
-// other than "" or "none" is an InputError. Throws InputError.
+// scene graph (load/gltf_scene.h) with the animations `animation` chosen by
+// choose_animation ("" all where no two target the same node property, else the first
+// with SceneSetup::animation_note; "all"; an index or a name; "none" the rest pose, which
+// is the file's triangles as load_mesh flattens them). Any other mesh has no animations:
+// an `animation` other than "", "all" or "none" is an InputError. Throws InputError.
 //
 // camera_path "gltf" or "gltf:NAME" is a camera of the glTF file (scene/gltf_camera.h),
 // moved by the chosen animation, with the viewport `size` (default 640x480); `size` with a

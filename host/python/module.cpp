@@ -152,8 +152,8 @@ class Scene {
     caster_ = make_scene_caster(b, device_choice_from(device), a, setup_, 0.0, mesh_);
   }
 
-  // `animation` as the CLI's --animation: "" the first, if any; an index or a name; "none"
-  // the rest pose.
+  // `animation` as the CLI's --animation: "" the default (choose_animation); "all"; an
+  // index or a name; "none" the rest pose.
   static std::unique_ptr<Scene> load(const std::string& spec, const std::string& backend,
                                      const std::string& accel, const std::string& device,
                                      const std::string& animation) {
@@ -422,6 +422,12 @@ class Scene {
   }
   // The animation's duration in seconds (0 for a static scene).
   double duration() const { return setup_.moves() ? setup_.motion->duration() : 0.0; }
+  // What plays, as JSON: the index of the one animation, "all" for several, null for none.
+  std::string animation() const {
+    return (setup_.motion ? setup_.motion->animation_id() : nlohmann::json(nullptr)).dump();
+  }
+  // The default --animation's note where it plays the first rather than all, else "".
+  const std::string& animation_note() const { return setup_.animation_note; }
 
  private:
   // mu_ held: moves a moving scene to time `tau` (its triangles on the device and mesh_);
@@ -554,7 +560,9 @@ NB_MODULE(_vkpick, m) {
       .def("triangle_count", &Scene::triangle_count)
       .def("moves", &Scene::moves)
       .def("frame_count", &Scene::frame_count, nb::arg("camera"), nb::arg("fps"))
-      .def("duration", &Scene::duration);
+      .def("duration", &Scene::duration)
+      .def("animation", &Scene::animation)
+      .def("animation_note", &Scene::animation_note);
 
   // Validation messages of this process so far, those at device and instance teardown
   // included (the tests check it when they finish).

@@ -84,7 +84,8 @@ CameraSpec gltf_camera(const std::shared_ptr<const SceneGraph>& graph,
     throw InputError(what +
                      " has no zfar (an infinite far plane); vkpick needs a finite far: "
                      "give a camera file instead");
-  const auto scene = motion ? motion : std::make_shared<const AnimatedScene>(graph, std::nullopt);
+  const auto scene =
+      motion ? motion : std::make_shared<const AnimatedScene>(graph, std::vector<std::size_t>{});
   auto cam_motion = std::make_shared<NodeCameraMotion>(scene, *chosen,
                                                        nlohmann::json{{"node", node},
                                                                       {"node_name", n.name},

@@ -118,16 +118,57 @@ std::vector<std::size_t> moving_visits(const SceneGraph& graph, const Animation&
   return out;
 }
 
-std::optional<std::size_t> choose_animation(const SceneGraph& graph, const std::string& choice) {
+namespace {
+
+// "3 'arm'", or "3" without a name.
+std::string numbered(std::size_t i, const std::string& name) {
+  return std::to_string(i) + (name.empty() ? "" : " '" + printable(name) + "'");
+}
+
+}  // namespace
+
+std::optional<std::string> animation_conflict(const SceneGraph& graph) {
+  // The first animation targeting each (node, path), by node * 3 + path.
+  constexpr std::size_t kPaths = 3;
+  std::vector<std::ptrdiff_t> first(graph.nodes.size() * kPaths, -1);
+  for (std::size_t ai = 0; ai < graph.animations.size(); ++ai) {
+    for (const AnimationChannel& c : graph.animations[ai].channels) {
+      std::ptrdiff_t& owner = first[c.node * kPaths + static_cast<std::size_t>(c.path)];
+      if (owner >= 0 && static_cast<std::size_t>(owner) != ai) {
+        const auto a = static_cast<std::size_t>(owner);
+        return "animations " + numbered(a, graph.animations[a].name) + " and " +
+               numbered(ai, graph.animations[ai].name) + " both target the " + name_of(c.path) +
+               " of node " + numbered(c.node, graph.nodes[c.node].name);
+      }
+      owner = static_cast<std::ptrdiff_t>(ai);
+    }
+  }
+  return std::nullopt;
+}
+
+AnimationChoice choose_animation(const SceneGraph& graph, const std::string& choice) {
   const std::size_t n = graph.animations.size();
-  if (choice.empty()) return n ? std::optional<std::size_t>(0) : std::nullopt;
-  if (choice == "none") return std::nullopt;
+  if (choice == "none") return {};
+  if (choice.empty() || choice == "all") {
+    AnimationChoice all;
+    for (std::size_t i = 0; i < n; ++i) all.indices.push_back(i);
+    if (n < 2) return all;
+    const std::optional<std::string> conflict = animation_conflict(graph);
+    if (!conflict) return all;
+    if (choice == "all")
+      throw InputError(graph.source + ": --animation all: " + *conflict +
+                       ", so they cannot play together; choose one with --animation INDEX|NAME");
+    return {{0},
+            graph.source + ": plays animation " + numbered(0, graph.animations[0].name) + " of " +
+                std::to_string(n) + ", not all: " + *conflict +
+                " (choose with --animation INDEX|NAME)"};
+  }
   auto listing = [&] {
     if (n == 0) return std::string(" (it has no animations)");
     std::string s = " (it has " + std::to_string(n) + ": ";
     for (std::size_t i = 0; i < n; ++i)
       s += (i ? ", " : "") + std::to_string(i) + " '" + printable(graph.animations[i].name) + "'";
-    return s + "; or none)";
+    return s + "; or all, or none)";
   };
   const bool digits = choice.size() <= 9 && std::all_of(choice.begin(), choice.end(), [](char c) {
                         return c >= '0' && c <= '9';
@@ -136,16 +177,32 @@ std::optional<std::size_t> choose_animation(const SceneGraph& graph, const std::
     const std::size_t i = std::stoul(choice);
     if (i >= n)
       throw InputError(graph.source + ": --animation " + choice + " does not exist" + listing());
-    return i;
+    return {{i}, ""};
   }
   for (std::size_t i = 0; i < n; ++i)
-    if (graph.animations[i].name == choice) return i;
+    if (graph.animations[i].name == choice) return {{i}, ""};
   throw InputError(graph.source + ": no animation named '" + printable(choice) + "'" + listing());
 }
 
+Animation merge_animations(const SceneGraph& graph, const std::vector<std::size_t>& indices) {
+  Animation out;
+  for (std::size_t ai : indices) {
+    const Animation& a = graph.animations[ai];
+    const std::size_t base = out.samplers.size();
+    out.samplers.insert(out.samplers.end(), a.samplers.begin(), a.samplers.end());
+    for (AnimationChannel c : a.channels) {
+      c.sampler += base;
+      out.channels.push_back(c);
+    }
+    out.duration = std::max(out.duration, a.duration);
+  }
+  return out;
+}
+
 AnimatedScene::AnimatedScene(std::shared_ptr<const SceneGraph> graph,
-                             std::optional<std::size_t> animation)
-    : graph_(std::move(graph)), animation_(animation) {
+                             std::vector<std::size_t> animations)
+    : graph_(std::move(graph)), animations_(std::move(animations)) {
+  if (animations_.size() > 1) merged_ = merge_animations(*graph_, animations_);
   if (const Animation* a = this->animation()) moving_ = moving_visits(*graph_, *a);
   for (std::size_t vi : moving_) {
     const int mesh = graph_->nodes[graph_->visits[vi].node].mesh;
@@ -154,7 +211,14 @@ AnimatedScene::AnimatedScene(std::shared_ptr<const SceneGraph> graph,
 }
 
 const Animation* AnimatedScene::animation() const {
-  return animation_ ? &graph_->animations[*animation_] : nullptr;
+  if (merged_) return &*merged_;
+  return animations_.empty() ? nullptr : &graph_->animations[animations_.front()];
+}
+
+nlohmann::json AnimatedScene::animation_id() const {
+  if (animations_.empty()) return nullptr;
+  if (animations_.size() > 1) return "all";
+  return animations_.front();
 }
 
 double AnimatedScene::duration() const {

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include <glm/glm.hpp>
+#include <nlohmann/json.hpp>
 
 #include "scene/animation.h"
 #include "scene/mesh.h"
@@ -108,24 +109,49 @@ Mesh flatten(const SceneGraph& graph, const Pose& pose);
 // channels target, and their descendants; ascending visit index.
 std::vector<std::size_t> moving_visits(const SceneGraph& graph, const Animation& animation);
 
-// --animation INDEX|NAME|none: "" (not given) is the first animation, if any; "none" is
-// none; digits are an index; anything else the first animation of that name. Throws
-// InputError naming the file and listing what it has.
-std::optional<std::size_t> choose_animation(const SceneGraph& graph, const std::string& choice);
+// What --animation chose: the animations that play together on the one clock (none: the
+// rest pose).
+struct AnimationChoice {
+  std::vector<std::size_t> indices;  // ascending; empty for none
+  // Where the default plays only the first animation because two of them target the same
+  // node property: one line saying so and why (the front ends print it), else empty.
+  std::string note;
+};
 
-// A graph with one animation chosen (or none): the scene at any time.
+// The first node property (node and path) that two of the graph's animations both target,
+// as "animations 0 'a' and 1 'b' both target the rotation of node 3 'arm'"; nullopt when
+// no two do.
+std::optional<std::string> animation_conflict(const SceneGraph& graph);
+
+// --animation INDEX|NAME|all|none: "all" every animation together (refused where
+// animation_conflict finds a property two of them target); "" (not given) all of them
+// where none conflict, else the first with a note; "none" none; digits an index; anything
+// else the first animation of that name. A graph without animations plays none for "",
+// "all" and "none". Throws InputError naming the file and listing what it has.
+AnimationChoice choose_animation(const SceneGraph& graph, const std::string& choice);
+
+// The animations `indices` as one: their samplers and channels in order, the latest
+// duration. Each channel is sampled at the one tau and holds its last key after its own end.
+Animation merge_animations(const SceneGraph& graph, const std::vector<std::size_t>& indices);
+
+// A graph with its chosen animations playing (or none): the scene at any time.
 class AnimatedScene {
  public:
-  AnimatedScene(std::shared_ptr<const SceneGraph> graph, std::optional<std::size_t> animation);
+  AnimatedScene(std::shared_ptr<const SceneGraph> graph, std::vector<std::size_t> animations);
 
   const SceneGraph& graph() const { return *graph_; }
-  // The chosen animation (null for none).
+  // What plays: the chosen animation, or the chosen ones merged (merge_animations); null
+  // for none.
   const Animation* animation() const;
-  std::optional<std::size_t> animation_index() const { return animation_; }
+  // The chosen animations' indices (ascending; empty for none).
+  const std::vector<std::size_t>& animation_indices() const { return animations_; }
+  // What plays as info and frames.json name it: the index of the one animation, "all"
+  // for several, null for none.
+  nlohmann::json animation_id() const;
   // Whether the triangles move: a node with triangles is among the moving ones (an
   // animation that moves only cameras, or nothing, leaves the triangles as at rest).
   bool moves() const { return moves_; }
-  double duration() const;  // the chosen animation's, 0 for none
+  double duration() const;  // what plays (the latest of the chosen), 0 for none
 
   Pose pose(double tau) const;
   Mesh mesh_at(double tau) const;
@@ -142,7 +168,8 @@ class AnimatedScene {
 
  private:
   std::shared_ptr<const SceneGraph> graph_;
-  std::optional<std::size_t> animation_;
+  std::vector<std::size_t> animations_;
+  std::optional<Animation> merged_;  // several chosen: merge_animations of them
   std::vector<std::size_t> moving_;
   bool moves_ = false;
 };

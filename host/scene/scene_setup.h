@@ -30,6 +30,9 @@ struct SceneSetup {
   // The scene graph of a glTF file or builtin:orbit (animations, cameras), else null;
   // open_scene keeps it only with an animation chosen or when instanced().
   std::shared_ptr<const SceneGraph> graph;
+  // The default --animation's note where it plays the first animation rather than all
+  // (AnimationChoice::note): each front end prints it once, on stderr.
+  std::string animation_note;
 
   // Whether the triangles depend on the time (AnimatedScene::moves).
   bool moves() const { return motion && motion->moves(); }

@@ -125,6 +125,8 @@ std::string Service::reload(SceneSetup scene, std::optional<CameraSpec> camera) 
   std::cerr << "vkpick serve: scene reloaded: " << next->mesh.source << " ("
             << next->mesh.triangles.size() << " triangles, hash " << next->hash << ")"
             << (cam ? ", camera replaced" : "") << "\n";
+  if (!next->setup->animation_note.empty())
+    std::cerr << "vkpick serve: " << next->setup->animation_note << "\n";
   return next->hash;
   // `old` is destroyed here unless requests still hold it; the last of them stops its worker.
 }

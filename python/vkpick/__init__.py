@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -169,8 +170,11 @@ class Scene:
 
     A glTF file with animations (and "builtin:orbit") moves: every request is answered at
     its ``time``, on the same clock as the camera's (seconds), as `vkpick pick --time` and
-    `vkpick frames` answer it (docs/conventions.md, "Animated glTF"). ``animation`` picks one
-    as `--animation` does: None the first, an index or a name, "none" the rest pose."""
+    `vkpick frames` answer it (docs/conventions.md, "Animated glTF"). ``animation`` chooses
+    as `--animation` does: an index or a name; "all" every animation together (ValueError
+    where two target the same node property); "none" the rest pose; None (the default) all
+    where no two target the same node property, else the first, with a UserWarning saying
+    so."""
 
     def __init__(self, mesh: str | os.PathLike, *, backend: str = "vulkan", accel: str = "bvh",
                  device: str | int | None = None, animation: int | str | None = None) -> None:
@@ -179,6 +183,8 @@ class Scene:
         choice = "" if animation is None else str(int(animation) if not isinstance(animation, str) else animation)
         self._args = (os.fspath(mesh), backend, accel, device, animation)
         self._native = _vkpick.Scene.load(os.fspath(mesh), backend, accel, _device(device), choice)
+        if note := self._native.animation_note():
+            warnings.warn(note, stacklevel=2)
 
     @classmethod
     def from_arrays(cls, vertices: Any, triangles: Any, *, object_ids: Any = None,
@@ -216,6 +222,12 @@ class Scene:
     def duration(self) -> float:
         """How long the scene's animation lasts, in seconds (0 for a static scene)."""
         return self._native.duration()
+
+    @property
+    def animation(self) -> int | str | None:
+        """What plays: the index of the one animation, "all" for several together, None for
+        none (a static mesh, or ``animation="none"``)."""
+        return json.loads(self._native.animation())
 
     @property
     def device(self) -> str:

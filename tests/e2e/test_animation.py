@@ -279,7 +279,8 @@ def run_frames(vk, mesh, cam, out, *extra):
 def test_world_matrices_match_the_specification(vk, animated, tmp_path):
     doc, path, cam = animated
     m = run_frames(vk, path, cam, tmp_path / "out", "--backend", "cpu")
-    assert m["animation"] == {"index": 0, "name": "wave", "duration": 2.0, "channels": 5}
+    # "wave" and "idle" (no channels) target no property twice: both play by default.
+    assert m["animation"] == {"index": "all", "name": None, "duration": 2.0, "channels": 5}
     assert [f["tau"] for f in m["frames"]] == [k / FPS for k in range(9)]
     for f in m["frames"]:
         want = spec_world_matrices(doc, wave_channels(), f["tau"])
@@ -384,7 +385,8 @@ def test_animation_none_and_a_static_file_are_as_before(vk, animated, tmp_path):
     info = json.loads(vk("info", "--mesh", path).out)
     assert info["animations"] == [{"index": 0, "name": "wave", "duration": 2.0, "channels": 5},
                                   {"index": 1, "name": "idle", "duration": 0.0, "channels": 0}]
-    assert info["animation"] == 0
+    assert info["animation"] == "all"
+    assert json.loads(vk("info", "--mesh", path, "--animation", "wave").out)["animation"] == 0
     px = pixels(CAMERA, 7)
     a = vk(*pick_args(path, cam, 1.0, ("--backend", "cpu"), px), "--animation", "none")
     s = vk(*pick_args(static, cam, 1.0, ("--backend", "cpu"), px))

@@ -138,7 +138,7 @@ TEST(SceneGraph, AnimatedParentMovesItsStaticChild) {
   const SceneGraph g = parse_gltf_scene(nested_gltf(), "nested.gltf", false, "");
   ASSERT_EQ(g.animations.size(), 1u);
   EXPECT_EQ(g.animations[0].duration, 2.0);
-  const AnimatedScene scene(std::make_shared<const SceneGraph>(g), 0);
+  const AnimatedScene scene(std::make_shared<const SceneGraph>(g), std::vector<std::size_t>{0});
   // At tau = 1 the parent is halfway: (2, 0, -1); the child adds (0, 1, 0).
   const Mesh m = scene.mesh_at(1.0);
   EXPECT_EQ(m.vertices[0], glm::vec3(2, 1, -1));
@@ -152,25 +152,127 @@ TEST(SceneGraph, AnimatedParentMovesItsStaticChild) {
   EXPECT_EQ(moving[1].name, "child");
   EXPECT_EQ(moving[1].world, glm::translate(glm::dmat4(1.0), glm::dvec3(4, 1, -2)));
   // No animation: the rest pose, which is what parse_gltf reads (the same bytes).
-  const AnimatedScene rest(std::make_shared<const SceneGraph>(g), std::nullopt);
+  const AnimatedScene rest(std::make_shared<const SceneGraph>(g), std::vector<std::size_t>{});
   EXPECT_EQ(mesh_hash(rest.mesh_at(1.0)),
             mesh_hash(parse_gltf(nested_gltf(), "nested.gltf", false, "")));
   EXPECT_EQ(rest.mesh_at(0).vertices[0], glm::vec3(5, 1, 0));
   EXPECT_FALSE(rest.moves());
 }
 
+std::vector<std::size_t> chosen(const SceneGraph& g, const std::string& choice) {
+  return choose_animation(g, choice).indices;
+}
+
 TEST(SceneGraph, ChooseAnimation) {
   const SceneGraph g = parse_gltf_scene(nested_gltf(), "nested.gltf", false, "");
-  EXPECT_EQ(choose_animation(g, ""), std::optional<std::size_t>(0));
-  EXPECT_EQ(choose_animation(g, "0"), std::optional<std::size_t>(0));
-  EXPECT_EQ(choose_animation(g, "slide"), std::optional<std::size_t>(0));
-  EXPECT_EQ(choose_animation(g, "none"), std::nullopt);
+  using V = std::vector<std::size_t>;
+  EXPECT_EQ(chosen(g, ""), V{0});
+  EXPECT_EQ(chosen(g, "all"), V{0});
+  EXPECT_EQ(chosen(g, "0"), V{0});
+  EXPECT_EQ(chosen(g, "slide"), V{0});
+  EXPECT_EQ(chosen(g, "none"), V{});
+  EXPECT_EQ(choose_animation(g, "").note, "");
   std::string msg = error_of<InputError>([&] { (void)choose_animation(g, "1"); });
-  EXPECT_NE(msg.find("nested.gltf: --animation 1 does not exist (it has 1: 0 'slide'; or none)"),
+  EXPECT_NE(msg.find("nested.gltf: --animation 1 does not exist (it has 1: 0 'slide'; or all, or "
+                     "none)"),
             std::string::npos)
       << msg;
   msg = error_of<InputError>([&] { (void)choose_animation(g, "walk"); });
   EXPECT_NE(msg.find("no animation named 'walk'"), std::string::npos) << msg;
+  // Without animations, the default, all and none are the rest pose.
+  json doc = json::parse(nested_gltf());
+  doc.erase("animations");
+  const SceneGraph still = parse_gltf_scene(doc.dump(), "still.gltf", false, "");
+  ASSERT_TRUE(still.animations.empty());
+  for (const char* c : {"", "all", "none"}) EXPECT_EQ(chosen(still, c), V{}) << c;
+}
+
+// Three nodes; animations with channels (node, path) and no samplers (the choice reads
+// only the targets).
+SceneGraph targets_graph(const std::vector<std::vector<std::pair<std::size_t, AnimatedPath>>>& by) {
+  SceneGraph g;
+  g.source = "t.gltf";
+  for (const char* name : {"a", "b", ""}) {
+    SceneNode n;
+    n.name = name;
+    g.nodes.push_back(n);
+  }
+  for (std::size_t i = 0; i < by.size(); ++i) {
+    Animation a;
+    a.name = "anim" + std::to_string(i);
+    for (auto [node, path] : by[i]) a.channels.push_back({node, path, 0});
+    g.animations.push_back(a);
+  }
+  return g;
+}
+
+TEST(SceneGraph, DefaultIsAllWhereNoPropertyIsTargetedTwice) {
+  using P = AnimatedPath;
+  using V = std::vector<std::size_t>;
+  // One node's translation and another path of it, another node: no conflict.
+  const SceneGraph g = targets_graph(
+      {{{0, P::translation}}, {{0, P::rotation}, {1, P::translation}}, {}, {{2, P::scale}}});
+  EXPECT_EQ(animation_conflict(g), std::nullopt);
+  EXPECT_EQ(chosen(g, ""), (V{0, 1, 2, 3}));
+  EXPECT_EQ(chosen(g, "all"), (V{0, 1, 2, 3}));
+  EXPECT_EQ(choose_animation(g, "").note, "");
+  EXPECT_EQ(chosen(g, "2"), V{2});
+}
+
+TEST(SceneGraph, ConflictingAnimationsPlayTheFirstAndRefuseAll) {
+  using P = AnimatedPath;
+  using V = std::vector<std::size_t>;
+  const SceneGraph g = targets_graph({{{0, P::translation}},
+                                      {{1, P::rotation}},
+                                      {{2, P::scale}, {1, P::rotation}},
+                                      {{2, P::scale}}});
+  // The first property two animations target, in animation and channel order.
+  EXPECT_EQ(animation_conflict(g),
+            "animations 1 'anim1' and 2 'anim2' both target the rotation of node 1 'b'");
+  const AnimationChoice def = choose_animation(g, "");
+  EXPECT_EQ(def.indices, V{0});
+  EXPECT_EQ(def.note,
+            "t.gltf: plays animation 0 'anim0' of 4, not all: animations 1 'anim1' and 2 'anim2' "
+            "both target the rotation of node 1 'b' (choose with --animation INDEX|NAME)");
+  const std::string msg = error_of<InputError>([&] { (void)choose_animation(g, "all"); });
+  EXPECT_EQ(msg,
+            "t.gltf: --animation all: animations 1 'anim1' and 2 'anim2' both target the rotation "
+            "of node 1 'b', so they cannot play together; choose one with --animation INDEX|NAME");
+  EXPECT_EQ(chosen(g, "anim3"), V{3});
+  EXPECT_EQ(choose_animation(g, "1").note, "");
+  // A node without a name is its index.
+  EXPECT_EQ(animation_conflict(targets_graph({{{2, P::scale}}, {{2, P::scale}}})),
+            "animations 0 'anim0' and 1 'anim1' both target the scale of node 2");
+}
+
+TEST(SceneGraph, AllPlaysEveryAnimationOnTheOneClock) {
+  SceneGraph g = parse_gltf_scene(nested_gltf(), "nested.gltf", false, "");
+  // A second animation: the child's scale, STEP (1, 1, 1) from 0 and (3, 1, 1) from 1.
+  Animation grow;
+  grow.name = "grow";
+  grow.samplers.push_back(sampler(Interpolation::step, {0, 1}, {{1, 1, 1, 0}, {3, 1, 1, 0}}));
+  grow.channels.push_back({1, AnimatedPath::scale, 0});
+  grow.duration = 1;
+  g.animations.push_back(grow);
+  const auto graph = std::make_shared<const SceneGraph>(g);
+  const AnimationChoice c = choose_animation(*graph, "");
+  ASSERT_EQ(c.indices, (std::vector<std::size_t>{0, 1}));
+  const AnimatedScene all(graph, c.indices);
+  EXPECT_EQ(all.animation_id(), "all");
+  EXPECT_EQ(all.duration(), 2.0);  // the longer one's
+  ASSERT_EQ(all.animation()->channels.size(), 2u);
+  EXPECT_EQ(all.animation()->channels[1].sampler, 1u);  // the second's sampler, after the first's
+  // At tau = 0.5: parent (1, 0, -0.5), child scale 1: vertex 1 = (1, 0, 0) + (0, 1, 0) + parent.
+  EXPECT_EQ(all.mesh_at(0.5).vertices[1], glm::vec3(2, 1, -0.5));
+  // At tau = 2 the grow animation has ended at 1 and holds its last key (3, 1, 1):
+  // vertex 1 = (3, 0, 0) + (0, 1, 0) + (4, 0, -2).
+  EXPECT_EQ(all.mesh_at(2.0).vertices[1], glm::vec3(7, 1, -2));
+  EXPECT_EQ(all.mesh_at(2.0).vertices[0], glm::vec3(4, 1, -2));
+  // The parent and its child move: both are listed.
+  EXPECT_EQ(all.moving_matrices(2.0).size(), 2u);
+  // One animation: its index.
+  EXPECT_EQ(AnimatedScene(graph, {1}).animation_id(), 1);
+  EXPECT_EQ(AnimatedScene(graph, {1}).mesh_at(2.0).vertices[1], glm::vec3(8, 1, 0));
 }
 
 TEST(SceneGraph, RefusesBadInterpolation) {

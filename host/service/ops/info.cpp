@@ -29,14 +29,15 @@ json Service::info_json() const {
     if (const auto n = by_error_[c].load(); n > 0) errors[code_name(static_cast<ErrorCode>(c))] = n;
   std::size_t objects = mesh.object_names.size();
   const Bounds& b = scene->bounds;
-  // The animation --animation chose (null for none, or a mesh without animations) among
-  // the file's: what the scene plays; a reload keeps the choice.
+  // What --animation chose among the file's animations (an index, "all" for several
+  // together, null for none or a mesh without animations): what the scene plays; a
+  // reload keeps the choice.
   json animation = nullptr, animations = json::array();
   if (const auto& motion = scene->setup->motion) {
     const auto& all = motion->graph().animations;
     for (std::size_t i = 0; i < all.size(); ++i)
       animations.push_back({{"index", i}, {"name", all[i].name}, {"duration", all[i].duration}});
-    if (motion->animation_index()) animation = *motion->animation_index();
+    animation = motion->animation_id();
   }
   return {{"version", VKPICK_VERSION},
           {"mesh_hash", scene->hash},

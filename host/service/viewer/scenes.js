@@ -44,14 +44,16 @@ export async function initScenes(info, onLoad) {
   };
 }
 
-// The animation the scene plays among the file's (a service plays the one --animation chose).
+// The animation the scene plays among the file's (a service plays what --animation chose:
+// one, or "all" of them together).
 export function showAnimation(info) {
   const sel = $("animation"), note = $("animation-note");
   const list = info.mesh.animations || [];
   sel.replaceChildren();
   if (!list.length) sel.append(option("", info.mesh.moves ? "(moving)" : "none"));
   for (const a of list) sel.append(option(String(a.index), (a.name || "#" + a.index) + " (" + a.duration + " s)"));
+  if (info.mesh.animation === "all") sel.append(option("all", "all " + list.length + " together"));
   if (info.mesh.animation !== null && info.mesh.animation !== undefined) sel.value = String(info.mesh.animation);
   sel.disabled = true;
-  note.textContent = list.length > 1 ? "the service plays the animation chosen by --animation; restart it to play another" : "";
+  note.textContent = list.length > 1 ? "the service plays what --animation chose; restart it to play another" : "";
 }
