@@ -132,7 +132,8 @@ foreach(mode never always)
   endif()
   add_test(NAME ${name}
            COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
-                   "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_animation.py")
+                   "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_animation.py"
+                   "${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_animation_all.py")
   set_tests_properties(${name} PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED test_driver_cache
                        ENVIRONMENT "${e2e_env};VKPICK_INSTANCES=${mode}")
 endforeach()
