@@ -7,6 +7,7 @@ of the glTF specification). Requests go back and forth in time, and from two thr
 import json
 import pickle
 import threading
+import warnings
 
 import numpy as np
 import pytest
@@ -165,3 +166,38 @@ def test_the_animation_is_chosen_as_the_cli_chooses_it(animated, tmp_path):
         vkpick.Scene("builtin:room", animation=0)
     with pytest.raises(ValueError, match="time is not finite"):
         vkpick.Scene(path).cast_rays(cam.rays(0.0), time=float("nan"))
+
+
+def hand_hits(scene, tau):
+    """test_animation_all's rays cast at tau, as (t, prim) or None (a miss)."""
+    from test_animation_all import RAYS
+    r = scene.cast_rays(np.array([[x, y, 10, 0, 0, -1] for x, y in RAYS], dtype=np.float32), time=tau)
+    return [None if p == vkpick.INVALID_ID else (float(t), int(p)) for t, p in zip(r["t_hit"], r["primitive_ids"])]
+
+
+def test_every_animation_plays_together_as_the_cli_says(tmp_path):
+    """The answers test_animation_all.py works out by hand for the CLI: the default (no
+    conflict) and "all" play both animations, an index one; where two animations move one
+    node property the default plays the first with a warning and "all" is refused."""
+    from test_animation_all import BOTH, NOTE, ONLY, assert_hits, two_animations_doc
+    two = write_json(tmp_path / "two.gltf", two_animations_doc().json())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no conflict: nothing to say
+        scenes = [vkpick.Scene(two), vkpick.Scene(two, animation="all")]
+    for scene in scenes + [pickle.loads(pickle.dumps(scenes[1]))]:
+        assert scene.animation == "all" and scene.moves and scene.duration == 2.0
+        for tau, want in BOTH.items():
+            assert_hits(hand_hits(scene, tau), want, tau)
+    one = vkpick.Scene(two, animation="spin")
+    assert one.animation == 1 and one.duration == 1.0
+    assert_hits(hand_hits(one, 1.5), ONLY["1"], "spin")
+    assert vkpick.Scene(two, animation="none").animation is None
+    conflict = write_json(tmp_path / "conflict.gltf", two_animations_doc(conflict=True).json())
+    with pytest.warns(UserWarning) as caught:
+        first = vkpick.Scene(conflict)
+    assert [str(w.message) for w in caught] == [f"{conflict}: {NOTE}"]
+    assert first.animation == 0
+    assert_hits(hand_hits(first, 1.5), ONLY["0"], "default")
+    with pytest.raises(ValueError, match="--animation all: animations 0 'slide' and 1 'shake' both target the "
+                                         "translation of node 0 'slider'"):
+        vkpick.Scene(conflict, animation="all")
