@@ -6,6 +6,7 @@ time), after a lost device is made again (it starts at time 0) and after a SIGHU
 The CLI's own answers at a time are checked against the file flattened by hand at that
 time in test_animation.py."""
 import json
+import re
 import signal
 import time
 
@@ -174,3 +175,49 @@ def test_builtin_orbit(vk):
             r = s.request({"op": "pick", "time": tau, "pixels": pixels})
             assert r["hits"] == cli_pick(vk, "builtin:orbit", None, tau, pixels), tau
         assert s.close() == 0
+
+
+def test_every_animation_plays_together_at_start_and_after_a_reload(vk, tmp_path):
+    """The service chooses as the CLI does (test_animation_all.py's files, with its answers
+    worked out by hand): by default both animations of the file without a conflict, the
+    first of the conflicting file with its line on stderr, at start and after a reload;
+    `--animation all` refuses the conflicting file at start and on reload."""
+    from test_animation_all import BOTH, CAMERA as CAM, NOTE, ONLY, RAYS, assert_hits, two_animations_doc
+    root = tmp_path / "root"
+    root.mkdir()
+    (root / "two.gltf").write_text(json.dumps(two_animations_doc().json()))
+    (root / "conflict.gltf").write_text(json.dumps(two_animations_doc(conflict=True).json()))
+    cam = tmp_path / "cam.json"
+    cam.write_text(json.dumps(CAM))
+    rays = [[x, y, 10, 0, 0, -1] for x, y in RAYS]
+
+    def cast(s, tau):
+        status, r, _ = s.call("POST", "/v1/cast", {"time": tau, "rays": rays})
+        assert status == 200, r
+        return [(h["t"], h["triangle"]) if h["hit"] else None for h in r["hits"]]
+
+    def playing(s):
+        mesh = s.call("GET", "/v1/info")[1]["mesh"]
+        return mesh["animation"], [a["name"] for a in mesh["animations"]]
+
+    token = "animation-test-token-0123456789"
+    with HttpServer(["--mesh", root / "two.gltf", "--camera", cam, "--scene-root", root], token=token) as s:
+        assert playing(s) == ("all", ["slide", "spin"])
+        for tau, want in BOTH.items():
+            assert_hits(cast(s, tau), want, tau)
+        status, r, _ = s.call("PUT", "/v1/scene", {"mesh": "conflict.gltf"})
+        assert status == 200, r
+        s.wait_stderr("vkpick serve: " + re.escape(f"{root / 'conflict.gltf'}: {NOTE}"))
+        assert playing(s) == (0, ["slide", "shake"])
+        assert_hits(cast(s, 1.5), ONLY["0"], "the first after the reload")
+        assert s.stop() == 0
+    with HttpServer(["--mesh", root / "two.gltf", "--camera", cam, "--scene-root", root,
+                     "--animation", "all"], token=token) as s:
+        status, r, _ = s.call("PUT", "/v1/scene", {"mesh": "conflict.gltf"})
+        assert status == 422 and r["error"]["code"] == "bad_scene", r
+        assert "--animation all: animations 0 'slide' and 1 'shake' both target the translation" in \
+            r["error"]["message"], r
+        assert playing(s) == ("all", ["slide", "spin"])
+        assert s.stop() == 0
+    r = vk("serve", "--mesh", root / "conflict.gltf", "--camera", cam, "--animation", "all")
+    assert r.code == 2 and "both target the translation of node 0 'slider'" in r.err, r.err
