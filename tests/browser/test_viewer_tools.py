@@ -306,6 +306,22 @@ def test_animation_panel_and_time_of_a_moving_scene(browser, tmp_path):
             assert not v.errors, v.errors
 
 
+def test_animation_panel_of_every_animation_together(browser, tmp_path):
+    """A file whose two animations target no node property twice plays both: #animation
+    lists them and shows "all" (info's mesh.animation)."""
+    from test_animation_all import two_animations_doc
+    path = tmp_path / "two.gltf"
+    path.write_text(json.dumps(two_animations_doc().json()))
+    with serving(["--mesh", path]) as s:
+        _, info, _ = s.call("GET", "/v1/info")
+        assert info["mesh"]["animation"] == "all", info["mesh"]
+        with open_viewer(browser, s, tmp_path) as v:
+            assert v.page.input_value("#animation") == "all"
+            labels = v.page.eval_on_selector("#animation", "s => [...s.options].map(o => o.textContent)")
+            assert labels == ["slide (2 s)", "spin (1 s)", "all 2 together"], labels
+            assert not v.errors, v.errors
+
+
 def touch(cdp, kind, points):
     cdp.send("Input.dispatchTouchEvent",
              {"type": kind, "touchPoints": [{"x": x, "y": y, "id": i} for i, (x, y) in enumerate(points)]})
