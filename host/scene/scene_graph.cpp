@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <utility>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
@@ -128,19 +130,16 @@ std::string numbered(std::size_t i, const std::string& name) {
 }  // namespace
 
 std::optional<std::string> animation_conflict(const SceneGraph& graph) {
-  // The first animation targeting each (node, path), by node * 3 + path.
-  constexpr std::size_t kPaths = 3;
-  std::vector<std::ptrdiff_t> first(graph.nodes.size() * kPaths, -1);
+  // The first animation targeting each (node, path).
+  std::map<std::pair<std::size_t, AnimatedPath>, std::size_t> first;
   for (std::size_t ai = 0; ai < graph.animations.size(); ++ai) {
     for (const AnimationChannel& c : graph.animations[ai].channels) {
-      std::ptrdiff_t& owner = first[c.node * kPaths + static_cast<std::size_t>(c.path)];
-      if (owner >= 0 && static_cast<std::size_t>(owner) != ai) {
-        const auto a = static_cast<std::size_t>(owner);
-        return "animations " + numbered(a, graph.animations[a].name) + " and " +
-               numbered(ai, graph.animations[ai].name) + " both target the " + name_of(c.path) +
-               " of node " + numbered(c.node, graph.nodes[c.node].name);
-      }
-      owner = static_cast<std::ptrdiff_t>(ai);
+      const auto [it, added] = first.try_emplace({c.node, c.path}, ai);
+      if (added || it->second == ai) continue;
+      const std::size_t a = it->second;
+      return "animations " + numbered(a, graph.animations[a].name) + " and " +
+             numbered(ai, graph.animations[ai].name) + " both target the " + name_of(c.path) +
+             " of node " + numbered(c.node, graph.nodes[c.node].name);
     }
   }
   return std::nullopt;
