@@ -21,8 +21,14 @@ import numpy as np
 
 from . import _vkpick
 
-__version__ = _vkpick.__version__
+#: The package's version (the native module's; its stub leaves dunder names out).
+__version__: str = getattr(_vkpick, "__version__")
 __all__ = ["Scene", "Camera", "View", "HIT_DTYPE", "INVALID_ID", "DEFAULT_FPS", "__version__"]
+
+
+def __dir__() -> list[str]:
+    """The API only (PEP 562): not the modules and typing names this file imports."""
+    return sorted(__all__)
 
 #: Open3D's miss value of ``primitive_ids`` and ``geometry_ids``.
 INVALID_ID = int(_vkpick.INVALID_ID)
@@ -33,6 +39,9 @@ DEFAULT_FPS = float(_vkpick.DEFAULT_FPS)
 #: (+inf on a miss), triangle index prim (-1 on a miss), barycentrics a, b.
 HIT_DTYPE = np.dtype([("t", "<f4"), ("prim", "<i4"), ("a", "<f4"), ("b", "<f4")])
 
+# A Scene's arguments, from which a pickled one is made again: mesh, backend, accel,
+# device, animation.
+_SceneArgs = tuple[str, str, str, str | int | None, int | str | None]
 _CAMERA_VECTOR_KEYS = ("o0", "o1", "a0", "a1", "eye", "at", "up")
 
 
@@ -103,7 +112,7 @@ class Camera:
         self._json = _vkpick.camera_normalize(json.dumps(spec))
 
     @classmethod
-    def from_json(cls, source: str | os.PathLike | dict) -> "Camera":
+    def from_json(cls, source: str | os.PathLike[str] | dict[str, Any]) -> "Camera":
         """A camera from a camera file (a path) or its parsed JSON (a dict)."""
         if isinstance(source, dict):
             return cls(**source)
@@ -125,9 +134,9 @@ class Camera:
         cam._json = text
         return cam
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The camera in the file schema, as `vkpick frames` writes it in frames.json."""
-        return json.loads(self._json)
+        return _json_object(self._json)
 
     @property
     def width(self) -> int:
@@ -158,7 +167,7 @@ class Camera:
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Camera) and self.to_dict() == other.to_dict()
 
-    def __reduce__(self):  # picklable, for process pools and Dask
+    def __reduce__(self) -> tuple[Any, ...]:  # picklable, for process pools and Dask
         return (Camera._from_normalized, (self._json,))
 
 
@@ -179,12 +188,12 @@ class Scene:
     where no two target the same node property, else the first, with a UserWarning saying
     so."""
 
-    def __init__(self, mesh: str | os.PathLike, *, backend: str = "vulkan", accel: str = "bvh",
+    def __init__(self, mesh: str | os.PathLike[str], *, backend: str = "vulkan", accel: str = "bvh",
                  device: str | int | None = None, animation: int | str | None = None) -> None:
         if isinstance(animation, bool) or not (animation is None or isinstance(animation, (int, np.integer, str))):
             raise ValueError(f"animation: expected None, an index or a name, got {animation!r}")
         choice = "" if animation is None else str(int(animation) if not isinstance(animation, str) else animation)
-        self._args = (os.fspath(mesh), backend, accel, device, animation)
+        self._args: _SceneArgs | None = (os.fspath(mesh), backend, accel, device, animation)
         self._native = _vkpick.Scene.load(os.fspath(mesh), backend, accel, _device(device), choice)
         if note := self._native.animation_note():
             warnings.warn(note, stacklevel=2)
@@ -230,19 +239,20 @@ class Scene:
     def animation(self) -> int | str | None:
         """What plays: the index of the one animation, "all" for several together, None for
         none (a static mesh, or ``animation="none"``)."""
-        return json.loads(self._native.animation())
+        playing: int | str | None = json.loads(self._native.animation())
+        return playing
 
     @property
     def device(self) -> str:
         """What answers: the Vulkan device's name, or "cpu reference"."""
         return self._native.device()
 
-    def info(self) -> dict:
+    def info(self) -> dict[str, Any]:
         """What `vkpick info` prints for the mesh."""
-        return json.loads(self._native.info())
+        return _json_object(self._native.info())
 
     def cast_rays(self, rays: Any, *, tmin: float = 0.0, tmax: float = float("inf"),
-                  hits: int | str | None = None, max_hits: int = 64, time: float = 0.0) -> dict:
+                  hits: int | str | None = None, max_hits: int = 64, time: float = 0.0) -> dict[str, np.ndarray]:
         """Nearest hits of rays of shape (..., 6): origin xyz, direction xyz (any float
         dtype; the direction need not be unit, t is in its units). A hit counts for
         tmin <= t <= tmax and t > 0. Returns numpy arrays of shape rays.shape[:-1] named as
@@ -261,7 +271,7 @@ class Scene:
         r = _float32(rays, "rays", 6)
         lead = r.shape[:-1]
         if hits is None:
-            text, tail = "", ()
+            text, tail = "", ()  # type: tuple[str, tuple[int, ...]]
         elif hits == "all":
             text, tail = "all", (int(max_hits),)
         elif isinstance(hits, (int, np.integer)) and not isinstance(hits, bool):
@@ -302,7 +312,7 @@ class Scene:
             .reshape(lead).astype(bool)
 
     def pick(self, camera: Camera, time: float, pixels: Any, *, hits: int | str | None = None,
-             max_hits: int = 64) -> list[dict]:
+             max_hits: int = 64) -> list[dict[str, Any]]:
         """The records `vkpick pick --format json` prints for the (N, 2) pixels (x, y;
         (0, 0) is the top-left) at ``time``. ``hits=K`` or ``hits="all"`` (with
         ``max_hits``) adds each record's "hits" list (and "truncated" for "all"), as
@@ -325,7 +335,7 @@ class Scene:
                                                          text, int(max_hits))]
 
     def select(self, *, rect: Any = None, polygon: Any = None, time: float = 0.0,
-               camera: Camera | None = None, through: bool = False, max_hits: int = 64) -> dict:
+               camera: Camera | None = None, through: bool = False, max_hits: int = 64) -> dict[str, Any]:
         """The object `vkpick select` prints for a pixel rectangle ``rect`` (x0, y0, x1, y1,
         inclusive integers) or a ``polygon`` (V, 2) of vertices in pixel coordinates (a
         pixel is in it when its centre is, by the even-odd rule; docs/conventions.md,
@@ -356,8 +366,8 @@ class Scene:
             if a.dtype.kind not in "fiu" or a.ndim != 2 or a.shape[1] != 2:
                 raise ValueError(f"polygon: expected shape (V, 2) of numbers, got {a.dtype} {a.shape}")
             p = np.ascontiguousarray(a, dtype=np.float64)
-        return json.loads(self._native.select(cam._json, float(time), r, p, bool(through),
-                                              int(max_hits)))
+        return _json_object(self._native.select(cam._json, float(time), r, p, bool(through),
+                                                int(max_hits)))
 
     def frame(self, camera: Camera, time: float) -> np.ndarray:
         """Every pixel's hit at ``time``: a (height, width) array of HIT_DTYPE, the same
@@ -366,7 +376,7 @@ class Scene:
         h, w, _ = raw.shape
         return raw.reshape(-1).view(HIT_DTYPE).reshape(h, w)
 
-    def render_frames(self, camera: Camera, out: str | os.PathLike, *, fps: float = DEFAULT_FPS,
+    def render_frames(self, camera: Camera, out: str | os.PathLike[str], *, fps: float = DEFAULT_FPS,
                       frames: Any = None, images: str = "") -> list[list[str]]:
         """Writes frames k (default: all) of the animation at ``fps`` (default 30, as
         `vkpick frames`) into the folder
@@ -381,7 +391,7 @@ class Scene:
             raise ValueError(f"frames: negative frame index {min(ks)}")
         return self._native.render_frames(cam._json, float(fps), ks, os.fspath(out), images)
 
-    def __reduce__(self):  # a Scene travels as its arguments (each process uploads its own)
+    def __reduce__(self) -> tuple[Any, ...]:  # a Scene travels as its arguments (each process uploads its own)
         if self._args is None:
             raise TypeError("a Scene made from arrays cannot be pickled; send the arrays")
         return (_rebuild_scene, self._args)
@@ -390,7 +400,14 @@ class Scene:
         return f"<vkpick.Scene {self._native.triangle_count()} triangles on {self.device!r}>"
 
 
-def _rebuild_scene(mesh, backend, accel, device, animation=None) -> Scene:
+def _json_object(text: str) -> dict[str, Any]:
+    """A JSON object of the native module's, as a dict."""
+    value: dict[str, Any] = json.loads(text)
+    return value
+
+
+def _rebuild_scene(mesh: str, backend: str, accel: str, device: str | int | None,
+                   animation: int | str | None = None) -> Scene:
     return Scene(mesh, backend=backend, accel=accel, device=device, animation=animation)
 
 
