@@ -144,6 +144,133 @@ def stop_nginx(proxy):
 needs_nginx = pytest.mark.skipif(not os.path.exists(NGINX), reason="nginx is not installed (scripts/setup installs it)")
 
 
+class Clients:
+    """The test's clients of nginx at `listen`: picks and casts whose answers are known,
+    each retried on 502/503 up to TRIES times (docs/service.md), counted in counts."""
+
+    def __init__(self, listen, picks, casts):
+        self.listen, self.picks, self.casts = listen, picks, casts
+        self.pixels = sorted(picks)
+        self.lock = threading.Lock()
+        self.counts = {"ok": 0, "lost": 0, "wrong": 0, "retried": 0}
+        self.wrongs = []
+        self.sent = 0
+        self.enough = threading.Event()
+
+    @staticmethod
+    def _call(conn, path, body):
+        try:
+            conn.request("POST", path, body=json.dumps(body), headers={"Content-Type": "application/json"})
+            resp = conn.getresponse()
+            return resp.status, resp.read()
+        except (OSError, http.client.HTTPException):
+            conn.close()
+            return None, b""
+
+    def one(self, conn, rng, rid):
+        """One pick or cast through nginx, retried on 502/503, counted."""
+        if rng.random() < 0.5:
+            chosen = [rng.choice(self.pixels) for _ in range(rng.randrange(1, 4))]
+            path, body = "/v1/pick", {"id": rid, "pixels": [list(p) for p in chosen]}
+            want = lambda r: r["hits"] == [self.picks[p] for p in chosen]  # noqa: E731
+        else:
+            ray, (t, prim) = rng.choice(self.casts)
+            path, body = "/v1/cast", {"id": rid, "rays": [ray]}
+            want = lambda r: cast_ok(r["hits"], (t, prim))  # noqa: E731
+        for attempt in range(1 + TRIES):
+            status, raw = self._call(conn, path, body)
+            if status is not None and status not in (502, 503):
+                break
+            with self.lock:
+                self.counts["retried"] += 1
+            time.sleep(0.05 * (attempt + 1))
+        with self.lock:
+            if status != 200:
+                self.counts["lost"] += 1
+                self.wrongs.append((rid, status, raw[:200]))
+                return
+            r = json.loads(raw)
+            if r["id"] == rid and want(r):
+                self.counts["ok"] += 1
+            else:
+                self.counts["wrong"] += 1
+                self.wrongs.append((rid, status, r))
+
+    def _client(self, c, count, tag):
+        rng = random.Random(f"{tag}{c}")
+        conn = http.client.HTTPConnection("127.0.0.1", self.listen, timeout=30)
+        i = 0
+        while (i < count) if count is not None else not self.enough.is_set():
+            with self.lock:
+                self.sent += 1
+            self.one(conn, rng, f"{tag}{c}-{i}")
+            i += 1
+        conn.close()
+
+    def start(self, count=None, tag=""):
+        """CLIENTS threads, each sending count requests (None: until enough is set)."""
+        threads = [threading.Thread(target=self._client, args=(c, count, tag)) for c in range(CLIENTS)]
+        for t in threads:
+            t.start()
+        return threads
+
+
+def served(rep):
+    """Picks and casts this replica has answered (its own info counters, which count every
+    request it parsed; nothing but nginx sends it picks or casts)."""
+    status, info, _ = rep.call("GET", "/v1/info", timeout=10)
+    assert status == 200, (status, info)
+    return info["counters"]["by_op"]["pick"] + info["counters"]["by_op"]["cast"]
+
+
+def load_with_a_kill(clients, replicas, ports, args, victim):
+    """TOTAL requests; the victim SIGKILLed a third of the way through and started again on
+    its port at two thirds. Returns the seconds the load took."""
+    start = time.monotonic()
+    threads = clients.start(count=TOTAL // CLIENTS)
+    killed = restarted = False
+    while any(t.is_alive() for t in threads):
+        with clients.lock:
+            n = clients.sent
+        if not killed and n >= TOTAL // 3:
+            replicas[victim].proc.send_signal(signal.SIGKILL)
+            replicas[victim].proc.wait(timeout=10)
+            killed = True
+        if killed and not restarted and n >= 2 * TOTAL // 3:
+            replicas[victim] = Replica(ports[victim], args)
+            restarted = True
+        time.sleep(0.002)
+    for t in threads:
+        t.join(timeout=60)
+    assert killed and restarted
+    return time.monotonic() - start
+
+
+def until_restarted_answers(clients, replica, elapsed):
+    """The clients go on until nginx has sent the restarted replica AFTER_RESTART picks and
+    casts (it takes it back FAIL_TIMEOUT after its last failure), or for as long as that may
+    take from this machine's measured speed: FAIL_TIMEOUT plus a second of nginx's timers,
+    then least_conn sends it about one request in REPLICAS; ten times the load's time per
+    request for those. Returns (its answers, requests sent, seconds, seconds allowed)."""
+    after_start = time.monotonic()
+    with clients.lock:
+        sent_before = clients.sent
+    threads = clients.start(tag="after-")
+    wait = FAIL_TIMEOUT + 1 + 10 * REPLICAS * AFTER_RESTART * elapsed / TOTAL
+    try:
+        while (answered := served(replica)) < AFTER_RESTART:
+            if time.monotonic() - after_start > wait or not any(t.is_alive() for t in threads):
+                break
+            time.sleep(0.02)
+    finally:
+        clients.enough.set()
+        for t in threads:
+            t.join(timeout=60)
+    with clients.lock:
+        extra = clients.sent - sent_before
+    return answered, extra, time.monotonic() - after_start, wait
+
+
 @needs_nginx
 def test_nginx_in_front_of_three_replicas_one_killed(vk, write, tmp_path):
     mesh, cam = write("square.obj", SQUARE_OBJ), write("cam.json", STATIC_CAMERA)
@@ -160,133 +287,18 @@ def test_nginx_in_front_of_three_replicas_one_killed(vk, write, tmp_path):
     replicas = [Replica(p, args) for p in ports]
     prefix = tmp_path / "nginx"
     proxy = start_nginx(prefix, listen, ports)
+    victim = 1
     try:
-        lock = threading.Lock()
-        counts = {"ok": 0, "lost": 0, "wrong": 0, "retried": 0}
-        wrongs = []
-        sent = [0]
-        killed, restarted, enough = threading.Event(), threading.Event(), threading.Event()
-
-        def call(conn, path, body):
-            try:
-                conn.request("POST", path, body=json.dumps(body), headers={"Content-Type": "application/json"})
-                resp = conn.getresponse()
-                return resp.status, resp.read()
-            except (OSError, http.client.HTTPException):
-                conn.close()
-                return None, b""
-
-        def one(conn, rng, rid):
-            """One pick or cast through nginx, retried on 502/503, counted in counts."""
-            if rng.random() < 0.5:
-                chosen = [rng.choice(pixels) for _ in range(rng.randrange(1, 4))]
-                path, body = "/v1/pick", {"id": rid, "pixels": [list(p) for p in chosen]}
-                want = lambda r: r["hits"] == [picks[p] for p in chosen]  # noqa: E731
-            else:
-                ray, (t, prim) = rng.choice(casts)
-                path, body = "/v1/cast", {"id": rid, "rays": [ray]}
-                want = lambda r: cast_ok(r["hits"], (t, prim))  # noqa: E731
-            for attempt in range(1 + TRIES):
-                status, raw = call(conn, path, body)
-                if status in (200,) or (status is not None and status not in (502, 503)):
-                    break
-                with lock:
-                    counts["retried"] += 1
-                time.sleep(0.05 * (attempt + 1))
-            with lock:
-                if status != 200:
-                    counts["lost"] += 1
-                    wrongs.append((rid, status, raw[:200]))
-                    return
-                r = json.loads(raw)
-                if r["id"] == rid and want(r):
-                    counts["ok"] += 1
-                else:
-                    counts["wrong"] += 1
-                    wrongs.append((rid, status, r))
-
-        def client(c):
-            rng = random.Random(c)
-            conn = http.client.HTTPConnection("127.0.0.1", listen, timeout=30)
-            for i in range(TOTAL // CLIENTS):
-                with lock:
-                    sent[0] += 1
-                one(conn, rng, f"{c}-{i}")
-            conn.close()
-
-        def client_after(c):
-            """After the load: on until the restarted replica has answered enough."""
-            rng = random.Random(100 + c)
-            conn = http.client.HTTPConnection("127.0.0.1", listen, timeout=30)
-            i = 0
-            while not enough.is_set():
-                with lock:
-                    sent[0] += 1
-                one(conn, rng, f"after-{c}-{i}")
-                i += 1
-            conn.close()
-
-        def served(rep):
-            """Picks and casts this replica has answered (its own info counters, which
-            count every request it parsed; nothing but nginx sends it picks or casts)."""
-            status, info, _ = rep.call("GET", "/v1/info", timeout=10)
-            assert status == 200, (status, info)
-            return info["counters"]["by_op"]["pick"] + info["counters"]["by_op"]["cast"]
-
-        start = time.monotonic()
-        threads = [threading.Thread(target=client, args=(c,)) for c in range(CLIENTS)]
-        for t in threads:
-            t.start()
-        victim = 1
-        while any(t.is_alive() for t in threads):
-            with lock:
-                n = sent[0]
-            if not killed.is_set() and n >= TOTAL // 3:
-                replicas[victim].proc.send_signal(signal.SIGKILL)
-                replicas[victim].proc.wait(timeout=10)
-                killed.set()
-            if killed.is_set() and not restarted.is_set() and n >= 2 * TOTAL // 3:
-                replicas[victim] = Replica(ports[victim], args)
-                restarted.set()
-            time.sleep(0.002)
-        for t in threads:
-            t.join(timeout=60)
-        elapsed = time.monotonic() - start
-        assert killed.is_set() and restarted.is_set()
-        assert counts["lost"] == 0 and counts["wrong"] == 0, wrongs[:5]
+        clients = Clients(listen, picks, casts)
+        counts = clients.counts
+        elapsed = load_with_a_kill(clients, replicas, ports, args, victim)
+        assert counts["lost"] == 0 and counts["wrong"] == 0, clients.wrongs[:5]
         assert counts["ok"] == TOTAL
-        ok_in_load = counts["ok"]
         in_load = served(replicas[victim])
-
-        # After the load: the clients go on until nginx has sent the restarted replica
-        # AFTER_RESTART picks and casts (it takes it back FAIL_TIMEOUT after its last failure).
-        after_start = time.monotonic()
-        with lock:
-            sent_before = sent[0]
-        threads = [threading.Thread(target=client_after, args=(c,)) for c in range(CLIENTS)]
-        for t in threads:
-            t.start()
-        # How long that may take, from this machine's measured speed: nginx takes the
-        # replica back FAIL_TIMEOUT after its last failure (plus a second of its timers),
-        # then least_conn sends it about one request in REPLICAS; ten times the time the
-        # load took per request for those.
-        per_request = elapsed / TOTAL
-        wait = FAIL_TIMEOUT + 1 + 10 * REPLICAS * AFTER_RESTART * per_request
-        try:
-            while (n_victim := served(replicas[victim])) < AFTER_RESTART:
-                if time.monotonic() - after_start > wait or not any(t.is_alive() for t in threads):
-                    break
-                time.sleep(0.02)
-        finally:
-            enough.set()
-            for t in threads:
-                t.join(timeout=60)
-        after = time.monotonic() - after_start
-        with lock:
-            extra = sent[0] - sent_before
-        print(f"\nnginx: {TOTAL} requests in {elapsed:.1f} s: {ok_in_load} correct, lost {counts['lost']}, "
-              f"wrong {counts['wrong']}, retried {counts['retried']}; then the restarted replica answered "
-              f"{n_victim} through nginx ({in_load} during the load) after {extra} more requests in {after:.1f} s")
+        n_victim, extra, after, wait = until_restarted_answers(clients, replicas[victim], elapsed)
+        print(f"\nnginx: {TOTAL} requests in {elapsed:.1f} s: lost {counts['lost']}, wrong {counts['wrong']}, "
+              f"retried {counts['retried']}; then the restarted replica answered {n_victim} through nginx "
+              f"({in_load} during the load) after {extra} more requests in {after:.1f} s")
         log = (prefix / "error.log").read_text()
         victim_at = f"127.0.0.1:{ports[victim]}"
         upstream_failures = [l for l in log.splitlines() if victim_at in l and re.search(
@@ -298,13 +310,12 @@ def test_nginx_in_front_of_three_replicas_one_killed(vk, write, tmp_path):
         # client request went on to another replica, which answered.
         assert upstream_failures, f"nginx never failed to reach {victim_at}; its error log ends:\n{log[-2000:]}"
         assert absorbed, f"no request was retried from {victim_at} on another replica"
-        assert counts["lost"] == 0 and counts["wrong"] == 0, wrongs[:5]
-        assert ok_in_load == TOTAL and counts["ok"] == TOTAL + extra
+        assert counts["lost"] == 0 and counts["wrong"] == 0, clients.wrongs[:5]
+        assert counts["ok"] == TOTAL + extra
         assert n_victim >= AFTER_RESTART, (
             f"the restarted replica answered only {n_victim} of {AFTER_RESTART} picks and casts through nginx "
             f"in {after:.1f} s after the load (allowed {wait:.1f} s; {extra} requests sent; "
-            f"fail_timeout={FAIL_TIMEOUT}s): nginx did not "
-            f"take it back; its error log ends:\n{log[-2000:]}")
+            f"fail_timeout={FAIL_TIMEOUT}s): nginx did not take it back; its error log ends:\n{log[-2000:]}")
         # The restarted replica serves again, directly too.
         status, h, _ = replicas[victim].call("GET", "/v1/health")
         assert status == 200 and h["status"] == "ok", h
