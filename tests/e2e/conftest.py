@@ -2,6 +2,7 @@
 import json
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
 
@@ -60,8 +61,10 @@ class Result:
 
 # LeakSanitizer's own tracer occasionally dies stopping the threads of a process (lavapipe
 # has many) and reports "LeakSanitizer has encountered a fatal error": the leak check did
-# not run, nothing was found. Under the sanitizers such a run is made once more; a leak
-# report ("detected memory leaks") or any other failure is never retried.
+# not run, nothing was found. Under the sanitizers such a run is made once more, from the
+# same start (what its --out made is removed first: `frames` refuses a folder that already
+# holds frames); a leak report ("detected memory leaks") or any other failure is never
+# retried.
 LSAN_TRACER_FAILED = "LeakSanitizer has encountered a fatal error"
 
 
@@ -69,7 +72,12 @@ def run(*args, env=None, timeout=300, check_validation=True):
     full_env = dict(os.environ)
     if env:
         full_env.update(env)
+    outs = [pathlib.Path(args[i + 1]) for i, a in enumerate(args[:-1]) if str(a) == "--out"]
+    made = [p for p in outs if not p.exists()]
     for attempt in range(2):
+        if attempt:
+            for p in made:
+                shutil.rmtree(p) if p.is_dir() else p.unlink(missing_ok=True)
         proc = subprocess.run([VKPICK, *map(str, args)], capture_output=True, text=True,
                               env=full_env, timeout=timeout, stdin=subprocess.DEVNULL)
         if not (SANITIZED and attempt == 0 and proc.returncode != 0 and LSAN_TRACER_FAILED in proc.stderr
