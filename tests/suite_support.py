@@ -11,6 +11,9 @@ import subprocess
 import pytest
 
 IN_CI = os.environ.get("CI") == "true"
+# Set by scripts/sanitize: the run against the sanitized host (tests/e2e/conftest.py says
+# what it leaves out).
+SANITIZED = os.environ.get("VKPICK_SANITIZED") == "1"
 
 
 @pytest.hookimpl(hookwrapper=True)

@@ -9,12 +9,12 @@ import sys
 import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
-from suite_support import (IN_CI, own_cache, pytest_runtest_makereport,  # noqa: E402,F401
+from suite_support import (IN_CI, SANITIZED, own_cache, pytest_runtest_makereport,  # noqa: E402,F401
                            session_cache, shared_meshes, warm_driver_cache)
 
-# Set by scripts/sanitize: ASan's shadow memory and quarantine inflate the resident set, so
-# the memory-bound assertions hold only for the normal build (the main ctest run checks them).
-SANITIZED = os.environ.get("VKPICK_SANITIZED") == "1"
+# SANITIZED (suite_support): ASan's shadow memory and quarantine inflate the resident set,
+# so the memory-bound assertions hold only for the normal build (the main ctest run checks
+# them).
 
 # Left out of the sanitized run (scripts/sanitize), where they took a good part of its time;
 # they run in the main ctest. The 8K frame checks a memory bound that only the main run

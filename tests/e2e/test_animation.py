@@ -19,7 +19,12 @@ import struct
 import numpy as np
 import pytest
 
-BACKENDS = [("--accel", "bvh"), ("--accel", "brute"), ("--backend", "cpu")]
+from suite_support import SANITIZED
+
+# Under the sanitizers (scripts/sanitize) without brute force: its host side is the BVH's
+# (the same engine client with another --accel), and the engine is the same library in both
+# builds; the main run compares all three.
+BACKENDS = [("--accel", "bvh"), ("--backend", "cpu")] + ([] if SANITIZED else [("--accel", "brute")])
 
 
 # ---- writing glTF ---------------------------------------------------------------------
