@@ -379,11 +379,11 @@ class Scene:
     def render_frames(self, camera: Camera, out: str | os.PathLike[str], *, fps: float = DEFAULT_FPS,
                       frames: Any = None, images: str = "") -> list[list[str]]:
         """Writes frames k (default: all) of the animation at ``fps`` (default 30, as
-        `vkpick frames`) into the folder
-        ``out`` exactly as `vkpick frames` names and writes them (frame_KKKKK.npy, and the
-        pictures listed in ``images``, e.g. "ids,depth"); no manifest. Returns each frame's
-        file names. A moving scene seen by a static camera has frames for as long as its
-        animation lasts, as in `vkpick frames`."""
+        `vkpick frames`) into the folder ``out`` exactly as `vkpick frames` names and
+        writes them (frame_KKKKK.npy, and the pictures listed in ``images``, e.g.
+        "ids,depth"); no manifest. Returns each frame's file names. A moving scene seen by
+        a static camera has frames for as long as its animation lasts, as in `vkpick
+        frames`."""
         cam = _camera(camera)
         ks = (range(self._native.frame_count(cam._json, float(fps))) if frames is None else frames)
         ks = [int(k) for k in ks]
