@@ -52,24 +52,18 @@ pub struct BvhStats {
 /// The scene's BVH on the device.
 pub struct Bvh {
     stats: BvhStats,
-    /// The scene fields of every dispatch's push constants.
-    scene: BvhDispatch,
     tri_count: u32,
     /// The scene box for answering arbitrary rays that miss it on the host (None when
     /// VKPICK_CULL=never or the scene is empty).
     cull: Option<RayCull>,
-    max_iterations: u32,
-    /// Rays cast again by brute force so far (traversal ran out of iterations).
-    retried: u64,
     // Field order is drop order: the sets and views go before the buffers they name.
     /// Screen-tile bins for frames (None: too many triangles to keep their boxes).
     tiles: Option<Tiles>,
-    descriptors: DescriptorPool,
+    traversed: Traversed,
     _node_view: TexelView,
     _tri_view: TexelView,
     nodes: Buffer,
     tris: Buffer,
-    pipeline: Arc<Pipeline>,
 }
 
 impl Bvh {
@@ -129,46 +123,22 @@ impl Bvh {
         } else {
             None
         };
+        let scene = BvhDispatch::scene(&bvh.scene_box, bvh.scene_extent, bvh.root_amp);
         Ok(Bvh {
             stats,
-            scene: BvhDispatch {
-                scene_extent: bvh.scene_extent,
-                root_amp: bvh.root_amp,
-                scene_lo_x: bvh.scene_box.lo[0],
-                scene_lo_y: bvh.scene_box.lo[1],
-                scene_lo_z: bvh.scene_box.lo[2],
-                scene_hi_x: bvh.scene_box.hi[0],
-                scene_hi_y: bvh.scene_box.hi[1],
-                scene_hi_z: bvh.scene_box.hi[2],
-                ..BvhDispatch::default()
-            },
             tri_count: bvh.triangle_count() as u32,
             cull: if cull::enabled_from_env()? {
                 RayCull::new(&bvh.scene_box, bvh.scene_extent, bvh.root_amp)
             } else {
                 None
             },
-            max_iterations: BVH_MAX_ITERATIONS,
-            retried: 0,
             tiles,
-            descriptors,
+            traversed: Traversed::new(pipeline, descriptors, scene),
             _node_view: node_view,
             _tri_view: tri_view,
             nodes,
             tris,
-            pipeline: pipeline.clone(),
         })
-    }
-
-    /// [`recast`] with this scene's push constants.
-    fn recast(
-        &self,
-        batch: &mut Batch,
-        loaded: &Loaded<'_>,
-        out: &mut [Hit],
-        cast: impl FnOnce(&mut Batch, BvhDispatch, &mut [Hit]) -> Result<()>,
-    ) -> Result<usize> {
-        recast(&self.scene, batch, loaded, out, cast)
     }
 
     /// Casts the HIT_RETRY rays of a batch (the traversal gave up on them) again by brute
@@ -178,105 +148,129 @@ impl Bvh {
             base: 0,
             count: self.tri_count,
         }];
-        let retried = self.recast(batch, loaded, out, |batch, push, results| {
-            if self.tri_count == 0 {
-                return Ok(());
-            }
-            brute::cast_chunks(
-                batch,
-                &self.pipeline,
-                &windows,
-                &self.descriptors.sets,
-                push,
-            )?;
-            batch.read_hits(results)
+        let tri_count = self.tri_count;
+        self.traversed
+            .retry(batch, loaded, out, |traversed, batch, push, results| {
+                if tri_count == 0 {
+                    return Ok(());
+                }
+                brute::cast_chunks(
+                    batch,
+                    &traversed.pipeline,
+                    &windows,
+                    &traversed.descriptors.sets,
+                    push,
+                )?;
+                batch.read_hits(results)
+            })
+    }
+}
+
+/// What a traversed scene (a BVH scene or an instanced scene) casts with: the scene fields
+/// of its push constants, its iteration cap, its pipeline and descriptor set; and how many
+/// rays it cast again by brute force.
+pub(super) struct Traversed {
+    /// The scene fields of every dispatch's push constants.
+    pub scene: BvhDispatch,
+    pub max_iterations: u32,
+    /// Rays cast again by brute force so far (traversal ran out of iterations).
+    pub retried: u64,
+    // Field order is drop order: the sets go before the pipeline whose layout they follow.
+    pub descriptors: DescriptorPool,
+    pub pipeline: Arc<Pipeline>,
+}
+
+impl Traversed {
+    /// `descriptors`: one set, written with the scene's bindings.
+    pub fn new(
+        pipeline: &Arc<Pipeline>,
+        descriptors: DescriptorPool,
+        scene: BvhDispatch,
+    ) -> Traversed {
+        Traversed {
+            scene,
+            max_iterations: BVH_MAX_ITERATIONS,
+            retried: 0,
+            descriptors,
+            pipeline: pipeline.clone(),
+        }
+    }
+
+    pub fn set(&self) -> vk::DescriptorSet {
+        self.descriptors.sets[0]
+    }
+
+    pub fn set_max_iterations(&mut self, n: u32) {
+        self.max_iterations = n.clamp(1, BVH_MAX_ITERATIONS);
+    }
+
+    /// Casts a batch into `out` through the bins when `bins` is given (prepared for the
+    /// batch; see [`Traversed::cast_through_bins`]), else through the traversal alone.
+    /// Rays the traversal gives up on are left as HIT_RETRY, for the scene's own retry.
+    pub fn cast(
+        &self,
+        bins: Option<&Tiles>,
+        batch: &mut Batch,
+        loaded: &Loaded<'_>,
+        out: &mut [Hit],
+    ) -> Result<()> {
+        if let Some(tiles) = bins {
+            return self.cast_through_bins(tiles, batch, loaded, out);
+        }
+        let (push, groups) = traversal(&self.scene, self.max_iterations, loaded);
+        batch
+            .submitter
+            .submit_dispatch(&self.pipeline, self.set(), &push, groups)?;
+        // (A hits query writes whole records.)
+        if matches!(loaded.query, Query::Hits(_)) {
+            batch.read_hits(out)
+        } else {
+            batch.read_hits_map(out, miss_record)
+        }
+    }
+
+    /// Casts a batch through the bins `tiles` (prepared for it) into `out`, and the rays of
+    /// tiles over their cap (HIT_RETRY from there) through the traversal. Rays the
+    /// traversal then gives up on are left as HIT_RETRY.
+    fn cast_through_bins(
+        &self,
+        tiles: &Tiles,
+        batch: &mut Batch,
+        loaded: &Loaded<'_>,
+        out: &mut [Hit],
+    ) -> Result<()> {
+        tiles.cast(batch, loaded, &self.scene)?;
+        batch.read_hits_map(out, miss_record)?;
+        recast(&self.scene, batch, loaded, out, |batch, push, results| {
+            let push = BvhDispatch {
+                max_iterations: self.max_iterations,
+                ..push
+            };
+            let groups = [push.count.div_ceil(GROUP), 1];
+            batch
+                .submitter
+                .submit_dispatch(&self.pipeline, self.set(), &push, groups)?;
+            batch.read_hits_map(results, miss_record)
+        })?;
+        Ok(())
+    }
+
+    /// [`recast`]s the HIT_RETRY rays of a batch through `cast` (given this traversal, for
+    /// its pipeline and set) and counts them in `retried`.
+    pub fn retry(
+        &mut self,
+        batch: &mut Batch,
+        loaded: &Loaded<'_>,
+        out: &mut [Hit],
+        cast: impl FnOnce(&Traversed, &mut Batch, BvhDispatch, &mut [Hit]) -> Result<()>,
+    ) -> Result<()> {
+        let this = &*self;
+        let retried = recast(&this.scene, batch, loaded, out, |batch, push, results| {
+            cast(this, batch, push, results)
         })?;
         self.retried += retried as u64;
         Ok(())
     }
-}
-
-/// A scene's traversal, as a dispatch needs it: the scene fields of its push constants,
-/// its iteration cap, its pipeline and descriptor set (a BVH scene's or an instanced
-/// scene's).
-pub(super) struct Traversal<'a> {
-    pub scene: &'a BvhDispatch,
-    pub max_iterations: u32,
-    pub pipeline: &'a Pipeline,
-    pub set: vk::DescriptorSet,
-}
-
-impl<'a> Traversal<'a> {
-    pub fn new(
-        scene: &'a BvhDispatch,
-        max_iterations: u32,
-        pipeline: &'a Pipeline,
-        set: vk::DescriptorSet,
-    ) -> Traversal<'a> {
-        Traversal {
-            scene,
-            max_iterations,
-            pipeline,
-            set,
-        }
-    }
-}
-
-/// Casts a batch into `out` through the bins when `bins` is given (prepared for the batch;
-/// see [`cast_through_bins`]), else through `traversal` alone. Rays the traversal gives up
-/// on are left as HIT_RETRY, for the scene's own brute-force retry.
-pub(super) fn cast_traversal(
-    bins: Option<&Tiles>,
-    traversal: Traversal<'_>,
-    batch: &mut Batch,
-    loaded: &Loaded<'_>,
-    out: &mut [Hit],
-) -> Result<()> {
-    if let Some(tiles) = bins {
-        return cast_through_bins(tiles, traversal, batch, loaded, out);
-    }
-    let (push, groups) = self::traversal(traversal.scene, traversal.max_iterations, loaded);
-    batch
-        .submitter
-        .submit_dispatch(traversal.pipeline, traversal.set, &push, groups)?;
-    // (A hits query writes whole records.)
-    if matches!(loaded.query, Query::Hits(_)) {
-        batch.read_hits(out)
-    } else {
-        batch.read_hits_map(out, miss_record)
-    }
-}
-
-/// Casts a batch through the bins `tiles` (prepared for it) into `out`, and the rays of
-/// tiles over their cap (HIT_RETRY from there) through `traversal`. Rays the traversal
-/// then gives up on are left as HIT_RETRY.
-fn cast_through_bins(
-    tiles: &Tiles,
-    traversal: Traversal<'_>,
-    batch: &mut Batch,
-    loaded: &Loaded<'_>,
-    out: &mut [Hit],
-) -> Result<()> {
-    let Traversal {
-        scene,
-        max_iterations,
-        pipeline,
-        set,
-    } = traversal;
-    tiles.cast(batch, loaded, scene)?;
-    batch.read_hits_map(out, miss_record)?;
-    recast(scene, batch, loaded, out, |batch, push, results| {
-        let push = BvhDispatch {
-            max_iterations,
-            ..push
-        };
-        let groups = [push.count.div_ceil(GROUP), 1];
-        batch
-            .submitter
-            .submit_dispatch(pipeline, set, &push, groups)?;
-        batch.read_hits_map(results, miss_record)
-    })?;
-    Ok(())
 }
 
 /// The traversal's push constants and workgroup grid for a loaded batch.
@@ -372,9 +366,7 @@ impl Acceleration for Bvh {
     ) -> Result<()> {
         let binned = Tiles::take(self.tiles.as_mut(), batch, loaded)?;
         let bins = self.tiles.as_ref().filter(|_| binned);
-        let set = self.descriptors.sets[0];
-        let traversal = Traversal::new(&self.scene, self.max_iterations, &self.pipeline, set);
-        cast_traversal(bins, traversal, batch, loaded, out)?;
+        self.traversed.cast(bins, batch, loaded, out)?;
         self.retry(batch, loaded, out)
     }
 
@@ -384,7 +376,7 @@ impl Acceleration for Bvh {
             triangles,
             device_bytes: self.stats.device_bytes,
             bvh: Some(self.stats.clone()),
-            retried_rays: self.retried,
+            retried_rays: self.traversed.retried,
             tile_frames: self.tiles.as_ref().map_or(0, |t| t.frames),
             staged: self.nodes.staged() || self.tris.staged(),
             non_coherent: false,
@@ -394,7 +386,7 @@ impl Acceleration for Bvh {
     }
 
     fn set_max_iterations(&mut self, n: u32) {
-        self.max_iterations = n.clamp(1, BVH_MAX_ITERATIONS);
+        self.traversed.set_max_iterations(n);
     }
 
     fn set_tile_mode(&mut self, mode: TileMode) {

@@ -25,13 +25,13 @@ use std::time::Instant;
 use ash::vk;
 
 use super::brute::{self, Brute, Window};
-use super::bvh::{cast_traversal, recast, Traversal};
+use super::bvh::Traversed;
 use super::tiles::{self, TileMode, TileScene, Tiles};
 use super::{texel_write, Accel, Acceleration, BvhStats, SceneStats, Shader, TexelView, TEXEL};
 use crate::batch::{Batch, Loaded};
 use crate::bvh::gpu::{
     BvhDispatch, BVH_BINDING_INSTANCES, BVH_BINDING_NODES, BVH_BINDING_TOP, BVH_BINDING_TRIANGLES,
-    BVH_MAX_ITERATIONS, INST_TEXELS,
+    INST_TEXELS,
 };
 use crate::bvh::layout::triangle_texels;
 use crate::bvh::top::TopLevel;
@@ -427,21 +427,17 @@ pub struct Instanced {
     meshes: Vec<MeshRecord>,
     instances: Vec<MeshInstance>,
     top: TopLevel,
-    /// The scene fields of every dispatch's push constants (the top level's box).
-    scene: BvhDispatch,
-    max_iterations: u32,
-    retried: u64,
     stats: BvhStats,
     exhaustive: u64,
     // Field order is drop order: the sets and views go before the buffers they name.
     world: Option<WorldTiles>,
-    descriptors: DescriptorPool,
+    /// The traversal's push constants carry the top level's box.
+    traversed: Traversed,
     _views: [TexelView; 4],
     table: Buffer,
     top_nodes: Buffer,
     nodes: Buffer,
     tris: Buffer,
-    pipeline: Arc<Pipeline>,
 }
 
 impl Instanced {
@@ -481,19 +477,15 @@ impl Instanced {
             meshes: bottom.records,
             instances: instances.to_vec(),
             top,
-            scene: BvhDispatch::default(),
-            max_iterations: BVH_MAX_ITERATIONS,
-            retried: 0,
             stats,
             exhaustive: 0,
             world,
-            descriptors,
+            traversed: Traversed::new(pipeline, descriptors, BvhDispatch::default()),
             _views: up.views,
             table: up.table,
             top_nodes: up.top_nodes,
             nodes: up.nodes,
             tris: up.tris,
-            pipeline: pipeline.clone(),
         };
         scene.write(&placements)?;
         Ok(scene)
@@ -519,18 +511,8 @@ impl Instanced {
         }
         self.table.write(0, &table)?;
         self.top_nodes.write(0, &self.top.nodes)?;
-        let b = &self.top.scene_box;
-        self.scene = BvhDispatch {
-            scene_extent: self.top.extent,
-            root_amp: self.top.root_amp,
-            scene_lo_x: b.lo[0],
-            scene_lo_y: b.lo[1],
-            scene_lo_z: b.lo[2],
-            scene_hi_x: b.hi[0],
-            scene_hi_y: b.hi[1],
-            scene_hi_z: b.hi[2],
-            ..BvhDispatch::default()
-        };
+        self.traversed.scene =
+            BvhDispatch::scene(&self.top.scene_box, self.top.extent, self.top.root_amp);
         self.exhaustive = placements.iter().filter(|p| p.exhaustive()).count() as u64;
         Ok(())
     }
@@ -546,46 +528,39 @@ impl Instanced {
             windows.push(Window { base, count });
             base += count;
         }
-        let set = self.descriptors.sets[0];
-        let (pipeline, meshes, instances, order) = (
-            &self.pipeline,
-            &self.meshes,
-            &self.instances,
-            &self.top.order,
-        );
-        let retried = recast(&self.scene, batch, loaded, out, |batch, push, results| {
-            let plan = brute::plan_batch(
-                push.count,
-                &windows,
-                brute::chunk_for(batch.limits.chunk_triangles, push.query, push.slots),
-                batch.limits.tests_per_submission,
-            );
-            let groups = [push.count.div_ceil(WORKGROUP_SIZE), 1];
-            for submission in &plan {
-                batch.submitter.submit_and_wait(|rec| {
-                    rec.bind(pipeline, set);
-                    for chunk in submission {
-                        let k = chunk.window;
-                        let mesh = &meshes[instances[order[k] as usize].mesh as usize];
-                        let local = chunk.tri_begin - windows[k].base;
-                        let push = BvhDispatch {
-                            brute: 1,
-                            tri_begin: mesh.tri_base + local,
-                            tri_end: mesh.tri_base + local + (chunk.tri_end - chunk.tri_begin),
-                            init: u32::from(chunk.init),
-                            tri_base: 0,
-                            instance: k as u32,
-                            ..push
-                        };
-                        rec.dispatch(&push, groups);
-                    }
-                    Ok(())
-                })?;
-            }
-            batch.read_hits(results)
-        })?;
-        self.retried += retried as u64;
-        Ok(())
+        let (meshes, instances, order) = (&self.meshes, &self.instances, &self.top.order);
+        self.traversed
+            .retry(batch, loaded, out, |traversed, batch, push, results| {
+                let plan = brute::plan_batch(
+                    push.count,
+                    &windows,
+                    brute::chunk_for(batch.limits.chunk_triangles, push.query, push.slots),
+                    batch.limits.tests_per_submission,
+                );
+                let groups = [push.count.div_ceil(WORKGROUP_SIZE), 1];
+                for submission in &plan {
+                    batch.submitter.submit_and_wait(|rec| {
+                        rec.bind(&traversed.pipeline, traversed.set());
+                        for chunk in submission {
+                            let k = chunk.window;
+                            let mesh = &meshes[instances[order[k] as usize].mesh as usize];
+                            let local = chunk.tri_begin - windows[k].base;
+                            let push = BvhDispatch {
+                                brute: 1,
+                                tri_begin: mesh.tri_base + local,
+                                tri_end: mesh.tri_base + local + (chunk.tri_end - chunk.tri_begin),
+                                init: u32::from(chunk.init),
+                                tri_base: 0,
+                                instance: k as u32,
+                                ..push
+                            };
+                            rec.dispatch(&push, groups);
+                        }
+                        Ok(())
+                    })?;
+                }
+                batch.read_hits(results)
+            })
     }
 }
 
@@ -605,9 +580,7 @@ impl Acceleration for Instanced {
             .as_ref()
             .filter(|_| binned)
             .map(|w| &w.made.as_ref().expect("the soup was made").tiles);
-        let set = self.descriptors.sets[0];
-        let traversal = Traversal::new(&self.scene, self.max_iterations, &self.pipeline, set);
-        cast_traversal(bins, traversal, batch, loaded, out)?;
+        self.traversed.cast(bins, batch, loaded, out)?;
         self.retry(batch, loaded, out)
     }
 
@@ -623,7 +596,7 @@ impl Acceleration for Instanced {
             triangles,
             device_bytes: stats.device_bytes,
             bvh: Some(stats),
-            retried_rays: self.retried,
+            retried_rays: self.traversed.retried,
             tile_frames: self.world.as_ref().map_or(0, WorldTiles::frames),
             staged: self.nodes.staged() || self.tris.staged(),
             non_coherent: false,
@@ -633,7 +606,7 @@ impl Acceleration for Instanced {
     }
 
     fn set_max_iterations(&mut self, n: u32) {
-        self.max_iterations = n.clamp(1, BVH_MAX_ITERATIONS);
+        self.traversed.set_max_iterations(n);
     }
 
     fn set_instance_transforms(&mut self, _batch: &mut Batch, worlds: &[[f64; 12]]) -> Result<()> {

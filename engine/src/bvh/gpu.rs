@@ -18,3 +18,22 @@ const _: () = {
     assert!(3 * ((BVH_MAX_DEPTH2 - 1) / 2 + 1) <= BVH_STACK_SIZE);
     assert!(BVH_MAX_LEAF <= 1 << (31 - BVH_LEAF_COUNT_SHIFT));
 };
+
+impl BvhDispatch {
+    /// The scene fields of a traversal's push constants (the rest zero): the box of the
+    /// root, its largest |coordinate| `extent` and the root's error amplitude `root_amp`.
+    pub fn scene(scene_box: &super::Aabb, extent: f32, root_amp: f32) -> BvhDispatch {
+        let (lo, hi) = (scene_box.lo, scene_box.hi);
+        BvhDispatch {
+            scene_extent: extent,
+            root_amp,
+            scene_lo_x: lo[0],
+            scene_lo_y: lo[1],
+            scene_lo_z: lo[2],
+            scene_hi_x: hi[0],
+            scene_hi_y: hi[1],
+            scene_hi_z: hi[2],
+            ..BvhDispatch::default()
+        }
+    }
+}
