@@ -20,6 +20,9 @@ mod query;
 #[path = "../tests/common/rng.rs"]
 #[allow(dead_code)] // the integration tests use all of it
 mod test_rng;
+#[cfg(test)]
+#[path = "../tests/common/view.rs"]
+mod test_view;
 mod vulkan;
 
 use std::sync::{Arc, Mutex, MutexGuard};

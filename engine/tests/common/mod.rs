@@ -8,8 +8,10 @@ use std::ops::Deref;
 use vkpick_engine::{Context, ContextDesc, Hit, Limits, Query, Ray, Scene, Triangle, View};
 
 mod rng;
+mod view;
 #[allow(unused_imports)] // as dead_code above: not every test takes it
 pub use rng::Rng;
+use view::axis_view;
 
 /// A context for one test. Dropping it destroys the device (once the test's scenes are
 /// gone) and fails the test if validation reported anything in this process, teardown
@@ -168,15 +170,7 @@ pub fn assert_any(any: &[Hit], nearest: &[Hit], what: &str) {
 
 /// Eye at the origin looking along -z, frustum [-1, 1]^2 on the near plane n = 1, far 100.
 pub fn simple_view(w: u32, h: u32) -> View {
-    View {
-        eye: [0.0, 0.0, 0.0, 0.0],
-        x: [1.0, 0.0, 0.0, 0.0],
-        y: [0.0, 1.0, 0.0, 0.0],
-        z: [0.0, 0.0, 1.0, 0.0],
-        frustum: [-1.0, 1.0, -1.0, 1.0],
-        depth: [1.0, 100.0, 0.0, 0.0],
-        size: [w, h, 0, 0],
-    }
+    axis_view([0.0; 3], [-1.0, 1.0, -1.0, 1.0], w, h)
 }
 
 pub fn close(actual: f32, expected: f64, what: &str) {

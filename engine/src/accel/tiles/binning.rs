@@ -445,15 +445,7 @@ mod tests {
     const TILE8: BinShape = BinShape::TILE;
 
     fn view(w: u32, h: u32) -> View {
-        View {
-            eye: [0.0, 0.0, 5.0, 0.0],
-            x: [1.0, 0.0, 0.0, 0.0],
-            y: [0.0, 1.0, 0.0, 0.0],
-            z: [0.0, 0.0, 1.0, 0.0],
-            frustum: [-1.0, 1.0, -0.75, 0.75],
-            depth: [1.0, 100.0, 0.0, 0.0],
-            size: [w, h, 0, 0],
-        }
+        crate::test_view::axis_view([0.0, 0.0, 5.0], [-1.0, 1.0, -0.75, 0.75], w, h)
     }
 
     fn scene(tris: &[[[f32; 3]; 3]]) -> TileScene {
