@@ -40,7 +40,6 @@ fn single_triangle_hit_and_misses() {
     );
     assert_eq!(hits[6], unit_tri_hit(0));
     assert!(hits[1].t.is_infinite() && hits[1].t > 0.0);
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -68,7 +67,6 @@ fn zero_area_triangles_are_never_hit_and_ties_go_to_the_lowest_index() {
             "{accel:?}"
         );
     }
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -81,7 +79,6 @@ fn a_brute_force_scene_of_only_zero_area_triangles_holds_nothing_and_misses() {
         .unwrap();
     assert_eq!(scene.stats().unwrap().device_bytes, 0);
     assert_eq!(cast_rays(&scene, &[down_z(0.0, 0.0)]), [miss()]);
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -103,7 +100,6 @@ fn nearest_of_several() {
             "{accel:?}"
         );
     }
-    assert_no_validation_messages(&ctx);
 }
 
 /// A big triangle at z = -5 seen through simple_view's 2x2 viewport.
@@ -159,7 +155,6 @@ fn pixels_through_a_view_match_hand_computed_rays() {
         close(h.a, f64::from(r.a), &format!("ray {i} a"));
         close(h.b, f64::from(r.b), &format!("ray {i} b"));
     }
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -194,7 +189,6 @@ fn pixel_depth_range_is_eye_depth() {
             b: 0.5
         }
     );
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -232,7 +226,6 @@ fn frame_mode_equals_pixel_mode() {
             .unwrap();
         assert_eq!(&all[3..33], &frame[..], "{accel:?}");
     }
-    assert_no_validation_messages(&ctx);
 }
 
 /// 70,001 triangles of which only the last lies on the rays' paths: a shader loop that
@@ -282,7 +275,6 @@ fn only_the_last_of_70001_triangles_is_hit() {
         let rays = grid_rays(64);
         check_last_triangle_hits(&rays, &cast_rays(&scene, &rays), 70_000);
     }
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -305,7 +297,6 @@ fn last_triangle_with_more_rays_than_a_batch_and_several_windows() {
     let scene = ctx.create_scene(&tris, Accel::Brute).unwrap();
     let rays = grid_rays(100);
     check_last_triangle_hits(&rays, &cast_rays(&scene, &rays), 45_000);
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -329,7 +320,6 @@ fn more_rays_than_one_default_batch() {
             close(h.b, b, &format!("ray {i} b"));
         }
     }
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -382,7 +372,6 @@ fn invalid_arguments_are_reported() {
     // The scene still works after refused calls.
     let hits = cast_rays(&scene, &[down_z(0.0, 0.0)]);
     assert_eq!(hits[0].prim, 0);
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -403,7 +392,6 @@ fn empty_casts_are_fine() {
     scene
         .query_frame(Query::Nearest, &simple_view(2, 2), 4, &mut [])
         .unwrap();
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -450,5 +438,4 @@ fn a_wait_that_runs_out_is_a_timeout_and_the_scene_still_drops_cleanly() {
         );
         drop(scene);
     }
-    assert_no_validation_messages(&ctx);
 }

@@ -27,7 +27,6 @@ fn soups_over_many_magnitudes_agree_pixel_for_pixel() {
             &format!("scale {scale}"),
         );
     }
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -67,7 +66,6 @@ fn arbitrary_rays_agree_including_axis_parallel_ones() {
         ));
     }
     assert_same(&cast_rays(&bvh, &rays), &cast_rays(&brute, &rays), "rays");
-    assert_no_validation_messages(&ctx);
 }
 
 /// The vertices of hittable triangles with the least and the greatest coordinate on each
@@ -130,7 +128,6 @@ fn rays_grazing_the_scene_box_agree() {
         "some rays at the extreme vertices must hit"
     );
     assert_same(&bvh_hits, &cast_rays(&brute, &rays), "grazing rays");
-    assert_no_validation_messages(&ctx);
 }
 
 /// `n` triangles around the origin at scale `s`, each with its corners at about a third
@@ -247,7 +244,6 @@ fn rays_answered_on_the_host_agree_at_the_box_faces_and_interval_ends() {
     rays.extend(ends);
     let bvh_hits = cast_rays(&bvh, &rays);
     assert_same(&bvh_hits, &cast_rays(&brute, &rays), "rays at the box");
-    assert_no_validation_messages(&ctx);
 }
 
 /// The grid head-on from the origin: the frustum [-2, 2]^2 at n = 1, 80x80 pixels.
@@ -276,7 +272,6 @@ fn grid_of_shared_edges_agrees() {
         .query_pixels(Query::Nearest, &view, &pixels, &mut b)
         .unwrap();
     assert_same(&a, &b, "grid pixels");
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -299,7 +294,6 @@ fn rays_out_of_iterations_are_recast_by_brute_force() {
         "retry, K = 5",
     );
     assert_any(&frame_query(&bvh, Query::Any, &view), &nearest, "retry any");
-    assert_no_validation_messages(&ctx);
 }
 
 /// Frame pixels 123 .. w*h - 45 of a 77x53 view in batches of 1,000 rays, against the
@@ -317,7 +311,6 @@ fn partial_frame_agrees(mode: TileMode, what: &str) -> vkpick_engine::Scene {
     bvh.query_frame(Query::Nearest, &view, first, &mut part)
         .unwrap();
     assert_same(&part, &full[first as usize..first as usize + count], what);
-    assert_no_validation_messages(&ctx);
     bvh
 }
 
@@ -388,8 +381,6 @@ fn forced_staging_and_non_coherent_mappings_answer_the_same() {
             &what,
         );
     }
-    assert_no_validation_messages(&plain);
-    assert_no_validation_messages(&forced);
 }
 
 /// 3M triangles = 144 MiB of leaf-ordered triangles: past lavapipe's 128 MiB storage
@@ -441,7 +432,6 @@ fn mesh_past_128_mib_agrees_on_sampled_rays() {
         hits.iter().any(|h| h.prim as usize > n - n / 9),
         "no hit in the tail of the mesh"
     );
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -459,7 +449,6 @@ fn a_scene_of_only_zero_area_triangles_is_empty_and_misses() {
         &[ray([1.0, 1.0, 0.0], [0.0, 0.0, -1.0], 0.0, f32::INFINITY)],
     );
     assert_eq!(hits[0], Hit::MISS);
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -509,7 +498,6 @@ fn a_bvh_built_on_the_host_uploads_to_new_contexts_without_a_build() {
             assert_eq!(&got, w, "round {round}: another device, other answers");
         }
         wants = Some(got);
-        assert_no_validation_messages(&ctx);
     }
     let e = vkpick_engine::HostBvh::build(&[])
         .err()

@@ -63,7 +63,6 @@ fn k_hit_frames_agree_with_brute_force_and_its_nearest_hits() {
             assert_any(&frame_query(scene, Query::Any, &view), &nearest, "any");
         }
     }
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -81,7 +80,6 @@ fn a_shorter_list_is_the_start_of_a_longer_one() {
         assert_same(&short, &prefix, "K = 3 against the first 3 of K = 32");
     }
     assert_same(&frame_query(&bvh, Query::Hits(32), &view), &long, "K = 32");
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -108,7 +106,6 @@ fn k_hit_rays_agree_including_intervals() {
     for scene in [&bvh, &brute] {
         assert_any(&rays_query(scene, Query::Any, &rays), &nearest, "any rays");
     }
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -131,7 +128,6 @@ fn rays_along_shared_edges_report_every_triangle_of_the_edge() {
         );
         assert!(list[..n].iter().all(|h| h.t == list[0].t), "ray {i}: one t");
     }
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -148,7 +144,6 @@ fn long_lists_span_batches_and_small_chunks() {
     let b = frame_query(&brute, Query::Hits(k), &view);
     assert_lists(&b, &frame(&brute, &view), k as usize, "K = max");
     assert_same(&frame_query(&bvh, Query::Hits(k), &view), &b, "K = max");
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -173,5 +168,4 @@ fn bad_queries_are_refused() {
     scene.query_rays(Query::Hits(4), &rays, &mut hits).unwrap();
     assert_eq!(hits[0].prim, 0);
     assert_eq!(hits[1], Hit::MISS);
-    assert_no_validation_messages(&ctx);
 }

@@ -26,7 +26,6 @@ fn tiled_frames_agree_with_brute_force_over_many_magnitudes() {
         let any = frame_query(&bins, Query::Any, &view);
         assert_any(&any, &frame(&brute, &view), &what);
     }
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -58,8 +57,6 @@ fn tiled_frames_agree_with_the_eye_inside_the_soup_and_on_shared_edges() {
         "tiles, grid on pixel centres",
     );
     assert_eq!(tile_frames(&bins), 2);
-
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -108,7 +105,6 @@ fn a_tile_over_its_cap_is_traversed_and_auto_keeps_long_lists_off_the_bins() {
         0,
         "auto took the bins for lists of ~50,000"
     );
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -130,5 +126,4 @@ fn views_the_bins_cannot_serve_are_traversed() {
     let lists = frame_query(&bins, Query::Hits(3), &view);
     assert_eq!(lists, frame_query(&brute, Query::Hits(3), &view));
     assert_eq!(tile_frames(&bins), 0);
-    assert_no_validation_messages(&ctx);
 }

@@ -1,6 +1,6 @@
-//! Helpers for the GPU tests: every context has validation on, every test ends by
-//! asserting that the validation layer reported nothing, and dropping a test's context
-//! checks that nothing was reported while its device and instance were destroyed either.
+//! Helpers for the GPU tests: every context has validation on, and dropping a test's
+//! context (at the end of the test) fails the test if the validation layer reported
+//! anything on it, or in this process while its device and instance were destroyed.
 #![allow(dead_code)]
 
 use std::ops::Deref;
@@ -13,9 +13,9 @@ mod view;
 pub use rng::Rng;
 use view::axis_view;
 
-/// A context for one test. Dropping it destroys the device (once the test's scenes are
-/// gone) and fails the test if validation reported anything in this process, teardown
-/// included.
+/// A context for one test. Dropping it fails the test if validation reported anything on
+/// it, then destroys the device (once the test's scenes are gone) and fails the test if
+/// validation reported anything in this process, teardown included.
 pub struct TestContext(Option<Context>);
 
 impl Deref for TestContext {
@@ -27,7 +27,11 @@ impl Deref for TestContext {
 
 impl Drop for TestContext {
     fn drop(&mut self) {
-        drop(self.0.take());
+        let ctx = self.0.take();
+        if let (Some(ctx), false) = (&ctx, std::thread::panicking()) {
+            assert_no_validation_messages(ctx);
+        }
+        drop(ctx);
         if !std::thread::panicking() {
             assert_eq!(
                 vkpick_engine::validation_messages_total(),
@@ -63,7 +67,7 @@ pub fn context() -> TestContext {
     context_with(Limits::default())
 }
 
-pub fn assert_no_validation_messages(ctx: &Context) {
+fn assert_no_validation_messages(ctx: &Context) {
     assert_eq!(
         ctx.validation_messages(),
         0,

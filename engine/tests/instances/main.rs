@@ -57,7 +57,6 @@ fn instanced_scenes_agree_with_brute_force_over_the_flattened_soup_at_several_ti
         // Binned once per time: the nearest and any-hit frames share one view.
         assert_eq!(stats.tile_frames, 3, "frames through the bins");
     }
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -97,7 +96,6 @@ fn many_instances_of_one_mesh_and_exhaustive_ones_agree() {
         "{stats:?}"
     );
     pair.check_all(&ctx, centre, 20.0, 5, "far and tiny");
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -174,7 +172,6 @@ fn world_triangles_without_area_never_hit() {
             &format!("zero area, brute {query:?}"),
         );
     }
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -238,7 +235,6 @@ fn seams_between_instances_are_watertight() {
         let want = rays(&oracle, Query::Hits(8), &rs);
         assert_same(&rays(&inst, Query::Hits(8), &rs), &want, "seam, hits");
     }
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -263,7 +259,6 @@ fn rays_out_of_iterations_are_recast_by_brute_force_per_instance() {
         }
     }
     assert!(inst.stats().unwrap().retried_rays >= 400);
-    assert_no_validation_messages(&ctx);
 }
 
 /// 24 rays a cell of the 100 x 100 grid of cells 3 apart, nearly straight down from z = 5
@@ -377,7 +372,6 @@ fn ten_thousand_instances_cost_one_mesh_plus_a_record_each() {
         }
     }
     assert_same(&got, &want, "10,000 instances");
-    assert_no_validation_messages(&ctx);
 }
 
 #[test]
@@ -427,7 +421,6 @@ fn bad_instanced_scenes_are_refused_by_name() {
     assert!(e.contains("instance 1"), "{e}");
     let plain = ctx.create_scene(&mesh, Accel::Bvh).unwrap();
     assert!(plain.set_instance_transforms(&[id]).is_err());
-    assert_no_validation_messages(&ctx);
 }
 
 /// A random turn and scale placed within 100 of the origin.
