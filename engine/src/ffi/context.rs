@@ -5,7 +5,7 @@ use std::ffi::{c_char, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use super::error::{guard, invalid, VkpStatus};
-use super::pointers::{as_ref, destroy_boxed, out_param};
+use super::pointers::{destroy_boxed, out_param, read_into};
 use crate::{Context, ContextDesc, DeviceInfo, DeviceOverride, Result};
 
 /// How to pick the device. A NULL desc means automatic choice without validation.
@@ -184,14 +184,15 @@ pub unsafe extern "C" fn vkp_context_device_info(
     ctx: *const VkpContext,
     out: *mut VkpDeviceInfo,
 ) -> VkpStatus {
-    guard(|| {
-        // SAFETY: the caller's contract.
-        let ctx = unsafe { as_ref(ctx, "ctx") }?;
-        out_param(out, "out")?;
-        // SAFETY: checked non-null; the caller guarantees a writable VkpDeviceInfo.
-        to_c_info(ctx.inner.device_info(), unsafe { &mut *out });
-        Ok(())
-    })
+    // SAFETY: the caller's contract.
+    unsafe {
+        read_into(ctx, "ctx", out, |ctx| {
+            // SAFETY: VkpDeviceInfo is integers and arrays of them, for which zero is valid.
+            let mut info: VkpDeviceInfo = std::mem::zeroed();
+            to_c_info(ctx.inner.device_info(), &mut info);
+            Ok(info)
+        })
+    }
 }
 
 /// Validation warnings and errors seen so far (0 when validation is off or ctx is NULL).

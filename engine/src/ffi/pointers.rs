@@ -3,7 +3,7 @@
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use super::error::invalid;
+use super::error::{guard, invalid, VkpStatus};
 use super::VkpHit;
 use crate::{Hit, Result};
 
@@ -26,6 +26,29 @@ pub(super) fn out_param<T>(ptr: *mut T, name: &str) -> Result<()> {
         return Err(invalid(&format!("{name} is NULL")));
     }
     Ok(())
+}
+
+/// The whole of an entry point that answers a question about one live handle: checks
+/// `handle` (named `name` in errors) and `out`, then writes what `read` makes of the handle
+/// to *out.
+///
+/// # Safety
+/// A non-null, aligned `handle` must point to a live H; a non-null `out` must be writable.
+pub(super) unsafe fn read_into<H, T>(
+    handle: *const H,
+    name: &str,
+    out: *mut T,
+    read: impl FnOnce(&H) -> Result<T>,
+) -> VkpStatus {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let handle = unsafe { as_ref(handle, name) }?;
+        out_param(out, "out")?;
+        let value = read(handle)?;
+        // SAFETY: checked non-null; the caller guarantees it is writable.
+        unsafe { out.write(value) };
+        Ok(())
+    })
 }
 
 /// A slice of `count` elements from a C pointer; NULL is allowed only when count is 0.

@@ -2,7 +2,7 @@
 
 use super::context::VkpContext;
 use super::error::{guard, invalid, VkpStatus};
-use super::pointers::{as_ref, as_slice, destroy_boxed, out_param};
+use super::pointers::{as_ref, as_slice, destroy_boxed, out_param, read_into};
 use super::VkpTriangle;
 use crate::{Accel, Result, Scene};
 
@@ -126,34 +126,32 @@ pub unsafe extern "C" fn vkp_scene_stats(
     scene: *const VkpScene,
     out: *mut VkpSceneStats,
 ) -> VkpStatus {
-    guard(|| {
-        // SAFETY: the caller's contract.
-        let scene = unsafe { as_ref(scene, "scene") }?;
-        out_param(out, "out")?;
-        let s = scene.inner.stats()?;
-        let bvh = s.bvh.unwrap_or_default();
-        let stats = VkpSceneStats {
-            accel: match s.accel {
-                Accel::Bvh => VkpAccel::VKP_ACCEL_BVH,
-                Accel::Brute => VkpAccel::VKP_ACCEL_BRUTE,
-            } as u32,
-            staged: u32::from(s.staged),
-            triangles: s.triangles,
-            bvh_triangles: bvh.triangles,
-            nodes: bvh.nodes,
-            device_bytes: s.device_bytes,
-            bytes_per_triangle: s.device_bytes as f64 / s.triangles.max(1) as f64,
-            build_ms: bvh.build_seconds * 1e3,
-            max_stack: bvh.max_stack,
-            non_coherent: u32::from(s.non_coherent),
-            retried_rays: s.retried_rays,
-            tile_frames: s.tile_frames,
-            instances: s.instances,
-            exhaustive_instances: s.exhaustive_instances,
-        };
-        // SAFETY: checked non-null; the caller guarantees a writable VkpSceneStats.
-        unsafe { out.write(stats) };
-        Ok(())
+    // SAFETY: the caller's contract.
+    unsafe { read_into(scene, "scene", out, scene_stats) }
+}
+
+/// The figures of vkp_scene_stats.
+fn scene_stats(scene: &VkpScene) -> Result<VkpSceneStats> {
+    let s = scene.inner.stats()?;
+    let bvh = s.bvh.unwrap_or_default();
+    Ok(VkpSceneStats {
+        accel: match s.accel {
+            Accel::Bvh => VkpAccel::VKP_ACCEL_BVH,
+            Accel::Brute => VkpAccel::VKP_ACCEL_BRUTE,
+        } as u32,
+        staged: u32::from(s.staged),
+        triangles: s.triangles,
+        bvh_triangles: bvh.triangles,
+        nodes: bvh.nodes,
+        device_bytes: s.device_bytes,
+        bytes_per_triangle: s.device_bytes as f64 / s.triangles.max(1) as f64,
+        build_ms: bvh.build_seconds * 1e3,
+        max_stack: bvh.max_stack,
+        non_coherent: u32::from(s.non_coherent),
+        retried_rays: s.retried_rays,
+        tile_frames: s.tile_frames,
+        instances: s.instances,
+        exhaustive_instances: s.exhaustive_instances,
     })
 }
 
