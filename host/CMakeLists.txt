@@ -11,7 +11,8 @@
 #   cast/     the casters (engine client, CPU reference), queries, a moving scene's caster
 #   scene/    what is seen: meshes, scene graphs and animation, placed instances, cameras
 #   io/       bytes in and out: JSON input rules, NPY and PNG writers, atomic files
-#   base/     what everything needs: errors, the shortest-number text, parallel loops
+#   base/     what everything needs: errors, the shortest-number text, parallel loops,
+#             enum name tables
 # Includes name the folder: #include "scene/camera.h".
 configure_file(cli/version.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/version.h" @ONLY)
 

@@ -1,5 +1,6 @@
 #include "cast/caster.h"
 
+#include "base/names.h"
 #include "cast/reference.h"
 
 #include <memory>
@@ -8,13 +9,6 @@
 namespace vkpick {
 
 namespace {
-
-template <class E, std::size_t N>
-const char* name_in(const std::pair<const char*, E> (&names)[N], E value) {
-  for (const auto& [name, v] : names)
-    if (v == value) return name;
-  return "?";
-}
 
 VkpQuery abi(const Query& query) {
   return {query.kind, query.slots};

@@ -22,6 +22,7 @@
 
 #include "base/errors.h"
 #include "base/json_text.h"
+#include "base/names.h"
 #include "io/json_input.h"
 #include "load/mesh_io.h"
 
@@ -393,16 +394,12 @@ class SceneReader {
   AnimationSampler read_sampler(const tinygltf::AnimationSampler& s, AnimatedPath path,
                                 const std::string& what) const {
     AnimationSampler out;
-    if (s.interpolation == "LINEAR") {
-      out.interpolation = Interpolation::linear;
-    } else if (s.interpolation == "STEP") {
-      out.interpolation = Interpolation::step;
-    } else if (s.interpolation == "CUBICSPLINE") {
-      out.interpolation = Interpolation::cubic_spline;
-    } else {
+    const std::optional<Interpolation> interpolation =
+        value_in(kInterpolationNames, s.interpolation);
+    if (!interpolation)
       fail(what + ": interpolation '" + printable(s.interpolation) +
            "' is not one of LINEAR, STEP, CUBICSPLINE");
-    }
+    out.interpolation = *interpolation;
     const AccessorView in = accessor(s.input, what + " input", TINYGLTF_TYPE_SCALAR);
     if (in.component_type != TINYGLTF_COMPONENT_TYPE_FLOAT)
       fail(what + " input: key times must be float");
@@ -463,20 +460,14 @@ class SceneReader {
         const auto node = static_cast<std::size_t>(c.target_node);
         const std::string node_what =
             "node " + std::to_string(node) + describe_name(m_.nodes[node].name);
-        AnimatedPath path;
-        if (c.target_path == "translation") {
-          path = AnimatedPath::translation;
-        } else if (c.target_path == "rotation") {
-          path = AnimatedPath::rotation;
-        } else if (c.target_path == "scale") {
-          path = AnimatedPath::scale;
-        } else if (c.target_path == "weights") {
+        const std::optional<AnimatedPath> named = value_in(kAnimatedPathNames, c.target_path);
+        if (!named && c.target_path == "weights")
           fail(what + " animates the morph target weights of " + node_what +
                "; weights animations (morph targets) are not supported");
-        } else {
+        if (!named)
           fail(what + ": target path '" + printable(c.target_path) +
                "' is not one of translation, rotation, scale");
-        }
+        const AnimatedPath path = *named;
         if (!m_.nodes[node].matrix.empty())
           fail(what + " animates the " + c.target_path + " of " + node_what +
                ", which has a matrix (an animated node must use translation/rotation/scale)");

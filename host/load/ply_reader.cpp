@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "base/errors.h"
+#include "base/names.h"
 #include "load/mesh_io.h"
 
 namespace vkpick {
@@ -17,6 +18,10 @@ namespace {
 
 enum class Type { i8, u8, i16, u16, i32, u32, f32, f64 };
 enum class Format { ascii, binary_le, binary_be };
+constexpr std::pair<const char*, Format> kFormatNames[] = {
+    {"ascii", Format::ascii},
+    {"binary_little_endian", Format::binary_le},
+    {"binary_big_endian", Format::binary_be}};
 
 std::size_t type_size(Type t) {
   switch (t) {
@@ -133,14 +138,9 @@ class PlyParser {
       if (key == "format") {
         if (have_format) fail_header("a second format line");
         const std::string_view f = next_token(rest), version = next_token(rest);
-        if (f == "ascii")
-          format_ = Format::ascii;
-        else if (f == "binary_little_endian")
-          format_ = Format::binary_le;
-        else if (f == "binary_big_endian")
-          format_ = Format::binary_be;
-        else
-          fail_header("unknown format " + quoted_token(f));
+        const std::optional<Format> format = value_in(kFormatNames, f);
+        if (!format) fail_header("unknown format " + quoted_token(f));
+        format_ = *format;
         if (version != "1.0" || !next_token(rest).empty())
           fail_header("expected 'format " + std::string(f) + " 1.0'");
         have_format = true;

@@ -30,6 +30,7 @@
 #include <nanobind/stl/vector.h>
 
 #include "base/errors.h"
+#include "base/names.h"
 #include "base/parallel.h"
 #include "cast/caster.h"
 #include "cast/scene_caster.h"
@@ -102,14 +103,12 @@ nb::ndarray<nb::numpy, T> owned_array(std::vector<T> values, std::vector<size_t>
 }
 
 Backend backend_named(const std::string& name) {
-  for (const auto& [n, b] : kBackendNames)
-    if (name == n) return b;
+  if (const auto backend = value_in(kBackendNames, name)) return *backend;
   throw InputError("unknown backend '" + name + "': expected vulkan or cpu");
 }
 
 Accel accel_named(const std::string& name) {
-  for (const auto& [n, a] : kAccelNames)
-    if (name == n) return a;
+  if (const auto accel = value_in(kAccelNames, name)) return *accel;
   throw InputError("unknown accel '" + name + "': expected bvh or brute");
 }
 

@@ -3,24 +3,16 @@
 #include <algorithm>
 #include <cmath>
 
+#include "base/names.h"
+
 namespace vkpick {
 
 const char* name_of(Interpolation interpolation) {
-  switch (interpolation) {
-    case Interpolation::step: return "STEP";
-    case Interpolation::linear: return "LINEAR";
-    case Interpolation::cubic_spline: return "CUBICSPLINE";
-  }
-  return "?";
+  return name_in(kInterpolationNames, interpolation);
 }
 
 const char* name_of(AnimatedPath path) {
-  switch (path) {
-    case AnimatedPath::translation: return "translation";
-    case AnimatedPath::rotation: return "rotation";
-    case AnimatedPath::scale: return "scale";
-  }
-  return "?";
+  return name_in(kAnimatedPathNames, path);
 }
 
 namespace {

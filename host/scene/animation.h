@@ -19,6 +19,7 @@
 
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -28,7 +29,16 @@ namespace vkpick {
 enum class Interpolation { step, linear, cubic_spline };
 enum class AnimatedPath { translation, rotation, scale };
 
-// The glTF names: "STEP", "LINEAR", "CUBICSPLINE"; "translation", "rotation", "scale".
+// The glTF names, for name_in and value_in (base/names.h).
+inline constexpr std::pair<const char*, Interpolation> kInterpolationNames[] = {
+    {"STEP", Interpolation::step},
+    {"LINEAR", Interpolation::linear},
+    {"CUBICSPLINE", Interpolation::cubic_spline}};
+inline constexpr std::pair<const char*, AnimatedPath> kAnimatedPathNames[] = {
+    {"translation", AnimatedPath::translation},
+    {"rotation", AnimatedPath::rotation},
+    {"scale", AnimatedPath::scale}};
+
 const char* name_of(Interpolation interpolation);
 const char* name_of(AnimatedPath path);
 

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "base/errors.h"
+#include "base/names.h"
 #include "cast/engine_client.h"
 
 namespace vkpick::service {
@@ -96,23 +97,19 @@ std::shared_ptr<FaultPlan> parse_faults(const std::string& spec) {
     auto [p, ec] = std::from_chars(b, e, n);
     ok = ec == std::errc() && p == e && b != e;
   }
-  Fault fault{};
-  if (kind == "device_lost")
-    fault = Fault::device_lost;
-  else if (kind == "device_lost_once")
-    fault = Fault::device_lost_once;
-  else if (kind == "out_of_device_memory")
-    fault = Fault::out_of_device_memory;
-  else if (kind == "slow")
-    fault = Fault::slow;
-  else
-    ok = false;
+  constexpr std::pair<const char*, Fault> kFaultNames[] = {
+      {"device_lost", Fault::device_lost},
+      {"device_lost_once", Fault::device_lost_once},
+      {"out_of_device_memory", Fault::out_of_device_memory},
+      {"slow", Fault::slow}};
+  const std::optional<Fault> fault = value_in(kFaultNames, kind);
+  ok = ok && fault.has_value();
   if (!ok)
     throw InputError(
         "VKPICK_FAULT='" + spec +
         "': expected device_lost@N, device_lost_once@N, out_of_device_memory@N or slow@MS");
   auto plan = std::make_shared<FaultPlan>();
-  plan->fault = fault;
+  plan->fault = *fault;
   plan->n = n;
   return plan;
 }
