@@ -26,23 +26,22 @@ void put_as(std::string& out, double v, bool be) {
   put<T>(out, static_cast<T>(v), be);
 }
 
+// The PLY types but double (which any other name writes), by their two names.
+struct PlyType {
+  const char* name;
+  const char* alias;
+  void (*put)(std::string& out, double v, bool be);
+};
+constexpr PlyType kPlyTypes[] = {
+    {"char", "int8", put_as<std::int8_t>},    {"uchar", "uint8", put_as<std::uint8_t>},
+    {"short", "int16", put_as<std::int16_t>}, {"ushort", "uint16", put_as<std::uint16_t>},
+    {"int", "int32", put_as<std::int32_t>},   {"uint", "uint32", put_as<std::uint32_t>},
+    {"float", "float32", put_as<float>}};
+
 void put_typed(std::string& out, const std::string& type, double v, bool be) {
-  if (type == "char" || type == "int8")
-    put_as<std::int8_t>(out, v, be);
-  else if (type == "uchar" || type == "uint8")
-    put_as<std::uint8_t>(out, v, be);
-  else if (type == "short" || type == "int16")
-    put_as<std::int16_t>(out, v, be);
-  else if (type == "ushort" || type == "uint16")
-    put_as<std::uint16_t>(out, v, be);
-  else if (type == "int" || type == "int32")
-    put_as<std::int32_t>(out, v, be);
-  else if (type == "uint" || type == "uint32")
-    put_as<std::uint32_t>(out, v, be);
-  else if (type == "float" || type == "float32")
-    put_as<float>(out, v, be);
-  else
-    put_as<double>(out, v, be);
+  for (const PlyType& t : kPlyTypes)
+    if (type == t.name || type == t.alias) return t.put(out, v, be);
+  put_as<double>(out, v, be);
 }
 
 std::string write_ply(const PolygonMesh& p, const PlyStyle& s) {
