@@ -24,7 +24,9 @@ void add_time_option(CLI::App& cmd, double& time) {
                  "and of the scene's (--animation)");
 }
 
-void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) {
+CLI::App* add_scene_command(CLI::App& app, const std::string& name, const std::string& about,
+                            SceneOptions& opts) {
+  CLI::App& cmd = *app.add_subcommand(name, about);
   cmd.add_option(
          "--mesh", opts.mesh,
          "Mesh file (.obj, .ply, .stl, .gltf, .glb) or builtin:NAME (" +
@@ -35,8 +37,7 @@ void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) 
              }() +
              ")")
       ->required();
-  auto* cam = cmd.add_option("--camera", opts.camera, kCameraHelp);
-  if (camera_required) cam->required();
+  cmd.add_option("--camera", opts.camera, kCameraHelp);
   cmd.add_option("--size", opts.size,
                  "The viewport of --camera gltf, W x H pixels (default 640x480; the aspect is "
                  "W / H)")
@@ -46,6 +47,7 @@ void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) 
                       "bvh (default) or brute: how the Vulkan backend finds the nearest triangle; "
                       "both give the same answer (brute force is the oracle)");
   add_device_option(cmd, opts.device);
+  return &cmd;
 }
 
 void add_animation_option(CLI::App& cmd, std::string& animation) {

@@ -40,11 +40,15 @@ struct SceneOptions {
   std::string size;          // --size WxH (--camera gltf only)
 };
 
-void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required);
+// The subcommand `name` of a command that casts against a scene (pick, frames, select,
+// serve), with the scene's options into `opts`: --mesh, --camera, --size, --animation,
+// --backend, --accel, --device.
+CLI::App* add_scene_command(CLI::App& app, const std::string& name, const std::string& about,
+                            SceneOptions& opts);
 void add_device_option(CLI::App& cmd, std::string& device);
 // --time TAU: the one time a command casts at (pick, select).
 void add_time_option(CLI::App& cmd, double& time);
-// --animation INDEX|NAME|all|none (add_scene_options adds it; cast and info add it alone).
+// --animation INDEX|NAME|all|none (add_scene_command adds it; cast and info add it alone).
 void add_animation_option(CLI::App& cmd, std::string& animation);
 // --backend and --accel (every command that casts against a scene has both).
 void add_backend_options(CLI::App& cmd, SceneOptions& opts, const std::string& accel_help);

@@ -306,10 +306,10 @@ void run_frames(const FramesOptions& opts) {
 
 void add_frames_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<FramesOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "frames",
-      "Nearest hit under every pixel of every frame: NPY files, frames.json, PNG pictures");
-  add_scene_options(*cmd, opts->scene, false);
+  CLI::App* cmd = add_scene_command(
+      app, "frames",
+      "Nearest hit under every pixel of every frame: NPY files, frames.json, PNG pictures",
+      opts->scene);
   cmd->add_option("--fps", opts->fps,
                   "Frames per second (default " + std::to_string(kDefaultFps) +
                       "): frame k is at tau = k / fps, "

@@ -63,9 +63,8 @@ void run_pick(const PickOptions& opts) {
 
 void add_pick_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<PickOptions>();
-  CLI::App* cmd =
-      app.add_subcommand("pick", "Nearest hit (or K, all, any) under pixels at one time");
-  add_scene_options(*cmd, opts->scene, false);
+  CLI::App* cmd = add_scene_command(
+      app, "pick", "Nearest hit (or K, all, any) under pixels at one time", opts->scene);
   add_time_option(*cmd, opts->time);
   cmd->add_option("--pixel", opts->pixels, "Pixel X,Y; (0,0) is the top-left (repeatable)")
       ->required()

@@ -87,10 +87,10 @@ void run_select(const SelectOptions& opts) {
 
 void add_select_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<SelectOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "select",
-      "Objects and triangles seen in a pixel rectangle or polygon at one time, by pixel count");
-  add_scene_options(*cmd, opts->scene, false);
+  CLI::App* cmd = add_scene_command(
+      app, "select",
+      "Objects and triangles seen in a pixel rectangle or polygon at one time, by pixel count",
+      opts->scene);
   add_time_option(*cmd, opts->time);
   cmd->add_option("--rect", opts->rect,
                   "X0,Y0,X1,Y1: the pixels X0..X1 x Y0..Y1, inclusive, clipped to the viewport");

@@ -212,11 +212,11 @@ int run_serve(ServeOptions& opts) {
 
 void add_serve_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<ServeOptions>();
-  CLI::App* cmd = app.add_subcommand("serve",
-                                     "Keep the scene on the device and answer requests (JSON Lines "
-                                     "on stdio, or HTTP with --listen)");
+  CLI::App* cmd = add_scene_command(app, "serve",
+                                    "Keep the scene on the device and answer requests (JSON Lines "
+                                    "on stdio, or HTTP with --listen)",
+                                    opts->scene);
   cmd->footer("Protocol, limits and security: docs/service.md");
-  add_scene_options(*cmd, opts->scene, false);
   cmd->add_option("--listen", opts->listen,
                   "Serve HTTP on HOST:PORT (loopback; port 0 picks a free one) instead of stdio");
   cmd->add_flag("--allow-remote", opts->allow_remote,
