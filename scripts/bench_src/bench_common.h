@@ -1,5 +1,6 @@
 // What the benchmark drivers (bench_driver.cpp, bench_instances.cpp) share: wall-clock
-// milliseconds, medians, --size's WxH, and main's reporting of the result and of failures.
+// milliseconds, medians, --size's WxH, and main (VKPICK_BENCH_MAIN) with its reporting of the
+// result and of failures.
 #ifndef VKPICK_BENCH_COMMON_H
 #define VKPICK_BENCH_COMMON_H
 
@@ -51,5 +52,12 @@ int driver_main(const char* name, int argc, char** argv, Parse parse, Run run) {
 }
 
 }  // namespace vkpick::bench
+
+// A driver's main: driver_main under the binary's NAME, over the vkpick::bench::parse and
+// vkpick::bench::run of the file that ends with it.
+#define VKPICK_BENCH_MAIN(NAME)                                                                    \
+  int main(int argc, char** argv) {                                                                \
+    return vkpick::bench::driver_main(NAME, argc, argv, vkpick::bench::parse, vkpick::bench::run); \
+  }
 
 #endif  // VKPICK_BENCH_COMMON_H

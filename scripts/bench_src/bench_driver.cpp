@@ -612,7 +612,4 @@ json run(const Options& o) {
 }  // namespace
 }  // namespace vkpick::bench
 
-int main(int argc, char** argv) {
-  return vkpick::bench::driver_main("vkpick_bench", argc, argv, vkpick::bench::parse,
-                                    vkpick::bench::run);
-}
+VKPICK_BENCH_MAIN("vkpick_bench")
