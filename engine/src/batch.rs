@@ -31,6 +31,25 @@ pub enum Source<'a> {
     Rays(&'a [Ray]),
 }
 
+/// One loaded batch being cast, as [`Batch::cast`] hands it over: the batch's buffers,
+/// the rays they hold, and where their answers go (`loaded.query.slots()` hits per ray).
+pub struct BatchCast<'a, 'l> {
+    pub batch: &'a mut Batch,
+    pub loaded: &'a Loaded<'l>,
+    pub out: &'a mut [Hit],
+}
+
+impl<'l> BatchCast<'_, 'l> {
+    /// The same cast, borrowed for one step of several.
+    pub fn reborrow(&mut self) -> BatchCast<'_, 'l> {
+        BatchCast {
+            batch: &mut *self.batch,
+            loaded: self.loaded,
+            out: &mut *self.out,
+        }
+    }
+}
+
 /// The rays of one batch, loaded into the batch buffers: `source`'s rays
 /// `start .. start + count`, each answering `query` in `query.slots()` hits.
 #[derive(Debug, Clone, Copy)]
@@ -211,7 +230,7 @@ impl Batch {
         source: Source<'a>,
         query: Query,
         hits: &mut [Hit],
-        mut cast_batch: impl FnMut(&mut Batch, &Loaded<'_>, &mut [Hit]) -> Result<()>,
+        mut cast_batch: impl FnMut(BatchCast<'_, '_>) -> Result<()>,
     ) -> Result<()> {
         // An earlier wait may have timed out; the GPU may still use the buffers.
         self.submitter.settle()?;
@@ -241,7 +260,11 @@ impl Batch {
                 view,
                 query,
             };
-            cast_batch(self, &loaded, &mut hits[start * slots..(start + n) * slots])?;
+            cast_batch(BatchCast {
+                batch: &mut *self,
+                loaded: &loaded,
+                out: &mut hits[start * slots..(start + n) * slots],
+            })?;
             start += n;
         }
         Ok(())

@@ -282,9 +282,7 @@ fn cast_with(
     query: Query,
     hits: &mut [Hit],
 ) -> Result<()> {
-    batch.cast(view, source, query, hits, |batch, loaded, out| {
-        accel.cast_batch(batch, loaded, out)
-    })
+    batch.cast(view, source, query, hits, |cast| accel.cast_batch(cast))
 }
 
 /// Triangles on the device, ready to cast against. A scene keeps its device alive, so it

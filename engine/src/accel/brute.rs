@@ -19,7 +19,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::{texel_write, Accel, Acceleration, SceneStats, TexelView, PICK};
-use crate::batch::{Batch, Loaded};
+use crate::batch::{Batch, BatchCast};
 use crate::bvh::gpu::{
     BvhDispatch, BVH_BINDING_NODES, BVH_BINDING_TRIANGLES, BVH_MAX_ITERATIONS, BVH_TRI_TEXELS,
 };
@@ -255,12 +255,8 @@ impl Brute {
 }
 
 impl Acceleration for Brute {
-    fn cast_batch(
-        &mut self,
-        batch: &mut Batch,
-        loaded: &Loaded<'_>,
-        out: &mut [Hit],
-    ) -> Result<()> {
+    fn cast_batch(&mut self, cast: BatchCast<'_, '_>) -> Result<()> {
+        let BatchCast { batch, loaded, out } = cast;
         if self.hittable == 0 {
             out.fill(Hit::MISS);
             return Ok(());

@@ -20,8 +20,8 @@ use ash::vk;
 
 use super::brute::{self, Window};
 use super::tiles::{self, TileMode, TileScene, Tiles};
-use super::{texel_write, Accel, Acceleration, SceneStats, TexelView, PICK};
-use crate::batch::{Batch, Loaded, Source};
+use super::{texel_write, Accel, Acceleration, Pipelines, SceneStats, TexelView, PICK};
+use crate::batch::{Batch, BatchCast, Loaded, Source};
 use crate::bvh::gpu::{
     BvhDispatch, BVH_BINDING_NODES, BVH_BINDING_TRIANGLES, BVH_MAX_ITERATIONS, BVH_TILE, HIT_RETRY,
 };
@@ -67,27 +67,23 @@ pub struct Bvh {
 }
 
 impl Bvh {
-    pub fn new(
-        pipeline: &Arc<Pipeline>,
-        tile_pipeline: &Arc<Pipeline>,
-        batch: &mut Batch,
-        triangles: &[Triangle],
-    ) -> Result<Bvh> {
+    /// Casts with the pick pipeline, frames through the tile pipeline's bins.
+    pub fn new(pipelines: &Pipelines, batch: &mut Batch, triangles: &[Triangle]) -> Result<Bvh> {
         let start = Instant::now();
         let bvh: GpuBvh = build_bvh(triangles, &BuildConfig::default())?;
         let build_seconds = start.elapsed().as_secs_f64();
-        Bvh::upload(pipeline, tile_pipeline, batch, &bvh, build_seconds)
+        Bvh::upload(pipelines, batch, &bvh, build_seconds)
     }
 
     /// The scene of a BVH built before (`build_seconds`: what building it took here, 0 for
     /// one built elsewhere and only uploaded).
     pub fn upload(
-        pipeline: &Arc<Pipeline>,
-        tile_pipeline: &Arc<Pipeline>,
+        pipelines: &Pipelines,
         batch: &mut Batch,
         bvh: &GpuBvh,
         build_seconds: f64,
     ) -> Result<Bvh> {
+        let (pipeline, tile_pipeline) = (&pipelines.pick, &pipelines.tiles);
         let tile_mode = TileMode::from_env()?;
         let device = &pipeline.device;
         let texel = vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER;
@@ -143,14 +139,14 @@ impl Bvh {
 
     /// Casts the HIT_RETRY rays of a batch (the traversal gave up on them) again by brute
     /// force.
-    fn retry(&mut self, batch: &mut Batch, loaded: &Loaded<'_>, out: &mut [Hit]) -> Result<()> {
+    fn retry(&mut self, cast: BatchCast<'_, '_>) -> Result<()> {
         let windows = [Window {
             base: 0,
             count: self.tri_count,
         }];
         let tri_count = self.tri_count;
         self.traversed
-            .retry(batch, loaded, out, |traversed, batch, push, results| {
+            .retry(cast, |traversed, batch, push, results| {
                 if tri_count == 0 {
                     return Ok(());
                 }
@@ -204,19 +200,14 @@ impl Traversed {
         self.max_iterations = n.clamp(1, BVH_MAX_ITERATIONS);
     }
 
-    /// Casts a batch into `out` through the bins when `bins` is given (prepared for the
-    /// batch; see [`Traversed::cast_through_bins`]), else through the traversal alone.
+    /// Casts a batch into `cast.out` through the bins when `bins` is given (prepared for
+    /// the batch; see [`Traversed::cast_through_bins`]), else through the traversal alone.
     /// Rays the traversal gives up on are left as HIT_RETRY, for the scene's own retry.
-    pub fn cast(
-        &self,
-        bins: Option<&Tiles>,
-        batch: &mut Batch,
-        loaded: &Loaded<'_>,
-        out: &mut [Hit],
-    ) -> Result<()> {
+    pub fn cast(&self, bins: Option<&Tiles>, cast: BatchCast<'_, '_>) -> Result<()> {
         if let Some(tiles) = bins {
-            return self.cast_through_bins(tiles, batch, loaded, out);
+            return self.cast_through_bins(tiles, cast);
         }
+        let BatchCast { batch, loaded, out } = cast;
         let (push, groups) = traversal(&self.scene, self.max_iterations, loaded);
         batch
             .submitter
@@ -229,19 +220,13 @@ impl Traversed {
         }
     }
 
-    /// Casts a batch through the bins `tiles` (prepared for it) into `out`, and the rays of
-    /// tiles over their cap (HIT_RETRY from there) through the traversal. Rays the
+    /// Casts a batch through the bins `tiles` (prepared for it) into `cast.out`, and the
+    /// rays of tiles over their cap (HIT_RETRY from there) through the traversal. Rays the
     /// traversal then gives up on are left as HIT_RETRY.
-    fn cast_through_bins(
-        &self,
-        tiles: &Tiles,
-        batch: &mut Batch,
-        loaded: &Loaded<'_>,
-        out: &mut [Hit],
-    ) -> Result<()> {
-        tiles.cast(batch, loaded, &self.scene)?;
-        batch.read_hits_map(out, miss_record)?;
-        recast(&self.scene, batch, loaded, out, |batch, push, results| {
+    fn cast_through_bins(&self, tiles: &Tiles, cast: BatchCast<'_, '_>) -> Result<()> {
+        tiles.cast(cast.batch, cast.loaded, &self.scene)?;
+        cast.batch.read_hits_map(cast.out, miss_record)?;
+        recast(&self.scene, cast, |batch, push, results| {
             let push = BvhDispatch {
                 max_iterations: self.max_iterations,
                 ..push
@@ -255,18 +240,16 @@ impl Traversed {
         Ok(())
     }
 
-    /// [`recast`]s the HIT_RETRY rays of a batch through `cast` (given this traversal, for
-    /// its pipeline and set) and counts them in `retried`.
+    /// [`recast`]s the HIT_RETRY rays of a batch through `cast_again` (given this
+    /// traversal, for its pipeline and set) and counts them in `retried`.
     pub fn retry(
         &mut self,
-        batch: &mut Batch,
-        loaded: &Loaded<'_>,
-        out: &mut [Hit],
-        cast: impl FnOnce(&Traversed, &mut Batch, BvhDispatch, &mut [Hit]) -> Result<()>,
+        cast: BatchCast<'_, '_>,
+        cast_again: impl FnOnce(&Traversed, &mut Batch, BvhDispatch, &mut [Hit]) -> Result<()>,
     ) -> Result<()> {
         let this = &*self;
-        let retried = recast(&this.scene, batch, loaded, out, |batch, push, results| {
-            cast(this, batch, push, results)
+        let retried = recast(&this.scene, cast, |batch, push, results| {
+            cast_again(this, batch, push, results)
         })?;
         self.retried += retried as u64;
         Ok(())
@@ -314,16 +297,15 @@ pub(super) fn traversal(
 }
 
 /// Loads the rays of a batch whose first slot says HIT_RETRY as a batch of their own,
-/// has `cast` answer them (the batch holds them; the push constants name their mode,
-/// count and query; `cast` fills their slots) and puts the answers back in `out`.
-/// Returns how many there were.
+/// has `cast_again` answer them (the batch holds them; the push constants name their
+/// mode, count and query; `cast_again` fills their slots) and puts the answers back in
+/// `cast.out`. Returns how many there were.
 pub(super) fn recast(
     scene: &BvhDispatch,
-    batch: &mut Batch,
-    loaded: &Loaded<'_>,
-    out: &mut [Hit],
-    cast: impl FnOnce(&mut Batch, BvhDispatch, &mut [Hit]) -> Result<()>,
+    cast: BatchCast<'_, '_>,
+    cast_again: impl FnOnce(&mut Batch, BvhDispatch, &mut [Hit]) -> Result<()>,
 ) -> Result<usize> {
+    let BatchCast { batch, loaded, out } = cast;
     let slots = loaded.query.slots() as usize;
     let failed: Vec<usize> = (0..loaded.count as usize)
         .filter(|&i| out[i * slots].prim == HIT_RETRY)
@@ -340,7 +322,7 @@ pub(super) fn recast(
         ..*scene
     };
     let mut results = vec![Hit::MISS; failed.len() * slots];
-    cast(batch, push, &mut results)?;
+    cast_again(batch, push, &mut results)?;
     for (&i, h) in failed.iter().zip(results.chunks_exact(slots)) {
         out[i * slots..(i + 1) * slots].copy_from_slice(h);
     }
@@ -358,16 +340,11 @@ pub(super) fn miss_record(h: Hit) -> Hit {
 }
 
 impl Acceleration for Bvh {
-    fn cast_batch(
-        &mut self,
-        batch: &mut Batch,
-        loaded: &Loaded<'_>,
-        out: &mut [Hit],
-    ) -> Result<()> {
-        let binned = Tiles::take(self.tiles.as_mut(), batch, loaded)?;
+    fn cast_batch(&mut self, mut cast: BatchCast<'_, '_>) -> Result<()> {
+        let binned = Tiles::take(self.tiles.as_mut(), cast.batch, cast.loaded)?;
         let bins = self.tiles.as_ref().filter(|_| binned);
-        self.traversed.cast(bins, batch, loaded, out)?;
-        self.retry(batch, loaded, out)
+        self.traversed.cast(bins, cast.reborrow())?;
+        self.retry(cast)
     }
 
     fn stats(&self, triangles: u64) -> SceneStats {

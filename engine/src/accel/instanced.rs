@@ -27,8 +27,10 @@ use ash::vk;
 use super::brute::{self, Brute, Window};
 use super::bvh::Traversed;
 use super::tiles::{self, TileMode, TileScene, Tiles};
-use super::{texel_write, Accel, Acceleration, BvhStats, SceneStats, Shader, TexelView, TEXEL};
-use crate::batch::{Batch, Loaded};
+use super::{
+    texel_write, Accel, Acceleration, BvhStats, Pipelines, SceneStats, Shader, TexelView, TEXEL,
+};
+use crate::batch::{Batch, BatchCast, Loaded};
 use crate::bvh::gpu::{
     BvhDispatch, BVH_BINDING_INSTANCES, BVH_BINDING_NODES, BVH_BINDING_TOP, BVH_BINDING_TRIANGLES,
     INST_TEXELS,
@@ -37,7 +39,7 @@ use crate::bvh::layout::triangle_texels;
 use crate::bvh::top::TopLevel;
 use crate::bvh::{build_bvh, BuildConfig};
 use crate::error::{Error, Result};
-use crate::gpu_types::{Hit, Triangle, View, WORKGROUP_SIZE};
+use crate::gpu_types::{Triangle, View, WORKGROUP_SIZE};
 use crate::instances::{self, MeshBound, MeshInstance, Placement};
 use crate::vulkan::memory::{Buffer, Location};
 use crate::vulkan::pipeline::{DescriptorPool, Pipeline};
@@ -441,13 +443,14 @@ pub struct Instanced {
 }
 
 impl Instanced {
+    /// Casts with the instanced pipeline, frames through the tile pipeline's bins.
     pub fn new(
-        pipeline: &Arc<Pipeline>,
-        tile_pipeline: &Arc<Pipeline>,
+        pipelines: &Pipelines,
         batch: &mut Batch,
         meshes: &[&[Triangle]],
         instances: &[MeshInstance],
     ) -> Result<Instanced> {
+        let (pipeline, tile_pipeline) = (&pipelines.inst()?, &pipelines.tiles);
         let total = instances::check(meshes, instances)?;
         let start = Instant::now();
         let bottom = BottomLevels::build(meshes)?;
@@ -519,7 +522,7 @@ impl Instanced {
 
     /// Casts the HIT_RETRY rays of a batch again by brute force over every instance's
     /// triangles (one instance per dispatch, in brute.rs's chunks and submissions).
-    fn retry(&mut self, batch: &mut Batch, loaded: &Loaded<'_>, out: &mut [Hit]) -> Result<()> {
+    fn retry(&mut self, cast: BatchCast<'_, '_>) -> Result<()> {
         // Window k: the triangles of table slot k, numbered one instance after another.
         let mut windows = Vec::with_capacity(self.top.order.len());
         let mut base = 0u32;
@@ -530,7 +533,7 @@ impl Instanced {
         }
         let (meshes, instances, order) = (&self.meshes, &self.instances, &self.top.order);
         self.traversed
-            .retry(batch, loaded, out, |traversed, batch, push, results| {
+            .retry(cast, |traversed, batch, push, results| {
                 let plan = brute::plan_batch(
                     push.count,
                     &windows,
@@ -565,14 +568,9 @@ impl Instanced {
 }
 
 impl Acceleration for Instanced {
-    fn cast_batch(
-        &mut self,
-        batch: &mut Batch,
-        loaded: &Loaded<'_>,
-        out: &mut [Hit],
-    ) -> Result<()> {
+    fn cast_batch(&mut self, mut cast: BatchCast<'_, '_>) -> Result<()> {
         let binned = match self.world.as_mut() {
-            Some(w) => w.take(batch, loaded, &self.instances)?,
+            Some(w) => w.take(cast.batch, cast.loaded, &self.instances)?,
             None => false,
         };
         let bins = self
@@ -580,8 +578,8 @@ impl Acceleration for Instanced {
             .as_ref()
             .filter(|_| binned)
             .map(|w| &w.made.as_ref().expect("the soup was made").tiles);
-        self.traversed.cast(bins, batch, loaded, out)?;
-        self.retry(batch, loaded, out)
+        self.traversed.cast(bins, cast.reborrow())?;
+        self.retry(cast)
     }
 
     fn stats(&self, triangles: u64) -> SceneStats {
@@ -668,13 +666,8 @@ impl FlatInstances {
 }
 
 impl Acceleration for FlatInstances {
-    fn cast_batch(
-        &mut self,
-        batch: &mut Batch,
-        loaded: &Loaded<'_>,
-        out: &mut [Hit],
-    ) -> Result<()> {
-        self.brute.cast_batch(batch, loaded, out)
+    fn cast_batch(&mut self, cast: BatchCast<'_, '_>) -> Result<()> {
+        self.brute.cast_batch(cast)
     }
 
     fn stats(&self, triangles: u64) -> SceneStats {

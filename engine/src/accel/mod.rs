@@ -16,13 +16,13 @@ use std::sync::{Arc, Mutex};
 use ash::vk;
 
 pub use self::bvh::BvhStats;
-use crate::batch::{Batch, BatchBindings, Loaded};
+use crate::batch::{Batch, BatchBindings, BatchCast};
 use crate::bvh::gpu::{
     BvhDispatch, BVH_BINDING_HITS, BVH_BINDING_NODES, BVH_BINDING_PIXELS, BVH_BINDING_RAYS,
     BVH_BINDING_TRIANGLES, BVH_BINDING_VIEW,
 };
 use crate::error::{Error, Result, VkCall};
-use crate::gpu_types::{Hit, Triangle};
+use crate::gpu_types::Triangle;
 use crate::vulkan::device::DeviceShared;
 use crate::vulkan::memory::Buffer;
 use crate::vulkan::pipeline::Pipeline;
@@ -66,10 +66,8 @@ pub struct SceneStats {
 
 /// One acceleration's scene data on the device, cast through a [`Batch`].
 pub trait Acceleration: Send {
-    /// Casts the rays loaded into `batch` and writes their nearest hits to `out`
-    /// (`loaded.count` of them).
-    fn cast_batch(&mut self, batch: &mut Batch, loaded: &Loaded<'_>, out: &mut [Hit])
-        -> Result<()>;
+    /// Casts the rays loaded into `cast.batch` and writes their answers to `cast.out`.
+    fn cast_batch(&mut self, cast: BatchCast<'_, '_>) -> Result<()>;
 
     /// What the scene holds; `triangles` is the count it was given.
     fn stats(&self, triangles: u64) -> SceneStats;
@@ -158,7 +156,7 @@ impl Pipelines {
         triangle_count(triangles.len())?;
         Ok(match accel {
             Accel::Brute => Box::new(brute::Brute::new(&self.pick, batch, triangles)?),
-            Accel::Bvh => Box::new(bvh::Bvh::new(&self.pick, &self.tiles, batch, triangles)?),
+            Accel::Bvh => Box::new(bvh::Bvh::new(self, batch, triangles)?),
         })
     }
 
@@ -168,13 +166,7 @@ impl Pipelines {
         batch: &mut Batch,
         bvh: &crate::bvh::GpuBvh,
     ) -> Result<Box<dyn Acceleration>> {
-        Ok(Box::new(bvh::Bvh::upload(
-            &self.pick,
-            &self.tiles,
-            batch,
-            bvh,
-            0.0,
-        )?))
+        Ok(Box::new(bvh::Bvh::upload(self, batch, bvh, 0.0)?))
     }
 
     /// Uploads an instanced scene for `accel` (instances.rs checks it).
@@ -189,13 +181,7 @@ impl Pipelines {
             Accel::Brute => Box::new(instanced::FlatInstances::new(
                 &self.pick, batch, meshes, instances,
             )?),
-            Accel::Bvh => Box::new(instanced::Instanced::new(
-                &self.inst()?,
-                &self.tiles,
-                batch,
-                meshes,
-                instances,
-            )?),
+            Accel::Bvh => Box::new(instanced::Instanced::new(self, batch, meshes, instances)?),
         })
     }
 }
