@@ -20,6 +20,9 @@ mod query;
 #[path = "../tests/common/rng.rs"]
 #[allow(dead_code)] // the integration tests use all of it
 mod test_rng;
+#[cfg(test)]
+#[path = "../tests/common/view.rs"]
+mod test_view;
 mod vulkan;
 
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -279,9 +282,7 @@ fn cast_with(
     query: Query,
     hits: &mut [Hit],
 ) -> Result<()> {
-    batch.cast(view, source, query, hits, |batch, loaded, out| {
-        accel.cast_batch(batch, loaded, out)
-    })
+    batch.cast(view, source, query, hits, |cast| accel.cast_batch(cast))
 }
 
 /// Triangles on the device, ready to cast against. A scene keeps its device alive, so it

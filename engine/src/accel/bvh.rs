@@ -20,8 +20,8 @@ use ash::vk;
 
 use super::brute::{self, Window};
 use super::tiles::{self, TileMode, TileScene, Tiles};
-use super::{texel_write, Accel, Acceleration, SceneStats, TexelView, PICK};
-use crate::batch::{Batch, Loaded, Source};
+use super::{texel_write, Accel, Acceleration, Pipelines, SceneStats, TexelView, PICK};
+use crate::batch::{Batch, BatchCast, Loaded, Source};
 use crate::bvh::gpu::{
     BvhDispatch, BVH_BINDING_NODES, BVH_BINDING_TRIANGLES, BVH_MAX_ITERATIONS, BVH_TILE, HIT_RETRY,
 };
@@ -52,48 +52,38 @@ pub struct BvhStats {
 /// The scene's BVH on the device.
 pub struct Bvh {
     stats: BvhStats,
-    /// The scene fields of every dispatch's push constants.
-    scene: BvhDispatch,
     tri_count: u32,
     /// The scene box for answering arbitrary rays that miss it on the host (None when
     /// VKPICK_CULL=never or the scene is empty).
     cull: Option<RayCull>,
-    max_iterations: u32,
-    /// Rays cast again by brute force so far (traversal ran out of iterations).
-    retried: u64,
     // Field order is drop order: the sets and views go before the buffers they name.
     /// Screen-tile bins for frames (None: too many triangles to keep their boxes).
     tiles: Option<Tiles>,
-    descriptors: DescriptorPool,
+    traversed: Traversed,
     _node_view: TexelView,
     _tri_view: TexelView,
     nodes: Buffer,
     tris: Buffer,
-    pipeline: Arc<Pipeline>,
 }
 
 impl Bvh {
-    pub fn new(
-        pipeline: &Arc<Pipeline>,
-        tile_pipeline: &Arc<Pipeline>,
-        batch: &mut Batch,
-        triangles: &[Triangle],
-    ) -> Result<Bvh> {
+    /// Casts with the pick pipeline, frames through the tile pipeline's bins.
+    pub fn new(pipelines: &Pipelines, batch: &mut Batch, triangles: &[Triangle]) -> Result<Bvh> {
         let start = Instant::now();
         let bvh: GpuBvh = build_bvh(triangles, &BuildConfig::default())?;
         let build_seconds = start.elapsed().as_secs_f64();
-        Bvh::upload(pipeline, tile_pipeline, batch, &bvh, build_seconds)
+        Bvh::upload(pipelines, batch, &bvh, build_seconds)
     }
 
     /// The scene of a BVH built before (`build_seconds`: what building it took here, 0 for
     /// one built elsewhere and only uploaded).
     pub fn upload(
-        pipeline: &Arc<Pipeline>,
-        tile_pipeline: &Arc<Pipeline>,
+        pipelines: &Pipelines,
         batch: &mut Batch,
         bvh: &GpuBvh,
         build_seconds: f64,
     ) -> Result<Bvh> {
+        let (pipeline, tile_pipeline) = (&pipelines.pick, &pipelines.tiles);
         let tile_mode = TileMode::from_env()?;
         let device = &pipeline.device;
         let texel = vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER;
@@ -129,154 +119,141 @@ impl Bvh {
         } else {
             None
         };
+        let scene = BvhDispatch::scene(&bvh.scene_box, bvh.scene_extent, bvh.root_amp);
         Ok(Bvh {
             stats,
-            scene: BvhDispatch {
-                scene_extent: bvh.scene_extent,
-                root_amp: bvh.root_amp,
-                scene_lo_x: bvh.scene_box.lo[0],
-                scene_lo_y: bvh.scene_box.lo[1],
-                scene_lo_z: bvh.scene_box.lo[2],
-                scene_hi_x: bvh.scene_box.hi[0],
-                scene_hi_y: bvh.scene_box.hi[1],
-                scene_hi_z: bvh.scene_box.hi[2],
-                ..BvhDispatch::default()
-            },
             tri_count: bvh.triangle_count() as u32,
             cull: if cull::enabled_from_env()? {
                 RayCull::new(&bvh.scene_box, bvh.scene_extent, bvh.root_amp)
             } else {
                 None
             },
-            max_iterations: BVH_MAX_ITERATIONS,
-            retried: 0,
             tiles,
-            descriptors,
+            traversed: Traversed::new(pipeline, descriptors, scene),
             _node_view: node_view,
             _tri_view: tri_view,
             nodes,
             tris,
-            pipeline: pipeline.clone(),
         })
-    }
-
-    /// [`recast`] with this scene's push constants.
-    fn recast(
-        &self,
-        batch: &mut Batch,
-        loaded: &Loaded<'_>,
-        out: &mut [Hit],
-        cast: impl FnOnce(&mut Batch, BvhDispatch, &mut [Hit]) -> Result<()>,
-    ) -> Result<usize> {
-        recast(&self.scene, batch, loaded, out, cast)
     }
 
     /// Casts the HIT_RETRY rays of a batch (the traversal gave up on them) again by brute
     /// force.
-    fn retry(&mut self, batch: &mut Batch, loaded: &Loaded<'_>, out: &mut [Hit]) -> Result<()> {
+    fn retry(&mut self, cast: BatchCast<'_, '_>) -> Result<()> {
         let windows = [Window {
             base: 0,
             count: self.tri_count,
         }];
-        let retried = self.recast(batch, loaded, out, |batch, push, results| {
-            if self.tri_count == 0 {
-                return Ok(());
-            }
-            brute::cast_chunks(
-                batch,
-                &self.pipeline,
-                &windows,
-                &self.descriptors.sets,
-                push,
-            )?;
-            batch.read_hits(results)
+        let tri_count = self.tri_count;
+        self.traversed
+            .retry(cast, |traversed, batch, push, results| {
+                if tri_count == 0 {
+                    return Ok(());
+                }
+                brute::cast_chunks(
+                    batch,
+                    &traversed.pipeline,
+                    &windows,
+                    &traversed.descriptors.sets,
+                    push,
+                )?;
+                batch.read_hits(results)
+            })
+    }
+}
+
+/// What a traversed scene (a BVH scene or an instanced scene) casts with: the scene fields
+/// of its push constants, its iteration cap, its pipeline and descriptor set; and how many
+/// rays it cast again by brute force.
+pub(super) struct Traversed {
+    /// The scene fields of every dispatch's push constants.
+    pub scene: BvhDispatch,
+    pub max_iterations: u32,
+    /// Rays cast again by brute force so far (traversal ran out of iterations).
+    pub retried: u64,
+    // Field order is drop order: the sets go before the pipeline whose layout they follow.
+    pub descriptors: DescriptorPool,
+    pub pipeline: Arc<Pipeline>,
+}
+
+impl Traversed {
+    /// `descriptors`: one set, written with the scene's bindings.
+    pub fn new(
+        pipeline: &Arc<Pipeline>,
+        descriptors: DescriptorPool,
+        scene: BvhDispatch,
+    ) -> Traversed {
+        Traversed {
+            scene,
+            max_iterations: BVH_MAX_ITERATIONS,
+            retried: 0,
+            descriptors,
+            pipeline: pipeline.clone(),
+        }
+    }
+
+    pub fn set(&self) -> vk::DescriptorSet {
+        self.descriptors.sets[0]
+    }
+
+    pub fn set_max_iterations(&mut self, n: u32) {
+        self.max_iterations = n.clamp(1, BVH_MAX_ITERATIONS);
+    }
+
+    /// Casts a batch into `cast.out` through the bins when `bins` is given (prepared for
+    /// the batch; see [`Traversed::cast_through_bins`]), else through the traversal alone.
+    /// Rays the traversal gives up on are left as HIT_RETRY, for the scene's own retry.
+    pub fn cast(&self, bins: Option<&Tiles>, cast: BatchCast<'_, '_>) -> Result<()> {
+        if let Some(tiles) = bins {
+            return self.cast_through_bins(tiles, cast);
+        }
+        let BatchCast { batch, loaded, out } = cast;
+        let (push, groups) = traversal(&self.scene, self.max_iterations, loaded);
+        batch
+            .submitter
+            .submit_dispatch(&self.pipeline, self.set(), &push, groups)?;
+        // (A hits query writes whole records.)
+        if matches!(loaded.query, Query::Hits(_)) {
+            batch.read_hits(out)
+        } else {
+            batch.read_hits_map(out, miss_record)
+        }
+    }
+
+    /// Casts a batch through the bins `tiles` (prepared for it) into `cast.out`, and the
+    /// rays of tiles over their cap (HIT_RETRY from there) through the traversal. Rays the
+    /// traversal then gives up on are left as HIT_RETRY.
+    fn cast_through_bins(&self, tiles: &Tiles, cast: BatchCast<'_, '_>) -> Result<()> {
+        tiles.cast(cast.batch, cast.loaded, &self.scene)?;
+        cast.batch.read_hits_map(cast.out, miss_record)?;
+        recast(&self.scene, cast, |batch, push, results| {
+            let push = BvhDispatch {
+                max_iterations: self.max_iterations,
+                ..push
+            };
+            let groups = [push.count.div_ceil(GROUP), 1];
+            batch
+                .submitter
+                .submit_dispatch(&self.pipeline, self.set(), &push, groups)?;
+            batch.read_hits_map(results, miss_record)
+        })?;
+        Ok(())
+    }
+
+    /// [`recast`]s the HIT_RETRY rays of a batch through `cast_again` (given this
+    /// traversal, for its pipeline and set) and counts them in `retried`.
+    pub fn retry(
+        &mut self,
+        cast: BatchCast<'_, '_>,
+        cast_again: impl FnOnce(&Traversed, &mut Batch, BvhDispatch, &mut [Hit]) -> Result<()>,
+    ) -> Result<()> {
+        let this = &*self;
+        let retried = recast(&this.scene, cast, |batch, push, results| {
+            cast_again(this, batch, push, results)
         })?;
         self.retried += retried as u64;
         Ok(())
     }
-}
-
-/// A scene's traversal, as a dispatch needs it: the scene fields of its push constants,
-/// its iteration cap, its pipeline and descriptor set (a BVH scene's or an instanced
-/// scene's).
-pub(super) struct Traversal<'a> {
-    pub scene: &'a BvhDispatch,
-    pub max_iterations: u32,
-    pub pipeline: &'a Pipeline,
-    pub set: vk::DescriptorSet,
-}
-
-impl<'a> Traversal<'a> {
-    pub fn new(
-        scene: &'a BvhDispatch,
-        max_iterations: u32,
-        pipeline: &'a Pipeline,
-        set: vk::DescriptorSet,
-    ) -> Traversal<'a> {
-        Traversal {
-            scene,
-            max_iterations,
-            pipeline,
-            set,
-        }
-    }
-}
-
-/// Casts a batch into `out` through the bins when `bins` is given (prepared for the batch;
-/// see [`cast_through_bins`]), else through `traversal` alone. Rays the traversal gives up
-/// on are left as HIT_RETRY, for the scene's own brute-force retry.
-pub(super) fn cast_traversal(
-    bins: Option<&Tiles>,
-    traversal: Traversal<'_>,
-    batch: &mut Batch,
-    loaded: &Loaded<'_>,
-    out: &mut [Hit],
-) -> Result<()> {
-    if let Some(tiles) = bins {
-        return cast_through_bins(tiles, traversal, batch, loaded, out);
-    }
-    let (push, groups) = self::traversal(traversal.scene, traversal.max_iterations, loaded);
-    batch
-        .submitter
-        .submit_dispatch(traversal.pipeline, traversal.set, &push, groups)?;
-    // (A hits query writes whole records.)
-    if matches!(loaded.query, Query::Hits(_)) {
-        batch.read_hits(out)
-    } else {
-        batch.read_hits_map(out, miss_record)
-    }
-}
-
-/// Casts a batch through the bins `tiles` (prepared for it) into `out`, and the rays of
-/// tiles over their cap (HIT_RETRY from there) through `traversal`. Rays the traversal
-/// then gives up on are left as HIT_RETRY.
-fn cast_through_bins(
-    tiles: &Tiles,
-    traversal: Traversal<'_>,
-    batch: &mut Batch,
-    loaded: &Loaded<'_>,
-    out: &mut [Hit],
-) -> Result<()> {
-    let Traversal {
-        scene,
-        max_iterations,
-        pipeline,
-        set,
-    } = traversal;
-    tiles.cast(batch, loaded, scene)?;
-    batch.read_hits_map(out, miss_record)?;
-    recast(scene, batch, loaded, out, |batch, push, results| {
-        let push = BvhDispatch {
-            max_iterations,
-            ..push
-        };
-        let groups = [push.count.div_ceil(GROUP), 1];
-        batch
-            .submitter
-            .submit_dispatch(pipeline, set, &push, groups)?;
-        batch.read_hits_map(results, miss_record)
-    })?;
-    Ok(())
 }
 
 /// The traversal's push constants and workgroup grid for a loaded batch.
@@ -320,16 +297,15 @@ pub(super) fn traversal(
 }
 
 /// Loads the rays of a batch whose first slot says HIT_RETRY as a batch of their own,
-/// has `cast` answer them (the batch holds them; the push constants name their mode,
-/// count and query; `cast` fills their slots) and puts the answers back in `out`.
-/// Returns how many there were.
+/// has `cast_again` answer them (the batch holds them; the push constants name their
+/// mode, count and query; `cast_again` fills their slots) and puts the answers back in
+/// `cast.out`. Returns how many there were.
 pub(super) fn recast(
     scene: &BvhDispatch,
-    batch: &mut Batch,
-    loaded: &Loaded<'_>,
-    out: &mut [Hit],
-    cast: impl FnOnce(&mut Batch, BvhDispatch, &mut [Hit]) -> Result<()>,
+    cast: BatchCast<'_, '_>,
+    cast_again: impl FnOnce(&mut Batch, BvhDispatch, &mut [Hit]) -> Result<()>,
 ) -> Result<usize> {
+    let BatchCast { batch, loaded, out } = cast;
     let slots = loaded.query.slots() as usize;
     let failed: Vec<usize> = (0..loaded.count as usize)
         .filter(|&i| out[i * slots].prim == HIT_RETRY)
@@ -346,7 +322,7 @@ pub(super) fn recast(
         ..*scene
     };
     let mut results = vec![Hit::MISS; failed.len() * slots];
-    cast(batch, push, &mut results)?;
+    cast_again(batch, push, &mut results)?;
     for (&i, h) in failed.iter().zip(results.chunks_exact(slots)) {
         out[i * slots..(i + 1) * slots].copy_from_slice(h);
     }
@@ -364,18 +340,11 @@ pub(super) fn miss_record(h: Hit) -> Hit {
 }
 
 impl Acceleration for Bvh {
-    fn cast_batch(
-        &mut self,
-        batch: &mut Batch,
-        loaded: &Loaded<'_>,
-        out: &mut [Hit],
-    ) -> Result<()> {
-        let binned = Tiles::take(self.tiles.as_mut(), batch, loaded)?;
+    fn cast_batch(&mut self, mut cast: BatchCast<'_, '_>) -> Result<()> {
+        let binned = Tiles::take(self.tiles.as_mut(), cast.batch, cast.loaded)?;
         let bins = self.tiles.as_ref().filter(|_| binned);
-        let set = self.descriptors.sets[0];
-        let traversal = Traversal::new(&self.scene, self.max_iterations, &self.pipeline, set);
-        cast_traversal(bins, traversal, batch, loaded, out)?;
-        self.retry(batch, loaded, out)
+        self.traversed.cast(bins, cast.reborrow())?;
+        self.retry(cast)
     }
 
     fn stats(&self, triangles: u64) -> SceneStats {
@@ -384,7 +353,7 @@ impl Acceleration for Bvh {
             triangles,
             device_bytes: self.stats.device_bytes,
             bvh: Some(self.stats.clone()),
-            retried_rays: self.retried,
+            retried_rays: self.traversed.retried,
             tile_frames: self.tiles.as_ref().map_or(0, |t| t.frames),
             staged: self.nodes.staged() || self.tris.staged(),
             non_coherent: false,
@@ -394,7 +363,7 @@ impl Acceleration for Bvh {
     }
 
     fn set_max_iterations(&mut self, n: u32) {
-        self.max_iterations = n.clamp(1, BVH_MAX_ITERATIONS);
+        self.traversed.set_max_iterations(n);
     }
 
     fn set_tile_mode(&mut self, mode: TileMode) {
