@@ -79,3 +79,16 @@ BUNNY_CAMERA = {"eye": [-0.02, 0.11, 0.25], "at": [-0.02, 0.1, 0.0], "width": 16
 ROOM_CAMERA = {"o0": [-2.5, 1.6, 4.0], "o1": [2.0, 1.2, 3.0], "a0": [0, 0.9, -1], "a1": [0.5, 1.0, -1],
                "duration": 2.0, "up": [0, 1, 0], "width": 96, "height": 64,
                "frustum": {"l": -0.06, "r": 0.05, "b": -0.03, "t": 0.04, "n": 0.05, "f": 40}}
+
+
+class DLPackOnly:
+    """An array that speaks only DLPack (as torch tensors do), not __array__."""
+
+    def __init__(self, a):
+        self._a = a
+
+    def __dlpack__(self, **kw):
+        return self._a.__dlpack__(**kw)
+
+    def __dlpack_device__(self):
+        return self._a.__dlpack_device__()

@@ -9,7 +9,7 @@ import pytest
 
 import float64_oracle as oracle
 import vkpick
-from conftest import mesh_path
+from conftest import DLPackOnly, mesh_path
 from vkpick.open3d import RaycastingScene
 
 o3d = pytest.importorskip("open3d", reason="open3d-cpu (python/requirements.txt) is not installed")
@@ -293,16 +293,6 @@ def test_inputs_and_errors():
     assert empty["t_hit"].shape == (2, 3) and np.isinf(empty["t_hit"]).all()
     assert (scene.count_intersections(np.zeros((5, 6), np.float32)) == 0).all()
     assert scene.add_triangles(v.astype(np.float64), f.astype(np.int32)) == 0
-
-    class DLPackOnly:
-        def __init__(self, a):
-            self.a = a
-
-        def __dlpack__(self, **kw):
-            return self.a.__dlpack__(**kw)
-
-        def __dlpack_device__(self):
-            return self.a.__dlpack_device__()
 
     rays = np.array([[[0, 0, 5, 0, 0, -1], [3, 3, 5, 0, 0, -1]]], np.float32)
     for r in (rays, DLPackOnly(rays), rays.tolist()):

@@ -9,7 +9,7 @@ import pytest
 
 import float64_oracle as oracle
 import vkpick
-from conftest import mesh_path
+from conftest import DLPackOnly, mesh_path
 
 # One triangle in z = -2: (0,0,-2), (2,0,-2), (0,2,-2); a second one behind it in z = -4.
 VERTS = np.array([[0, 0, -2], [2, 0, -2], [0, 2, -2], [0, 0, -4], [4, 0, -4], [0, 4, -4]],
@@ -71,19 +71,6 @@ def test_leading_shape_and_float64_input_are_kept(two):
     assert h["t_hit"].shape == (3, 4) and h["primitive_uvs"].shape == (3, 4, 2)
     assert h["points"].shape == (3, 4, 3)
     assert h["t_hit"][1, 2] == np.inf and (np.delete(h["t_hit"].ravel(), 6) == 2.0).all()
-
-
-class DLPackOnly:
-    """An array that speaks only DLPack (as torch tensors do), not __array__."""
-
-    def __init__(self, a):
-        self._a = a
-
-    def __dlpack__(self, **kw):
-        return self._a.__dlpack__(**kw)
-
-    def __dlpack_device__(self):
-        return self._a.__dlpack_device__()
 
 
 def test_dlpack_and_buffer_protocol_inputs_are_read_without_a_copy(two):
