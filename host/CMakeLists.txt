@@ -31,6 +31,7 @@ add_library(vkpick_host STATIC
   io/png_writer.cpp
   io/atomic_file.cpp
   scene/mesh.cpp
+  scene/scene_origin.cpp
   scene/camera.cpp
   scene/gltf_camera.cpp
   scene/animation.cpp

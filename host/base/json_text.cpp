@@ -37,4 +37,18 @@ nlohmann::json vec_json(glm::vec3 v) {
   return nlohmann::json::array({shortest(v.x), shortest(v.y), shortest(v.z)});
 }
 
+nlohmann::json point_json(const glm::dvec3& origin, glm::vec3 offset) {
+  if (origin == glm::dvec3(0.0)) return vec_json(offset);
+  const glm::dvec3 p = origin + glm::dvec3(offset);
+  return nlohmann::json::array({p.x, p.y, p.z});
+}
+
+std::string point_text(const glm::dvec3& origin, glm::vec3 offset) {
+  if (origin == glm::dvec3(0.0))
+    return "(" + shortest_text(offset.x) + ", " + shortest_text(offset.y) + ", " +
+           shortest_text(offset.z) + ")";
+  const glm::dvec3 p = origin + glm::dvec3(offset);
+  return "(" + shortest_text(p.x) + ", " + shortest_text(p.y) + ", " + shortest_text(p.z) + ")";
+}
+
 }  // namespace vkpick

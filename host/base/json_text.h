@@ -22,6 +22,13 @@ double shortest(float value);
 // [x, y, z], each by shortest().
 nlohmann::json vec_json(glm::vec3 v);
 
+// A point in world coordinates, origin + offset: with origin (0, 0, 0) vec_json(offset)
+// (the float's shortest decimal), else the double sums (each the shortest decimal that
+// reads back to the double).
+nlohmann::json point_json(const glm::dvec3& origin, glm::vec3 offset);
+// "(x, y, z)" of the same numbers, by shortest_text.
+std::string point_text(const glm::dvec3& origin, glm::vec3 offset);
+
 }  // namespace vkpick
 
 #endif  // VKPICK_HOST_BASE_JSON_TEXT_H

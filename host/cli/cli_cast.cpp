@@ -1,5 +1,6 @@
 // `vkpick cast`: the nearest hit of arbitrary rays, one-shot, NPY in and out.
-//   in:  (N, 6) float32 origin + direction (Open3D's ray layout), or (N, 8) with tmin, tmax
+//   in:  (N, 6) float32 or float64 origin + direction (Open3D's ray layout), or (N, 8)
+//        with tmin, tmax; world coordinates (the origins less the scene origin in double)
 //   out: shape (N,) of the hit dtype [('t','<f4'),('prim','<i4'),('a','<f4'),('b','<f4')];
 //        --hits K: (N, K) of it, each row in (t, triangle) order, then misses; --hits all:
 //        (N, max_hits), rows cut at --max-hits (--truncated T.npy, an (N,) uint8, says
@@ -13,6 +14,7 @@
 #include <iostream>
 
 #include "base/errors.h"
+#include "base/json_text.h"
 #include "cli/cli_commands.h"
 #include "cli/cli_common.h"
 #include "io/npy.h"
@@ -31,20 +33,37 @@ struct CastOptions {
   double time = 0.0;
 };
 
-CastRequest read_rays(const std::string& path, const HitsSpec& spec) {
-  const npy::FloatArray arr = npy::read_float32(path);
+npy::FloatArray read_ray_array(const std::string& path) {
+  npy::FloatArray arr = npy::read_floats(path);
   if (arr.shape.size() != 2 || (arr.shape[1] != 6 && arr.shape[1] != 8)) {
     std::string shape = "(";
     for (std::size_t i = 0; i < arr.shape.size(); ++i)
       shape += (i ? ", " : "") + std::to_string(arr.shape[i]);
     throw InputError(path + ": rays must have shape (N, 6) or (N, 8), not " + shape + ")");
   }
+  return arr;
+}
+
+// The rays in world coordinates, their origins moved to the scene origin in double and
+// each number rounded once to float (float32 files: exactly the file's floats when the
+// origin is (0, 0, 0)).
+CastRequest make_request(const std::string& path, const npy::FloatArray& arr,
+                         const glm::dvec3& origin, const HitsSpec& spec) {
   const std::size_t n = arr.shape[0], w = arr.shape[1];
   CastRequest request;
   request.hits = spec;
   request.rays.reserve(n);
+  const bool exact = !arr.float64 && origin == glm::dvec3(0.0);
   for (std::size_t i = 0; i < n; ++i) {
-    const float* r = &arr.data[i * w];
+    float r[8];
+    for (std::size_t k = 0; k < w; ++k) {
+      const double v = arr.at(i * w + k) - (k < 3 ? origin[static_cast<int>(k)] : 0.0);
+      r[k] = exact ? arr.data[i * w + k] : static_cast<float>(v);
+      if (std::isfinite(v) && !std::isfinite(r[k]))
+        throw InputError(path + ": ray " + std::to_string(i) + ": value " + std::to_string(k) +
+                         " (" + shortest_text(arr.at(i * w + k)) + ") is out of float range" +
+                         (k < 3 ? " as an offset from the scene origin" : ""));
+    }
     const float tmin = w == 8 ? r[6] : kDefaultTmin;
     const float tmax = w == 8 ? r[7] : kDefaultTmax;
     request.rays.push_back(make_ray({r[0], r[1], r[2]}, {r[3], r[4], r[5]}, tmin, tmax));
@@ -62,10 +81,12 @@ void run_cast(const CastOptions& opts) {
   const HitsSpec spec = hits_spec(opts.query);
   if (!opts.truncated.empty() && spec.mode != HitsSpec::Mode::all)
     throw InputError("--truncated applies to --hits all only");
-  const CastRequest request = read_rays(opts.rays, spec);
+  const npy::FloatArray rays = read_ray_array(opts.rays);
   if (!std::isfinite(opts.time)) throw InputError("--time must be a finite number of seconds");
   // An animated scene is cast as its triangles at --time.
-  SceneSetup scene = open_mesh(opts.scene.mesh, opts.scene.animation);
+  SceneSetup scene =
+      open_mesh(opts.scene.mesh, opts.scene.animation, parse_origin(opts.scene.origin));
+  const CastRequest request = make_request(opts.rays, rays, scene.mesh.origin, spec);
   print_animation_note(scene);
   if (scene.moves()) scene.mesh = scene.mesh_at(opts.time);
   const Mesh& mesh = scene.mesh;
@@ -126,12 +147,13 @@ void add_cast_command(CLI::App& app, int& exit_code) {
                   "Mesh file (.obj, .ply, .stl, .gltf, .glb) or builtin:NAME")
       ->required();
   add_animation_option(*cmd, opts->scene.animation);
+  add_origin_option(*cmd, opts->scene.origin);
   cmd->add_option("--time", opts->time,
                   "The time tau in seconds the animated scene (--animation) is cast at (default 0; "
                   "a static scene is the same at every time)");
   cmd->add_option("--rays", opts->rays,
-                  "float32 NPY of shape (N, 6): origin, direction (need not be unit); or (N, 8) "
-                  "with tmin, tmax")
+                  "float32 or float64 NPY of shape (N, 6): origin, direction (need not be unit); "
+                  "or (N, 8) with tmin, tmax; world coordinates (--origin is subtracted in double)")
       ->required();
   cmd->add_option("--out", opts->out,
                   "Hits NPY to write: shape (N,), dtype t, prim, a, b (a miss: t=inf, prim=-1); "

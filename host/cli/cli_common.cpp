@@ -24,7 +24,7 @@ void add_time_option(CLI::App& cmd, double& time) {
                  "and of the scene's (--animation)");
 }
 
-void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) {
+void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required, bool with_origin) {
   cmd.add_option(
          "--mesh", opts.mesh,
          "Mesh file (.obj, .ply, .stl, .gltf, .glb) or builtin:NAME (" +
@@ -42,6 +42,7 @@ void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required) 
                  "W / H)")
       ->type_name("WxH");
   add_animation_option(cmd, opts.animation);
+  if (with_origin) add_origin_option(cmd, opts.origin);
   add_backend_options(cmd, opts,
                       "bvh (default) or brute: how the Vulkan backend finds the nearest triangle; "
                       "both give the same answer (brute force is the oracle)");
@@ -56,6 +57,15 @@ void add_animation_option(CLI::App& cmd, std::string& animation) {
                  "property, else the first, said on stderr); its time is the pick or frame "
                  "time tau, in seconds (docs/conventions.md, \"Animated glTF\")")
       ->type_name("INDEX|NAME|all|none");
+}
+
+void add_origin_option(CLI::App& cmd, std::string& origin) {
+  cmd.add_option("--origin", origin,
+                 "The scene origin the mesh is stored about, as float offsets from it: auto "
+                 "(default: the bounds' centre on a coarse power-of-two grid, (0, 0, 0) near "
+                 "the origin), zero, or X,Y,Z; answers are in world coordinates either way "
+                 "(docs/conventions.md, \"Scene origin\")")
+      ->type_name("auto|zero|X,Y,Z");
 }
 
 void add_backend_options(CLI::App& cmd, SceneOptions& opts, const std::string& accel_help) {
@@ -143,7 +153,7 @@ void print_animation_note(const SceneSetup& scene) {
 Scene load_scene(const SceneOptions& opts) {
   std::optional<glm::uvec2> size;
   if (!opts.size.empty()) size = parse_size(opts.size);
-  Scene scene = open_scene(opts.mesh, opts.camera, opts.animation, size);
+  Scene scene = open_scene(opts.mesh, opts.camera, opts.animation, size, parse_origin(opts.origin));
   print_animation_note(scene);
   if (scene.camera_origin == Scene::CameraOrigin::mesh_default)
     std::cerr << default_camera_notice(opts.mesh, scene.camera) << std::endl;

@@ -34,13 +34,19 @@ struct SceneOptions {
   std::string mesh;    // FILE or builtin:NAME
   std::string camera;  // CAM.json; optional (a builtin scene's camera, else the mesh's default)
   Backend backend = Backend::vulkan;
-  Accel accel = Accel::bvh;  // --accel bvh|brute: the Vulkan backend's search
-  std::string device;        // --device INDEX|NAME (else VKPICK_DEVICE)
-  std::string animation;     // --animation INDEX|NAME|all|none ("": choose_animation's default)
-  std::string size;          // --size WxH (--camera gltf only)
+  Accel accel = Accel::bvh;     // --accel bvh|brute: the Vulkan backend's search
+  std::string device;           // --device INDEX|NAME (else VKPICK_DEVICE)
+  std::string animation;        // --animation INDEX|NAME|all|none ("": choose_animation's default)
+  std::string size;             // --size WxH (--camera gltf only)
+  std::string origin = "auto";  // --origin auto|zero|X,Y,Z (parse_origin, scene/mesh.h)
 };
 
-void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required);
+// The scene options; with_origin false leaves --origin out (vkpick serve, whose requests
+// are in the file's coordinates as floats: its scene origin is (0, 0, 0)).
+void add_scene_options(CLI::App& cmd, SceneOptions& opts, bool camera_required,
+                       bool with_origin = true);
+// --origin auto|zero|X,Y,Z (add_scene_options adds it; cast and info add it alone).
+void add_origin_option(CLI::App& cmd, std::string& origin);
 void add_device_option(CLI::App& cmd, std::string& device);
 // --time TAU: the one time a command casts at (pick, select).
 void add_time_option(CLI::App& cmd, double& time);

@@ -27,6 +27,7 @@ inline constexpr std::pair<const char*, InfoFormat> kInfoFormats[] = {
 struct InfoOptions {
   std::string mesh;
   std::string animation;
+  std::string origin = "auto";
   InfoFormat format = InfoFormat::json;
 };
 
@@ -72,13 +73,14 @@ void run_info(const InfoOptions& opts) {
   // camera in float is still described (its camera null, the reason in the text format);
   // --format camera fails on it.
   if (opts.format == InfoFormat::camera) {
-    const SceneSetup scene = open_scene(opts.mesh, "", opts.animation);
+    const SceneSetup scene =
+        open_scene(opts.mesh, "", opts.animation, std::nullopt, parse_origin(opts.origin));
     print_animation_note(scene);
     std::cout << camera_to_json(scene.camera).dump() << "\n";
     return;
   }
   // The mesh is the scene at time 0 of the chosen animation (the rest pose with none).
-  SceneSetup setup = open_mesh(opts.mesh, opts.animation);
+  SceneSetup setup = open_mesh(opts.mesh, opts.animation, parse_origin(opts.origin));
   print_animation_note(setup);
   std::optional<CameraSpec> builtin_camera;
   if (setup.camera_origin == SceneSetup::CameraOrigin::builtin) builtin_camera = setup.camera;
@@ -120,6 +122,7 @@ void add_info_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--mesh", opts->mesh, "Mesh file (.obj, .ply, .stl, .gltf, .glb) or builtin:NAME")
       ->required();
   add_animation_option(*cmd, opts->animation);
+  add_origin_option(*cmd, opts->origin);
   add_enum_option(*cmd, "--format", opts->format, kInfoFormats,
                   "json (default), text, or camera: only the default camera, as a camera file "
                   "for --camera (vkpick info --mesh M --format camera > cam.json)");

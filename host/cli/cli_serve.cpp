@@ -216,7 +216,8 @@ void add_serve_command(CLI::App& app, int& exit_code) {
                                      "Keep the scene on the device and answer requests (JSON Lines "
                                      "on stdio, or HTTP with --listen)");
   cmd->footer("Protocol, limits and security: docs/service.md");
-  add_scene_options(*cmd, opts->scene, false);
+  opts->scene.origin = "zero";
+  add_scene_options(*cmd, opts->scene, false, false);
   cmd->add_option("--listen", opts->listen,
                   "Serve HTTP on HOST:PORT (loopback; port 0 picks a free one) instead of stdio");
   cmd->add_flag("--allow-remote", opts->allow_remote,

@@ -107,11 +107,11 @@ bool is_complete_hits_file(const std::string& path, std::span<const size_t> shap
   return bool(in.read(head.data(), static_cast<std::streamsize>(head.size()))) && head == header;
 }
 
-FloatArray read_float32(const std::string& path) {
+FloatArray read_floats(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError("cannot read " + path + ": " + errno_text());
   auto bad = [&](const std::string& why) {
-    return InputError(path + ": not a float32 NPY array: " + why);
+    return InputError(path + ": not a float32 or float64 NPY array: " + why);
   };
   char pre[10];
   if (!in.read(pre, 10) || std::memcmp(pre, kMagic, 6) != 0) throw bad("missing NPY magic");
@@ -135,11 +135,14 @@ FloatArray read_float32(const std::string& path) {
   static const std::regex shape_re(R"('shape'\s*:\s*\(([^)]*)\))");
   std::smatch m;
   if (!std::regex_search(dict, m, descr)) throw bad("no descr");
-  if (m[1] != "<f4") throw bad("dtype is '" + m[1].str() + "', expected '<f4' (float32)");
+  FloatArray arr;
+  if (m[1] == "<f8")
+    arr.float64 = true;
+  else if (m[1] != "<f4")
+    throw bad("dtype is '" + m[1].str() + "', expected '<f4' (float32) or '<f8' (float64)");
   if (!std::regex_search(dict, m, fortran) || m[1] != "False")
     throw bad("Fortran order is not supported");
   if (!std::regex_search(dict, m, shape_re)) throw bad("no shape");
-  FloatArray arr;
   const std::string dims = m[1];
   static const std::regex num(R"(\d+)");
   for (auto it = std::sregex_iterator(dims.begin(), dims.end(), num); it != std::sregex_iterator();
@@ -150,10 +153,12 @@ FloatArray read_float32(const std::string& path) {
   }
   const size_t n = element_count(arr.shape);
   if (n > (size_t(1) << 31)) throw bad("too many elements");
-  arr.data.resize(n);
-  if (!in.read(reinterpret_cast<char*>(arr.data.data()),
-               static_cast<std::streamsize>(n * sizeof(float))))
-    throw bad("truncated data: the header promises " + std::to_string(n) + " floats");
+  (arr.float64 ? arr.data64.resize(n) : arr.data.resize(n));
+  char* bytes = arr.float64 ? reinterpret_cast<char*>(arr.data64.data())
+                            : reinterpret_cast<char*>(arr.data.data());
+  const size_t item = arr.float64 ? sizeof(double) : sizeof(float);
+  if (!in.read(bytes, static_cast<std::streamsize>(n * item)))
+    throw bad("truncated data: the header promises " + std::to_string(n) + " numbers");
   return arr;
 }
 

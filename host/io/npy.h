@@ -1,6 +1,7 @@
 // NumPy .npy files (format version 1.0): the hit arrays vkpick writes, with the structured
 // little-endian dtype [('t','<f4'),('prim','<i4'),('a','<f4'),('b','<f4')] (the byte
-// layout of gpu::Hit) and uint8 arrays, and the float32 ray arrays `vkpick cast` reads.
+// layout of gpu::Hit) and uint8 arrays, and the float32 or float64 ray arrays `vkpick
+// cast` reads.
 #ifndef VKPICK_HOST_NPY_H
 #define VKPICK_HOST_NPY_H
 
@@ -43,11 +44,15 @@ bool is_complete_hits_file(const std::string& path, std::span<const size_t> shap
 
 struct FloatArray {
   std::vector<size_t> shape;
-  std::vector<float> data;  // C order
+  bool float64 = false;
+  std::vector<float> data;     // C order, float32
+  std::vector<double> data64;  // C order, float64
+  double at(size_t i) const { return float64 ? data64[i] : static_cast<double>(data[i]); }
 };
-// Reads a little-endian float32 ('<f4') C-order array; InputError naming the file on
-// anything else (other dtypes, Fortran order, truncated data, malformed header).
-FloatArray read_float32(const std::string& path);
+// Reads a little-endian float32 ('<f4') or float64 ('<f8') C-order array (the values in
+// data or data64); InputError naming the file on anything else (other dtypes, Fortran
+// order, truncated data, malformed header).
+FloatArray read_floats(const std::string& path);
 
 }  // namespace vkpick::npy
 

@@ -12,7 +12,7 @@
 
 namespace vkpick {
 
-CameraSpec load_camera_file(const std::string& path) {
+CameraSpec load_camera_file(const std::string& path, const glm::dvec3& origin) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError("cannot open camera file '" + path + "': " + std::strerror(errno));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -31,7 +31,7 @@ CameraSpec load_camera_file(const std::string& path) {
     }
     throw;
   }
-  return parse_camera(j, path);
+  return parse_camera(j, path, origin);
 }
 
 }  // namespace vkpick

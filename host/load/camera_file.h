@@ -9,9 +9,9 @@
 
 namespace vkpick {
 
-// Reads and parses a camera file (parse_camera); JSON syntax errors name the file too.
-// Throws InputError.
-CameraSpec load_camera_file(const std::string& path);
+// Reads and parses a camera file (parse_camera, about the scene origin `origin`); JSON
+// syntax errors name the file too. Throws InputError.
+CameraSpec load_camera_file(const std::string& path, const glm::dvec3& origin = glm::dvec3(0.0));
 
 }  // namespace vkpick
 

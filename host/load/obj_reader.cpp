@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "base/errors.h"
@@ -54,11 +55,38 @@ class ObjParser {
     }
   }
 
-  float coordinate(std::string_view tok) const {
+  // A coordinate in double (`exact`) and as the nearest float, which the reader returns
+  // as the stored float when the origin is zero. The double's own rounding to float is
+  // that float unless the double lies exactly on a midpoint between two floats, where the
+  // text is read as a float again (double rounding could go the other way).
+  struct Coordinate {
+    double exact;
+    float nearest;
+  };
+  Coordinate coordinate(std::string_view tok) const {
     const char* b = tok.data();
     const char* e = b + tok.size();
     // from_chars takes no leading '+', which some writers emit.
     if (b != e && *b == '+' && b + 1 != e && b[1] != '-' && b[1] != '+') ++b;
+    double d = 0;
+    auto [pd, ecd] = std::from_chars(b, e, d);
+    if (ecd == std::errc() && pd == e && std::isfinite(d) && !is_float_midpoint(d) &&
+        (d == 0 || (std::fabs(d) >= std::numeric_limits<float>::min() &&
+                    std::fabs(d) <= std::numeric_limits<float>::max())))
+      return {d, static_cast<float>(d)};
+    const float f = float_coordinate(b, e, tok);
+    return {ecd == std::errc() && pd == e && std::isfinite(d) ? d : double(f), f};
+  }
+
+  // Whether d is exactly halfway between two adjacent floats (normal range).
+  static bool is_float_midpoint(double d) {
+    const float f = static_cast<float>(d);
+    const float other = std::nextafter(f, static_cast<double>(f) < d ? INFINITY : -INFINITY);
+    return (static_cast<double>(f) + static_cast<double>(other)) / 2.0 == d;
+  }
+
+  // The text read as a float, with the errors for what is not one.
+  float float_coordinate(const char* b, const char* e, std::string_view tok) const {
     float v = 0;
     auto [p, ec] = std::from_chars(b, e, v);
     if (ec == std::errc::result_out_of_range && p == e) {
@@ -74,7 +102,7 @@ class ObjParser {
   }
 
   void vertex(std::string_view rest) {
-    float c[7];
+    Coordinate c[7];
     int n = 0;
     for (std::string_view tok = next_token(rest); !tok.empty(); tok = next_token(rest)) {
       if (n == 7) fail("too many values on a vertex line");
@@ -82,7 +110,8 @@ class ObjParser {
     }
     if (n != 3 && n != 4 && n != 6)
       fail("a vertex needs x y z (optionally w, or r g b), got " + std::to_string(n) + " values");
-    mesh_.vertex({c[0], c[1], c[2]});
+    mesh_.vertex_exact({c[0].exact, c[1].exact, c[2].exact},
+                       {c[0].nearest, c[1].nearest, c[2].nearest});
   }
 
   // One index of a face token, resolved to 0-based; only the vertex index is kept.

@@ -11,7 +11,8 @@
 
 namespace vkpick {
 
-SceneSetup open_mesh(const std::string& mesh_spec, const std::string& animation) {
+SceneSetup open_mesh(const std::string& mesh_spec, const std::string& animation,
+                     const OriginChoice& origin) {
   SceneSetup scene;
   std::shared_ptr<const SceneGraph> graph;
   if (is_builtin_spec(mesh_spec)) {
@@ -25,6 +26,7 @@ SceneSetup open_mesh(const std::string& mesh_spec, const std::string& animation)
       graph = std::make_shared<const SceneGraph>(load_gltf_scene(mesh_spec));
     } else {
       scene.mesh = load_mesh(mesh_spec);
+      place_mesh(scene.mesh, origin);
     }
     scene.camera_origin = SceneSetup::CameraOrigin::mesh_default;
   }
@@ -32,10 +34,16 @@ SceneSetup open_mesh(const std::string& mesh_spec, const std::string& animation)
     AnimationChoice chosen = choose_animation(*graph, animation);
     scene.animation_note = std::move(chosen.note);
     if (!chosen.indices.empty()) {
-      scene.motion = std::make_shared<const AnimatedScene>(graph, std::move(chosen.indices));
-      scene.mesh = scene.motion->mesh_at(0.0);
+      // The origin is chosen on the scene at time 0 and kept for every time.
+      const AnimatedScene at_rest(graph, chosen.indices);
+      const Mesh mesh0 = flatten(*graph, at_rest.pose(0.0), origin);
+      scene.motion =
+          std::make_shared<const AnimatedScene>(graph, std::move(chosen.indices), mesh0.origin);
+      scene.mesh = mesh0;
     } else if (scene.camera_origin != SceneSetup::CameraOrigin::builtin) {
-      scene.mesh = flatten(*graph, rest_pose(*graph));  // (a builtin's mesh is already this)
+      scene.mesh = flatten(*graph, rest_pose(*graph), origin);
+    } else {
+      place_mesh(scene.mesh, origin);  // a builtin's mesh is the rest pose already
     }
     scene.graph = std::move(graph);
   } else if (!animation.empty() && animation != "none" && animation != "all") {
@@ -43,23 +51,31 @@ SceneSetup open_mesh(const std::string& mesh_spec, const std::string& animation)
         mesh_spec + ": --animation " + printable(animation) +
         ": the mesh has no animations (only glTF files and builtin:orbit animate; all and none "
         "apply to any mesh)");
+  } else if (scene.camera_origin == SceneSetup::CameraOrigin::builtin) {
+    place_mesh(scene.mesh, origin);
   }
+  // A builtin scene's camera, read again about the scene's origin.
+  if (scene.camera_origin == SceneSetup::CameraOrigin::builtin &&
+      scene.mesh.origin != glm::dvec3(0.0))
+    scene.camera = parse_camera(scene.camera.source, mesh_spec, scene.mesh.origin);
   return scene;
 }
 
 SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_path,
-                      const std::string& animation, std::optional<glm::uvec2> size) {
-  SceneSetup scene = open_mesh(mesh_spec, animation);
+                      const std::string& animation, std::optional<glm::uvec2> size,
+                      const OriginChoice& origin) {
+  SceneSetup scene = open_mesh(mesh_spec, animation, origin);
   if (size && !is_gltf_camera_spec(camera_path))
     throw InputError(
         "--size applies to --camera gltf only (a camera file, a builtin scene's camera "
         "and the default camera give their own width and height)");
   if (is_gltf_camera_spec(camera_path)) {
     const glm::uvec2 wh = size.value_or(glm::uvec2(kDefaultCameraWidth, kDefaultCameraHeight));
-    scene.camera = gltf_camera(scene.graph, scene.motion, camera_path, wh.x, wh.y);
+    scene.camera =
+        gltf_camera(scene.graph, scene.motion, camera_path, wh.x, wh.y, scene.mesh.origin);
     scene.camera_origin = SceneSetup::CameraOrigin::given;
   } else if (!camera_path.empty()) {
-    scene.camera = load_camera_file(camera_path);
+    scene.camera = load_camera_file(camera_path, scene.mesh.origin);
     scene.camera_origin = SceneSetup::CameraOrigin::given;
   } else if (scene.camera_origin == SceneSetup::CameraOrigin::mesh_default) {
     scene.camera = default_camera(scene.mesh);

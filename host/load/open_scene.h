@@ -25,14 +25,20 @@ namespace vkpick {
 // camera_path "gltf" or "gltf:NAME" is a camera of the glTF file (scene/gltf_camera.h),
 // moved by the chosen animation, with the viewport `size` (default 640x480); `size` with a
 // camera file is an InputError (the file gives its own).
+//
+// `origin` chooses the scene origin (place_mesh, scene/mesh.h; an animated scene's is
+// chosen at time 0 and kept); the camera is read about it (a camera file's and a glTF
+// camera's points in double, less the origin, rounded once to float).
 SceneSetup open_scene(const std::string& mesh_spec, const std::string& camera_path,
                       const std::string& animation = "",
-                      std::optional<glm::uvec2> size = std::nullopt);
+                      std::optional<glm::uvec2> size = std::nullopt,
+                      const OriginChoice& origin = {});
 
 // The mesh part of open_scene: the mesh, the animation and a builtin scene's camera (a mesh
 // file's camera is left empty, camera_origin mesh_default), for front ends that cast
 // arbitrary rays or only describe the mesh (vkpick cast, info).
-SceneSetup open_mesh(const std::string& mesh_spec, const std::string& animation = "");
+SceneSetup open_mesh(const std::string& mesh_spec, const std::string& animation = "",
+                     const OriginChoice& origin = {});
 
 }  // namespace vkpick
 

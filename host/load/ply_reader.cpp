@@ -313,13 +313,14 @@ class PlyParser {
     return n;
   }
 
-  float coordinate(const Value& v, std::uint64_t index, char axis) const {
+  // A coordinate in double that is finite as a float.
+  double coordinate(const Value& v, std::uint64_t index, char axis) const {
     const double d = v.as_double();
     if (!std::isfinite(d))
       fail("vertex " + std::to_string(index) + " has a non-finite " + axis + " coordinate");
     if (std::fabs(d) > static_cast<double>(std::numeric_limits<float>::max()))
       fail("vertex " + std::to_string(index) + " coordinate " + axis + " is out of float range");
-    return static_cast<float>(d);
+    return d;
   }
 
   // --- body ---------------------------------------------------------------------------
@@ -374,8 +375,8 @@ class PlyParser {
         }
       }
       if (is_vertex) {
-        mesh_.vertex(glm::vec3(coordinate(xyzv[0], n, 'x'), coordinate(xyzv[1], n, 'y'),
-                               coordinate(xyzv[2], n, 'z')));
+        mesh_.vertex_exact(glm::dvec3(coordinate(xyzv[0], n, 'x'), coordinate(xyzv[1], n, 'y'),
+                                      coordinate(xyzv[2], n, 'z')));
       }
       end_element();
     }

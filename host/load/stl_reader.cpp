@@ -98,7 +98,8 @@ class AsciiParser {
            (tok.empty() ? std::string("the end of the file") : quoted_token(tok)));
   }
 
-  float number() {
+  // A number in double that is finite as a float.
+  double number() {
     std::string_view tok = next();
     if (tok.empty()) fail("expected a number, got the end of the file");
     const char* b = tok.data();
@@ -109,7 +110,7 @@ class AsciiParser {
     if (ec != std::errc() || p != e) fail("bad number " + quoted_token(tok));
     if (!std::isfinite(d) || std::fabs(d) > static_cast<double>(std::numeric_limits<float>::max()))
       fail("coordinate " + quoted_token(tok) + " is not a finite float");
-    return static_cast<float>(d);
+    return d;
   }
 
   void solid() {
@@ -133,8 +134,8 @@ class AsciiParser {
       std::uint32_t corner[3];
       for (std::uint32_t& c : corner) {
         expect("vertex");
-        const float x = number(), y = number(), z = number();
-        c = mesh_.vertex({x, y, z});
+        const double x = number(), y = number(), z = number();
+        c = mesh_.vertex_exact(glm::dvec3(x, y, z));
       }
       expect("endloop");
       expect("endfacet");

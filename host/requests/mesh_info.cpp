@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "base/errors.h"
+#include "base/json_text.h"
 
 namespace vkpick {
 
@@ -28,6 +29,14 @@ MeshSummary summarize(const Mesh& mesh) {
   return s;
 }
 
+// The bounds as world coordinates: the floats with origin (0, 0, 0), else origin + them
+// in double.
+nlohmann::json bound_json(const Mesh& mesh, const glm::vec3& p) {
+  if (mesh.origin == glm::dvec3(0.0)) return {p.x, p.y, p.z};
+  const glm::dvec3 w = world_position(mesh, p);
+  return {w.x, w.y, w.z};
+}
+
 }  // namespace
 
 InfoCamera info_camera(const Mesh& mesh, const std::optional<CameraSpec>& builtin) {
@@ -46,16 +55,18 @@ nlohmann::json mesh_info_json(const Mesh& mesh, const InfoCamera& camera) {
   for (std::size_t i = 0; i < mesh.object_names.size(); ++i)
     objects.push_back(
         {{"id", i}, {"name", mesh.object_names[i]}, {"triangles", s.object_triangles[i]}});
-  return {
+  nlohmann::json j = {
       {"mesh", mesh.source},
       {"triangles", mesh.triangles.size()},
       {"vertices", mesh.vertices.size()},
       {"objects", objects},
-      {"bounds", {{"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}}},
+      {"bounds", {{"min", bound_json(mesh, lo)}, {"max", bound_json(mesh, hi)}}},
       {"zero_area_triangles", s.zero_area},
       {"hash", mesh_hash(mesh)},
       {"default_camera", camera.camera},
   };
+  if (mesh.origin != glm::dvec3(0.0)) j["origin"] = {mesh.origin.x, mesh.origin.y, mesh.origin.z};
+  return j;
 }
 
 std::string mesh_info_text(const Mesh& mesh, const InfoCamera& camera) {
@@ -66,9 +77,15 @@ std::string mesh_info_text(const Mesh& mesh, const InfoCamera& camera) {
       << "triangles: " << mesh.triangles.size() << "\n"
       << "vertices: " << mesh.vertices.size() << "\n"
       << "zero-area triangles: " << s.zero_area << "\n"
-      << "bounds: (" << lo.x << ", " << lo.y << ", " << lo.z << ") .. (" << hi.x << ", " << hi.y
-      << ", " << hi.z << ")\n"
-      << "hash: " << mesh_hash(mesh) << "\n"
+      << "bounds: ";
+  if (mesh.origin == glm::dvec3(0.0)) {
+    out << "(" << lo.x << ", " << lo.y << ", " << lo.z << ") .. (" << hi.x << ", " << hi.y << ", "
+        << hi.z << ")\n";
+  } else {
+    out << point_text(mesh.origin, lo) << " .. " << point_text(mesh.origin, hi) << "\n"
+        << "origin: " << point_text(mesh.origin, glm::vec3(0.0f)) << "\n";
+  }
+  out << "hash: " << mesh_hash(mesh) << "\n"
       << "default camera: "
       << (camera.camera.is_null() ? "none (" + camera.none_reason + ")" : camera.camera.dump())
       << "\n"

@@ -24,7 +24,9 @@ struct InfoCamera {
 InfoCamera info_camera(const Mesh& mesh, const std::optional<CameraSpec>& builtin);
 
 // {"mesh", "triangles", "vertices", "objects": [{"id", "name", "triangles"}],
-//  "bounds": {"min", "max"}, "zero_area_triangles", "hash", "default_camera"}
+//  "bounds": {"min", "max"}, "zero_area_triangles", "hash", "default_camera"}, and
+// "origin" [x, y, z] when the scene origin is not (0, 0, 0) (bounds are then world
+// coordinates, origin + the stored floats in double; the hash is of the stored floats).
 nlohmann::json mesh_info_json(const Mesh& mesh, const InfoCamera& camera);
 
 // The same facts as lines of text ("triangles: N", ...), for --format text.

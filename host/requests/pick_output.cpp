@@ -26,6 +26,9 @@ HitDetail hit_detail(const Mesh& mesh, const gpu::Hit& hit) {
   const glm::vec3 v0 = mesh.vertices[tri.x], v1 = mesh.vertices[tri.y], v2 = mesh.vertices[tri.z];
   HitDetail d{};
   d.point = v0 + hit.a * (v1 - v0) + hit.b * (v2 - v0);
+  const glm::dvec3 w0(v0);
+  d.world = mesh.origin + w0 + double(hit.a) * (glm::dvec3(v1) - w0) +
+            double(hit.b) * (glm::dvec3(v2) - w0);
   d.normal = geometric_normal(mesh, static_cast<uint32_t>(hit.prim));
   d.object = mesh.triangle_object.at(static_cast<size_t>(hit.prim));
   return d;
@@ -33,13 +36,22 @@ HitDetail hit_detail(const Mesh& mesh, const gpu::Hit& hit) {
 
 namespace {
 
+bool at_zero(const Mesh& mesh) {
+  return mesh.origin == glm::dvec3(0.0);
+}
+
+nlohmann::json point_of(const Mesh& mesh, const HitDetail& d) {
+  if (at_zero(mesh)) return vec_json(d.point);
+  return nlohmann::json::array({d.world.x, d.world.y, d.world.z});
+}
+
 // The fields of a hit (prim >= 0) into j.
 void hit_fields(const Mesh& mesh, const gpu::Hit& hit, nlohmann::json& j) {
   const HitDetail d = hit_detail(mesh, hit);
   j["triangle"] = hit.prim;
   j["object"] = {{"id", d.object}, {"name", mesh.object_names.at(d.object)}};
   j["t"] = shortest(hit.t);
-  j["point"] = vec_json(d.point);
+  j["point"] = point_of(mesh, d);
   const float c = 1.0f - hit.a - hit.b;
   j["barycentric"] = {shortest(hit.a), shortest(hit.b), shortest(c)};
   j["normal"] = vec_json(d.normal);
@@ -72,7 +84,8 @@ nlohmann::json pick_to_json(const Mesh& mesh, const PickRecord& pick) {
     j["hits"] = std::move(list);
     if (pick.mode == HitsSpec::Mode::all) j["truncated"] = pick.truncated;
   }
-  j["ray"] = {{"origin", vec_json(pick.origin)}, {"direction", vec_json(pick.direction)}};
+  j["ray"] = {{"origin", point_json(mesh.origin, pick.origin)},
+              {"direction", vec_json(pick.direction)}};
   return j;
 }
 
@@ -82,11 +95,17 @@ namespace {
 std::string hit_text(const Mesh& mesh, const gpu::Hit& hit) {
   char buf[448];
   const HitDetail d = hit_detail(mesh, hit);
+  // Away from the origin, the world point's shortest decimals (%g keeps 6 digits).
+  char point[96];
+  if (at_zero(mesh))
+    std::snprintf(point, sizeof point, "%g, %g, %g", d.point.x, d.point.y, d.point.z);
+  else
+    std::snprintf(point, sizeof point, "%s, %s, %s", shortest_text(d.world.x).c_str(),
+                  shortest_text(d.world.y).c_str(), shortest_text(d.world.z).c_str());
   std::snprintf(buf, sizeof buf,
-                "triangle %d of object %u '%.200s', t = %g, point (%g, %g, %g), "
-                "barycentric (%g, %g, %g)",
-                hit.prim, d.object, mesh.object_names.at(d.object).c_str(), hit.t, d.point.x,
-                d.point.y, d.point.z, hit.a, hit.b, 1.0f - hit.a - hit.b);
+                "triangle %d of object %u '%.200s', t = %g, point (%s), barycentric (%g, %g, %g)",
+                hit.prim, d.object, mesh.object_names.at(d.object).c_str(), hit.t, point, hit.a,
+                hit.b, 1.0f - hit.a - hit.b);
   return buf;
 }
 

@@ -31,9 +31,11 @@ struct PickRecord {
 
 // What a hit means on the mesh: the point from the barycentrics (on the triangle itself;
 // o + t d agrees to rounding), the geometric normal (unit) and the object id. `hit` must
-// be a hit (prim >= 0).
+// be a hit (prim >= 0). `point` is an offset from the mesh's origin, in float; `world` is
+// origin + v0 + a (v1 - v0) + b (v2 - v0) of the stored floats, in double.
 struct HitDetail {
   glm::vec3 point;
+  glm::dvec3 world;
   glm::vec3 normal;
   std::uint32_t object;
 };
@@ -44,9 +46,11 @@ PickRecord make_pick_record(const gpu::View& view, glm::uvec2 pixel, double time
                             const gpu::Hit& hit);
 
 // Fields: pixel, time, hit, triangle, object {id, name}, t, point, barycentric [a, b, c],
-// normal (geometric, unit), ray {origin, direction}. A miss has hit = false and null for
-// every hit field. A list (--hits) adds hits [{triangle, object, t, point, barycentric,
-// normal, shared}] (and truncated, for all); an any-hit pick has only pixel, time, hit
+// normal (geometric, unit), ray {origin, direction}. point and the ray's origin are world
+// coordinates: for a mesh with origin (0, 0, 0) the floats (shortest decimal), else
+// HitDetail::world and origin + ray origin in double (shortest decimal of the double). A miss has
+// hit = false and null for every hit field. A list (--hits) adds hits [{triangle, object, t, point,
+// barycentric, normal, shared}] (and truncated, for all); an any-hit pick has only pixel, time, hit
 // and ray.
 nlohmann::json pick_to_json(const Mesh& mesh, const PickRecord& pick);
 // One line for the nearest hit (or "miss"; an any-hit pick: "hit" or "miss"). A list adds

@@ -72,6 +72,23 @@ class Reader {
     return {single(v[0], key + "[0]"), single(v[1], key + "[1]"), single(v[2], key + "[2]")};
   }
 
+  // A point in world coordinates as a float offset from `origin`.
+  glm::vec3 point(const json& v, const std::string& key, const glm::dvec3& origin) const {
+    if (origin == glm::dvec3(0.0)) return vec3(v, key);
+    if (!v.is_array() || v.size() != 3)
+      fail("\"" + key + "\" must be an array of 3 numbers, got " + show(v));
+    glm::vec3 p;
+    for (int i = 0; i < 3; ++i) {
+      const std::string k = key + "[" + std::to_string(i) + "]";
+      const double d = number(v[i], k);
+      p[i] = static_cast<float>(d - origin[i]);
+      if (!std::isfinite(p[i]))
+        fail("\"" + k +
+             "\" is out of float range as an offset from the scene origin: " + shortest_text(d));
+    }
+    return p;
+  }
+
   std::uint32_t side(const json& v, const std::string& key) const {
     bool ok = v.is_number_unsigned() || (v.is_number_integer() && v.get<std::int64_t>() >= 0);
     if (!ok) fail("\"" + key + "\" must be a positive integer, got " + show(v));
@@ -101,13 +118,14 @@ void reject_unknown_keys(const Reader& rd, const json& obj, const std::array<con
 
 }  // namespace
 
-CameraSpec parse_camera(const json& j, const std::string& origin) {
-  Reader rd(origin);
+CameraSpec parse_camera(const json& j, const std::string& name, const glm::dvec3& origin) {
+  Reader rd(name);
   if (!j.is_object()) rd.fail("must be a JSON object, got " + show(j));
   reject_unknown_keys(rd, j, kTopKeys, "");
 
   CameraSpec c;
   c.source = j;
+  c.origin = origin;
 
   const bool has_static = j.contains("eye") || j.contains("at");
   const bool has_anim =
@@ -116,18 +134,18 @@ CameraSpec parse_camera(const json& j, const std::string& origin) {
     rd.fail("mixes \"eye\"/\"at\" (static) with \"o0\"/\"o1\"/\"a0\"/\"a1\"");
   if (has_static) {
     c.is_static = true;
-    c.o0 = c.o1 = rd.vec3(rd.require(j, "eye"), "eye");
-    c.a0 = c.a1 = rd.vec3(rd.require(j, "at"), "at");
+    c.o0 = c.o1 = rd.point(rd.require(j, "eye"), "eye", origin);
+    c.a0 = c.a1 = rd.point(rd.require(j, "at"), "at", origin);
     if (j.contains("duration")) {
       c.duration = rd.number(j["duration"], "duration");
       if (!(c.duration > 0)) rd.fail("\"duration\" must be > 0, got " + shortest_text(c.duration));
     }
   } else {
     if (!has_anim) rd.fail("missing key \"o0\" (give o0, o1, a0, a1, duration, or eye, at)");
-    c.o0 = rd.vec3(rd.require(j, "o0"), "o0");
-    c.o1 = rd.vec3(rd.require(j, "o1"), "o1");
-    c.a0 = rd.vec3(rd.require(j, "a0"), "a0");
-    c.a1 = rd.vec3(rd.require(j, "a1"), "a1");
+    c.o0 = rd.point(rd.require(j, "o0"), "o0", origin);
+    c.o1 = rd.point(rd.require(j, "o1"), "o1", origin);
+    c.a0 = rd.point(rd.require(j, "a0"), "a0", origin);
+    c.a1 = rd.point(rd.require(j, "a1"), "a1", origin);
     c.duration = rd.number(rd.require(j, "duration"), "duration");
     if (!(c.duration > 0)) rd.fail("\"duration\" must be > 0, got " + shortest_text(c.duration));
   }
@@ -218,8 +236,8 @@ ViewFrame view_frame_at(const CameraSpec& c, double tau) {
   glm::vec3 up = c.up;
   if (c.motion) {
     const CameraPose p = c.motion->pose_at(tau);
-    fr.eye = glm::vec3(p.eye);
-    fr.at = glm::vec3(p.at);
+    fr.eye = glm::vec3(p.eye - c.origin);
+    fr.at = glm::vec3(p.at - c.origin);
     up = glm::vec3(p.up);
   }
 
@@ -270,14 +288,14 @@ json camera_to_json(const CameraSpec& c) {
     j["gltf_camera"] = c.motion->describe();
     j["duration"] = c.duration;
   } else if (c.is_static) {
-    j["eye"] = vec_json(c.o0);
-    j["at"] = vec_json(c.a0);
+    j["eye"] = point_json(c.origin, c.o0);
+    j["at"] = point_json(c.origin, c.a0);
     if (c.duration > 0) j["duration"] = c.duration;
   } else {
-    j["o0"] = vec_json(c.o0);
-    j["o1"] = vec_json(c.o1);
-    j["a0"] = vec_json(c.a0);
-    j["a1"] = vec_json(c.a1);
+    j["o0"] = point_json(c.origin, c.o0);
+    j["o1"] = point_json(c.origin, c.o1);
+    j["a0"] = point_json(c.origin, c.a0);
+    j["a1"] = point_json(c.origin, c.a1);
     j["duration"] = c.duration;
   }
   if (!c.motion) j["up"] = vec_json(c.up);
@@ -305,7 +323,9 @@ CameraSpec default_camera(const Mesh& mesh) {
   const glm::dvec3 c = (lo + hi) / 2.0;
   const glm::dvec3 e = hi - lo;
   double r = std::sqrt(e.x * e.x + e.y * e.y + e.z * e.z) / 2.0;
-  const double scale = std::max({1.0, std::fabs(c.x), std::fabs(c.y), std::fabs(c.z)});
+  // The floor follows the centre's world coordinates (origin + c): what float resolves there.
+  const glm::dvec3 cw = mesh.origin + c;
+  const double scale = std::max({1.0, std::fabs(cw.x), std::fabs(cw.y), std::fabs(cw.z)});
   r = std::max(r, kDefaultCameraMinRadius * scale);
   const double d = 2.0 * r;  // r / sin(fovy / 2) for fovy = 60 degrees, exactly
   const glm::vec3 eye(glm::dvec3(c.x, c.y, c.z + d));
@@ -327,6 +347,11 @@ CameraSpec default_camera(const Mesh& mesh) {
                   {"near", shortest(near)},
                   {"far", shortest(far)}};
   CameraSpec camera = parse_camera(j, origin);
+  if (mesh.origin != glm::dvec3(0.0)) {
+    // Made about the mesh's offsets: the same camera about its origin.
+    camera.origin = mesh.origin;
+    camera.source = camera_to_json(camera);
+  }
   // The view frame squares |eye - at| in float: beyond about 1.8e19 it overflows.
   try {
     view_frame_at(camera, 0.0);
@@ -337,12 +362,9 @@ CameraSpec default_camera(const Mesh& mesh) {
 }
 
 std::string describe_default_camera(const CameraSpec& c) {
-  auto v = [](glm::vec3 p) {
-    return "(" + shortest_text(p.x) + ", " + shortest_text(p.y) + ", " + shortest_text(p.z) + ")";
-  };
-  return "static, eye " + v(c.o0) + ", at " + v(c.a0) + ", fovy " +
-         shortest_text(c.fovy_deg.value_or(0.0)) + ", " + std::to_string(c.width) + "x" +
-         std::to_string(c.height) + ", near " + shortest_text(c.frustum.n) + ", far " +
+  return "static, eye " + point_text(c.origin, c.o0) + ", at " + point_text(c.origin, c.a0) +
+         ", fovy " + shortest_text(c.fovy_deg.value_or(0.0)) + ", " + std::to_string(c.width) +
+         "x" + std::to_string(c.height) + ", near " + shortest_text(c.frustum.n) + ", far " +
          shortest_text(c.frustum.f);
 }
 

@@ -55,6 +55,9 @@ class CameraMotion {
 };
 
 struct CameraSpec {
+  // The scene origin (scene/mesh.h): o0, o1, a0, a1 are float offsets from it (a glTF
+  // camera's pose, in world coordinates, less it), up a direction.
+  glm::dvec3 origin{0.0};
   glm::vec3 o0{}, o1{}, a0{}, a1{}, up{0, 1, 0};
   double duration = 0;     // s > 0; 0 for a static camera given without one
   bool is_static = false;  // given as "eye" / "at": o0 == o1, a0 == a1
@@ -68,9 +71,12 @@ struct CameraSpec {
   std::shared_ptr<const CameraMotion> motion;
 };
 
-// Validates a camera given as JSON. origin names it in error messages (a file name).
-// Throws InputError.
-CameraSpec parse_camera(const nlohmann::json& j, const std::string& origin);
+// Validates a camera given as JSON. name names it in error messages (a file name). The
+// points (eye, at, o0, o1, a0, a1) are world coordinates, read in double and stored as
+// float offsets from the scene origin `origin` (each rounded once; one that is not a
+// finite float is an InputError). Throws InputError.
+CameraSpec parse_camera(const nlohmann::json& j, const std::string& name,
+                        const glm::dvec3& origin = glm::dvec3(0.0));
 
 // The camera at one time, computed in float as the GPU sees it.
 struct ViewFrame {
@@ -88,7 +94,8 @@ ViewFrame view_frame_at(const CameraSpec& camera, double tau);
 gpu::View make_gpu_view(const ViewFrame& frame, const CameraSpec& camera);
 
 // The camera in the file schema (static cameras as eye/at, fovy cameras as fovy_deg/near/
-// far), for output files; parse_camera reads it back to the same CameraSpec values. A
+// far), for output files; parse_camera reads it back to the same CameraSpec values. Its
+// points are world coordinates (point_json, base/json_text.h: origin + offset in double). A
 // camera with a motion (a glTF camera) is written {"gltf_camera": motion->describe(),
 // "width", "height", "duration", "fovy_deg", "near", "far"}, which parse_camera refuses
 // (frames.json records it; merge-manifests reads only its size and duration).

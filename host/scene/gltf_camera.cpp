@@ -42,7 +42,7 @@ bool is_gltf_camera_spec(const std::string& spec) {
 
 CameraSpec gltf_camera(const std::shared_ptr<const SceneGraph>& graph,
                        const std::shared_ptr<const AnimatedScene>& motion, const std::string& spec,
-                       std::uint32_t width, std::uint32_t height) {
+                       std::uint32_t width, std::uint32_t height, const glm::dvec3& origin) {
   const std::string want =
       spec.size() > kGltfCameraSpec.size() ? spec.substr(kGltfCameraSpec.size() + 1) : "";
   const std::string label = "--camera " + printable(spec);
@@ -101,7 +101,7 @@ CameraSpec gltf_camera(const std::shared_ptr<const SceneGraph>& graph,
       {"up", vec_json(p0.up)},   {"width", width},
       {"height", height},        {"fovy_deg", c.yfov * (180.0 / std::numbers::pi)},
       {"near", c.znear},         {"far", *c.zfar}};
-  CameraSpec spec_out = parse_camera(j, what);
+  CameraSpec spec_out = parse_camera(j, what, origin);
   spec_out.motion = std::move(cam_motion);
   spec_out.duration = scene->duration();
   spec_out.source = camera_to_json(spec_out);

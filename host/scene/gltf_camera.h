@@ -38,10 +38,12 @@ inline constexpr std::string_view kGltfCameraSpec = "gltf";
 bool is_gltf_camera_spec(const std::string& spec);
 
 // The camera `spec` names in the graph, moved by `motion`'s animation (null or without an
-// animation: the rest pose). Throws InputError.
+// animation: the rest pose), about the scene origin `origin` (its world eye and look-at
+// point less the origin, in double, rounded once to float at each time). Throws InputError.
 CameraSpec gltf_camera(const std::shared_ptr<const SceneGraph>& graph,
                        const std::shared_ptr<const AnimatedScene>& motion, const std::string& spec,
-                       std::uint32_t width, std::uint32_t height);
+                       std::uint32_t width, std::uint32_t height,
+                       const glm::dvec3& origin = glm::dvec3(0.0));
 
 }  // namespace vkpick
 

@@ -44,6 +44,7 @@ MeshBuilder::MeshBuilder(std::string source) {
 
 void MeshBuilder::reserve(std::uint64_t vertices, std::uint64_t triangles) {
   mesh_.vertices.reserve(static_cast<std::size_t>(vertices));
+  mesh_.exact.reserve(static_cast<std::size_t>(vertices));
   mesh_.triangles.reserve(static_cast<std::size_t>(triangles));
   mesh_.triangle_object.reserve(static_cast<std::size_t>(triangles));
 }
@@ -57,7 +58,16 @@ void MeshBuilder::object(std::string_view name) {
 }
 
 std::uint32_t MeshBuilder::vertex(const glm::vec3& p) {
-  mesh_.vertices.push_back(p);
+  return vertex_exact(glm::dvec3(p), p);
+}
+
+std::uint32_t MeshBuilder::vertex_exact(const glm::dvec3& p) {
+  return vertex_exact(p, glm::vec3(p));
+}
+
+std::uint32_t MeshBuilder::vertex_exact(const glm::dvec3& p, const glm::vec3& nearest) {
+  mesh_.vertices.push_back(nearest);
+  mesh_.exact.push_back(p);
   return static_cast<std::uint32_t>(mesh_.vertices.size() - 1);
 }
 

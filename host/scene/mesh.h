@@ -19,13 +19,52 @@ namespace vkpick {
 
 // Triangles are numbered from 0 in file order (an OBJ face with k > 3 vertices becomes
 // k - 2 consecutive fan triangles). Every triangle belongs to one named object.
+//
+// Positions are read in double (`exact`) and stored as float offsets from the scene
+// origin (`origin`, in double): a vertex's world position is origin + vertices[i]. A mesh
+// as a reader returns it has origin (0, 0, 0) and its floats are the positions rounded to
+// float; place_mesh chooses the origin (docs/conventions.md, "Scene origin") and drops
+// `exact`.
 struct Mesh {
-  std::vector<glm::vec3> vertices;
+  std::vector<glm::vec3> vertices;             // float offsets from origin
   std::vector<glm::uvec3> triangles;           // indices into vertices
   std::vector<std::uint32_t> triangle_object;  // per triangle, an index into object_names
   std::vector<std::string> object_names;
   std::string source;  // where the mesh came from (path or builtin:...)
+  glm::dvec3 origin{0.0};
+  std::vector<glm::dvec3> exact;  // the positions as read, until place_mesh
 };
+
+// --origin auto|zero|X,Y,Z: how place_mesh chooses a scene's origin. A default-constructed
+// choice is zero (the mesh as read, rounded to float).
+struct OriginChoice {
+  enum class Kind { automatic, zero, given };
+  Kind kind = Kind::zero;
+  glm::dvec3 value{0.0};  // Kind::given
+};
+
+// Parses "auto", "zero" or "X,Y,Z" (three finite numbers); InputError naming the value
+// as given under `flag` otherwise.
+OriginChoice parse_origin(const std::string& text, const std::string& flag = "--origin");
+
+// The automatic origin of a box (lo, hi) in double: per axis, with the box's largest side
+// e (at least 2^-20) and the grid step g = 2^(ceil(log2 e) + kOriginGridBits), the
+// centre (lo + hi) / 2 rounded to the nearest multiple of g (halves away from zero). A box
+// whose centre is within g / 2 of zero on an axis gets 0 on that axis: a scene near the
+// origin has origin (0, 0, 0).
+inline constexpr int kOriginGridBits = 6;
+glm::dvec3 auto_origin(const glm::dvec3& lo, const glm::dvec3& hi);
+
+// Chooses the mesh's origin (automatic: auto_origin of the box of `exact` over the
+// vertices the triangles use) and stores each vertex as float(exact - origin); with origin
+// (0, 0, 0) the floats are left as read. Drops `exact`. Throws InputError naming the
+// source when an offset is not a finite float.
+void place_mesh(Mesh& mesh, const OriginChoice& choice);
+
+// The world position of an offset: origin + p, in double.
+inline glm::dvec3 world_position(const Mesh& mesh, const glm::vec3& p) {
+  return mesh.origin + glm::dvec3(p);
+}
 
 // Builds a Mesh in file order: every reader and builtin scene makes its mesh with one, so
 // object numbering, fan triangulation and the final checks are the same for all of them.
@@ -43,8 +82,12 @@ class MeshBuilder {
   // its first id back; a new one is numbered next (ids follow first use).
   void object(std::string_view name);
 
-  // Appends a vertex; returns its index.
+  // Appends a vertex; returns its index. The first form is exact in float; the second
+  // reads a position in double, its float the nearest (float(p) unless given: a text
+  // reader passes the float it parsed, which is the decimal correctly rounded).
   std::uint32_t vertex(const glm::vec3& p);
+  std::uint32_t vertex_exact(const glm::dvec3& p);
+  std::uint32_t vertex_exact(const glm::dvec3& p, const glm::vec3& nearest);
   std::size_t vertex_count() const { return mesh_.vertices.size(); }
   std::size_t triangle_count() const { return mesh_.triangles.size(); }
 

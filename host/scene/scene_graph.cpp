@@ -74,7 +74,7 @@ std::vector<glm::dmat4> world_matrices(const SceneGraph& graph, const Pose& pose
   return world;
 }
 
-Mesh flatten(const SceneGraph& graph, const Pose& pose) {
+Mesh flatten(const SceneGraph& graph, const Pose& pose, const OriginChoice& origin) {
   const std::vector<glm::dmat4> world = world_matrices(graph, pose);
   MeshBuilder mesh(graph.source);
   mesh.reserve(graph.vertex_total, graph.triangle_total);
@@ -99,11 +99,13 @@ Mesh flatten(const SceneGraph& graph, const Pose& pose) {
         throw InputError(graph.source + ": node " + std::to_string(node) + ": position " +
                          std::to_string(i - *prim) + " is not finite (after its node transform)");
       }
-      mesh.vertex(v);
+      mesh.vertex_exact(glm::dvec3(q), v);
     }
     for (const glm::uvec3& t : local.triangles) mesh.triangle(base + t.x, base + t.y, base + t.z);
   }
-  return std::move(mesh).finish();
+  Mesh out = std::move(mesh).finish();
+  place_mesh(out, origin);
+  return out;
 }
 
 std::vector<std::size_t> moving_visits(const SceneGraph& graph, const Animation& animation) {
@@ -199,8 +201,8 @@ Animation merge_animations(const SceneGraph& graph, const std::vector<std::size_
 }
 
 AnimatedScene::AnimatedScene(std::shared_ptr<const SceneGraph> graph,
-                             std::vector<std::size_t> animations)
-    : graph_(std::move(graph)), animations_(std::move(animations)) {
+                             std::vector<std::size_t> animations, const glm::dvec3& origin)
+    : graph_(std::move(graph)), animations_(std::move(animations)), origin_(origin) {
   if (animations_.size() > 1) merged_ = merge_animations(*graph_, animations_);
   if (const Animation* a = this->animation()) moving_ = moving_visits(*graph_, *a);
   for (std::size_t vi : moving_) {
@@ -231,7 +233,7 @@ Pose AnimatedScene::pose(double tau) const {
 }
 
 Mesh AnimatedScene::mesh_at(double tau) const {
-  return flatten(*graph_, pose(tau));
+  return flatten(*graph_, pose(tau), {OriginChoice::Kind::given, origin_});
 }
 
 std::vector<glm::dmat4> AnimatedScene::world_at(double tau) const {

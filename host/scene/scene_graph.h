@@ -101,9 +101,10 @@ Pose pose_at(const SceneGraph& graph, const Animation& animation, double tau);
 std::vector<glm::dmat4> world_matrices(const SceneGraph& graph, const Pose& pose);
 
 // The triangle soup of the pose: per visit with a mesh, in visit order, its positions
-// transformed by the world matrix in double and rounded to float (non-finite results are
-// an InputError naming the node), its triangles in order.
-Mesh flatten(const SceneGraph& graph, const Pose& pose);
+// transformed by the world matrix in double (a result that is not a finite float is an
+// InputError naming the node) and placed by place_mesh with `origin` (scene/mesh.h), its
+// triangles in order.
+Mesh flatten(const SceneGraph& graph, const Pose& pose, const OriginChoice& origin = {});
 
 // The visits whose world matrix depends on time under the animation: the nodes its
 // channels target, and their descendants; ascending visit index.
@@ -137,7 +138,9 @@ Animation merge_animations(const SceneGraph& graph, const std::vector<std::size_
 // A graph with its chosen animations playing (or none): the scene at any time.
 class AnimatedScene {
  public:
-  AnimatedScene(std::shared_ptr<const SceneGraph> graph, std::vector<std::size_t> animations);
+  // `origin`: the scene origin every time's triangles are placed at (one for all times).
+  AnimatedScene(std::shared_ptr<const SceneGraph> graph, std::vector<std::size_t> animations,
+                const glm::dvec3& origin = glm::dvec3(0.0));
 
   const SceneGraph& graph() const { return *graph_; }
   // What plays: the chosen animation, or the chosen ones merged (merge_animations); null
@@ -153,6 +156,7 @@ class AnimatedScene {
   bool moves() const { return moves_; }
   double duration() const;  // what plays (the latest of the chosen), 0 for none
 
+  const glm::dvec3& origin() const { return origin_; }
   Pose pose(double tau) const;
   Mesh mesh_at(double tau) const;
   // Each visit's world matrix at tau (world_matrices of pose(tau)).
@@ -169,6 +173,7 @@ class AnimatedScene {
  private:
   std::shared_ptr<const SceneGraph> graph_;
   std::vector<std::size_t> animations_;
+  glm::dvec3 origin_;
   std::optional<Animation> merged_;  // several chosen: merge_animations of them
   std::vector<std::size_t> moving_;
   bool moves_ = false;

@@ -18,7 +18,10 @@ void SceneSetup::drop_unneeded_graph() {
 }
 
 bool SceneSetup::instanced() const {
-  return graph && use_instances(*graph, instancing_mode(), moves());
+  // The instances' world matrices are the file's, about the world origin: a scene with
+  // another origin is cast as its flattened triangles.
+  return graph && mesh.origin == glm::dvec3(0.0) &&
+         use_instances(*graph, instancing_mode(), moves());
 }
 
 std::vector<glm::dmat4> SceneSetup::world_at(double tau) const {

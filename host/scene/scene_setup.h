@@ -21,7 +21,7 @@ struct SceneSetup {
     builtin,       // a builtin scene's own camera (load/builtin_scenes.h)
     mesh_default,  // default_camera(mesh) (camera.h): a mesh file given without a camera
   };
-  Mesh mesh;  // a moving scene's at time 0
+  Mesh mesh;  // a moving scene's at time 0; mesh.origin is the scene origin
   CameraSpec camera;
   CameraOrigin camera_origin = CameraOrigin::given;
   // The animated scene when an animation is chosen (a glTF file with animations, or
@@ -37,8 +37,8 @@ struct SceneSetup {
   // Whether the triangles depend on the time (AnimatedScene::moves).
   bool moves() const { return motion && motion->moves(); }
   // Whether the Vulkan BVH backend casts the scene as instances of its meshes (a
-  // two-level BVH, scene/scene_instances.h: use_instances under VKPICK_INSTANCES); `graph`
-  // is kept for it.
+  // two-level BVH, scene/scene_instances.h: use_instances under VKPICK_INSTANCES, for a
+  // scene whose origin is (0, 0, 0)); `graph` is kept for it.
   bool instanced() const;
   // Drops `graph` where nothing needs its local meshes: the scene does not move and is
   // not instanced() (a glTF camera made from it keeps its own reference).

@@ -133,7 +133,8 @@ def test_bad_tmin_tmax(vk, mesh, tmp_path):
 @pytest.mark.parametrize("shape, descr, message", [
     ((3, 5), "<f4", "shape (N, 6) or (N, 8), not (3, 5)"),
     ((6,), "<f4", "not (6)"),
-    ((2, 6), "<f8", "float32"),
+    ((2, 6), "<f2", "dtype is '<f2', expected '<f4' (float32) or '<f8' (float64)"),
+    ((2, 6), ">f8", "dtype is '>f8'"),
 ])
 def test_bad_arrays(vk, mesh, tmp_path, shape, descr, message):
     save_raw(tmp_path / "r.npy", shape, [0.0] * math.prod(shape), descr)
