@@ -116,11 +116,14 @@ def test_utm_bunny_picks_as_its_local_copy(vk, tmp_path):
     assert share_zero < 0.5, share_zero
 
 
-def gltf_file(path, tris, site, cam_eye):
+def gltf_file(path, tris, site, cam_eye, animated=False):
     """A glTF of float32 triangles under a node "site" translated by `site` (double), with a
-    perspective camera node at cam_eye (local) looking along -z."""
+    perspective camera node at cam_eye (local) looking along -z; animated: the triangles'
+    node moves by (0.2, 0.1, 0) over one second (LINEAR)."""
     pos = tris.reshape(-1, 3).astype("<f4")
-    data = pos.tobytes()
+    times = np.array([0, 1], dtype="<f4")
+    moves = np.array([[0, 0, 0], [0.2, 0.1, 0]], dtype="<f4")
+    data = pos.tobytes() + times.tobytes() + moves.tobytes()
     doc = {
         "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
         "nodes": [{"name": "site", "translation": list(site), "children": [1, 2]},
@@ -131,10 +134,20 @@ def gltf_file(path, tris, site, cam_eye):
         "meshes": [{"name": "bunny", "primitives": [{"attributes": {"POSITION": 0}}]}],
         "accessors": [{"bufferView": 0, "componentType": 5126, "count": len(pos), "type": "VEC3",
                        "min": pos.min(0).tolist(), "max": pos.max(0).tolist()}],
-        "bufferViews": [{"buffer": 0, "byteLength": len(data)}],
+        "bufferViews": [{"buffer": 0, "byteLength": pos.nbytes},
+                        {"buffer": 0, "byteOffset": pos.nbytes, "byteLength": 8},
+                        {"buffer": 0, "byteOffset": pos.nbytes + 8, "byteLength": 24}],
         "buffers": [{"byteLength": len(data),
                      "uri": "data:application/octet-stream;base64," + base64.b64encode(data).decode()}],
     }
+    if animated:
+        doc["accessors"] += [
+            {"bufferView": 1, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0],
+             "max": [1]},
+            {"bufferView": 2, "componentType": 5126, "count": 2, "type": "VEC3"}]
+        doc["animations"] = [{"samplers": [{"input": 1, "output": 2}],
+                              "channels": [{"sampler": 0,
+                                            "target": {"node": 1, "path": "translation"}}]}]
     path.write_text(json.dumps(doc))
     return path
 
@@ -157,6 +170,26 @@ def test_gltf_node_translation_to_utm(vk, tmp_path):
     share, worst = compare_picks(pick_all(vk, local, ["--camera", tmp_path / "cam_local.json"]),
                                  pick_all(vk, far, ["--camera", tmp_path / "cam_far.json"]), UTM)
     assert share >= 0.99 and worst <= 1e-3, (share, worst)
+
+
+def test_animated_gltf_under_a_utm_node(vk, tmp_path):
+    """The origin is chosen at time 0 and kept: at time 0.7 the moved triangles still pick
+    as the local file's, by the glTF camera and by a camera file."""
+    tris = bunny_micrometres() / 1e6
+    local = gltf_file(tmp_path / "local.gltf", tris, (0, 0, 0), (0.1, 0.05, 2.4), animated=True)
+    far = gltf_file(tmp_path / "utm.gltf", tris, UTM, (0.1, 0.05, 2.4), animated=True)
+    (tmp_path / "cam_far.json").write_text(json.dumps(camera(UTM)))
+    (tmp_path / "cam_local.json").write_text(json.dumps(camera((0, 0, 0))))
+    size = ["--size", f"{SIZE[0]}x{SIZE[1]}"]
+    for local_cam, far_cam in [(["--camera", "gltf", *size], ["--camera", "gltf", *size]),
+                               (["--camera", tmp_path / "cam_local.json"],
+                                ["--camera", tmp_path / "cam_far.json"])]:
+        a = pick_all(vk, local, local_cam, "--time", "0.7")
+        b = pick_all(vk, far, far_cam, "--time", "0.7")
+        share, worst = compare_picks(a, b, UTM)
+        assert share >= 0.99 and worst <= 1e-3, (share, worst)
+        still = pick_all(vk, local, local_cam, "--time", "0")
+        assert sum(x["triangle"] != y["triangle"] for x, y in zip(a, still)) > 100  # it moved
 
 
 OFFSETS = [1e3, 1e5, 1e6, 4e6]
