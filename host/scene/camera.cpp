@@ -323,9 +323,7 @@ CameraSpec default_camera(const Mesh& mesh) {
   const glm::dvec3 c = (lo + hi) / 2.0;
   const glm::dvec3 e = hi - lo;
   double r = std::sqrt(e.x * e.x + e.y * e.y + e.z * e.z) / 2.0;
-  // The floor follows the centre's world coordinates (origin + c): what float resolves there.
-  const glm::dvec3 cw = mesh.origin + c;
-  const double scale = std::max({1.0, std::fabs(cw.x), std::fabs(cw.y), std::fabs(cw.z)});
+  const double scale = std::max({1.0, std::fabs(c.x), std::fabs(c.y), std::fabs(c.z)});
   r = std::max(r, kDefaultCameraMinRadius * scale);
   const double d = 2.0 * r;  // r / sin(fovy / 2) for fovy = 60 degrees, exactly
   const glm::vec3 eye(glm::dvec3(c.x, c.y, c.z + d));

@@ -51,7 +51,7 @@ OriginChoice parse_origin(const std::string& text, const std::string& flag = "--
 // e (at least 2^-20) and the grid step g = 2^(ceil(log2 e) + kOriginGridBits), the
 // centre (lo + hi) / 2 rounded to the nearest multiple of g (halves away from zero). A box
 // whose centre is within g / 2 of zero on an axis gets 0 on that axis: a scene near the
-// origin has origin (0, 0, 0).
+// origin has origin (0, 0, 0), and so does a box of one point (lo == hi: no area).
 inline constexpr int kOriginGridBits = 6;
 glm::dvec3 auto_origin(const glm::dvec3& lo, const glm::dvec3& hi);
 

@@ -42,6 +42,8 @@ OriginChoice parse_origin(const std::string& text, const std::string& flag) {
 
 glm::dvec3 auto_origin(const glm::dvec3& lo, const glm::dvec3& hi) {
   const glm::dvec3 side = hi - lo;
+  // One point has no area to resolve.
+  if (side == glm::dvec3(0.0)) return glm::dvec3(0.0);
   const double e = std::max({side.x, side.y, side.z, std::ldexp(1.0, -20)});
   int exp = 0;
   const double m = std::frexp(e, &exp);  // e = m 2^exp, m in [0.5, 1)

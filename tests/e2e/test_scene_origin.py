@@ -5,6 +5,7 @@ follows the documented rule; non-finite and overflowing inputs are refused by na
 import base64
 import json
 import math
+import struct
 
 import numpy as np
 import pytest
@@ -99,6 +100,12 @@ def test_utm_bunny_picks_as_its_local_copy(vk, tmp_path):
     assert info_far["origin"] == expected_origin(lo, hi), info_far["origin"]
     assert np.allclose(lo - UTM, info_local["bounds"]["min"], atol=1e-5)
     assert info_far["zero_area_triangles"] == info_local["zero_area_triangles"]
+    # The default camera frames the far copy as it frames the local one, written at UTM.
+    for key in ("eye", "at"):
+        assert np.allclose(np.array(info_far["default_camera"][key]) - UTM,
+                           info_local["default_camera"][key], rtol=0, atol=1e-5), key
+    assert math.isclose(info_far["default_camera"]["far"], info_local["default_camera"]["far"],
+                        rel_tol=1e-5)
     zero = json.loads(vk("info", "--mesh", far, "--origin", "zero").out)
     assert "origin" not in zero and zero["zero_area_triangles"] > 40000, zero["zero_area_triangles"]
     (tmp_path / "cam_local.json").write_text(json.dumps(camera((0, 0, 0))))
@@ -110,6 +117,11 @@ def test_utm_bunny_picks_as_its_local_copy(vk, tmp_path):
     # The pixel rays start at the eye, in world coordinates.
     for p in b[:5]:
         assert np.allclose(p["ray"]["origin"], camera(UTM)["eye"], rtol=0, atol=1e-5), p["ray"]
+    # The text format gives the world point's digits (not %g's six).
+    hit = next(p for p in b if p["hit"])
+    r = vk("pick", "--mesh", far, "--camera", tmp_path / "cam_far.json", "--pixel",
+           f"{hit['pixel'][0]},{hit['pixel'][1]}", "--format", "text")
+    assert r.code == 0 and "point (" + ", ".join(repr(c) for c in hit["point"]) + ")" in r.out, r.out
     # The same files about origin zero: the float rounding that the origin avoids.
     c = pick_all(vk, far, ["--camera", tmp_path / "cam_far.json"], "--origin", "zero")
     share_zero, _ = compare_picks(a, c, UTM)
@@ -305,3 +317,36 @@ def test_float64_rays_near_the_origin_are_the_float32_rays(vk, write, tmp_path):
         outs.append((tmp_path / "h.npy").read_bytes())
     assert outs[0] == outs[1]
     assert (np.load(tmp_path / "h.npy")["prim"] >= 0).sum() > 50
+
+
+def test_every_text_and_double_format_reads_far_positions_in_double(vk, tmp_path):
+    """Two millimetre triangles at UTM coordinates: OBJ, ASCII STL and PLY (ASCII, binary
+    double) give the same stored triangles about the same origin, none of zero area; about
+    origin zero they round to float where they lie and vanish."""
+    corners = [[(512345.001, 4012345.002, 1.5), (512345.002, 4012345.002, 1.5),
+                (512345.001, 4012345.003, 1.5)],
+               [(512345.002, 4012345.002, 1.5), (512345.002, 4012345.003, 1.5),
+                (512345.001, 4012345.003, 1.5)]]
+    text = [[f"{c:.6f}" for c in v] for tri in corners for v in tri]
+    obj = tmp_path / "m.obj"
+    obj.write_text("".join(f"v {' '.join(v)}\n" for v in text) + "f 1 2 3\nf 4 5 6\n")
+    stl = tmp_path / "m.stl"
+    stl.write_text("solid default\n" + "".join(
+        "facet normal 0 0 1\nouter loop\n" + "".join(f"vertex {' '.join(v)}\n" for v in text[3 * i:3 * i + 3])
+        + "endloop\nendfacet\n" for i in range(2)) + "endsolid default\n")
+    header = ("ply\nformat {}\nelement vertex 6\nproperty double x\nproperty double y\n"
+              "property double z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n")
+    ply = tmp_path / "m.ply"
+    ply.write_text(header.format("ascii 1.0") + "".join(f"{' '.join(v)}\n" for v in text)
+                   + "3 0 1 2\n3 3 4 5\n")
+    plyb = tmp_path / "mb.ply"
+    body = b"".join(struct.pack("<3d", *(float(c) for c in v)) for v in text)
+    body += b"".join(struct.pack("<B3i", 3, *f) for f in [(0, 1, 2), (3, 4, 5)])
+    plyb.write_bytes(header.format("binary_little_endian 1.0").encode() + body)
+    infos = [json.loads(vk("info", "--mesh", m).out) for m in (obj, stl, ply, plyb)]
+    for i in infos:
+        assert i["zero_area_triangles"] == 0 and i["origin"] == infos[0]["origin"], i
+        assert i["hash"] == infos[0]["hash"], (i["mesh"], i["hash"], infos[0]["hash"])
+    for m in (obj, stl, ply, plyb):
+        zero = json.loads(vk("info", "--mesh", m, "--origin", "zero").out)
+        assert zero["zero_area_triangles"] == 2, zero

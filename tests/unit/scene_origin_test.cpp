@@ -26,8 +26,10 @@ TEST(AutoOrigin, HandComputedBoxes) {
   EXPECT_EQ(auto_origin({63.0, -65.0, 0.0}, {65.0, -63.0, 1.0}), glm::dvec3(128.0, -128.0, 0.0));
   // A side of exactly 2^k: ceil(log2 2) = 1, g = 128 (not 256): 100 -> 128.
   EXPECT_EQ(auto_origin({99.0, 0.0, 0.0}, {101.0, 0.0, 0.0}), glm::dvec3(128.0, 0.0, 0.0));
-  // One point: the side's floor 2^-20 gives g = 2^-14, so the point itself.
-  EXPECT_EQ(auto_origin({2.0, 3.0, 4.0}, {2.0, 3.0, 4.0}), glm::dvec3(2.0, 3.0, 4.0));
+  // A tiny side: the floor 2^-20 gives g = 2^-14, so the centre itself; one point: zero.
+  EXPECT_EQ(auto_origin({2.0, 3.0, 4.0}, {2.0, 3.0, 4.0 + std::ldexp(1.0, -30)}),
+            glm::dvec3(2.0, 3.0, 4.0));
+  EXPECT_EQ(auto_origin({2.0, 3.0, 4.0}, {2.0, 3.0, 4.0}), glm::dvec3(0.0));
 }
 
 TEST(ParseOrigin, ValuesAndErrors) {
