@@ -12,7 +12,8 @@ namespace vkpick {
 
 // Host bytes a loaded mesh costs per vertex and per triangle: the Mesh arrays plus the
 // gpu::Triangle copy the casters upload (an upper bound, for refusing early).
-inline constexpr std::uint64_t kHostBytesPerVertex = 12;
+// A vertex: its float offset and, while the mesh is read, its position in double.
+inline constexpr std::uint64_t kHostBytesPerVertex = 12 + 24;
 inline constexpr std::uint64_t kHostBytesPerTriangle = 12 + 4 + 48;
 
 // Physical memory of this machine in bytes (sysconf); the budget meshes are checked

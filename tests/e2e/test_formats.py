@@ -183,11 +183,11 @@ def test_gltf_instancing_past_the_host_budget_is_refused(vk, tmp_path):
 
 def test_mesh_over_the_host_memory_budget_is_refused(vk, files):
     paths, _, cam = files
-    # The file (284 bytes) fits in 300 bytes; its 12 vertices and 4 triangles (400 bytes) do not.
+    # The file (284 bytes) fits in 300 bytes; its 12 vertices and 4 triangles (688 bytes) do not.
     r = vk("pick", "--mesh", paths["binary.stl"], "--camera", cam, "--pixel", "1,1",
            env={"VKPICK_HOST_MEMORY_LIMIT": "300"})
-    expect_refused(r, "binary.stl", "(12 vertices, 4 triangles) needs 400 bytes of host memory",
-                   "300 bytes is available, room for 2 triangles")
+    expect_refused(r, "binary.stl", "(12 vertices, 4 triangles) needs 688 bytes of host memory",
+                   "300 bytes is available, room for 0 triangles")
     r = vk("info", "--mesh", paths["le.ply"], env={"VKPICK_HOST_MEMORY_LIMIT": "200"})
     expect_refused(r, "le.ply", "is 299 bytes; 200 bytes of host memory is available")
 

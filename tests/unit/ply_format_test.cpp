@@ -239,7 +239,7 @@ TEST(PlyFormat, RefusesMeshesOverTheHostMemoryBudget) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("3000000000 triangles"), std::string::npos) << msg;
     EXPECT_NE(msg.find("178.8 GiB"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("1.0 GiB is available, room for 16589716 triangles"), std::string::npos)
+    EXPECT_NE(msg.find("1.0 GiB is available, room for 16214716 triangles"), std::string::npos)
         << msg;
   }
   EXPECT_NO_THROW(check_host_memory("small.ply", 3, 1, 1ull << 30));
