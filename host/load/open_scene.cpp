@@ -36,10 +36,9 @@ SceneSetup open_mesh(const std::string& mesh_spec, const std::string& animation,
     if (!chosen.indices.empty()) {
       // The origin is chosen on the scene at time 0 and kept for every time.
       const AnimatedScene at_rest(graph, chosen.indices);
-      const Mesh mesh0 = flatten(*graph, at_rest.pose(0.0), origin);
-      scene.motion =
-          std::make_shared<const AnimatedScene>(graph, std::move(chosen.indices), mesh0.origin);
-      scene.mesh = mesh0;
+      scene.mesh = flatten(*graph, at_rest.pose(0.0), origin);
+      scene.motion = std::make_shared<const AnimatedScene>(graph, std::move(chosen.indices),
+                                                           scene.mesh.origin);
     } else if (scene.camera_origin != SceneSetup::CameraOrigin::builtin) {
       scene.mesh = flatten(*graph, rest_pose(*graph), origin);
     } else {
