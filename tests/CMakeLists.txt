@@ -123,8 +123,8 @@ set_tests_properties(e2e.tiles PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED test_dri
 
 # The animated glTF tests again with every glTF scene cast flattened (by default a moving
 # scene is cast as instances: host/scene/scene_instances.h), and with every one cast as
-# instances, static ones too; each against the same flattened files, brute force and the
-# CPU reference.
+# instances, static ones too; each against the same flattened files, on the BVH alone
+# (VKPICK_INSTANCES changes nothing else: tests/e2e/test_animation.py).
 foreach(mode never always)
   set(name e2e.animation.flat)
   if(mode STREQUAL "always")

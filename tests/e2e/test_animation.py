@@ -14,6 +14,7 @@ The glTF files are written by the tests (JSON with a base64 data: buffer)."""
 import base64
 import json
 import math
+import os
 import struct
 
 import numpy as np
@@ -23,8 +24,13 @@ from suite_support import SANITIZED
 
 # Under the sanitizers (scripts/sanitize) without brute force: its host side is the BVH's
 # (the same engine client with another --accel), and the engine is the same library in both
-# builds; the main run compares all three.
-BACKENDS = [("--accel", "bvh"), ("--backend", "cpu")] + ([] if SANITIZED else [("--accel", "brute")])
+# builds; the main run compares all three. With VKPICK_INSTANCES set (the ctest entries
+# e2e.animation.flat and .instanced) the BVH alone: the variable changes only how the
+# Vulkan BVH casts a glTF scene, and brute force and the CPU reference cast the flattened
+# soup whatever it says (docs/conventions.md, "Instances"), as e2e.animation checks.
+INSTANCING_VARIANT = os.environ.get("VKPICK_INSTANCES", "auto") != "auto"
+BACKENDS = [("--accel", "bvh")] + ([] if INSTANCING_VARIANT else
+                                   [("--backend", "cpu")] + ([] if SANITIZED else [("--accel", "brute")]))
 
 
 # ---- writing glTF ---------------------------------------------------------------------
@@ -302,7 +308,7 @@ def test_frames_equal_the_flattened_file(vk, animated, tmp_path):
     doc, path, cam = animated
     runs = {b: run_frames(vk, path, cam, tmp_path / f"anim_{b[1]}", *b) for b in BACKENDS}
     seen = set()
-    for f in runs[("--backend", "cpu")]["frames"]:
+    for f in runs[BACKENDS[0]]["frames"]:
         recorded = {n["node"]: n["world"] for n in f["nodes"]}
         static = tmp_path / f"static_{f['k']}.gltf"
         static.write_text(json.dumps(flattened(doc.json(), recorded)))

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from npy_support import load_hits
-from test_animation import Doc, expect_input_error, flattened, spec_world_matrices, zrot
+from test_animation import INSTANCING_VARIANT, Doc, expect_input_error, flattened, spec_world_matrices, zrot
 
 TRI_POS = [[-1, -1, 0], [1, -1, 0], [0, 1, 0]]
 # A bar along +x from its node's origin: triangle A (0, 1, 2) below its diagonal from
@@ -92,7 +92,8 @@ def assert_hits(got, want, what):
             assert g is not MISS and g[1] == w[1] and math.isclose(g[0], w[0], rel_tol=1e-6), (what, RAYS[i], g, w)
 
 
-@pytest.mark.parametrize("backend", [(), ("--accel", "brute"), ("--backend", "cpu")], ids=["bvh", "brute", "cpu"])
+@pytest.mark.parametrize("backend", [(), ("--accel", "brute"), ("--backend", "cpu")][:1 if INSTANCING_VARIANT else 3],
+                         ids=["bvh", "brute", "cpu"][:1 if INSTANCING_VARIANT else 3])
 def test_all_and_the_default_play_both_by_hand(vk, scene, tmp_path, backend):
     make, _ = scene
     path = make()
