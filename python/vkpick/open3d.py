@@ -21,7 +21,7 @@ from . import Scene, _as_array, _float32
 
 __all__ = ["RaycastingScene"]
 
-# Rays cast per call of the K-hit queries: the answer's columns are allocated for each.
+# Hit columns (rays x columns) a K-hit call answers at most: its answer allocates each.
 _CHUNK_HITS = 1 << 21
 # hits="all" caps a ray's hits per call at this; a ray with more is cast again past them.
 _MAX_HITS = 1023
