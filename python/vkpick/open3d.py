@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from . import INVALID_ID as _INVALID_ID
-from . import Scene, _as_array, _float32
+from . import Scene, _float32, _indices
 
 __all__ = ["RaycastingScene"]
 
@@ -85,11 +85,9 @@ class RaycastingScene:
         v = _float32(vertex_positions, "vertex_positions", 3)
         if v.ndim != 2:
             raise ValueError(f"vertex_positions: expected shape (V, 3), got {v.shape}")
-        t = _as_array(triangle_indices, "triangle_indices")
-        if t.dtype.kind not in "iu" or t.ndim != 2 or t.shape[1] != 3:
-            raise ValueError(f"triangle_indices: expected an (F, 3) integer array, got {t.dtype} {t.shape}")
-        if t.size and (t.min() < 0 or t.max() >= len(v)):
-            bad = int(np.argmax(((t < 0) | (t >= len(v))).any(axis=1)))
+        t = _indices(triangle_indices, "triangle_indices", (3,))
+        if t.size and t.max() >= len(v):  # within this geometry's vertices
+            bad = int(np.argmax((t >= len(v)).any(axis=1)))
             raise ValueError(f"triangle_indices: triangle {bad} is {t[bad].tolist()}, "
                              f"outside the {len(v)} vertices")
         self._vertices.append(v)
